@@ -1,0 +1,1068 @@
+"""Sprocket-speed inputs of the BUNKER PRO simulation.
+
+The validation runs of the paper are driven by recorded sprocket speeds (``Fig_NN_speeds.mat``,
+fields ``t``, ``speed0`` = right, ``speed1`` = left, rad/s of the sprocket, positive = the track
+drives the robot forward). This module
+
+* reads and validates such records (``.mat`` and ``.csv``) into a :class:`SprocketSpeedProfile`,
+* builds profiles from commanded forward speed and yaw rate through the robot controller's
+  effective map (:class:`ControllerMap`, :data:`DEFAULT_CONTROLLER_MAP`, derived from the records
+  by :func:`derive_controller_map`),
+* applies the first-order 50 Hz speed filter of the authors' MSL ``Speed`` source exactly,
+  including the rotor angle (:class:`FilteredSpeeds`),
+* gives the no-slip (kinematic) prediction that figures compare against
+  (:func:`no_slip_kinematics`, :func:`integrate_kinematic_trajectory`).
+
+Frames: vehicle x forward, y left, z up; positive yaw rate = left turn (right track faster).
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import astuple, dataclass
+from pathlib import Path
+from typing import Sequence, Union
+
+import numpy as np
+import scipy.io
+from numpy.typing import ArrayLike
+
+#: Largest accepted magnitude of a sprocket speed [rad/s]. At the belt pitch radius of 0.0856 m
+#: this is about 5.1 m/s of track speed, several times anything the robot is driven at (the
+#: recorded files peak at 10.9 rad/s). A larger value almost surely is a unit error (rpm,
+#: motor-shaft speed or deg/s), so it is rejected rather than simulated.
+MAX_ABS_SPROCKET_SPEED_RAD_PER_S: float = 60.0
+
+#: Cut-off frequency of the MSL ``Rotational.Sources.Speed`` first-order filter (f_crit) [Hz].
+DEFAULT_FILTER_CUTOFF_HZ: float = 50.0
+
+#: Tolerance used to decide whether a grid sample lies at (or after) a command time [s].
+_TIME_TOLERANCE_S: float = 1e-9
+
+_MAT_FIELDS: tuple[str, str, str] = ("t", "speed0", "speed1")
+_CSV_FIELDS: tuple[str, str, str] = ("time_s", "right_rad_per_s", "left_rad_per_s")
+_CSV_TIME_ALIASES: tuple[str, str] = ("time_s", "t_s")
+
+PathLike = Union[str, Path]
+
+
+class InputError(ValueError):
+    """Invalid input file or input data; the message is one line naming file, field and rule."""
+
+
+# --------------------------------------------------------------------------------------------
+# validation helpers
+# --------------------------------------------------------------------------------------------
+def _label(source: str) -> str:
+    """Short name of a source for error messages: the file name for paths, else the text."""
+    if source.lower().endswith((".mat", ".csv")) or "/" in source or "\\" in source:
+        return Path(source).name
+    return source
+
+
+def _one_line(text: object) -> str:
+    """Collapse any whitespace (including newlines) of ``text`` into single spaces."""
+    return " ".join(str(text).split())
+
+
+def _as_vector(label: str, name: str, value: object) -> np.ndarray:
+    """Return ``value`` as a 1-D float array, accepting 1 x N, N x 1 and 1-D input.
+
+    Parameters
+    ----------
+    label : str
+        File name or description used in error messages [-].
+    name : str
+        Field name used in error messages [-].
+    value : object
+        Array-like data [unit of the field].
+
+    Returns
+    -------
+    np.ndarray
+        1-D float64 copy [unit of the field].
+    """
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise InputError(
+            f"{label}: field '{name}' must contain real numbers (got dtype {array.dtype})"
+        )
+    if array.ndim == 2 and 1 in array.shape:
+        array = array.reshape(-1)
+    if array.ndim != 1:
+        raise InputError(
+            f"{label}: field '{name}' must be a 1 x N row of numbers (got shape {array.shape})"
+        )
+    return np.array(array, dtype=np.float64)
+
+
+def _check_finite(label: str, name: str, values: np.ndarray) -> None:
+    """Raise :class:`InputError` if ``values`` contains NaN or inf."""
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise InputError(
+            f"{label}: field '{name}' must be finite (sample {bad[0]} is {values[bad[0]]})"
+        )
+
+
+def _check_time(label: str, name: str, time_s: np.ndarray) -> None:
+    """Raise :class:`InputError` unless ``time_s`` has >= 2 samples, starts >= 0, increases."""
+    if time_s.size < 2:
+        raise InputError(f"{label}: field '{name}' must have at least 2 samples (got {time_s.size})")
+    _check_finite(label, name, time_s)
+    if time_s[0] < 0.0:
+        raise InputError(f"{label}: field '{name}' must start at >= 0 s (got {time_s[0]!r})")
+    bad = np.flatnonzero(np.diff(time_s) <= 0.0)
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise InputError(
+            f"{label}: field '{name}' must be strictly increasing "
+            f"(sample {k} = {time_s[k]!r} <= sample {k - 1} = {time_s[k - 1]!r})"
+        )
+
+
+def _check_speed(label: str, name: str, speed: np.ndarray, n_time: int, time_name: str) -> None:
+    """Raise :class:`InputError` on a length mismatch, NaN/inf or an absurd magnitude."""
+    if speed.size != n_time:
+        raise InputError(
+            f"{label}: field '{name}' must have as many samples as '{time_name}' "
+            f"({n_time}), got {speed.size}"
+        )
+    _check_finite(label, name, speed)
+    bad = np.flatnonzero(np.abs(speed) > MAX_ABS_SPROCKET_SPEED_RAD_PER_S)
+    if bad.size:
+        raise InputError(
+            f"{label}: field '{name}' must satisfy |speed| <= "
+            f"{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g} rad/s (sample {bad[0]} is {speed[bad[0]]!r})"
+        )
+
+
+def _validated(
+    label: str, names: Sequence[str], time_s: object, right: object, left: object
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validate a (time, right, left) triple and return read-only float arrays.
+
+    Parameters
+    ----------
+    label : str
+        File name or description used in error messages [-].
+    names : Sequence[str]
+        Names of the time, right and left fields as the user knows them [-].
+    time_s, right, left : object
+        Array-like time [s] and sprocket speeds [rad/s].
+
+    Returns
+    -------
+    tuple of np.ndarray
+        Time [s], right speed [rad/s], left speed [rad/s].
+    """
+    t = _as_vector(label, names[0], time_s)
+    r = _as_vector(label, names[1], right)
+    w = _as_vector(label, names[2], left)
+    _check_time(label, names[0], t)
+    _check_speed(label, names[1], r, t.size, names[0])
+    _check_speed(label, names[2], w, t.size, names[0])
+    for array in (t, r, w):
+        array.setflags(write=False)
+    return t, r, w
+
+
+def _scalar_or_array(value: np.ndarray, scalar: bool) -> float | np.ndarray:
+    """Return a Python float for scalar queries, the array otherwise."""
+    return float(value) if scalar else value
+
+
+# --------------------------------------------------------------------------------------------
+# commands and controller map
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ControllerMap:
+    """Map of the robot's own controller from commanded (V, omega) to sprocket speeds.
+
+    ``right = (V + omega B / 2) / r`` and ``left = (V - omega B / 2) / r`` with the effective
+    rolling radius ``r`` and track width ``B`` that the controller uses (not the geometric ones).
+
+    Parameters
+    ----------
+    rolling_radius_m : float
+        Effective rolling radius r [m].
+    track_width_m : float
+        Effective track width B [m].
+    source : str
+        Where the numbers come from [-].
+    """
+
+    rolling_radius_m: float
+    track_width_m: float
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("rolling_radius_m", "track_width_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"ControllerMap: {name} must be finite and > 0 (got {value!r})")
+
+    def wheel_speeds(
+        self, v_m_per_s: ArrayLike, omega_rad_per_s: ArrayLike
+    ) -> tuple[float | np.ndarray, float | np.ndarray]:
+        """Sprocket speeds the controller sets for a commanded forward speed and yaw rate.
+
+        Parameters
+        ----------
+        v_m_per_s : ArrayLike
+            Commanded forward speed V [m/s].
+        omega_rad_per_s : ArrayLike
+            Commanded yaw rate omega, positive = left turn [rad/s].
+
+        Returns
+        -------
+        tuple
+            Right and left sprocket speed [rad/s]; floats for scalar input.
+        """
+        v = np.asarray(v_m_per_s, dtype=float)
+        omega = np.asarray(omega_rad_per_s, dtype=float)
+        half_difference = omega * self.track_width_m / 2.0
+        right = (v + half_difference) / self.rolling_radius_m
+        left = (v - half_difference) / self.rolling_radius_m
+        scalar = right.ndim == 0
+        return _scalar_or_array(right, scalar), _scalar_or_array(left, scalar)
+
+
+# Derivation (derive_controller_map on the recorded files, windows inclusive, see
+# tests/unit/test_inputs.py which recomputes these numbers):
+#   Fig_15 (V_cmd = 0.5 m/s, omega_cmd = 1 rad/s), window 8-38.9 s (1546 samples):
+#       mean((right + left)/2) = 5.789338 rad/s -> r_eff = 0.5 / 5.789338 = 0.0863657 m
+#       mean(right - left)     = 8.176889 rad/s -> B_eff = r_eff * 8.176889 / 1 = 0.706202 m
+#   Fig_18 (V_cmd = 0, omega_cmd = 1 rad/s), window 8-38.4 s (1521 samples), r_eff of Fig_15:
+#       mean(right - left)     = 8.031412 rad/s -> B_eff = 0.0863657 * 8.031412 = 0.693638 m
+#   B_eff = mean of both = 0.699920 m (i.e. 8.10 rad/s of right-left difference per rad/s).
+DEFAULT_CONTROLLER_MAP: ControllerMap = ControllerMap(
+    rolling_radius_m=0.0863657,
+    track_width_m=0.699920,
+    source=(
+        "derived from Fig_15_speeds.mat (r, B; 8-38.9 s) and Fig_18_speeds.mat "
+        "(B; 8-38.4 s), B = mean of both"
+    ),
+)
+
+
+@dataclass(frozen=True)
+class CommandStep:
+    """Step of the command: from ``t_s`` on, V and omega are held at the given values.
+
+    Parameters
+    ----------
+    t_s : float
+        Time of the step [s].
+    v_m_per_s : float
+        Forward speed after the step [m/s].
+    omega_rad_per_s : float
+        Yaw rate after the step [rad/s].
+    """
+
+    t_s: float
+    v_m_per_s: float
+    omega_rad_per_s: float
+
+    @property
+    def start_s(self) -> float:
+        """Time at which the command takes effect [s]."""
+        return self.t_s
+
+    @property
+    def end_s(self) -> float:
+        """Time after which the command is constant [s]."""
+        return self.t_s
+
+
+@dataclass(frozen=True)
+class CommandRamp:
+    """Linear ramp of the command from (v0, omega0) at ``t0_s`` to (v1, omega1) at ``t1_s``.
+
+    After ``t1_s`` the end values are held. The start values take effect at ``t0_s`` (a jump
+    if they differ from the preceding command).
+
+    Parameters
+    ----------
+    t0_s, t1_s : float
+        Start and end of the ramp, t1_s > t0_s [s].
+    v0_m_per_s, v1_m_per_s : float
+        Forward speed at the start and at the end [m/s].
+    omega0_rad_per_s, omega1_rad_per_s : float
+        Yaw rate at the start and at the end [rad/s].
+    """
+
+    t0_s: float
+    t1_s: float
+    v0_m_per_s: float
+    v1_m_per_s: float
+    omega0_rad_per_s: float
+    omega1_rad_per_s: float
+
+    @property
+    def start_s(self) -> float:
+        """Time at which the command takes effect [s]."""
+        return self.t0_s
+
+    @property
+    def end_s(self) -> float:
+        """Time after which the command is constant [s]."""
+        return self.t1_s
+
+
+Command = Union[CommandStep, CommandRamp]
+
+
+def _check_commands(segments: Sequence[Command]) -> None:
+    """Raise ValueError unless commands are finite, start >= 0, are ordered, do not overlap."""
+    previous_start_s = -math.inf
+    previous_end_s = -math.inf
+    for index, segment in enumerate(segments):
+        if not all(math.isfinite(float(value)) for value in astuple(segment)):
+            raise ValueError(f"commanded: segment {index} has a non-finite value ({segment})")
+        if segment.start_s < 0.0:
+            raise ValueError(f"commanded: segment {index} starts before 0 s ({segment})")
+        if isinstance(segment, CommandRamp) and not segment.t1_s > segment.t0_s:
+            raise ValueError(f"commanded: segment {index} needs t1_s > t0_s ({segment})")
+        if segment.start_s < previous_end_s or segment.start_s <= previous_start_s:
+            raise ValueError(
+                f"commanded: segment {index} starts before the previous one has ended; "
+                f"segments must be in time order and must not overlap ({segment})"
+            )
+        previous_start_s, previous_end_s = segment.start_s, segment.end_s
+
+
+def commanded_velocity(
+    segments: Sequence[Command], t_s: ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """Piecewise-linear commanded forward speed and yaw rate at the times ``t_s``.
+
+    Before the first command both are zero. Each command overrides the previous one from its
+    start time on (a sample at ``t >= start - 1e-9 s`` counts as at/after the start).
+
+    Parameters
+    ----------
+    segments : Sequence[CommandStep | CommandRamp]
+        Commands in time order, not overlapping [-].
+    t_s : ArrayLike
+        Query times [s].
+
+    Returns
+    -------
+    tuple of np.ndarray
+        Forward speed V [m/s] and yaw rate omega [rad/s] at ``t_s``.
+    """
+    _check_commands(segments)
+    t = np.asarray(t_s, dtype=float)
+    v = np.zeros_like(t)
+    omega = np.zeros_like(t)
+    for segment in segments:
+        active = t >= segment.start_s - _TIME_TOLERANCE_S
+        if isinstance(segment, CommandStep):
+            v[active] = segment.v_m_per_s
+            omega[active] = segment.omega_rad_per_s
+            continue
+        fraction = np.clip((t - segment.t0_s) / (segment.t1_s - segment.t0_s), 0.0, 1.0)
+        ramp_v = segment.v0_m_per_s + fraction * (segment.v1_m_per_s - segment.v0_m_per_s)
+        ramp_omega = segment.omega0_rad_per_s + fraction * (
+            segment.omega1_rad_per_s - segment.omega0_rad_per_s
+        )
+        v[active] = ramp_v[active]
+        omega[active] = ramp_omega[active]
+    return v, omega
+
+
+def _uniform_grid(end_s: float, dt_s: float) -> np.ndarray:
+    """Grid 0, dt, 2 dt, ... up to ``end_s``; ``end_s`` is appended if it is not on the grid."""
+    n_steps = int(math.floor(end_s / dt_s + 1e-9))
+    grid = np.arange(n_steps + 1, dtype=float) * dt_s
+    if end_s - grid[-1] > _TIME_TOLERANCE_S:
+        grid = np.append(grid, end_s)
+    return grid
+
+
+# --------------------------------------------------------------------------------------------
+# speed profile
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class SprocketSpeedProfile:
+    """Right and left sprocket speed reference as a table, linearly interpolated in time.
+
+    Positive speed = the track drives the robot forward. Values are held constant before the
+    first sample and after the last one. (The authors' CombiTimeTable extrapolates linearly
+    from the last two points; holding is safer because a ramp in the last samples would
+    otherwise run away, and it is the same for all recorded files, whose last samples are
+    steady or zero.)
+
+    Parameters
+    ----------
+    time_s : np.ndarray
+        Sample times, strictly increasing, first >= 0 [s].
+    right_rad_per_s : np.ndarray
+        Right sprocket speed [rad/s].
+    left_rad_per_s : np.ndarray
+        Left sprocket speed [rad/s].
+    source : str
+        File path or description of the origin [-].
+    """
+
+    time_s: np.ndarray
+    right_rad_per_s: np.ndarray
+    left_rad_per_s: np.ndarray
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        arrays = _validated(
+            _label(self.source) or "SprocketSpeedProfile",
+            _CSV_FIELDS,
+            self.time_s,
+            self.right_rad_per_s,
+            self.left_rad_per_s,
+        )
+        for name, array in zip(_CSV_FIELDS, arrays):
+            object.__setattr__(self, name, array)
+
+    # -- properties and evaluation -----------------------------------------------------------
+    @property
+    def start_s(self) -> float:
+        """Time of the first sample [s]."""
+        return float(self.time_s[0])
+
+    @property
+    def end_s(self) -> float:
+        """Time of the last sample [s]."""
+        return float(self.time_s[-1])
+
+    @property
+    def duration_s(self) -> float:
+        """Time between the first and the last sample [s]."""
+        return self.end_s - self.start_s
+
+    def at(self, t_s: ArrayLike) -> tuple[float | np.ndarray, float | np.ndarray]:
+        """Linearly interpolated (right, left) speed; first/last value held outside the table.
+
+        Parameters
+        ----------
+        t_s : ArrayLike
+            Query time(s) [s].
+
+        Returns
+        -------
+        tuple
+            Right and left sprocket speed [rad/s]; floats for a scalar ``t_s``.
+        """
+        t = np.asarray(t_s, dtype=float)
+        right = np.interp(t, self.time_s, self.right_rad_per_s)
+        left = np.interp(t, self.time_s, self.left_rad_per_s)
+        scalar = t.ndim == 0
+        return _scalar_or_array(right, scalar), _scalar_or_array(left, scalar)
+
+    def filtered(self, cutoff_hz: float = DEFAULT_FILTER_CUTOFF_HZ) -> "FilteredSpeeds":
+        """First-order filtered speeds and rotor angles as the MSL ``Speed`` source gives them.
+
+        Parameters
+        ----------
+        cutoff_hz : float
+            Filter cut-off frequency f_crit [Hz].
+
+        Returns
+        -------
+        FilteredSpeeds
+            Exact filtered response of this profile [-].
+        """
+        return FilteredSpeeds.from_profile(self, cutoff_hz)
+
+    def truncated(self, end_s: float) -> "SprocketSpeedProfile":
+        """Profile cut at ``end_s``; a sample interpolated at ``end_s`` closes it.
+
+        Parameters
+        ----------
+        end_s : float
+            New last sample time, > first sample time [s].
+
+        Returns
+        -------
+        SprocketSpeedProfile
+            The cut profile (``self`` if ``end_s`` >= last sample) [-].
+        """
+        if end_s >= self.end_s:
+            return self
+        if not end_s > self.start_s:
+            raise ValueError(f"truncated: end_s must be > {self.start_s} s (got {end_s!r})")
+        keep = self.time_s < end_s - _TIME_TOLERANCE_S
+        right, left = self.at(end_s)
+        return SprocketSpeedProfile(
+            np.append(self.time_s[keep], end_s),
+            np.append(self.right_rad_per_s[keep], right),
+            np.append(self.left_rad_per_s[keep], left),
+            f"{self.source} (truncated at {end_s:g} s)",
+        )
+
+    # -- constructors ------------------------------------------------------------------------
+    @classmethod
+    def from_mat(cls, path: PathLike) -> "SprocketSpeedProfile":
+        """Read a recorded ``Fig_NN_speeds.mat`` file.
+
+        Parameters
+        ----------
+        path : str or Path
+            MATLAB 5 file with 1 x N rows ``t`` [s], ``speed0`` (right) and ``speed1`` (left)
+            [rad/s of the sprocket, positive = forward].
+
+        Returns
+        -------
+        SprocketSpeedProfile
+            The validated profile [-].
+        """
+        path = Path(path)
+        label = path.name
+        expected = "expected fields 't', 'speed0', 'speed1' as 1 x N rows"
+        if not path.is_file():
+            raise InputError(f"{label}: file not found ({path}); {expected}")
+        try:
+            content = scipy.io.loadmat(str(path))
+        except (OSError, ValueError, TypeError, NotImplementedError, scipy.io.matlab.MatReadError) as exc:
+            raise InputError(
+                f"{label}: file is not a readable MATLAB file ({_one_line(exc)}); {expected}"
+            ) from exc
+        present = sorted(key for key in content if not key.startswith("__"))
+        for name in _MAT_FIELDS:
+            if name not in content:
+                raise InputError(
+                    f"{label}: field '{name}' missing (file has {present}); {expected}"
+                )
+        arrays = _validated(label, _MAT_FIELDS, *(content[name] for name in _MAT_FIELDS))
+        return cls(*arrays, source=str(path))
+
+    @classmethod
+    def from_csv(cls, path: PathLike) -> "SprocketSpeedProfile":
+        """Read a CSV file with the header ``time_s,right_rad_per_s,left_rad_per_s``.
+
+        ``t_s`` is accepted instead of ``time_s``. Blank lines are ignored.
+
+        Parameters
+        ----------
+        path : str or Path
+            CSV file: time [s], right and left sprocket speed [rad/s].
+
+        Returns
+        -------
+        SprocketSpeedProfile
+            The validated profile [-].
+        """
+        path = Path(path)
+        label = path.name
+        header_text = ",".join(_CSV_FIELDS)
+        if not path.is_file():
+            raise InputError(f"{label}: file not found ({path}); expected header '{header_text}'")
+        try:
+            with path.open(newline="", encoding="utf-8") as stream:
+                rows = [row for row in csv.reader(stream) if any(cell.strip() for cell in row)]
+        except (OSError, UnicodeDecodeError, csv.Error) as exc:
+            raise InputError(
+                f"{label}: file is not a readable CSV file ({_one_line(exc)}); "
+                f"expected header '{header_text}'"
+            ) from exc
+        if not rows:
+            raise InputError(f"{label}: header row missing (file is empty); expected '{header_text}'")
+        header = [cell.strip() for cell in rows[0]]
+        if len(header) != 3 or header[0] not in _CSV_TIME_ALIASES or header[1:] != list(_CSV_FIELDS[1:]):
+            raise InputError(
+                f"{label}: header must be '{header_text}' ('t_s' accepted for time), "
+                f"got '{','.join(header)}'"
+            )
+        columns = _parse_csv_rows(label, header, rows[1:])
+        arrays = _validated(label, header, *columns)
+        return cls(*arrays, source=str(path))
+
+    @classmethod
+    def load(cls, path: PathLike) -> "SprocketSpeedProfile":
+        """Read a profile from a ``.mat`` or ``.csv`` file, chosen by the suffix.
+
+        Parameters
+        ----------
+        path : str or Path
+            Input file [-].
+
+        Returns
+        -------
+        SprocketSpeedProfile
+            The validated profile [-].
+        """
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix == ".mat":
+            return cls.from_mat(path)
+        if suffix == ".csv":
+            return cls.from_csv(path)
+        raise InputError(
+            f"{path.name}: unsupported file suffix '{path.suffix}' (allowed: '.mat', '.csv')"
+        )
+
+    @classmethod
+    def commanded(
+        cls,
+        segments: Sequence[Command],
+        controller: ControllerMap = DEFAULT_CONTROLLER_MAP,
+        dt_s: float = 0.01,
+        end_s: float | None = None,
+    ) -> "SprocketSpeedProfile":
+        """Profile from a piecewise-linear command of forward speed and yaw rate.
+
+        V(t) and omega(t) (zero before the first command, see :func:`commanded_velocity`) are
+        sampled on the grid 0, dt_s, 2 dt_s, ... end_s and mapped through ``controller`` at
+        each sample. Between samples the profile interpolates linearly, so a step becomes a
+        ramp over the grid interval that ends at the first sample at/after the step time.
+
+        Parameters
+        ----------
+        segments : Sequence[CommandStep | CommandRamp]
+            Commands in time order, not overlapping [-].
+        controller : ControllerMap
+            Map from (V, omega) to sprocket speeds [-].
+        dt_s : float
+            Sample interval [s].
+        end_s : float, optional
+            Last sample time; default: 5 s after the last command has become constant [s].
+
+        Returns
+        -------
+        SprocketSpeedProfile
+            The commanded profile [-].
+        """
+        if not (math.isfinite(dt_s) and dt_s > 0.0):
+            raise ValueError(f"commanded: dt_s must be finite and > 0 (got {dt_s!r})")
+        if end_s is None:
+            if not segments:
+                raise ValueError("commanded: end_s is required when there are no segments")
+            end_s = max(segment.end_s for segment in segments) + 5.0
+        if not (math.isfinite(end_s) and end_s >= dt_s):
+            raise ValueError(f"commanded: end_s must be finite and >= dt_s (got {end_s!r})")
+        time_s = _uniform_grid(end_s, dt_s)
+        v, omega = commanded_velocity(segments, time_s)
+        right, left = controller.wheel_speeds(v, omega)
+        source = (
+            f"commanded ({len(segments)} segment(s); controller r = "
+            f"{controller.rolling_radius_m:.6g} m, B = {controller.track_width_m:.6g} m)"
+        )
+        return cls(time_s, right, left, source)
+
+    # -- output ------------------------------------------------------------------------------
+    def to_csv(self, path: PathLike) -> None:
+        """Write the profile as CSV with the header ``time_s,right_rad_per_s,left_rad_per_s``.
+
+        Values are written with 17 significant digits, so :meth:`from_csv` reads them back
+        bit-identically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file [-].
+        """
+        table = np.column_stack([self.time_s, self.right_rad_per_s, self.left_rad_per_s])
+        np.savetxt(Path(path), table, fmt="%.17g", delimiter=",", header=",".join(_CSV_FIELDS), comments="")
+
+
+def _parse_csv_rows(
+    label: str, header: Sequence[str], rows: Sequence[Sequence[str]]
+) -> list[np.ndarray]:
+    """Convert CSV data rows to three float columns; line numbers count the header as 1.
+
+    Parameters
+    ----------
+    label : str
+        File name for error messages [-].
+    header : Sequence[str]
+        Column names [-].
+    rows : Sequence[Sequence[str]]
+        Data rows as read by :mod:`csv` [-].
+
+    Returns
+    -------
+    list of np.ndarray
+        Time [s], right and left speed [rad/s].
+    """
+    columns: list[list[float]] = [[], [], []]
+    for line, row in enumerate(rows, start=2):
+        if len(row) != len(header):
+            raise InputError(
+                f"{label}: row {line} must have {len(header)} values "
+                f"({','.join(header)}), got {len(row)}"
+            )
+        for column, (name, cell) in enumerate(zip(header, row)):
+            try:
+                columns[column].append(float(cell))
+            except ValueError:
+                raise InputError(
+                    f"{label}: field '{name}' row {line} is not a number ({cell.strip()!r})"
+                ) from None
+    return [np.array(column, dtype=float) for column in columns]
+
+
+# --------------------------------------------------------------------------------------------
+# controller-map derivation
+# --------------------------------------------------------------------------------------------
+def derive_controller_map(
+    profile: SprocketSpeedProfile,
+    v_cmd_m_per_s: float,
+    omega_cmd_rad_per_s: float,
+    window_s: tuple[float, float],
+    rolling_radius_m: float | None = None,
+) -> ControllerMap:
+    """Effective rolling radius and track width of the robot's controller from a record.
+
+    Over the steady window (samples with window_s[0] <= t <= window_s[1]):
+    ``r_eff = V_cmd / mean((right + left) / 2)`` and
+    ``B_eff = r_eff * mean(right - left) / omega_cmd``.
+
+    Parameters
+    ----------
+    profile : SprocketSpeedProfile
+        Recorded sprocket speeds [-].
+    v_cmd_m_per_s : float
+        Forward speed the operator commanded [m/s].
+    omega_cmd_rad_per_s : float
+        Yaw rate the operator commanded, non-zero [rad/s].
+    window_s : tuple of float
+        Start and end of the steady window, inclusive [s].
+    rolling_radius_m : float, optional
+        Use this radius instead of deriving it; required if ``v_cmd_m_per_s`` is 0 (pivot
+        turn) [m].
+
+    Returns
+    -------
+    ControllerMap
+        Effective radius and track width [-].
+    """
+    t0_s, t1_s = window_s
+    mask = (profile.time_s >= t0_s) & (profile.time_s <= t1_s)
+    if np.count_nonzero(mask) < 2:
+        raise ValueError(f"derive_controller_map: fewer than 2 samples in window {window_s} s")
+    mean_speed = float(np.mean((profile.right_rad_per_s[mask] + profile.left_rad_per_s[mask]) / 2.0))
+    mean_difference = float(np.mean(profile.right_rad_per_s[mask] - profile.left_rad_per_s[mask]))
+    if rolling_radius_m is None:
+        if v_cmd_m_per_s == 0.0 or mean_speed == 0.0:
+            raise ValueError(
+                "derive_controller_map: the radius needs V_cmd != 0 and a non-zero mean speed; "
+                "pass rolling_radius_m instead"
+            )
+        rolling_radius_m = v_cmd_m_per_s / mean_speed
+    if omega_cmd_rad_per_s == 0.0:
+        raise ValueError("derive_controller_map: the track width needs omega_cmd != 0")
+    track_width_m = rolling_radius_m * mean_difference / omega_cmd_rad_per_s
+    source = (
+        f"derived from {_label(profile.source)} over {t0_s:g}-{t1_s:g} s "
+        f"(V_cmd = {v_cmd_m_per_s:g} m/s, omega_cmd = {omega_cmd_rad_per_s:g} rad/s)"
+    )
+    return ControllerMap(rolling_radius_m, track_width_m, source)
+
+
+# --------------------------------------------------------------------------------------------
+# first-order speed filter (MSL Rotational.Sources.Speed, exact = false)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class _FirstOrderResponse:
+    """Exact response of dw/dt = (w_ref - w) / tau to a piecewise-linear w_ref, and its integral.
+
+    On a segment starting at knot t_k with reference u_k + s_k (t - t_k) and error
+    e = w - w_ref, de/dt = -e / tau - s_k, hence with h = t - t_k and c_k = e_k + s_k tau:
+
+    * e(h) = -s_k tau + c_k exp(-h / tau)
+    * w(h) = u_k + s_k h + e(h)
+    * theta(h) = theta_k + u_k h + s_k h^2 / 2 - s_k tau h + c_k tau (1 - exp(-h / tau))
+
+    Knots start at t = 0 (w(0) = w_ref(0), theta(0) = 0); after the last knot s = 0 (hold).
+    """
+
+    knot_time_s: np.ndarray
+    reference: np.ndarray
+    slope: np.ndarray
+    error: np.ndarray
+    angle_rad: np.ndarray
+    time_constant_s: float
+
+    @classmethod
+    def build(
+        cls, time_s: np.ndarray, reference: np.ndarray, time_constant_s: float
+    ) -> "_FirstOrderResponse":
+        """Precompute error and angle at the knots.
+
+        Parameters
+        ----------
+        time_s : np.ndarray
+            Knot times, strictly increasing, first >= 0 [s].
+        reference : np.ndarray
+            Reference speed at the knots [rad/s].
+        time_constant_s : float
+            Filter time constant tau [s].
+
+        Returns
+        -------
+        _FirstOrderResponse
+            Response ready for evaluation [-].
+        """
+        if time_s[0] > 0.0:  # reference held at its first value on [0, t_0]
+            time_s = np.concatenate([[0.0], time_s])
+            reference = np.concatenate([[reference[0]], reference])
+        slope = np.zeros_like(reference)
+        slope[:-1] = np.diff(reference) / np.diff(time_s)
+        error = np.zeros_like(reference)
+        angle = np.zeros_like(reference)
+        tau = time_constant_s
+        for k in range(reference.size - 1):
+            h = time_s[k + 1] - time_s[k]
+            c = error[k] + slope[k] * tau
+            one_minus_decay = -math.expm1(-h / tau)
+            error[k + 1] = -slope[k] * tau + c * (1.0 - one_minus_decay)
+            angle[k + 1] = (
+                angle[k]
+                + reference[k] * h
+                + slope[k] * h * h / 2.0
+                - slope[k] * tau * h
+                + c * tau * one_minus_decay
+            )
+        return cls(time_s, reference, slope, error, angle, tau)
+
+    def _segment(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Segment index and time since its knot for each query time."""
+        if np.any(t_s < 0.0) or not np.all(np.isfinite(t_s)):
+            raise ValueError("FilteredSpeeds: query times must be finite and >= 0 s")
+        index = np.clip(np.searchsorted(self.knot_time_s, t_s, side="right") - 1, 0, None)
+        return index, t_s - self.knot_time_s[index]
+
+    def speed(self, t_s: np.ndarray) -> np.ndarray:
+        """Filtered speed w(t) [rad/s] at times ``t_s`` [s]."""
+        k, h = self._segment(t_s)
+        s, tau = self.slope[k], self.time_constant_s
+        c = self.error[k] + s * tau
+        return self.reference[k] + s * h - s * tau + c * np.exp(-h / tau)
+
+    def angle(self, t_s: np.ndarray) -> np.ndarray:
+        """Angle theta(t) = integral of w from 0 [rad] at times ``t_s`` [s]."""
+        k, h = self._segment(t_s)
+        s, tau = self.slope[k], self.time_constant_s
+        c = self.error[k] + s * tau
+        return (
+            self.angle_rad[k]
+            + self.reference[k] * h
+            + s * h * h / 2.0
+            - s * tau * h
+            - c * tau * np.expm1(-h / tau)
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class FilteredSpeeds:
+    """Sprocket speeds after the first-order filter of the MSL ``Speed`` source, and angles.
+
+    dw/dt = (w_ref - w) 2 pi f_c with w(0) = w_ref(0) and angle(0) = 0, solved in closed form
+    for the piecewise-linear reference of a :class:`SprocketSpeedProfile` (exact up to
+    rounding; no time stepping). Build it with :meth:`from_profile` or
+    :meth:`SprocketSpeedProfile.filtered`.
+
+    Parameters
+    ----------
+    cutoff_hz : float
+        Filter cut-off frequency f_c [Hz].
+    source : str
+        Description of the reference [-].
+    right : _FirstOrderResponse
+        Response of the right sprocket [-].
+    left : _FirstOrderResponse
+        Response of the left sprocket [-].
+    """
+
+    cutoff_hz: float
+    source: str
+    right: _FirstOrderResponse
+    left: _FirstOrderResponse
+
+    @classmethod
+    def from_profile(
+        cls, profile: SprocketSpeedProfile, cutoff_hz: float = DEFAULT_FILTER_CUTOFF_HZ
+    ) -> "FilteredSpeeds":
+        """Filter a profile.
+
+        Parameters
+        ----------
+        profile : SprocketSpeedProfile
+            Reference speeds (linear interpolation, held outside the table) [-].
+        cutoff_hz : float
+            Filter cut-off frequency f_c [Hz].
+
+        Returns
+        -------
+        FilteredSpeeds
+            The filtered speeds [-].
+        """
+        if not (math.isfinite(cutoff_hz) and cutoff_hz > 0.0):
+            raise ValueError(f"FilteredSpeeds: cutoff_hz must be finite and > 0 (got {cutoff_hz!r})")
+        tau = 1.0 / (2.0 * math.pi * cutoff_hz)
+        return cls(
+            cutoff_hz,
+            f"{profile.source} (first-order filter {cutoff_hz:g} Hz)",
+            _FirstOrderResponse.build(profile.time_s, profile.right_rad_per_s, tau),
+            _FirstOrderResponse.build(profile.time_s, profile.left_rad_per_s, tau),
+        )
+
+    @property
+    def time_constant_s(self) -> float:
+        """Filter time constant tau = 1 / (2 pi f_c) [s]."""
+        return self.right.time_constant_s
+
+    def speed(self, t_s: ArrayLike) -> tuple[float | np.ndarray, float | np.ndarray]:
+        """Filtered (right, left) sprocket speed.
+
+        Parameters
+        ----------
+        t_s : ArrayLike
+            Query time(s), >= 0 [s].
+
+        Returns
+        -------
+        tuple
+            Right and left speed [rad/s]; floats for a scalar ``t_s``.
+        """
+        t = np.asarray(t_s, dtype=float)
+        scalar = t.ndim == 0
+        return (
+            _scalar_or_array(self.right.speed(t), scalar),
+            _scalar_or_array(self.left.speed(t), scalar),
+        )
+
+    def angle(self, t_s: ArrayLike) -> tuple[float | np.ndarray, float | np.ndarray]:
+        """(right, left) rotor angle = integral of the filtered speed from 0.
+
+        Parameters
+        ----------
+        t_s : ArrayLike
+            Query time(s), >= 0 [s].
+
+        Returns
+        -------
+        tuple
+            Right and left angle [rad]; floats for a scalar ``t_s``.
+        """
+        t = np.asarray(t_s, dtype=float)
+        scalar = t.ndim == 0
+        return (
+            _scalar_or_array(self.right.angle(t), scalar),
+            _scalar_or_array(self.left.angle(t), scalar),
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# kinematic (no-slip) prediction
+# --------------------------------------------------------------------------------------------
+def no_slip_kinematics(
+    right_rad_per_s: ArrayLike,
+    left_rad_per_s: ArrayLike,
+    rolling_radius_m: float,
+    track_width_m: float,
+) -> tuple[float | np.ndarray, float | np.ndarray]:
+    """Forward speed and yaw rate of a skid-steered vehicle whose tracks do not slip.
+
+    ``v = r (wR + wL) / 2``, ``omega = r (wR - wL) / B``.
+
+    Parameters
+    ----------
+    right_rad_per_s, left_rad_per_s : ArrayLike
+        Right and left sprocket speed [rad/s].
+    rolling_radius_m : float
+        Rolling radius r [m].
+    track_width_m : float
+        Track width (gauge) B [m].
+
+    Returns
+    -------
+    tuple
+        Forward speed v [m/s] and yaw rate omega, positive = left turn [rad/s]; floats for
+        scalar input.
+    """
+    right = np.asarray(right_rad_per_s, dtype=float)
+    left = np.asarray(left_rad_per_s, dtype=float)
+    v = rolling_radius_m * (right + left) / 2.0
+    omega = rolling_radius_m * (right - left) / track_width_m
+    scalar = v.ndim == 0
+    return _scalar_or_array(v, scalar), _scalar_or_array(omega, scalar)
+
+
+@dataclass(frozen=True, eq=False)
+class KinematicTrajectory:
+    """Planar no-slip trajectory of the vehicle reference point in the world frame.
+
+    Parameters
+    ----------
+    time_s : np.ndarray
+        Sample times [s].
+    x_m, y_m : np.ndarray
+        Position, world x and y (y to the left of the initial heading) [m].
+    yaw_rad : np.ndarray
+        Heading about world z, positive = counter-clockwise seen from above [rad].
+    v_m_per_s : np.ndarray
+        Forward speed [m/s].
+    omega_rad_per_s : np.ndarray
+        Yaw rate [rad/s].
+    """
+
+    time_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    yaw_rad: np.ndarray
+    v_m_per_s: np.ndarray
+    omega_rad_per_s: np.ndarray
+
+
+def _cumulative_trapezoid(values: np.ndarray, time_s: np.ndarray) -> np.ndarray:
+    """Cumulative trapezoidal integral starting at 0 [unit of values x s]."""
+    increments = np.diff(time_s) * (values[1:] + values[:-1]) / 2.0
+    return np.concatenate([[0.0], np.cumsum(increments)])
+
+
+def integrate_kinematic_trajectory(
+    profile: SprocketSpeedProfile,
+    rolling_radius_m: float,
+    track_width_m: float,
+    dt_s: float = 1e-3,
+    end_s: float | None = None,
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> KinematicTrajectory:
+    """Integrate the no-slip trajectory (x, y, yaw) driven by a speed profile.
+
+    The grid is 0, dt_s, ... end_s plus all profile knots, so v and omega are linear between
+    grid points and yaw (trapezoidal rule) is exact; x and y use the trapezoidal rule on
+    v cos(yaw), v sin(yaw) (error O(dt_s^2)). The unfiltered profile is used: the 3.2 ms lag
+    of the 50 Hz filter shifts the path by about v * tau, a few millimetres.
+
+    Parameters
+    ----------
+    profile : SprocketSpeedProfile
+        Sprocket speeds [-].
+    rolling_radius_m : float
+        Rolling radius r [m].
+    track_width_m : float
+        Track width B [m].
+    dt_s : float
+        Largest grid interval [s].
+    end_s : float, optional
+        End time; default: the last sample of the profile [s].
+    initial_pose : tuple of float
+        x [m], y [m] and yaw [rad] at t = 0.
+
+    Returns
+    -------
+    KinematicTrajectory
+        The trajectory on the grid [-].
+    """
+    end_s = profile.end_s if end_s is None else end_s
+    if not (math.isfinite(dt_s) and dt_s > 0.0 and math.isfinite(end_s) and end_s > 0.0):
+        raise ValueError("integrate_kinematic_trajectory: dt_s and end_s must be finite and > 0")
+    knots = profile.time_s[profile.time_s < end_s]
+    time_s = np.union1d(_uniform_grid(end_s, dt_s), knots)
+    right, left = profile.at(time_s)
+    v, omega = no_slip_kinematics(right, left, rolling_radius_m, track_width_m)
+    x0_m, y0_m, yaw0_rad = initial_pose
+    yaw = yaw0_rad + _cumulative_trapezoid(omega, time_s)
+    x = x0_m + _cumulative_trapezoid(v * np.cos(yaw), time_s)
+    y = y0_m + _cumulative_trapezoid(v * np.sin(yaw), time_s)
+    return KinematicTrajectory(time_s, x, y, yaw, v, omega)

@@ -1,0 +1,275 @@
+"""Track belt: element geometry, bushing stiffness, wrapping around the wheels, grouser layout.
+
+Pure geometry and physics; no Exudyn. All 2-D geometry is in the track plane with coordinates
+(x forward, z up) of the vehicle frame, relative to the track reference point C.
+
+References: the paper, Sec. 2.2 (elements and bushings); facts sheet §4 (authors' code).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from bunker_exudyn.params import Belt
+
+
+# ----------------------------------------------------------------------------------------------
+# bushings
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BushingStiffness:
+    """Diagonal bushing stiffness and damping in the element frame (x along, y lateral, z normal).
+
+    Attributes are 6-vectors (3 translations [N/m], 3 rotations [N m/rad]) and damping
+    [N s/m, N m s/rad].
+    """
+
+    stiffness: tuple[float, ...]
+    damping: tuple[float, ...]
+
+
+def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
+    """Bushing stiffness from the rubber's E and G and the element section (paper Sec. 2.2).
+
+    Uses the formulas of the authors' code (facts §4.3), which differ from the paper's print:
+    axial E A/l, shear G A/l, torsion G h b^3/(12 l), in-plane bending E h b^3/(12 l), each
+    multiplied by ``belt.bushing_stiffness_factor``; the wrapping bending E b h^3/(12 l) is not
+    multiplied. Damping = ratio x stiffness (ratio 0.1 s; 0.01 s for the wrapping bending).
+
+    Parameters
+    ----------
+    belt : Belt
+        Belt parameters (E, nu, thickness h, width b, factor k).
+    element_length_m : float
+        Bushing length l = unstretched element length. [m]
+    """
+    e, g = belt.youngs_modulus_Pa, belt.shear_modulus_Pa
+    h, b, l, k = belt.thickness_m, belt.width_m, element_length_m, belt.bushing_stiffness_factor
+    area = h * b
+    axial = e * area / l * k
+    shear = g * area / l * k
+    torsion = g * h * b ** 3 / (12.0 * l) * k
+    wrap_bending = e * b * h ** 3 / (12.0 * l)  # about the lateral axis: no factor (authors' code)
+    inplane_bending = e * h * b ** 3 / (12.0 * l) * k  # about the belt normal
+    stiff = (axial, shear, shear, torsion, wrap_bending, inplane_bending)
+    r, rb = belt.bushing_damping_ratio_s, belt.bushing_bending_damping_ratio_s
+    damp = (r * axial, r * shear, r * shear, r * torsion, rb * wrap_bending, r * inplane_bending)
+    return BushingStiffness(stiff, damp)
+
+
+# ----------------------------------------------------------------------------------------------
+# grousers
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GrouserSection:
+    """Grouser layout of one element (element-local x from the element start, 0..l_e).
+
+    Attributes
+    ----------
+    length_m : float
+        lg, grouser length inside the element (0 = no grouser). [m]
+    centre_m : float
+        cm2, x of the centre of the grouser part. [m]
+    free_centre_m : float
+        cm1, x of the centroid of the grouser-free part. [m]
+    front_face, back_face : bool
+        fr: a +x-facing grouser face lies in this element; fl: a -x-facing face does.
+    mass_fraction : float
+        Sum of (section length / grouser length) over the sections: share of grouser masses.
+    """
+
+    length_m: float
+    centre_m: float
+    free_centre_m: float
+    front_face: bool
+    back_face: bool
+    mass_fraction: float
+
+    @property
+    def has_grouser(self) -> bool:
+        return self.length_m > 0.0
+
+
+def grouser_layout(belt: Belt, n_elements: int) -> list[GrouserSection]:
+    """Place the grousers from the grouser pitch on the unrolled belt, for any element count.
+
+    Grouser i (i = 0..count-1) is centred at arc length i x pitch from the start of element 0 and
+    spans +-length/2 (facts §4.4, the authors' ``script_grouser``); a grouser may straddle two or
+    more elements (wrap-around included). Section lengths, centres and face flags follow.
+    """
+    le = belt.length_m / n_elements
+    lg_full = belt.grouser_length_m
+    loop = belt.length_m
+    intervals: list[list[tuple[float, float, bool, bool]]] = [[] for _ in range(n_elements)]
+    eps = 1e-12
+    for i in range(belt.grouser_count):
+        a = i * belt.grouser_pitch_m - 0.5 * lg_full
+        b = a + lg_full
+        # walk the elements touched by [a, b] on the closed loop
+        k0 = math.floor(a / le + eps)
+        k1 = math.floor((b - eps) / le)
+        for k in range(k0, k1 + 1):
+            e0 = k * le
+            lo, hi = max(a, e0), min(b, e0 + le)
+            if hi - lo <= eps:
+                continue
+            idx = k % n_elements
+            back_face = e0 <= a < e0 + le  # the -x-facing face (at a) lies in this element
+            front_face = e0 < b <= e0 + le  # the +x-facing face (at b) lies in this element
+            intervals[idx].append((lo - e0, hi - e0, back_face, front_face))
+    out = []
+    for ivs in intervals:
+        lg = sum(h - l for l, h, _, _ in ivs)
+        if lg <= 0.0:
+            out.append(GrouserSection(0.0, 0.0, 0.5 * le, False, False, 0.0))
+            continue
+        cm2 = sum((h - l) * 0.5 * (l + h) for l, h, _, _ in ivs) / lg
+        free = le - lg
+        first_moment_total = 0.5 * le * le
+        cm1 = (first_moment_total - cm2 * lg) / free if free > 1e-12 else 0.5 * le
+        back = any(b_face for _, _, b_face, _ in ivs)
+        front = any(f_face for _, _, _, f_face in ivs)
+        out.append(GrouserSection(lg, cm2, cm1, front, back, lg / lg_full))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# wrapping: the belt centre line as the convex hull of the wheel circles
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Circle:
+    centre: tuple[float, float]
+    radius: float
+
+
+@dataclass(frozen=True)
+class _Arc:
+    centre: np.ndarray
+    radius: float
+    angle0: float
+    sweep: float  # >= 0, counter-clockwise in the (x, z) plane
+
+    @property
+    def length(self) -> float:
+        return self.radius * self.sweep
+
+    def point(self, s: float) -> np.ndarray:
+        a = self.angle0 + s / self.radius
+        return self.centre + self.radius * np.array([math.cos(a), math.sin(a)])
+
+
+@dataclass(frozen=True)
+class _Line:
+    p0: np.ndarray
+    p1: np.ndarray
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(self.p1 - self.p0))
+
+    def point(self, s: float) -> np.ndarray:
+        return self.p0 + (self.p1 - self.p0) * (s / self.length)
+
+
+class ClosedPath:
+    """A closed convex curve of arcs and tangent lines, traversed counter-clockwise in (x, z)."""
+
+    def __init__(self, pieces: list) -> None:
+        self.pieces = [p for p in pieces if p.length > 1e-12]
+        self.cumulative = np.concatenate([[0.0], np.cumsum([p.length for p in self.pieces])])
+
+    @property
+    def length(self) -> float:
+        return float(self.cumulative[-1])
+
+    def point(self, s: float) -> np.ndarray:
+        s = s % self.length
+        k = int(np.searchsorted(self.cumulative, s, side="right") - 1)
+        k = min(max(k, 0), len(self.pieces) - 1)
+        return self.pieces[k].point(s - self.cumulative[k])
+
+
+def _tangent_normal_angle(ci: Circle, cj: Circle) -> float:
+    """Outward-normal angle of the outer tangent from circle i to j (CCW traversal)."""
+    dx, dz = cj.centre[0] - ci.centre[0], cj.centre[1] - ci.centre[1]
+    d = math.hypot(dx, dz)
+    alpha = math.atan2(dz, dx)
+    return alpha - math.acos(max(-1.0, min(1.0, (ci.radius - cj.radius) / d)))
+
+
+def convex_hull_path(circles: list[Circle]) -> ClosedPath:
+    """Belt centre line around ``circles``: their convex hull (gift wrapping on circles).
+
+    Circles not on the hull (or touching it only tangentially between two others) get no arc.
+    The traversal starts at the bottom of the lowest circle and runs counter-clockwise seen with
+    x to the right and z up (bottom run forward, front up, top run rearward).
+    """
+    two_pi = 2.0 * math.pi
+    start = min(range(len(circles)), key=lambda k: (circles[k].centre[1] - circles[k].radius, circles[k].centre[0]))
+    current, beta = start, -0.5 * math.pi
+    pieces: list = []
+    visited = 0
+    while True:
+        best, best_delta, best_dist = None, None, -1.0
+        for j, cj in enumerate(circles):
+            if j == current:
+                continue
+            b = _tangent_normal_angle(circles[current], cj)
+            delta = (b - beta) % two_pi
+            if delta > two_pi - 1e-9:
+                delta = 0.0
+            dist = math.dist(circles[current].centre, cj.centre)
+            if best is None or delta < best_delta - 1e-9 or (abs(delta - best_delta) <= 1e-9 and dist > best_dist):
+                best, best_delta, best_dist = j, delta, dist
+        ci, cj = circles[current], circles[best]
+        c_i = np.asarray(ci.centre, float)
+        pieces.append(_Arc(c_i, ci.radius, beta, best_delta))
+        beta = beta + best_delta
+        n = np.array([math.cos(beta), math.sin(beta)])
+        pieces.append(_Line(c_i + ci.radius * n, np.asarray(cj.centre, float) + cj.radius * n))
+        current = best
+        visited += 1
+        if current == start:
+            final = (-0.5 * math.pi - beta) % two_pi
+            pieces.append(_Arc(np.asarray(circles[start].centre, float), circles[start].radius, beta, final))
+            break
+        if visited > 4 * len(circles):
+            raise RuntimeError("convex hull of the wheel circles did not close")
+    return ClosedPath(pieces)
+
+
+def _next_vertex(path: ClosedPath, s0: float, chord: float) -> float:
+    """Arc length s > s0 at which |P(s) - P(s0)| = chord (first crossing)."""
+    p0 = path.point(s0)
+    f = lambda s: float(np.linalg.norm(path.point(s) - p0)) - chord  # noqa: E731
+    lo, hi = s0 + 0.5 * chord, s0 + 1.5 * chord
+    return brentq(f, lo, hi, xtol=1e-14)
+
+
+def equal_chord_polygon(path: ClosedPath, n: int) -> tuple[np.ndarray, float]:
+    """N vertices on ``path`` with equal chords that close the loop exactly.
+
+    Returns
+    -------
+    vertices : ndarray (n, 2)
+        Bushing points (x, z). [m]
+    chord : float
+        Common chord length. [m]
+    """
+    total = path.length
+
+    def closure(chord: float) -> float:
+        s = 0.0
+        for _ in range(n):
+            s = _next_vertex(path, s, chord)
+        return s - total
+
+    chord = brentq(closure, 0.97 * total / n, total / n * 1.0000001, xtol=1e-15)
+    verts, s = [path.point(0.0)], 0.0
+    for _ in range(n - 1):
+        s = _next_vertex(path, s, chord)
+        verts.append(path.point(s))
+    return np.array(verts), chord
