@@ -111,13 +111,13 @@ def _check_time(label: str, name: str, time_s: np.ndarray) -> None:
         raise InputError(f"{label}: field '{name}' must have at least 2 samples (got {time_s.size})")
     _check_finite(label, name, time_s)
     if time_s[0] < 0.0:
-        raise InputError(f"{label}: field '{name}' must start at >= 0 s (got {time_s[0]!r})")
+        raise InputError(f"{label}: field '{name}' must start at >= 0 s (got {float(time_s[0])!r})")
     bad = np.flatnonzero(np.diff(time_s) <= 0.0)
     if bad.size:
         k = int(bad[0]) + 1
         raise InputError(
             f"{label}: field '{name}' must be strictly increasing "
-            f"(sample {k} = {time_s[k]!r} <= sample {k - 1} = {time_s[k - 1]!r})"
+            f"(sample {k} = {float(time_s[k])!r} <= sample {k - 1} = {float(time_s[k - 1])!r})"
         )
 
 
@@ -133,7 +133,7 @@ def _check_speed(label: str, name: str, speed: np.ndarray, n_time: int, time_nam
     if bad.size:
         raise InputError(
             f"{label}: field '{name}' must satisfy |speed| <= "
-            f"{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g} rad/s (sample {bad[0]} is {speed[bad[0]]!r})"
+            f"{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g} rad/s (sample {bad[0]} is {float(speed[bad[0]])!r})"
         )
 
 
@@ -760,18 +760,31 @@ def derive_controller_map(
 # --------------------------------------------------------------------------------------------
 # first-order speed filter (MSL Rotational.Sources.Speed, exact = false)
 # --------------------------------------------------------------------------------------------
+def _ramp_lag_integral(x: np.ndarray | float) -> np.ndarray | float:
+    """phi(x) = x - (1 - exp(-x)) = x + expm1(-x), accurate also for small x >= 0 [-].
+
+    For x < 0.05 a Taylor series (relative error < 1e-18) avoids the cancellation.
+    """
+    x = np.asarray(x, dtype=float)
+    series = x * x * (1 / 2 - x * (1 / 6 - x * (1 / 24 - x * (1 / 120 - x * (
+        1 / 720 - x * (1 / 5040 - x * (1 / 40320 - x * (1 / 362880 - x / 3628800))))))))
+    direct = x + np.expm1(-np.maximum(x, 0.05))
+    return np.where(x < 0.05, series, direct)
+
+
 @dataclass(frozen=True, eq=False)
 class _FirstOrderResponse:
     """Exact response of dw/dt = (w_ref - w) / tau to a piecewise-linear w_ref, and its integral.
 
     On a segment starting at knot t_k with reference u_k + s_k (t - t_k) and error
-    e = w - w_ref, de/dt = -e / tau - s_k, hence with h = t - t_k and c_k = e_k + s_k tau:
+    e = w - w_ref, de/dt = -e / tau - s_k. With h = t - t_k, x = h / tau, E = exp(-x):
 
-    * e(h) = -s_k tau + c_k exp(-h / tau)
+    * e(h) = e_k E - s_k tau (1 - E)
     * w(h) = u_k + s_k h + e(h)
-    * theta(h) = theta_k + u_k h + s_k h^2 / 2 - s_k tau h + c_k tau (1 - exp(-h / tau))
+    * theta(h) = theta_k + u_k h + s_k h^2 / 2 + e_k tau (1 - E) - s_k tau^2 (x - (1 - E))
 
-    Knots start at t = 0 (w(0) = w_ref(0), theta(0) = 0); after the last knot s = 0 (hold).
+    (the last two terms are the integral of e). Knots start at t = 0 with w(0) = w_ref(0) and
+    theta(0) = 0; after the last knot s = 0 (the reference is held).
     """
 
     knot_time_s: np.ndarray
@@ -811,16 +824,11 @@ class _FirstOrderResponse:
         tau = time_constant_s
         for k in range(reference.size - 1):
             h = time_s[k + 1] - time_s[k]
-            c = error[k] + slope[k] * tau
-            one_minus_decay = -math.expm1(-h / tau)
-            error[k + 1] = -slope[k] * tau + c * (1.0 - one_minus_decay)
-            angle[k + 1] = (
-                angle[k]
-                + reference[k] * h
-                + slope[k] * h * h / 2.0
-                - slope[k] * tau * h
-                + c * tau * one_minus_decay
-            )
+            lag, integral = _segment_terms(h, tau, error[k], slope[k])
+            error[k + 1] = lag
+            angle[k + 1] = angle[k] + reference[k] * h + slope[k] * h * h / 2.0 + integral
+        for array in (time_s, reference, slope, error, angle):
+            array.setflags(write=False)
         return cls(time_s, reference, slope, error, angle, tau)
 
     def _segment(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -833,22 +841,42 @@ class _FirstOrderResponse:
     def speed(self, t_s: np.ndarray) -> np.ndarray:
         """Filtered speed w(t) [rad/s] at times ``t_s`` [s]."""
         k, h = self._segment(t_s)
-        s, tau = self.slope[k], self.time_constant_s
-        c = self.error[k] + s * tau
-        return self.reference[k] + s * h - s * tau + c * np.exp(-h / tau)
+        lag, _ = _segment_terms(h, self.time_constant_s, self.error[k], self.slope[k])
+        return self.reference[k] + self.slope[k] * h + lag
 
     def angle(self, t_s: np.ndarray) -> np.ndarray:
         """Angle theta(t) = integral of w from 0 [rad] at times ``t_s`` [s]."""
         k, h = self._segment(t_s)
-        s, tau = self.slope[k], self.time_constant_s
-        c = self.error[k] + s * tau
-        return (
-            self.angle_rad[k]
-            + self.reference[k] * h
-            + s * h * h / 2.0
-            - s * tau * h
-            - c * tau * np.expm1(-h / tau)
-        )
+        _, integral = _segment_terms(h, self.time_constant_s, self.error[k], self.slope[k])
+        return self.angle_rad[k] + self.reference[k] * h + self.slope[k] * h * h / 2.0 + integral
+
+
+def _segment_terms(
+    h_s: np.ndarray | float, tau_s: float, error_rad_per_s: np.ndarray | float, slope: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Filter error e(h) and its integral over [0, h] on one ramp segment.
+
+    Parameters
+    ----------
+    h_s : array or float
+        Time since the segment start [s].
+    tau_s : float
+        Filter time constant [s].
+    error_rad_per_s : array or float
+        Error w - w_ref at the segment start [rad/s].
+    slope : array or float
+        Slope of the reference on the segment [rad/s^2].
+
+    Returns
+    -------
+    tuple of np.ndarray
+        e(h) [rad/s] and the integral of e from 0 to h [rad].
+    """
+    x = np.asarray(h_s, dtype=float) / tau_s
+    one_minus_decay = -np.expm1(-x)
+    lag = error_rad_per_s * np.exp(-x) - slope * tau_s * one_minus_decay
+    integral = error_rad_per_s * tau_s * one_minus_decay - slope * tau_s * tau_s * _ramp_lag_integral(x)
+    return lag, integral
 
 
 @dataclass(frozen=True, eq=False)

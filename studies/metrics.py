@@ -340,7 +340,7 @@ def load_reference_csv(path: PathLike) -> ReferenceData:
         line = int(bad[0]) + 3  # header is line 1, first data row line 2
         raise ReferenceFileError(
             f"{label}: column '{TIME_COLUMN}' must be strictly increasing (row {line} = "
-            f"{time_s[bad[0] + 1]!r} <= row {line - 1} = {time_s[bad[0]]!r})"
+            f"{float(time_s[bad[0] + 1])!r} <= row {line - 1} = {float(time_s[bad[0]])!r})"
         )
     signals = {name: (unit, table[:, j + 1].copy()) for j, (name, unit) in enumerate(units)}
     return ReferenceData(time_s.copy(), signals)
