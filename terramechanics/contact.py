@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from bunker_exudyn.kinematics import rotation_xyz
 from bunker_exudyn.params import Belt, GroundContact
 from bunker_exudyn.terramechanics import laws
 from bunker_exudyn.track.belt import GrouserSection
@@ -278,7 +279,9 @@ def make_ground_user_function(points: list[ContactPoint], terrain, gc: GroundCon
 
     def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
                       stiffness, damping, rot_j0, rot_j1, offset):
-        w = element_ground_wrench(displacement, rot_j1, velocity, angular_velocity, points, terrain, gc,
+        # marker 0 is the world origin with identity orientation, so the relative rotation of
+        # marker 1 is the element orientation (Tait-Bryan x-y-z angles)
+        w = element_ground_wrench(displacement, rotation_xyz(rotation), velocity, angular_velocity, points, terrain, gc,
                                   state, out, bekker_width_m)
         return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
 

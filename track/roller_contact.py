@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from bunker_exudyn.kinematics import rotation_xyz
 from bunker_exudyn.params import Belt, RollerContact, Wheel
 
 
@@ -189,10 +190,10 @@ def make_roller_user_function(law: RollerContactLaw) -> Callable:
     def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
                       stiffness, damping, rot_j0, rot_j1, offset):
         d = (offset[0] + displacement[0], offset[1] + displacement[1], offset[2] + displacement[2])
-        # wheel spin axis (local y of marker 1) in element coordinates: column 1 of R0^T R1
-        axis = (rot_j0[0][0] * rot_j1[0][1] + rot_j0[1][0] * rot_j1[1][1] + rot_j0[2][0] * rot_j1[2][1],
-                rot_j0[0][1] * rot_j1[0][1] + rot_j0[1][1] * rot_j1[1][1] + rot_j0[2][1] * rot_j1[2][1],
-                rot_j0[0][2] * rot_j1[0][1] + rot_j0[1][2] * rot_j1[1][1] + rot_j0[2][2] * rot_j1[2][1])
+        # wheel spin axis (local y of marker 1) in element coordinates: column 1 of the relative
+        # rotation (Exudyn passes Tait-Bryan x-y-z angles of marker 1 relative to marker 0)
+        r = rotation_xyz(rotation)
+        axis = (r[0][1], r[1][1], r[2][1])
         w = roller_contact_wrench(d, velocity, angular_velocity, axis, law)
         return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
 

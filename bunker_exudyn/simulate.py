@@ -1,0 +1,253 @@
+"""Solver settings, running, observing and recording a vehicle simulation (Exudyn adapter)."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Callable
+
+import exudyn as exu
+import numpy as np
+
+from bunker_exudyn.contact_manager import ContactManager
+from bunker_exudyn.geometry import WHEEL_NAMES
+from bunker_exudyn.inputs import FilteredSpeeds
+from bunker_exudyn.terramechanics.contact import PointOutput, element_ground_wrench
+from bunker_exudyn.vehicle import Pose, VehicleBuilder, VehicleModel, make_chain_user_function
+
+OVT = exu.OutputVariableType
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Implicit generalized-alpha settings (see ../shared/reference/exudyn_notes.md).
+
+    Attributes
+    ----------
+    step_s : float
+        Fixed time step (the solver may reduce it adaptively on Newton failure). [s]
+    newton_relative_tolerance : float
+        Newton relative tolerance. [-]
+    spectral_radius : float
+        Generalized-alpha spectral radius rho_inf. [-]
+    modified_newton : bool
+        Reuse the Jacobian while Newton converges.
+    record_interval_s : float
+        Sampling interval of the result channels. [s]
+    """
+
+    step_s: float = 1e-3
+    newton_relative_tolerance: float = 1e-4
+    newton_absolute_tolerance: float = 1e-6
+    spectral_radius: float = 0.8
+    modified_newton: bool = True
+    record_interval_s: float = 0.01
+    max_newton_iterations: int = 25
+
+
+class SimulationDiverged(RuntimeError):
+    """The run stopped before its end; ``time_s`` and the reason are in the message."""
+
+    def __init__(self, time_s: float, reason: str) -> None:
+        super().__init__(f"diverged at t = {time_s:.4f} s: {reason}")
+        self.time_s = time_s
+        self.reason = reason
+
+
+def rpy_from_matrix(r: np.ndarray) -> tuple[float, float, float]:
+    """Roll, pitch, yaw (z-y-x intrinsic, REP 103) of a rotation matrix. [rad]"""
+    pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
+    roll = math.atan2(r[2, 1], r[2, 2])
+    yaw = math.atan2(r[1, 0], r[0, 0])
+    return roll, pitch, yaw
+
+
+@dataclass
+class Recorder:
+    """Samples the result channels of a running simulation into lists (then arrays)."""
+
+    model: VehicleModel
+    drive: FilteredSpeeds
+    record_element_fields: bool = True
+    channels: dict = field(default_factory=dict)
+
+    def _add(self, name: str, value) -> None:
+        self.channels.setdefault(name, []).append(value)
+
+    def sample(self, mbs, t: float) -> None:
+        m = self.model
+        p = m.params
+        g = np.array([0.0, 0.0, -p.environment.gravity_m_per_s2])
+        n = m.chassis_node
+        pos = np.array(mbs.GetNodeOutput(n, OVT.Position))
+        rot = np.array(mbs.GetNodeOutput(n, OVT.RotationMatrix)).reshape(3, 3)
+        vel = np.array(mbs.GetNodeOutput(n, OVT.Velocity))
+        omega = np.array(mbs.GetNodeOutput(n, OVT.AngularVelocity))
+        acc = np.array(mbs.GetNodeOutput(n, OVT.Acceleration))
+        alpha = np.array(mbs.GetNodeOutput(n, OVT.AngularAcceleration))
+        self._add("time_s", t)
+        self._add("chassis/position_m", pos)
+        self._add("chassis/rpy_rad", rpy_from_matrix(rot))
+        self._add("chassis/velocity_m_per_s", vel)
+        self._add("chassis/angular_velocity_rad_per_s", omega)
+        self._add("chassis/velocity_vehicle_m_per_s", rot.T @ vel)
+        # IMU at its point, vehicle frame: specific force and angular rate
+        r_imu = rot @ m.imu_local_m
+        a_imu = acc + np.cross(alpha, r_imu) + np.cross(omega, np.cross(omega, r_imu))
+        self._add("imu/specific_force_m_per_s2", rot.T @ (a_imu - g))
+        self._add("imu/angular_rate_rad_per_s", rot.T @ omega)
+        self._add("imu/position_m", pos + r_imu)
+        ref = self.drive.speed(t)
+        self._add("inputs/sprocket_speed_right_rad_per_s", float(ref[0]))
+        self._add("inputs/sprocket_speed_left_rad_per_s", float(ref[1]))
+        lateral = rot[:, 1]
+        total_force = np.zeros(3)
+        for side, tm in m.tracks.items():
+            w_s = np.array(mbs.GetNodeOutput(tm.wheel_nodes["sprocket"], OVT.AngularVelocity))
+            self._add(f"{side}/sprocket_speed_rad_per_s", float(np.dot(w_s - omega, lateral)))
+            forces, sink, soil_sink, press, shear = self._ground(mbs, tm)
+            total_force += forces.sum(axis=0)
+            if self.record_element_fields:
+                self._add(f"track_{side}/element_ground_force_N", forces)
+                self._add(f"track_{side}/point_total_sinkage_m", sink)
+                self._add(f"track_{side}/point_soil_sinkage_m", soil_sink)
+                self._add(f"track_{side}/point_pressure_Pa", press)
+                self._add(f"track_{side}/point_shear_stress_Pa", shear)
+        self._add("ground/force_N", total_force)
+        self._add("ground/normal_force_N", float(total_force[2]))
+
+    def _ground(self, mbs, tm):
+        n = len(tm.element_nodes)
+        n_pts = max(len(pts) for pts in tm.contact_points)
+        forces = np.zeros((n, 3))
+        fields_ = [np.full((n, n_pts), np.nan) for _ in range(4)]
+        gc = self.model.params.ground_contact
+        for i, node in enumerate(tm.element_nodes):
+            pts = tm.contact_points[i]
+            out = PointOutput(*(np.zeros(len(pts)) for _ in range(5)))
+            centre = mbs.GetNodeOutput(node, OVT.Position)
+            rot = np.array(mbs.GetNodeOutput(node, OVT.RotationMatrix)).reshape(3, 3)
+            vel = mbs.GetNodeOutput(node, OVT.Velocity)
+            om = mbs.GetNodeOutput(node, OVT.AngularVelocity)
+            w = element_ground_wrench(centre, rot, vel, om, pts, self.model.terrain, gc, tm.point_states[i], out,
+                                      self.model.params.belt.width_m)
+            forces[i] = w[:3]
+            for f, src in zip(fields_, (out.total_sinkage_m, out.soil_sinkage_m, out.pressure_Pa, out.shear_stress_Pa)):
+                f[i, :len(pts)] = src
+        return (forces, *fields_)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in self.channels.items()}
+
+
+@dataclass
+class RunStatistics:
+    wall_s: float = 0.0
+    steps: int = 0
+    newton_iterations: int = 0
+    jacobians: int = 0
+    simulated_s: float = 0.0
+
+
+def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> exu.SimulationSettings:
+    """Exudyn SimulationSettings for a run from ``start_s`` to ``end_s``."""
+    sim = exu.SimulationSettings()
+    ti = sim.timeIntegration
+    ti.startTime = start_s
+    ti.endTime = end_s
+    ti.numberOfSteps = max(1, int(round((end_s - start_s) / settings.step_s)))
+    ti.newton.useModifiedNewton = settings.modified_newton
+    ti.newton.relativeTolerance = settings.newton_relative_tolerance
+    ti.newton.absoluteTolerance = settings.newton_absolute_tolerance
+    ti.newton.maxIterations = settings.max_newton_iterations
+    ti.generalizedAlpha.spectralRadius = settings.spectral_radius
+    ti.adaptiveStep = True
+    ti.verboseMode = 0
+    sim.linearSolverType = exu.LinearSolverType.EigenSparse
+    sim.solutionSettings.writeSolutionToFile = False
+    sim.solutionSettings.sensorsWritePeriod = 1e10
+    sim.displayStatistics = False
+    sim.displayComputationTime = False
+    return sim
+
+
+def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int = 80, pose: Pose = Pose(),
+                pretension_N: float | None = None):
+    """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``."""
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    d = params.drive
+    ratio = d.chain_ratio
+
+    def side_input(index: int) -> Callable:
+        def angle_and_speed(t: float):
+            a = drive.angle(t)
+            w = drive.speed(t)
+            return float(a[index]) / ratio, float(w[index]) / ratio
+        return angle_and_speed
+
+    chains = {"right": make_chain_user_function(side_input(0), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad),
+              "left": make_chain_user_function(side_input(1), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad)}
+    builder = VehicleBuilder(params, elements_per_track, pretension_N)
+    model = builder.build(mbs, terrain, chains, pose)
+    mbs.Assemble()
+    return sc, mbs, model
+
+
+def run(sc, mbs, model: VehicleModel, drive: FilteredSpeeds, end_s: float, settings: SolverSettings = SolverSettings(),
+        progress: Callable[[float, float], None] | None = None, record_element_fields: bool = True,
+        max_wall_s: float | None = None):
+    """Integrate to ``end_s`` and return (channels, statistics, status).
+
+    status is ``"completed"`` or ``"diverged at t = ... s: reason"``; on divergence every result
+    up to that time is returned.
+    """
+    manager = ContactManager(model)
+    recorder = Recorder(model, drive, record_element_fields)
+    stats = RunStatistics()
+    next_record = [0.0]
+    failure: list[str] = []
+    t_wall0 = time.perf_counter()
+    chassis_node = model.chassis_node
+
+    def pre_step(mbs_, t: float) -> bool:
+        if t >= next_record[0] - 1e-9:
+            recorder.sample(mbs_, t)
+            next_record[0] += settings.record_interval_s
+            if progress is not None:
+                progress(t, time.perf_counter() - t_wall0)
+        pos = mbs_.GetNodeOutput(chassis_node, OVT.Position)
+        if not np.all(np.isfinite(pos)) or abs(pos[2]) > 100.0 or np.linalg.norm(pos[:2]) > 1e4:
+            failure.append(f"chassis left the plausible range (position {np.round(pos, 3).tolist()})")
+            return False
+        if max_wall_s is not None and time.perf_counter() - t_wall0 > max_wall_s:
+            failure.append(f"wall-time limit of {max_wall_s:.0f} s reached")
+            return False
+        manager.update(mbs_)
+        return True
+
+    mbs.SetPreStepUserFunction(pre_step)
+    sim = configure(settings, end_s)
+    solver = exu.MainSolverImplicitSecondOrder()
+    ok = True
+    try:
+        ok = solver.SolveSystem(mbs, sim)
+    except Exception as exc:  # Exudyn raises on Newton failure after step reduction
+        failure.append(f"solver error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
+        ok = False
+    stats.wall_s = time.perf_counter() - t_wall0
+    t_end = mbs.systemData.GetTime()
+    stats.simulated_s = t_end
+    try:
+        stats.steps = int(solver.it.currentStepIndex)
+        stats.newton_iterations = int(solver.it.newtonStepsCount)
+        stats.jacobians = int(solver.it.newtonJacobiCount)
+    except Exception:
+        pass
+    if ok and not failure and t_end >= end_s - 1e-9:
+        recorder.sample(mbs, t_end)
+        status = "completed"
+    else:
+        reason = failure[0] if failure else "solver stopped early"
+        status = f"diverged at t = {t_end:.4f} s: {reason}"
+    return recorder.arrays(), stats, status, manager

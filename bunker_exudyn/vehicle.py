@@ -1,0 +1,366 @@
+"""Assembly of the BUNKER PRO on one Exudyn MainSystem (thin adapter over the physics modules).
+
+Topology per track (paper Sec. 2.1, facts sheet §3): sprocket on a spring-loaded arm (S0) pivoting
+on the motor axis P1; idler rocker (spring S2) carrying two idlers; support roller on the chassis;
+two road-wheel arms pivoting at C with the scissor spring S1; a bogie on each arm carrying two road
+wheels, with +-3 deg rotational stops; a chain (torsional spring-damper on the sprocket angle
+relative to the chassis) driven by the filtered sprocket-speed input. The two tracks are one
+template placed at y = +-gauge/2 (left/right).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import exudyn as exu
+import numpy as np
+from exudyn.itemInterface import (MarkerBodyRigid, NodeGenericData, ObjectConnectorRigidBodySpringDamper,
+                                  ObjectGround)
+from exudyn.utilities import RigidBodyInertia
+
+from bunker_exudyn.geometry import WHEEL_NAMES, TrackLayout, layout_track, rotate2, wheel_parameters
+from bunker_exudyn.params import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
+from bunker_exudyn.terramechanics.contact import (ContactPoint, PointState, element_contact_points,
+                                                  make_ground_user_function)
+from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
+from bunker_exudyn.track.roller_contact import RollerContactLaw, make_roller_user_function, roller_contact_law
+
+SIDES = ("left", "right")
+_HIDDEN = {"show": False, "drawSize": -1.0, "color": [-1.0, -1.0, -1.0, -1.0]}
+LINK_NAMES = ("sprocket_arm", "idler_rocker", "front_arm", "rear_arm", "front_bogie", "rear_bogie")
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Initial planar pose of the vehicle origin V (centre plane, at the height of C).
+
+    Attributes
+    ----------
+    x_m, y_m : float
+        World position of V. [m]
+    yaw_rad : float
+        Heading, counter-clockwise from world x. [rad]
+    ground_clearance_m : float
+        Initial gap between the lowest belt point and the terrain. [m]
+    """
+
+    x_m: float = 0.0
+    y_m: float = 0.0
+    yaw_rad: float = 0.0
+    ground_clearance_m: float = 5e-4
+
+
+@dataclass
+class TrackModel:
+    """Exudyn handles and contact data of one track."""
+
+    side: str
+    lateral_y_m: float
+    layout: TrackLayout
+    element_bodies: list = field(default_factory=list)
+    element_nodes: list = field(default_factory=list)
+    element_length_m: float = 0.0
+    wheel_bodies: dict = field(default_factory=dict)
+    wheel_nodes: dict = field(default_factory=dict)
+    wheel_laws: dict = field(default_factory=dict)
+    link_bodies: dict = field(default_factory=dict)
+    # roller pairs: arrays indexed [wheel_index, element]
+    pair_connectors: np.ndarray | None = None
+    pair_markers: np.ndarray | None = None
+    ground_connectors: list = field(default_factory=list)
+    contact_points: list = field(default_factory=list)  # per element: list[ContactPoint]
+    point_states: list = field(default_factory=list)  # per element: PointState
+    sprocket_chain: int = -1
+    sprocket_body: int = -1
+
+
+@dataclass
+class VehicleModel:
+    """Everything a simulation needs to drive, observe and manage the assembled vehicle."""
+
+    params: VehicleParameters
+    mbs: object
+    chassis_body: int
+    chassis_node: int
+    tracks: dict
+    imu_local_m: np.ndarray
+    com_local_m: np.ndarray
+    total_mass_kg: float
+    part_masses: dict
+    inner_face_offset_m: float
+    terrain: object
+
+
+def _frame(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class VehicleBuilder:
+    """Builds the vehicle on a MainSystem from parameters (the vehicle never reads files).
+
+    Parameters
+    ----------
+    params : VehicleParameters
+    elements_per_track : int
+        Belt elements N per track (default 80 as in the paper; 40 and 160 work too).
+    pretension_N : float or None
+        Belt pretension at the start; None = the S0-spring equilibrium (see layout_track). [N]
+    """
+
+    def __init__(self, params: VehicleParameters, elements_per_track: int = 80,
+                 pretension_N: float | None = None) -> None:
+        self.p = params
+        self.n = elements_per_track
+        self.layout = layout_track(params, elements_per_track, pretension_N)
+        self.le = params.belt.length_m / elements_per_track
+        self.sections = grouser_layout(params.belt, elements_per_track)
+
+    # -- geometry helpers ------------------------------------------------------------------
+    def lowest_point_z_m(self) -> float:
+        """Lowest belt point (grouser tip or outer face) below C in the initial layout. [m]"""
+        v = self.layout.belt_vertices
+        z_mid = 0.5 * (v[:, 1] + np.roll(v[:, 1], -1))
+        hg = self.p.belt.grouser_height_m
+        return float(z_mid.min() - 0.5 * self.p.belt.thickness_m - hg)
+
+    def build(self, mbs, terrain, chain_torque_functions: dict, pose: Pose = Pose()) -> VehicleModel:
+        """Create all bodies, joints, springs and contacts.
+
+        Parameters
+        ----------
+        mbs : exudyn MainSystem
+        terrain : terrain object (height, gradient, soil_at)
+        chain_torque_functions : dict side -> callable
+            Exudyn ``springTorqueUserFunction`` of the chain for each side (the drive input).
+        pose : Pose
+        """
+        p = self.p
+        g = p.environment.gravity_m_per_s2
+        gravity = [0.0, 0.0, -g]
+        half = 0.5 * p.chassis.track_gauge_m
+        rot = _frame(pose.yaw_rad)
+        z0 = terrain.height(pose.x_m, pose.y_m) - self.lowest_point_z_m() + pose.ground_clearance_m
+        origin = np.array([pose.x_m, pose.y_m, z0])
+
+        def world(pv: np.ndarray) -> np.ndarray:
+            return origin + rot @ pv
+
+        ground = mbs.AddObject(ObjectGround())
+        ground_marker = mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=[0.0, 0.0, 0.0]))
+        # chassis (its mass carries the 12 link masses' complement so the total is unchanged)
+        link_total = 2 * len(LINK_NAMES) * p.suspension.link_mass_kg
+        com_v = authors_to_vehicle(p.chassis.centre_of_mass_m, half)
+        chassis_mass = p.chassis.mass_kg - link_total
+        inertia = RigidBodyInertia(mass=chassis_mass,
+                                   inertiaTensor=np.diag(authors_inertia_to_vehicle(p.chassis.inertia_diag_kg_m2)),
+                                   com=[0, 0, 0])
+        chassis = mbs.CreateRigidBody(referencePosition=list(world(com_v)), referenceRotationMatrix=rot,
+                                      inertia=inertia, gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters)
+        chassis_node = mbs.GetObject(chassis)["nodeNumber"]
+        masses = {"chassis": chassis_mass}
+        tracks = {}
+        for side in SIDES:
+            y_side = half if side == "left" else -half
+            tracks[side] = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity,
+                                             ground, ground_marker, terrain, chain_torque_functions[side], masses)
+        imu_v = authors_to_vehicle(p.chassis.imu_position_m, half)
+        total = sum(masses.values())
+        return VehicleModel(params=p, mbs=mbs, chassis_body=chassis, chassis_node=chassis_node, tracks=tracks,
+                            imu_local_m=imu_v - com_v, com_local_m=com_v, total_mass_kg=total, part_masses=masses,
+                            inner_face_offset_m=0.5 * p.belt.thickness_m, terrain=terrain)
+
+    # -- one track ------------------------------------------------------------------------
+    def _build_track(self, mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, ground_marker,
+                     terrain, chain_uf, masses) -> TrackModel:
+        p, s, lay = self.p, self.p.suspension, self.layout
+        lateral = rot @ np.array([0.0, 1.0, 0.0])
+        tm = TrackModel(side=side, lateral_y_m=y_side, layout=lay, element_length_m=self.le)
+
+        def plane(xz) -> np.ndarray:  # track-plane (x, z) -> world
+            return world(np.array([xz[0], y_side, xz[1]]))
+
+        def body(name: str, centre_xz, mass: float, inertia_diag) -> int:
+            inertia = RigidBodyInertia(mass=mass, inertiaTensor=np.diag(inertia_diag), com=[0, 0, 0])
+            b = mbs.CreateRigidBody(referencePosition=list(plane(centre_xz)), referenceRotationMatrix=rot,
+                                    inertia=inertia, gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters)
+            masses[f"{side}/{name}"] = mass
+            return b
+
+        def revolute(b0: int, b1: int, at_xz) -> None:
+            mbs.CreateRevoluteJoint(bodyNumbers=[b0, b1], position=list(plane(at_xz)), axis=list(lateral),
+                                    useGlobalFrame=True, show=False)
+
+        def spring(b_moving: int, moving_xz, b_other: int, other_xz, sp) -> None:
+            pos_m, pos_o = plane(moving_xz), plane(other_xz)
+            mbs.CreateSpringDamper(bodyNumbers=[b_moving, b_other],
+                                   localPosition0=list(self._local(mbs, b_moving, pos_m)),
+                                   localPosition1=list(self._local(mbs, b_other, pos_o)),
+                                   referenceLength=sp.free_length_m, stiffness=sp.stiffness_N_per_m,
+                                   damping=sp.damping_N_s_per_m, show=False)
+
+        centres = lay.wheel_centres
+        arm = lay.sprocket_arm_angle_rad
+        p1 = np.array(s.sprocket_arm_pivot_m)
+        p2 = np.array(s.idler_rocker_pivot_m)
+        c0 = np.zeros(2)
+        fb, rb = np.array(s.front_bogie_pivot_m), np.array(s.rear_bogie_pivot_m)
+        ml = s.link_mass_kg
+        link_inertia = [ml * 0.01 / 12.0] * 3  # a 0.1 m rod-like link; tiny, only to carry joints
+        links = {
+            "sprocket_arm": body("sprocket_arm", 0.5 * (p1 + centres["sprocket"]), ml, link_inertia),
+            "idler_rocker": body("idler_rocker", 0.5 * (p2 + centres["idler_1"]), ml, link_inertia),
+            "front_arm": body("front_arm", 0.5 * (c0 + fb), ml, link_inertia),
+            "rear_arm": body("rear_arm", 0.5 * (c0 + rb), ml, link_inertia),
+            "front_bogie": body("front_bogie", fb, ml, link_inertia),
+            "rear_bogie": body("rear_bogie", rb, ml, link_inertia),
+        }
+        tm.link_bodies = links
+        revolute(chassis, links["sprocket_arm"], p1)
+        revolute(chassis, links["idler_rocker"], p2)
+        revolute(chassis, links["front_arm"], c0)
+        revolute(chassis, links["rear_arm"], c0)
+        revolute(links["front_arm"], links["front_bogie"], fb)
+        revolute(links["rear_arm"], links["rear_bogie"], rb)
+        carriers = {"sprocket": links["sprocket_arm"], "idler_1": links["idler_rocker"],
+                    "idler_2": links["idler_rocker"], "support_roller": chassis,
+                    "road_wheel_1": links["front_bogie"], "road_wheel_2": links["front_bogie"],
+                    "road_wheel_3": links["rear_bogie"], "road_wheel_4": links["rear_bogie"]}
+        for name in WHEEL_NAMES:
+            w = wheel_parameters(p, name)
+            it, ia = w.inertia_transverse_kg_m2, w.inertia_axial_kg_m2
+            b = body(name, centres[name], w.mass_kg, [it, ia, it])
+            tm.wheel_bodies[name] = b
+            tm.wheel_nodes[name] = mbs.GetObject(b)["nodeNumber"]
+            revolute(carriers[name], b, centres[name])
+            tm.wheel_laws[name] = roller_contact_law(w, p.belt, p.roller_contact, self.le, name == "sprocket")
+        tm.sprocket_body = tm.wheel_bodies["sprocket"]
+        # springs S0 (arm-chassis), S1 (front arm - rear arm), S2 (rocker-chassis)
+        sp0, sp1, sp2 = s.sprocket_arm_spring, s.road_arm_spring, s.idler_rocker_spring
+        spring(links["sprocket_arm"], p1 + rotate2(np.array(sp0.point_on_moving_m) - p1, arm),
+               chassis, np.array(sp0.point_on_other_m), sp0)
+        spring(links["front_arm"], np.array(sp1.point_on_moving_m), links["rear_arm"], np.array(sp1.point_on_other_m), sp1)
+        spring(links["idler_rocker"], np.array(sp2.point_on_moving_m), chassis, np.array(sp2.point_on_other_m), sp2)
+        # bogie rotational stops (facts §3.4)
+        for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", fb), ("rear_arm", "rear_bogie", rb)):
+            mbs.CreateTorsionalSpringDamper(bodyNumbers=[links[arm_name], links[bogie_name]],
+                                            position=list(plane(pivot)), axis=list(lateral),
+                                            springTorqueUserFunction=make_stop_user_function(
+                                                math.radians(s.bogie_stop_angle_deg),
+                                                s.bogie_stop_stiffness_N_m_per_rad,
+                                                s.bogie_stop_damping_N_m_s_per_rad),
+                                            show=False)
+        # chain: sprocket angle relative to the chassis follows the motor rotor (ratio 1:1)
+        tm.sprocket_chain = mbs.CreateTorsionalSpringDamper(
+            bodyNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(plane(centres["sprocket"])),
+            axis=list(lateral), springTorqueUserFunction=chain_uf, unlimitedRotations=True, show=False)
+        self._build_belt(mbs, tm, plane, rot, gravity, ground_marker, terrain, masses)
+        return tm
+
+    @staticmethod
+    def _local(mbs, b: int, world_point: np.ndarray) -> np.ndarray:
+        node = mbs.GetObject(b)["nodeNumber"]
+        ref = np.array(mbs.GetNodeParameter(node, "referenceCoordinates")[0:3])
+        rot = np.array(mbs.GetNodeOutput(node, exu.OutputVariableType.RotationMatrix,
+                                         configuration=exu.ConfigurationType.Reference)).reshape(3, 3)
+        return rot.T @ (world_point - ref)
+
+    def _build_belt(self, mbs, tm: TrackModel, plane, rot, gravity, ground_marker, terrain, masses) -> None:
+        p, le, n = self.p, self.le, self.n
+        b = p.belt
+        verts = self.layout.belt_vertices
+        bush = bushing_stiffness(b, le)
+        m_el = b.mass_kg / n
+        h = b.thickness_m
+        element_markers_w, element_markers_e = [], []
+        for i in range(n):
+            a, c = verts[i], verts[(i + 1) % n]
+            u = (c - a) / np.linalg.norm(c - a)
+            ex = rot @ np.array([u[0], 0.0, u[1]])
+            ey = rot @ np.array([0.0, 1.0, 0.0])
+            ez = np.cross(ex, ey)
+            r_el = np.column_stack([ex, ey, ez])
+            sec = self.sections[i]
+            m_g = sec.mass_fraction * b.grouser_mass_kg
+            # box inertia of the element (scaled as configured) plus the grouser part, about the
+            # element centre; the grouser part's own inertia is neglected (point mass, 1e-6 kg m^2)
+            ibox = np.array([b.width_m ** 2 + h ** 2, le ** 2 + h ** 2, le ** 2 + b.width_m ** 2]) * m_el / 12.0
+            ibox *= b.element_inertia_scale
+            mass = m_el + m_g
+            if m_g > 0.0:
+                rg = np.array([sec.centre_m - 0.5 * le, 0.0, -0.5 * h - 0.5 * b.grouser_height_m])
+                com = rg * m_g / mass
+                i_ref = np.diag(ibox) + m_g * (np.dot(rg, rg) * np.eye(3) - np.outer(rg, rg))
+                i_com = i_ref - mass * (np.dot(com, com) * np.eye(3) - np.outer(com, com))
+            else:
+                com, i_com = np.zeros(3), np.diag(ibox)
+            inertia = RigidBodyInertia(mass=mass, inertiaTensor=i_com, com=list(com), inertiaTensorAtCOM=True)
+            centre = plane(0.5 * (a + c))
+            body = mbs.CreateRigidBody(referencePosition=list(centre), referenceRotationMatrix=r_el, inertia=inertia,
+                                       gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters, show=False)
+            masses[f"{tm.side}/element_{i}"] = mass
+            tm.element_bodies.append(body)
+            tm.element_nodes.append(mbs.GetObject(body)["nodeNumber"])
+            element_markers_w.append(mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[-0.5 * le, 0, 0])))
+            element_markers_e.append(mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[0.5 * le, 0, 0])))
+        for i in range(n):
+            mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
+                markerNumbers=[element_markers_e[i], element_markers_w[(i + 1) % n]],
+                stiffness=np.diag(bush.stiffness), damping=np.diag(bush.damping),
+                visualization=_HIDDEN))
+        # roller-belt contact pairs (inactive until the contact manager switches them on)
+        nw = len(WHEEL_NAMES)
+        tm.pair_connectors = np.zeros((nw, n), dtype=int)
+        tm.pair_markers = np.zeros((nw, n), dtype=int)
+        for k, name in enumerate(WHEEL_NAMES):
+            wm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.wheel_bodies[name], localPosition=[0, 0, 0]))
+            uf = make_roller_user_function(tm.wheel_laws[name])
+            for i in range(n):
+                em = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0.5 * h]))
+                tm.pair_markers[k, i] = em
+                tm.pair_connectors[k, i] = mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
+                    markerNumbers=[em, wm], springForceTorqueUserFunction=uf, activeConnector=False,
+                    visualization=_HIDDEN))
+        # terrain contact: one connector per element
+        for i in range(n):
+            pts = element_contact_points(self.sections[i], b, le, p.ground_contact.transversal_parts)
+            state = PointState(anchor_m=np.zeros((len(pts), 3)), in_contact=np.zeros(len(pts), dtype=bool))
+            tm.contact_points.append(pts)
+            tm.point_states.append(state)
+            cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
+            uf = make_ground_user_function(pts, terrain, p.ground_contact, state, None, b.width_m)
+            tm.ground_connectors.append(mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
+                markerNumbers=[ground_marker, cm], springForceTorqueUserFunction=uf, activeConnector=False,
+                visualization=_HIDDEN)))
+
+
+def make_stop_user_function(limit_rad: float, stiffness: float, damping: float):
+    """Exudyn torsional user function of a rotational stop (facts §3.4).
+
+    tau = max(0, K (phi - phi0) + D w) beyond +phi0, min(0, K (phi + phi0) + D w) beyond -phi0,
+    0 inside; Exudyn applies -tau to the second body, so the stop pushes back towards the range.
+    """
+
+    def user_function(mbs, t, item_index, rotation, angular_velocity, k, d, offset):
+        if rotation > limit_rad:
+            return max(0.0, stiffness * (rotation - limit_rad) + damping * angular_velocity)
+        if rotation < -limit_rad:
+            return min(0.0, stiffness * (rotation + limit_rad) + damping * angular_velocity)
+        return 0.0
+
+    return user_function
+
+
+def make_chain_user_function(angle_and_speed, stiffness: float, damping: float):
+    """Exudyn torsional user function of the chain drive (facts §3.5).
+
+    ``angle_and_speed(t) -> (rotor angle [rad], rotor speed [rad/s])`` relative to the chassis
+    (the filtered speed input and its integral). The torque on the sprocket is
+    K (theta_ref - phi) + D (w_ref - w); Exudyn applies minus the returned value to the sprocket.
+    """
+
+    def user_function(mbs, t, item_index, rotation, angular_velocity, k, d, offset):
+        theta, omega = angle_and_speed(t)
+        return stiffness * (rotation - theta) + damping * (angular_velocity - omega)
+
+    return user_function

@@ -1,0 +1,179 @@
+"""Manoeuvres (studies) of the toolkit: what drives the vehicle, for how long, on which terrain.
+
+A :class:`Study` owns the parameter set, terrain, sprocket-speed input and solver settings and
+returns a :class:`~bunker_exudyn.results.Result`. Every run starts with a settling phase
+(zero input) of ``settle_s`` that is not part of the result: the input is shifted by
+``settle_s`` and result time 0 is the end of settling.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from bunker_exudyn.inputs import (DEFAULT_CONTROLLER_MAP, CommandStep, SprocketSpeedProfile, no_slip_kinematics)
+from bunker_exudyn.params import VehicleParameters
+from bunker_exudyn.results import Result, provenance
+from bunker_exudyn.simulate import SolverSettings, build_model, run
+from bunker_exudyn.vehicle import Pose
+
+#: Settling time before the measured part of every run [s]: long enough for the drop of 0.5 mm
+#: and the suspension sag to decay (measured: chassis height within 0.1 mm after 0.3 s).
+DEFAULT_SETTLE_S = 0.5
+
+
+@dataclass(frozen=True)
+class Study:
+    """One simulation: vehicle, terrain, input, duration and solver.
+
+    Attributes
+    ----------
+    name : str
+    params : VehicleParameters
+    terrain : object
+        Terrain (height, gradient, soil_at).
+    inputs : SprocketSpeedProfile
+        Sprocket speeds over result time (t = 0 is the end of settling). [rad/s]
+    duration_s : float
+        Simulated time after settling. [s]
+    elements_per_track : int
+    solver : SolverSettings
+    settle_s : float
+        Settling time before t = 0 with zero input. [s]
+    pose : Pose
+        Initial pose.
+    description : str
+    """
+
+    name: str
+    params: VehicleParameters
+    terrain: object
+    inputs: SprocketSpeedProfile
+    duration_s: float
+    elements_per_track: int = 80
+    solver: SolverSettings = SolverSettings()
+    settle_s: float = DEFAULT_SETTLE_S
+    pose: Pose = Pose()
+    pretension_N: float | None = None
+    description: str = ""
+    record_element_fields: bool = True
+
+    def shifted_inputs(self) -> SprocketSpeedProfile:
+        """The input on solver time: zero during settling, then the study input."""
+        if self.settle_s <= 0.0:
+            return self.inputs
+        t = np.concatenate([[0.0], self.inputs.time_s + self.settle_s])
+        right = np.concatenate([[0.0], self.inputs.right_rad_per_s])
+        left = np.concatenate([[0.0], self.inputs.left_rad_per_s])
+        if self.inputs.time_s[0] <= 0.0 and (self.inputs.right_rad_per_s[0] or self.inputs.left_rad_per_s[0]):
+            # the study input starts moving at t = 0: ramp it in over the last 10 ms of settling
+            t[0] = 0.0
+            t = np.insert(t, 1, self.settle_s - 0.01)
+            right, left = np.insert(right, 1, 0.0), np.insert(left, 1, 0.0)
+        return SprocketSpeedProfile(t, right, left, self.inputs.source)
+
+    def run(self, progress: Callable[[float, float], None] | None = None, max_wall_s: float | None = None) -> Result:
+        """Build a fresh MainSystem, settle, run and return the result (never raises on divergence)."""
+        solver_inputs = self.shifted_inputs()
+        drive = solver_inputs.filtered(self.params.drive.speed_filter_cutoff_Hz)
+        t0 = time.perf_counter()
+        sc, mbs, model = build_model(self.params, self.terrain, drive, self.elements_per_track, self.pose,
+                                     self.pretension_N)
+        build_s = time.perf_counter() - t0
+
+        def shifted_progress(t: float, wall: float) -> None:
+            if progress is not None:
+                progress(t - self.settle_s, wall)
+
+        channels, stats, status, _ = run(sc, mbs, model, drive, self.settle_s + self.duration_s, self.solver,
+                                         shifted_progress, self.record_element_fields, max_wall_s)
+        channels = _drop_settling(channels, self.settle_s)
+        attrs = {
+            "study": self.name,
+            "description": self.description,
+            "status": _shift_status(status, self.settle_s),
+            "wall_time_s": stats.wall_s,
+            "build_time_s": build_s,
+            "steps": stats.steps,
+            "newton_iterations": stats.newton_iterations,
+            "jacobian_evaluations": stats.jacobians,
+            "settle_s": self.settle_s,
+            "duration_s": self.duration_s,
+            "elements_per_track": self.elements_per_track,
+            "vehicle_parameters_file": self.params.source_file,
+            "vehicle_parameters_sha256": self.params.sha256,
+            "terrain": getattr(self.terrain, "name", type(self.terrain).__name__),
+            "soil": getattr(getattr(self.terrain, "soil", None), "name", "various"),
+            "inputs_source": self.inputs.source,
+            "inputs_sha256": hashlib.sha256(np.ascontiguousarray(np.stack(
+                [self.inputs.time_s, self.inputs.right_rad_per_s, self.inputs.left_rad_per_s])).tobytes()).hexdigest(),
+            "solver_settings": asdict(self.solver),
+            "initial_pose": asdict(self.pose),
+            "belt_pretension_N": model.tracks["left"].layout.pretension_N,
+            "total_mass_kg": model.total_mass_kg,
+            **provenance(),
+        }
+        return Result(channels, attrs)
+
+
+def _shift_status(status: str, settle_s: float) -> str:
+    """Express a 'diverged at t = X s' status in result time (X - settle_s)."""
+    if not status.startswith("diverged at t = "):
+        return status
+    try:
+        head, rest = status.split("diverged at t = ", 1)
+        t_str, reason = rest.split(" s:", 1)
+        return f"diverged at t = {float(t_str) - settle_s:.4f} s:{reason}"
+    except ValueError:
+        return status
+
+
+def _drop_settling(channels: dict[str, np.ndarray], settle_s: float) -> dict[str, np.ndarray]:
+    t = channels.get("time_s")
+    if t is None or len(t) == 0:
+        return channels
+    keep = t >= settle_s - 1e-9
+    out = {k: v[keep] for k, v in channels.items()}
+    out["time_s"] = out["time_s"] - settle_s
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# built-in manoeuvres
+# ------------------------------------------------------------------------------------------
+def constant_speed_profile(right_rad_per_s: float, left_rad_per_s: float, start_s: float, end_s: float,
+                           source: str) -> SprocketSpeedProfile:
+    """Zero until ``start_s``, then a step (over 10 ms) to constant sprocket speeds."""
+    t = np.array([0.0, start_s, start_s + 0.01, max(end_s, start_s + 0.02)])
+    return SprocketSpeedProfile(t, np.array([0.0, 0.0, right_rad_per_s, right_rad_per_s]),
+                                np.array([0.0, 0.0, left_rad_per_s, left_rad_per_s]), source)
+
+
+def rest_inputs(duration_s: float) -> SprocketSpeedProfile:
+    return constant_speed_profile(0.0, 0.0, 0.0, duration_s, "rest: zero sprocket speed")
+
+
+def straight_inputs(speed_rad_per_s: float, duration_s: float, start_s: float = 0.0) -> SprocketSpeedProfile:
+    return constant_speed_profile(speed_rad_per_s, speed_rad_per_s, start_s, duration_s,
+                                  f"straight: both sprockets at {speed_rad_per_s:g} rad/s from t = {start_s:g} s")
+
+
+def step_steer_inputs(v_m_per_s: float, omega_rad_per_s: float, duration_s: float, start_s: float = 1.0,
+                      controller=DEFAULT_CONTROLLER_MAP) -> SprocketSpeedProfile:
+    """Commanded V and omega steps at ``start_s``, mapped like the robot's controller does."""
+    prof = SprocketSpeedProfile.commanded([CommandStep(t_s=start_s, v_m_per_s=v_m_per_s, omega_rad_per_s=omega_rad_per_s)],
+                                          controller=controller, dt_s=0.01, end_s=duration_s)
+    return replace(prof, source=f"step-steer command V = {v_m_per_s:g} m/s, omega = {omega_rad_per_s:g} rad/s "
+                                f"at t = {start_s:g} s (controller map r = {controller.rolling_radius_m:.5f} m, "
+                                f"B = {controller.track_width_m:.4f} m)")
+
+
+def kinematic_prediction(result: Result, rolling_radius_m: float, track_width_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """No-slip V and omega from the result's input channels. [m/s], [rad/s]"""
+    return no_slip_kinematics(result["inputs/sprocket_speed_right_rad_per_s"],
+                              result["inputs/sprocket_speed_left_rad_per_s"], rolling_radius_m, track_width_m)

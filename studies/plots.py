@@ -1,0 +1,107 @@
+"""Plots of a result, laid out like the paper's figure panels where one exists (Figs. 15/16/18/20)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, integrate_kinematic_trajectory, SprocketSpeedProfile  # noqa: E402
+from bunker_exudyn.results import Result  # noqa: E402
+
+
+def kinematic_reference(result: Result, rolling_radius_m: float, track_width_m: float):
+    """No-slip trajectory from the result's own input channels, starting at the simulated pose."""
+    t = result["time_s"]
+    prof = SprocketSpeedProfile(t - t[0] if t[0] != 0 else t, result["inputs/sprocket_speed_right_rad_per_s"],
+                                result["inputs/sprocket_speed_left_rad_per_s"], "result inputs")
+    pos = result["chassis/position_m"]
+    yaw0 = float(result["chassis/rpy_rad"][0, 2])
+    return integrate_kinematic_trajectory(prof, rolling_radius_m, track_width_m, dt_s=1e-3,
+                                          initial_pose=(float(pos[0, 0]), float(pos[0, 1]), yaw0))
+
+
+def plot_manoeuvre(result: Result, out_dir: str | Path, title: str, rolling_radius_m: float,
+                   track_width_m: float) -> Path:
+    """Six panels: (a) CoM trajectory, (b) yaw, (c) vx, (d) vy, (e) linear and (f) angular velocity.
+
+    Each panel shows the simulation and the no-slip kinematic prediction of the same inputs
+    (rolling radius and track width as given), so the effect of slip is visible.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = result["time_s"]
+    pos = result["chassis/position_m"]
+    yaw = np.unwrap(result["chassis/rpy_rad"][:, 2])
+    vel = result["chassis/velocity_m_per_s"]
+    v_body = result["chassis/velocity_vehicle_m_per_s"]
+    omega = result["chassis/angular_velocity_rad_per_s"][:, 2]
+    kin = kinematic_reference(result, rolling_radius_m, track_width_m)
+    kv = np.interp(t, kin.time_s, kin.v_m_per_s)
+    kyaw = np.interp(t, kin.time_s, np.unwrap(kin.yaw_rad))
+    kx, ky = np.interp(t, kin.time_s, kin.x_m), np.interp(t, kin.time_s, kin.y_m)
+    kvx, kvy = kv * np.cos(kyaw), kv * np.sin(kyaw)
+    kw = np.interp(t, kin.time_s, kin.omega_rad_per_s)
+    fig, ax = plt.subplots(3, 2, figsize=(11, 11))
+    a = ax[0, 0]
+    a.plot(pos[:, 0], pos[:, 1], "r-", label="simulation")
+    a.plot(kx, ky, "k--", lw=1, label="no-slip kinematics")
+    a.plot(pos[0, 0], pos[0, 1], "ko", mfc="none", label="start")
+    a.plot(pos[-1, 0], pos[-1, 1], "kx", label="end (simulation)")
+    a.set_xlabel("x [m]"); a.set_ylabel("y [m]"); a.set_title("(a) centre-of-mass trajectory"); a.axis("equal")
+    a.legend(fontsize=8)
+    panels = [(ax[0, 1], yaw, kyaw, "yaw [rad]", "(b) yaw"),
+              (ax[1, 0], vel[:, 0], kvx, "v_x [m/s]", "(c) velocity along world x"),
+              (ax[1, 1], vel[:, 1], kvy, "v_y [m/s]", "(d) velocity along world y"),
+              (ax[2, 0], v_body[:, 0], kv, "V [m/s]", "(e) linear (forward) velocity"),
+              (ax[2, 1], omega, kw, "omega [rad/s]", "(f) angular velocity (yaw rate)")]
+    for a, y, yk, ylabel, ttl in panels:
+        a.plot(t, y, "r-", label="simulation")
+        a.plot(t, yk, "k--", lw=1, label="no-slip kinematics")
+        a.set_xlabel("t [s]"); a.set_ylabel(ylabel); a.set_title(ttl); a.grid(alpha=0.3)
+    ax[0, 1].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = out / "manoeuvre.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_ground_reaction(result: Result, out_dir: str | Path, weight_N: float) -> Path:
+    """Total vertical ground reaction over time against the weight."""
+    out = Path(out_dir)
+    t = result["time_s"]
+    fig, a = plt.subplots(figsize=(8, 4))
+    a.plot(t, result["ground/normal_force_N"], "b-", lw=0.8, label="total vertical ground reaction")
+    a.axhline(weight_N, color="k", ls="--", label="m g")
+    a.set_xlabel("t [s]"); a.set_ylabel("F_z [N]"); a.grid(alpha=0.3); a.legend()
+    fig.tight_layout()
+    path = out / "ground_reaction.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_sprocket_speeds(result: Result, out_dir: str | Path) -> Path:
+    """Input (filtered reference) and measured sprocket speeds of both sides."""
+    out = Path(out_dir)
+    t = result["time_s"]
+    fig, a = plt.subplots(figsize=(8, 4))
+    for side, col in (("right", "r"), ("left", "b")):
+        a.plot(t, result[f"inputs/sprocket_speed_{side}_rad_per_s"], col + "--", lw=1, label=f"{side} input")
+        a.plot(t, result[f"{side}/sprocket_speed_rad_per_s"], col + "-", lw=0.8, label=f"{side} sprocket")
+    a.set_xlabel("t [s]"); a.set_ylabel("sprocket speed [rad/s]"); a.grid(alpha=0.3); a.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "sprocket_speeds.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def default_kinematics() -> tuple[float, float]:
+    """(rolling radius, track width) of the robot's controller map (derived from the data)."""
+    return DEFAULT_CONTROLLER_MAP.rolling_radius_m, DEFAULT_CONTROLLER_MAP.track_width_m
