@@ -197,3 +197,16 @@ def sprocket_belt_force(vertices: np.ndarray, sprocket_centre: np.ndarray, tensi
     u_out = vertices[(end + 1) % n] - vertices[end]
     u_in, u_out = u_in / np.linalg.norm(u_in), u_out / np.linalg.norm(u_out)
     return tension_N * (u_out - u_in)
+
+
+def effective_rolling_radius(p: VehicleParameters, layout: TrackLayout) -> float:
+    """No-slip rolling radius of the discretised belt on the sprocket: chord / pitch angle. [m]
+
+    Each element's inner face touches the sprocket at its contact radius R, so element chords
+    are tangent to rho = R + h/2 and consecutive elements are phi = 2 atan(c / (2 rho)) apart
+    on the sprocket; the belt advances one chord c per phi: r = c / phi (-> rho for N -> inf;
+    0.0867 m for N = 80, close to the 0.0864 m implied by the recorded inputs).
+    """
+    rho = p.wheels.sprocket.radius_m + 0.5 * p.belt.thickness_m
+    c = layout.chord_m
+    return c / (2.0 * math.atan(c / (2.0 * rho)))

@@ -102,37 +102,31 @@ def grouser_layout(belt: Belt, n_elements: int) -> list[GrouserSection]:
     """
     le = belt.length_m / n_elements
     lg_full = belt.grouser_length_m
-    loop = belt.length_m
-    intervals: list[list[tuple[float, float, bool, bool]]] = [[] for _ in range(n_elements)]
+    intervals: list[list[tuple[float, float]]] = [[] for _ in range(n_elements)]
+    back_faces = [False] * n_elements
+    front_faces = [False] * n_elements
     eps = 1e-12
     for i in range(belt.grouser_count):
-        a = i * belt.grouser_pitch_m - 0.5 * lg_full
-        b = a + lg_full
-        # walk the elements touched by [a, b] on the closed loop
-        k0 = math.floor(a / le + eps)
-        k1 = math.floor((b - eps) / le)
-        for k in range(k0, k1 + 1):
+        a = i * belt.grouser_pitch_m - 0.5 * lg_full  # back (-x facing) face
+        b = a + lg_full  # front (+x facing) face
+        # the element holding each face: a in [e0, e0 + le), b in (e0, e0 + le]
+        back_faces[math.floor(a / le + eps) % n_elements] = True
+        front_faces[(math.ceil(b / le - eps) - 1) % n_elements] = True
+        for k in range(math.floor(a / le + eps), math.floor((b - eps) / le) + 1):
             e0 = k * le
             lo, hi = max(a, e0), min(b, e0 + le)
-            if hi - lo <= eps:
-                continue
-            idx = k % n_elements
-            back_face = e0 <= a < e0 + le  # the -x-facing face (at a) lies in this element
-            front_face = e0 < b <= e0 + le  # the +x-facing face (at b) lies in this element
-            intervals[idx].append((lo - e0, hi - e0, back_face, front_face))
+            if hi - lo > eps:
+                intervals[k % n_elements].append((lo - e0, hi - e0))
     out = []
-    for ivs in intervals:
-        lg = sum(h - l for l, h, _, _ in ivs)
+    for idx, ivs in enumerate(intervals):
+        lg = sum(h - l for l, h in ivs)
         if lg <= 0.0:
             out.append(GrouserSection(0.0, 0.0, 0.5 * le, False, False, 0.0))
             continue
-        cm2 = sum((h - l) * 0.5 * (l + h) for l, h, _, _ in ivs) / lg
+        cm2 = sum((h - l) * 0.5 * (l + h) for l, h in ivs) / lg
         free = le - lg
-        first_moment_total = 0.5 * le * le
-        cm1 = (first_moment_total - cm2 * lg) / free if free > 1e-12 else 0.5 * le
-        back = any(b_face for _, _, b_face, _ in ivs)
-        front = any(f_face for _, _, _, f_face in ivs)
-        out.append(GrouserSection(lg, cm2, cm1, front, back, lg / lg_full))
+        cm1 = (0.5 * le * le - cm2 * lg) / free if free > 1e-12 else 0.5 * le
+        out.append(GrouserSection(lg, cm2, cm1, front_faces[idx], back_faces[idx], lg / lg_full))
     return out
 
 

@@ -1,0 +1,127 @@
+"""The ``bunker-exudyn`` command.
+
+Bad input gets one line naming the file, field and allowed range, and exit code 2; a run that
+diverges keeps its results, prints its status and exits 1. ``--debug`` shows tracebacks.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from bunker_exudyn.inputs import InputError
+from bunker_exudyn.params import ParameterError
+from bunker_exudyn.terramechanics.soils import SoilError
+
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 1
+EXIT_INTERNAL = 3
+
+
+class UsageError(ValueError):
+    """A command-line argument is invalid (one-line message)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _positive(name: str, lo: float = 0.0, hi: float = math.inf, integer: bool = False):
+    def parse(text: str):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a{'n integer' if integer else ' number'} (got {text!r})")
+        if not (lo < value <= hi) or not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{name} must be in ({lo:g}, {hi:g}] (got {text})")
+        return value
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from bunker_exudyn.studies.registry import STUDY_NAMES
+    p = _Parser(prog="bunker-exudyn", description="AgileX BUNKER PRO multibody simulation on Exudyn")
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    r = sub.add_parser("run", help="run a study and write DIR/result.h5 and plots")
+    r.add_argument("study", choices=STUDY_NAMES)
+    r.add_argument("--out", required=True, type=Path, help="output directory")
+    r.add_argument("--inputs", type=Path, help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
+    r.add_argument("--duration", type=_positive("--duration", 0.0, 3600.0), help="simulated time after settling [s]")
+    r.add_argument("--elements", type=_positive("--elements", 19, 1000, integer=True), default=80,
+                   help="belt elements per track (default 80)")
+    r.add_argument("--sprocket-speed-rad-per-s", type=float, default=10.0, help="straight: both sprockets [rad/s]")
+    r.add_argument("--v-m-per-s", type=float, default=None, help="step-steer: commanded forward speed [m/s]")
+    r.add_argument("--omega-rad-per-s", type=float, default=None, help="step-steer: commanded yaw rate [rad/s]")
+    r.add_argument("--terrain", default=None, help="soil name (see data/soils) or path to a soil TOML")
+    r.add_argument("--params", type=Path, default=None, help="vehicle parameter TOML (default: built-in)")
+    r.add_argument("--step-s", type=_positive("--step-s", 0.0, 0.01), default=None, help="solver time step [s]")
+    r.add_argument("--settle-s", type=_positive("--settle-s", -1e-12, 10.0), default=None, help="settling time [s]")
+    r.add_argument("--max-wall-s", type=_positive("--max-wall-s", 0.0), default=None,
+                   help="stop (status diverged) after this much wall time [s]")
+    r.add_argument("--quiet", action="store_true", help="no progress output")
+    return p
+
+
+def _progress_printer(total_s: float, quiet: bool):
+    last = [0.0]
+
+    def show(t: float, wall: float) -> None:
+        if quiet or t < 0.0:
+            return
+        if wall - last[0] < 5.0 and t < total_s - 1e-9:
+            return
+        last[0] = wall
+        rate = wall / max(t, 1e-9) if t > 0 else float("nan")
+        left = rate * (total_s - t) if t > 0 else float("nan")
+        print(f"  t = {t:7.2f} / {total_s:.2f} s   wall {wall:7.1f} s   ~{left:6.0f} s left", file=sys.stderr, flush=True)
+    return show
+
+
+def cmd_run(args) -> int:
+    from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
+    study = make_study(args.study, args)
+    if not args.quiet:
+        print(f"{study.name}: {study.description}", file=sys.stderr)
+        print(f"  elements per track {study.elements_per_track}, settling {study.settle_s:g} s, "
+              f"duration {study.duration_s:g} s, step {study.solver.step_s:g} s", file=sys.stderr)
+    result = study.run(progress=_progress_printer(study.duration_s, args.quiet), max_wall_s=args.max_wall_s)
+    summary = summarise(study, result)
+    write_outputs(study, result, summary, args.out)
+    print(json.dumps(summary, indent=2))
+    if not result.completed:
+        print(f"bunker-exudyn: {result.status}", file=sys.stderr)
+        return EXIT_DIVERGED
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "run":
+            return cmd_run(args)
+        return 0
+    except (UsageError, ParameterError, InputError, SoilError) as exc:
+        if debug:
+            raise
+        print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an internal error: say so in one line, never a traceback
+        if debug:
+            raise
+        print(f"internal error: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''} "
+              f"(rerun with --debug for a traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""The studies the CLI knows: how each is set up from arguments, summarised and written out."""
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from bunker_exudyn.geometry import effective_rolling_radius, layout_track
+from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, SprocketSpeedProfile, no_slip_kinematics
+from bunker_exudyn.params import load_vehicle
+from bunker_exudyn.results import Result
+from bunker_exudyn.simulate import SolverSettings
+from bunker_exudyn.studies import plots
+from bunker_exudyn.studies.manoeuvres import (DEFAULT_SETTLE_S, Study, rest_inputs, step_steer_inputs,
+                                              straight_inputs)
+from bunker_exudyn.terramechanics.soils import load_soil
+from bunker_exudyn.terramechanics.terrain import FlatTerrain
+
+STUDY_NAMES = ("rest", "straight", "step-steer")
+DEFAULT_INDOOR_SOIL = "linoleum"
+
+
+def make_study(name: str, args) -> Study:
+    """Build the study ``name`` from CLI-like arguments (attributes as in ``bunker-exudyn run``)."""
+    params = load_vehicle(getattr(args, "params", None))
+    soil = load_soil(getattr(args, "terrain", None) or DEFAULT_INDOOR_SOIL)
+    if not soil.is_rigid:
+        from bunker_exudyn.cli import UsageError
+        raise UsageError(f"--terrain {soil.name}: deformable soils are not supported by the vehicle model yet "
+                         f"(allowed: a rigid surface such as linoleum or concrete)")
+    terrain = FlatTerrain(soil, name=f"flat {soil.name}")
+    solver = SolverSettings() if getattr(args, "step_s", None) is None else SolverSettings(step_s=args.step_s)
+    settle = DEFAULT_SETTLE_S if getattr(args, "settle_s", None) is None else args.settle_s
+    n = getattr(args, "elements", 80)
+    inputs_path = getattr(args, "inputs", None)
+    duration = getattr(args, "duration", None)
+    if inputs_path is not None:
+        inputs = SprocketSpeedProfile.load(inputs_path)
+        duration = duration or float(inputs.end_s)
+        description = f"recorded sprocket speeds from {inputs_path}"
+    elif name == "rest":
+        duration = duration or 1.0
+        inputs = rest_inputs(duration)
+        description = "standing still on flat ground"
+    elif name == "straight":
+        w = float(getattr(args, "sprocket_speed_rad_per_s", 10.0))
+        duration = duration or 5.0
+        inputs = straight_inputs(w, duration, start_s=0.2)
+        description = f"straight driving, both sprockets at {w:g} rad/s"
+    elif name == "step-steer":
+        v = getattr(args, "v_m_per_s", None)
+        om = getattr(args, "omega_rad_per_s", None)
+        v = 0.5 if v is None else v
+        om = 1.0 if om is None else om
+        duration = duration or 10.0
+        inputs = step_steer_inputs(v, om, duration, start_s=1.0)
+        description = f"step steer, commanded V = {v:g} m/s and omega = {om:g} rad/s at t = 1 s"
+    else:
+        raise ValueError(f"unknown study {name!r}")
+    return Study(name=name, params=params, terrain=terrain, inputs=inputs, duration_s=float(duration),
+                 elements_per_track=n, solver=solver, settle_s=settle, description=description)
+
+
+def steady_window(result: Result, fraction: float = 0.3) -> np.ndarray:
+    """Mask of the last ``fraction`` of the run (the steady part of a constant-input manoeuvre)."""
+    t = result["time_s"]
+    return t >= t[-1] - fraction * (t[-1] - t[0])
+
+
+def summarise(study: Study, result: Result) -> dict:
+    """Key numbers of a run: steady speed and yaw rate against the no-slip kinematic values."""
+    layout = layout_track(study.params, study.elements_per_track, study.pretension_N)
+    r_model = effective_rolling_radius(study.params, layout)
+    gauge = study.params.chassis.track_gauge_m
+    m = steady_window(result)
+    out = {"study": study.name, "status": result.status, "wall_time_s": round(float(result.attributes["wall_time_s"]), 2),
+           "simulated_s": float(result["time_s"][-1]) if len(result["time_s"]) else 0.0,
+           "elements_per_track": study.elements_per_track, "belt_pretension_N": round(layout.pretension_N, 1),
+           "model_rolling_radius_m": round(r_model, 6)}
+    if m.sum() < 2:
+        return out
+    v = result["chassis/velocity_vehicle_m_per_s"][m, 0]
+    w = result["chassis/angular_velocity_rad_per_s"][m, 2]
+    wr = result["inputs/sprocket_speed_right_rad_per_s"][m]
+    wl = result["inputs/sprocket_speed_left_rad_per_s"][m]
+    v_kin, w_kin = no_slip_kinematics(wr.mean(), wl.mean(), r_model, gauge)
+    weight = result.attributes["total_mass_kg"] * study.params.environment.gravity_m_per_s2
+    out.update({
+        "steady_window_s": [round(float(result["time_s"][m][0]), 3), round(float(result["time_s"][m][-1]), 3)],
+        "steady_forward_speed_m_per_s": round(float(v.mean()), 5),
+        "steady_yaw_rate_rad_per_s": round(float(w.mean()), 5),
+        "no_slip_forward_speed_m_per_s": round(float(v_kin), 5),
+        "no_slip_yaw_rate_rad_per_s": round(float(w_kin), 5),
+        "no_slip_basis": f"r = {r_model:.5f} m (model belt on sprocket), B = {gauge} m (track gauge)",
+        "mean_ground_reaction_over_weight": round(float(result["ground/normal_force_N"][m].mean() / weight), 5),
+        "sprocket_speed_left_rad_per_s": round(float(result["left/sprocket_speed_rad_per_s"][m].mean()), 4),
+        "sprocket_speed_right_rad_per_s": round(float(result["right/sprocket_speed_rad_per_s"][m].mean()), 4),
+    })
+    return out
+
+
+def write_outputs(study: Study, result: Result, summary: dict, out_dir: str | Path) -> None:
+    """result.h5, summary.json and the PNG plots into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    result.attributes["summary"] = json.dumps(summary)
+    result.to_hdf5(out / "result.h5")
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if len(result["time_s"]) < 2:
+        return
+    r = summary.get("model_rolling_radius_m", DEFAULT_CONTROLLER_MAP.rolling_radius_m)
+    plots.plot_manoeuvre(result, out, f"{study.name}: {study.description}", r, study.params.chassis.track_gauge_m)
+    plots.plot_ground_reaction(result, out, result.attributes["total_mass_kg"] * study.params.environment.gravity_m_per_s2)
+    plots.plot_sprocket_speeds(result, out)

@@ -1,0 +1,85 @@
+"""Roller-belt contact law (paper Sec. 2.3): stiffness data, friction law, wrench properties."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bunker_exudyn.track.roller_contact import (friction_coefficient, friction_gammas, roller_contact_law,
+                                                roller_contact_wrench)
+
+
+@pytest.fixture(scope="module")
+def laws(params):
+    le = params.belt.length_m / 80
+    w = params.wheels
+    return {name: roller_contact_law(getattr(w, name), params.belt, params.roller_contact, le, name == "sprocket")
+            for name in ("sprocket", "idler_1", "support_roller", "road_wheel")}
+
+
+def test_stiffness_table_of_fact_sheet(laws):
+    # facts sheet §5 table: K_n, D_n, K_x (tilt)
+    assert laws["road_wheel"].normal_stiffness_N_per_m == pytest.approx(2.512848e5, rel=1e-6)
+    assert laws["road_wheel"].tilt_stiffness_N_m_per_rad == pytest.approx(9.046251, rel=1e-6)
+    assert laws["idler_1"].normal_stiffness_N_per_m == pytest.approx(5.025695e5, rel=1e-6)
+    assert laws["idler_1"].tilt_stiffness_N_m_per_rad == pytest.approx(1994.698, rel=1e-6)
+    assert laws["sprocket"].normal_stiffness_N_per_m == pytest.approx(1.099371e6, rel=1e-6)
+    assert laws["sprocket"].tilt_stiffness_N_m_per_rad == pytest.approx(757.5352, rel=1e-6)
+    assert laws["sprocket"].normal_damping_N_s_per_m == pytest.approx(1099.371, rel=1e-6)
+    assert laws["sprocket"].tangential_damping_N_s_per_m == 7e5
+    assert laws["idler_1"].tangential_damping_N_s_per_m == 0.0
+
+
+def test_friction_law_matches_fact_sheet(params):
+    g = friction_gammas(params.roller_contact)
+    assert g[:5] == pytest.approx((0.1245912, 200.0, 30.0, 0.3, 200.0), rel=1e-6)
+    assert friction_coefficient(0.0, g) == 0.0
+    v = np.linspace(1e-4, 0.2, 20001)
+    mu = np.array([friction_coefficient(x, g) for x in v])
+    assert mu.max() == pytest.approx(0.3748, abs=2e-4) and v[mu.argmax()] == pytest.approx(0.0115, abs=5e-4)
+    assert friction_coefficient(0.1, g) == pytest.approx(0.3006, abs=1e-4)
+    assert friction_coefficient(5.0, g) == pytest.approx(0.3, abs=1e-6)
+
+
+def test_no_force_without_contact(laws):
+    law = laws["road_wheel"]
+    far = roller_contact_wrench((0.0, 0.0, law.radius_m + 0.05), (0, 0, 0), (0, 0, 0), (0, 1, 0), law)
+    assert max(abs(x) for x in far[:3]) < 1e-20 * law.normal_stiffness_N_per_m
+    behind = roller_contact_wrench((0.0, 0.0, -0.01), (0, 0, 0), (0, 0, 0), (0, 1, 0), law)
+    assert behind == (0.0,) * 6
+
+
+def test_normal_force_is_penalty_times_window(laws):
+    law = laws["idler_1"]
+    pen = 1e-3
+    w = roller_contact_wrench((0.0, 0.0, law.radius_m - pen), (0, 0, 0), (0, 0, 0), (0, 1, 0), law)
+    s = 0.25 * (math.tanh(law.kappa_per_m * pen) + 1) * (math.tanh(law.kappa_per_m * law.half_element_length_m) + 1)
+    assert w[2] == pytest.approx(s * law.normal_stiffness_N_per_m * pen, rel=1e-12)
+    # the wheel is pushed away from the element (+z of the element frame)
+    assert w[2] > 0
+
+
+def test_sprocket_rolling_without_slip_has_no_tangential_force(laws):
+    law = laws["sprocket"]
+    d = (0.0, 0.0, law.radius_m - 2e-4)
+    omega = 10.0
+    # wheel centre moves relative to the element so that its surface point C is at rest:
+    # v + w_rel x (C - centre) = 0 with C - centre = (0, 0, -d_z): v_x = w_y * (-d_z)... -> v_x = omega*d_z
+    w = roller_contact_wrench(d, (omega * d[2], 0.0, 0.0), (0.0, omega, 0.0), (0, 1, 0), law)
+    assert abs(w[0]) < 1e-9
+    slip = roller_contact_wrench(d, (omega * d[2] + 1e-3, 0.0, 0.0), (0.0, omega, 0.0), (0, 1, 0), law)
+    s = 0.25 * (math.tanh(law.kappa_per_m * 2e-4) + 1) * (math.tanh(law.kappa_per_m * law.half_element_length_m) + 1)
+    assert slip[0] == pytest.approx(-s * 7e5 * 1e-3, rel=1e-9)  # viscous no-slip law opposes the slip
+
+
+def test_wrench_torque_is_the_moment_of_the_force_at_the_contact_point(laws):
+    """With aligned axes the torque on the wheel is (C - centre) x F, C under the wheel centre."""
+    law = laws["road_wheel"]
+    d = (0.004, 0.003, law.radius_m - 5e-4)
+    w = roller_contact_wrench(d, (0.02, 0.01, 0.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), law)
+    f = np.array(w[:3])
+    m = np.cross([0.0, -d[1], -d[2]], f)
+    assert np.allclose(w[3:], m, atol=1e-12)
+    # the friction force opposes the slip direction
+    assert w[0] < 0
