@@ -17,3 +17,11 @@ def rotation_xyz(angles) -> tuple[tuple[float, float, float], ...]:
     return ((cb * cc, -cb * sc, sb),
             (ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb),
             (sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb))
+
+
+def rotation_xyz_column_y(angles) -> tuple[float, float, float]:
+    """Second column of :func:`rotation_xyz` (the rotated local y axis) without the full matrix."""
+    ca, sa = math.cos(angles[0]), math.sin(angles[0])
+    cb, sb = math.cos(angles[1]), math.sin(angles[1])
+    cc, sc = math.cos(angles[2]), math.sin(angles[2])
+    return (-cb * sc, ca * cc - sa * sb * sc, sa * cc + ca * sb * sc)

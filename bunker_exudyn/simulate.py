@@ -171,6 +171,24 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
     return sim
 
 
+class DriveCache:
+    """Rotor angle and speed of both sides at the last queried time (Newton iterations of one
+    step query the same t many times; the filter's closed form is evaluated once per t)."""
+
+    def __init__(self, drive: FilteredSpeeds, ratio: float) -> None:
+        self.drive, self.ratio = drive, ratio
+        self.t = None
+        self.values = None
+
+    def at(self, t: float):
+        if t != self.t:
+            a, w = self.drive.angle(t), self.drive.speed(t)
+            r = self.ratio
+            self.values = ((float(a[0]) / r, float(w[0]) / r), (float(a[1]) / r, float(w[1]) / r))
+            self.t = t
+        return self.values
+
+
 def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int = 80, pose: Pose = Pose(),
                 pretension_N: float | None = None):
     """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``."""
@@ -179,11 +197,11 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
     d = params.drive
     ratio = d.chain_ratio
 
+    cache = DriveCache(drive, ratio)
+
     def side_input(index: int) -> Callable:
         def angle_and_speed(t: float):
-            a = drive.angle(t)
-            w = drive.speed(t)
-            return float(a[index]) / ratio, float(w[index]) / ratio
+            return cache.at(t)[index]
         return angle_and_speed
 
     chains = {"right": make_chain_user_function(side_input(0), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad),

@@ -149,6 +149,9 @@ def _drop_settling(channels: dict[str, np.ndarray], settle_s: float) -> dict[str
 def constant_speed_profile(right_rad_per_s: float, left_rad_per_s: float, start_s: float, end_s: float,
                            source: str) -> SprocketSpeedProfile:
     """Zero until ``start_s``, then a step (over 10 ms) to constant sprocket speeds."""
+    if start_s <= 0.0:  # moving from t = 0 (the settling phase ramps the input in)
+        t = np.array([0.0, max(end_s, 0.01)])
+        return SprocketSpeedProfile(t, np.full(2, right_rad_per_s), np.full(2, left_rad_per_s), source)
     t = np.array([0.0, start_s, start_s + 0.01, max(end_s, start_s + 0.02)])
     return SprocketSpeedProfile(t, np.array([0.0, 0.0, right_rad_per_s, right_rad_per_s]),
                                 np.array([0.0, 0.0, left_rad_per_s, left_rad_per_s]), source)

@@ -26,6 +26,7 @@ half the face sinkage towards the surface (paper Sec. 2.4 uses the same half-hei
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Callable
@@ -132,6 +133,31 @@ class PointOutput:
     shear_stress_Pa: np.ndarray
 
 
+@dataclass(frozen=True)
+class SoilConstants:
+    """Per-soil numbers the contact needs at every point, computed once per (soil, width)."""
+
+    k_soil: float  # k_c / b + k_phi [N/m^(n+2)]
+    n: float
+    k_vt: float  # soil damping [Pa s/m]
+    mu_s: float
+    cohesion_Pa: float
+    tan_phi: float
+    K_m: float
+    gamma_s: float  # [N/m^3]
+    n_phi: float  # passive earth factor [-]
+
+
+@functools.lru_cache(maxsize=256)
+def soil_constants(soil, bekker_width_m: float) -> SoilConstants:
+    """:class:`SoilConstants` of ``soil`` for the Bekker width ``bekker_width_m`` [m]."""
+    tan_phi = math.tan(math.radians(soil.friction_angle_deg))
+    return SoilConstants(soil.k_c_N_per_m_n1 / bekker_width_m + soil.k_phi_N_per_m_n2, soil.n,
+                         soil.damping_k_vt_Pa_s_per_m, soil.friction_coefficient_mu_s, soil.cohesion_Pa,
+                         tan_phi, soil.shear_modulus_K_m, soil.specific_weight_N_per_m3,
+                         laws.passive_earth_factor(tan_phi))
+
+
 def _cross(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
@@ -184,13 +210,12 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
                 out.total_sinkage_m[k] = out.soil_sinkage_m[k] = out.rubber_deflection_m[k] = 0.0
                 out.pressure_Pa[k] = out.shear_stress_Pa[k] = 0.0
             continue
-        soil = terrain.soil_at(px, py)
+        sc = soil_constants(terrain.soil_at(px, py), bekker_width_m)
         wr = _cross(omega, r)
         vp = (vel[0] + wr[0], vel[1] + wr[1], vel[2] + wr[2])
         gx, gy = terrain.gradient(px, py)
         s_rate = gx * vp[0] + gy * vp[1] - vp[2]
-        k_soil = soil.k_c_N_per_m_n1 / bekker_width_m + soil.k_phi_N_per_m_n2
-        p, dz, dl = laws.series_pressure(s, s_rate, k_soil, soil.n, soil.damping_k_vt_Pa_s_per_m,
+        p, dz, dl = laws.series_pressure(s, s_rate, sc.k_soil, sc.n, sc.k_vt,
                                          pt.rubber_stiffness_Pa_per_m, gc.rubber_damping_Pa_s_per_m,
                                          cos_theta)
         if not pt.is_grouser:
@@ -206,9 +231,8 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
             j = math.hypot(jx, jy)
         else:
             jx = j = 0.0
-        tau_max = laws.shear_strength_cap(p, soil.friction_coefficient_mu_s, soil.cohesion_Pa,
-                                          math.tan(math.radians(soil.friction_angle_deg)))
-        tau = laws.janosi_shear_stress(j, tau_max, soil.shear_modulus_K_m)
+        tau_max = laws.shear_strength_cap(p, sc.mu_s, sc.cohesion_Pa, sc.tan_phi)
+        tau = laws.janosi_shear_stress(j, tau_max, sc.K_m)
         cd, sd = laws.slip_direction(vx, vy, v_reg)
         a_k = pt.area_m2
         f_n, f_x, f_y = p * a_k, -tau * cd * a_k, -tau * sd * a_k
@@ -219,11 +243,11 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
         # bulldozing (edges) and grouser traction (faces): 1 mm rule
         h_face = laws.face_sinkage(dz, cos_theta)
         if laws.is_soil_deformed(dz, cos_theta):
-            n_phi = laws.passive_earth_factor(math.tan(math.radians(soil.friction_angle_deg)))
+            n_phi = sc.n_phi
             extra_x = extra_y = 0.0
             if pt.edge != 0:
-                fb = laws.bulldozing_force_per_length(h_face, pt.height_cap_m, soil.specific_weight_N_per_m3,
-                                                      soil.cohesion_Pa, n_phi) * pt.edge_length_m
+                fb = laws.bulldozing_force_per_length(h_face, pt.height_cap_m, sc.gamma_s,
+                                                      sc.cohesion_Pa, n_phi) * pt.edge_length_m
                 ramp = laws.speed_ramp(vy) if not pt.is_grouser else 1.0
                 if pt.edge in (1, 2):
                     extra_y -= fb * laws.tanh_switch(vy) * ramp
@@ -231,8 +255,8 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
                     extra_y += fb * laws.tanh_switch(-vy) * ramp
             if pt.is_grouser and (pt.face_front or pt.face_back):
                 ft = laws.grouser_traction_force(h_face, pt.height_cap_m, abs(flat_pressure.get(pt.part, 0.0)),
-                                                 soil.specific_weight_N_per_m3, soil.cohesion_Pa, n_phi,
-                                                 bekker_width_m / max(1, _parts(points)), jx, soil.shear_modulus_K_m)
+                                                 sc.gamma_s, sc.cohesion_Pa, n_phi,
+                                                 bekker_width_m / max(1, _parts(points)), jx, sc.K_m)
                 if pt.face_front:
                     extra_x -= ft * laws.tanh_switch(vx)
                 if pt.face_back:

@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from bunker_exudyn.kinematics import rotation_xyz
+from bunker_exudyn.kinematics import rotation_xyz_column_y
 from bunker_exudyn.params import Belt, RollerContact, Wheel
 
 
@@ -192,8 +192,7 @@ def make_roller_user_function(law: RollerContactLaw) -> Callable:
         d = (offset[0] + displacement[0], offset[1] + displacement[1], offset[2] + displacement[2])
         # wheel spin axis (local y of marker 1) in element coordinates: column 1 of the relative
         # rotation (Exudyn passes Tait-Bryan x-y-z angles of marker 1 relative to marker 0)
-        r = rotation_xyz(rotation)
-        axis = (r[0][1], r[1][1], r[2][1])
+        axis = rotation_xyz_column_y(rotation)
         w = roller_contact_wrench(d, velocity, angular_velocity, axis, law)
         return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
 

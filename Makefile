@@ -1,0 +1,11 @@
+# Convenience targets; each is one documented command.
+.PHONY: test bench bench-smoke
+
+test:
+	python3 -m venv .venv && .venv/bin/pip install -q '.[test]' && .venv/bin/python -m pytest -q
+
+bench:
+	.venv/bin/python bench/bench.py
+
+bench-smoke:
+	.venv/bin/python bench/bench.py --smoke

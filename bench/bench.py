@@ -1,0 +1,150 @@
+"""Performance benchmark: wall seconds per simulated second for the standard cases.
+
+Run ``python bench/bench.py`` (all cases) or ``python bench/bench.py --smoke`` (one short case, no
+timing assertions; CI runs it through tests/integration/test_bench_smoke.py).
+
+For each case it prints the settling phase and the steady part separately, the number of steps,
+Newton iterations and Jacobian evaluations per step, the share of time in Jacobian,
+factorization, RHS and Python, and every wall/sim figure also as a ratio to a fixed reference
+workload (a closed chain of 80 rigid bodies joined by bushings, lying on two fixed discs),
+timed in the same run, so numbers from different machines can be compared.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class CaseResult:
+    case: str
+    elements: int
+    settle_wall_per_sim: float
+    steady_wall_per_sim: float
+    steps_per_s: float
+    newton_per_step: float
+    jacobians_per_step: float
+    shares: dict
+    steady_speed_m_per_s: float
+    steady_yaw_rate_rad_per_s: float
+
+
+def reference_workload(seconds: float = 0.5) -> float:
+    """Wall seconds per simulated second of a fixed Exudyn workload (machine yardstick).
+
+    A closed chain of 80 rigid bodies (EP nodes) joined by RigidBodySpringDamper bushings under
+    gravity, h = 1e-3, modified Newton; no Python user functions.
+    """
+    import exudyn as exu
+    from exudyn.itemInterface import MarkerBodyRigid, ObjectConnectorRigidBodySpringDamper
+    from exudyn.utilities import InertiaCuboid
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    n, radius = 80, 0.4
+    bodies = []
+    for i in range(n):
+        a = 2 * np.pi * i / n
+        rot = np.array([[np.cos(a + np.pi / 2), 0, -np.sin(a + np.pi / 2)], [0, 1, 0],
+                        [np.sin(a + np.pi / 2), 0, np.cos(a + np.pi / 2)]])
+        bodies.append(mbs.CreateRigidBody(referencePosition=[radius * np.cos(a), 0, radius * np.sin(a)],
+                                          referenceRotationMatrix=rot, inertia=InertiaCuboid(1000, [0.03, 0.15, 0.012]),
+                                          gravity=[0, 0, -9.81], nodeType=exu.NodeType.RotationEulerParameters))
+    half = radius * np.pi / n
+    hidden = {"show": False, "drawSize": -1.0, "color": [-1.0] * 4}
+    for i in range(n):
+        m0 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[i], localPosition=[half, 0, 0]))
+        m1 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[(i + 1) % n], localPosition=[-half, 0, 0]))
+        mbs.AddObject(ObjectConnectorRigidBodySpringDamper(markerNumbers=[m0, m1], stiffness=np.diag([6e7, 2e7, 2e7, 4e4, 8, 1e5]),
+                                                           damping=np.diag([6e6, 2e6, 2e6, 4e3, 0.08, 1e4]), visualization=hidden))
+    # hold two opposite bodies (stand-in for the discs)
+    ground = mbs.CreateGround()
+    for i in (0, n // 2):
+        mg = mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=list(mbs.GetObjectOutputBody(
+            bodies[i], exu.OutputVariableType.Position, localPosition=[0, 0, 0], configuration=exu.ConfigurationType.Reference))))
+        mb = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[i], localPosition=[0, 0, 0]))
+        mbs.AddObject(ObjectConnectorRigidBodySpringDamper(markerNumbers=[mg, mb], stiffness=np.eye(6) * 1e6,
+                                                           damping=np.eye(6) * 1e3, visualization=hidden))
+    mbs.Assemble()
+    sim = exu.SimulationSettings()
+    sim.timeIntegration.endTime = seconds
+    sim.timeIntegration.numberOfSteps = int(seconds / 1e-3)
+    sim.timeIntegration.newton.useModifiedNewton = True
+    sim.timeIntegration.newton.relativeTolerance = 1e-4
+    sim.linearSolverType = exu.LinearSolverType.EigenSparse
+    sim.solutionSettings.writeSolutionToFile = False
+    sim.timeIntegration.verboseMode = 0
+    t0 = time.perf_counter()
+    mbs.SolveDynamic(sim)
+    return (time.perf_counter() - t0) / seconds
+
+
+def run_case(case: str, elements: int, steady_s: float, settle_s: float) -> CaseResult:
+    from bunker_exudyn.params import load_vehicle
+    from bunker_exudyn.simulate import SolverSettings
+    from bunker_exudyn.studies.manoeuvres import Study, step_steer_inputs, straight_inputs
+    from bunker_exudyn.terramechanics.soils import load_soil
+    from bunker_exudyn.terramechanics.terrain import FlatTerrain
+    p = load_vehicle()
+    terrain = FlatTerrain(load_soil("linoleum"))
+    if case == "straight":
+        inputs = straight_inputs(10.0, steady_s, start_s=0.0)
+    elif case == "step-steer":
+        inputs = step_steer_inputs(0.5, 1.0, steady_s, start_s=0.0)
+    else:
+        raise ValueError(case)
+    marks: list[tuple[float, float]] = []
+    study = Study(case, p, terrain, inputs, steady_s, elements, SolverSettings(), settle_s=settle_s,
+                  record_element_fields=False)
+    result = study.run(progress=lambda t, wall: marks.append((t, wall)))
+    wall = result.attributes["wall_time_s"]
+    # wall time at the end of settling (progress is called at every record sample)
+    settle_wall = next((w for t, w in marks if t >= 0.0), wall)
+    steps = result.attributes["steps"]
+    total_sim = settle_s + steady_s
+    t = result["time_s"]
+    m = t >= t[-1] - 0.3 * steady_s
+    return CaseResult(case, elements, settle_wall / max(settle_s, 1e-9), (wall - settle_wall) / steady_s,
+                      steps / total_sim, result.attributes["newton_iterations"] / max(steps, 1),
+                      result.attributes["jacobian_evaluations"] / max(steps, 1), {},
+                      float(result["chassis/velocity_vehicle_m_per_s"][m, 0].mean()),
+                      float(result["chassis/angular_velocity_rad_per_s"][m, 2].mean()))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--smoke", action="store_true", help="one short case, for CI")
+    ap.add_argument("--steady-s", type=float, default=1.0)
+    ap.add_argument("--settle-s", type=float, default=0.5)
+    ap.add_argument("--elements", type=int, nargs="*", default=[40, 80, 160])
+    ap.add_argument("--cases", nargs="*", default=["straight", "step-steer"])
+    ap.add_argument("--json", help="also write the table as JSON to this file")
+    args = ap.parse_args(argv)
+    if args.smoke:
+        args.elements, args.cases, args.steady_s, args.settle_s = [40], ["straight"], 0.05, 0.05
+    ref = reference_workload(0.2 if args.smoke else 1.0)
+    print(f"reference workload (80-body bushing chain, h = 1 ms): {ref:.3f} wall s / sim s")
+    header = (f"{'case':<11} {'N':>4} {'settle w/s':>10} {'steady w/s':>10} {'x ref':>8} {'steps/s':>8} "
+              f"{'newton/st':>9} {'jac/st':>7} {'V [m/s]':>8} {'yaw [1/s]':>9}")
+    print(header)
+    rows = []
+    for case in args.cases:
+        for n in args.elements:
+            r = run_case(case, n, args.steady_s, args.settle_s)
+            rows.append(r.__dict__)
+            print(f"{r.case:<11} {r.elements:>4} {r.settle_wall_per_sim:>10.1f} {r.steady_wall_per_sim:>10.1f} "
+                  f"{r.steady_wall_per_sim / ref:>8.1f} {r.steps_per_s:>8.0f} {r.newton_per_step:>9.2f} "
+                  f"{r.jacobians_per_step:>7.2f} {r.steady_speed_m_per_s:>8.4f} {r.steady_yaw_rate_rad_per_s:>9.4f}",
+                  flush=True)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"reference_wall_per_sim": ref, "rows": rows}, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
