@@ -19,7 +19,7 @@ import numpy as np
 import exudyn as exu
 
 from bunker_exudyn.geometry import WHEEL_NAMES
-from bunker_exudyn.terramechanics.contact import point_world_positions
+from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION
 
 
 class ContactManager:
@@ -31,6 +31,7 @@ class ContactManager:
         self.gap_margin_m = gap_margin_m
         self.x_margin_m = x_margin_m
         self.ground_margin_m = ground_margin_m
+        self.pair_rotation = np.array(PAIR_MARKER_ROTATION)
         self.radii = np.array([model.tracks["left"].wheel_laws[w].radius_m for w in WHEEL_NAMES])
         self.pair_active = {s: np.zeros_like(t.pair_connectors, dtype=bool) for s, t in model.tracks.items()}
         self.ground_active = {s: np.zeros(len(t.ground_connectors), dtype=bool) for s, t in model.tracks.items()}
@@ -62,8 +63,9 @@ class ContactManager:
                     con, mk = int(tm.pair_connectors[k, i]), int(tm.pair_markers[k, i])
                     if want[i]:
                         dx, dy, dz = (float(v) for v in d[i])
-                        mbs.SetMarkerParameter(mk, "localPosition", [dx, dy, h2 + dz])
-                        mbs.SetObjectParameter(con, "offset", [dx, dy, dz, 0.0, 0.0, 0.0])
+                        mbs.SetMarkerParameter(mk, "localHT", exu.HT(self.pair_rotation, [dx, dy, h2 + dz]))
+                        # offset in pair-marker components (x', y', z') = (x, z, -y)
+                        mbs.SetObjectParameter(con, "offset", [dx, dz, -dy, 0.0, 0.0, 0.0])
                         if not active_now[k, i]:
                             mbs.SetObjectParameter(con, "activeConnector", True)
                     else:

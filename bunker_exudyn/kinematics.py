@@ -25,3 +25,10 @@ def rotation_xyz_column_y(angles) -> tuple[float, float, float]:
     cb, sb = math.cos(angles[1]), math.sin(angles[1])
     cc, sc = math.cos(angles[2]), math.sin(angles[2])
     return (-cb * sc, ca * cc - sa * sb * sc, sa * cc + ca * sb * sc)
+
+
+def rotation_xyz_column_z(angles) -> tuple[float, float, float]:
+    """Third column of :func:`rotation_xyz` (the rotated local z axis) without the full matrix."""
+    ca, sa = math.cos(angles[0]), math.sin(angles[0])
+    cb, sb = math.cos(angles[1]), math.sin(angles[1])
+    return (sb, -sa * cb, ca * cb)

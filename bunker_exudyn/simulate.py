@@ -142,11 +142,15 @@ class Recorder:
 
 @dataclass
 class RunStatistics:
+    """Solver effort of a run; ``step_log`` rows are (t [s], wall [s], step size [s], cumulative
+    Newton iterations, cumulative Jacobians) at the start of every step."""
+
     wall_s: float = 0.0
     steps: int = 0
     newton_iterations: int = 0
     jacobians: int = 0
     simulated_s: float = 0.0
+    step_log: list = field(default_factory=list)
 
 
 def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> exu.SimulationSettings:
@@ -161,6 +165,10 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
     ti.newton.absoluteTolerance = settings.newton_absolute_tolerance
     ti.newton.maxIterations = settings.max_newton_iterations
     ti.generalizedAlpha.spectralRadius = settings.spectral_radius
+    # start from zero accelerations: the initial state is a constructed (near-)equilibrium, and
+    # accelerations computed from its residual imbalances ruin the first predictor (measured:
+    # the first step failed with them)
+    ti.generalizedAlpha.computeInitialAccelerations = False
     ti.adaptiveStep = True
     ti.verboseMode = 0
     sim.linearSolverType = exu.LinearSolverType.EigenSparse
@@ -228,7 +236,12 @@ def run(sc, mbs, model: VehicleModel, drive: FilteredSpeeds, end_s: float, setti
     t_wall0 = time.perf_counter()
     chassis_node = model.chassis_node
 
+    solver = exu.MainSolverImplicitSecondOrder()
+
     def pre_step(mbs_, t: float) -> bool:
+        it = solver.it
+        stats.step_log.append((t, time.perf_counter() - t_wall0, it.currentStepSize, it.newtonStepsCount,
+                               it.newtonJacobiCount))
         if t >= next_record[0] - 1e-9:
             recorder.sample(mbs_, t)
             next_record[0] += settings.record_interval_s
@@ -246,7 +259,6 @@ def run(sc, mbs, model: VehicleModel, drive: FilteredSpeeds, end_s: float, setti
 
     mbs.SetPreStepUserFunction(pre_step)
     sim = configure(settings, end_s)
-    solver = exu.MainSolverImplicitSecondOrder()
     ok = True
     try:
         ok = solver.SolveSystem(mbs, sim)

@@ -23,7 +23,8 @@ from bunker_exudyn.params import VehicleParameters, authors_inertia_to_vehicle, 
 from bunker_exudyn.terramechanics.contact import (ContactPoint, PointState, element_contact_points,
                                                   make_ground_user_function)
 from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
-from bunker_exudyn.track.roller_contact import RollerContactLaw, make_roller_user_function, roller_contact_law
+from bunker_exudyn.track.roller_contact import (PAIR_MARKER_ROTATION, RollerContactLaw, make_roller_user_function,
+                                                roller_contact_law)
 
 SIDES = ("left", "right")
 _HIDDEN = {"show": False, "drawSize": -1.0, "color": [-1.0, -1.0, -1.0, -1.0]}
@@ -240,7 +241,8 @@ class VehicleBuilder:
         spring(links["sprocket_arm"], p1 + rotate2(np.array(sp0.point_on_moving_m) - p1, arm),
                chassis, np.array(sp0.point_on_other_m), sp0)
         spring(links["front_arm"], np.array(sp1.point_on_moving_m), links["rear_arm"], np.array(sp1.point_on_other_m), sp1)
-        spring(links["idler_rocker"], np.array(sp2.point_on_moving_m), chassis, np.array(sp2.point_on_other_m), sp2)
+        spring(links["idler_rocker"], p2 + rotate2(np.array(sp2.point_on_moving_m) - p2, lay.idler_rocker_angle_rad),
+               chassis, np.array(sp2.point_on_other_m), sp2)
         # bogie rotational stops (facts §3.4)
         for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", fb), ("rear_arm", "rear_bogie", rb)):
             mbs.CreateTorsionalSpringDamper(bodyNumbers=[links[arm_name], links[bogie_name]],
@@ -313,10 +315,12 @@ class VehicleBuilder:
         tm.pair_connectors = np.zeros((nw, n), dtype=int)
         tm.pair_markers = np.zeros((nw, n), dtype=int)
         for k, name in enumerate(WHEEL_NAMES):
-            wm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.wheel_bodies[name], localPosition=[0, 0, 0]))
+            wm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.wheel_bodies[name],
+                                               localHT=exu.HT(np.array(PAIR_MARKER_ROTATION), [0.0, 0.0, 0.0])))
             uf = make_roller_user_function(tm.wheel_laws[name])
             for i in range(n):
-                em = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0.5 * h]))
+                em = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i],
+                                                   localHT=exu.HT(np.array(PAIR_MARKER_ROTATION), [0.0, 0.0, 0.5 * h])))
                 tm.pair_markers[k, i] = em
                 tm.pair_connectors[k, i] = mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
                     markerNumbers=[em, wm], springForceTorqueUserFunction=uf, activeConnector=False,

@@ -73,7 +73,7 @@ class Study:
         if self.inputs.time_s[0] <= 0.0 and (self.inputs.right_rad_per_s[0] or self.inputs.left_rad_per_s[0]):
             # the study input starts moving at t = 0: ramp it in over the last 10 ms of settling
             t[0] = 0.0
-            t = np.insert(t, 1, self.settle_s - 0.01)
+            t = np.insert(t, 1, max(self.settle_s - 0.01, 0.5 * self.settle_s))
             right, left = np.insert(right, 1, 0.0), np.insert(left, 1, 0.0)
         return SprocketSpeedProfile(t, right, left, self.inputs.source)
 

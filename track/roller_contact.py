@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from bunker_exudyn.kinematics import rotation_xyz_column_y
+from bunker_exudyn.kinematics import rotation_xyz_column_z
 from bunker_exudyn.params import Belt, RollerContact, Wheel
 
 
@@ -178,22 +178,46 @@ def roller_contact_wrench(d: tuple[float, float, float], v: tuple[float, float, 
     return (f_t, f_l, f_n, m_x, m_y, m_z)
 
 
+#: Rotation of both pair markers relative to their bodies: marker axes (x', y', z') =
+#: (x, z, -y) of the body, i.e. the authors' element frame (x along, y normal, z lateral). The
+#: wheel then spins about the markers' z' axis, the LAST of the Tait-Bryan x-y-z angles Exudyn
+#: uses for the relative rotation, so continuous spinning never meets the gimbal-lock
+#: singularity at a middle angle of +-90 deg (measured: with the spin as the middle angle,
+#: Newton needed 8.4 iterations per step while the belt circulated, against 3 at rest).
+PAIR_MARKER_ROTATION = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
+
+
+def to_pair_frame(v) -> tuple[float, float, float]:
+    """Element-frame (x, y, z) components -> pair-marker (x', y', z') = (x, z, -y)."""
+    return (v[0], v[2], -v[1])
+
+
+def from_pair_frame(v) -> tuple[float, float, float]:
+    """Pair-marker (x', y', z') components -> element frame (x, y, z) = (x', -z', y')."""
+    return (v[0], -v[2], v[1])
+
+
 def make_roller_user_function(law: RollerContactLaw) -> Callable:
     """Exudyn ``springForceTorqueUserFunction`` for a pair (marker 0 on the element, 1 on the wheel).
 
-    The connector's ``offset[0:3]`` holds the position of marker 0 relative to the element's
-    inner-face centre N (element frame), updated each step by the contact manager; the wheel
-    centre relative to N is then ``offset[0:3] + displacement``. Exudyn applies the returned
-    (f, m) to marker 0 and (-f, -m) to marker 1, so we return minus the wheel wrench.
+    Both markers carry :data:`PAIR_MARKER_ROTATION`, so every vector the connector hands over is
+    in pair-marker components and is converted to the element frame here. The connector's
+    ``offset[0:3]`` holds the position of marker 0 relative to the element's inner-face centre N
+    (pair-marker components), updated each step by the contact manager; the wheel centre
+    relative to N is ``offset[0:3] + displacement``. Exudyn applies the returned (f, m) to marker
+    0 and (-f, -m) to marker 1, so we return minus the wheel wrench.
     """
 
     def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
                       stiffness, damping, rot_j0, rot_j1, offset):
-        d = (offset[0] + displacement[0], offset[1] + displacement[1], offset[2] + displacement[2])
-        # wheel spin axis (local y of marker 1) in element coordinates: column 1 of the relative
-        # rotation (Exudyn passes Tait-Bryan x-y-z angles of marker 1 relative to marker 0)
-        axis = rotation_xyz_column_y(rotation)
-        w = roller_contact_wrench(d, velocity, angular_velocity, axis, law)
-        return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
+        d = from_pair_frame((offset[0] + displacement[0], offset[1] + displacement[1], offset[2] + displacement[2]))
+        # wheel spin axis = -z'' of marker 1; in marker-0 components it is minus the third column
+        # of the relative rotation (Tait-Bryan x-y-z angles of marker 1 relative to marker 0)
+        col = rotation_xyz_column_z(rotation)
+        axis = from_pair_frame((-col[0], -col[1], -col[2]))
+        w = roller_contact_wrench(d, from_pair_frame(velocity), from_pair_frame(angular_velocity), axis, law)
+        f = to_pair_frame(w[:3])
+        m = to_pair_frame(w[3:])
+        return [-f[0], -f[1], -f[2], -m[0], -m[1], -m[2]]
 
     return user_function

@@ -75,5 +75,6 @@ def test_chosen_pretension_is_met(params):
 def test_rolling_radius_tends_to_pitch_radius(params):
     rho = params.wheels.sprocket.radius_m + 0.5 * params.belt.thickness_m
     r = [effective_rolling_radius(params, layout_track(params, n)) for n in (40, 80, 160)]
-    assert r[0] > r[1] > r[2] > rho
-    assert r[2] == pytest.approx(rho, rel=3e-3)
+    assert r[0] < r[1] < r[2] < rho
+    assert r[1] == pytest.approx(0.0856, abs=1e-4)  # facts sheet §10.2 (polygon-corrected, N = 80)
+    assert r[2] == pytest.approx(rho, rel=2e-3)

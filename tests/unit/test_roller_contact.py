@@ -83,3 +83,19 @@ def test_wrench_torque_is_the_moment_of_the_force_at_the_contact_point(laws):
     assert np.allclose(w[3:], m, atol=1e-12)
     # the friction force opposes the slip direction
     assert w[0] < 0
+
+
+def test_user_function_converts_frames_consistently(laws):
+    """The Exudyn adapter sees pair-marker components (x, z, -y) and must return minus the wheel
+    wrench in those components (Exudyn applies +f to marker 0 = element, -f to the wheel)."""
+    from bunker_exudyn.track.roller_contact import make_roller_user_function, to_pair_frame
+    law = laws["sprocket"]
+    d = (0.002, 0.003, law.radius_m - 4e-4)
+    v = (0.05, -0.01, 0.002)
+    w = (0.1, 9.0, -0.2)
+    expected = roller_contact_wrench(d, v, w, (0.0, 1.0, 0.0), law)
+    uf = make_roller_user_function(law)
+    out = uf(None, 0.0, 0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], list(to_pair_frame(v)), list(to_pair_frame(w)),
+             None, None, None, None, list(to_pair_frame(d)) + [0.0, 0.0, 0.0])
+    assert np.allclose(out[:3], [-c for c in to_pair_frame(expected[:3])], rtol=1e-12, atol=1e-12)
+    assert np.allclose(out[3:], [-c for c in to_pair_frame(expected[3:])], rtol=1e-12, atol=1e-12)
