@@ -7,6 +7,7 @@ References: the paper, Sec. 2.2 (elements and bushings); facts sheet §4 (author
 """
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -139,33 +140,31 @@ class Circle:
     radius: float
 
 
-@dataclass(frozen=True)
 class _Arc:
-    centre: np.ndarray
-    radius: float
-    angle0: float
-    sweep: float  # >= 0, counter-clockwise in the (x, z) plane
+    """Counter-clockwise arc in the (x, z) plane (plain floats: evaluated ~1e6 times per layout)."""
 
-    @property
-    def length(self) -> float:
-        return self.radius * self.sweep
+    def __init__(self, centre, radius: float, angle0: float, sweep: float) -> None:
+        self.centre = np.asarray(centre, float)
+        self.cx, self.cz = float(centre[0]), float(centre[1])
+        self.radius, self.angle0, self.sweep = float(radius), float(angle0), float(sweep)
+        self.length = self.radius * self.sweep
 
-    def point(self, s: float) -> np.ndarray:
+    def point(self, s: float) -> tuple[float, float]:
         a = self.angle0 + s / self.radius
-        return self.centre + self.radius * np.array([math.cos(a), math.sin(a)])
+        return (self.cx + self.radius * math.cos(a), self.cz + self.radius * math.sin(a))
 
 
-@dataclass(frozen=True)
 class _Line:
-    p0: np.ndarray
-    p1: np.ndarray
+    """Straight segment in the (x, z) plane."""
 
-    @property
-    def length(self) -> float:
-        return float(np.linalg.norm(self.p1 - self.p0))
+    def __init__(self, p0, p1) -> None:
+        self.x0, self.z0 = float(p0[0]), float(p0[1])
+        self.dx, self.dz = float(p1[0]) - self.x0, float(p1[1]) - self.z0
+        self.length = math.hypot(self.dx, self.dz)
 
-    def point(self, s: float) -> np.ndarray:
-        return self.p0 + (self.p1 - self.p0) * (s / self.length)
+    def point(self, s: float) -> tuple[float, float]:
+        f = s / self.length
+        return (self.x0 + self.dx * f, self.z0 + self.dz * f)
 
 
 class ClosedPath:
@@ -173,17 +172,19 @@ class ClosedPath:
 
     def __init__(self, pieces: list) -> None:
         self.pieces = [p for p in pieces if p.length > 1e-12]
-        self.cumulative = np.concatenate([[0.0], np.cumsum([p.length for p in self.pieces])])
+        self.starts = [0.0]
+        for piece in self.pieces:
+            self.starts.append(self.starts[-1] + piece.length)
 
     @property
     def length(self) -> float:
-        return float(self.cumulative[-1])
+        return self.starts[-1]
 
-    def point(self, s: float) -> np.ndarray:
-        s = s % self.length
-        k = int(np.searchsorted(self.cumulative, s, side="right") - 1)
-        k = min(max(k, 0), len(self.pieces) - 1)
-        return self.pieces[k].point(s - self.cumulative[k])
+    def point(self, s: float) -> tuple[float, float]:
+        """Point at arc length ``s`` (wrapped to one loop). [m]"""
+        s = s % self.starts[-1]
+        k = min(max(bisect.bisect_right(self.starts, s) - 1, 0), len(self.pieces) - 1)
+        return self.pieces[k].point(s - self.starts[k])
 
 
 def _tangent_normal_angle(ci: Circle, cj: Circle) -> float:
@@ -235,12 +236,31 @@ def convex_hull_path(circles: list[Circle]) -> ClosedPath:
     return ClosedPath(pieces)
 
 
+def _secant(fun, x0: float, x1: float, tol: float, max_iter: int = 50) -> float:
+    """Secant iteration for a smooth, nearly linear scalar equation fun(x) = 0."""
+    f0, f1 = fun(x0), fun(x1)
+    for _ in range(max_iter):
+        if f1 == f0:
+            return x1
+        x2 = x1 - f1 * (x1 - x0) / (f1 - f0)
+        x0, f0, x1 = x1, f1, x2
+        f1 = fun(x1)
+        if abs(x1 - x0) < tol:
+            return x1
+    raise RuntimeError("secant iteration did not converge")
+
+
 def _next_vertex(path: ClosedPath, s0: float, chord: float) -> float:
-    """Arc length s > s0 at which |P(s) - P(s0)| = chord (first crossing)."""
-    p0 = path.point(s0)
-    f = lambda s: float(np.linalg.norm(path.point(s) - p0)) - chord  # noqa: E731
-    lo, hi = s0 + 0.5 * chord, s0 + 1.5 * chord
-    return brentq(f, lo, hi, xtol=1e-14)
+    """Arc length s > s0 at which |P(s) - P(s0)| = chord (first crossing; the distance grows
+    almost linearly with s over one chord on a convex path, so a secant iteration converges in
+    3-5 steps)."""
+    x0, z0 = path.point(s0)
+
+    def f(s: float) -> float:
+        x, z = path.point(s)
+        return math.hypot(x - x0, z - z0) - chord
+
+    return _secant(f, s0 + chord, s0 + 1.001 * chord, 1e-15)
 
 
 def equal_chord_polygon(path: ClosedPath, n: int) -> tuple[np.ndarray, float]:
@@ -261,7 +281,7 @@ def equal_chord_polygon(path: ClosedPath, n: int) -> tuple[np.ndarray, float]:
             s = _next_vertex(path, s, chord)
         return s - total
 
-    chord = brentq(closure, 0.97 * total / n, total / n * 1.0000001, xtol=1e-15)
+    chord = _secant(closure, total / n * 0.999, total / n, 1e-16)
     verts, s = [path.point(0.0)], 0.0
     for _ in range(n - 1):
         s = _next_vertex(path, s, chord)
