@@ -40,9 +40,10 @@ class SolverSettings:
     newton_relative_tolerance: float = 1e-4
     newton_absolute_tolerance: float = 1e-6
     spectral_radius: float = 0.8
-    modified_newton: bool = True
+    modified_newton: bool = False  # measured: full Newton 2.8 it/step vs modified 8+ (contacts change every step)
     record_interval_s: float = 0.01
     max_newton_iterations: int = 25
+    numerical_ode2_jacobian: bool = True
 
 
 class SimulationDiverged(RuntimeError):
@@ -169,6 +170,11 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
     # accelerations computed from its residual imbalances ruin the first predictor (measured:
     # the first step failed with them)
     ti.generalizedAlpha.computeInitialAccelerations = False
+    # numerical Jacobians for all ODE2 objects: with Exudyn's analytic body/spring Jacobians
+    # Newton converged only linearly while the belt circulated (8-13 iterations per step, 3.5
+    # Jacobians per step, 60 % of steps cut); with numerical ones it takes 2 (measured,
+    # bench/NOTES in the README)
+    ti.newton.numericalDifferentiation.forODE2 = settings.numerical_ode2_jacobian
     ti.adaptiveStep = True
     ti.verboseMode = 0
     sim.linearSolverType = exu.LinearSolverType.EigenSparse
