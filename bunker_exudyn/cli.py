@@ -84,7 +84,14 @@ def _progress_printer(total_s: float, quiet: bool):
 
 def cmd_run(args) -> int:
     from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
-    study = make_study(args.study, args)
+    study = make_study(args.study, args)  # all user input is read and validated here
+    try:
+        return _execute(study, args, summarise, write_outputs)
+    except (ParameterError, InputError, SoilError) as exc:  # raised by our own code, not the input
+        raise RuntimeError(f"internal error after input validation: {exc}") from exc
+
+
+def _execute(study, args, summarise, write_outputs) -> int:
     if not args.quiet:
         print(f"{study.name}: {study.description}", file=sys.stderr)
         print(f"  elements per track {study.elements_per_track}, settling {study.settle_s:g} s, "

@@ -179,9 +179,6 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
     ti.verboseMode = 0
     sim.linearSolverType = exu.LinearSolverType.EigenSparse
     sim.solutionSettings.writeSolutionToFile = False
-    sim.solutionSettings.sensorsWritePeriod = 1e10
-    sim.displayStatistics = False
-    sim.displayComputationTime = False
     return sim
 
 
@@ -281,7 +278,9 @@ def run(sc, mbs, model: VehicleModel, drive: FilteredSpeeds, end_s: float, setti
     except Exception:
         pass
     if ok and not failure and t_end >= end_s - 1e-9:
-        recorder.sample(mbs, t_end)
+        times = recorder.channels.get("time_s", [])
+        if not times or t_end > times[-1] + 1e-12:
+            recorder.sample(mbs, t_end)
         status = "completed"
     else:
         reason = failure[0] if failure else "solver stopped early"

@@ -15,13 +15,14 @@ from bunker_exudyn.results import Result  # noqa: E402
 
 def kinematic_reference(result: Result, rolling_radius_m: float, track_width_m: float):
     """No-slip trajectory from the result's own input channels, starting at the simulated pose."""
-    t = result["time_s"]
-    prof = SprocketSpeedProfile(t - t[0] if t[0] != 0 else t, result["inputs/sprocket_speed_right_rad_per_s"],
-                                result["inputs/sprocket_speed_left_rad_per_s"], "result inputs")
+    t, keep = np.unique(result["time_s"], return_index=True)
+    prof = SprocketSpeedProfile(t - t[0], result["inputs/sprocket_speed_right_rad_per_s"][keep],
+                                result["inputs/sprocket_speed_left_rad_per_s"][keep], "result inputs")
     pos = result["chassis/position_m"]
     yaw0 = float(result["chassis/rpy_rad"][0, 2])
-    return integrate_kinematic_trajectory(prof, rolling_radius_m, track_width_m, dt_s=1e-3,
-                                          initial_pose=(float(pos[0, 0]), float(pos[0, 1]), yaw0))
+    kin = integrate_kinematic_trajectory(prof, rolling_radius_m, track_width_m, dt_s=1e-3,
+                                         initial_pose=(float(pos[0, 0]), float(pos[0, 1]), yaw0))
+    return kin, t[0]
 
 
 def plot_manoeuvre(result: Result, out_dir: str | Path, title: str, rolling_radius_m: float,
@@ -39,12 +40,13 @@ def plot_manoeuvre(result: Result, out_dir: str | Path, title: str, rolling_radi
     vel = result["chassis/velocity_m_per_s"]
     v_body = result["chassis/velocity_vehicle_m_per_s"]
     omega = result["chassis/angular_velocity_rad_per_s"][:, 2]
-    kin = kinematic_reference(result, rolling_radius_m, track_width_m)
-    kv = np.interp(t, kin.time_s, kin.v_m_per_s)
-    kyaw = np.interp(t, kin.time_s, np.unwrap(kin.yaw_rad))
-    kx, ky = np.interp(t, kin.time_s, kin.x_m), np.interp(t, kin.time_s, kin.y_m)
+    kin, t0 = kinematic_reference(result, rolling_radius_m, track_width_m)
+    tk = kin.time_s + t0
+    kv = np.interp(t, tk, kin.v_m_per_s)
+    kyaw = np.interp(t, tk, np.unwrap(kin.yaw_rad))
+    kx, ky = np.interp(t, tk, kin.x_m), np.interp(t, tk, kin.y_m)
     kvx, kvy = kv * np.cos(kyaw), kv * np.sin(kyaw)
-    kw = np.interp(t, kin.time_s, kin.omega_rad_per_s)
+    kw = np.interp(t, tk, kin.omega_rad_per_s)
     fig, ax = plt.subplots(3, 2, figsize=(11, 11))
     a = ax[0, 0]
     a.plot(pos[:, 0], pos[:, 1], "r-", label="simulation")

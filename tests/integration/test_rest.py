@@ -38,16 +38,17 @@ def test_mass_budget_is_table_a2(params):
     total, moment = 0.0, np.zeros(3)
     for i in range(mbs.systemData.NumberOfObjects()):
         obj = mbs.GetObject(i)
-        if "physicsMass" not in obj:
+        if obj.get("objectType") != "RigidBody":
             continue
-        m = obj["physicsMass"]
-        com = np.array(mbs.GetObjectOutputBody(i, exu.OutputVariableType.Position, localPosition=obj["physicsCenterOfMass"],
+        m = obj["mass"]
+        com = np.array(mbs.GetObjectOutputBody(i, exu.OutputVariableType.Position, localPosition=list(obj["centerOfMass"]),
                                                configuration=exu.ConfigurationType.Reference))
         total += m
         moment += m * com
     assert total == pytest.approx(expected, rel=1e-12)
     com_exudyn = moment / total
-    # independent estimate from the parameter file and the layout: chassis and wheels only
+    # independent estimate from the parameter file and the layout: chassis, wheels, and the
+    # belts with their grousers at the chord mid-points
     half = 0.5 * params.chassis.track_gauge_m
     origin = np.array(mbs.GetNodeOutput(model.chassis_node, exu.OutputVariableType.Position,
                                         configuration=exu.ConfigurationType.Reference)) - model.com_local_m
@@ -57,10 +58,14 @@ def test_mass_budget_is_table_a2(params):
         for name in WHEEL_NAMES:
             c = tm.layout.wheel_centres[name]
             parts.append((wheel_parameters(params, name).mass_kg, np.array([c[0], y, c[1]])))
+        v = tm.layout.belt_vertices
+        mids = 0.5 * (v + np.roll(v, -1, axis=0))
+        m_el = (params.belt.mass_kg + params.belt.grouser_count * params.belt.grouser_mass_kg) / len(v)
+        parts += [(m_el, np.array([x, y, z])) for x, z in mids]
     est = sum(m * p for m, p in parts) / sum(m for m, _ in parts)
-    # belts, grousers and links are left out of the estimate: they move the CM by a few mm only,
-    # so this checks frame placement and wheel positions to 1 cm
-    assert np.allclose(com_exudyn - origin, est, atol=0.01)
+    # left out of the estimate: the 12 link masses (0.6 kg, near the CM) and the grousers' offset
+    # below the belt line and their uneven spread over elements: < 1 mm together, hence 2 mm
+    assert np.allclose(com_exudyn - origin, est, atol=2e-3)
     assert abs(com_exudyn[1] - origin[1]) < 1e-9  # left/right symmetric
 
 

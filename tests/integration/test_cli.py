@@ -1,0 +1,54 @@
+"""The command line: a short run writes its files; bad input exits 2 with one line."""
+from __future__ import annotations
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from bunker_exudyn.cli import main
+
+
+def test_rest_run_writes_result_and_plots(tmp_path, capsys):
+    out = tmp_path / "rest"
+    code = main(["run", "rest", "--out", str(out), "--duration", "0.05", "--settle-s", "0.05", "--elements", "40", "--quiet"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["status"] == "completed"
+    with h5py.File(out / "result.h5") as f:
+        for name in ("time_s", "chassis/position_m", "chassis/rpy_rad", "chassis/velocity_m_per_s",
+                     "chassis/angular_velocity_rad_per_s", "ground/normal_force_N",
+                     "inputs/sprocket_speed_right_rad_per_s", "left/sprocket_speed_rad_per_s",
+                     "track_left/element_ground_force_N"):
+            assert name in f, name
+        assert f["chassis/position_m"].shape[1] == 3
+        assert f.attrs["status"] == "completed"
+        assert len(f.attrs["vehicle_parameters_sha256"]) == 64
+    for png in ("manoeuvre.png", "ground_reaction.png", "sprocket_speeds.png"):
+        assert (out / png).stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["run", "nosuch", "--out", "x"], "invalid choice"),
+    (["run", "rest"], "--out"),
+    (["run", "rest", "--out", "x", "--elements", "five"], "--elements"),
+    (["run", "rest", "--out", "x", "--duration", "-1"], "--duration"),
+    (["run", "rest", "--out", "x", "--terrain", "no_such_soil"], "no_such_soil"),
+    (["run", "step-steer", "--out", "x", "--inputs", "missing.mat"], "missing.mat"),
+    (["run", "rest", "--out", "x", "--params", "missing.toml"], "missing.toml"),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, needle):
+    argv = [a if a != "x" else str(tmp_path / "x") for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err
+    assert needle in err
+
+
+def test_bad_inputs_file_names_field(tmp_path, capsys):
+    bad = tmp_path / "speeds.csv"
+    bad.write_text("time_s,right_rad_per_s,left_rad_per_s\n0,0,0\n0.1,nan,1\n")
+    assert main(["run", "step-steer", "--out", str(tmp_path / "o"), "--inputs", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "speeds.csv" in err and "right_rad_per_s" in err
