@@ -2,7 +2,7 @@
 .PHONY: test bench bench-smoke
 
 test:
-	python3 -m venv .venv && .venv/bin/pip install -q '.[test]' && .venv/bin/python -m pytest -q
+	python3 -m venv .venv && .venv/bin/pip install -q '.[test]' && .venv/bin/pytest -q
 
 bench:
 	.venv/bin/python bench/bench.py
