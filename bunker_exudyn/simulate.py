@@ -178,7 +178,7 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
     ti.adaptiveStep = True
     ti.verboseMode = 0
     sim.linearSolverType = exu.LinearSolverType.EigenSparse
-    sim.solutionSettings.writeSolutionToFile = False
+    sim.solution.file.write = False
     return sim
 
 

@@ -189,12 +189,12 @@ class VehicleBuilder:
             return b
 
         def revolute(b0: int, b1: int, at_xz) -> None:
-            mbs.CreateRevoluteJoint(bodyNumbers=[b0, b1], position=list(plane(at_xz)), axis=list(lateral),
+            mbs.CreateRevoluteJoint(itemNumbers=[b0, b1], position=list(plane(at_xz)), axis=list(lateral),
                                     useGlobalFrame=True, show=False)
 
         def spring(b_moving: int, moving_xz, b_other: int, other_xz, sp) -> None:
             pos_m, pos_o = plane(moving_xz), plane(other_xz)
-            mbs.CreateSpringDamper(bodyNumbers=[b_moving, b_other],
+            mbs.CreateSpringDamper(itemNumbers=[b_moving, b_other],
                                    localPosition0=list(self._local(mbs, b_moving, pos_m)),
                                    localPosition1=list(self._local(mbs, b_other, pos_o)),
                                    referenceLength=sp.free_length_m, stiffness=sp.stiffness_N_per_m,
@@ -245,7 +245,7 @@ class VehicleBuilder:
                chassis, np.array(sp2.point_on_other_m), sp2)
         # bogie rotational stops (facts §3.4)
         for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", fb), ("rear_arm", "rear_bogie", rb)):
-            mbs.CreateTorsionalSpringDamper(bodyNumbers=[links[arm_name], links[bogie_name]],
+            mbs.CreateTorsionalSpringDamper(itemNumbers=[links[arm_name], links[bogie_name]],
                                             position=list(plane(pivot)), axis=list(lateral),
                                             springTorqueUserFunction=make_stop_user_function(
                                                 math.radians(s.bogie_stop_angle_deg),
@@ -254,7 +254,7 @@ class VehicleBuilder:
                                             show=False)
         # chain: sprocket angle relative to the chassis follows the motor rotor (ratio 1:1)
         tm.sprocket_chain = mbs.CreateTorsionalSpringDamper(
-            bodyNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(plane(centres["sprocket"])),
+            itemNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(plane(centres["sprocket"])),
             axis=list(lateral), springTorqueUserFunction=chain_uf, unlimitedRotations=True, show=False)
         self._build_belt(mbs, tm, plane, rot, gravity, ground_marker, terrain, masses)
         return tm
