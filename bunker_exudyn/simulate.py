@@ -177,7 +177,7 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
     ti.newton.numericalDifferentiation.forODE2 = settings.numerical_ode2_jacobian
     ti.adaptiveStep = True
     ti.verboseMode = 0
-    sim.linearSolverType = exu.LinearSolverType.EigenSparse
+    sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     sim.solution.file.write = False
     return sim
 
