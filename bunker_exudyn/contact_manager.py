@@ -19,6 +19,7 @@ import numpy as np
 import exudyn as exu
 
 from bunker_exudyn.geometry import WHEEL_NAMES
+from bunker_exudyn.terramechanics.contact import update_anchors
 from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION
 
 
@@ -77,10 +78,7 @@ class ContactManager:
                 world = pos[i][None, :] + pts @ rot[i].T
                 heights = np.array([terrain.height(x, y) for x, y in world[:, :2]])
                 sink = heights - world[:, 2]
-                touching = sink > 0.0
-                new = touching & ~state.in_contact
-                state.anchor_m[new] = world[new]
-                state.in_contact[:] = touching
+                update_anchors(state, world, sink)
                 want = bool(np.any(sink > -self.ground_margin_m))
                 if want != g_active[i]:
                     mbs.SetObjectParameter(con, "activeConnector", want)

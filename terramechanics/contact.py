@@ -286,6 +286,19 @@ def _parts(points: list[ContactPoint]) -> int:
     return 1 + max(p.part for p in points) if points else 1
 
 
+def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray) -> None:
+    """Set the shear anchor of points that touched down, clear those that lost contact.
+
+    Called once per time step: a point in contact (sinkage > 0) that was not keeps its current
+    world position as anchor (j = 0 there); a point out of contact is cleared, which resets its
+    shear displacement to zero (the paper's fast reset with kappa_j).
+    """
+    touching = sinkage_m > 0.0
+    new = touching & ~state.in_contact
+    state.anchor_m[new] = world_points_m[new]
+    state.in_contact[:] = touching
+
+
 def point_world_positions(centre: np.ndarray, rot: np.ndarray, points: list[ContactPoint]) -> np.ndarray:
     """World positions (n_points, 3) of an element's contact points. [m]"""
     local = np.array([p.position_m for p in points]).reshape(-1, 3)
