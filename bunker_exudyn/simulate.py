@@ -3,14 +3,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Callable
 
 import exudyn as exu
 import numpy as np
 
 from bunker_exudyn.contact_manager import ContactManager
-from bunker_exudyn.geometry import WHEEL_NAMES
 from bunker_exudyn.inputs import FilteredSpeeds
 from bunker_exudyn.terramechanics.contact import PointOutput, element_ground_wrench
 from bunker_exudyn.vehicle import Pose, VehicleBuilder, VehicleModel, make_chain_user_function

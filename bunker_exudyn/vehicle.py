@@ -14,17 +14,14 @@ from dataclasses import dataclass, field
 
 import exudyn as exu
 import numpy as np
-from exudyn.itemInterface import (MarkerBodyRigid, NodeGenericData, ObjectConnectorRigidBodySpringDamper,
-                                  ObjectGround)
+from exudyn.itemInterface import MarkerBodyRigid, ObjectConnectorRigidBodySpringDamper, ObjectGround
 from exudyn.utilities import RigidBodyInertia
 
 from bunker_exudyn.geometry import WHEEL_NAMES, TrackLayout, layout_track, rotate2, wheel_parameters
 from bunker_exudyn.params import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
-from bunker_exudyn.terramechanics.contact import (ContactPoint, PointState, element_contact_points,
-                                                  make_ground_user_function)
+from bunker_exudyn.terramechanics.contact import PointState, element_contact_points, make_ground_user_function
 from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
-from bunker_exudyn.track.roller_contact import (PAIR_MARKER_ROTATION, RollerContactLaw, make_roller_user_function,
-                                                roller_contact_law)
+from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION, make_roller_user_function, roller_contact_law
 
 SIDES = ("left", "right")
 _HIDDEN = {"show": False, "drawSize": -1.0, "color": [-1.0, -1.0, -1.0, -1.0]}

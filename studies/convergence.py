@@ -8,10 +8,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
-import numpy as np
 
 from bunker_exudyn.params import load_vehicle
 from bunker_exudyn.simulate import SolverSettings
@@ -48,7 +46,6 @@ def main(argv=None) -> int:
     cases = [("step-steer", 80, 1e-3), ("step-steer", 80, 5e-4), ("step-steer", 40, 1e-3), ("step-steer", 160, 1e-3)]
     rows = []
     for manoeuvre, n, h in cases:
-        t0 = time.perf_counter()
         row = run_case(manoeuvre, n, h, args.duration_s)
         rows.append(row)
         print(json.dumps(row), flush=True)

@@ -8,10 +8,8 @@ returns a :class:`~bunker_exudyn.results.Result`. Every run starts with a settli
 from __future__ import annotations
 
 import hashlib
-import json
 import time
-from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
+from dataclasses import asdict, dataclass, replace
 from typing import Callable
 
 import numpy as np

@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 
 import h5py
-import numpy as np
 import pytest
 
 from bunker_exudyn.cli import main

@@ -11,9 +11,8 @@ import pytest
 import exudyn as exu
 
 from bunker_exudyn.geometry import WHEEL_NAMES, wheel_parameters
-from bunker_exudyn.params import authors_to_vehicle
 from bunker_exudyn.studies.manoeuvres import Study, rest_inputs
-from bunker_exudyn.simulate import SolverSettings, build_model
+from bunker_exudyn.simulate import build_model
 from bunker_exudyn.terramechanics.soils import load_soil
 from bunker_exudyn.terramechanics.terrain import FlatTerrain
 
@@ -49,7 +48,6 @@ def test_mass_budget_is_table_a2(params):
     com_exudyn = moment / total
     # independent estimate from the parameter file and the layout: chassis, wheels, and the
     # belts with their grousers at the chord mid-points
-    half = 0.5 * params.chassis.track_gauge_m
     origin = np.array(mbs.GetNodeOutput(model.chassis_node, exu.OutputVariableType.Position,
                                         configuration=exu.ConfigurationType.Reference)) - model.com_local_m
     parts = [(model.part_masses["chassis"], model.com_local_m)]

@@ -8,7 +8,6 @@ the vehicle's acceleration (~0.2 s) have settled by then (measured: V within 0.3
 """
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from bunker_exudyn.geometry import effective_rolling_radius, layout_track

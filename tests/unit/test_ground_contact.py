@@ -61,7 +61,6 @@ def test_rigid_floor_normal_force_is_series_stiffness(setup):
 
 
 def test_no_shear_without_anchor_and_capped_by_friction(setup):
-    p = setup[0]
     # in contact but not yet anchored (first step of contact): no shear force
     _, w, _ = _element_on_floor(setup, 12, 1e-5, vel=(0.05, 0.0, 0.0))
     assert abs(w[0]) < 1e-12
