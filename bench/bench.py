@@ -6,7 +6,7 @@ timing assertions; CI runs it through tests/integration/test_bench_smoke.py).
 For each case it prints the settling phase and the steady part separately, the number of steps,
 Newton iterations and Jacobian evaluations per step, the share of time in Jacobian,
 factorization, RHS and Python, and every wall/sim figure also as a ratio to a fixed reference
-workload (a closed chain of 80 rigid bodies joined by bushings, lying on two fixed discs),
+workload (a chain of 80 rigid bodies joined by belt bushings, held at both ends),
 timed in the same run, so numbers from different machines can be compared.
 """
 from __future__ import annotations
@@ -37,46 +37,38 @@ class CaseResult:
 def reference_workload(seconds: float = 0.5) -> float:
     """Wall seconds per simulated second of a fixed Exudyn workload (machine yardstick).
 
-    A closed chain of 80 rigid bodies (EP nodes) joined by RigidBodySpringDamper bushings under
-    gravity, h = 1e-3, modified Newton; no Python user functions.
+    A chain of 80 rigid bodies (EP nodes) joined by RigidBodySpringDamper bushings of the belt's
+    stiffness, held at both ends and sagging under gravity; h = 1e-3, modified Newton; no Python
+    user functions.
     """
     import exudyn as exu
     from exudyn.itemInterface import MarkerBodyRigid, ObjectConnectorRigidBodySpringDamper
     from exudyn.utilities import InertiaCuboid
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
-    n, radius = 80, 0.4
-    bodies = []
-    for i in range(n):
-        a = 2 * np.pi * i / n
-        rot = np.array([[np.cos(a + np.pi / 2), 0, -np.sin(a + np.pi / 2)], [0, 1, 0],
-                        [np.sin(a + np.pi / 2), 0, np.cos(a + np.pi / 2)]])
-        bodies.append(mbs.CreateRigidBody(referencePosition=[radius * np.cos(a), 0, radius * np.sin(a)],
-                                          referenceRotationMatrix=rot, inertia=InertiaCuboid(1000, [0.03, 0.15, 0.012]),
-                                          gravity=[0, 0, -9.81], nodeType=exu.NodeType.RotationEulerParameters))
-    half = radius * np.pi / n
+    n, length = 80, 0.028
+    bodies = [mbs.CreateRigidBody(referencePosition=[(i + 0.5) * length, 0, 0], inertia=InertiaCuboid(1000, [length, 0.15, 0.012]),
+                                  gravity=[0, 0, -9.81], nodeType=exu.NodeType.RotationEulerParameters) for i in range(n)]
     hidden = {"show": False, "drawSize": -1.0, "color": [-1.0] * 4}
-    for i in range(n):
-        m0 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[i], localPosition=[half, 0, 0]))
-        m1 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[(i + 1) % n], localPosition=[-half, 0, 0]))
-        mbs.AddObject(ObjectConnectorRigidBodySpringDamper(markerNumbers=[m0, m1], stiffness=np.diag([6e7, 2e7, 2e7, 4e4, 8, 1e5]),
-                                                           damping=np.diag([6e6, 2e6, 2e6, 4e3, 0.08, 1e4]), visualization=hidden))
-    # hold two opposite bodies (stand-in for the discs)
+    stiff, damp = np.diag([6e7, 2e7, 2e7, 4e4, 8, 1e5]), np.diag([6e6, 2e6, 2e6, 4e3, 0.08, 1e4])
+    for i in range(n - 1):
+        m0 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[i], localPosition=[0.5 * length, 0, 0]))
+        m1 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[i + 1], localPosition=[-0.5 * length, 0, 0]))
+        mbs.AddObject(ObjectConnectorRigidBodySpringDamper(markerNumbers=[m0, m1], stiffness=stiff, damping=damp, visualization=hidden))
     ground = mbs.CreateGround()
-    for i in (0, n // 2):
-        mg = mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=list(mbs.GetObjectOutputBody(
-            bodies[i], exu.OutputVariableType.Position, localPosition=[0, 0, 0], configuration=exu.ConfigurationType.Reference))))
-        mb = mbs.AddMarker(MarkerBodyRigid(bodyNumber=bodies[i], localPosition=[0, 0, 0]))
-        mbs.AddObject(ObjectConnectorRigidBodySpringDamper(markerNumbers=[mg, mb], stiffness=np.eye(6) * 1e6,
-                                                           damping=np.eye(6) * 1e3, visualization=hidden))
+    for body, x_end, local in ((bodies[0], 0.0, -0.5 * length), (bodies[-1], n * length, 0.5 * length)):
+        mg = mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=[x_end, 0, 0]))
+        mb = mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[local, 0, 0]))
+        mbs.AddObject(ObjectConnectorRigidBodySpringDamper(markerNumbers=[mg, mb], stiffness=stiff, damping=damp, visualization=hidden))
     mbs.Assemble()
     sim = exu.SimulationSettings()
     sim.timeIntegration.endTime = seconds
     sim.timeIntegration.numberOfSteps = int(seconds / 1e-3)
     sim.timeIntegration.newton.useModifiedNewton = True
     sim.timeIntegration.newton.relativeTolerance = 1e-4
-    sim.linearSolverType = exu.LinearSolverType.EigenSparse
-    sim.solutionSettings.writeSolutionToFile = False
+    sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    sim.solution.file.write = False
+    sim.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
     sim.timeIntegration.verboseMode = 0
     t0 = time.perf_counter()
     mbs.SolveDynamic(sim)
@@ -127,7 +119,7 @@ def main(argv=None) -> int:
     if args.smoke:
         args.elements, args.cases, args.steady_s, args.settle_s = [40], ["straight"], 0.05, 0.05
     ref = reference_workload(0.2 if args.smoke else 1.0)
-    print(f"reference workload (80-body bushing chain, h = 1 ms): {ref:.3f} wall s / sim s")
+    print(f"reference workload (80-body bushing chain, h = 1 ms): {ref:.3f} wall s / sim s", flush=True)
     header = (f"{'case':<11} {'N':>4} {'settle w/s':>10} {'steady w/s':>10} {'x ref':>8} {'steps/s':>8} "
               f"{'newton/st':>9} {'jac/st':>7} {'V [m/s]':>8} {'yaw [1/s]':>9}")
     print(header)
