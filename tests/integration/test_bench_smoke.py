@@ -1,0 +1,21 @@
+"""The benchmark script runs end to end (one short case; no timing assertions)."""
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+
+def test_bench_smoke(tmp_path, capsys):
+    path = Path(__file__).resolve().parents[2] / "bench" / "bench.py"
+    spec = importlib.util.spec_from_file_location("bench", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = tmp_path / "bench.json"
+    assert bench.main(["--smoke", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["reference_wall_per_sim"] > 0
+    row = data["rows"][0]
+    assert row["case"] == "straight" and row["elements"] == 40
+    assert row["steady_wall_per_sim"] > 0 and row["newton_per_step"] > 0
+    assert "wall s / sim s" in capsys.readouterr().out
