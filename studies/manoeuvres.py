@@ -90,7 +90,9 @@ class Study:
 
         channels, stats, status, _ = run(sc, mbs, model, drive, self.settle_s + self.duration_s, self.solver,
                                          shifted_progress, self.record_element_fields, max_wall_s)
-        channels = _drop_settling(channels, self.settle_s)
+        # a run that stopped early keeps its settling samples too (at negative time): nothing
+        # it computed is lost
+        channels = _drop_settling(channels, self.settle_s, keep_settling=status != "completed")
         attrs = {
             "study": self.name,
             "description": self.description,
@@ -131,11 +133,13 @@ def _shift_status(status: str, settle_s: float) -> str:
         return status
 
 
-def _drop_settling(channels: dict[str, np.ndarray], settle_s: float) -> dict[str, np.ndarray]:
+def _drop_settling(channels: dict[str, np.ndarray], settle_s: float, keep_settling: bool = False
+                   ) -> dict[str, np.ndarray]:
+    """Shift result time so that 0 is the end of settling; drop the settling samples unless asked."""
     t = channels.get("time_s")
     if t is None or len(t) == 0:
         return channels
-    keep = t >= settle_s - 1e-9
+    keep = np.ones_like(t, dtype=bool) if keep_settling else t >= settle_s - 1e-9
     out = {k: v[keep] for k, v in channels.items()}
     out["time_s"] = out["time_s"] - settle_s
     return out

@@ -73,11 +73,13 @@ def summarise(study: Study, result: Result) -> dict:
     layout = layout_track(study.params, study.elements_per_track, study.pretension_N)
     r_model = effective_rolling_radius(study.params, layout)
     gauge = study.params.chassis.track_gauge_m
-    m = steady_window(result)
     out = {"study": study.name, "status": result.status, "wall_time_s": round(float(result.attributes["wall_time_s"]), 2),
-           "simulated_s": float(result["time_s"][-1]) if len(result["time_s"]) else 0.0,
+           "simulated_s": float(result["time_s"][-1]) if len(result["time_s"]) else -study.settle_s,
            "elements_per_track": study.elements_per_track, "belt_pretension_N": round(layout.pretension_N, 1),
            "model_rolling_radius_m": round(r_model, 6)}
+    if len(result["time_s"]) < 2 or result["time_s"][-1] <= 0.0:
+        return out  # stopped before the measured part began
+    m = steady_window(result)
     if m.sum() < 2:
         return out
     v = result["chassis/velocity_vehicle_m_per_s"][m, 0]

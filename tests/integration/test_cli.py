@@ -51,3 +51,17 @@ def test_bad_inputs_file_names_field(tmp_path, capsys):
     assert main(["run", "step-steer", "--out", str(tmp_path / "o"), "--inputs", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "speeds.csv" in err and "right_rad_per_s" in err
+
+
+def test_run_stopped_early_keeps_its_results(tmp_path, capsys):
+    """A run stopped before its end (here by the wall-time limit, during settling) writes every
+    sample it computed, records the reason, and exits 1."""
+    out = tmp_path / "stopped"
+    code = main(["run", "rest", "--out", str(out), "--elements", "40", "--settle-s", "0.5", "--max-wall-s", "3", "--quiet"])
+    assert code == 1
+    assert "diverged at t = " in capsys.readouterr().err
+    with h5py.File(out / "result.h5") as f:
+        assert f.attrs["status"].startswith("diverged at t = ")
+        assert "wall-time limit" in f.attrs["status"]
+        t = f["time_s"][()]
+        assert len(t) > 0 and t[0] < 0.0  # settling samples kept, at negative result time
