@@ -243,25 +243,6 @@ def layout_track(p: VehicleParameters, n_elements: int, pretension_N: float | No
     return TrackLayout(float(arm), centres, verts, chord, k_axial * (chord - le), path_len, float(rocker), dict(penetration))
 
 
-def sprocket_belt_force(vertices: np.ndarray, sprocket_centre: np.ndarray, tension_N: float) -> np.ndarray:
-    """Resultant belt force on the sprocket: tension along the two strands leaving its wrap. [N]
-
-    The wrap is the run of vertices within ~1.5 sprocket radii of its centre; the strands are the
-    polygon edges entering and leaving that run.
-    """
-    d = np.linalg.norm(vertices - sprocket_centre[None, :], axis=1)
-    near = d < 1.05 * d.min() + 0.01
-    n = len(vertices)
-    idx = np.flatnonzero(near)
-    # first and last vertex of the contiguous wrap (with wrap-around)
-    start = next(i for i in idx if not near[(i - 1) % n])
-    end = next(i for i in idx if not near[(i + 1) % n])
-    u_in = vertices[start] - vertices[(start - 1) % n]
-    u_out = vertices[(end + 1) % n] - vertices[end]
-    u_in, u_out = u_in / np.linalg.norm(u_in), u_out / np.linalg.norm(u_out)
-    return tension_N * (u_out - u_in)
-
-
 def effective_rolling_radius(p: VehicleParameters, layout: TrackLayout) -> float:
     """No-slip rolling radius of the discretised belt on the sprocket: chord / pitch angle. [m]
 

@@ -69,7 +69,6 @@ class TrackModel:
     contact_points: list = field(default_factory=list)  # per element: list[ContactPoint]
     point_states: list = field(default_factory=list)  # per element: PointState
     sprocket_chain: int = -1
-    sprocket_body: int = -1
 
 
 @dataclass
@@ -232,7 +231,6 @@ class VehicleBuilder:
             tm.wheel_nodes[name] = mbs.GetObject(b)["nodeNumber"]
             revolute(carriers[name], b, centres[name])
             tm.wheel_laws[name] = roller_contact_law(w, p.belt, p.roller_contact, self.le, name == "sprocket")
-        tm.sprocket_body = tm.wheel_bodies["sprocket"]
         # springs S0 (arm-chassis), S1 (front arm - rear arm), S2 (rocker-chassis)
         sp0, sp1, sp2 = s.sprocket_arm_spring, s.road_arm_spring, s.idler_rocker_spring
         spring(links["sprocket_arm"], p1 + rotate2(np.array(sp0.point_on_moving_m) - p1, arm),
@@ -329,7 +327,7 @@ class VehicleBuilder:
             tm.contact_points.append(pts)
             tm.point_states.append(state)
             cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
-            uf = make_ground_user_function(pts, terrain, p.ground_contact, state, None, b.width_m)
+            uf = make_ground_user_function(pts, terrain, p.ground_contact, state, b.width_m)
             tm.ground_connectors.append(mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[ground_marker, cm], springForceTorqueUserFunction=uf, activeConnector=False,
                 visualization=_HIDDEN)))

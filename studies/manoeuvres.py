@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from bunker_exudyn.inputs import (DEFAULT_CONTROLLER_MAP, CommandStep, SprocketSpeedProfile, no_slip_kinematics)
+from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, CommandStep, SprocketSpeedProfile
 from bunker_exudyn.params import VehicleParameters
 from bunker_exudyn.results import Result, provenance
 from bunker_exudyn.simulate import SolverSettings, build_model, run
@@ -176,9 +176,3 @@ def step_steer_inputs(v_m_per_s: float, omega_rad_per_s: float, duration_s: floa
     return replace(prof, source=f"step-steer command V = {v_m_per_s:g} m/s, omega = {omega_rad_per_s:g} rad/s "
                                 f"at t = {start_s:g} s (controller map r = {controller.rolling_radius_m:.5f} m, "
                                 f"B = {controller.track_width_m:.4f} m)")
-
-
-def kinematic_prediction(result: Result, rolling_radius_m: float, track_width_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """No-slip V and omega from the result's input channels. [m/s], [rad/s]"""
-    return no_slip_kinematics(result["inputs/sprocket_speed_right_rad_per_s"],
-                              result["inputs/sprocket_speed_left_rad_per_s"], rolling_radius_m, track_width_m)

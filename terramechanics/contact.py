@@ -62,6 +62,8 @@ class ContactPoint:
         Cap of the bulldozing height: element thickness (flat) or grouser height. [m]
     edge_length_m : float
         Length of the element edge along the belt carried by the point (l_e flat, lg grouser). [m]
+    strip_width_m : float
+        Width of the point's transversal part, w_e / n (grouser face width). [m]
     """
 
     position_m: tuple[float, float, float]
@@ -74,6 +76,7 @@ class ContactPoint:
     face_back: bool
     height_cap_m: float
     edge_length_m: float
+    strip_width_m: float
 
 
 def element_contact_points(section: GrouserSection, belt: Belt, element_length_m: float,
@@ -98,11 +101,11 @@ def element_contact_points(section: GrouserSection, belt: Belt, element_length_m
         x_f = section.free_centre_m - 0.5 * le
         if a_f > 1e-12:
             points.append(ContactPoint((x_f, y, -0.5 * h), a_f, belt.youngs_modulus_Pa / (0.5 * h), False,
-                                       i, edge, False, False, h, le))
+                                       i, edge, False, False, h, le, strip))
         if section.has_grouser:
             points.append(ContactPoint((section.centre_m - 0.5 * le, y, -0.5 * h - hg), a_g,
                                        belt.youngs_modulus_Pa / (0.5 * h + hg), True, i, edge,
-                                       section.front_face, section.back_face, hg, section.length_m))
+                                       section.front_face, section.back_face, hg, section.length_m, strip))
     return points
 
 
@@ -256,7 +259,7 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
             if pt.is_grouser and (pt.face_front or pt.face_back):
                 ft = laws.grouser_traction_force(h_face, pt.height_cap_m, abs(flat_pressure.get(pt.part, 0.0)),
                                                  sc.gamma_s, sc.cohesion_Pa, n_phi,
-                                                 bekker_width_m / max(1, _parts(points)), jx, sc.K_m)
+                                                 pt.strip_width_m, jx, sc.K_m)
                 if pt.face_front:
                     extra_x -= ft * laws.tanh_switch(vx)
                 if pt.face_back:
@@ -282,10 +285,6 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
     return (fx, fy, fz, mx, my, mz)
 
 
-def _parts(points: list[ContactPoint]) -> int:
-    return 1 + max(p.part for p in points) if points else 1
-
-
 def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray) -> None:
     """Set the shear anchor of points that touched down, clear those that lost contact.
 
@@ -299,14 +298,8 @@ def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.
     state.in_contact[:] = touching
 
 
-def point_world_positions(centre: np.ndarray, rot: np.ndarray, points: list[ContactPoint]) -> np.ndarray:
-    """World positions (n_points, 3) of an element's contact points. [m]"""
-    local = np.array([p.position_m for p in points]).reshape(-1, 3)
-    return centre[None, :] + local @ rot.T
-
-
 def make_ground_user_function(points: list[ContactPoint], terrain, gc: GroundContact, state: PointState,
-                              out: PointOutput, bekker_width_m: float) -> Callable:
+                              bekker_width_m: float) -> Callable:
     """Exudyn ``springForceTorqueUserFunction`` for marker 0 = ground (world), marker 1 = element centre.
 
     Exudyn applies (-f, -m) of the returned vector to marker 1, so we return minus the wrench on
@@ -319,7 +312,7 @@ def make_ground_user_function(points: list[ContactPoint], terrain, gc: GroundCon
         # marker 0 is the world origin with identity orientation, so the relative rotation of
         # marker 1 is the element orientation (Tait-Bryan x-y-z angles)
         w = element_ground_wrench(displacement, rotation_xyz(rotation), velocity, angular_velocity, points, terrain, gc,
-                                  state, out, bekker_width_m)
+                                  state, None, bekker_width_m)
         return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
 
     return user_function

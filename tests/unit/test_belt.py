@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.geometry import (_spring_torque_about, cross2, effective_rolling_radius, layout_track,
-                                    rotate2, sprocket_belt_force)
+                                    rotate2, vertex_wheel_forces)
 from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
 
 # The authors' full-grouser elements for N = 80 (facts sheet §4.4, 1-based)
@@ -62,7 +62,7 @@ def test_equilibrium_pretension_balances_the_tensioner(params):
     sp = s.sprocket_arm_spring
     moving = p1 + rotate2(np.array(sp.point_on_moving_m) - p1, lay.sprocket_arm_angle_rad)
     tau_s = _spring_torque_about(p1, moving, np.array(sp.point_on_other_m), sp.stiffness_N_per_m, sp.free_length_m)
-    f = sprocket_belt_force(lay.belt_vertices, lay.wheel_centres["sprocket"], lay.pretension_N)
+    f = vertex_wheel_forces(params, lay.belt_vertices, lay.wheel_centres, lay.pretension_N)["sprocket"]
     tau_b = cross2(lay.wheel_centres["sprocket"] - p1, f)
     assert abs(tau_s + tau_b) < 1e-6 * abs(tau_s)
 
