@@ -17,6 +17,7 @@ Frames: vehicle x forward, y left, z up; positive yaw rate = left turn (right tr
 """
 from __future__ import annotations
 
+import bisect
 import csv
 import io
 import math
@@ -1141,6 +1142,110 @@ class FilteredSpeeds:
             _scalar_or_array(self.right.angle(t), scalar),
             _scalar_or_array(self.left.angle(t), scalar),
         )
+
+
+class LiveFilteredSpeeds:
+    """Sprocket speeds for a controller in the loop: a zero-order-hold reference set at run time,
+    through the same first-order filter as :class:`FilteredSpeeds` (exact, closed form).
+
+    The reference starts at zero at t = 0; :meth:`set_reference` holds new values from time
+    ``t_s`` on. The filter state at each knot is kept, so :meth:`speed` and :meth:`angle` can be
+    queried at any t >= 0 (the solver asks for times inside the current step, the recorder for
+    the start of a step).
+
+    Parameters
+    ----------
+    cutoff_hz : float
+        Filter cut-off frequency f_c [Hz].
+    source : str
+        Description [-].
+    """
+
+    def __init__(self, cutoff_hz: float = DEFAULT_FILTER_CUTOFF_HZ, source: str = "controller in the loop") -> None:
+        if not (math.isfinite(cutoff_hz) and cutoff_hz > 0.0):
+            raise ValueError(f"LiveFilteredSpeeds: cutoff_hz must be finite and > 0 (got {cutoff_hz!r})")
+        self.cutoff_hz = cutoff_hz
+        self.source = source
+        self.time_constant_s = 1.0 / (2.0 * math.pi * cutoff_hz)
+        self.knot_time_s: list[float] = [0.0]
+        # per knot: (reference, speed, angle) of (right, left)
+        self._knots: list[tuple[tuple[float, float], tuple[float, float], tuple[float, float]]] = [
+            ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))]
+
+    def _state(self, t_s: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        if not (math.isfinite(t_s) and t_s >= 0.0):
+            raise ValueError("LiveFilteredSpeeds: query times must be finite and >= 0 s")
+        k = max(bisect.bisect_right(self.knot_time_s, t_s) - 1, 0)
+        reference, speed, angle = self._knots[k]
+        speeds, angles = [], []
+        for u, w, a in zip(reference, speed, angle):
+            lag, integral = _segment_terms(t_s - self.knot_time_s[k], self.time_constant_s, w - u, 0.0)
+            speeds.append(float(u + lag))
+            angles.append(float(a + u * (t_s - self.knot_time_s[k]) + integral))
+        return (speeds[0], speeds[1]), (angles[0], angles[1])
+
+    def set_reference(self, t_s: float, right_rad_per_s: float, left_rad_per_s: float) -> None:
+        """Hold the reference (right, left) [rad/s] from ``t_s`` [s] on (t_s >= the last knot)."""
+        if t_s < self.knot_time_s[-1] - 1e-12:
+            raise ValueError(f"LiveFilteredSpeeds: reference time {t_s} s is before the last one "
+                             f"({self.knot_time_s[-1]} s)")
+        speed, angle = self._state(t_s)
+        knot = ((float(right_rad_per_s), float(left_rad_per_s)), speed, angle)
+        if t_s <= self.knot_time_s[-1] + 1e-12:
+            self._knots[-1] = knot  # same instant: the newer reference wins
+        else:
+            self.knot_time_s.append(float(t_s))
+            self._knots.append(knot)
+
+    def reference(self, t_s: float) -> tuple[float, float]:
+        """Held (unfiltered) reference (right, left) at ``t_s`` [rad/s]."""
+        k = max(bisect.bisect_right(self.knot_time_s, t_s) - 1, 0)
+        return self._knots[k][0]
+
+    def speed(self, t_s: float) -> tuple[float, float]:
+        """Filtered (right, left) sprocket speed at ``t_s`` [rad/s]."""
+        return self._state(float(t_s))[0]
+
+    def angle(self, t_s: float) -> tuple[float, float]:
+        """(right, left) angle = integral of the filtered speed from 0 at ``t_s`` [rad]."""
+        return self._state(float(t_s))[1]
+
+
+def track_slip(
+    v_x_m_per_s: ArrayLike, yaw_rate_rad_per_s: ArrayLike, track_y_m: float, rolling_radius_m: float,
+    sprocket_rad_per_s: ArrayLike, min_speed_m_per_s: float = 1e-3,
+) -> float | np.ndarray:
+    """Longitudinal slip i = 1 - v_track / (r omega_s) of one track.
+
+    ``v_track = v_x - omega_z y`` is the ground speed of the track's centre line at lateral
+    position ``y`` (vehicle frame, left positive). Positive: driving slip; negative: skid. NaN
+    where |r omega_s| < ``min_speed_m_per_s``.
+
+    Parameters
+    ----------
+    v_x_m_per_s : ArrayLike
+        Forward speed of the vehicle, vehicle frame [m/s].
+    yaw_rate_rad_per_s : ArrayLike
+        Yaw rate omega_z [rad/s].
+    track_y_m : float
+        Lateral position of the track centre line (+gauge/2 left, -gauge/2 right) [m].
+    rolling_radius_m : float
+        No-slip rolling radius r [m].
+    sprocket_rad_per_s : ArrayLike
+        Sprocket speed relative to the chassis [rad/s].
+    min_speed_m_per_s : float
+        Smallest |r omega_s| with a defined slip [m/s].
+
+    Returns
+    -------
+    float or ndarray
+        Slip [-].
+    """
+    theoretical = rolling_radius_m * np.asarray(sprocket_rad_per_s, dtype=float)
+    v_track = np.asarray(v_x_m_per_s, dtype=float) - np.asarray(yaw_rate_rad_per_s, dtype=float) * track_y_m
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slip = np.where(np.abs(theoretical) >= min_speed_m_per_s, 1.0 - v_track / theoretical, np.nan)
+    return float(slip) if slip.ndim == 0 else slip
 
 
 # --------------------------------------------------------------------------------------------

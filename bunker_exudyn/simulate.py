@@ -75,6 +75,43 @@ def rpy_from_matrix(r: np.ndarray) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
+def chassis_kinematics(mbs, model: VehicleModel) -> dict[str, np.ndarray]:
+    """Chassis pose and motion, and the IMU signals, at the current state.
+
+    Keys (as the result channels): ``chassis/position_m``, ``chassis/rpy_rad`` (roll, pitch,
+    yaw), ``chassis/velocity_m_per_s`` and ``chassis/angular_velocity_rad_per_s`` (world),
+    ``chassis/velocity_vehicle_m_per_s`` (vehicle frame), ``imu/specific_force_m_per_s2`` and
+    ``imu/angular_rate_rad_per_s`` (IMU = vehicle frame, at the IMU point), ``imu/position_m``;
+    plus ``rotation`` (vehicle -> world matrix).
+    """
+    g = np.array([0.0, 0.0, -model.params.environment.gravity_m_per_s2])
+    n = model.chassis_node
+    pos = np.array(mbs.GetNodeOutput(n, OVT.Position))
+    rot = np.array(mbs.GetNodeOutput(n, OVT.RotationMatrix)).reshape(3, 3)
+    vel = np.array(mbs.GetNodeOutput(n, OVT.Velocity))
+    omega = np.array(mbs.GetNodeOutput(n, OVT.AngularVelocity))
+    acc = np.array(mbs.GetNodeOutput(n, OVT.Acceleration))
+    alpha = np.array(mbs.GetNodeOutput(n, OVT.AngularAcceleration))
+    # IMU at its point, vehicle frame: specific force and angular rate
+    r_imu = rot @ model.imu_local_m
+    a_imu = acc + np.cross(alpha, r_imu) + np.cross(omega, np.cross(omega, r_imu))
+    return {"rotation": rot, "chassis/position_m": pos, "chassis/rpy_rad": np.array(rpy_from_matrix(rot)),
+            "chassis/velocity_m_per_s": vel, "chassis/angular_velocity_rad_per_s": omega,
+            "chassis/velocity_vehicle_m_per_s": rot.T @ vel,
+            "imu/specific_force_m_per_s2": rot.T @ (a_imu - g), "imu/angular_rate_rad_per_s": rot.T @ omega,
+            "imu/position_m": pos + r_imu}
+
+
+def sprocket_state(mbs, track, rotation: np.ndarray, chassis_omega: np.ndarray) -> tuple[float, float]:
+    """Sprocket speed relative to the chassis about the lateral axis [rad/s] and the chain
+    torque on the sprocket [N m] of one track (positive = driving forward)."""
+    w_s = np.array(mbs.GetNodeOutput(track.wheel_nodes["sprocket"], OVT.AngularVelocity))
+    speed = float(np.dot(w_s - chassis_omega, rotation[:, 1]))
+    # Exudyn applies minus the chain user function's value to the sprocket, see
+    # vehicle.make_chain_user_function
+    return speed, -float(mbs.GetObjectOutput(track.sprocket_chain, OVT.TorqueLocal))
+
+
 @dataclass
 class Recorder:
     """Samples the result channels of a running simulation into lists (then arrays)."""
@@ -93,38 +130,21 @@ class Recorder:
 
     def sample(self, mbs, t: float) -> None:
         m = self.model
-        p = m.params
-        g = np.array([0.0, 0.0, -p.environment.gravity_m_per_s2])
-        n = m.chassis_node
-        pos = np.array(mbs.GetNodeOutput(n, OVT.Position))
-        rot = np.array(mbs.GetNodeOutput(n, OVT.RotationMatrix)).reshape(3, 3)
-        vel = np.array(mbs.GetNodeOutput(n, OVT.Velocity))
-        omega = np.array(mbs.GetNodeOutput(n, OVT.AngularVelocity))
-        acc = np.array(mbs.GetNodeOutput(n, OVT.Acceleration))
-        alpha = np.array(mbs.GetNodeOutput(n, OVT.AngularAcceleration))
         self._add("time_s", t)
-        self._add("chassis/position_m", pos)
-        self._add("chassis/rpy_rad", rpy_from_matrix(rot))
-        self._add("chassis/velocity_m_per_s", vel)
-        self._add("chassis/angular_velocity_rad_per_s", omega)
-        self._add("chassis/velocity_vehicle_m_per_s", rot.T @ vel)
-        # IMU at its point, vehicle frame: specific force and angular rate
-        r_imu = rot @ m.imu_local_m
-        a_imu = acc + np.cross(alpha, r_imu) + np.cross(omega, np.cross(omega, r_imu))
-        self._add("imu/specific_force_m_per_s2", rot.T @ (a_imu - g))
-        self._add("imu/angular_rate_rad_per_s", rot.T @ omega)
-        self._add("imu/position_m", pos + r_imu)
+        kin = chassis_kinematics(mbs, m)
+        for name in ("chassis/position_m", "chassis/rpy_rad", "chassis/velocity_m_per_s",
+                     "chassis/angular_velocity_rad_per_s", "chassis/velocity_vehicle_m_per_s",
+                     "imu/specific_force_m_per_s2", "imu/angular_rate_rad_per_s", "imu/position_m"):
+            self._add(name, kin[name])
+        rot, omega = kin["rotation"], kin["chassis/angular_velocity_rad_per_s"]
         ref = self.drive.speed(t)
         self._add("inputs/sprocket_speed_right_rad_per_s", float(ref[0]))
         self._add("inputs/sprocket_speed_left_rad_per_s", float(ref[1]))
-        lateral = rot[:, 1]
         total_force = np.zeros(3)
         for side, tm in m.tracks.items():
-            w_s = np.array(mbs.GetNodeOutput(tm.wheel_nodes["sprocket"], OVT.AngularVelocity))
-            self._add(f"{side}/sprocket_speed_rad_per_s", float(np.dot(w_s - omega, lateral)))
-            # chain torque on the sprocket about the lateral axis (Exudyn applies minus the user
-            # function's value to the sprocket, see vehicle.make_chain_user_function)
-            self._add(f"{side}/sprocket_torque_N_m", -float(mbs.GetObjectOutput(tm.sprocket_chain, OVT.TorqueLocal)))
+            speed, torque = sprocket_state(mbs, tm, rot, omega)
+            self._add(f"{side}/sprocket_speed_rad_per_s", speed)
+            self._add(f"{side}/sprocket_torque_N_m", torque)
             forces, fields_ = self._ground(mbs, tm)
             total_force += forces.sum(axis=0)
             if self.record_element_fields:
@@ -293,85 +313,162 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
     return sc, mbs, model
 
 
+class Runner:
+    """Drives one assembled vehicle through Exudyn's implicit solver, in one go or in chunks.
+
+    ``advance(t)`` integrates to time ``t`` [s] and can be called repeatedly with increasing
+    times (the closed-loop stepping API does this once per control period); ``finish()``
+    closes the solver and returns (channels, statistics, status, contact manager). Integrating
+    in chunks gives the same steps as one solve to the final time (tested).
+
+    ``checkpoint(channels, stats, t)`` is called about every ``checkpoint_every_s`` of wall time
+    with the channels recorded so far, so that a run killed mid-way keeps its data up to the
+    last checkpoint (see :meth:`Study.run`). ``horizon_s`` is the latest time ``advance`` will
+    be asked for (it sets Exudyn's step bookkeeping; the step size stays ``settings.step_s``).
+    """
+
+    def __init__(self, mbs, model: VehicleModel, drive, settings: SolverSettings = SolverSettings(),
+                 horizon_s: float = 1e6, progress: Callable[[float, float], None] | None = None,
+                 record_element_fields: bool = True, max_wall_s: float | None = None,
+                 checkpoint: Callable[[dict, RunStatistics, float], None] | None = None,
+                 checkpoint_every_s: float = 30.0) -> None:
+        self.mbs, self.model, self.settings = mbs, model, settings
+        self.progress, self.max_wall_s = progress, max_wall_s
+        self.checkpoint, self.checkpoint_every_s = checkpoint, checkpoint_every_s
+        self.manager = ContactManager(model)
+        self.recorder = Recorder(model, drive, record_element_fields)
+        self.stats = RunStatistics()
+        self.failure: list[str] = []
+        self._next_record = 0.0
+        self._steps_done = 0
+        self._t_wall0 = time.perf_counter()
+        self._t_cpu0 = time.process_time()
+        self._last_checkpoint = time.perf_counter()
+        self.solver = exu.MainSolverImplicitSecondOrder()
+        mbs.SetPreStepUserFunction(self._pre_step)
+        self.sim = configure(settings, horizon_s)
+        self.ok = True
+        self._finished = False
+        try:
+            self.solver.InitializeSolver(mbs, self.sim)
+        except Exception as exc:
+            self._fail(exc)
+
+    @property
+    def time_s(self) -> float:
+        """Current simulated time. [s]"""
+        return float(self.mbs.systemData.GetTime())
+
+    @property
+    def running(self) -> bool:
+        """True while no failure has stopped the run."""
+        return self.ok and not self.failure
+
+    def _fail(self, exc: Exception) -> None:
+        # Exudyn raises on Newton failure after step reduction
+        self.failure.append(f"solver error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
+        self.ok = False
+
+    def _pre_step(self, mbs_, t_step_end: float) -> bool:
+        it = self.solver.it
+        t = state_time(t_step_end, it.currentStepSize)
+        stats = self.stats
+        stats.step_log.append((t, time.perf_counter() - self._t_wall0, it.currentStepSize, it.newtonStepsCount,
+                               it.newtonJacobiCount))
+        if t >= self._next_record - 1e-9:
+            self.recorder.sample(mbs_, t)
+            self._next_record += self.settings.record_interval_s
+            if self.progress is not None:
+                self.progress(t, time.perf_counter() - self._t_wall0)
+            now = time.perf_counter()
+            if self.checkpoint is not None and now - self._last_checkpoint >= self.checkpoint_every_s:
+                stats.wall_s = now - self._t_wall0
+                self.checkpoint(self.recorder.arrays(), stats, t)
+                self._last_checkpoint = time.perf_counter()
+        pos = mbs_.GetNodeOutput(self.model.chassis_node, OVT.Position)
+        if not np.all(np.isfinite(pos)) or abs(pos[2]) > 100.0 or np.linalg.norm(pos[:2]) > 1e4:
+            self.failure.append(f"chassis left the plausible range (position {np.round(pos, 3).tolist()})")
+            return False
+        if self.max_wall_s is not None and time.perf_counter() - self._t_wall0 > self.max_wall_s:
+            self.failure.append(f"wall-time limit of {self.max_wall_s:.0f} s reached")
+            return False
+        self.manager.update(mbs_)
+        return True
+
+    def advance(self, end_s: float) -> bool:
+        """Integrate to ``end_s`` [s]; False once the run has failed (see :meth:`finish`)."""
+        if not self.running or self._finished:
+            return False
+        self.solver.it.endTime = end_s
+        try:
+            self.ok = bool(self.solver.SolveSteps(self.mbs, self.sim))
+        except Exception as exc:
+            self._fail(exc)
+        finally:
+            # Exudyn's step index restarts at 1 in every SolveSteps call (Newton and Jacobian
+            # counts are cumulative)
+            self._steps_done += max(int(self.solver.it.currentStepIndex) - 1, 0)
+        return self.running
+
+    def snapshot(self, end_s: float | None = None):
+        """(channels, statistics, status) so far, without closing the solver.
+
+        status is ``"completed"`` when the run reached ``end_s`` (default: the last time asked
+        of :meth:`advance`) without failure, else ``"diverged at t = ... s: reason"``.
+        """
+        end_s = float(self.solver.it.endTime) if end_s is None else end_s
+        stats = self.stats
+        stats.wall_s = time.perf_counter() - self._t_wall0
+        stats.cpu_s = time.process_time() - self._t_cpu0
+        timer = self.solver.timer
+        stats.timer_s = {name: float(getattr(timer, attr)) for name, attr in (
+            ("jacobian", "totalJacobian"), ("factorization", "factorization"), ("rhs", "ODE2RHS"),
+            ("python_pre_step", "python"), ("total", "total"))}
+        t_end = self.time_s
+        stats.simulated_s = t_end
+        try:
+            stats.steps = self._steps_done
+            stats.newton_iterations = int(self.solver.it.newtonStepsCount)
+            stats.jacobians = int(self.solver.it.newtonJacobiCount)
+        except Exception:
+            pass
+        recorder = self.recorder
+        if self.running and t_end >= end_s - 1e-9:
+            times = recorder.channels.get("time_s", [])
+            if not times or t_end > times[-1] + 1e-12:
+                recorder.sample(self.mbs, t_end)
+                # a later advance must not sample this instant again
+                while self._next_record <= t_end + 1e-9:
+                    self._next_record += self.settings.record_interval_s
+            status = "completed"
+        else:
+            reason = self.failure[0] if self.failure else _stop_reason(self.mbs, self.sim)
+            status = f"diverged at t = {t_end:.4f} s: {reason}"
+        return recorder.arrays(), stats, status
+
+    def finish(self, end_s: float | None = None):
+        """Close the solver; return (channels, statistics, status, contact manager), see
+        :meth:`snapshot`. On divergence every result up to that time is returned."""
+        if not self._finished:
+            self._finished = True
+            try:
+                self.solver.FinalizeSolver(self.mbs, self.sim)
+            except Exception as exc:
+                self._fail(exc)
+        return (*self.snapshot(end_s), self.manager)
+
+
 def run(sc, mbs, model: VehicleModel, drive: FilteredSpeeds, end_s: float, settings: SolverSettings = SolverSettings(),
         progress: Callable[[float, float], None] | None = None, record_element_fields: bool = True,
         max_wall_s: float | None = None,
         checkpoint: Callable[[dict, RunStatistics, float], None] | None = None,
         checkpoint_every_s: float = 30.0):
-    """Integrate to ``end_s`` and return (channels, statistics, status).
+    """Integrate to ``end_s`` and return (channels, statistics, status, contact manager).
 
-    ``checkpoint(channels, stats, t)`` is called about every ``checkpoint_every_s`` of wall time
-    with the channels recorded so far, so that a run killed mid-way keeps its data up to the
-    last checkpoint (see :meth:`Study.run`).
-
-    status is ``"completed"`` or ``"diverged at t = ... s: reason"``; on divergence every result
-    up to that time is returned.
+    See :class:`Runner` (this is one ``advance`` to ``end_s``); status is ``"completed"`` or
+    ``"diverged at t = ... s: reason"``; on divergence every result up to that time is returned.
     """
-    manager = ContactManager(model)
-    recorder = Recorder(model, drive, record_element_fields)
-    stats = RunStatistics()
-    next_record = [0.0]
-    failure: list[str] = []
-    t_wall0 = time.perf_counter()
-    t_cpu0 = time.process_time()
-    chassis_node = model.chassis_node
-
-    solver = exu.MainSolverImplicitSecondOrder()
-    last_checkpoint = [time.perf_counter()]
-
-    def pre_step(mbs_, t_step_end: float) -> bool:
-        it = solver.it
-        t = state_time(t_step_end, it.currentStepSize)
-        stats.step_log.append((t, time.perf_counter() - t_wall0, it.currentStepSize, it.newtonStepsCount,
-                               it.newtonJacobiCount))
-        if t >= next_record[0] - 1e-9:
-            recorder.sample(mbs_, t)
-            next_record[0] += settings.record_interval_s
-            if progress is not None:
-                progress(t, time.perf_counter() - t_wall0)
-            now = time.perf_counter()
-            if checkpoint is not None and now - last_checkpoint[0] >= checkpoint_every_s:
-                stats.wall_s = now - t_wall0
-                checkpoint(recorder.arrays(), stats, t)
-                last_checkpoint[0] = time.perf_counter()
-        pos = mbs_.GetNodeOutput(chassis_node, OVT.Position)
-        if not np.all(np.isfinite(pos)) or abs(pos[2]) > 100.0 or np.linalg.norm(pos[:2]) > 1e4:
-            failure.append(f"chassis left the plausible range (position {np.round(pos, 3).tolist()})")
-            return False
-        if max_wall_s is not None and time.perf_counter() - t_wall0 > max_wall_s:
-            failure.append(f"wall-time limit of {max_wall_s:.0f} s reached")
-            return False
-        manager.update(mbs_)
-        return True
-
-    mbs.SetPreStepUserFunction(pre_step)
-    sim = configure(settings, end_s)
-    ok = True
-    try:
-        ok = solver.SolveSystem(mbs, sim)
-    except Exception as exc:  # Exudyn raises on Newton failure after step reduction
-        failure.append(f"solver error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
-        ok = False
-    stats.wall_s = time.perf_counter() - t_wall0
-    stats.cpu_s = time.process_time() - t_cpu0
-    timer = solver.timer
-    stats.timer_s = {name: float(getattr(timer, attr)) for name, attr in (
-        ("jacobian", "totalJacobian"), ("factorization", "factorization"), ("rhs", "ODE2RHS"),
-        ("python_pre_step", "python"), ("total", "total"))}
-    t_end = mbs.systemData.GetTime()
-    stats.simulated_s = t_end
-    try:
-        stats.steps = int(solver.it.currentStepIndex)
-        stats.newton_iterations = int(solver.it.newtonStepsCount)
-        stats.jacobians = int(solver.it.newtonJacobiCount)
-    except Exception:
-        pass
-    if ok and not failure and t_end >= end_s - 1e-9:
-        times = recorder.channels.get("time_s", [])
-        if not times or t_end > times[-1] + 1e-12:
-            recorder.sample(mbs, t_end)
-        status = "completed"
-    else:
-        reason = failure[0] if failure else _stop_reason(mbs, sim)
-        status = f"diverged at t = {t_end:.4f} s: {reason}"
-    return recorder.arrays(), stats, status, manager
+    runner = Runner(mbs, model, drive, settings, end_s, progress, record_element_fields, max_wall_s, checkpoint,
+                    checkpoint_every_s)
+    runner.advance(end_s)
+    return runner.finish(end_s)

@@ -109,7 +109,7 @@ class Study:
         def write_checkpoint(channels: dict, stats, t: float) -> None:
             partial = _drop_settling(channels, self.settle_s, keep_settling=True)
             status = f"running: checkpoint at t = {t - self.settle_s:.4f} s"
-            Result(partial, self._attributes(model, stats, status, build_s)).to_hdf5(checkpoint_path)
+            Result(partial, self.result_attributes(model, stats, status, build_s)).to_hdf5(checkpoint_path)
 
         channels, stats, status, _ = run(sc, mbs, model, drive, self.settle_s + self.duration_s, self.solver,
                                          shifted_progress, self.record_element_fields, max_wall_s,
@@ -118,9 +118,9 @@ class Study:
         # a run that stopped early keeps its settling samples too (at negative time): nothing
         # it computed is lost
         channels = _drop_settling(channels, self.settle_s, keep_settling=status != "completed")
-        return Result(channels, self._attributes(model, stats, _shift_status(status, self.settle_s), build_s))
+        return Result(channels, self.result_attributes(model, stats, _shift_status(status, self.settle_s), build_s))
 
-    def _attributes(self, model, stats, status: str, build_s: float) -> dict:
+    def result_attributes(self, model, stats, status: str, build_s: float) -> dict:
         """Result attributes: setup, solver effort, provenance."""
         return {
             "study": self.name,
