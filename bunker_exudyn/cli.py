@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+from dataclasses import replace
 import json
 import math
 import sys
@@ -14,6 +15,7 @@ from pathlib import Path
 
 from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, InputError
 from bunker_exudyn.params import ParameterError
+from bunker_exudyn.reduced import ReducedParametersError
 from bunker_exudyn.studies.compaction import CompactionError
 from bunker_exudyn.terramechanics.soils import SoilError
 from bunker_exudyn.terramechanics.terrain import TerrainError
@@ -83,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run a study and write DIR/result.h5 and plots")
-    r.add_argument("study", choices=STUDY_NAMES)
+    r.add_argument("study", choices=STUDY_NAMES + ("tracking",))
     r.add_argument("--out", required=True, type=_path("--out"), help="output directory")
     r.add_argument("--inputs", type=_path("--inputs"), help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
     r.add_argument("--duration", type=_positive("--duration", 0.0, 3600.0), help="simulated time after settling [s]")
@@ -117,11 +119,38 @@ def build_parser() -> argparse.ArgumentParser:
                         "correlation -> DIR/metrics.json, metrics.csv")
     r.add_argument("--lead-in-s", type=_positive("--lead-in-s", 0.0, 3600.0, closed=True), default=None,
                    help="fig*: standstill before the first command [s] (default: the paper's, 3-4.6 s)")
+    r.add_argument("--path", choices=("lane-change", "figure-eight"), default="lane-change",
+                   help="tracking: the path to follow (default lane-change)")
+    r.add_argument("--model", choices=("full", "reduced"), default="full",
+                   help="tracking: the full multibody model or the reduced model of --reduced-params")
+    r.add_argument("--reduced-params", type=_path("--reduced-params"), default=None,
+                   help="tracking --model reduced: parameters from `bunker-exudyn identify`")
+    r.add_argument("--control-period-s", type=_positive("--control-period-s", 0.0, 1.0), default=0.02,
+                   help="tracking: control period [s] (default 0.02)")
+    r.add_argument("--lookahead-m", type=_positive("--lookahead-m", 0.0, 10.0), default=0.6,
+                   help="tracking: pure-pursuit look-ahead distance [m] (default 0.6)")
     _add_validation_parsers(sub)
+    _add_identify_parser(sub)
     _add_rig_parser(sub)
     _add_sweep_parser(sub)
     _add_compaction_parser(sub)
     return p
+
+
+def _add_identify_parser(sub) -> None:
+    """``identify --terrain SOIL --out params.toml``: the reduced model from full-model runs."""
+    i = sub.add_parser("identify", help="identify the reduced model's coefficients from full-model runs "
+                                        "(runs the identification manoeuvre unless --runs are given)")
+    i.add_argument("--terrain", required=True, help="terrain or soil of the identification (built-in name or TOML)")
+    i.add_argument("--out", required=True, type=_path("--out"), help="parameter TOML to write")
+    i.add_argument("--runs", nargs="+", type=_path("--runs"), default=None,
+                   help="result files of full-model runs to fit (default: run `run identification` now)")
+    i.add_argument("--validate", nargs="+", type=_path("--validate"), default=[],
+                   help="result files of other full-model runs (e.g. fig15/result.h5) to validate on: TIC "
+                        "of forward speed and yaw rate and the speed ratio")
+    i.add_argument("--elements", type=_positive("--elements", 19, 1000, integer=True), default=80,
+                   help="belt elements per track of the identification run (default 80)")
+    i.add_argument("--quiet", action="store_true", help="no progress output")
 
 
 def _add_rig_parser(sub) -> None:
@@ -247,7 +276,117 @@ def _progress_printer(total_s: float, quiet: bool):
     return show
 
 
+def _load_result(option: str, path: Path):
+    """A result file given on the command line, or a UsageError naming the option."""
+    from bunker_exudyn.results import Result
+    if not path.is_file():
+        raise UsageError(f"{option} {path}: file not found")
+    try:
+        result = Result.from_hdf5(path)
+    except (OSError, KeyError, ValueError) as exc:
+        raise UsageError(f"{option} {path}: not a readable result file ({_one_line(exc)[:120]})") from None
+    missing = [c for c in ("time_s", "chassis/velocity_vehicle_m_per_s", "chassis/angular_velocity_rad_per_s",
+                           "inputs/sprocket_speed_right_rad_per_s", "inputs/sprocket_speed_left_rad_per_s")
+               if c not in result.channels]
+    if missing:
+        raise UsageError(f"{option} {path}: channel {missing[0]} missing (not a run of the full model?)")
+    if len(result["time_s"]) < 3 or result["time_s"][-1] <= 0.0:
+        raise UsageError(f"{option} {path}: the run has no samples after settling")
+    return result
+
+
+def cmd_identify(args) -> int:
+    """Fit the reduced model; write the TOML and print the fit and validation as JSON."""
+    from bunker_exudyn.geometry import effective_rolling_radius, layout_track
+    from bunker_exudyn.params import load_vehicle
+    from bunker_exudyn.studies import identification as ident
+    from bunker_exudyn.terramechanics.terrain import load_terrain
+    try:
+        terrain = load_terrain(args.terrain)
+    except TerrainError as exc:
+        raise UsageError(f"--terrain {exc}") from None
+    if args.out.is_dir():
+        raise UsageError(f"--out {args.out}: is a directory; give the TOML file to write")
+    validation_runs = [_load_result("--validate", path) for path in args.validate]
+    if args.runs:
+        runs = [_load_result("--runs", path) for path in args.runs]
+        names = [str(path) for path in args.runs]
+    else:
+        run_dir = args.out.with_name(args.out.stem + "_identification_run")
+        ns = argparse.Namespace(study="identification", terrain=args.terrain, elements=args.elements, quiet=args.quiet,
+                                out=run_dir, max_wall_s=None, checkpoint_every_s=60.0)
+        from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
+        study = make_study("identification", ns)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        if _execute(study, ns, summarise, write_outputs, print_summary=False) != 0:
+            raise RuntimeError(f"the identification run diverged (see {run_dir}/result.h5)")
+        runs = [_load_result("--runs", run_dir / "result.h5")]
+        names = [str(run_dir / "result.h5")]
+    params = load_vehicle(None)
+    mass = float(runs[0].attributes.get("total_mass_kg", 180.0))
+    radius = effective_rolling_radius(params, layout_track(params, int(runs[0].attributes.get("elements_per_track", 80))))
+    initial = ident.initial_parameters(mass, radius, params.chassis.track_gauge_m, getattr(terrain, "name", args.terrain),
+                                       params.environment.gravity_m_per_s2, params.drive.speed_filter_cutoff_Hz)
+    outcome = ident.fit_reduced_model(runs, initial)
+    path = ident.write_identification(outcome, args.out, names)
+    report = {"parameters": str(path), "identified": outcome.params.as_dict(), "fit": outcome.fit,
+              "least_squares": {"cost": outcome.cost, "evaluations": outcome.evaluations, "wall_s": outcome.wall_s},
+              "validation": ident.validate_reduced_model(outcome.params, validation_runs)}
+    if args.validate:
+        args.out.with_suffix(".validation.json").write_text(json.dumps(report, indent=2))
+    print(json.dumps(report, indent=2))
+    return 0
+
+
+def cmd_tracking(args) -> int:
+    """``run tracking``: pure pursuit along a path with the full or the reduced model."""
+    from bunker_exudyn.reduced import ReducedParameters, ReducedParametersError
+    from bunker_exudyn.studies import tracking
+    from bunker_exudyn.studies.registry import make_study
+    from bunker_exudyn.studies.stepping import Simulation
+    from bunker_exudyn.terramechanics.terrain import load_terrain
+    _not_a_file("--out", args.out)
+    path = tracking.builtin_path(args.path)
+    x0, y0, yaw0 = path.start_pose()
+    speed = 0.5 if args.v_m_per_s is None else args.v_m_per_s
+    if not 0.0 < speed <= 2.0:
+        raise UsageError(f"--v-m-per-s: tracking speed must be in (0, 2] m/s (got {speed:g})")
+    controller = tracking.PurePursuit(speed_m_per_s=speed, lookahead_m=args.lookahead_m)
+    if args.model == "reduced":
+        from bunker_exudyn.studies.reduced_stepping import ReducedSimulation
+        if args.reduced_params is None:
+            raise UsageError("--model reduced needs --reduced-params FILE (from `bunker-exudyn identify`)")
+        try:
+            reduced = ReducedParameters.from_toml(args.reduced_params)
+        except ReducedParametersError as exc:
+            raise UsageError(f"--reduced-params {exc}") from None
+        sim = ReducedSimulation(reduced, (x0, y0, yaw0))
+        title = f"tracking {path.name}: reduced model ({reduced.terrain})"
+    else:
+        if args.terrain is not None:
+            try:
+                load_terrain(args.terrain)
+            except TerrainError as exc:
+                raise UsageError(f"--terrain {exc}") from None
+        args.x_m, args.y_m, args.yaw_deg = x0, y0, math.degrees(yaw0)
+        study = replace(make_study("rest", args), study, name="tracking", description=f"pure pursuit along {path.name}",
+                        record_element_fields=False)
+        sim = Simulation(study, max_wall_s=args.max_wall_s)
+        title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
+    args.out.mkdir(parents=True, exist_ok=True)
+    outcome = tracking.track_path(sim, path, controller, args.control_period_s,
+                                  progress=_progress_printer(1.5 * path.length_m / speed + 2.0, args.quiet))
+    tracking.write_tracking_outputs(outcome, path, args.out, title)
+    print(json.dumps(outcome.summary, indent=2))
+    if outcome.summary["status"] != "completed":
+        print(f"bunker-exudyn: {outcome.summary['status']}", file=sys.stderr)
+        return EXIT_DIVERGED
+    return 0
+
+
 def cmd_run(args) -> int:
+    if args.study == "tracking":
+        return cmd_tracking(args)
     from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
     from bunker_exudyn.studies.validation import load_reference
     from bunker_exudyn.terramechanics.terrain import load_terrain
@@ -283,7 +422,7 @@ def _check_command(args) -> None:
                          f"{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g} rad/s")
 
 
-def _execute(study, args, summarise, write_outputs) -> int:
+def _execute(study, args, summarise, write_outputs, print_summary: bool = True) -> int:
     if not args.quiet:
         print(f"{study.name}: {study.description}", file=sys.stderr)
         print(f"  elements per track {study.elements_per_track}, settling {study.settle_s:g} s, "
@@ -293,7 +432,8 @@ def _execute(study, args, summarise, write_outputs) -> int:
                        checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0))
     summary = summarise(study, result)
     write_outputs(study, result, summary, args.out)
-    print(json.dumps(summary, indent=2))
+    if print_summary:
+        print(json.dumps(summary, indent=2))
     if not result.completed:
         print(f"bunker-exudyn: {result.status}", file=sys.stderr)
         return EXIT_DIVERGED
@@ -368,9 +508,11 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_sweep(args)
         if args.command == "compaction":
             return cmd_compaction(args)
+        if args.command == "identify":
+            return cmd_identify(args)
         return 0
     except (UsageError, ParameterError, InputError, SoilError, TerrainError, CompactionError, SweepError,
-            ReferenceFileError, ReportError) as exc:
+            ReferenceFileError, ReportError, ReducedParametersError) as exc:
         if debug:
             raise
         print(f"error: {_one_line(exc) or type(exc).__name__}", file=sys.stderr)

@@ -984,14 +984,19 @@ class _FirstOrderResponse:
             reference = np.concatenate([[reference[0]], reference])
         slope = np.zeros_like(reference)
         slope[:-1] = np.diff(reference) / np.diff(time_s)
-        error = np.zeros_like(reference)
-        angle = np.zeros_like(reference)
         tau = time_constant_s
-        for k in range(reference.size - 1):
-            h = time_s[k + 1] - time_s[k]
-            lag, integral = _segment_terms(h, tau, error[k], slope[k])
-            error[k + 1] = lag
-            angle[k + 1] = angle[k] + reference[k] * h + slope[k] * h * h / 2.0 + integral
+        h = np.diff(time_s)
+        # e_{k+1} = e_k exp(-h_k/tau) + (response to the slope from e = 0): a linear recurrence,
+        # run on floats; the segment terms themselves are evaluated vectorised (dense recorded
+        # profiles have thousands of knots)
+        decay = np.exp(-h / tau).tolist()
+        forced, _ = _segment_terms(h, tau, 0.0, slope[:-1])
+        errors = [0.0]
+        for d, f in zip(decay, forced.tolist()):
+            errors.append(errors[-1] * d + f)
+        error = np.array(errors)
+        _, integral = _segment_terms(h, tau, error[:-1], slope[:-1])
+        angle = np.concatenate([[0.0], np.cumsum(reference[:-1] * h + slope[:-1] * h * h / 2.0 + integral)])
         for array in (time_s, reference, slope, error, angle):
             array.setflags(write=False)
         return cls(time_s, reference, slope, error, angle, tau)
@@ -1173,16 +1178,18 @@ class LiveFilteredSpeeds:
             ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))]
 
     def _state(self, t_s: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(speeds, angles) at ``t_s``: e(h) = e_k exp(-h/tau), angle = a_k + u h + e_k tau (1 - exp(-h/tau))
+        on the segment of knot k (scalar math: this is the reduced model's hot path)."""
         if not (math.isfinite(t_s) and t_s >= 0.0):
             raise ValueError("LiveFilteredSpeeds: query times must be finite and >= 0 s")
         k = max(bisect.bisect_right(self.knot_time_s, t_s) - 1, 0)
-        reference, speed, angle = self._knots[k]
-        speeds, angles = [], []
-        for u, w, a in zip(reference, speed, angle):
-            lag, integral = _segment_terms(t_s - self.knot_time_s[k], self.time_constant_s, w - u, 0.0)
-            speeds.append(float(u + lag))
-            angles.append(float(a + u * (t_s - self.knot_time_s[k]) + integral))
-        return (speeds[0], speeds[1]), (angles[0], angles[1])
+        (u_r, u_l), (w_r, w_l), (a_r, a_l) = self._knots[k]
+        h = t_s - self.knot_time_s[k]
+        decay_minus_one = math.expm1(-h / self.time_constant_s)  # exact for small h
+        decay = 1.0 + decay_minus_one
+        gain = -self.time_constant_s * decay_minus_one
+        return ((u_r + (w_r - u_r) * decay, u_l + (w_l - u_l) * decay),
+                (a_r + u_r * h + (w_r - u_r) * gain, a_l + u_l * h + (w_l - u_l) * gain))
 
     def set_reference(self, t_s: float, right_rad_per_s: float, left_rad_per_s: float) -> None:
         """Hold the reference (right, left) [rad/s] from ``t_s`` [s] on (t_s >= the last knot)."""

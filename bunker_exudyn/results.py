@@ -6,6 +6,7 @@ manoeuvre, wall time, status). No pickle.
 """
 from __future__ import annotations
 
+import functools
 import json
 import platform
 import subprocess
@@ -66,8 +67,10 @@ class Result:
         return cls(channels, attrs)
 
 
+@functools.lru_cache(maxsize=1)
 def git_commit() -> str:
-    """Commit of the installed source tree, or 'unknown' outside a git checkout."""
+    """Commit of the installed source tree, or 'unknown' outside a git checkout (asked once per
+    process)."""
     try:
         root = Path(bunker_exudyn.__file__).resolve().parents[1]
         out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)

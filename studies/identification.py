@@ -7,7 +7,18 @@ so the validation of the identified model on those inputs is out of sample.
 """
 from __future__ import annotations
 
-from bunker_exudyn.inputs import CommandStep
+import json
+import math
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from bunker_exudyn.inputs import CommandStep, SprocketSpeedProfile
+from bunker_exudyn.reduced import ReducedParameters
+from bunker_exudyn.results import Result
+from bunker_exudyn.studies.metrics import compare_signals
 
 #: (start [s], V [m/s], omega [rad/s]) of the identification manoeuvre, result time.
 IDENTIFICATION_STEPS: tuple[tuple[float, float, float], ...] = (
@@ -26,3 +37,153 @@ IDENTIFICATION_DURATION_S = 14.5
 def identification_commands() -> list[CommandStep]:
     """The identification manoeuvre as command steps (result time)."""
     return [CommandStep(t_s=t, v_m_per_s=v, omega_rad_per_s=w) for t, v, w in IDENTIFICATION_STEPS]
+
+
+# ------------------------------------------------------------------------------------------
+# fitting the reduced model to full-model runs
+# ------------------------------------------------------------------------------------------
+
+#: Coefficients fitted by :func:`fit_reduced_model`, with their bounds (physical ranges).
+FREE_PARAMETERS: dict[str, tuple[float, float]] = {
+    "yaw_inertia_kg_m2": (2.0, 100.0),
+    "contact_length_m": (0.1, 2.0),
+    "friction_coefficient": (0.05, 2.0),
+    "slip_speed_scale_m_per_s": (1e-3, 1.0),
+    "lateral_resistance_factor": (0.05, 5.0),
+    "rolling_resistance_coefficient": (0.0, 0.3),
+}
+#: The compared signals: (name, result channel, column) -- forward speed (vehicle x) and yaw rate.
+SIGNALS = (("forward_speed_m_per_s", "chassis/velocity_vehicle_m_per_s", 0),
+           ("yaw_rate_rad_per_s", "chassis/angular_velocity_rad_per_s", 2))
+
+
+def initial_parameters(mass_kg: float, rolling_radius_m: float, track_gauge_m: float, terrain: str,
+                       gravity_m_per_s2: float = 9.81, speed_filter_cutoff_Hz: float = 50.0) -> ReducedParameters:
+    """Starting point of the fit: the full model's mass, rolling radius, gauge and filter; generic
+    guesses (I_z = 20 kg m^2, L = 0.8 m, mu = 0.8, s_0 = 5 cm/s, k_lat = 1, f_r = 0.02) for the rest."""
+    return ReducedParameters(mass_kg=mass_kg, yaw_inertia_kg_m2=20.0, rolling_radius_m=rolling_radius_m,
+                             track_gauge_m=track_gauge_m, contact_length_m=0.8, friction_coefficient=0.8,
+                             slip_speed_scale_m_per_s=0.05, lateral_resistance_factor=1.0,
+                             rolling_resistance_coefficient=0.02, gravity_m_per_s2=gravity_m_per_s2,
+                             speed_filter_cutoff_Hz=speed_filter_cutoff_Hz, terrain=terrain)
+
+
+def recorded_profile(result: Result) -> SprocketSpeedProfile:
+    """The sprocket-speed input of a full-model run (channels ``inputs/sprocket_speed_*``, the
+    filtered reference at the samples, t >= 0). Filtering it again in the reduced model adds one
+    filter lag, 3.2 ms, negligible against the 10 ms samples."""
+    t = np.asarray(result["time_s"], dtype=float)
+    keep = t >= 0.0
+    t = t[keep]
+    return SprocketSpeedProfile(t, result["inputs/sprocket_speed_right_rad_per_s"][keep],
+                                result["inputs/sprocket_speed_left_rad_per_s"][keep],
+                                f"recorded input of {result.attributes.get('study', 'a run')}")
+
+
+def run_reduced_on(params: ReducedParameters, full: Result) -> Result:
+    """The reduced model on the input of the full-model run ``full``, from rest at its start."""
+    from bunker_exudyn.studies.reduced_stepping import simulate_profile
+    profile = recorded_profile(full)
+    return simulate_profile(params, profile, float(profile.end_s))
+
+
+def compare(reduced: Result, full: Result) -> dict[str, dict]:
+    """TIC (paper eq. 6), RMSE, max error and correlation of the reduced against the full model
+    for the forward speed and the yaw rate, on the full run's samples (t >= 0)."""
+    t_full = np.asarray(full["time_s"], dtype=float)
+    keep = t_full >= 0.0
+    out = {}
+    for name, channel, column in SIGNALS:
+        c = compare_signals(reduced["time_s"], reduced[channel][:, column], t_full[keep], full[channel][keep, column],
+                            name)
+        out[name] = {"tic": c.tic, "rmse": c.rmse, "max_abs_error": c.max_abs_error, "correlation": c.correlation,
+                     "full_rms": float(np.sqrt(np.mean(full[channel][keep, column] ** 2)))}
+    return out
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Outcome of :func:`fit_reduced_model`: the parameters and the fit on the identification runs."""
+
+    params: ReducedParameters
+    fit: dict  # per run: compare() of the identified model
+    cost: float
+    evaluations: int
+    wall_s: float
+
+
+def fit_reduced_model(full_runs: list[Result], initial: ReducedParameters,
+                      free: dict[str, tuple[float, float]] = FREE_PARAMETERS) -> Identification:
+    """Least-squares fit of the free coefficients to the forward speed and yaw rate of the runs.
+
+    Residuals: reduced minus full model at the full model's samples, each signal of each run
+    divided by its RMS in the full run (so speeds and yaw rates weigh alike). Bounded
+    trust-region reflective solver (scipy.optimize.least_squares).
+    """
+    from scipy.optimize import least_squares
+    if not full_runs:
+        raise ValueError("fit_reduced_model: no identification runs")
+    names = list(free)
+    prepared = []
+    for full in full_runs:
+        t = np.asarray(full["time_s"], dtype=float)
+        keep = t >= 0.0
+        targets = [(full[ch][keep, col], max(float(np.sqrt(np.mean(full[ch][keep, col] ** 2))), 1e-3))
+                   for _, ch, col in SIGNALS]
+        prepared.append((full, t[keep], targets))
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        params = replace(initial, **dict(zip(names, map(float, x))))
+        parts = []
+        for full, t, targets in prepared:
+            reduced = run_reduced_on(params, full)
+            for (_, ch, col), (target, scale) in zip(SIGNALS, targets):
+                parts.append((np.interp(t, reduced["time_s"], reduced[ch][:, col]) - target) / scale)
+        return np.concatenate(parts)
+
+    lo = [free[n][0] for n in names]
+    hi = [free[n][1] for n in names]
+    x0 = np.clip([getattr(initial, n) for n in names], lo, hi)
+    t0 = time.perf_counter()
+    solution = least_squares(residuals, x0, bounds=(lo, hi), x_scale="jac", diff_step=1e-3)
+    wall = time.perf_counter() - t0
+    params = replace(initial, **dict(zip(names, map(float, solution.x))))
+    fit = {str(full.attributes.get("study", f"run {i}")): compare(run_reduced_on(params, full), full)
+           for i, full in enumerate(full_runs)}
+    return Identification(params, fit, float(solution.cost), int(solution.nfev), wall)
+
+
+def validate_reduced_model(params: ReducedParameters, full_runs: list[Result]) -> list[dict]:
+    """Reduced against full model on runs not used for the fit; per run the metrics of
+    :func:`compare` and the measured speed ratio (full-model wall time of the run over the
+    reduced model's wall time on the same input, both in this process where possible)."""
+    rows = []
+    for full in full_runs:
+        t0 = time.perf_counter()
+        reduced = run_reduced_on(params, full)
+        wall_reduced = time.perf_counter() - t0
+        simulated = float(reduced["time_s"][-1])
+        wall_full = float(full.attributes.get("wall_time_s", math.nan))
+        rows.append({"run": str(full.attributes.get("study", "?")), "simulated_s": simulated,
+                     "full_wall_s": wall_full, "reduced_wall_s": wall_reduced,
+                     "reduced_times_faster_than_real_time": simulated / wall_reduced,
+                     "speed_ratio_full_over_reduced": wall_full / wall_reduced,
+                     "metrics": compare(reduced, full)})
+    return rows
+
+
+def write_identification(ident: Identification, path: str | Path, runs: list[str]) -> Path:
+    """The identified parameters as TOML, with the fit quality in the header and ``source``."""
+    tics = "; ".join(f"{run}: TIC V {m['forward_speed_m_per_s']['tic']:.3f}, yaw rate {m['yaw_rate_rad_per_s']['tic']:.3f}"
+                     for run, m in ident.fit.items())
+    params = replace(ident.params, source=f"identified from {', '.join(runs)} ({tics})")
+    header = (f"Reduced skid-steer model of the BUNKER PRO identified by `bunker-exudyn identify`\n"
+              f"terrain: {params.terrain}\nfit: {tics}\n"
+              f"least squares: cost {ident.cost:.4g}, {ident.evaluations} evaluations, {ident.wall_s:.1f} s")
+    return params.to_toml(path, header)
+
+
+def identification_profile() -> SprocketSpeedProfile:
+    """The identification manoeuvre as sprocket speeds (the robot's controller map, 10 ms)."""
+    profile = SprocketSpeedProfile.commanded(identification_commands(), dt_s=0.01, end_s=IDENTIFICATION_DURATION_S)
+    return replace(profile, source="identification steps " + json.dumps(IDENTIFICATION_STEPS))

@@ -20,7 +20,7 @@ from bunker_exudyn.studies.metrics import ReferenceData
 from bunker_exudyn.terramechanics.terrain import load_terrain
 from bunker_exudyn.vehicle import Pose
 
-STUDY_NAMES = ("rest", "straight", "step-steer", "pivot-turn") + validation.CASE_NAMES
+STUDY_NAMES = ("rest", "straight", "step-steer", "pivot-turn", "identification") + validation.CASE_NAMES
 DEFAULT_INDOOR_SOIL = "linoleum"
 
 
@@ -59,6 +59,11 @@ def make_study(name: str, args) -> Study:
         duration = duration or 5.0
         inputs = straight_inputs(w, duration, start_s=0.2)
         description = f"straight driving, both sprockets at {w:g} rad/s"
+    elif name == "identification":
+        from bunker_exudyn.studies.identification import IDENTIFICATION_DURATION_S, identification_profile
+        duration = duration or IDENTIFICATION_DURATION_S
+        inputs = identification_profile()
+        description = "identification manoeuvre of the reduced model (command steps, studies/identification.py)"
     elif name in ("step-steer", "pivot-turn"):
         v = getattr(args, "v_m_per_s", None)
         om = getattr(args, "omega_rad_per_s", None)

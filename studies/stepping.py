@@ -87,10 +87,13 @@ class ImuErrors:
         self.accel_bias = np.array(noise.accel_bias_m_per_s2, dtype=float)
         self.gyro_bias = np.array(noise.gyro_bias_rad_per_s, dtype=float)
         self.last_time_s: float | None = None
+        self.ideal = noise == ImuNoise(seed=noise.seed)  # no error terms: measurements are the truth
 
     def measure(self, time_s: float, specific_force: np.ndarray, angular_rate: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
         """Measured (specific force [m/s^2], angular rate [rad/s]) at ``time_s`` [s]."""
+        if self.ideal:
+            return specific_force, angular_rate
         n = self.noise
         dt = 0.0 if self.last_time_s is None else max(time_s - self.last_time_s, 0.0)
         self.last_time_s = time_s
@@ -253,6 +256,8 @@ class SteppingSimulation:
     def observe(self) -> Observation:
         """The current observation, IMU error model applied."""
         truth = self._truth()
+        if self.imu.ideal:
+            return truth
         a, w = self.imu.measure(truth.time_s, truth.imu_specific_force_m_per_s2, truth.imu_angular_rate_rad_per_s)
         return replace(truth, imu_specific_force_m_per_s2=a, imu_angular_rate_rad_per_s=w)
 
