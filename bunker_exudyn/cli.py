@@ -369,13 +369,14 @@ def cmd_tracking(args) -> int:
             except TerrainError as exc:
                 raise UsageError(f"--terrain {exc}") from None
         args.x_m, args.y_m, args.yaw_deg = x0, y0, math.degrees(yaw0)
-        study = replace(make_study("rest", args), study, name="tracking", description=f"pure pursuit along {path.name}",
+        study = replace(make_study("rest", args), name="tracking", description=f"pure pursuit along {path.name}",
                         record_element_fields=False)
         sim = Simulation(study, max_wall_s=args.max_wall_s)
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
     args.out.mkdir(parents=True, exist_ok=True)
-    outcome = tracking.track_path(sim, path, controller, args.control_period_s,
-                                  progress=_progress_printer(1.5 * path.length_m / speed + 2.0, args.quiet))
+    limit = args.duration if args.duration is not None else 1.5 * path.length_m / speed + 2.0
+    outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
+                                  progress=_progress_printer(limit, args.quiet))
     tracking.write_tracking_outputs(outcome, path, args.out, title)
     print(json.dumps(outcome.summary, indent=2))
     if outcome.summary["status"] != "completed":
