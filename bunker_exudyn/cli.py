@@ -325,7 +325,7 @@ def cmd_identify(args) -> int:
     params = load_vehicle(None)
     mass = float(runs[0].attributes.get("total_mass_kg", 180.0))
     radius = effective_rolling_radius(params, layout_track(params, int(runs[0].attributes.get("elements_per_track", 80))))
-    initial = ident.initial_parameters(mass, radius, params.chassis.track_gauge_m, getattr(terrain, "name", args.terrain),
+    initial = ident.initial_parameters(mass, radius, params.chassis.track_gauge_m, str(args.terrain),
                                        params.environment.gravity_m_per_s2, params.drive.speed_filter_cutoff_Hz)
     outcome = ident.fit_reduced_model(runs, initial)
     path = ident.write_identification(outcome, args.out, names)

@@ -1177,7 +1177,7 @@ class LiveFilteredSpeeds:
         self._knots: list[tuple[tuple[float, float], tuple[float, float], tuple[float, float]]] = [
             ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))]
 
-    def _state(self, t_s: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    def state(self, t_s: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """(speeds, angles) at ``t_s``: e(h) = e_k exp(-h/tau), angle = a_k + u h + e_k tau (1 - exp(-h/tau))
         on the segment of knot k (scalar math: this is the reduced model's hot path)."""
         if not (math.isfinite(t_s) and t_s >= 0.0):
@@ -1196,7 +1196,7 @@ class LiveFilteredSpeeds:
         if t_s < self.knot_time_s[-1] - 1e-12:
             raise ValueError(f"LiveFilteredSpeeds: reference time {t_s} s is before the last one "
                              f"({self.knot_time_s[-1]} s)")
-        speed, angle = self._state(t_s)
+        speed, angle = self.state(t_s)
         knot = ((float(right_rad_per_s), float(left_rad_per_s)), speed, angle)
         if t_s <= self.knot_time_s[-1] + 1e-12:
             self._knots[-1] = knot  # same instant: the newer reference wins
@@ -1211,11 +1211,11 @@ class LiveFilteredSpeeds:
 
     def speed(self, t_s: float) -> tuple[float, float]:
         """Filtered (right, left) sprocket speed at ``t_s`` [rad/s]."""
-        return self._state(float(t_s))[0]
+        return self.state(float(t_s))[0]
 
     def angle(self, t_s: float) -> tuple[float, float]:
         """(right, left) angle = integral of the filtered speed from 0 at ``t_s`` [rad]."""
-        return self._state(float(t_s))[1]
+        return self.state(float(t_s))[1]
 
 
 def track_slip(

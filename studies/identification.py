@@ -80,11 +80,21 @@ def recorded_profile(result: Result) -> SprocketSpeedProfile:
                                 f"recorded input of {result.attributes.get('study', 'a run')}")
 
 
-def run_reduced_on(params: ReducedParameters, full: Result) -> Result:
-    """The reduced model on the input of the full-model run ``full``, from rest at its start."""
+def run_reduced_on(params: ReducedParameters, full: Result, profile: SprocketSpeedProfile | None = None) -> Result:
+    """The reduced model on the input of the full-model run ``full`` (``profile`` if given, else
+    :func:`recorded_profile`), from rest at its start, to the run's end."""
     from bunker_exudyn.studies.reduced_stepping import simulate_profile
-    profile = recorded_profile(full)
-    return simulate_profile(params, profile, float(profile.end_s))
+    profile = recorded_profile(full) if profile is None else profile
+    return simulate_profile(params, profile, float(full["time_s"][-1]))
+
+
+def run_input(full: Result) -> SprocketSpeedProfile:
+    """The exact input of a run of the identification manoeuvre (its unfiltered commanded
+    profile), else the recorded one (:func:`recorded_profile`)."""
+    if full.attributes.get("study") == "identification" and str(full.attributes.get("inputs_source", "")).startswith(
+            "identification steps"):
+        return identification_profile()
+    return recorded_profile(full)
 
 
 def compare(reduced: Result, full: Result) -> dict[str, dict]:
@@ -113,8 +123,11 @@ class Identification:
 
 
 def fit_reduced_model(full_runs: list[Result], initial: ReducedParameters,
-                      free: dict[str, tuple[float, float]] = FREE_PARAMETERS) -> Identification:
+                      free: dict[str, tuple[float, float]] = FREE_PARAMETERS,
+                      profiles: list[SprocketSpeedProfile] | None = None) -> Identification:
     """Least-squares fit of the free coefficients to the forward speed and yaw rate of the runs.
+
+    ``profiles`` are the runs' inputs (default :func:`run_input` of each run).
 
     Residuals: reduced minus full model at the full model's samples, each signal of each run
     divided by its RMS in the full run (so speeds and yaw rates weigh alike). Bounded
@@ -124,19 +137,20 @@ def fit_reduced_model(full_runs: list[Result], initial: ReducedParameters,
     if not full_runs:
         raise ValueError("fit_reduced_model: no identification runs")
     names = list(free)
+    profiles = [run_input(full) for full in full_runs] if profiles is None else profiles
     prepared = []
-    for full in full_runs:
+    for full, profile in zip(full_runs, profiles):
         t = np.asarray(full["time_s"], dtype=float)
         keep = t >= 0.0
         targets = [(full[ch][keep, col], max(float(np.sqrt(np.mean(full[ch][keep, col] ** 2))), 1e-3))
                    for _, ch, col in SIGNALS]
-        prepared.append((full, t[keep], targets))
+        prepared.append((full, profile, t[keep], targets))
 
     def residuals(x: np.ndarray) -> np.ndarray:
         params = replace(initial, **dict(zip(names, map(float, x))))
         parts = []
-        for full, t, targets in prepared:
-            reduced = run_reduced_on(params, full)
+        for full, profile, t, targets in prepared:
+            reduced = run_reduced_on(params, full, profile)
             for (_, ch, col), (target, scale) in zip(SIGNALS, targets):
                 parts.append((np.interp(t, reduced["time_s"], reduced[ch][:, col]) - target) / scale)
         return np.concatenate(parts)
@@ -145,11 +159,11 @@ def fit_reduced_model(full_runs: list[Result], initial: ReducedParameters,
     hi = [free[n][1] for n in names]
     x0 = np.clip([getattr(initial, n) for n in names], lo, hi)
     t0 = time.perf_counter()
-    solution = least_squares(residuals, x0, bounds=(lo, hi), x_scale="jac", diff_step=1e-3)
+    solution = least_squares(residuals, x0, bounds=(lo, hi), x_scale="jac", diff_step=1e-4, ftol=1e-10, xtol=1e-10)
     wall = time.perf_counter() - t0
     params = replace(initial, **dict(zip(names, map(float, solution.x))))
-    fit = {str(full.attributes.get("study", f"run {i}")): compare(run_reduced_on(params, full), full)
-           for i, full in enumerate(full_runs)}
+    fit = {str(full.attributes.get("study", f"run {i}")): compare(run_reduced_on(params, full, profile), full)
+           for i, (full, profile) in enumerate(zip(full_runs, profiles))}
     return Identification(params, fit, float(solution.cost), int(solution.nfev), wall)
 
 

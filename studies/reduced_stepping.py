@@ -71,9 +71,11 @@ class ReducedSimulation(SteppingSimulation):
         return self._t
 
     # -- integration ------------------------------------------------------------------------
-    def _integrate(self, times: list[float], angles: list[tuple[float, float]]) -> None:
-        """Implicit steps over the grid ``times`` (times[0] = now) with the sprocket angles there;
-        the belt speed of a step is the exact mean r_e (angle change) / h."""
+    def _integrate(self, times: list[float], angles: list[tuple[float, float]],
+                   speeds: list[tuple[float, float]]) -> None:
+        """Implicit steps over the grid ``times`` (times[0] = now) with the sprocket angles and
+        speeds there; the belt speed of a step is the exact mean r_e (angle change) / h, the
+        recorded sprocket speed the filtered speed at the sample (as the full model records it)."""
         p, state, r_e = self.params, self.state, self.params.rolling_radius_m
         for i in range(1, len(times)):
             h = times[i] - times[i - 1]
@@ -81,7 +83,7 @@ class ReducedSimulation(SteppingSimulation):
             self._acc = implicit_step(state, h, r_e * (a1r - a0r) / h, r_e * (a1l - a0l) / h, p)
             self._t = times[i]
             if self._t >= self._next_record - 1e-9:
-                self._record((a1r - a0r) / h, (a1l - a0l) / h)
+                self._record(*speeds[i])
 
     def _grid(self, end_s: float) -> list[float]:
         n = max(1, math.ceil((end_s - self._t) / self.max_step_s - 1e-9))
@@ -92,7 +94,8 @@ class ReducedSimulation(SteppingSimulation):
         wall0 = time.perf_counter()
         self.drive.set_reference(self._t, right, left)
         times = self._grid(end_s)
-        self._integrate(times, [self.drive.angle(t) for t in times])
+        states = [self.drive.state(t) for t in times]
+        self._integrate(times, [a for _, a in states], [w for w, _ in states])
         self._wall_s += time.perf_counter() - wall0
 
     def run_open_loop(self, profile: SprocketSpeedProfile, end_s: float) -> None:
@@ -103,8 +106,10 @@ class ReducedSimulation(SteppingSimulation):
             raise ValueError("run_open_loop: only from t = 0")
         filtered = profile.filtered(self.params.speed_filter_cutoff_Hz)
         times = self._grid(end_s)
-        right, left = filtered.angle(np.asarray(times))
-        self._integrate(times, list(zip(right.tolist(), left.tolist())))
+        grid = np.asarray(times)
+        right, left = filtered.angle(grid)
+        w_right, w_left = filtered.speed(grid)
+        self._integrate(times, list(zip(right.tolist(), left.tolist())), list(zip(w_right.tolist(), w_left.tolist())))
         self._wall_s += time.perf_counter() - wall0
 
     # -- observation and result -------------------------------------------------------------
