@@ -123,8 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="tracking: the path to follow (default lane-change)")
     r.add_argument("--model", choices=("full", "reduced"), default="full",
                    help="tracking: the full multibody model or the reduced model of --reduced-params")
-    r.add_argument("--reduced-params", type=_path("--reduced-params"), default=None,
-                   help="tracking --model reduced: parameters from `bunker-exudyn identify`")
+    r.add_argument("--reduced-params", default=None,
+                   help="tracking --model reduced: a TOML from `bunker-exudyn identify` or a built-in set "
+                        "(data/reduced: linoleum, sandy_loam_paper; default: the one named by --terrain)")
     r.add_argument("--control-period-s", type=_positive("--control-period-s", 0.0, 1.0), default=0.02,
                    help="tracking: control period [s] (default 0.02)")
     r.add_argument("--lookahead-m", type=_positive("--lookahead-m", 0.0, 10.0), default=0.6,
@@ -328,7 +329,10 @@ def cmd_identify(args) -> int:
     initial = ident.initial_parameters(mass, radius, params.chassis.track_gauge_m, str(args.terrain),
                                        params.environment.gravity_m_per_s2, params.drive.speed_filter_cutoff_Hz)
     outcome = ident.fit_reduced_model(runs, initial)
-    path = ident.write_identification(outcome, args.out, names)
+    described = [f"{name}: full-model run '{r.attributes.get('study', '?')}' on {r.attributes.get('terrain', '?')} "
+                 f"(N = {r.attributes.get('elements_per_track', '?')}, git {str(r.attributes.get('git_commit', '?'))[:8]})"
+                 for name, r in zip(names, runs)]
+    path = ident.write_identification(outcome, args.out, described)
     report = {"parameters": str(path), "identified": outcome.params.as_dict(), "fit": outcome.fit,
               "least_squares": {"cost": outcome.cost, "evaluations": outcome.evaluations, "wall_s": outcome.wall_s},
               "validation": ident.validate_reduced_model(outcome.params, validation_runs)}
@@ -340,7 +344,6 @@ def cmd_identify(args) -> int:
 
 def cmd_tracking(args) -> int:
     """``run tracking``: pure pursuit along a path with the full or the reduced model."""
-    from bunker_exudyn.reduced import ReducedParameters, ReducedParametersError
     from bunker_exudyn.studies import tracking
     from bunker_exudyn.studies.registry import make_study
     from bunker_exudyn.studies.stepping import Simulation
@@ -353,11 +356,11 @@ def cmd_tracking(args) -> int:
         raise UsageError(f"--v-m-per-s: tracking speed must be in (0, 2] m/s (got {speed:g})")
     controller = tracking.PurePursuit(speed_m_per_s=speed, lookahead_m=args.lookahead_m)
     if args.model == "reduced":
+        from bunker_exudyn.reduced import load_reduced_parameters
         from bunker_exudyn.studies.reduced_stepping import ReducedSimulation
-        if args.reduced_params is None:
-            raise UsageError("--model reduced needs --reduced-params FILE (from `bunker-exudyn identify`)")
+        source = args.reduced_params if args.reduced_params is not None else (args.terrain or "linoleum")
         try:
-            reduced = ReducedParameters.from_toml(args.reduced_params)
+            reduced = load_reduced_parameters(source)
         except ReducedParametersError as exc:
             raise UsageError(f"--reduced-params {exc}") from None
         sim = ReducedSimulation(reduced, (x0, y0, yaw0))

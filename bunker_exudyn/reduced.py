@@ -279,3 +279,23 @@ def implicit_step(state: PlanarState, h_s: float, belt_right_m_per_s: float, bel
     state.y_m += h_s * (u_new * s + v_new * c)
     state.yaw_rad = psi
     return acc
+
+
+def builtin_reduced_dir() -> Path:
+    """Folder of the built-in identified parameter sets (``bunker_exudyn/data/reduced``)."""
+    from bunker_exudyn import data
+    return Path(data.__file__).parent / "reduced"
+
+
+def load_reduced_parameters(name_or_path: str | Path) -> ReducedParameters:
+    """A built-in parameter set by terrain name (``"linoleum"``, ``"sandy_loam_paper"``: the
+    coefficients identified in this repository, see their ``source``) or a TOML file."""
+    text = str(name_or_path)
+    if isinstance(name_or_path, str) and "/" not in text and not text.endswith(".toml"):
+        path = builtin_reduced_dir() / f"{text}.toml"
+        if not path.is_file():
+            names = sorted(q.stem for q in builtin_reduced_dir().glob("*.toml"))
+            raise ReducedParametersError(f"reduced model '{text}': no built-in parameter set (available: "
+                                         f"{', '.join(names) or 'none'}; or give a TOML from `bunker-exudyn identify`)")
+        return ReducedParameters.from_toml(path)
+    return ReducedParameters.from_toml(name_or_path)

@@ -350,7 +350,9 @@ class Simulation(SteppingSimulation):
 
     @property
     def time_s(self) -> float:
-        return self.runner.time_s - self._settle_s
+        # rounded to 1 ps: the solver time minus the settling time carries rounding noise, and a
+        # loop `while sim.time_s < 0.3` must not take one step too many
+        return round(self.runner.time_s - self._settle_s, 12)
 
     def _solve_to(self, solver_end_s: float) -> None:
         if self._closed:
