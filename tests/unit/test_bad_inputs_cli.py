@@ -14,7 +14,7 @@ import pytest
 
 from bunker_exudyn import cli
 from bunker_exudyn.params import default_vehicle_path
-from bunker_exudyn.studies import manoeuvres, sweep
+from bunker_exudyn.studies import identification, manoeuvres, stepping, sweep
 
 DATA = default_vehicle_path().parents[1]
 
@@ -26,6 +26,8 @@ def no_runs(monkeypatch):
     monkeypatch.setattr(manoeuvres.Study, "run", refuse)
     monkeypatch.setattr(sweep, "run_sweep", refuse)
     monkeypatch.setattr(sweep, "open_executor", refuse)
+    monkeypatch.setattr(stepping.Simulation, "__init__", refuse)
+    monkeypatch.setattr(identification, "fit_reduced_model", refuse)
 
 
 @pytest.fixture()
@@ -49,6 +51,8 @@ def files(tmp_path: Path) -> dict[str, Path]:
     put("bad_spec.toml", "schema_version = 1\nmetrics = [\"steady_yaw_rate\"]\n[base]\nstudy = \"drift\"\n")
     put("not_toml.toml", "schema_version = = 1\n")
     put("spec.toml", (DATA / "sweeps" / "example_grouser_height.toml").read_text())
+    put("bad_reduced.toml", (DATA / "reduced" / "linoleum.toml").read_text().replace(
+        "friction_coefficient = ", "friction_coefficient = -", 1))
     out["missing"] = tmp_path / "missing"
     empty_dir = tmp_path / "empty_dir"
     empty_dir.mkdir()
@@ -225,6 +229,43 @@ CASES = {
          ["metrics.json", "malformed"]),
         ("--out is a directory", ["report", "{corrupt_run}", "--out", "{empty_dir}"],
          ["--out", "empty_dir", "is a directory"]),
+    ],
+    "run tracking": [
+        ("unknown path", ["run", "tracking", "--out", "{missing}", "--path", "circle"], ["--path", "invalid choice: 'circle'"]),
+        ("unknown model", ["run", "tracking", "--out", "{missing}", "--model", "tiny"], ["--model", "invalid choice: 'tiny'"]),
+        ("speed zero", ["run", "tracking", "--out", "{missing}", "--v-m-per-s", "0"], ["--v-m-per-s", "(0, 2]"]),
+        ("speed too high", ["run", "tracking", "--out", "{missing}", "--v-m-per-s", "3"], ["--v-m-per-s", "(0, 2]"]),
+        ("control period zero", ["run", "tracking", "--out", "{missing}", "--control-period-s", "0"],
+         ["--control-period-s", "(0, 1]"]),
+        ("look-ahead negative", ["run", "tracking", "--out", "{missing}", "--lookahead-m", "-1"],
+         ["--lookahead-m", "(0, 10]"]),
+        ("terrain unknown", ["run", "tracking", "--out", "{missing}", "--terrain", "nosuchsoil"], ["--terrain", "nosuchsoil"]),
+        ("reduced params file missing", ["run", "tracking", "--out", "{missing}", "--model", "reduced",
+                                         "--reduced-params", "{missing}/p.toml"], ["--reduced-params", "file not found"]),
+        ("reduced params unknown name", ["run", "tracking", "--out", "{missing}", "--model", "reduced",
+                                         "--reduced-params", "mud"], ["--reduced-params", "no built-in parameter set",
+                                                                      "linoleum"]),
+        ("reduced params for an unidentified terrain", ["run", "tracking", "--out", "{missing}", "--model", "reduced",
+                                                        "--terrain", "snow_us"], ["--reduced-params", "snow_us"]),
+        ("reduced params out of range", ["run", "tracking", "--out", "{missing}", "--model", "reduced",
+                                         "--reduced-params", "{bad_reduced.toml}"],
+         ["bad_reduced.toml", "friction_coefficient", "outside [0.001, 3]"]),
+        ("--out is a file", ["run", "tracking", "--out", "{file.txt}"], ["--out", "file.txt", "is a file"]),
+    ],
+    "identify": [
+        ("missing --terrain", ["identify", "--out", "{missing}/p.toml"], ["required: --terrain"]),
+        ("terrain unknown", ["identify", "--terrain", "nosuchsoil", "--out", "{missing}/p.toml"], ["--terrain", "nosuchsoil"]),
+        ("--out is a directory", ["identify", "--terrain", "linoleum", "--out", "{empty_dir}"],
+         ["--out", "is a directory"]),
+        ("run file missing", ["identify", "--terrain", "linoleum", "--out", "{missing}/p.toml", "--runs", "{missing}/r.h5"],
+         ["--runs", "file not found"]),
+        ("run file not HDF5", ["identify", "--terrain", "linoleum", "--out", "{missing}/p.toml", "--runs",
+                               "{corrupt_run}/result.h5"], ["--runs", "not a readable result file"]),
+        ("validation file missing", ["identify", "--terrain", "linoleum", "--out", "{missing}/p.toml", "--runs",
+                                     "{corrupt_run}/result.h5", "--validate", "{missing}/v.h5"],
+         ["--validate", "file not found"]),
+        ("elements too few", ["identify", "--terrain", "linoleum", "--out", "{missing}/p.toml", "--elements", "5"],
+         ["--elements", "(19, 1000]"]),
     ],
     "validate": [
         ("missing --out", ["validate"], ["required: --out"]),
