@@ -21,3 +21,13 @@ def test_bench_smoke(tmp_path, capsys):
     assert row["case"] == "straight" and row["elements"] == 40
     assert row["steady_wall_per_sim"] > 0 and row["newton_per_step"] > 0
     assert "wall s / sim s" in capsys.readouterr().out
+
+
+def test_reduced_bench_smoke(capsys):
+    path = Path(__file__).resolve().parents[2] / "bench" / "bench_reduced.py"
+    spec = importlib.util.spec_from_file_location("bench_reduced", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.main(["--seconds", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "open loop" in out and "closed loop, 20 ms control" in out
