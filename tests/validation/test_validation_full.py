@@ -3,15 +3,20 @@
 Marked ``full`` and excluded from the default run (setup.cfg): each study takes about an hour on
 a 2-core machine (50-150 wall s per simulated s, 12-39 s simulated). Run with
 ``pytest -m full tests/validation``. Each study runs once (module cache); the files stay in
-pytest's temporary directory.
+pytest's temporary directory. With ``BUNKER_FULL_RESULTS=DIR`` the criteria are checked on runs
+already made (``DIR/fig15/result.h5`` ... from ``bunker-exudyn run figNN --out DIR/figNN``)
+instead of running them again; a study without a completed result there is run.
 """
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from bunker_exudyn.results import Result
 from bunker_exudyn.studies import validation
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 
@@ -22,13 +27,17 @@ pytestmark = pytest.mark.full
 def runs(tmp_path_factory):
     cache: dict = {}
 
+    made = os.environ.get("BUNKER_FULL_RESULTS")
+
     def get(name: str):
         if name not in cache:
             study = make_study(name, SimpleNamespace())
-            result = study.run()
-            summary = summarise(study, result)
-            write_outputs(study, result, summary, tmp_path_factory.mktemp(name))
-            cache[name] = (study, result, summary)
+            path = Path(made or "/nonexistent") / name / "result.h5"
+            result = Result.from_hdf5(path) if path.is_file() else None
+            if result is None or not result.completed:
+                result = study.run()
+                write_outputs(study, result, summarise(study, result), tmp_path_factory.mktemp(name))
+            cache[name] = (study, result, summarise(study, result))
         return cache[name]
     return get
 
