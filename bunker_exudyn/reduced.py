@@ -15,7 +15,9 @@ theory (Wong, Theory of Ground Vehicles, Ch. 7):
 * the shear acts against the slip: F_x,k = c_k s_x,k, lateral force -k_lat c_k v and turning
   resistance moment -k_lat c_k (L/4)^2 r, with c_k = W_k mu(S_k) / S_k [N s/m] (finite at
   S = 0: W mu_p / s_0);
-* rolling (motion) resistance f_r m g against u, regularised over 5 cm/s.
+* rolling (motion) resistance f_r m g against u, regularised over 5 cm/s;
+* the friction of a track whose belt runs backward is scaled by kappa_rev (forward and reverse
+  driving differ with the sprocket at the rear; identified).
 
 Equations of motion (body frame):
     m (du/dt - r v) = sum F_x,k - f_r m g u / sqrt(u^2 + u_reg^2)
@@ -70,6 +72,10 @@ class ReducedParameters:
         k_lat: lateral over longitudinal resistance (grousers, bulldozing). [-]
     rolling_resistance_coefficient : float
         f_r: motion resistance over weight. [-]
+    reverse_traction_factor : float
+        kappa_rev: factor on the friction of a track whose belt runs backward (the drive
+        sprocket is at the rear, so forward and reverse driving load the belt differently; the
+        full model's pivot turns drift backward because of it). [-]
     gravity_m_per_s2 : float
         [m/s^2]
     speed_filter_cutoff_Hz : float
@@ -89,6 +95,7 @@ class ReducedParameters:
     slip_speed_scale_m_per_s: float
     lateral_resistance_factor: float
     rolling_resistance_coefficient: float
+    reverse_traction_factor: float = 1.0
     gravity_m_per_s2: float = 9.81
     speed_filter_cutoff_Hz: float = 50.0
     terrain: str = ""
@@ -99,7 +106,8 @@ class ReducedParameters:
         "mass_kg": (1.0, 1e4), "yaw_inertia_kg_m2": (0.01, 1e5), "rolling_radius_m": (0.01, 1.0),
         "track_gauge_m": (0.05, 5.0), "contact_length_m": (0.05, 5.0), "friction_coefficient": (1e-3, 3.0),
         "slip_speed_scale_m_per_s": (1e-4, 5.0), "lateral_resistance_factor": (0.01, 10.0),
-        "rolling_resistance_coefficient": (0.0, 1.0), "gravity_m_per_s2": (0.1, 100.0),
+        "rolling_resistance_coefficient": (0.0, 1.0), "reverse_traction_factor": (0.1, 10.0),
+        "gravity_m_per_s2": (0.1, 100.0),
         "speed_filter_cutoff_Hz": (0.01, 1e4),
     }
 
@@ -197,6 +205,11 @@ class TrackForces:
     rolling_resistance_N: float
 
 
+def traction_load(load_N: float, belt_m_per_s: float, p: ReducedParameters) -> float:
+    """W_k, times kappa_rev when the track's belt runs backward (belt speed < 0). [N]"""
+    return load_N * p.reverse_traction_factor if belt_m_per_s < 0.0 else load_N
+
+
 def damping_coefficient(slip_x_m_per_s: float, slip_y_m_per_s: float, load_N: float, p: ReducedParameters) -> float:
     """c = W mu(S) / S of one track with S = sqrt(s_x^2 + (k_lat s_y)^2). [N s/m]
 
@@ -222,7 +235,7 @@ def track_forces(state: PlanarState, belt_right_m_per_s: float, belt_left_m_per_
     moment = 0.0
     for belt, y in ((belt_right_m_per_s, -half), (belt_left_m_per_s, half)):
         s_x = belt - (u - r * y)
-        c = damping_coefficient(s_x, s_y, load, p)
+        c = damping_coefficient(s_x, s_y, traction_load(load, belt, p), p)
         fx.append(c * s_x)
         moment -= y * c * s_x
         c_sum += c
@@ -251,8 +264,8 @@ def implicit_step(state: PlanarState, h_s: float, belt_right_m_per_s: float, bel
     k = p.lateral_resistance_factor
     arm2 = (0.25 * p.contact_length_m) ** 2
     s_y = math.hypot(v, 0.25 * r * p.contact_length_m)
-    c_r = damping_coefficient(belt_right_m_per_s - (u + r * half), s_y, load, p)
-    c_l = damping_coefficient(belt_left_m_per_s - (u - r * half), s_y, load, p)
+    c_r = damping_coefficient(belt_right_m_per_s - (u + r * half), s_y, traction_load(load, belt_right_m_per_s, p), p)
+    c_l = damping_coefficient(belt_left_m_per_s - (u - r * half), s_y, traction_load(load, belt_left_m_per_s, p), p)
     c_sum = c_r + c_l
     c_y = half * (c_l - c_r)  # sum c_k y_k
     c_yy = half * half * c_sum  # sum c_k y_k^2

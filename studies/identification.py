@@ -51,6 +51,7 @@ FREE_PARAMETERS: dict[str, tuple[float, float]] = {
     "slip_speed_scale_m_per_s": (1e-3, 1.0),
     "lateral_resistance_factor": (0.05, 5.0),
     "rolling_resistance_coefficient": (0.0, 0.3),
+    "reverse_traction_factor": (0.2, 5.0),
 }
 #: The compared signals: (name, result channel, column) -- forward speed (vehicle x) and yaw rate.
 SIGNALS = (("forward_speed_m_per_s", "chassis/velocity_vehicle_m_per_s", 0),

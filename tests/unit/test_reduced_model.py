@@ -154,3 +154,15 @@ def test_parameter_file_round_trip_and_errors(tmp_path):
         ReducedParameters.from_toml(tmp_path / "nosuch.toml")
     with pytest.raises(ReducedParametersError, match="yaw_inertia_kg_m2"):
         replace(P, yaw_inertia_kg_m2=float("nan"))
+
+
+def test_reverse_traction_factor_makes_a_pivot_drift():
+    """kappa_rev > 1: the reversing track grips better, the forward-driving one slips more, so
+    a pivot turn drifts backward (as the full model's fig18 does); kappa_rev = 1: no drift."""
+    assert _run_constant(0.3, -0.3, 3.0).u_m_per_s == pytest.approx(0.0, abs=1e-12)
+    drifting = _run_constant(0.3, -0.3, 3.0, p=replace(P, reverse_traction_factor=1.2))
+    assert drifting.u_m_per_s < -1e-3
+    # mirrored pivot: the same backward drift, the opposite yaw
+    mirrored = _run_constant(-0.3, 0.3, 3.0, p=replace(P, reverse_traction_factor=1.2))
+    assert mirrored.u_m_per_s == pytest.approx(drifting.u_m_per_s, abs=1e-12)
+    assert mirrored.r_rad_per_s == pytest.approx(-drifting.r_rad_per_s, abs=1e-12)
