@@ -13,7 +13,8 @@ import math
 import sys
 from pathlib import Path
 
-from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, InputError
+from bunker_exudyn.inputs import (DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
+                                  MAX_ABS_V_M_PER_S, InputError)
 from bunker_exudyn.params import ParameterError
 from bunker_exudyn.reduced import ReducedParametersError
 from bunker_exudyn.studies.compaction import CompactionError
@@ -62,12 +63,6 @@ def _finite(name: str, bound: float):
         return value
     return parse
 
-
-#: Largest |commanded forward speed| of step-steer and pivot-turn [m/s]: the controller map turns
-#: it into about 58 rad/s of sprocket speed, just inside MAX_ABS_SPROCKET_SPEED_RAD_PER_S.
-MAX_ABS_V_M_PER_S = 5.0
-#: Largest |commanded yaw rate| [rad/s] (about 41 rad/s of sprocket speed with V = 0).
-MAX_ABS_OMEGA_RAD_PER_S = 10.0
 
 
 def _path(name: str):

@@ -36,6 +36,11 @@ from numpy.typing import ArrayLike
 #: recorded files peak at 10.9 rad/s). A larger value almost surely is a unit error (rpm,
 #: motor-shaft speed or deg/s), so it is rejected rather than simulated.
 MAX_ABS_SPROCKET_SPEED_RAD_PER_S: float = 60.0
+#: Largest |commanded forward speed| [m/s] (CLI, sweeps, stepping API): the controller map turns
+#: it into about 58 rad/s of sprocket speed, just inside MAX_ABS_SPROCKET_SPEED_RAD_PER_S.
+MAX_ABS_V_M_PER_S: float = 5.0
+#: Largest |commanded yaw rate| [rad/s] (about 41 rad/s of sprocket speed with V = 0).
+MAX_ABS_OMEGA_RAD_PER_S: float = 10.0
 
 #: Latest accepted sample time of a recorded input file [s] (the CLI's --duration limit; a
 #: larger one is most likely a time column in milliseconds). The run lasts as long as the file.

@@ -127,8 +127,7 @@ class ReducedSimulation(SteppingSimulation):
         u, v, r = s.u_m_per_s, s.v_m_per_s, s.r_rad_per_s
         c, sn = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
         ax, ay, _, f_right, f_left = self._acc
-        slip = tuple(math.nan if abs(r_e * w) < 1e-3 else 1.0 - (u - r * y) / (r_e * w)  # inputs.track_slip
-                     for w, y in ((w_right, -half), (w_left, half)))
+        slip = (track_slip(u, r, -half, r_e, w_right), track_slip(u, r, half, r_e, w_left))
         rates = np.array([0.0, 0.0, r])
         return Observation(
             time_s=self._t, imu_specific_force_m_per_s2=np.array([ax, ay, p.gravity_m_per_s2]),

@@ -18,22 +18,23 @@ first-order speed filter, as recorded inputs do in the studies. Time 0 is the en
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 
 from bunker_exudyn.geometry import effective_rolling_radius
-from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, ControllerMap, LiveFilteredSpeeds, track_slip
+from bunker_exudyn.inputs import (DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
+                                  MAX_ABS_V_M_PER_S, ControllerMap, LiveFilteredSpeeds, track_slip)
 from bunker_exudyn.results import Result
 from bunker_exudyn.simulate import Runner, SimulationDiverged, build_model, chassis_kinematics, sprocket_state
 from bunker_exudyn.studies.manoeuvres import Study, _drop_settling, _shift_status, rest_inputs
 
-#: Command limits, the same as the CLI's (``bunker-exudyn run``).
-MAX_SPROCKET_RAD_PER_S = 60.0
-MAX_V_M_PER_S = 5.0
-MAX_OMEGA_RAD_PER_S = 10.0
+#: Command limits: the CLI's (``bunker-exudyn run``), one definition in :mod:`bunker_exudyn.inputs`.
+MAX_SPROCKET_RAD_PER_S = MAX_ABS_SPROCKET_SPEED_RAD_PER_S
+MAX_V_M_PER_S = MAX_ABS_V_M_PER_S
+MAX_OMEGA_RAD_PER_S = MAX_ABS_OMEGA_RAD_PER_S
 
 
 # ------------------------------------------------------------------------------------------
@@ -402,7 +403,7 @@ class Simulation(SteppingSimulation):
         study = replace(self.study, inputs=rest_inputs(max(self.time_s, 0.01)), duration_s=max(self.time_s, 0.0))
         attributes = study.result_attributes(self.model, stats, status, 0.0)
         attributes.update({"inputs_source": "controller in the loop (stepping API)", "inputs_sha256": "",
-                           "imu_noise": _as_dict(self.imu_noise), "controller_map": _as_dict(self.controller)})
+                           "imu_noise": asdict(self.imu_noise), "controller_map": asdict(self.controller)})
         return Result(channels, attributes)
 
     def close(self) -> None:
@@ -411,7 +412,3 @@ class Simulation(SteppingSimulation):
             self._closed = True
             self.runner.finish(self.runner.time_s)
 
-
-def _as_dict(obj) -> dict:
-    from dataclasses import asdict
-    return asdict(obj)

@@ -119,7 +119,8 @@ from typing import TYPE_CHECKING, Any, get_type_hints
 
 import numpy as np
 
-from bunker_exudyn.inputs import InputError, SprocketSpeedProfile
+from bunker_exudyn.inputs import (MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S, InputError,
+                                  SprocketSpeedProfile)
 from bunker_exudyn.params import ParameterError, VehicleParameters, load_vehicle
 from bunker_exudyn.terramechanics.soils import Soil, SoilError
 from bunker_exudyn.terramechanics.terrain import TerrainError, load_terrain
@@ -458,9 +459,10 @@ STUDY_OPTIONS: Mapping[str, _Option] = {
     "elements": _Option("int", 20, 1000, default=80),
     "settle_s": _Option("float", 0.0, 10.0),
     "step_s": _Option("float", 0.0, 0.01, lo_open=True),
-    "v_m_per_s": _Option("float", -5.0, 5.0),  # cli.MAX_ABS_V_M_PER_S
-    "omega_rad_per_s": _Option("float", -10.0, 10.0),  # cli.MAX_ABS_OMEGA_RAD_PER_S
-    "sprocket_speed_rad_per_s": _Option("float", -60.0, 60.0, default=10.0),  # MAX_ABS_SPROCKET_SPEED_RAD_PER_S
+    "v_m_per_s": _Option("float", -MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S),
+    "omega_rad_per_s": _Option("float", -MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S),
+    "sprocket_speed_rad_per_s": _Option("float", -MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
+                                        default=10.0),
     "x_m": _Option("float", -1e4, 1e4),  # None: the study's own start (fig21 starts before the step)
     "y_m": _Option("float", -1e4, 1e4),
     "yaw_deg": _Option("float", -360.0, 360.0),
