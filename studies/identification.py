@@ -1,7 +1,7 @@
 """Identification of the reduced model from runs of the full model (``bunker-exudyn identify``).
 
 The identification manoeuvre is a sequence of commanded (V, omega) steps that covers forward
-speeds 0-0.8 m/s, yaw rates -1.2 to 1.2 rad/s, straight driving and a pivot turn. It shares no
+speeds 0-0.8 m/s, yaw rates -1.2 to 1.2 rad/s, straight driving and two pivot turns. It shares no
 segment with the validation inputs (fig15/fig20: V = 0.5, omega = 1; fig18: V = 0, omega = 1),
 so the validation of the identified model on those inputs is out of sample.
 """
@@ -29,14 +29,18 @@ IDENTIFICATION_STEPS: tuple[tuple[float, float, float], ...] = (
     (8.5, 0.0, 0.6),
     (10.5, 0.3, 1.2),
     (12.5, 0.65, -0.8),
+    (14.5, 0.0, -1.2),
 )
+#: Prefix of ``inputs_source`` of an identification run; the JSON steps follow it.
+_STEPS_SOURCE_PREFIX = "identification steps "
 #: Duration of the identification manoeuvre after settling [s].
-IDENTIFICATION_DURATION_S = 14.5
+IDENTIFICATION_DURATION_S = 18.0
 
 
-def identification_commands() -> list[CommandStep]:
-    """The identification manoeuvre as command steps (result time)."""
-    return [CommandStep(t_s=t, v_m_per_s=v, omega_rad_per_s=w) for t, v, w in IDENTIFICATION_STEPS]
+def identification_commands(steps: tuple[tuple[float, float, float], ...] = IDENTIFICATION_STEPS) -> list[CommandStep]:
+    """The identification manoeuvre (or the given (t [s], V [m/s], omega [rad/s]) steps) as command
+    steps (result time)."""
+    return [CommandStep(t_s=t, v_m_per_s=v, omega_rad_per_s=w) for t, v, w in steps]
 
 
 # ------------------------------------------------------------------------------------------
@@ -90,11 +94,13 @@ def run_reduced_on(params: ReducedParameters, full: Result, profile: SprocketSpe
 
 
 def run_input(full: Result) -> SprocketSpeedProfile:
-    """The exact input of a run of the identification manoeuvre (its unfiltered commanded
-    profile), else the recorded one (:func:`recorded_profile`)."""
-    if full.attributes.get("study") == "identification" and str(full.attributes.get("inputs_source", "")).startswith(
-            "identification steps"):
-        return identification_profile()
+    """The exact input of a run of the identification manoeuvre (its unfiltered commanded profile,
+    rebuilt from the steps the run recorded in ``inputs_source``, so runs of an older manoeuvre
+    stay usable), else the recorded one (:func:`recorded_profile`)."""
+    source = str(full.attributes.get("inputs_source", ""))
+    if full.attributes.get("study") == "identification" and source.startswith(_STEPS_SOURCE_PREFIX):
+        steps = tuple(tuple(float(x) for x in step) for step in json.loads(source[len(_STEPS_SOURCE_PREFIX):]))
+        return identification_profile(steps, end_s=max(float(full["time_s"][-1]), steps[-1][0]))
     return recorded_profile(full)
 
 
@@ -198,7 +204,11 @@ def write_identification(ident: Identification, path: str | Path, runs: list[str
     return params.to_toml(path, header)
 
 
-def identification_profile() -> SprocketSpeedProfile:
-    """The identification manoeuvre as sprocket speeds (the robot's controller map, 10 ms)."""
-    profile = SprocketSpeedProfile.commanded(identification_commands(), dt_s=0.01, end_s=IDENTIFICATION_DURATION_S)
-    return replace(profile, source="identification steps " + json.dumps(IDENTIFICATION_STEPS))
+def identification_profile(steps: tuple[tuple[float, float, float], ...] = IDENTIFICATION_STEPS,
+                           end_s: float | None = None) -> SprocketSpeedProfile:
+    """The identification manoeuvre (or the given steps, see :func:`identification_commands`) as
+    sprocket speeds (the robot's controller map, 10 ms) up to ``end_s`` (default
+    :data:`IDENTIFICATION_DURATION_S`) [s]."""
+    end_s = IDENTIFICATION_DURATION_S if end_s is None else end_s
+    profile = SprocketSpeedProfile.commanded(identification_commands(steps), dt_s=0.01, end_s=end_s)
+    return replace(profile, source=_STEPS_SOURCE_PREFIX + json.dumps(steps))
