@@ -18,7 +18,7 @@ import numpy as np
 from bunker_exudyn.inputs import CommandStep, SprocketSpeedProfile
 from bunker_exudyn.reduced import ReducedParameters
 from bunker_exudyn.results import Result
-from bunker_exudyn.studies.metrics import compare_signals
+from bunker_exudyn.studies.metrics import compare_signals, lowpass, theil_inequality_coefficient
 
 #: (start [s], V [m/s], omega [rad/s]) of the identification manoeuvre, result time.
 IDENTIFICATION_STEPS: tuple[tuple[float, float, float], ...] = (
@@ -57,6 +57,13 @@ FREE_PARAMETERS: dict[str, tuple[float, float]] = {
     "rolling_resistance_coefficient": (0.0, 0.3),
     "reverse_traction_factor": (0.2, 5.0),
 }
+#: Window [s] and floor (fraction of the run's RMS) of :func:`residual_scale`.
+RESIDUAL_WINDOW_S = 2.0
+RESIDUAL_FLOOR_FRACTION = 0.1
+#: Cutoff [Hz] of the low-passed comparison in :func:`compare`: below the full model's
+#: grouser-passing ripple (5.9 Hz in the fig18 pivot turn, belt at 0.26 m/s) and above the
+#: vehicle's yaw and speed response (time constants 0.1-0.3 s).
+COMPARISON_LOWPASS_HZ = 2.0
 #: The compared signals: (name, result channel, column) -- forward speed (vehicle x) and yaw rate.
 SIGNALS = (("forward_speed_m_per_s", "chassis/velocity_vehicle_m_per_s", 0),
            ("yaw_rate_rad_per_s", "chassis/angular_velocity_rad_per_s", 2))
@@ -104,18 +111,42 @@ def run_input(full: Result) -> SprocketSpeedProfile:
     return recorded_profile(full)
 
 
-def compare(reduced: Result, full: Result) -> dict[str, dict]:
-    """TIC (paper eq. 6), RMSE, max error and correlation of the reduced against the full model
-    for the forward speed and the yaw rate, on the full run's samples (t >= 0)."""
+def compare(reduced: Result, full: Result, lowpass_Hz: float = COMPARISON_LOWPASS_HZ) -> dict[str, dict]:
+    """Reduced against full model, for the forward speed and the yaw rate on the full run's
+    samples (t >= 0): TIC (paper eq. 6), RMSE, max error and correlation of the raw signals;
+    ``tic_lowpass``, the TIC of both signals low-passed at ``lowpass_Hz`` (:func:`lowpass`);
+    and ``tic_smooth_floor``, the raw TIC of the full signal's own low-passed version against it:
+    the least raw TIC any model without the full model's fast ripple (grouser and element
+    passing, 5-12 Hz) can reach."""
     t_full = np.asarray(full["time_s"], dtype=float)
     keep = t_full >= 0.0
     out = {}
     for name, channel, column in SIGNALS:
-        c = compare_signals(reduced["time_s"], reduced[channel][:, column], t_full[keep], full[channel][keep, column],
-                            name)
+        t, y_full = t_full[keep], full[channel][keep, column]
+        c = compare_signals(reduced["time_s"], reduced[channel][:, column], t, y_full, name)
+        grid, slow_full = lowpass(t, y_full, lowpass_Hz)
+        _, slow_reduced = lowpass(t, np.interp(t, reduced["time_s"], reduced[channel][:, column]), lowpass_Hz)
         out[name] = {"tic": c.tic, "rmse": c.rmse, "max_abs_error": c.max_abs_error, "correlation": c.correlation,
-                     "full_rms": float(np.sqrt(np.mean(full[channel][keep, column] ** 2)))}
+                     "full_rms": float(np.sqrt(np.mean(y_full ** 2))),
+                     "tic_lowpass": theil_inequality_coefficient(slow_reduced, slow_full),
+                     "tic_smooth_floor": theil_inequality_coefficient(slow_full, np.interp(grid, t, y_full))}
     return out
+
+
+def residual_scale(t_s: np.ndarray, y: np.ndarray, window_s: float = RESIDUAL_WINDOW_S,
+                   floor_fraction: float = RESIDUAL_FLOOR_FRACTION) -> np.ndarray:
+    """Weight divisor of the fit residuals at each sample: the RMS of ``y`` over a centred window
+    of ``window_s`` [s], at least ``floor_fraction`` of the RMS over the whole run (and 1e-3 in
+    the units of ``y``). A relative error measure: without it, the fit ignores the few cm/s of
+    backward drift of a pivot turn next to the 0.5-0.8 m/s of the driving segments."""
+    y = np.asarray(y, dtype=float)
+    t_s = np.asarray(t_s, dtype=float)
+    cumulative = np.concatenate([[0.0], np.cumsum(y ** 2)])
+    lo = np.searchsorted(t_s, t_s - 0.5 * window_s, side="left")
+    hi = np.searchsorted(t_s, t_s + 0.5 * window_s, side="right")
+    local = np.sqrt((cumulative[hi] - cumulative[lo]) / np.maximum(hi - lo, 1))
+    floor = max(floor_fraction * float(np.sqrt(np.mean(y ** 2))), 1e-3)
+    return np.maximum(local, floor)
 
 
 @dataclass(frozen=True)
@@ -136,8 +167,9 @@ def fit_reduced_model(full_runs: list[Result], initial: ReducedParameters,
 
     ``profiles`` are the runs' inputs (default :func:`run_input` of each run).
 
-    Residuals: reduced minus full model at the full model's samples, each signal of each run
-    divided by its RMS in the full run (so speeds and yaw rates weigh alike). Bounded
+    Residuals: reduced minus full model at the full model's samples, divided by
+    :func:`residual_scale` of the full signal (its local RMS, so speeds and yaw rates, and slow
+    and fast segments such as the small backward drift of a pivot turn, weigh alike). Bounded
     trust-region reflective solver (scipy.optimize.least_squares).
     """
     from scipy.optimize import least_squares
@@ -149,8 +181,7 @@ def fit_reduced_model(full_runs: list[Result], initial: ReducedParameters,
     for full, profile in zip(full_runs, profiles):
         t = np.asarray(full["time_s"], dtype=float)
         keep = t >= 0.0
-        targets = [(full[ch][keep, col], max(float(np.sqrt(np.mean(full[ch][keep, col] ** 2))), 1e-3))
-                   for _, ch, col in SIGNALS]
+        targets = [(full[ch][keep, col], residual_scale(t[keep], full[ch][keep, col])) for _, ch, col in SIGNALS]
         prepared.append((full, profile, t[keep], targets))
 
     def residuals(x: np.ndarray) -> np.ndarray:

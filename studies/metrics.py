@@ -3,6 +3,8 @@
 * :func:`theil_inequality_coefficient` - the paper's eq. (6), TIC in [0, 1].
 * :func:`compare_signals` - resample onto the reference time base and compute TIC, RMSE,
   largest error and Pearson correlation.
+* :func:`lowpass` - zero-phase Butterworth low-pass of a uniformly resampled signal, for
+  comparisons restricted to the slow dynamics.
 * :func:`load_reference_csv` - read a reference CSV whose column names carry their unit.
 """
 from __future__ import annotations
@@ -209,6 +211,31 @@ def compare_signals(
         t_start_s=float(t_common[0]),
         t_end_s=float(t_common[-1]),
     )
+
+
+def lowpass(t_s: ArrayLike, y: ArrayLike, cutoff_Hz: float, order: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-phase (forward-backward) Butterworth low-pass of ``y`` sampled at ``t_s`` [s].
+
+    The series is first resampled linearly onto a uniform grid with its median sample interval;
+    returns that grid [s] and the filtered values [unit of ``y``]. The forward-backward pass
+    doubles the order and has no phase lag, so filtered signals stay comparable sample by sample.
+
+    Raises
+    ------
+    ValueError
+        On invalid series, a cutoff outside (0, Nyquist) or too few samples (< 3 x 3 x order).
+    """
+    from scipy.signal import butter, filtfilt
+    t, values = _time_series("low-pass input", t_s, y)
+    dt = float(np.median(np.diff(t)))
+    nyquist_Hz = 0.5 / dt
+    if not (0.0 < cutoff_Hz < nyquist_Hz):
+        raise ValueError(f"lowpass: cutoff {cutoff_Hz} Hz outside (0, {nyquist_Hz:g}) Hz")
+    grid = t[0] + dt * np.arange(int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
+    if grid.size <= 9 * order:
+        raise ValueError(f"lowpass: {grid.size} samples, need more than {9 * order}")
+    b, a = butter(order, cutoff_Hz / nyquist_Hz)
+    return grid, filtfilt(b, a, np.interp(grid, t, values))
 
 
 # --------------------------------------------------------------------------------------------

@@ -86,3 +86,40 @@ def test_identify_cli_on_given_runs_and_its_bad_inputs(tmp_path):
         bad = subprocess.run(_cli() + args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
         assert bad.returncode == 2, (argv, bad.stderr)
         assert match in bad.stderr and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def _forward_speed_run(t: np.ndarray, v: np.ndarray, study: str):
+    from bunker_exudyn.results import Result
+    zeros = np.zeros((t.size, 3))
+    velocity = zeros.copy()
+    velocity[:, 0] = v
+    return Result({"time_s": t, "chassis/velocity_vehicle_m_per_s": velocity,
+                   "chassis/angular_velocity_rad_per_s": zeros + 0.5}, {"study": study})
+
+
+def test_smooth_floor_is_the_ripple_share():
+    """A full-model forward speed of a mean a plus a fast ripple b sin(2 pi 6 Hz t) (the fig18
+    pivot-turn drift and grouser ripple): a model matching the mean exactly scores the raw TIC
+    (b / sqrt 2) / (|a| + sqrt(a^2 + b^2 / 2)), which is also the reported floor, and ~0 on the
+    low-passed signals."""
+    t = np.arange(0.0, 20.0, 0.01)
+    a, b = -0.028, 0.0147
+    full = _forward_speed_run(t, a + b * np.sin(2 * np.pi * 6.0 * t), "full")
+    model = _forward_speed_run(t, np.full_like(t, a), "reduced")
+    speed = ident.compare(model, full)["forward_speed_m_per_s"]
+    expected = (b / np.sqrt(2)) / (abs(a) + np.sqrt(a * a + b * b / 2))
+    assert speed["tic"] == pytest.approx(expected, rel=1e-3)
+    assert speed["tic_smooth_floor"] == pytest.approx(expected, rel=0.02)  # filter start-up at the ends
+    assert speed["tic_lowpass"] < 0.01
+
+
+def test_identification_run_input_comes_from_the_steps_it_recorded():
+    """A run of an older manoeuvre (other steps) is still fitted on its own exact input."""
+    old_steps = ((0.5, 0.5, 0.0), (2.5, 0.0, 0.6))
+    recorded = ident.identification_profile(old_steps, end_s=4.0)
+    run = _synthetic_run(recorded, 4.0, "identification")
+    run.attributes["inputs_source"] = recorded.source
+    rebuilt = ident.run_input(run)
+    assert rebuilt.end_s == pytest.approx(4.0)
+    np.testing.assert_array_equal(rebuilt.right_rad_per_s, recorded.right_rad_per_s)
+    assert not np.array_equal(ident.identification_profile().right_rad_per_s[:400], recorded.right_rad_per_s[:400])

@@ -182,3 +182,18 @@ def test_unknown_unit_message_lists_allowed(tmp_path: Path) -> None:
 def test_missing_reference_file(tmp_path: Path) -> None:
     with pytest.raises(ReferenceFileError, match="^nothing.csv: file not found"):
         load_reference_csv(tmp_path / "nothing.csv")
+
+
+def test_lowpass_gain_is_the_squared_butterworth_magnitude() -> None:
+    """Forward-backward 2nd-order Butterworth: gain 1 / (1 + (f / f_c)^4) (the squared
+    magnitude), zero phase. 0.2 Hz through a 2 Hz cutoff passes (gain 0.9999), 10 Hz is cut to
+    1/626; checked on the middle of a 20 s record (the ends carry the filter's start-up)."""
+    from bunker_exudyn.studies.metrics import lowpass
+    t = np.arange(0.0, 20.0, 0.01)
+    for f_Hz in (0.2, 10.0):
+        grid, y = lowpass(t, np.sin(2 * np.pi * f_Hz * t), 2.0)
+        middle = (grid > 5.0) & (grid < 15.0)
+        expected = 1.0 / (1.0 + (f_Hz / 2.0) ** 4) * np.sin(2 * np.pi * f_Hz * grid[middle])
+        assert np.max(np.abs(y[middle] - expected)) < 2e-3
+    with pytest.raises(ValueError, match="cutoff"):
+        lowpass(t, np.sin(t), 60.0)
