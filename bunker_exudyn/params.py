@@ -42,16 +42,30 @@ def _rng(lo: float | None = None, hi: float | None = None, *, lo_open: bool = Fa
     return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "unit": unit}
 
 
-def _pos(unit: str = "") -> Any:
-    return field(metadata=_rng(0.0, lo_open=True, unit=unit))
+def _pos(unit: str = "", hi: float | None = None) -> Any:
+    """A positive parameter, at most ``hi``."""
+    return field(metadata=_rng(0.0, hi, lo_open=True, unit=unit))
 
 
-def _nonneg(unit: str = "") -> Any:
-    return field(metadata=_rng(0.0, unit=unit))
+def _nonneg(unit: str = "", hi: float | None = None) -> Any:
+    """A non-negative parameter, at most ``hi``."""
+    return field(metadata=_rng(0.0, hi, unit=unit))
 
 
-def _any(unit: str = "") -> Any:
-    return field(metadata=_rng(unit=unit))
+def _coord(unit: str = "m", limit: float = 10.0) -> Any:
+    """A coordinate (or each component of a point), within +-``limit``."""
+    return field(metadata=_rng(-limit, limit, unit=unit))
+
+
+# Upper bounds: generous physical limits (a vehicle of this construction up to a few tonnes and
+# metres, materials up to steel and beyond); they exist so that a typo such as 1e30 is refused
+# with the file and field named instead of overflowing in the model or the solver.
+_MAX_LENGTH_M = 10.0
+_MAX_MASS_KG = 1.0e5
+_MAX_STIFFNESS_N_PER_M = 1.0e10
+_MAX_DAMPING_N_S_PER_M = 1.0e8
+_MAX_MODULUS_PA = 1.0e12
+_MAX_DAMPING_RATIO_S = 10.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -59,27 +73,27 @@ def _any(unit: str = "") -> Any:
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True, kw_only=True)
 class Environment:
-    gravity_m_per_s2: float = _pos("m/s^2")
+    gravity_m_per_s2: float = _pos("m/s^2", 100.0)
 
 
 @dataclass(frozen=True, kw_only=True)
 class Chassis:
-    mass_kg: float = _pos("kg")
-    centre_of_mass_m: tuple[float, float, float] = _any("m")  # from frame_a, authors' frame
-    inertia_diag_kg_m2: tuple[float, float, float] = _pos("kg m^2")  # about CM, authors' axes
-    imu_position_m: tuple[float, float, float] = _any("m")  # from frame_a, authors' frame
-    track_gauge_m: float = _pos("m")
+    mass_kg: float = _pos("kg", _MAX_MASS_KG)
+    centre_of_mass_m: tuple[float, float, float] = _coord()  # from frame_a, authors' frame
+    inertia_diag_kg_m2: tuple[float, float, float] = _pos("kg m^2", 1.0e6)  # about CM, authors' axes
+    imu_position_m: tuple[float, float, float] = _coord()  # from frame_a, authors' frame
+    track_gauge_m: float = _pos("m", _MAX_LENGTH_M)
 
 
 @dataclass(frozen=True, kw_only=True)
 class Wheel:
     """A rolling body (sprocket, idler, roller, road wheel): solid cylinder about the lateral axis."""
 
-    radius_m: float = _pos("m")
-    width_m: float = _pos("m")
-    density_kg_per_m3: float = _pos("kg/m^3")
-    contact_length_m: float = _pos("m")  # L of the contact-stiffness formula (facts sheet §5)
-    contact_width_m: float = _pos("m")  # lar of the tilt-stiffness formula
+    radius_m: float = _pos("m", 2.0)
+    width_m: float = _pos("m", 2.0)
+    density_kg_per_m3: float = _pos("kg/m^3", 25000.0)
+    contact_length_m: float = _pos("m", 2.0)  # L of the contact-stiffness formula (facts sheet §5)
+    contact_width_m: float = _pos("m", 2.0)  # lar of the tilt-stiffness formula
 
     @property
     def mass_kg(self) -> float:
@@ -96,31 +110,31 @@ class Wheel:
 
 @dataclass(frozen=True, kw_only=True)
 class Spring:
-    stiffness_N_per_m: float = _pos("N/m")
-    damping_N_s_per_m: float = _nonneg("N s/m")
-    free_length_m: float = _pos("m")
-    point_on_moving_m: tuple[float, float] = _any("m")  # track plane (x, y_up), see TOML
-    point_on_other_m: tuple[float, float] = _any("m")
+    stiffness_N_per_m: float = _pos("N/m", _MAX_STIFFNESS_N_PER_M)
+    damping_N_s_per_m: float = _nonneg("N s/m", _MAX_DAMPING_N_S_PER_M)
+    free_length_m: float = _pos("m", _MAX_LENGTH_M)
+    point_on_moving_m: tuple[float, float] = _coord()  # track plane (x, y_up), see TOML
+    point_on_other_m: tuple[float, float] = _coord()
 
 
 @dataclass(frozen=True, kw_only=True)
 class Suspension:
     """Track-plane geometry relative to the track reference point C, authors' (x, y_up)."""
 
-    sprocket_arm_pivot_m: tuple[float, float] = _any("m")
-    sprocket_centre_m: tuple[float, float] = _any("m")
-    idler_rocker_pivot_m: tuple[float, float] = _any("m")
-    idler_1_offset_m: tuple[float, float] = _any("m")  # from the rocker pivot
-    idler_2_offset_m: tuple[float, float] = _any("m")
-    support_roller_centre_m: tuple[float, float] = _any("m")
-    front_bogie_pivot_m: tuple[float, float] = _any("m")  # end of the front road-wheel arm
-    rear_bogie_pivot_m: tuple[float, float] = _any("m")
-    bogie_front_wheel_offset_m: tuple[float, float] = _any("m")
-    bogie_rear_wheel_offset_m: tuple[float, float] = _any("m")
-    link_mass_kg: float = _pos("kg")
-    bogie_stop_angle_deg: float = _pos("deg")
-    bogie_stop_stiffness_N_m_per_rad: float = _pos("N m/rad")
-    bogie_stop_damping_N_m_s_per_rad: float = _nonneg("N m s/rad")
+    sprocket_arm_pivot_m: tuple[float, float] = _coord()
+    sprocket_centre_m: tuple[float, float] = _coord()
+    idler_rocker_pivot_m: tuple[float, float] = _coord()
+    idler_1_offset_m: tuple[float, float] = _coord()  # from the rocker pivot
+    idler_2_offset_m: tuple[float, float] = _coord()
+    support_roller_centre_m: tuple[float, float] = _coord()
+    front_bogie_pivot_m: tuple[float, float] = _coord()  # end of the front road-wheel arm
+    rear_bogie_pivot_m: tuple[float, float] = _coord()
+    bogie_front_wheel_offset_m: tuple[float, float] = _coord()
+    bogie_rear_wheel_offset_m: tuple[float, float] = _coord()
+    link_mass_kg: float = _pos("kg", _MAX_MASS_KG)
+    bogie_stop_angle_deg: float = _pos("deg", 180.0)
+    bogie_stop_stiffness_N_m_per_rad: float = _pos("N m/rad", _MAX_STIFFNESS_N_PER_M)
+    bogie_stop_damping_N_m_s_per_rad: float = _nonneg("N m s/rad", _MAX_DAMPING_N_S_PER_M)
     sprocket_arm_spring: Spring = None  # type: ignore[assignment]
     road_arm_spring: Spring = None  # type: ignore[assignment]
     idler_rocker_spring: Spring = None  # type: ignore[assignment]
@@ -137,28 +151,28 @@ class Wheels:
 
 @dataclass(frozen=True, kw_only=True)
 class Drive:
-    chain_stiffness_N_m_per_rad: float = _pos("N m/rad")
-    chain_damping_N_m_s_per_rad: float = _nonneg("N m s/rad")
-    chain_ratio: float = _pos("-")
-    speed_filter_cutoff_Hz: float = _pos("Hz")
+    chain_stiffness_N_m_per_rad: float = _pos("N m/rad", _MAX_STIFFNESS_N_PER_M)
+    chain_damping_N_m_s_per_rad: float = _nonneg("N m s/rad", _MAX_DAMPING_N_S_PER_M)
+    chain_ratio: float = _pos("-", 100.0)
+    speed_filter_cutoff_Hz: float = _pos("Hz", 1.0e4)
 
 
 @dataclass(frozen=True, kw_only=True)
 class Belt:
-    grouser_pitch_m: float = _pos("m")
+    grouser_pitch_m: float = _pos("m", 1.0)
     grouser_count: int = field(default=0, metadata=_rng(2, 1000))
-    grouser_length_m: float = _pos("m")
-    grouser_height_m: float = _pos("m")
-    grouser_mass_kg: float = _nonneg("kg")
-    thickness_m: float = _pos("m")
-    width_m: float = _pos("m")
-    mass_kg: float = _pos("kg")
-    youngs_modulus_Pa: float = _pos("Pa")
+    grouser_length_m: float = _pos("m", 2.0)
+    grouser_height_m: float = _pos("m", 0.5)
+    grouser_mass_kg: float = _nonneg("kg", 100.0)
+    thickness_m: float = _pos("m", 0.5)
+    width_m: float = _pos("m", 2.0)
+    mass_kg: float = _pos("kg", _MAX_MASS_KG)
+    youngs_modulus_Pa: float = _pos("Pa", _MAX_MODULUS_PA)
     poisson_ratio: float = field(default=0.0, metadata=_rng(0.0, 0.5))
-    bushing_stiffness_factor: float = _pos("-")
-    bushing_damping_ratio_s: float = _nonneg("s")
-    bushing_bending_damping_ratio_s: float = _nonneg("s")
-    element_inertia_scale: float = _pos("-")
+    bushing_stiffness_factor: float = _pos("-", 1.0e3)
+    bushing_damping_ratio_s: float = _nonneg("s", _MAX_DAMPING_RATIO_S)
+    bushing_bending_damping_ratio_s: float = _nonneg("s", _MAX_DAMPING_RATIO_S)
+    element_inertia_scale: float = _pos("-", 1.0e3)
 
     @property
     def length_m(self) -> float:
@@ -174,16 +188,16 @@ class Belt:
 class RollerContact:
     """Wheel/idler/sprocket-belt contact, paper Sec. 2.3; facts sheet §5."""
 
-    wheel_youngs_modulus_Pa: float = _pos("Pa")
+    wheel_youngs_modulus_Pa: float = _pos("Pa", _MAX_MODULUS_PA)
     wheel_poisson_ratio: float = field(default=0.0, metadata=_rng(0.0, 0.5))
-    smoothing_kappa_per_m: float = _pos("1/m")
-    normal_damping_ratio_s: float = _nonneg("s")
-    sprocket_tangential_damping_N_s_per_m: float = _pos("N s/m")
-    friction_mu_static: float = _nonneg("-")
-    friction_mu_kinetic: float = _nonneg("-")
-    friction_v_e1_m_per_s: float = _pos("m/s")
-    friction_v_e2_m_per_s: float = _pos("m/s")
-    friction_k_v_s_per_m: float = _nonneg("s/m")
+    smoothing_kappa_per_m: float = _pos("1/m", 1.0e9)
+    normal_damping_ratio_s: float = _nonneg("s", _MAX_DAMPING_RATIO_S)
+    sprocket_tangential_damping_N_s_per_m: float = _pos("N s/m", _MAX_DAMPING_N_S_PER_M)
+    friction_mu_static: float = _nonneg("-", 10.0)
+    friction_mu_kinetic: float = _nonneg("-", 10.0)
+    friction_v_e1_m_per_s: float = _pos("m/s", 100.0)
+    friction_v_e2_m_per_s: float = _pos("m/s", 100.0)
+    friction_k_v_s_per_m: float = _nonneg("s/m", 100.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -191,9 +205,9 @@ class GroundContact:
     """Belt-terrain contact numbers that belong to the vehicle (paper Sec. 2.4)."""
 
     transversal_parts: int = field(default=0, metadata=_rng(1, 16))
-    rubber_damping_Pa_s_per_m: float = _nonneg("Pa s/m")
-    shear_reset_rate_per_s: float = _pos("1/s")
-    slip_velocity_regularisation_m_per_s: float = _pos("m/s")
+    rubber_damping_Pa_s_per_m: float = _nonneg("Pa s/m", 1.0e12)
+    shear_reset_rate_per_s: float = _pos("1/s", 1.0e6)
+    slip_velocity_regularisation_m_per_s: float = _pos("m/s", 10.0)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -46,7 +46,7 @@ def _write(tmp_path, text):
 
 
 BAD_CASES = [
-    ("negative mass", ("mass_kg = { value = 149.4571417177305", "mass_kg = { value = -1.0"), r"chassis\.mass_kg.*outside the allowed range \(0, inf\) kg"),
+    ("negative mass", ("mass_kg = { value = 149.4571417177305", "mass_kg = { value = -1.0"), r"chassis\.mass_kg.*outside the allowed range \(0, 100000\] kg"),
     ("unknown key", ("track_gauge_m =", "track_gage_m ="), r"unknown key 'chassis\.track_gage_m' \(did you mean 'track_gauge_m'\?\)"),
     ("missing source", ('grouser_count = { value = 38, source = "paper Table A.2; facts §4.4" }', "grouser_count = { value = 38 }"), r"belt\.grouser_count\.source"),
     ("wrong type", ("grouser_count = { value = 38,", 'grouser_count = { value = "38",'), r"belt\.grouser_count.*must be a number"),
