@@ -273,8 +273,8 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
                    elements: int = 80, lead_in_s: float | None = None, settle_s: float | None = None,
                    inputs_dir: str | Path | None = None, reference_dir: str | Path | None = None,
                    max_wall_s: float | None = None,
-                   progress_factory: Callable | None = None, log: Callable[[str], None] | None = None
-                   ) -> tuple[Path, list[dict]]:
+                   progress_factory: Callable | None = None, log: Callable[[str], None] | None = None,
+                   checkpoint_every_s: float = 30.0) -> tuple[Path, list[dict]]:
     """Run the paper's five validation studies into ``out_dir/<name>`` and write ``out_dir/report.html``.
 
     All studies and reference files are built and checked before the first run starts.
@@ -297,6 +297,8 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
         Folder with ``<name>.csv`` reference files (e.g. ``fig15.csv``) to compare with. [-]
     max_wall_s : float, optional
         Wall-time limit per study. [s]
+    checkpoint_every_s : float
+        Wall-time interval between checkpoints of ``<name>/result.h5`` while a study runs. [s]
     progress_factory : callable, optional
         ``progress_factory(study)`` returns the progress callback of that study's run. [-]
     log : callable, optional
@@ -327,7 +329,10 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
     for study, reference in plan:
         if log:
             log(f"{study.name}: {study.description} ({study.duration_s:g} s) -> {out / study.name}")
-        result = study.run(progress=progress_factory(study) if progress_factory else None, max_wall_s=max_wall_s)
+        (out / study.name).mkdir(parents=True, exist_ok=True)
+        # checkpointed while it runs, so a killed validation keeps each study's data so far
+        result = study.run(progress=progress_factory(study) if progress_factory else None, max_wall_s=max_wall_s,
+                           checkpoint_path=out / study.name / "result.h5", checkpoint_every_s=checkpoint_every_s)
         summary = summarise(study, result)
         write_outputs(study, result, summary, out / study.name, reference)
         summaries.append(summary)

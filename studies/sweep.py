@@ -1085,6 +1085,10 @@ class PointTask:
     out_dir: str
 
 
+#: Wall-time interval [s] between checkpoints of a running sweep point.
+CHECKPOINT_EVERY_S = 30.0
+
+
 def _publish_folder(partial: Path, final: Path) -> None:
     """Move a completely written folder into place (a reader sees the old or the new one, never half)."""
     old = final.with_name(f".{final.name}.old-{os.getpid()}")
@@ -1113,11 +1117,17 @@ def run_point(task: PointTask) -> dict[str, Any]:
     notes: dict[str, str] = {}
     try:
         study = build_point_study(task.base, task.values)
-        result = study.run(progress=None, max_wall_s=task.base.get("max_wall_s"))
+        # The point is written into a partial folder, published when complete. While it runs, the
+        # result so far is checkpointed there (about every 30 s of wall time), so a killed worker
+        # leaves a readable result.h5 behind; a resumed sweep reruns the point and replaces it.
+        partial = final.with_name(f".{final.name}.partial-{os.getpid()}")
+        for stale in final.parent.glob(f".{final.name}.partial-*"):
+            shutil.rmtree(stale, ignore_errors=True)
+        partial.mkdir(parents=True)
+        result = study.run(progress=None, max_wall_s=task.base.get("max_wall_s"), checkpoint_path=partial / "result.h5",
+                           checkpoint_every_s=CHECKPOINT_EVERY_S)
         result.attributes["sweep_point"] = json.dumps({"point": task.index, "parameters": dict(task.values)})
         summary = summarise(study, result)
-        partial = final.with_name(f".{final.name}.partial-{os.getpid()}")
-        shutil.rmtree(partial, ignore_errors=True)
         write_outputs(study, result, summary, partial)
         _publish_folder(partial, final)
         status = result.status
