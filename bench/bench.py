@@ -104,7 +104,7 @@ def run_case(case: str, elements: int, steady_s: float, settle_s: float, solver=
     wall, cpu = a["wall_time_s"], a["cpu_time_s"]
     settle_wall, settle_steps, settle_newton, settle_jac = a["settling_effort"]
     steady_steps = max(a["steps"] - settle_steps, 1)
-    shares = {k: round(v_ / a["solver_cpu_split_s"]["total"], 3) for k, v_ in a["solver_cpu_split_s"].items()
+    shares = {k: round(v_ / a["solver_time_split_s"]["total"], 3) for k, v_ in a["solver_time_split_s"].items()
               if k != "total"}
     t = result["time_s"]
     m = t >= t[-1] - 0.3 * steady_s
@@ -156,7 +156,7 @@ def main(argv=None) -> int:
     ref = reference_workload(0.2 if args.smoke else 1.0)
     print(f"reference workload (80-body bushing chain, h = 1 ms): {ref:.3f} wall s / sim s", flush=True)
     print("w/s = wall s per simulated s; cpu/s = this process's CPU s per simulated s (less sensitive to other "
-          "load); shares = Exudyn CPU-time split of the whole run (jac includes the Python contact functions)")
+          "load); shares = Exudyn wall-time split of the whole run (jac includes the Python contact functions)")
     header = (f"{'case':<11} {'N':>4} {'settle w/s':>10} {'steady w/s':>10} {'cpu/s':>9} {'x ref':>8} {'steps/s':>8} "
               f"{'newton/st':>9} {'jac/st':>7} {'jac':>5} {'fact':>5} {'rhs':>5} {'py':>5} "
               f"{'V [m/s]':>8} {'yaw [1/s]':>9} {'sink[mm]':>8}")

@@ -341,7 +341,7 @@ class Runner:
         self.failure: list[str] = []
         self._next_record = 0.0
         self._steps_done = 0
-        self._solve_cpu_s = 0.0  # process CPU time inside SolveSteps [s]
+        self._solve_wall_s = 0.0  # wall time inside SolveSteps [s]
         self._t_wall0 = time.perf_counter()
         self._t_cpu0 = time.process_time()
         self._last_checkpoint = time.perf_counter()
@@ -401,7 +401,7 @@ class Runner:
         if not self.running or self._finished:
             return False
         self.solver.it.endTime = end_s
-        cpu0 = time.process_time()
+        wall0 = time.perf_counter()
         try:
             self.ok = bool(self.solver.SolveSteps(self.mbs, self.sim))
         except Exception as exc:
@@ -410,7 +410,7 @@ class Runner:
             # Exudyn's step index restarts at 1 in every SolveSteps call (Newton and Jacobian
             # counts are cumulative)
             self._steps_done += max(int(self.solver.it.currentStepIndex) - 1, 0)
-            self._solve_cpu_s += time.process_time() - cpu0
+            self._solve_wall_s += time.perf_counter() - wall0
         return self.running
 
     def snapshot(self, end_s: float | None = None):
@@ -429,8 +429,9 @@ class Runner:
             ("python_pre_step", "python"), ("total", "total"))}
         if stats.timer_s["total"] <= 0.0:
             # Exudyn times 'total' only inside SolveSystem; with SolveSteps it stays 0 while the
-            # parts are filled (checked), so the total is the CPU time spent in SolveSteps
-            stats.timer_s["total"] = self._solve_cpu_s
+            # parts are filled (checked), so the total is the time spent in SolveSteps -- wall
+            # time, like Exudyn's part timers (on shared cores they exceed the CPU time)
+            stats.timer_s["total"] = self._solve_wall_s
         t_end = self.time_s
         stats.simulated_s = t_end
         try:

@@ -130,7 +130,7 @@ class Study:
             "cpu_time_s": stats.cpu_s,
             # wall [s], steps, Newton iterations and Jacobians at the end of settling
             "settling_effort": _effort_at(stats.step_log, self.settle_s, stats),
-            "solver_cpu_split_s": stats.timer_s,
+            "solver_time_split_s": stats.timer_s,  # Exudyn's wall-time split (jacobian, factorization, ...) [s]
             "build_time_s": build_s,
             "steps": stats.steps,
             "newton_iterations": stats.newton_iterations,

@@ -20,6 +20,9 @@ def test_bench_smoke(tmp_path, capsys):
     row = data["rows"][0]
     assert row["case"] == "straight" and row["elements"] == 40
     assert row["steady_wall_per_sim"] > 0 and row["newton_per_step"] > 0
+    # shares of one (wall) total: the parts are disjoint, so they cannot sum to more than 1
+    # (they did when the total was CPU time and the cores were shared)
+    assert 0.3 < row["shares"]["jacobian"] and sum(row["shares"].values()) <= 1.02, row["shares"]
     assert "wall s / sim s" in capsys.readouterr().out
 
 
