@@ -114,9 +114,10 @@ class ReducedParameters:
     def __post_init__(self) -> None:
         for name, (lo, hi) in self.RANGES.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or not lo <= value <= hi:
-                raise ReducedParametersError(f"reduced model: {name} = {value!r} outside [{lo:g}, {hi:g}]")
+            # the comparison also refuses NaN, inf and integers beyond the float range
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+                text = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+                raise ReducedParametersError(f"reduced model: {name} = {text} outside [{lo:g}, {hi:g}]")
 
     # -- files --------------------------------------------------------------------------------
     def to_toml(self, path: str | Path, header: str = "") -> Path:

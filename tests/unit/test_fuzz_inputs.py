@@ -40,9 +40,9 @@ from bunker_exudyn.terramechanics.terrain import TerrainError, load_terrain
 SEED = int(os.environ.get("BUNKER_FUZZ_SEED", "20250607"))
 SCALE = float(os.environ.get("BUNKER_FUZZ_SCALE", "1"))
 #: mutated files per input kind in CI; soil files are also loaded as terrains and reference files
-#: by both loaders, so the cases are 400 + 200 + 2 x 300 + 400 + 300 + 200 + 2 x 200 = 2500
+#: by both loaders, so the cases are 400 + 200 + 2 x 300 + 400 + 300 + 200 + 2 x 200 + 200 + 200 = 2900
 CASES = {"vehicle": 400, "overrides": 200, "soil": 300, "terrain": 400, "inputs_csv": 300, "inputs_mat": 200,
-         "reference_csv": 200}
+         "reference_csv": 200, "reduced": 200, "sweep": 200}
 
 DATA = default_vehicle_path().parents[1]  # bunker_exudyn/data
 TERRAINS = ("flat_linoleum", "step_0153_concrete", "slope_10deg_sandy_loam", "example_grid")
@@ -336,6 +336,41 @@ def test_fuzz_parameter_overrides(params) -> None:
         h.case(f"overrides #{k} {items}", lambda: params.replace_values(parse_overrides(items)), ParameterError,
                "", _check_vehicle)
     h.finish()
+
+
+def _fuzz_toml_file(kind: str, label: str, originals: list[Path], tmp_path: Path, load: Callable[[Path], Any],
+                    error: type[Exception], check: Callable[[Any], None] | None = None) -> None:
+    """Structural (60 %) or text mutations of the given valid TOML files, loaded by ``load``."""
+    rng, h = _rng(kind), Harness(label)
+    for k in range(_n(kind)):
+        source = rng.choice(originals)
+        original = source.read_bytes()
+        path = tmp_path / source.name
+        if rng.random() < 0.6:
+            mutated, notes = mutate_structure(tomllib.loads(original.decode()), rng)
+            path.write_text(dump_toml(mutated), encoding="utf-8")
+            note = f"{kind} #{k} {source.name} " + "; ".join(notes)
+        else:
+            data, op = mutate_text(original, rng)
+            path.write_bytes(data)
+            note = f"{kind} #{k} {source.name} text {op}"
+        h.case(note, lambda: load(path), error, path.name, check)
+    h.finish()
+
+
+def test_fuzz_reduced_model_parameter_files(tmp_path: Path) -> None:
+    from bunker_exudyn.reduced import ReducedParameters, ReducedParametersError, builtin_reduced_dir
+    _fuzz_toml_file("reduced", "reduced-model parameter TOML", sorted(builtin_reduced_dir().glob("*.toml")), tmp_path,
+                    ReducedParameters.from_toml, ReducedParametersError, _finite_leaves)
+
+
+def test_fuzz_sweep_specs(tmp_path: Path) -> None:
+    from bunker_exudyn.studies.sweep import SweepError, load_spec
+
+    def check(spec: Any) -> None:
+        assert spec.points and all(isinstance(point, dict) for point in spec.points)
+    _fuzz_toml_file("sweep", "sweep spec TOML", sorted((DATA / "sweeps").glob("*.toml")), tmp_path, load_spec,
+                    SweepError, check)
 
 
 # --------------------------------------------------------------------------------------------
