@@ -374,7 +374,8 @@ def cmd_tracking(args) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     limit = args.duration if args.duration is not None else 1.5 * path.length_m / speed + 2.0
     outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
-                                  progress=_progress_printer(limit, args.quiet))
+                                  progress=_progress_printer(limit, args.quiet), checkpoint_path=args.out / "result.h5",
+                                  checkpoint_every_s=args.checkpoint_every_s)
     tracking.write_tracking_outputs(outcome, path, args.out, title)
     print(json.dumps(outcome.summary, indent=2))
     if outcome.summary["status"] != "completed":

@@ -148,19 +148,22 @@ class TrackingOutcome:
 
 
 def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: float = 0.02,
-               max_time_s: float | None = None, progress: Callable[[float, float], None] | None = None
-               ) -> TrackingOutcome:
+               max_time_s: float | None = None, progress: Callable[[float, float], None] | None = None,
+               checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0) -> TrackingOutcome:
     """Drive ``sim`` (any stepping simulation, starting at the path's start pose) along ``path``.
 
     Stops when the closest path point reaches the end of the path, after ``max_time_s``
     (default: 1.5 x the path time at the commanded speed + 2 s), or when the model diverges (the
     run up to then is kept). The cross-track error is the distance of the chassis reference point
-    from the path, per control period.
+    from the path, per control period. With ``checkpoint_path``, the run so far (status
+    ``running: checkpoint at t = ... s``) is written there atomically about every
+    ``checkpoint_every_s`` of wall time [s], so a killed run leaves a readable file.
     """
     from bunker_exudyn.simulate import SimulationDiverged
     limit = max_time_s if max_time_s is not None else 1.5 * path.length_m / controller.speed_m_per_s + 2.0
     s_hint, log = 0.0, []
     wall0, status = time.perf_counter(), "completed"
+    last_checkpoint = wall0
     while sim.time_s < limit - 1e-9:
         obs = sim.observe()
         xy = obs.position_m[:2]
@@ -176,6 +179,11 @@ def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: flo
             break
         if progress is not None:
             progress(sim.time_s, time.perf_counter() - wall0)
+        if checkpoint_path is not None and time.perf_counter() - last_checkpoint >= checkpoint_every_s:
+            partial = sim.result()
+            partial.attributes["status"] = f"running: checkpoint at t = {sim.time_s:.4f} s"
+            partial.to_hdf5(checkpoint_path)
+            last_checkpoint = time.perf_counter()
     wall = time.perf_counter() - wall0
     result = sim.result()
     table = np.array(log)

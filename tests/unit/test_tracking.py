@@ -78,3 +78,24 @@ def test_tracking_cli_with_the_reduced_model(tmp_path):
     assert summary["model"] == "reduced" and summary["reached_path_end"]
     for name in ("result.h5", "summary.json", "tracking.png"):
         assert (tmp_path / "t" / name).is_file()
+
+
+def test_tracking_run_checkpoints_while_it_drives(tmp_path, monkeypatch):
+    """With a ~0 interval every control period writes the run so far (status ``running:
+    checkpoint ...``) atomically; the file is readable and ends at the time of the last write."""
+    from bunker_exudyn.results import Result
+    statuses = []
+    original = Result.to_hdf5
+
+    def recording(self, target):
+        statuses.append(self.status)
+        return original(self, target)
+    monkeypatch.setattr(Result, "to_hdf5", recording)
+    path = tracking.builtin_path("lane-change")
+    sim = ReducedSimulation(load_reduced_parameters("linoleum"), path.start_pose())
+    target = tmp_path / "result.h5"
+    tracking.track_path(sim, path, tracking.PurePursuit(), max_time_s=1.0, checkpoint_path=target,
+                        checkpoint_every_s=1e-9)
+    assert len(statuses) >= 40 and all(s.startswith("running: checkpoint at t = ") for s in statuses)
+    last = Result.from_hdf5(target)
+    assert last.status == statuses[-1] and last["time_s"][-1] == pytest.approx(1.0, abs=0.021)
