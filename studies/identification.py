@@ -115,9 +115,12 @@ def compare(reduced: Result, full: Result, lowpass_Hz: float = COMPARISON_LOWPAS
     """Reduced against full model, for the forward speed and the yaw rate on the full run's
     samples (t >= 0): TIC (paper eq. 6), RMSE, max error and correlation of the raw signals;
     ``tic_lowpass``, the TIC of both signals low-passed at ``lowpass_Hz`` (:func:`lowpass`);
-    and ``tic_smooth_floor``, the raw TIC of the full signal's own low-passed version against it:
-    the least raw TIC any model without the full model's fast ripple (grouser and element
-    passing, 5-12 Hz) can reach."""
+    and ``tic_lowpassed_full``, the raw TIC of the full signal's own low-passed version against
+    it: the score of a model that reproduced the full model exactly below the cutoff and had
+    nothing above it. In a steady segment that is the share of the full model's fast ripple
+    (grouser and element passing, 5-12 Hz), which a model without grousers cannot follow: for
+    such a model it is close to a lower bound of the raw TIC (fig18 forward speed: 0.18). In
+    step responses it is no bound (the filter also smooths the steps)."""
     t_full = np.asarray(full["time_s"], dtype=float)
     keep = t_full >= 0.0
     out = {}
@@ -129,7 +132,7 @@ def compare(reduced: Result, full: Result, lowpass_Hz: float = COMPARISON_LOWPAS
         out[name] = {"tic": c.tic, "rmse": c.rmse, "max_abs_error": c.max_abs_error, "correlation": c.correlation,
                      "full_rms": float(np.sqrt(np.mean(y_full ** 2))),
                      "tic_lowpass": theil_inequality_coefficient(slow_reduced, slow_full),
-                     "tic_smooth_floor": theil_inequality_coefficient(slow_full, np.interp(grid, t, y_full))}
+                     "tic_lowpassed_full": theil_inequality_coefficient(slow_full, np.interp(grid, t, y_full))}
     return out
 
 

@@ -97,11 +97,12 @@ def _forward_speed_run(t: np.ndarray, v: np.ndarray, study: str):
                    "chassis/angular_velocity_rad_per_s": zeros + 0.5}, {"study": study})
 
 
-def test_smooth_floor_is_the_ripple_share():
+def test_lowpassed_full_tic_is_the_ripple_share():
     """A full-model forward speed of a mean a plus a fast ripple b sin(2 pi 6 Hz t) (the fig18
     pivot-turn drift and grouser ripple): a model matching the mean exactly scores the raw TIC
     (b / sqrt 2) / (|a| + sqrt(a^2 + b^2 / 2)), which is also the reported floor, and ~0 on the
-    low-passed signals."""
+    low-passed signals; ``tic_lowpassed_full`` is that raw TIC (the full signal against its own
+    low-passed version)."""
     t = np.arange(0.0, 20.0, 0.01)
     a, b = -0.028, 0.0147
     full = _forward_speed_run(t, a + b * np.sin(2 * np.pi * 6.0 * t), "full")
@@ -109,7 +110,7 @@ def test_smooth_floor_is_the_ripple_share():
     speed = ident.compare(model, full)["forward_speed_m_per_s"]
     expected = (b / np.sqrt(2)) / (abs(a) + np.sqrt(a * a + b * b / 2))
     assert speed["tic"] == pytest.approx(expected, rel=1e-3)
-    assert speed["tic_smooth_floor"] == pytest.approx(expected, rel=0.02)  # filter start-up at the ends
+    assert speed["tic_lowpassed_full"] == pytest.approx(expected, rel=0.02)  # filter start-up at the ends
     assert speed["tic_lowpass"] < 0.01
 
 
