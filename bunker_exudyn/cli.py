@@ -257,6 +257,15 @@ def cmd_validate(args) -> int:
     return 0 if all(s["status"] == "completed" for s in summaries) else EXIT_DIVERGED
 
 
+def _code_of(result) -> str:
+    """'git abcdef12', else 'source sha256 0123456789ab' (code installed outside git), else 'code unknown'."""
+    commit = str(result.attributes.get("git_commit", "unknown"))
+    if commit != "unknown":
+        return f"git {commit[:8]}"
+    source = str(result.attributes.get("source_sha256", ""))
+    return f"source sha256 {source[:12]}" if source else "code unknown"
+
+
 def _progress_printer(total_s: float, quiet: bool):
     last = [0.0]
 
@@ -325,8 +334,7 @@ def cmd_identify(args) -> int:
                                        params.environment.gravity_m_per_s2, params.drive.speed_filter_cutoff_Hz)
     outcome = ident.fit_reduced_model(runs, initial)
     described = [f"{name}: full-model run '{r.attributes.get('study', '?')}' on {r.attributes.get('terrain', '?')} "
-                 f"(N = {r.attributes.get('elements_per_track', '?')}, git {str(r.attributes.get('git_commit', '?'))[:8]})"
-                 for name, r in zip(names, runs)]
+                 f"(N = {r.attributes.get('elements_per_track', '?')}, {_code_of(r)})" for name, r in zip(names, runs)]
     path = ident.write_identification(outcome, args.out, described)
     report = {"parameters": str(path), "identified": outcome.params.as_dict(), "fit": outcome.fit,
               "least_squares": {"cost": outcome.cost, "evaluations": outcome.evaluations, "wall_s": outcome.wall_s},

@@ -7,6 +7,8 @@ manoeuvre, wall time, status). No pickle.
 from __future__ import annotations
 
 import functools
+import hashlib
+import importlib
 import json
 import platform
 import subprocess
@@ -79,6 +81,24 @@ def git_commit() -> str:
         return "unknown"
 
 
+#: The packages whose source :func:`source_sha256` covers.
+SOURCE_PACKAGES = ("bunker_exudyn", "bunker_exudyn.studies", "bunker_exudyn.track", "bunker_exudyn.terramechanics")
+
+
+@functools.lru_cache(maxsize=1)
+def source_sha256() -> str:
+    """SHA-256 over the Python source of the code that ran (every ``.py`` file of
+    :data:`SOURCE_PACKAGES`, by package-relative path and content). Identifies the code also
+    where :func:`git_commit` cannot: an installed wheel or an exported tree."""
+    digest = hashlib.sha256()
+    for name in SOURCE_PACKAGES:
+        folder = Path(importlib.import_module(name).__file__).resolve().parent
+        for path in sorted(folder.glob("*.py")):
+            digest.update(f"{name}/{path.name}\0".encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def provenance() -> dict[str, str]:
     """Versions and commit for the result attributes."""
     import exudyn as exu
@@ -88,4 +108,5 @@ def provenance() -> dict[str, str]:
         "numpy_version": np.__version__,
         "python_version": platform.python_version(),
         "git_commit": git_commit(),
+        "source_sha256": source_sha256(),
     }

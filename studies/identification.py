@@ -47,10 +47,15 @@ def identification_commands(steps: tuple[tuple[float, float, float], ...] = IDEN
 # fitting the reduced model to full-model runs
 # ------------------------------------------------------------------------------------------
 
-#: Coefficients fitted by :func:`fit_reduced_model`, with their bounds (physical ranges).
+#: Coefficients fitted by :func:`fit_reduced_model`, with their bounds (physical ranges). The
+#: contact length L is not among them: forward speed and yaw rate barely tell L from the lateral
+#: resistance factor k_lat (both set the turning-resistance moment; measured: with L fixed at
+#: 0.6, 0.7 or 0.8 m the fit TICs change by < 0.004). With L free, the fit on the sandy loam ran to the 2 m bound with k_lat = 0.12, and the too weak
+#: lateral force of that model doubled the closed-loop lane-change error (24 mm RMS against the
+#: full model's 8.8 mm; 10.8 mm with L fixed; measured, see the issue-8 note). L is therefore
+#: fixed at :data:`CONTACT_LENGTH_M`.
 FREE_PARAMETERS: dict[str, tuple[float, float]] = {
     "yaw_inertia_kg_m2": (2.0, 100.0),
-    "contact_length_m": (0.1, 2.0),
     "friction_coefficient": (0.05, 2.0),
     "slip_speed_scale_m_per_s": (1e-3, 1.0),
     "lateral_resistance_factor": (0.05, 5.0),
@@ -69,12 +74,20 @@ SIGNALS = (("forward_speed_m_per_s", "chassis/velocity_vehicle_m_per_s", 0),
            ("yaw_rate_rad_per_s", "chassis/angular_velocity_rad_per_s", 2))
 
 
+#: Effective track contact length L of the reduced model [m]: the lower belt run on flat ground
+#: (outermost road-wheel axles 0.33 m apart, plus the belt wrapped under the outer road wheels
+#: and pressed down toward idler and sprocket); the rigid-floor fit with L free gave 0.58 m.
+CONTACT_LENGTH_M = 0.6
+
+
 def initial_parameters(mass_kg: float, rolling_radius_m: float, track_gauge_m: float, terrain: str,
-                       gravity_m_per_s2: float = 9.81, speed_filter_cutoff_Hz: float = 50.0) -> ReducedParameters:
-    """Starting point of the fit: the full model's mass, rolling radius, gauge and filter; generic
-    guesses (I_z = 20 kg m^2, L = 0.8 m, mu = 0.8, s_0 = 5 cm/s, k_lat = 1, f_r = 0.02) for the rest."""
+                       gravity_m_per_s2: float = 9.81, speed_filter_cutoff_Hz: float = 50.0,
+                       contact_length_m: float = CONTACT_LENGTH_M) -> ReducedParameters:
+    """Starting point of the fit: the full model's mass, rolling radius, gauge and filter, the
+    contact length L (kept); generic guesses (I_z = 20 kg m^2, mu = 0.8, s_0 = 5 cm/s, k_lat = 1,
+    f_r = 0.02) for the rest."""
     return ReducedParameters(mass_kg=mass_kg, yaw_inertia_kg_m2=20.0, rolling_radius_m=rolling_radius_m,
-                             track_gauge_m=track_gauge_m, contact_length_m=0.8, friction_coefficient=0.8,
+                             track_gauge_m=track_gauge_m, contact_length_m=contact_length_m, friction_coefficient=0.8,
                              slip_speed_scale_m_per_s=0.05, lateral_resistance_factor=1.0,
                              rolling_resistance_coefficient=0.02, gravity_m_per_s2=gravity_m_per_s2,
                              speed_filter_cutoff_Hz=speed_filter_cutoff_Hz, terrain=terrain)
@@ -211,8 +224,12 @@ def fit_reduced_model(full_runs: list[Result], initial: ReducedParameters,
 def validate_reduced_model(params: ReducedParameters, full_runs: list[Result]) -> list[dict]:
     """Reduced against full model on runs not used for the fit; per run the metrics of
     :func:`compare` and the measured speed ratio (full-model wall time of the run over the
-    reduced model's wall time on the same input, both in this process where possible)."""
+    reduced model's wall time on the same input, both in this process where possible). The
+    timing follows one untimed warm-up run: the first call in a process pays about 0.3 s of
+    imports and first-use set-up (measured), which is not a cost per simulation."""
     rows = []
+    if full_runs:
+        run_reduced_on(params, full_runs[0])  # warm-up, untimed
     for full in full_runs:
         t0 = time.perf_counter()
         reduced = run_reduced_on(params, full)

@@ -21,7 +21,7 @@ def test_same_inputs_give_bit_identical_results(tmp_path):
     for name in a.channels:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)  # bitwise, NaN == NaN
     # provenance: the same parameter hash (overrides included), input hash and solver settings
-    for key in ("vehicle_parameters_sha256", "inputs_sha256", "solver_settings", "initial_pose", "git_commit"):
+    for key in ("vehicle_parameters_sha256", "inputs_sha256", "solver_settings", "initial_pose", "git_commit", "source_sha256"):
         assert a.attributes.get(key) == b.attributes.get(key), key
     assert json.loads(a.attributes["solver_settings"])["step_s"] == 1e-3
     assert json.loads(a.attributes["vehicle_parameter_overrides"]) == {"belt.grouser_height_m": 0.012}

@@ -35,14 +35,16 @@ def test_identification_manoeuvre_avoids_the_validation_commands():
 
 
 def test_fit_recovers_known_coefficients():
-    """Noise-free data of the reduced model on the exact input: every coefficient comes back to
+    """Noise-free data of the reduced model on the exact input: every free coefficient comes back to
     1e-6 (measured: to rounding) and the TIC is ~0. (With the recorded 10 ms input instead of the
     exact one the fit stays excellent, TIC < 0.002, but s_0 and mu drift along a flat valley of
     the cost by up to 30 %: the coefficients are not all separately identifiable from V and
     yaw rate at that sampling; see the note of issue 8.)"""
     profile = ident.identification_profile()
     run = _synthetic_run(profile, ident.IDENTIFICATION_DURATION_S, "identification")
-    start = ident.initial_parameters(TRUTH.mass_kg, TRUTH.rolling_radius_m, TRUTH.track_gauge_m, "synthetic")
+    start = ident.initial_parameters(TRUTH.mass_kg, TRUTH.rolling_radius_m, TRUTH.track_gauge_m, "synthetic",
+                                     contact_length_m=TRUTH.contact_length_m)
+    assert "contact_length_m" not in ident.FREE_PARAMETERS  # kept: only L k_lat is identifiable
     outcome = ident.fit_reduced_model([run], start, profiles=[profile])
     for name in ident.FREE_PARAMETERS:
         assert getattr(outcome.params, name) == pytest.approx(getattr(TRUTH, name), rel=1e-6), name
