@@ -298,25 +298,32 @@ def _check_profile(p: SprocketSpeedProfile) -> None:
     p.filtered().speed(p.end_s)
 
 
+def _fuzz_toml_file(kind: str, label: str, originals: list[Path], tmp_path: Path, load: Callable[[Path], Any],
+                    error: type[Exception], check: Callable[[Any], None] | None = None) -> None:
+    """Structural (60 %) or text mutations of the given valid TOML files, loaded by ``load``."""
+    rng, h = _rng(kind), Harness(label)
+    for k in range(_n(kind)):
+        source = rng.choice(originals)
+        original = source.read_bytes()
+        path = tmp_path / source.name
+        if rng.random() < 0.6:
+            mutated, notes = mutate_structure(tomllib.loads(original.decode()), rng)
+            path.write_text(dump_toml(mutated), encoding="utf-8")
+            note = f"{kind} #{k} {source.name} " + "; ".join(notes)
+        else:
+            data, op = mutate_text(original, rng)
+            path.write_bytes(data)
+            note = f"{kind} #{k} {source.name} text {op}"
+        h.case(note, lambda: load(path), error, path.name, check)
+    h.finish()
+
+
 # --------------------------------------------------------------------------------------------
 # vehicle parameter files and --set overrides
 # --------------------------------------------------------------------------------------------
 def test_fuzz_vehicle_parameter_files(tmp_path: Path) -> None:
-    rng, h = _rng("vehicle"), Harness("vehicle parameter TOML")
-    original = default_vehicle_path().read_bytes()
-    doc = tomllib.loads(original.decode())
-    path = tmp_path / "vehicle.toml"
-    for k in range(_n("vehicle")):
-        if rng.random() < 0.6:
-            mutated, notes = mutate_structure(doc, rng)
-            path.write_text(dump_toml(mutated), encoding="utf-8")
-            note = f"vehicle #{k} " + "; ".join(notes)
-        else:
-            data, op = mutate_text(original, rng)
-            path.write_bytes(data)
-            note = f"vehicle #{k} text {op}"
-        h.case(note, lambda: load_vehicle(path), ParameterError, path.name, _check_vehicle)
-    h.finish()
+    _fuzz_toml_file("vehicle", "vehicle parameter TOML", [default_vehicle_path()], tmp_path, load_vehicle,
+                    ParameterError, _check_vehicle)
 
 
 def test_fuzz_parameter_overrides(params) -> None:
@@ -335,26 +342,6 @@ def test_fuzz_parameter_overrides(params) -> None:
             items.append(rng.choice([f"{key}={value}", f"{key} = {value}", key, f"={value}", f"{key}=={value}"]))
         h.case(f"overrides #{k} {items}", lambda: params.replace_values(parse_overrides(items)), ParameterError,
                "", _check_vehicle)
-    h.finish()
-
-
-def _fuzz_toml_file(kind: str, label: str, originals: list[Path], tmp_path: Path, load: Callable[[Path], Any],
-                    error: type[Exception], check: Callable[[Any], None] | None = None) -> None:
-    """Structural (60 %) or text mutations of the given valid TOML files, loaded by ``load``."""
-    rng, h = _rng(kind), Harness(label)
-    for k in range(_n(kind)):
-        source = rng.choice(originals)
-        original = source.read_bytes()
-        path = tmp_path / source.name
-        if rng.random() < 0.6:
-            mutated, notes = mutate_structure(tomllib.loads(original.decode()), rng)
-            path.write_text(dump_toml(mutated), encoding="utf-8")
-            note = f"{kind} #{k} {source.name} " + "; ".join(notes)
-        else:
-            data, op = mutate_text(original, rng)
-            path.write_bytes(data)
-            note = f"{kind} #{k} {source.name} text {op}"
-        h.case(note, lambda: load(path), error, path.name, check)
     h.finish()
 
 
