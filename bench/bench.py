@@ -121,9 +121,9 @@ def run_case(case: str, elements: int, steady_s: float, settle_s: float, solver=
 def slow_reference_settings():
     """Solver settings of the slow reference the speed-ups are checked against: the defaults
     before the performance work (full Newton with a Jacobian every iteration, 25 iterations
-    before a step is cut)."""
+    before a step is cut, the terrain law in Python)."""
     from bunker_exudyn.simulate import SolverSettings
-    return SolverSettings(max_newton_iterations=25, jacobian_once_per_step=False)
+    return SolverSettings(max_newton_iterations=25, jacobian_once_per_step=False, compiled_contact=False)
 
 
 def _row(r: CaseResult, ref: float) -> str:

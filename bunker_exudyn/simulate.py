@@ -39,6 +39,8 @@ class SolverSettings:
         Iterations before the step is cut and retried. [-]
     record_interval_s : float
         Sampling interval of the result channels. [s]
+    compiled_contact : bool
+        Compiled terrain law where it applies (see :class:`VehicleBuilder`); False = Python.
     """
 
     step_s: float = 1e-3
@@ -56,6 +58,9 @@ class SolverSettings:
     # step steer (N = 80): 1.45x less CPU, V +0.001 %, yaw rate +0.009 % (bench --reference)
     jacobian_once_per_step: bool = True
     numerical_ode2_jacobian: bool = True
+    # the terrain law compiled by numba where it applies (flat uniform terrain): equal to the
+    # Python law to 1e-12, 11x cheaper per call (terramechanics/contact_compiled.py)
+    compiled_contact: bool = True
 
 
 class SimulationDiverged(RuntimeError):
@@ -291,8 +296,9 @@ def _stop_reason(mbs, sim: exu.SimulationSettings) -> str:
 
 
 def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int = 80, pose: Pose = Pose(),
-                pretension_N: float | None = None):
-    """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``."""
+                pretension_N: float | None = None, compiled_contact: bool = True):
+    """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``
+    (``compiled_contact``: see :class:`VehicleBuilder`)."""
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     d = params.drive
@@ -307,7 +313,7 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
 
     chains = {"right": make_chain_user_function(side_input(0), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad),
               "left": make_chain_user_function(side_input(1), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad)}
-    builder = VehicleBuilder(params, elements_per_track, pretension_N)
+    builder = VehicleBuilder(params, elements_per_track, pretension_N, compiled_contact)
     model = builder.build(mbs, terrain, chains, pose)
     mbs.Assemble()
     return sc, mbs, model

@@ -20,6 +20,7 @@ from exudyn.utilities import RigidBodyInertia
 from bunker_exudyn.geometry import WHEEL_NAMES, TrackLayout, layout_track, rotate2, wheel_parameters
 from bunker_exudyn.params import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
 from bunker_exudyn.terramechanics.contact import PointState, element_contact_points, make_ground_user_function
+from bunker_exudyn.terramechanics.contact_compiled import make_compiled_ground_user_function
 from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
 from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION, make_roller_user_function, roller_contact_law
 
@@ -113,11 +114,15 @@ class VehicleBuilder:
         Belt elements N per track (default 80 as in the paper; 40 and 160 work too).
     pretension_N : float or None
         Belt pretension at the start; None = the S0-spring equilibrium (see layout_track). [N]
+    compiled_contact : bool
+        Use the compiled terrain law where it applies (terramechanics/contact_compiled.py; equal
+        to the Python law to 1e-12); False forces the Python law everywhere.
     """
 
     def __init__(self, params: VehicleParameters, elements_per_track: int = 80,
-                 pretension_N: float | None = None) -> None:
+                 pretension_N: float | None = None, compiled_contact: bool = True) -> None:
         self.p = params
+        self.compiled_contact = compiled_contact
         self.n = elements_per_track
         self.layout = layout_track(params, elements_per_track, pretension_N)
         self.le = params.belt.length_m / elements_per_track
@@ -339,7 +344,9 @@ class VehicleBuilder:
             tm.contact_points.append(pts)
             tm.point_states.append(state)
             cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
-            uf = make_ground_user_function(pts, terrain, p.ground_contact, state, b.width_m)
+            uf = (make_compiled_ground_user_function(pts, terrain, p.ground_contact, state, b.width_m)
+                  if self.compiled_contact else None) or make_ground_user_function(pts, terrain, p.ground_contact,
+                                                                                   state, b.width_m)
             tm.ground_connectors.append(mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[ground_marker, cm], springForceTorqueUserFunction=uf, activeConnector=False,
                 visualization=_HIDDEN)))
