@@ -53,32 +53,6 @@ def point_tables(points: list[ContactPoint]) -> tuple[np.ndarray, np.ndarray]:
     return reals, ints
 
 
-def _solve_convex(b: float, q: float, c: float) -> float:
-    """:func:`laws._solve_convex` (x + b x^q = c, safeguarded Newton), compiled."""
-    x_power = (c / b) ** (1.0 / q)
-    x = c if c < x_power else x_power
-    lo = 0.0
-    hi = x
-    qm1 = q - 1.0
-    for _ in range(_MAX_ITERATIONS):
-        xq1 = x ** qm1
-        h = x + b * x * xq1 - c
-        if h > 0.0:
-            hi = x
-        elif h < 0.0:
-            lo = x
-        else:
-            return x
-        step = h / (1.0 + q * b * xq1)
-        x_new = x - step
-        if abs(step) <= _NEWTON_REL_TOL * x:
-            return x_new if lo <= x_new <= hi else x
-        if not lo < x_new < hi:
-            x_new = 0.5 * (lo + hi)
-        x = x_new
-    return x
-
-
 def _series_split(s: float, k: float, n: float, k_rubber: float, cos_t: float) -> tuple[float, float, float]:
     """:func:`laws.series_sinkage_split` for s > 0, k > 0 and a finite rubber: (dz, dl, p_static)."""
     a = k * cos_t / k_rubber
@@ -228,15 +202,15 @@ def _flat_uniform_wrench(cx, cy, cz, rot_a, rot_b, rot_c, vx0, vy0, vz0, wx, wy,
 
 
 # the constants the compiled functions read (numba freezes module globals at compile time)
+_solve_convex = laws._solve_convex  # x + b x^q = c (safeguarded Newton); compiled below
 _COS_THETA_MIN = laws.COS_THETA_MIN
-_MAX_ITERATIONS = laws._MAX_ITERATIONS
-_NEWTON_REL_TOL = laws._NEWTON_REL_TOL
 _SLIP_SPEED_MIN = laws.SLIP_SPEED_MIN_M_PER_S
 _SWITCH_GAIN = laws.SWITCH_GAIN_S_PER_M
 _RIGID_SINKAGE_THRESHOLD_M = laws.RIGID_SINKAGE_THRESHOLD_M
 
 if njit is not None:
-    _solve_convex = njit(cache=True)(_solve_convex)
+    # the series solve is the reference function itself, compiled (it uses only math on floats)
+    _solve_convex = njit(cache=True)(laws._solve_convex)
     _series_split = njit(cache=True)(_series_split)
     _series_damping = njit(cache=True)(_series_damping)
     _switch = njit(cache=True)(_switch)
