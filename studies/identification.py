@@ -50,10 +50,10 @@ def identification_commands(steps: tuple[tuple[float, float, float], ...] = IDEN
 #: Coefficients fitted by :func:`fit_reduced_model`, with their bounds (physical ranges). The
 #: contact length L is not among them: forward speed and yaw rate barely tell L from the lateral
 #: resistance factor k_lat (both set the turning-resistance moment; measured: with L fixed at
-#: 0.6, 0.7 or 0.8 m the fit TICs change by < 0.004). With L free, the fit on the sandy loam ran to the 2 m bound with k_lat = 0.12, and the too weak
-#: lateral force of that model doubled the closed-loop lane-change error (24 mm RMS against the
-#: full model's 8.8 mm; 10.8 mm with L fixed; measured, see the issue-8 note). L is therefore
-#: fixed at :data:`CONTACT_LENGTH_M`.
+#: 0.6, 0.7 or 0.8 m the fit TICs change by < 0.004). With L free, the fit on the sandy loam ran
+#: to the 2 m bound with k_lat = 0.12, and the too weak lateral force of that model doubled the
+#: closed-loop lane-change error (24 mm RMS against the full model's 8.8 mm; 10.8 mm with L
+#: fixed; measured, see the issue-8 note). L is therefore fixed at :data:`CONTACT_LENGTH_M`.
 FREE_PARAMETERS: dict[str, tuple[float, float]] = {
     "yaw_inertia_kg_m2": (2.0, 100.0),
     "friction_coefficient": (0.05, 2.0),
@@ -66,8 +66,8 @@ FREE_PARAMETERS: dict[str, tuple[float, float]] = {
 RESIDUAL_WINDOW_S = 2.0
 RESIDUAL_FLOOR_FRACTION = 0.1
 #: Cutoff [Hz] of the low-passed comparison in :func:`compare`: below the full model's
-#: grouser-passing ripple (5.9 Hz in the fig18 pivot turn, belt at 0.26 m/s) and above the
-#: vehicle's yaw and speed response (time constants 0.1-0.3 s).
+#: grouser-passing ripple (5.9 Hz in the fig18 pivot turn: belt at 0.35 m/s, 5.86 cm pitch)
+#: and above the vehicle's yaw and speed response (time constants 0.1-0.3 s).
 COMPARISON_LOWPASS_HZ = 2.0
 #: The compared signals: (name, result channel, column) -- forward speed (vehicle x) and yaw rate.
 SIGNALS = (("forward_speed_m_per_s", "chassis/velocity_vehicle_m_per_s", 0),

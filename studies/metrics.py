@@ -223,7 +223,8 @@ def lowpass(t_s: ArrayLike, y: ArrayLike, cutoff_Hz: float, order: int = 2) -> t
     Raises
     ------
     ValueError
-        On invalid series, a cutoff outside (0, Nyquist) or too few samples (< 3 x 3 x order).
+        On invalid series, a cutoff outside (0, Nyquist) or at most 9 x ``order`` samples
+        (filtfilt's edge padding needs more).
     """
     from scipy.signal import butter, filtfilt
     t, values = _time_series("low-pass input", t_s, y)

@@ -31,10 +31,6 @@ from bunker_exudyn.results import Result
 from bunker_exudyn.simulate import Runner, SimulationDiverged, build_model, chassis_kinematics, sprocket_state
 from bunker_exudyn.studies.manoeuvres import Study, _drop_settling, _shift_status, rest_inputs
 
-#: Command limits: the CLI's (``bunker-exudyn run``), one definition in :mod:`bunker_exudyn.inputs`.
-MAX_SPROCKET_RAD_PER_S = MAX_ABS_SPROCKET_SPEED_RAD_PER_S
-MAX_V_M_PER_S = MAX_ABS_V_M_PER_S
-MAX_OMEGA_RAD_PER_S = MAX_ABS_OMEGA_RAD_PER_S
 
 
 # ------------------------------------------------------------------------------------------
@@ -181,17 +177,17 @@ def sprocket_command(sprocket_rad_per_s: tuple[float, float] | None = None, v_m_
             raise ValueError(f"step: sprocket_rad_per_s must be two numbers (right, left), got "
                              f"{sprocket_rad_per_s!r}") from None
         for name, w in (("right", right), ("left", left)):
-            if not (math.isfinite(w) and abs(w) <= MAX_SPROCKET_RAD_PER_S):
+            if not (math.isfinite(w) and abs(w) <= MAX_ABS_SPROCKET_SPEED_RAD_PER_S):
                 raise ValueError(f"step: {name} sprocket speed {w!r} rad/s outside "
-                                 f"[-{MAX_SPROCKET_RAD_PER_S:g}, {MAX_SPROCKET_RAD_PER_S:g}]")
+                                 f"[-{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g}, {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g}]")
         return right, left, math.nan, math.nan
     v = 0.0 if v_m_per_s is None else float(v_m_per_s)
     omega = 0.0 if omega_rad_per_s is None else float(omega_rad_per_s)
-    if not (math.isfinite(v) and abs(v) <= MAX_V_M_PER_S):
-        raise ValueError(f"step: v_m_per_s {v!r} outside [-{MAX_V_M_PER_S:g}, {MAX_V_M_PER_S:g}] m/s")
-    if not (math.isfinite(omega) and abs(omega) <= MAX_OMEGA_RAD_PER_S):
+    if not (math.isfinite(v) and abs(v) <= MAX_ABS_V_M_PER_S):
+        raise ValueError(f"step: v_m_per_s {v!r} outside [-{MAX_ABS_V_M_PER_S:g}, {MAX_ABS_V_M_PER_S:g}] m/s")
+    if not (math.isfinite(omega) and abs(omega) <= MAX_ABS_OMEGA_RAD_PER_S):
         raise ValueError(f"step: omega_rad_per_s {omega!r} outside "
-                         f"[-{MAX_OMEGA_RAD_PER_S:g}, {MAX_OMEGA_RAD_PER_S:g}] rad/s")
+                         f"[-{MAX_ABS_OMEGA_RAD_PER_S:g}, {MAX_ABS_OMEGA_RAD_PER_S:g}] rad/s")
     right, left = controller.wheel_speeds(v, omega)
     return float(right), float(left), v, omega
 

@@ -126,3 +126,17 @@ def test_identification_run_input_comes_from_the_steps_it_recorded():
     assert rebuilt.end_s == pytest.approx(4.0)
     np.testing.assert_array_equal(rebuilt.right_rad_per_s, recorded.right_rad_per_s)
     assert not np.array_equal(ident.identification_profile().right_rad_per_s[:400], recorded.right_rad_per_s[:400])
+
+
+def test_residual_scale_is_the_local_rms_with_its_floor():
+    """Hand values: a signal of 0.02 for 10 s then 0.5 for 10 s, 10 ms samples. Well inside each
+    half the 2 s window RMS is the value itself; the floor is 10 % of the run's RMS,
+    0.1 sqrt((0.02^2 + 0.5^2) / 2) = 0.0354, so the slow half is weighted by the floor."""
+    t = np.arange(0.0, 20.0, 0.01)
+    y = np.where(t < 10.0, 0.02, 0.5)
+    scale = ident.residual_scale(t, y)
+    floor = 0.1 * np.sqrt((0.02 ** 2 + 0.5 ** 2) / 2)
+    assert scale[np.searchsorted(t, 5.0)] == pytest.approx(floor, rel=1e-9)
+    assert scale[np.searchsorted(t, 15.0)] == pytest.approx(0.5, rel=1e-9)
+    at_edge = scale[np.searchsorted(t, 10.0)]  # window half 0.02, half 0.5
+    assert at_edge == pytest.approx(np.sqrt((100 * 0.02 ** 2 + 101 * 0.5 ** 2) / 201), rel=1e-9)
