@@ -10,6 +10,11 @@ Between time steps it
 * switches each element's terrain connector on when any of its points is within
   ``ground_margin_m`` of the surface, and sets or clears the shear anchors of the points.
 
+It reads the node states from the coordinate vector in one call (:class:`RigidNodeReader`) and
+treats all contact points of a track as one array (the per-element shear states are views into
+it), so a step costs about 1 ms instead of 5.5 (measured, N = 80; the per-element Python loop
+was 13 % of the solve time).
+
 A pair that is switched off between steps could only start touching within one step if the
 relative approach exceeded the margin in one step (5 mm per ms = 5 m/s), far above any speed here.
 """
@@ -20,11 +25,56 @@ import exudyn as exu
 
 from bunker_exudyn.geometry import WHEEL_NAMES
 from bunker_exudyn.terramechanics.contact import update_anchors
+from bunker_exudyn.terramechanics.terrain import surface_heights
 from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION
 
 
+def rotation_from_euler_parameters(ep: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) of Euler parameters ep = (e0, e1, e2, e3), shape (n, 4).
+
+    The form Exudyn uses for its EP nodes, R = I + 2 e0 [e~] + 2 [e~]^2 with e = (e1, e2, e3)
+    (equal to GetNodeOutput(RotationMatrix) to rounding, tested), so a parameter vector that
+    satisfies |ep| = 1 only to the solver tolerance gives Exudyn's matrix, not a renormalised one.
+    """
+    e0, e1, e2, e3 = ep[:, 0], ep[:, 1], ep[:, 2], ep[:, 3]
+    r = np.empty((len(ep), 3, 3))
+    r[:, 0, 0] = 1.0 - 2.0 * (e2 * e2 + e3 * e3)
+    r[:, 0, 1] = 2.0 * (e1 * e2 - e0 * e3)
+    r[:, 0, 2] = 2.0 * (e1 * e3 + e0 * e2)
+    r[:, 1, 0] = 2.0 * (e1 * e2 + e0 * e3)
+    r[:, 1, 1] = 1.0 - 2.0 * (e1 * e1 + e3 * e3)
+    r[:, 1, 2] = 2.0 * (e2 * e3 - e0 * e1)
+    r[:, 2, 0] = 2.0 * (e1 * e3 - e0 * e2)
+    r[:, 2, 1] = 2.0 * (e2 * e3 + e0 * e1)
+    r[:, 2, 2] = 1.0 - 2.0 * (e1 * e1 + e2 * e2)
+    return r
+
+
+class RigidNodeReader:
+    """Positions and rotation matrices of a fixed list of Euler-parameter rigid-body nodes, read
+    from the system's coordinate vector in one Exudyn call (Exudyn adapter; the system must be
+    assembled). 0.03 ms for 80 nodes instead of 0.25 ms of GetNodeOutput calls (measured)."""
+
+    def __init__(self, mbs, nodes) -> None:
+        start = np.array([mbs.GetNodeODE2Index(int(n)) for n in nodes], dtype=int)
+        if np.any(start < 0):
+            raise ValueError("RigidNodeReader: the system is not assembled (node without coordinates)")
+        self.position_index = start[:, None] + np.arange(3)
+        self.parameter_index = start[:, None] + np.arange(3, 7)
+        reference = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Reference))
+        self.reference_position_m = reference[self.position_index]
+        self.reference_parameters = reference[self.parameter_index]
+
+    def read(self, mbs) -> tuple[np.ndarray, np.ndarray]:
+        """Current positions (n, 3) [m] and rotation matrices (n, 3, 3) of the nodes."""
+        q = np.asarray(mbs.systemData.GetODE2Coordinates())
+        return (self.reference_position_m + q[self.position_index],
+                rotation_from_euler_parameters(self.reference_parameters + q[self.parameter_index]))
+
+
 class ContactManager:
-    """Keeps the active contact set and the shear anchors of a :class:`VehicleModel` up to date."""
+    """Keeps the active contact set and the shear anchors of a :class:`VehicleModel` up to date
+    (create it after ``mbs.Assemble()``)."""
 
     def __init__(self, model, gap_margin_m: float = 5e-3, x_margin_m: float = 5e-3,
                  ground_margin_m: float = 5e-3) -> None:
@@ -36,53 +86,53 @@ class ContactManager:
         self.radii = np.array([model.tracks["left"].wheel_laws[w].radius_m for w in WHEEL_NAMES])
         self.pair_active = {s: np.zeros_like(t.pair_connectors, dtype=bool) for s, t in model.tracks.items()}
         self.ground_active = {s: np.zeros(len(t.ground_connectors), dtype=bool) for s, t in model.tracks.items()}
-        self.local_points = {s: [np.array([p.position_m for p in pts]).reshape(-1, 3) for pts in t.contact_points]
-                             for s, t in model.tracks.items()}
-
-    @staticmethod
-    def node_states(mbs, nodes) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (n, 3) and rotation matrices (n, 3, 3) of ``nodes``."""
-        pos = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.Position) for n in nodes])
-        rot = np.array([mbs.GetNodeOutput(n, exu.OutputVariableType.RotationMatrix) for n in nodes]).reshape(-1, 3, 3)
-        return pos, rot
+        mbs = model.mbs
+        self.elements = {s: RigidNodeReader(mbs, t.element_nodes) for s, t in model.tracks.items()}
+        self.wheels = {s: RigidNodeReader(mbs, [t.wheel_nodes[w] for w in WHEEL_NAMES]) for s, t in model.tracks.items()}
 
     def update(self, mbs) -> None:
         """Refresh the active sets, marker positions and anchors (call before every step)."""
-        h2 = self.model.inner_face_offset_m
-        terrain = self.model.terrain
         for side, tm in self.model.tracks.items():
-            pos, rot = self.node_states(mbs, tm.element_nodes)
-            wpos = np.array([mbs.GetNodeOutput(tm.wheel_nodes[w], exu.OutputVariableType.Position) for w in WHEEL_NAMES])
-            n_face = pos + h2 * rot[:, :, 2]
-            le2 = 0.5 * tm.element_length_m
-            active_now = self.pair_active[side]
-            for k in range(len(WHEEL_NAMES)):
-                d = np.einsum("nji,nj->ni", rot, wpos[k][None, :] - n_face)
-                want = ((d[:, 2] > 0.0) & (d[:, 2] < self.radii[k] + self.gap_margin_m)
-                        & (np.abs(d[:, 0]) < le2 + self.x_margin_m) & (np.abs(d[:, 1]) < 0.1))
-                for i in np.flatnonzero(want | active_now[k]):
-                    con, mk = int(tm.pair_connectors[k, i]), int(tm.pair_markers[k, i])
-                    if want[i]:
-                        dx, dy, dz = (float(v) for v in d[i])
-                        mbs.SetMarkerParameter(mk, "localHT", exu.HT(self.pair_rotation, [dx, dy, h2 + dz]))
-                        # offset in pair-marker components (x', y', z') = (x, z, -y)
-                        mbs.SetObjectParameter(con, "offset", [dx, dz, -dy, 0.0, 0.0, 0.0])
-                        if not active_now[k, i]:
-                            mbs.SetObjectParameter(con, "activeConnector", True)
-                    else:
-                        mbs.SetObjectParameter(con, "activeConnector", False)
-                active_now[k] = want
-            g_active = self.ground_active[side]
-            for i, (con, state) in enumerate(zip(tm.ground_connectors, tm.point_states)):
-                pts = self.local_points[side][i]
-                world = pos[i][None, :] + pts @ rot[i].T
-                heights = np.array([terrain.height(x, y) for x, y in world[:, :2]])
-                sink = heights - world[:, 2]
-                update_anchors(state, world, sink)
-                want = bool(np.any(sink > -self.ground_margin_m))
-                if want != g_active[i]:
-                    mbs.SetObjectParameter(con, "activeConnector", want)
-                    g_active[i] = want
+            pos, rot = self.elements[side].read(mbs)
+            self._update_pairs(mbs, side, tm, pos, rot)
+            self._update_ground(mbs, side, tm, pos, rot)
+
+    def _update_pairs(self, mbs, side: str, tm, pos: np.ndarray, rot: np.ndarray) -> None:
+        """Switch and re-place the roller-belt pairs of one track."""
+        h2 = self.model.inner_face_offset_m
+        wpos = self.wheels[side].read(mbs)[0]
+        n_face = pos + h2 * rot[:, :, 2]
+        le2 = 0.5 * tm.element_length_m
+        active_now = self.pair_active[side]
+        # wheel centres relative to every element's inner-face centre, element frame: [wheel, element]
+        d = np.einsum("nji,knj->kni", rot, wpos[:, None, :] - n_face[None, :, :])
+        want = ((d[..., 2] > 0.0) & (d[..., 2] < self.radii[:, None] + self.gap_margin_m)
+                & (np.abs(d[..., 0]) < le2 + self.x_margin_m) & (np.abs(d[..., 1]) < 0.1))
+        for k, i in zip(*np.nonzero(want | active_now)):
+            con, mk = int(tm.pair_connectors[k, i]), int(tm.pair_markers[k, i])
+            if want[k, i]:
+                dx, dy, dz = (float(v) for v in d[k, i])
+                mbs.SetMarkerParameter(mk, "localHT", exu.HT(self.pair_rotation, [dx, dy, h2 + dz]))
+                # offset in pair-marker components (x', y', z') = (x, z, -y)
+                mbs.SetObjectParameter(con, "offset", [dx, dz, -dy, 0.0, 0.0, 0.0])
+                if not active_now[k, i]:
+                    mbs.SetObjectParameter(con, "activeConnector", True)
+            else:
+                mbs.SetObjectParameter(con, "activeConnector", False)
+        active_now[:] = want
+
+    def _update_ground(self, mbs, side: str, tm, pos: np.ndarray, rot: np.ndarray) -> None:
+        """Shear anchors of all points of one track, and its terrain connectors switched on
+        where any point of the element is within ``ground_margin_m`` of the surface."""
+        points = tm.points
+        world = points.world(pos, rot)
+        sink = surface_heights(self.model.terrain, world[:, 0], world[:, 1]) - world[:, 2]
+        update_anchors(points.state, world, sink)
+        want = np.maximum.reduceat(sink > -self.ground_margin_m, points.starts)
+        g_active = self.ground_active[side]
+        for i in np.flatnonzero(want != g_active):
+            mbs.SetObjectParameter(tm.ground_connectors[i], "activeConnector", bool(want[i]))
+        g_active[:] = want
 
     def active_counts(self) -> dict:
         """Number of active roller pairs and terrain connectors per side (for statistics)."""

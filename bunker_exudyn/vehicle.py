@@ -19,7 +19,7 @@ from exudyn.utilities import RigidBodyInertia
 
 from bunker_exudyn.geometry import WHEEL_NAMES, TrackLayout, layout_track, rotate2, wheel_parameters
 from bunker_exudyn.params import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
-from bunker_exudyn.terramechanics.contact import PointState, element_contact_points, make_ground_user_function
+from bunker_exudyn.terramechanics.contact import TrackPoints, element_contact_points, make_ground_user_function
 from bunker_exudyn.terramechanics.contact_compiled import make_compiled_ground_user_function
 from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
 from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION, make_roller_user_function, roller_contact_law
@@ -68,7 +68,8 @@ class TrackModel:
     pair_markers: np.ndarray | None = None
     ground_connectors: list = field(default_factory=list)
     contact_points: list = field(default_factory=list)  # per element: list[ContactPoint]
-    point_states: list = field(default_factory=list)  # per element: PointState
+    point_states: list = field(default_factory=list)  # per element: PointState (views into points.state)
+    points: TrackPoints | None = None  # all contact points of the track as one array
     sprocket_chain: int = -1
 
 
@@ -338,11 +339,11 @@ class VehicleBuilder:
                     markerNumbers=[em, wm], springForceTorqueUserFunction=uf, activeConnector=False,
                     visualization=_HIDDEN))
         # terrain contact: one connector per element
-        for i in range(n):
-            pts = element_contact_points(self.sections[i], b, le, p.ground_contact.transversal_parts)
-            state = PointState(anchor_m=np.zeros((len(pts), 3)), in_contact=np.zeros(len(pts), dtype=bool))
-            tm.contact_points.append(pts)
-            tm.point_states.append(state)
+        tm.contact_points = [element_contact_points(self.sections[i], b, le, p.ground_contact.transversal_parts)
+                             for i in range(n)]
+        tm.points = TrackPoints(tm.contact_points)
+        tm.point_states = tm.points.states
+        for i, (pts, state) in enumerate(zip(tm.contact_points, tm.point_states)):
             cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
             uf = (make_compiled_ground_user_function(pts, terrain, p.ground_contact, state, b.width_m)
                   if self.compiled_contact else None) or make_ground_user_function(pts, terrain, p.ground_contact,

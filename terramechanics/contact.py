@@ -125,6 +125,40 @@ class PointState:
     in_contact: np.ndarray
 
 
+class TrackPoints:
+    """All terrain contact points of one track as one array (for the once-per-step update).
+
+    Attributes
+    ----------
+    element : ndarray (n_points,) of int
+        Element index of each point. [-]
+    starts : ndarray (n_elements,) of int
+        Index of each element's first point. [-]
+    local_m : ndarray (n_points, 3)
+        Point positions in their element's body frame. [m]
+    state : PointState
+        Shear state of all points; ``states[i]`` (element i's, read by its terrain user
+        function) is a view into it, so updating ``state`` in place updates every element.
+    states : list of PointState
+    """
+
+    def __init__(self, contact_points: list[list["ContactPoint"]]) -> None:
+        counts = [len(pts) for pts in contact_points]
+        if min(counts, default=0) < 1:
+            raise ValueError("TrackPoints: every element needs at least one contact point")
+        self.element = np.repeat(np.arange(len(counts)), counts)
+        self.starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
+        self.local_m = np.array([p.position_m for pts in contact_points for p in pts], dtype=float).reshape(-1, 3)
+        self.state = PointState(anchor_m=np.zeros((len(self.element), 3)), in_contact=np.zeros(len(self.element), dtype=bool))
+        self.states = [PointState(anchor_m=self.state.anchor_m[s:s + c], in_contact=self.state.in_contact[s:s + c])
+                       for s, c in zip(self.starts, counts)]
+
+    def world(self, position_m: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """World positions (n_points, 3) of the points for element centres ``position_m``
+        (n_elements, 3) [m] and rotation matrices ``rotation`` (n_elements, 3, 3). [m]"""
+        return position_m[self.element] + np.einsum("nij,nj->ni", rotation[self.element], self.local_m)
+
+
 @dataclass
 class PointOutput:
     """Last evaluated per-point quantities, for result channels (written by the user function)."""

@@ -249,6 +249,10 @@ class FlatTerrain(_UniformSoil):
         """Surface height at (x, y). [m]"""
         return self.height_m
 
+    def heights(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Surface heights at the points (x, y) (arrays of one shape). [m]"""
+        return np.full(np.shape(x_m), self.height_m)
+
     def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
         """Surface slope (dz/dx, dz/dy). [-]"""
         return (0.0, 0.0)
@@ -294,6 +298,10 @@ class InclinedPlane(_UniformSoil):
         """Surface height at (x, y). [m]"""
         return self.height_m + self.slope_x * x_m + self.slope_y * y_m
 
+    def heights(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Surface heights at the points (x, y) (arrays of one shape). [m]"""
+        return self.height(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+
     def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
         """Surface slope (dz/dx, dz/dy) = (tan alpha, tan beta). [-]"""
         return (self.slope_x, self.slope_y)
@@ -332,6 +340,11 @@ class StepTerrain(_UniformSoil):
     def height(self, x_m: float, y_m: float) -> float:
         """Surface height at (x, y) (math.tanh saturates to +-1, it cannot overflow). [m]"""
         return self.height_m * 0.5 * (math.tanh(self.sharpness_per_m * (x_m - self.edge_x_m)) + 1.0)
+
+    def heights(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Surface heights at the points (x, y) (arrays of one shape; as :meth:`height`). [m]"""
+        x = np.asarray(x_m, dtype=float)
+        return self.height_m * 0.5 * (np.tanh(self.sharpness_per_m * (x - self.edge_x_m)) + 1.0)
 
     def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
         """Surface slope (H a / 2 sech^2(a (x - x_e)), 0). [-]
@@ -396,6 +409,19 @@ class AnalyticTerrain(_UniformSoil):
 # --------------------------------------------------------------------------------------------
 # gridded terrain: C1 bicubic Hermite patches
 # --------------------------------------------------------------------------------------------
+def surface_heights(terrain: Any, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """Surface heights of any terrain at the points (x, y) (arrays of one shape). [m]
+
+    Uses the terrain's vectorised ``heights`` where it has one (flat, inclined, step) and its
+    scalar ``height`` point by point otherwise (analytic, grid); both give the same values.
+    """
+    vectorised = getattr(terrain, "heights", None)
+    if vectorised is not None:
+        return vectorised(x_m, y_m)
+    x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
+    return np.fromiter((terrain.height(a, b) for a, b in zip(x.ravel(), y.ravel())), float, x.size).reshape(x.shape)
+
+
 def node_slopes(x_m: np.ndarray, y_m: np.ndarray,
                 heights_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Node derivatives dz/dx, dz/dy and d2z/dxdy of a height grid by finite differences.

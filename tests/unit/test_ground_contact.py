@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.params import load_vehicle
-from bunker_exudyn.terramechanics.contact import (PointOutput, PointState, element_contact_points,
-                                                  element_ground_wrench)
+from bunker_exudyn.terramechanics.contact import (PointOutput, PointState, TrackPoints, element_contact_points,
+                                                  element_ground_wrench, update_anchors)
 from bunker_exudyn.terramechanics.soils import load_soil
 from bunker_exudyn.terramechanics.terrain import FlatTerrain
 from bunker_exudyn.track.belt import grouser_layout
@@ -86,3 +86,31 @@ def test_shear_displacement_resets_when_contact_is_lost(setup):
     again = moved + [0.001, 0.0, 0.0]
     update_anchors(state, again, np.array([1e-4, 1e-4]))        # touches down again: j restarts at 0
     assert np.allclose(state.anchor_m[0], again[0]) and np.allclose(state.anchor_m[1], p0[1])
+
+
+def test_track_points_are_one_array_with_element_views(setup):
+    # the contact manager updates all points of a track at once; every element's state (read by
+    # its terrain user function) must see the update, and world() must place each point with
+    # its own element's pose
+    p, le, g = setup
+    per_element = [element_contact_points(g[i], p.belt, le, 2) for i in range(12)]
+    tp = TrackPoints(per_element)
+    counts = [len(x) for x in per_element]
+    assert len(set(counts)) > 1  # grouser and plain elements: different point counts
+    assert len(tp.states) == 12 and tp.state.in_contact.size == sum(counts)
+    rng = np.random.default_rng(7)
+    pos = rng.normal(size=(12, 3))
+    rot = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(12)])
+    world = tp.world(pos, rot)
+    for i, pts in enumerate(per_element):
+        mine = world[tp.starts[i]:tp.starts[i] + counts[i]]
+        np.testing.assert_allclose(mine, [pos[i] + rot[i] @ pt.position_m for pt in pts], atol=1e-14)
+    sink = np.where(np.arange(len(world)) % 3 == 0, 1e-4, -1e-4)
+    update_anchors(tp.state, world, sink)
+    for i, st in enumerate(tp.states):
+        sl = slice(tp.starts[i], tp.starts[i] + counts[i])
+        assert np.shares_memory(st.anchor_m, tp.state.anchor_m)
+        np.testing.assert_array_equal(st.in_contact, sink[sl] > 0)
+        np.testing.assert_array_equal(st.anchor_m[sink[sl] > 0], world[sl][sink[sl] > 0])
+    with pytest.raises(ValueError, match="at least one contact point"):
+        TrackPoints([per_element[0], []])

@@ -10,7 +10,7 @@ import pytest
 from bunker_exudyn.terramechanics.soils import load_soil
 from bunker_exudyn.terramechanics.terrain import (AnalyticTerrain, FlatTerrain, GridTerrain,
                                                   InclinedPlane, StepTerrain, TerrainError,
-                                                  list_terrains, load_terrain)
+                                                  list_terrains, load_terrain, surface_heights)
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 BUILT_IN = {"flat_linoleum", "step_0153_concrete", "slope_10deg_sandy_loam",
@@ -120,6 +120,27 @@ def test_height_and_gradient_are_python_floats(rigid, make) -> None:
         assert type(terrain.height(x, y)) is float
         assert all(type(v) is float for v in terrain.gradient(x, y))
     assert isinstance(terrain.name, str) and isinstance(terrain.is_uniform, bool)
+
+
+@pytest.mark.parametrize("make", [
+    lambda s: FlatTerrain(s, height_m=1),
+    lambda s: InclinedPlane(s, 3, -2, 1),
+    lambda s: StepTerrain(s, 0.153, 0.3, 1e4),
+    lambda s: AnalyticTerrain(s, lambda x, y: np.float64(np.sin(x) * y)),
+    lambda s: _grid(lambda x, y: x * x + y, np.arange(3.0), np.arange(4.0), s),
+], ids=["flat", "inclined", "step", "analytic", "grid"])
+def test_surface_heights_equal_the_scalar_heights(rigid, make) -> None:
+    # the contact manager's vectorised heights must be the user functions' scalar ones: a
+    # difference would switch connectors on or off at the wrong points (equal up to rounding:
+    # numpy's tanh may differ from math's by an ulp of the 1 it is added to, 1e-16 m absolute)
+    terrain = make(rigid)
+    rng = np.random.default_rng(3)
+    x = np.concatenate([[p[0] for p in POINTS], rng.uniform(-4, 4, 200), 0.3 + rng.normal(0, 1e-4, 50)])
+    y = np.concatenate([[p[1] for p in POINTS], rng.uniform(-4, 4, 250)])
+    z = surface_heights(terrain, x.reshape(5, -1), y.reshape(5, -1))
+    assert z.shape == (5, len(x) // 5)
+    expected = np.array([terrain.height(a, b) for a, b in zip(x, y)])
+    np.testing.assert_allclose(z.ravel(), expected, rtol=4e-16, atol=1e-16)
 
 
 @pytest.mark.parametrize("make, key", [
