@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 
@@ -34,6 +35,9 @@ class CaseResult:
     steady_speed_m_per_s: float
     steady_yaw_rate_rad_per_s: float
     max_soil_sinkage_m: float
+    settle_wall_s: float = 0.0
+    build_s: float = 0.0
+    settled_state: str = ""
 
 
 #: The bench cases: (terrain, commanded V [m/s], commanded omega [rad/s]); straight drives both
@@ -86,8 +90,9 @@ def reference_workload(seconds: float = 0.5) -> float:
     return (time.perf_counter() - t0) / seconds
 
 
-def run_case(case: str, elements: int, steady_s: float, settle_s: float, solver=None) -> CaseResult:
-    """Run one bench case and measure it (settling and steady part separately)."""
+def run_case(case: str, elements: int, steady_s: float, settle_s: float, solver=None, settle_cache=None) -> CaseResult:
+    """Run one bench case and measure it (settling and steady part separately; ``settle_cache``:
+    a :class:`~bunker_exudyn.settling.SettleCache` to keep or restore the settled state in)."""
     from bunker_exudyn.params import load_vehicle
     from bunker_exudyn.simulate import SolverSettings
     from bunker_exudyn.studies.manoeuvres import Study, step_steer_inputs, straight_inputs
@@ -99,7 +104,7 @@ def run_case(case: str, elements: int, steady_s: float, settle_s: float, solver=
         inputs = step_steer_inputs(v, omega, steady_s, start_s=0.0)
     study = Study(case, load_vehicle(), load_terrain(soil), inputs, steady_s, elements, solver or SolverSettings(),
                   settle_s=settle_s, record_element_fields=True)
-    result = study.run()
+    result = study.run(settle_cache=settle_cache)
     a = result.attributes
     wall, cpu = a["wall_time_s"], a["cpu_time_s"]
     settle_wall, settle_steps, settle_newton, settle_jac = a["settling_effort"]
@@ -115,7 +120,8 @@ def run_case(case: str, elements: int, steady_s: float, settle_s: float, solver=
                       steady_steps / steady_s, (a["newton_iterations"] - settle_newton) / steady_steps,
                       (a["jacobian_evaluations"] - settle_jac) / steady_steps, shares,
                       float(result["chassis/velocity_vehicle_m_per_s"][m, 0].mean()),
-                      float(result["chassis/angular_velocity_rad_per_s"][m, 2].mean()), sink)
+                      float(result["chassis/angular_velocity_rad_per_s"][m, 2].mean()), sink, settle_wall,
+                      a["build_time_s"], a["settled_state"])
 
 
 def slow_reference_settings():
@@ -149,6 +155,8 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
     ap.add_argument("--reference", action="store_true",
                     help="also run the slow reference settings and print the differences (must stay within 1 %%)")
+    ap.add_argument("--settle-cache", action="store_true",
+                    help="keep each case's settled state (temporary folder) and time a second run that restores it")
     ap.add_argument("--json", help="also write the table as JSON to this file")
     args = ap.parse_args(argv)
     if args.smoke:
@@ -161,24 +169,38 @@ def main(argv=None) -> int:
               f"{'newton/st':>9} {'jac/st':>7} {'jac':>5} {'fact':>5} {'rhs':>5} {'py':>5} "
               f"{'V [m/s]':>8} {'yaw [1/s]':>9} {'sink[mm]':>8}")
     print(header)
+    from bunker_exudyn.settling import SettleCache
     rows = []
-    for case in args.cases:
-        for n in args.elements:
-            r = run_case(case, n, args.steady_s, args.settle_s)
-            rows.append(r.__dict__)
-            print(_row(r, ref), flush=True)
-            if args.reference:
-                slow = run_case(case, n, args.steady_s, args.settle_s, slow_reference_settings())
-                print(_row(slow, ref) + "   <- slow reference", flush=True)
-                print(f"{'':<16} vs slow reference: V {_relative(r.steady_speed_m_per_s, slow.steady_speed_m_per_s)}, "
-                      f"yaw rate {_relative(r.steady_yaw_rate_rad_per_s, slow.steady_yaw_rate_rad_per_s)}, "
-                      f"sinkage {_relative(r.max_soil_sinkage_m, slow.max_soil_sinkage_m)}, "
-                      f"steady cpu/s x{slow.steady_cpu_per_sim / max(r.steady_cpu_per_sim, 1e-9):.2f} faster", flush=True)
-                rows[-1]["slow_reference"] = slow.__dict__
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = SettleCache(tmp) if args.settle_cache else None
+        for case in args.cases:
+            for n in args.elements:
+                _bench_point(case, n, args, ref, cache, rows)
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"reference_wall_per_sim": ref, "rows": rows}, f, indent=2)
     return 0
+
+
+def _bench_point(case: str, n: int, args, ref: float, cache, rows: list) -> None:
+    """Run, print and collect one case at N = ``n`` (with its slow reference and restored-settling
+    runs if asked)."""
+    r = run_case(case, n, args.steady_s, args.settle_s, settle_cache=cache)
+    rows.append(r.__dict__)
+    print(_row(r, ref), flush=True)
+    if cache is not None:
+        again = run_case(case, n, min(args.steady_s, 0.1), args.settle_s, settle_cache=cache)
+        print(f"{'':<16} settling restored from the cache: {again.settle_wall_s:.2f} wall s (computed: "
+              f"{r.settle_wall_s:.1f} s); building the model {again.build_s:.2f} s", flush=True)
+        rows[-1]["restored"] = again.__dict__
+    if args.reference:
+        slow = run_case(case, n, args.steady_s, args.settle_s, slow_reference_settings())
+        print(_row(slow, ref) + "   <- slow reference", flush=True)
+        print(f"{'':<16} vs slow reference: V {_relative(r.steady_speed_m_per_s, slow.steady_speed_m_per_s)}, "
+              f"yaw rate {_relative(r.steady_yaw_rate_rad_per_s, slow.steady_yaw_rate_rad_per_s)}, "
+              f"sinkage {_relative(r.max_soil_sinkage_m, slow.max_soil_sinkage_m)}, "
+              f"steady cpu/s x{slow.steady_cpu_per_sim / max(r.steady_cpu_per_sim, 1e-9):.2f} faster", flush=True)
+        rows[-1]["slow_reference"] = slow.__dict__
 
 
 if __name__ == "__main__":

@@ -108,6 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop (status diverged) after this much wall time [s]")
     r.add_argument("--checkpoint-every-s", type=_positive("--checkpoint-every-s", 0.0, 86400.0), default=30.0,
                    help="write DIR/result.h5 with the data so far about this often (wall time) [s]")
+    r.add_argument("--settle-cache", type=_path("--settle-cache"), default=None, metavar="DIR",
+                   help="keep the state reached after settling in DIR and restore it in later runs with the same vehicle, elements, terrain, pose, settling time, solver and code instead of settling again")
     r.add_argument("--quiet", action="store_true", help="no progress output")
     r.add_argument("--reference", type=_path("--reference"), default=None,
                    help="measured signals CSV (time_s,<signal>_<unit>,...): TIC, RMSE, max error, "
@@ -225,6 +227,8 @@ def _add_validation_parsers(sub) -> None:
     v.add_argument("--reference-dir", type=_path("--reference-dir"), default=None, help="folder of reference CSVs named fig15.csv ...")
     v.add_argument("--max-wall-s", type=_positive("--max-wall-s", 0.0), default=None,
                    help="wall-time limit per study [s]")
+    v.add_argument("--settle-cache", type=_path("--settle-cache"), default=None, metavar="DIR",
+                   help="keep the state reached after settling in DIR and restore it in later runs with the same vehicle, elements, terrain, pose, settling time, solver and code instead of settling again")
     v.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -232,6 +236,16 @@ def _not_a_file(option: str, path: Path) -> None:
     """An output directory option must not name an existing file (found before any run)."""
     if path.exists() and not path.is_dir():
         raise UsageError(f"{option} {path}: is a file; give a directory (new or existing)")
+
+
+def _settle_cache(args):
+    """The ``--settle-cache`` of ``args`` as a SettleCache (checked: not a file), or None."""
+    folder = getattr(args, "settle_cache", None)
+    if folder is None:
+        return None
+    from bunker_exudyn.settling import SettleCache
+    _not_a_file("--settle-cache", folder)
+    return SettleCache(folder)
 
 
 def cmd_report(args) -> int:
@@ -251,7 +265,8 @@ def cmd_validate(args) -> int:
     report, summaries = run_validation(
         args.out, duration_scale=args.duration_scale, duration_s=args.duration, elements=args.elements,
         lead_in_s=args.lead_in_s, settle_s=args.settle_s, inputs_dir=args.inputs_dir, reference_dir=args.reference_dir,
-        max_wall_s=args.max_wall_s, progress_factory=lambda study: _progress_printer(study.duration_s, args.quiet),
+        max_wall_s=args.max_wall_s, settle_cache=_settle_cache(args),
+        progress_factory=lambda study: _progress_printer(study.duration_s, args.quiet),
         log=None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)))
     print(json.dumps({"report": str(report), "studies": summaries}, indent=2))
     return 0 if all(s["status"] == "completed" for s in summaries) else EXIT_DIVERGED
@@ -399,6 +414,7 @@ def cmd_run(args) -> int:
     from bunker_exudyn.studies.validation import load_reference
     from bunker_exudyn.terramechanics.terrain import load_terrain
     _not_a_file("--out", args.out)
+    _settle_cache(args)
     _check_command(args)
     if args.terrain is not None:  # name the option (make_study loads it again: cheap)
         try:
@@ -437,7 +453,7 @@ def _execute(study, args, summarise, write_outputs, print_summary: bool = True) 
               f"duration {study.duration_s:g} s, step {study.solver.step_s:g} s", file=sys.stderr)
     result = study.run(progress=_progress_printer(study.duration_s, args.quiet), max_wall_s=args.max_wall_s,
                        checkpoint_path=Path(args.out) / "result.h5",
-                       checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0))
+                       checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0), settle_cache=_settle_cache(args))
     summary = summarise(study, result)
     write_outputs(study, result, summary, args.out)
     if print_summary:

@@ -331,13 +331,15 @@ class Runner:
     with the channels recorded so far, so that a run killed mid-way keeps its data up to the
     last checkpoint (see :meth:`Study.run`). ``horizon_s`` is the latest time ``advance`` will
     be asked for (it sets Exudyn's step bookkeeping; the step size stays ``settings.step_s``).
+    ``start_s`` is the time of the system's initial state (later than 0 when it was restored
+    from a settled state, see :mod:`bunker_exudyn.settling`). [s]
     """
 
     def __init__(self, mbs, model: VehicleModel, drive, settings: SolverSettings = SolverSettings(),
                  horizon_s: float = 1e6, progress: Callable[[float, float], None] | None = None,
                  record_element_fields: bool = True, max_wall_s: float | None = None,
                  checkpoint: Callable[[dict, RunStatistics, float], None] | None = None,
-                 checkpoint_every_s: float = 30.0) -> None:
+                 checkpoint_every_s: float = 30.0, start_s: float = 0.0) -> None:
         self.mbs, self.model, self.settings = mbs, model, settings
         self.progress, self.max_wall_s = progress, max_wall_s
         self.checkpoint, self.checkpoint_every_s = checkpoint, checkpoint_every_s
@@ -345,7 +347,6 @@ class Runner:
         self.recorder = Recorder(model, drive, record_element_fields)
         self.stats = RunStatistics()
         self.failure: list[str] = []
-        self._next_record = 0.0
         self._steps_done = 0
         self._solve_wall_s = 0.0  # wall time inside SolveSteps [s]
         self._t_wall0 = time.perf_counter()
@@ -353,7 +354,9 @@ class Runner:
         self._last_checkpoint = time.perf_counter()
         self.solver = exu.MainSolverImplicitSecondOrder()
         mbs.SetPreStepUserFunction(self._pre_step)
-        self.sim = configure(settings, horizon_s)
+        self.sim = configure(settings, horizon_s, start_s)
+        # samples on the grid of multiples of the record interval, also when starting later
+        self._next_record = math.ceil(start_s / settings.record_interval_s - 1e-9) * settings.record_interval_s
         self.ok = True
         self._finished = False
         try:

@@ -17,8 +17,9 @@ import numpy as np
 
 from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, CommandStep, SprocketSpeedProfile
 from bunker_exudyn.params import VehicleParameters
-from bunker_exudyn.results import Result, provenance
-from bunker_exudyn.simulate import SolverSettings, build_model, run
+from bunker_exudyn.results import Result, provenance, source_sha256
+from bunker_exudyn.settling import SettleCache, SettledState, capture_time_s, settle_key
+from bunker_exudyn.simulate import Runner, SolverSettings, build_model
 from bunker_exudyn.vehicle import Pose
 
 #: Settling time before the measured part of every run [s]: long enough for the drop of 0.5 mm
@@ -87,13 +88,18 @@ class Study:
         return SprocketSpeedProfile(t, right, left, self.inputs.source)
 
     def run(self, progress: Callable[[float, float], None] | None = None, max_wall_s: float | None = None,
-            checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0) -> Result:
+            checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0,
+            settle_cache: SettleCache | None = None) -> Result:
         """Build a fresh MainSystem, settle, run and return the result (never raises on divergence).
 
         With ``checkpoint_path``, the result so far (settling samples included, status
         ``running: checkpoint at t = ... s``) is written there atomically about every
         ``checkpoint_every_s`` of wall time [s], so a run that is killed leaves a readable file
         with its data up to the last checkpoint; the caller writes the final result over it.
+
+        With ``settle_cache``, the settled state is restored from it when it holds this study's
+        (:func:`~bunker_exudyn.settling.settle_key`), and kept in it otherwise; the result's
+        ``settled_state`` attribute says which (see :mod:`bunker_exudyn.settling`).
         """
         solver_inputs = self.shifted_inputs()
         drive = solver_inputs.filtered(self.params.drive.speed_filter_cutoff_Hz)
@@ -106,26 +112,47 @@ class Study:
             if progress is not None:
                 progress(t - self.settle_s, wall)
 
+        key = settle_key(self, source_sha256()) if settle_cache is not None else None
+        kept = settle_cache.get(key) if key is not None else None
+        if kept is not None and not kept.fits(mbs):
+            kept = None  # a file that does not fit this system counts as absent (and is replaced)
+        if kept is not None:
+            kept.restore(mbs, model)
+            settled = f"restored from {settle_cache.path(key)}"
+        else:
+            settled = "computed" if key is None else f"computed, kept in {settle_cache.path(key)}"
+
         def write_checkpoint(channels: dict, stats, t: float) -> None:
             partial = _drop_settling(channels, self.settle_s, keep_settling=True)
             status = f"running: checkpoint at t = {t - self.settle_s:.4f} s"
-            Result(partial, self.result_attributes(model, stats, status, build_s)).to_hdf5(checkpoint_path)
+            Result(partial, self.result_attributes(model, stats, status, build_s, settled)).to_hdf5(checkpoint_path)
 
-        channels, stats, status, _ = run(sc, mbs, model, drive, self.settle_s + self.duration_s, self.solver,
-                                         shifted_progress, self.record_element_fields, max_wall_s,
-                                         write_checkpoint if checkpoint_path is not None else None,
-                                         checkpoint_every_s)
+        end_s = self.settle_s + self.duration_s
+        runner = Runner(mbs, model, drive, self.solver, end_s, shifted_progress, self.record_element_fields,
+                        max_wall_s, write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
+                        start_s=kept.time_s if kept is not None else 0.0)
+        if kept is None and self.settle_s > 0.0:
+            # every run stops at the capture time, kept or not, and continues from there as a
+            # restored run does (each solve starts at the nominal step): so a restored run
+            # takes the same steps as one that settled (measured: equal to 1e-9 m, 1e-7 rad/s)
+            if runner.advance(capture_time_s(self.settle_s)) and key is not None:
+                settle_cache.put(key, SettledState.capture(mbs, model, runner.time_s))
+        runner.advance(end_s)
+        channels, stats, status, _ = runner.finish(end_s)
         # a run that stopped early keeps its settling samples too (at negative time): nothing
         # it computed is lost
         channels = _drop_settling(channels, self.settle_s, keep_settling=status != "completed")
-        return Result(channels, self.result_attributes(model, stats, _shift_status(status, self.settle_s), build_s))
+        return Result(channels, self.result_attributes(model, stats, _shift_status(status, self.settle_s), build_s,
+                                                       settled))
 
-    def result_attributes(self, model, stats, status: str, build_s: float) -> dict:
-        """Result attributes: setup, solver effort, provenance."""
+    def result_attributes(self, model, stats, status: str, build_s: float, settled: str = "computed") -> dict:
+        """Result attributes: setup, solver effort, provenance (``settled``: how the settled
+        state was reached, see :meth:`run`)."""
         return {
             "study": self.name,
             "description": self.description,
             "status": status,
+            "settled_state": settled,
             "wall_time_s": stats.wall_s,
             "cpu_time_s": stats.cpu_s,
             # wall [s], steps, Newton iterations and Jacobians at the end of settling

@@ -274,7 +274,7 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
                    inputs_dir: str | Path | None = None, reference_dir: str | Path | None = None,
                    max_wall_s: float | None = None,
                    progress_factory: Callable | None = None, log: Callable[[str], None] | None = None,
-                   checkpoint_every_s: float = 30.0) -> tuple[Path, list[dict]]:
+                   checkpoint_every_s: float = 30.0, settle_cache=None) -> tuple[Path, list[dict]]:
     """Run the paper's five validation studies into ``out_dir/<name>`` and write ``out_dir/report.html``.
 
     All studies and reference files are built and checked before the first run starts.
@@ -299,6 +299,8 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
         Wall-time limit per study. [s]
     checkpoint_every_s : float
         Wall-time interval between checkpoints of ``<name>/result.h5`` while a study runs. [s]
+    settle_cache : bunker_exudyn.settling.SettleCache, optional
+        Where settled states are kept and restored (see ``Study.run``). [-]
     progress_factory : callable, optional
         ``progress_factory(study)`` returns the progress callback of that study's run. [-]
     log : callable, optional
@@ -332,7 +334,8 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
         (out / study.name).mkdir(parents=True, exist_ok=True)
         # checkpointed while it runs, so a killed validation keeps each study's data so far
         result = study.run(progress=progress_factory(study) if progress_factory else None, max_wall_s=max_wall_s,
-                           checkpoint_path=out / study.name / "result.h5", checkpoint_every_s=checkpoint_every_s)
+                           checkpoint_path=out / study.name / "result.h5", checkpoint_every_s=checkpoint_every_s,
+                           settle_cache=settle_cache)
         summary = summarise(study, result)
         write_outputs(study, result, summary, out / study.name, reference)
         summaries.append(summary)

@@ -14,7 +14,7 @@ def test_bench_smoke(tmp_path, capsys):
     sys.modules["bench"] = bench  # dataclasses look their module up there
     spec.loader.exec_module(bench)
     out = tmp_path / "bench.json"
-    assert bench.main(["--smoke", "--json", str(out)]) == 0
+    assert bench.main(["--smoke", "--settle-cache", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["reference_wall_per_sim"] > 0
     row = data["rows"][0]
@@ -23,7 +23,12 @@ def test_bench_smoke(tmp_path, capsys):
     # shares of one (wall) total: the parts are disjoint, so they cannot sum to more than 1
     # (they did when the total was CPU time and the cores were shared)
     assert 0.3 < row["shares"]["jacobian"] and sum(row["shares"].values()) <= 1.02, row["shares"]
-    assert "wall s / sim s" in capsys.readouterr().out
+    # the second run restored the first one's settled state, so it settled 10 ms, not 50
+    assert row["settled_state"].startswith("computed, kept in")
+    assert row["restored"]["settled_state"].startswith("restored from")
+    assert row["restored"]["settle_wall_s"] < row["settle_wall_s"]
+    printed = capsys.readouterr().out
+    assert "wall s / sim s" in printed and "settling restored from the cache" in printed
 
 
 def test_reduced_bench_smoke(capsys):
