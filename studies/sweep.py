@@ -78,7 +78,9 @@ per finished point: parameters, metrics, status ``completed`` / ``diverged at t 
 ``error: ...``, wall time), ``points/NNNN/`` (``result.h5``, ``summary.json``, plots),
 ``sweep.csv`` and ``sweep.jsonl`` (one row per point, ``pandas.read_csv`` /
 ``pandas.read_json(lines=True)``), and, once every point has finished,
-``metrics_vs_parameters.png``, ``sensitivity.csv`` and ``sensitivity.png``.
+``metrics_vs_parameters.png``, ``sensitivity.csv`` and ``sensitivity.png``; ``settled/``
+holds the settled states the points share (points with the same vehicle, elements, terrain,
+pose and settling settle once; see :mod:`bunker_exudyn.settling`).
 
 Sensitivity ranking: Spearman rank correlation rho between each numeric varied quantity and each
 metric over the completed points (monotone, scale-free, robust to outliers; >= 3 points needed,
@@ -122,6 +124,7 @@ import numpy as np
 from bunker_exudyn.inputs import (MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S, InputError,
                                   SprocketSpeedProfile)
 from bunker_exudyn.params import ParameterError, VehicleParameters, load_vehicle
+from bunker_exudyn.settling import SettleCache
 from bunker_exudyn.terramechanics.soils import Soil, SoilError
 from bunker_exudyn.terramechanics.terrain import TerrainError, load_terrain
 
@@ -1087,6 +1090,8 @@ class PointTask:
 
 #: Wall-time interval [s] between checkpoints of a running sweep point.
 CHECKPOINT_EVERY_S = 30.0
+#: Sub-folder of a sweep folder with the settled states its points share (bunker_exudyn.settling). [-]
+SETTLED_DIR = "settled"
 
 
 def _publish_folder(partial: Path, final: Path) -> None:
@@ -1124,8 +1129,11 @@ def run_point(task: PointTask) -> dict[str, Any]:
         for stale in final.parent.glob(f".{final.name}.partial-*"):
             shutil.rmtree(stale, ignore_errors=True)
         partial.mkdir(parents=True)
+        # points with the same vehicle, elements, terrain, pose and settling share one settling
+        # (DIR/settled, see bunker_exudyn.settling): a sweep over the manoeuvre settles once
         result = study.run(progress=None, max_wall_s=task.base.get("max_wall_s"), checkpoint_path=partial / "result.h5",
-                           checkpoint_every_s=CHECKPOINT_EVERY_S)
+                           checkpoint_every_s=CHECKPOINT_EVERY_S,
+                           settle_cache=SettleCache(final.parent.parent / SETTLED_DIR))
         result.attributes["sweep_point"] = json.dumps({"point": task.index, "parameters": dict(task.values)})
         summary = summarise(study, result)
         write_outputs(study, result, summary, partial)

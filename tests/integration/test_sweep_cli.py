@@ -57,6 +57,25 @@ def test_tiny_sweep_writes_points_ledger_and_tables(tiny_sweep):
         assert (out / name).stat().st_size > 0, name
 
 
+def test_points_with_one_vehicle_share_one_settling(tiny_sweep, tmp_path):
+    # the tiny sweep varies the vehicle: each point settles and keeps its own state
+    _, out, _ = tiny_sweep
+    assert len(list((out / "settled").glob("*.npz"))) == 2
+    # a sweep over the manoeuvre settles once: the second point restores the first one's state
+    spec = tmp_path / "manoeuvre.toml"
+    spec.write_text(TINY.replace('study = "rest"', 'study = "step-steer"').replace(
+        'path = "belt.grouser_height_m"\nvalues = [0.010, 0.015]', 'path = "v_m_per_s"\nvalues = [0.3, 0.5]'))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "0", "--quiet"]) == 0
+    kept = list((tmp_path / "o" / "settled").glob("*.npz"))
+    assert len(kept) == 1
+    states = []
+    for record in Ledger(tmp_path / "o" / LEDGER_NAME).records():
+        if record["event"] == "finished":
+            with h5py.File(tmp_path / "o" / record["result"]) as f:
+                states.append((record["point"], f.attrs["settled_state"]))
+    assert sorted(states) == [(0, f"computed, kept in {kept[0]}"), (1, f"restored from {kept[0]}")]
+
+
 def test_rerun_resumes_without_running_a_point(tiny_sweep, capsys):
     spec, out, _ = tiny_sweep
     before = (out / LEDGER_NAME).read_bytes()
