@@ -38,6 +38,11 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+_SETTLE_CACHE_HELP = ("keep the state reached after settling in DIR and restore it in later runs with the same "
+                      "vehicle, elements, terrain, pose, settling time, solver and code instead of settling again "
+                      "(tracking: the full model)")
+
+
 def _positive(name: str, lo: float = 0.0, hi: float = math.inf, integer: bool = False, closed: bool = False):
     """argparse type: a finite number in (lo, hi], or in [lo, hi] with ``closed``."""
     def parse(text: str):
@@ -109,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint-every-s", type=_positive("--checkpoint-every-s", 0.0, 86400.0), default=30.0,
                    help="write DIR/result.h5 with the data so far about this often (wall time) [s]")
     r.add_argument("--settle-cache", type=_path("--settle-cache"), default=None, metavar="DIR",
-                   help="keep the state reached after settling in DIR and restore it in later runs with the same vehicle, elements, terrain, pose, settling time, solver and code instead of settling again")
+                   help=_SETTLE_CACHE_HELP)
     r.add_argument("--quiet", action="store_true", help="no progress output")
     r.add_argument("--reference", type=_path("--reference"), default=None,
                    help="measured signals CSV (time_s,<signal>_<unit>,...): TIC, RMSE, max error, "
@@ -228,7 +233,7 @@ def _add_validation_parsers(sub) -> None:
     v.add_argument("--max-wall-s", type=_positive("--max-wall-s", 0.0), default=None,
                    help="wall-time limit per study [s]")
     v.add_argument("--settle-cache", type=_path("--settle-cache"), default=None, metavar="DIR",
-                   help="keep the state reached after settling in DIR and restore it in later runs with the same vehicle, elements, terrain, pose, settling time, solver and code instead of settling again")
+                   help=_SETTLE_CACHE_HELP)
     v.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -367,6 +372,7 @@ def cmd_tracking(args) -> int:
     from bunker_exudyn.studies.stepping import Simulation
     from bunker_exudyn.terramechanics.terrain import load_terrain
     _not_a_file("--out", args.out)
+    _settle_cache(args)  # checked for both models; the reduced model does not settle
     path = tracking.builtin_path(args.path)
     x0, y0, yaw0 = path.start_pose()
     speed = 0.5 if args.v_m_per_s is None else args.v_m_per_s
@@ -392,7 +398,7 @@ def cmd_tracking(args) -> int:
         args.x_m, args.y_m, args.yaw_deg = x0, y0, math.degrees(yaw0)
         study = replace(make_study("rest", args), name="tracking", description=f"pure pursuit along {path.name}",
                         record_element_fields=False)
-        sim = Simulation(study, max_wall_s=args.max_wall_s)
+        sim = Simulation(study, max_wall_s=args.max_wall_s, settle_cache=_settle_cache(args))
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
     args.out.mkdir(parents=True, exist_ok=True)
     limit = args.duration if args.duration is not None else 1.5 * path.length_m / speed + 2.0

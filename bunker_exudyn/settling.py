@@ -185,3 +185,46 @@ class SettleCache:
         """Keep ``state`` under ``key``."""
         self.directory.mkdir(parents=True, exist_ok=True)
         state.save(self.path(key))
+
+
+@dataclass
+class SettlePlan:
+    """How one run reaches its settled state (see :func:`plan_settling`).
+
+    Attributes
+    ----------
+    start_s : float
+        Solver time the run starts at: 0, or the time of a restored state. [s]
+    capture_s : float or None
+        Time to stop the solve at and restart it (keeping the state there if ``key`` is set);
+        None when the state was restored or there is no settling. [s]
+    description : str
+        ``computed``, ``computed, kept in F`` or ``restored from F`` (result attribute
+        ``settled_state``).
+    """
+
+    start_s: float
+    capture_s: float | None
+    description: str
+    cache: SettleCache | None = None
+    key: str | None = None
+
+    def keep(self, mbs, model, time_s: float) -> None:
+        """Keep the state reached at ``capture_s`` (call right after the solve stopped there)."""
+        if self.cache is not None and self.key is not None:
+            self.cache.put(self.key, SettledState.capture(mbs, model, time_s))
+
+
+def plan_settling(study, mbs, model, cache: SettleCache | None, source_sha256: str) -> SettlePlan:
+    """Restore the settled state of ``study`` from ``cache`` into the freshly assembled ``mbs``
+    if it is kept there, and say how the run goes on (:class:`SettlePlan`)."""
+    key = settle_key(study, source_sha256) if cache is not None else None
+    kept = cache.get(key) if key is not None else None
+    if kept is not None and kept.fits(mbs):
+        kept.restore(mbs, model)
+        return SettlePlan(kept.time_s, None, f"restored from {cache.path(key)}")
+    capture_s = capture_time_s(study.settle_s) if study.settle_s > 0.0 else None
+    if key is None:
+        return SettlePlan(0.0, capture_s, "computed")
+    # a file that does not fit this system counts as absent (and is replaced)
+    return SettlePlan(0.0, capture_s, f"computed, kept in {cache.path(key)}", cache, key)

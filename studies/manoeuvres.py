@@ -18,7 +18,7 @@ import numpy as np
 from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP, CommandStep, SprocketSpeedProfile
 from bunker_exudyn.params import VehicleParameters
 from bunker_exudyn.results import Result, provenance, source_sha256
-from bunker_exudyn.settling import SettleCache, SettledState, capture_time_s, settle_key
+from bunker_exudyn.settling import SettleCache, plan_settling
 from bunker_exudyn.simulate import Runner, SolverSettings, build_model
 from bunker_exudyn.vehicle import Pose
 
@@ -112,15 +112,8 @@ class Study:
             if progress is not None:
                 progress(t - self.settle_s, wall)
 
-        key = settle_key(self, source_sha256()) if settle_cache is not None else None
-        kept = settle_cache.get(key) if key is not None else None
-        if kept is not None and not kept.fits(mbs):
-            kept = None  # a file that does not fit this system counts as absent (and is replaced)
-        if kept is not None:
-            kept.restore(mbs, model)
-            settled = f"restored from {settle_cache.path(key)}"
-        else:
-            settled = "computed" if key is None else f"computed, kept in {settle_cache.path(key)}"
+        plan = plan_settling(self, mbs, model, settle_cache, source_sha256())
+        settled = plan.description
 
         def write_checkpoint(channels: dict, stats, t: float) -> None:
             partial = _drop_settling(channels, self.settle_s, keep_settling=True)
@@ -130,13 +123,12 @@ class Study:
         end_s = self.settle_s + self.duration_s
         runner = Runner(mbs, model, drive, self.solver, end_s, shifted_progress, self.record_element_fields,
                         max_wall_s, write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
-                        start_s=kept.time_s if kept is not None else 0.0)
-        if kept is None and self.settle_s > 0.0:
-            # every run stops at the capture time, kept or not, and continues from there as a
-            # restored run does (each solve starts at the nominal step): so a restored run
-            # takes the same steps as one that settled (measured: equal to 1e-9 m, 1e-7 rad/s)
-            if runner.advance(capture_time_s(self.settle_s)) and key is not None:
-                settle_cache.put(key, SettledState.capture(mbs, model, runner.time_s))
+                        start_s=plan.start_s)
+        # every run stops at the capture time, kept or not, and continues from there as a
+        # restored run does (each solve starts at the nominal step): so a restored run takes the
+        # same steps as one that settled (measured: equal to 1e-9 m, 1e-7 rad/s)
+        if plan.capture_s is not None and runner.advance(plan.capture_s):
+            plan.keep(mbs, model, runner.time_s)
         runner.advance(end_s)
         channels, stats, status, _ = runner.finish(end_s)
         # a run that stopped early keeps its settling samples too (at negative time): nothing

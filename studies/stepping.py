@@ -27,7 +27,8 @@ import numpy as np
 from bunker_exudyn.geometry import effective_rolling_radius
 from bunker_exudyn.inputs import (DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
                                   MAX_ABS_V_M_PER_S, ControllerMap, LiveFilteredSpeeds, track_slip)
-from bunker_exudyn.results import Result
+from bunker_exudyn.results import Result, source_sha256
+from bunker_exudyn.settling import SettleCache, plan_settling
 from bunker_exudyn.simulate import Runner, SimulationDiverged, build_model, chassis_kinematics, sprocket_state
 from bunker_exudyn.studies.manoeuvres import Study, _drop_settling, _shift_status, rest_inputs
 
@@ -303,10 +304,15 @@ class Simulation(SteppingSimulation):
         Map of (V, omega) commands to sprocket speeds.
     max_wall_s : float, optional
         Stop (diverged) after this much wall time. [s]
+    settle_cache : SettleCache, optional
+        Where the settled state is restored from or kept (as for ``Study.run``; the settling
+        of a controller-in-the-loop run has zero input too, so it shares the state with the
+        studies of the same vehicle, terrain and pose).
     """
 
     def __init__(self, study: Study, imu_noise: ImuNoise = ImuNoise(),
-                 controller: ControllerMap = DEFAULT_CONTROLLER_MAP, max_wall_s: float | None = None) -> None:
+                 controller: ControllerMap = DEFAULT_CONTROLLER_MAP, max_wall_s: float | None = None,
+                 settle_cache: SettleCache | None = None) -> None:
         super().__init__(imu_noise, controller)
         self.study = study
         self.name = study.name
@@ -317,11 +323,16 @@ class Simulation(SteppingSimulation):
         self._system = (sc, mbs)
         self.model = model
         self.rolling_radius_m = effective_rolling_radius(p, model.tracks["left"].layout)
+        self._settling = plan_settling(study, mbs, model, settle_cache, source_sha256())
         self.runner = Runner(mbs, model, self.drive, study.solver, record_element_fields=study.record_element_fields,
-                             max_wall_s=max_wall_s)
+                             max_wall_s=max_wall_s, start_s=self._settling.start_s)
         self._settle_s = study.settle_s
         self._closed = False
-        if study.settle_s > 0.0:
+        if self._settling.capture_s is not None:  # the restart of Study.run, so both take the same steps
+            self._solve_to(self._settling.capture_s)
+            if self.diverged is None:
+                self._settling.keep(mbs, model, self.runner.time_s)
+        if study.settle_s > 0.0 and self.diverged is None:
             self._solve_to(study.settle_s)
         if self.diverged is not None:
             raise SimulationDiverged(self.time_s, f"during settling: {self.diverged}")
@@ -330,7 +341,8 @@ class Simulation(SteppingSimulation):
     def create(cls, terrain: str | None = None, params: str | None = None, elements: int = 80,
                overrides: list[str] | None = None, x_m: float = 0.0, y_m: float = 0.0, yaw_deg: float = 0.0,
                settle_s: float | None = None, step_s: float | None = None, record_element_fields: bool = False,
-               imu_noise: ImuNoise = ImuNoise(), max_wall_s: float | None = None) -> "Simulation":
+               imu_noise: ImuNoise = ImuNoise(), max_wall_s: float | None = None,
+               settle_cache: SettleCache | None = None) -> "Simulation":
         """A simulation set up like ``bunker-exudyn run`` would from the same options.
 
         ``terrain`` is a built-in terrain or soil name or a TOML path (default linoleum),
@@ -343,7 +355,7 @@ class Simulation(SteppingSimulation):
                                yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s, duration=1.0)
         study = replace(make_study("rest", args), name="closed-loop", description="controller in the loop",
                         record_element_fields=record_element_fields)
-        return cls(study, imu_noise, max_wall_s=max_wall_s)
+        return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache)
 
     @property
     def time_s(self) -> float:
@@ -397,7 +409,7 @@ class Simulation(SteppingSimulation):
             channels.update(self.commands.channels(channels["time_s"]))
         status = self.diverged or _shift_status(status, self._settle_s)
         study = replace(self.study, inputs=rest_inputs(max(self.time_s, 0.01)), duration_s=max(self.time_s, 0.0))
-        attributes = study.result_attributes(self.model, stats, status, 0.0)
+        attributes = study.result_attributes(self.model, stats, status, 0.0, self._settling.description)
         attributes.update({"inputs_source": "controller in the loop (stepping API)", "inputs_sha256": "",
                            "imu_noise": asdict(self.imu_noise), "controller_map": asdict(self.controller)})
         return Result(channels, attributes)

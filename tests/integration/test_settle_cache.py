@@ -68,3 +68,24 @@ def test_cli_keeps_and_restores_settled_states(tmp_path, capsys):
     a, b = (Result.from_hdf5(tmp_path / d / "result.h5").attributes["settled_state"] for d in "ab")
     assert a.startswith("computed, kept in") and b.startswith("restored from")
     assert len(list((tmp_path / "cache").glob("*.npz"))) == 1
+
+
+def test_stepping_api_shares_the_settled_state(tmp_path):
+    # the controller-in-the-loop simulation settles with zero input like a study: it restores
+    # a study's kept state, and a restored and a settling simulation start from the same state
+    from bunker_exudyn.studies.stepping import Simulation
+    study = Study("s", load_vehicle(), load_terrain("linoleum"), step_steer_inputs(0.5, 1.0, 0.02, start_s=0.0),
+                  0.02, 40, settle_s=0.1, record_element_fields=False)
+    cache = SettleCache(tmp_path / "settled")
+    kept = study.run(settle_cache=cache)
+    assert kept.attributes["settled_state"].startswith("computed, kept in")
+    settling, restored = Simulation(study), Simulation(study, settle_cache=cache)
+    for sim in (settling, restored):
+        sim.step(0.01, sprocket_rad_per_s=(0.0, 0.0))
+    a, b = settling.observe(), restored.observe()
+    np.testing.assert_allclose(b.position_m, a.position_m, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(b.angular_velocity_rad_per_s, a.angular_velocity_rad_per_s, rtol=0, atol=1e-5)
+    assert restored.result().attributes["settled_state"].startswith("restored from")
+    assert settling.result().attributes["settled_state"] == "computed"
+    for sim in (settling, restored):
+        sim.close()

@@ -255,6 +255,8 @@ CASES = {
                                          "--reduced-params", "{bad_reduced.toml}"],
          ["bad_reduced.toml", "friction_coefficient", "outside [0.001, 3]"]),
         ("--out is a file", ["run", "tracking", "--out", "{file.txt}"], ["--out", "file.txt", "is a file"]),
+        ("--settle-cache is a file", ["run", "tracking", "--out", "{missing}", "--settle-cache", "{file.txt}"],
+         ["--settle-cache", "file.txt", "is a file"]),
     ],
     "identify": [
         ("missing --terrain", ["identify", "--out", "{missing}/p.toml"], ["required: --terrain"]),
