@@ -1,7 +1,7 @@
 """Settled states: the state at the end of a study's settling phase, kept and restored.
 
 Settling (the vehicle dropped onto the terrain with its belts pretensioned, zero input) costs
-about 20 s of wall time on rigid ground and 40 s on soft soil for N = 80 (bench). It is the same
+about 19 s of wall time per 0.5 s on linoleum and 16 s per 0.5 s on the sandy loam (bench, N = 80). It is the same
 for every study with the same vehicle parameters, element count, terrain, initial pose, belt
 pretension, settling time, solver settings and code, however the study then drives. A
 :class:`SettleCache` keeps the state reached in a directory, keyed by a hash of all of these
