@@ -187,7 +187,7 @@ class Recorder:
             rot = np.array(mbs.GetNodeOutput(node, OVT.RotationMatrix)).reshape(3, 3)
             vel = mbs.GetNodeOutput(node, OVT.Velocity)
             om = mbs.GetNodeOutput(node, OVT.AngularVelocity)
-            w = element_ground_wrench(centre, rot, vel, om, pts, self.model.terrain, gc, tm.point_states[i], out,
+            w = element_ground_wrench(centre, rot, vel, om, pts, self.model.terrain, gc, tm.points.states[i], out,
                                       self.model.params.belt.width_m, self.constants_at)
             forces[i] = w[:3]
             local = np.array([pt.position_m for pt in pts])

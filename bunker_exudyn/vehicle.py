@@ -68,8 +68,8 @@ class TrackModel:
     pair_markers: np.ndarray | None = None
     ground_connectors: list = field(default_factory=list)
     contact_points: list = field(default_factory=list)  # per element: list[ContactPoint]
-    point_states: list = field(default_factory=list)  # per element: PointState (views into points.state)
-    points: TrackPoints | None = None  # all contact points of the track as one array
+    # all contact points of the track as one array; points.states[i] is element i's PointState
+    points: TrackPoints | None = None
     sprocket_chain: int = -1
 
 
@@ -342,8 +342,7 @@ class VehicleBuilder:
         tm.contact_points = [element_contact_points(self.sections[i], b, le, p.ground_contact.transversal_parts)
                              for i in range(n)]
         tm.points = TrackPoints(tm.contact_points)
-        tm.point_states = tm.points.states
-        for i, (pts, state) in enumerate(zip(tm.contact_points, tm.point_states)):
+        for i, (pts, state) in enumerate(zip(tm.contact_points, tm.points.states)):
             cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
             uf = (make_compiled_ground_user_function(pts, terrain, p.ground_contact, state, b.width_m)
                   if self.compiled_contact else None) or make_ground_user_function(pts, terrain, p.ground_contact,

@@ -113,12 +113,11 @@ class Study:
                 progress(t - self.settle_s, wall)
 
         plan = plan_settling(self, mbs, model, settle_cache, source_sha256())
-        settled = plan.description
 
         def write_checkpoint(channels: dict, stats, t: float) -> None:
             partial = _drop_settling(channels, self.settle_s, keep_settling=True)
             status = f"running: checkpoint at t = {t - self.settle_s:.4f} s"
-            Result(partial, self.result_attributes(model, stats, status, build_s, settled)).to_hdf5(checkpoint_path)
+            Result(partial, self.result_attributes(model, stats, status, build_s, plan.description)).to_hdf5(checkpoint_path)
 
         end_s = self.settle_s + self.duration_s
         runner = Runner(mbs, model, drive, self.solver, end_s, shifted_progress, self.record_element_fields,
@@ -135,7 +134,7 @@ class Study:
         # it computed is lost
         channels = _drop_settling(channels, self.settle_s, keep_settling=status != "completed")
         return Result(channels, self.result_attributes(model, stats, _shift_status(status, self.settle_s), build_s,
-                                                       settled))
+                                                       plan.description))
 
     def result_attributes(self, model, stats, status: str, build_s: float, settled: str = "computed") -> dict:
         """Result attributes: setup, solver effort, provenance (``settled``: how the settled

@@ -18,6 +18,7 @@ the Python law (the bench compares both).
 from __future__ import annotations
 
 import math
+import types
 from typing import Callable
 
 import numpy as np
@@ -51,22 +52,6 @@ def point_tables(points: list[ContactPoint]) -> tuple[np.ndarray, np.ndarray]:
     ints = np.array([[int(pt.is_grouser), pt.part, pt.edge, int(pt.face_front), int(pt.face_back)] for pt in points],
                     dtype=np.int64).reshape(-1, 5)
     return reals, ints
-
-
-def _series_split(s: float, k: float, n: float, k_rubber: float, cos_t: float) -> tuple[float, float, float]:
-    """:func:`laws.series_sinkage_split` for s > 0, k > 0 and a finite rubber: (dz, dl, p_static)."""
-    a = k * cos_t / k_rubber
-    if n == 1.0:
-        dz = s / (1.0 + a)
-        p = k * dz
-    elif n > 1.0:
-        dz = _solve_convex(a, n, s)
-        p = k * dz ** n
-    else:
-        x = _solve_convex(1.0 / a, 1.0 / n, s / a)
-        p = k * x
-        dz = x ** (1.0 / n)
-    return dz, p / k_rubber, p
 
 
 def _series_damping(k_vt: float, k_vr: float, cos_t: float, dz: float, k: float, n: float, k_rubber: float) -> float:
@@ -128,7 +113,7 @@ def _flat_uniform_wrench(cx, cy, cz, rot_a, rot_b, rot_c, vx0, vy0, vz0, wx, wy,
         vpz = vz0 + (wx * r1 - wy * r0)
         s_rate = -vpz  # flat ground: no gradient term
         k_rubber = reals[i, _K_RUBBER]
-        dz, dl, p = _series_split(s, k, n, k_rubber, cos_t)
+        dz, dl, p = _series_split(s, k, n, k_rubber, k * cos_t / k_rubber)
         if s_rate != 0.0:
             p += _series_damping(k_vt, k_vr, cos_t, dz, k, n, k_rubber) * s_rate
             if p < 0.0:
@@ -201,17 +186,27 @@ def _flat_uniform_wrench(cx, cy, cz, rot_a, rot_b, rot_c, vx0, vy0, vz0, wx, wy,
     return fx, fy, fz, mx, my, mz
 
 
-# the constants the compiled functions read (numba freezes module globals at compile time)
+# the functions and constants the compiled functions read (numba freezes module globals at
+# compile time)
 _solve_convex = laws._solve_convex  # x + b x^q = c (safeguarded Newton); compiled below
+_series_split = laws._series_split_soft  # soil and rubber in series, s > 0; compiled below
 _COS_THETA_MIN = laws.COS_THETA_MIN
 _SLIP_SPEED_MIN = laws.SLIP_SPEED_MIN_M_PER_S
 _SWITCH_GAIN = laws.SWITCH_GAIN_S_PER_M
 _RIGID_SINKAGE_THRESHOLD_M = laws.RIGID_SINKAGE_THRESHOLD_M
 
+def _with_globals(fn: Callable, **names) -> Callable:
+    """``fn`` (same code, no copy) seeing ``names`` in place of its module globals of those names:
+    numba resolves a function's globals when it compiles it, so a reference function of
+    :mod:`laws` compiles against the compiled helpers given here."""
+    return types.FunctionType(fn.__code__, {**fn.__globals__, **names}, fn.__name__, fn.__defaults__, fn.__closure__)
+
+
 if njit is not None:
-    # the series solve is the reference function itself, compiled (it uses only math on floats)
+    # the series split and its solve are the reference functions themselves, compiled (they use
+    # only math on floats); the split is compiled against the compiled solve
     _solve_convex = njit(cache=True)(laws._solve_convex)
-    _series_split = njit(cache=True)(_series_split)
+    _series_split = njit(cache=True)(_with_globals(laws._series_split_soft, _solve_convex=_solve_convex))
     _series_damping = njit(cache=True)(_series_damping)
     _switch = njit(cache=True)(_switch)
     _flat_uniform_wrench = njit(cache=True)(_flat_uniform_wrench)

@@ -269,6 +269,14 @@ def series_sinkage_split(total_sinkage_m: float, k_soil: float, n: float,
     if a <= 0.0:  # rigid rubber: pure Bekker
         p = k_soil * s ** n
         return s, p / k_rubber_Pa_per_m, p
+    return _series_split_soft(s, k_soil, n, k_rubber_Pa_per_m, a)
+
+
+def _series_split_soft(s: float, k_soil: float, n: float, k_rubber_Pa_per_m: float,
+                       a: float) -> tuple[float, float, float]:
+    """:func:`series_sinkage_split` for s > 0, k_soil > 0 and a finite rubber, given
+    ``a = k_soil cos(theta) / k_r > 0``: (dz [m], dl [m], p [Pa]). Scalar math only: the
+    compiled terrain law compiles this function itself (terramechanics/contact_compiled.py)."""
     if n == 1.0:
         dz = s / (1.0 + a)
         p = k_soil * dz
