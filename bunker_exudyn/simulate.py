@@ -9,11 +9,11 @@ from typing import Callable
 import exudyn as exu
 import numpy as np
 
-from bunker_exudyn.contact_manager import ContactManager
+from bunker_exudyn.contact_manager import ContactManager, NonFiniteTerrain, RigidNodeReader
 from bunker_exudyn.inputs import FilteredSpeeds
-from bunker_exudyn.terramechanics.contact import (PointOutput, element_contact_summary, element_ground_wrench,
-                                                 soil_constants_lookup)
-from bunker_exudyn.vehicle import Pose, VehicleBuilder, VehicleModel, make_chain_user_function
+from bunker_exudyn.terramechanics.contact import (OUT_PRESSURE, OUT_SHEAR, OUT_SOIL_SINKAGE, OUT_TOTAL_SINKAGE,
+                                                 OUTPUT_COLUMNS, contact_summary, track_terrain_fields)
+from bunker_exudyn.vehicle import FORCE_PATHS, Pose, VehicleBuilder, VehicleModel, make_chain_user_function
 
 OVT = exu.OutputVariableType
 
@@ -39,8 +39,11 @@ class SolverSettings:
         Iterations before the step is cut and retried. [-]
     record_interval_s : float
         Sampling interval of the result channels. [s]
-    compiled_contact : bool
-        Compiled terrain law where it applies (see :class:`VehicleBuilder`); False = Python.
+    force_path : str
+        ``"compiled"``: the belt forces in one compiled Exudyn object with its own sparse
+        Jacobian (:mod:`bunker_exudyn.compiled_forces`); ``"connectors"``: one Exudyn connector
+        per bushing, pair and element with the same laws and Exudyn's numerical Jacobian (the
+        slow reference).
     """
 
     step_s: float = 1e-3
@@ -58,9 +61,11 @@ class SolverSettings:
     # step steer (N = 80): 1.45x less CPU, V +0.001 %, yaw rate +0.009 % (bench --reference)
     jacobian_once_per_step: bool = True
     numerical_ode2_jacobian: bool = True
-    # the terrain law compiled by numba where it applies (flat uniform terrain): equal to the
-    # Python law to 1e-12, 11x cheaper per call (terramechanics/contact_compiled.py)
-    compiled_contact: bool = True
+    force_path: str = "compiled"
+
+    def __post_init__(self) -> None:
+        if self.force_path not in FORCE_PATHS:
+            raise ValueError(f"SolverSettings.force_path must be one of {FORCE_PATHS}, got {self.force_path!r}")
 
 
 class SimulationDiverged(RuntimeError):
@@ -127,8 +132,7 @@ class Recorder:
     channels: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        # one soil-constants lookup for all samples (not one per element and sample)
-        self.constants_at = soil_constants_lookup(self.model.terrain, self.model.params.belt.width_m)
+        self.readers = {side: RigidNodeReader(self.model.mbs, tm.element_nodes) for side, tm in self.model.tracks.items()}
 
     def _add(self, name: str, value) -> None:
         self.channels.setdefault(name, []).append(value)
@@ -150,7 +154,7 @@ class Recorder:
             speed, torque = sprocket_state(mbs, tm, rot, omega)
             self._add(f"{side}/sprocket_speed_rad_per_s", speed)
             self._add(f"{side}/sprocket_torque_N_m", torque)
-            forces, fields_ = self._ground(mbs, tm)
+            forces, fields_ = self._ground(mbs, side, tm)
             total_force += forces.sum(axis=0)
             if self.record_element_fields:
                 self._add(f"track_{side}/element_ground_force_N", forces)
@@ -159,46 +163,43 @@ class Recorder:
         self._add("ground/force_N", total_force)
         self._add("ground/normal_force_N", float(total_force[2]))
 
-    def _ground(self, mbs, tm) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Ground force per element (n, 3) [N] and the per-point and per-element contact fields.
+    def _ground(self, mbs, side: str, tm) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Ground force per element (n, 3) [N] and the per-point and per-element contact fields,
+        from the compiled element-terrain law the solve uses (:func:`track_terrain_fields`).
 
         Per point (n, max points; NaN where an element has fewer points): total and soil
         sinkage [m], pressure and shear stress [Pa], world position (n, max points, 3) [m]
         (the areas are the result attribute ``contact_point_area_m2``). Per element (n,): deepest soil sinkage and
         rubber deflection [m], area-weighted mean pressure and shear stress over the element's
         ground face [Pa], and the mean soil sinkage of the element's grouser tips [m] (NaN without
-        a grouser); see :func:`element_contact_summary`. The paper's Fig. 19 is column 12
+        a grouser); see :func:`contact_summary`. The paper's Fig. 19 is column 12
         (element 13) of ``element_grouser_sinkage_m``.
         """
-        n = len(tm.element_nodes)
-        n_pts = max(len(pts) for pts in tm.contact_points)
-        forces = np.zeros((n, 3))
-        point_names = ("point_total_sinkage_m", "point_soil_sinkage_m", "point_pressure_Pa", "point_shear_stress_Pa")
-        positions = np.full((n, n_pts, 3), np.nan)
-        element_names = ("element_soil_sinkage_m", "element_rubber_deflection_m", "element_pressure_Pa",
-                         "element_shear_stress_Pa", "element_grouser_sinkage_m")
-        fields_ = {k: np.full((n, n_pts), np.nan) for k in point_names}
-        fields_.update({k: np.zeros(n) for k in element_names})
-        gc = self.model.params.ground_contact
-        for i, node in enumerate(tm.element_nodes):
-            pts = tm.contact_points[i]
-            out = PointOutput(*(np.zeros(len(pts)) for _ in range(5)))
-            centre = mbs.GetNodeOutput(node, OVT.Position)
-            rot = np.array(mbs.GetNodeOutput(node, OVT.RotationMatrix)).reshape(3, 3)
-            vel = mbs.GetNodeOutput(node, OVT.Velocity)
-            om = mbs.GetNodeOutput(node, OVT.AngularVelocity)
-            w = element_ground_wrench(centre, rot, vel, om, pts, self.model.terrain, gc, tm.points.states[i], out,
-                                      self.model.params.belt.width_m, self.constants_at)
-            forces[i] = w[:3]
-            local = np.array([pt.position_m for pt in pts])
-            positions[i, :len(pts)] = np.asarray(centre) + local @ rot.T
-            for name, src in zip(point_names, (out.total_sinkage_m, out.soil_sinkage_m, out.pressure_Pa,
-                                               out.shear_stress_Pa)):
-                fields_[name][i, :len(pts)] = src
-            for name, value in zip(element_names, element_contact_summary(pts, out)):
-                fields_[name][i] = value
-        fields_["point_position_m"] = positions
-        return forces, fields_
+        points, tables, gc = tm.points, self.model.terrain_tables, self.model.params.ground_contact
+        reader = self.readers[side]
+        pos, rot = reader.read(mbs)
+        vel, omega = reader.read_velocities(mbs, rot)
+        out = np.zeros((len(points.element), OUTPUT_COLUMNS))
+        wrench = np.zeros((len(pos), 6))
+        track_terrain_fields(pos, rot, vel, omega, points.starts, points.counts, points.reals, points.ints,
+                             points.state.anchor_m, points.state.in_contact, tables.surface, points.planes,
+                             tables.soils, gc.rubber_damping_Pa_s_per_m,
+                             gc.slip_velocity_regularisation_m_per_s, out, wrench)
+        n, slot = len(pos), np.arange(len(points.element)) - points.starts[points.element]
+        n_pts = int(points.counts.max())
+
+        def per_point(values: np.ndarray) -> np.ndarray:
+            grid = np.full((n, n_pts) + values.shape[1:], np.nan)
+            grid[points.element, slot] = values
+            return grid
+
+        fields_ = {name: per_point(out[:, column]) for name, column in (
+            ("point_total_sinkage_m", OUT_TOTAL_SINKAGE), ("point_soil_sinkage_m", OUT_SOIL_SINKAGE),
+            ("point_pressure_Pa", OUT_PRESSURE), ("point_shear_stress_Pa", OUT_SHEAR))}
+        fields_.update(zip(("element_soil_sinkage_m", "element_rubber_deflection_m", "element_pressure_Pa",
+                            "element_shear_stress_Pa", "element_grouser_sinkage_m"), contact_summary(points, out)))
+        fields_["point_position_m"] = per_point(points.world(pos, rot))
+        return wrench[:, :3], fields_
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.channels.items()}
@@ -246,6 +247,11 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
     # Jacobians per step, 60 % of steps cut); with numerical ones it takes 2 (measured,
     # bench/NOTES in the README)
     ti.newton.numericalDifferentiation.forODE2 = settings.numerical_ode2_jacobian
+    if settings.force_path == "compiled":
+        # the compiled object brings its Jacobian, which Exudyn uses only with forODE2 off; the
+        # joints and suspension connectors keep numerical Jacobians
+        ti.newton.numericalDifferentiation.forODE2 = False
+        ti.newton.numericalDifferentiation.forODE2Connectors = True
     ti.adaptiveStep = True
     ti.verboseMode = 0
     sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
@@ -296,9 +302,9 @@ def _stop_reason(mbs, sim: exu.SimulationSettings) -> str:
 
 
 def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int = 80, pose: Pose = Pose(),
-                pretension_N: float | None = None, compiled_contact: bool = True):
+                pretension_N: float | None = None, force_path: str = "compiled"):
     """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``
-    (``compiled_contact``: see :class:`VehicleBuilder`)."""
+    (``force_path``: see :class:`VehicleBuilder`)."""
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     d = params.drive
@@ -313,7 +319,7 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
 
     chains = {"right": make_chain_user_function(side_input(0), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad),
               "left": make_chain_user_function(side_input(1), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad)}
-    builder = VehicleBuilder(params, elements_per_track, pretension_N, compiled_contact)
+    builder = VehicleBuilder(params, elements_per_track, pretension_N, force_path)
     model = builder.build(mbs, terrain, chains, pose)
     mbs.Assemble()
     return sc, mbs, model
@@ -402,7 +408,11 @@ class Runner:
         if self.max_wall_s is not None and time.perf_counter() - self._t_wall0 > self.max_wall_s:
             self.failure.append(f"wall-time limit of {self.max_wall_s:.0f} s reached")
             return False
-        self.manager.update(mbs_)
+        try:
+            self.manager.update(mbs_)
+        except NonFiniteTerrain as exc:
+            self.failure.append(str(exc))
+            return False
         return True
 
     def advance(self, end_s: float) -> bool:

@@ -17,14 +17,20 @@ import numpy as np
 from exudyn.itemInterface import MarkerBodyRigid, ObjectConnectorRigidBodySpringDamper, ObjectGround
 from exudyn.utilities import RigidBodyInertia
 
+from bunker_exudyn.compiled_forces import CompiledForces
 from bunker_exudyn.geometry import WHEEL_NAMES, TrackLayout, layout_track, rotate2, wheel_parameters
 from bunker_exudyn.params import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
-from bunker_exudyn.terramechanics.contact import TrackPoints, element_contact_points, make_ground_user_function
-from bunker_exudyn.terramechanics.contact_compiled import make_compiled_ground_user_function
+from bunker_exudyn.terramechanics.contact import (TerrainTables, TrackPoints, element_contact_points,
+                                                  make_ground_user_function)
 from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
-from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION, make_roller_user_function, roller_contact_law
+from bunker_exudyn.track.roller_contact import (PAIR_MARKER_ROTATION, law_vector, make_roller_user_function,
+                                                roller_contact_law)
 
 SIDES = ("left", "right")
+#: How the belt forces (bushings, roller-belt and belt-terrain contact) enter the solve: one
+#: compiled Exudyn object (the default), or one Exudyn connector per bushing, pair and element
+#: calling the same compiled laws (the slow reference of bench/ and the tests).
+FORCE_PATHS = ("compiled", "connectors")
 _HIDDEN = {"show": False, "drawSize": -1.0, "color": [-1.0, -1.0, -1.0, -1.0]}
 LINK_NAMES = ("sprocket_arm", "idler_rocker", "front_arm", "rear_arm", "front_bogie", "rear_bogie")
 
@@ -71,6 +77,10 @@ class TrackModel:
     # all contact points of the track as one array; points.states[i] is element i's PointState
     points: TrackPoints | None = None
     sprocket_chain: int = -1
+    # compiled path: index of element 0 among all elements (= its node in the compiled object)
+    # and the compiled object's node of each wheel (WHEEL_NAMES order)
+    element_offset: int = 0
+    wheel_object_nodes: np.ndarray | None = None
 
 
 @dataclass
@@ -88,6 +98,11 @@ class VehicleModel:
     part_masses: dict
     inner_face_offset_m: float
     terrain: object
+    force_path: str = "compiled"
+    terrain_tables: TerrainTables | None = None
+    # the points of both tracks as one array (the tracks' points are views into it)
+    all_points: TrackPoints | None = None
+    compiled_forces: CompiledForces | None = None
 
 
 def terrain_frame(gradient: tuple[float, float], yaw_rad: float) -> np.ndarray:
@@ -115,15 +130,17 @@ class VehicleBuilder:
         Belt elements N per track (default 80 as in the paper; 40 and 160 work too).
     pretension_N : float or None
         Belt pretension at the start; None = the S0-spring equilibrium (see layout_track). [N]
-    compiled_contact : bool
-        Use the compiled terrain law where it applies (terramechanics/contact_compiled.py; equal
-        to the Python law to 1e-12); False forces the Python law everywhere.
+    force_path : str
+        One of :data:`FORCE_PATHS`: the belt forces in one compiled object (``"compiled"``) or in
+        Exudyn connectors (``"connectors"``, the slow reference); both call the same laws.
     """
 
     def __init__(self, params: VehicleParameters, elements_per_track: int = 80,
-                 pretension_N: float | None = None, compiled_contact: bool = True) -> None:
+                 pretension_N: float | None = None, force_path: str = "compiled") -> None:
+        if force_path not in FORCE_PATHS:
+            raise ValueError(f"force_path must be one of {FORCE_PATHS}, got {force_path!r}")
         self.p = params
-        self.compiled_contact = compiled_contact
+        self.force_path = force_path
         self.n = elements_per_track
         self.layout = layout_track(params, elements_per_track, pretension_N)
         self.le = params.belt.length_m / elements_per_track
@@ -174,20 +191,33 @@ class VehicleBuilder:
                                       inertia=inertia, gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters)
         chassis_node = mbs.GetObject(chassis)["nodeNumber"]
         masses = {"chassis": chassis_mass}
+        tables = TerrainTables.of(terrain, p.belt.width_m)
+        element_points = [element_contact_points(self.sections[i], p.belt, self.le, p.ground_contact.transversal_parts)
+                          for i in range(self.n)]
+        track_points, all_points = TrackPoints.shared([element_points for _ in SIDES])
         tracks = {}
-        for side in SIDES:
+        for t, side in enumerate(SIDES):
             y_side = half if side == "left" else -half
-            tracks[side] = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity,
-                                             ground, ground_marker, terrain, chain_torque_functions[side], masses)
+            tm = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity, ground,
+                                   chain_torque_functions[side], masses)
+            tm.contact_points, tm.points, tm.element_offset = element_points, track_points[t], t * self.n
+            if self.force_path == "connectors":
+                self._add_connectors(mbs, tm, ground_marker, tables)
+            tracks[side] = tm
+        compiled = self._compiled_forces(tracks, all_points, tables) if self.force_path == "compiled" else None
+        if compiled is not None:
+            compiled.add_to(mbs)
         imu_v = authors_to_vehicle(p.chassis.imu_position_m, half)
         total = sum(masses.values())
         return VehicleModel(params=p, mbs=mbs, chassis_body=chassis, chassis_node=chassis_node, tracks=tracks,
                             imu_local_m=imu_v - com_v, com_local_m=com_v, total_mass_kg=total, part_masses=masses,
-                            inner_face_offset_m=0.5 * p.belt.thickness_m, terrain=terrain)
+                            inner_face_offset_m=0.5 * p.belt.thickness_m, terrain=terrain,
+                            force_path=self.force_path, terrain_tables=tables, all_points=all_points,
+                            compiled_forces=compiled)
 
     # -- one track ------------------------------------------------------------------------
-    def _build_track(self, mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, ground_marker,
-                     terrain, chain_uf, masses) -> TrackModel:
+    def _build_track(self, mbs, side, y_side, chassis, com_v, world, rot, gravity, ground,
+                     chain_uf, masses) -> TrackModel:
         p, s, lay = self.p, self.p.suspension, self.layout
         lateral = rot @ np.array([0.0, 1.0, 0.0])
         tm = TrackModel(side=side, lateral_y_m=y_side, layout=lay, element_length_m=self.le)
@@ -269,7 +299,7 @@ class VehicleBuilder:
         tm.sprocket_chain = mbs.CreateTorsionalSpringDamper(
             itemNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(plane(centres["sprocket"])),
             axis=list(lateral), springTorqueUserFunction=chain_uf, unlimitedRotations=True, show=False)
-        self._build_belt(mbs, tm, plane, rot, gravity, ground_marker, terrain, masses)
+        self._build_belt(mbs, tm, plane, rot, gravity, masses)
         return tm
 
     @staticmethod
@@ -280,14 +310,13 @@ class VehicleBuilder:
                                          configuration=exu.ConfigurationType.Reference)).reshape(3, 3)
         return rot.T @ (world_point - ref)
 
-    def _build_belt(self, mbs, tm: TrackModel, plane, rot, gravity, ground_marker, terrain, masses) -> None:
+    def _build_belt(self, mbs, tm: TrackModel, plane, rot, gravity, masses) -> None:
+        """The belt element bodies of one track (their forces are added by the force path)."""
         p, le, n = self.p, self.le, self.n
         b = p.belt
         verts = self.layout.belt_vertices
-        bush = bushing_stiffness(b, le)
         m_el = b.mass_kg / n
         h = b.thickness_m
-        element_markers_w, element_markers_e = [], []
         for i in range(n):
             a, c = verts[i], verts[(i + 1) % n]
             u = (c - a) / np.linalg.norm(c - a)
@@ -316,8 +345,17 @@ class VehicleBuilder:
             masses[f"{tm.side}/element_{i}"] = mass
             tm.element_bodies.append(body)
             tm.element_nodes.append(mbs.GetObject(body)["nodeNumber"])
-            element_markers_w.append(mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[-0.5 * le, 0, 0])))
-            element_markers_e.append(mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[0.5 * le, 0, 0])))
+
+    def _add_connectors(self, mbs, tm: TrackModel, ground_marker: int, tables: TerrainTables) -> None:
+        """The reference path's belt forces of one track: a bushing connector per element pair,
+        a (switched) connector per (wheel, element) pair, a terrain connector per element."""
+        p, le, n = self.p, self.le, self.n
+        h = p.belt.thickness_m
+        bush = bushing_stiffness(p.belt, le)
+        element_markers_w = [mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[-0.5 * le, 0, 0]))
+                             for body in tm.element_bodies]
+        element_markers_e = [mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[0.5 * le, 0, 0]))
+                             for body in tm.element_bodies]
         for i in range(n):
             mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[element_markers_e[i], element_markers_w[(i + 1) % n]],
@@ -339,17 +377,41 @@ class VehicleBuilder:
                     markerNumbers=[em, wm], springForceTorqueUserFunction=uf, activeConnector=False,
                     visualization=_HIDDEN))
         # terrain contact: one connector per element
-        tm.contact_points = [element_contact_points(self.sections[i], b, le, p.ground_contact.transversal_parts)
-                             for i in range(n)]
-        tm.points = TrackPoints(tm.contact_points)
-        for i, (pts, state) in enumerate(zip(tm.contact_points, tm.points.states)):
+        for i in range(n):
             cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
-            uf = (make_compiled_ground_user_function(pts, terrain, p.ground_contact, state, b.width_m)
-                  if self.compiled_contact else None) or make_ground_user_function(pts, terrain, p.ground_contact,
-                                                                                   state, b.width_m)
+            uf = make_ground_user_function(tm.points, i, tables, p.ground_contact)
             tm.ground_connectors.append(mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[ground_marker, cm], springForceTorqueUserFunction=uf, activeConnector=False,
                 visualization=_HIDDEN)))
+
+    def _compiled_forces(self, tracks: dict, all_points: TrackPoints, tables: TerrainTables) -> CompiledForces:
+        """The compiled path's object: every bushing, pair and terrain contact of both tracks.
+
+        Object nodes: the elements of the tracks in :data:`SIDES` order (track t, element i at
+        t N + i), then the wheels of each track in :data:`WHEEL_NAMES` order.
+        """
+        p, le, n = self.p, self.le, self.n
+        bush = bushing_stiffness(p.belt, le)
+        nodes = [k for side in SIDES for k in tracks[side].element_nodes]
+        for side in SIDES:
+            tm = tracks[side]
+            tm.wheel_object_nodes = len(nodes) + np.arange(len(WHEEL_NAMES))
+            nodes += [tm.wheel_nodes[w] for w in WHEEL_NAMES]
+        first = np.arange(len(SIDES) * n)
+        second = (first // n) * n + (first + 1) % n  # the next element of the same track
+        m = len(first)
+        bushings = (first.astype(np.int64), second.astype(np.int64), np.tile([0.5 * le, 0.0, 0.0], (m, 1)),
+                    np.tile([-0.5 * le, 0.0, 0.0], (m, 1)), np.tile(np.array(bush.stiffness), (m, 1)),
+                    np.tile(np.array(bush.damping), (m, 1)))
+        laws = np.array([law_vector(tracks[SIDES[0]].wheel_laws[w]) for w in WHEEL_NAMES])
+        gc = p.ground_contact
+        pts = all_points
+        terrain_static = (np.arange(m, dtype=np.int64), pts.starts.astype(np.int64), pts.counts.astype(np.int64),
+                          pts.reals, pts.ints, pts.state.anchor_m, pts.state.in_contact, pts.planes, tables.surface,
+                          tables.soils, float(gc.rubber_damping_Pa_s_per_m),
+                          float(gc.slip_velocity_regularisation_m_per_s))
+        return CompiledForces(nodes, bushings, laws, 0.5 * p.belt.thickness_m, terrain_static,
+                              pair_capacity=len(SIDES) * len(WHEEL_NAMES) * n)
 
 
 def make_stop_user_function(limit_rad: float, stiffness: float, damping: float):

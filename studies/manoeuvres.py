@@ -105,7 +105,7 @@ class Study:
         drive = solver_inputs.filtered(self.params.drive.speed_filter_cutoff_Hz)
         t0 = time.perf_counter()
         sc, mbs, model = build_model(self.params, self.terrain, drive, self.elements_per_track, self.pose,
-                                     self.pretension_N, self.solver.compiled_contact)
+                                     self.pretension_N, self.solver.force_path)
         build_s = time.perf_counter() - t0
 
         def shifted_progress(t: float, wall: float) -> None:

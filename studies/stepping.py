@@ -319,7 +319,7 @@ class Simulation(SteppingSimulation):
         p = study.params
         self.drive = LiveFilteredSpeeds(p.drive.speed_filter_cutoff_Hz, "controller in the loop")
         sc, mbs, model = build_model(p, study.terrain, self.drive, study.elements_per_track, study.pose,
-                                     study.pretension_N, study.solver.compiled_contact)
+                                     study.pretension_N, study.solver.force_path)
         self._system = (sc, mbs)
         self.model = model
         self.rolling_radius_m = effective_rolling_radius(p, model.tracks["left"].layout)

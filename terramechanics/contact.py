@@ -26,6 +26,7 @@ half the face sinkage towards the surface (paper Sec. 2.4 uses the same half-hei
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -33,9 +34,12 @@ from typing import Callable
 
 import numpy as np
 
-from bunker_exudyn.kinematics import rotation_xyz
+from bunker_exudyn.jit import compiled
+from bunker_exudyn.kinematics import xyz_rotation
 from bunker_exudyn.params import Belt, GroundContact
 from bunker_exudyn.terramechanics import laws
+from bunker_exudyn.terramechanics.surface import (NO_PLANES, PLANE_COLUMNS, PLANES, analytic_surface, plane_rows,
+                                                  surface_point)
 from bunker_exudyn.track.belt import GrouserSection
 
 
@@ -142,16 +146,46 @@ class TrackPoints:
     states : list of PointState
     """
 
-    def __init__(self, contact_points: list[list["ContactPoint"]]) -> None:
+    def __init__(self, contact_points: list[list["ContactPoint"]], buffers: tuple | None = None) -> None:
         counts = [len(pts) for pts in contact_points]
         if min(counts, default=0) < 1:
             raise ValueError("TrackPoints: every element needs at least one contact point")
         self.element = np.repeat(np.arange(len(counts)), counts)
         self.starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
         self.local_m = np.array([p.position_m for pts in contact_points for p in pts], dtype=float).reshape(-1, 3)
-        self.state = PointState(anchor_m=np.zeros((len(self.element), 3)), in_contact=np.zeros(len(self.element), dtype=bool))
+        self.counts = np.asarray(counts, dtype=int)
+        n = len(self.element)
+        # anchors, contact flags and tangent planes (of a terrain without a compiled surface,
+        # refreshed once per step); views into shared arrays when ``buffers`` are given
+        anchor, in_contact, planes = buffers if buffers is not None else (
+            np.zeros((n, 3)), np.zeros(n, dtype=bool), np.zeros((n, PLANE_COLUMNS)))
+        self.state = PointState(anchor_m=anchor, in_contact=in_contact)
         self.states = [PointState(anchor_m=self.state.anchor_m[s:s + c], in_contact=self.state.in_contact[s:s + c])
                        for s, c in zip(self.starts, counts)]
+        self.reals, self.ints = point_tables([p for pts in contact_points for p in pts])
+        self.planes = planes
+
+    @classmethod
+    def shared(cls, tracks: list[list[list["ContactPoint"]]]) -> tuple[list["TrackPoints"], "TrackPoints"]:
+        """TrackPoints of several tracks whose state arrays are views into those of one
+        TrackPoints over all their elements (returned second, elements in track order), so that
+        a kernel over all tracks and the per-track updates see the same memory."""
+        joint = cls([pts for track in tracks for pts in track])
+        parts, start = [], 0
+        for track in tracks:
+            n = sum(len(pts) for pts in track)
+            views = (joint.state.anchor_m[start:start + n], joint.state.in_contact[start:start + n],
+                     joint.planes[start:start + n])
+            parts.append(cls(track, views))
+            start += n
+        return parts, joint
+
+    def element_views(self, element: int) -> tuple[np.ndarray, ...]:
+        """Element ``element``'s rows of (reals, ints, anchors, contact flags, planes): views into
+        the track's arrays, so in-place updates of the track reach them."""
+        s, c = self.starts[element], self.counts[element]
+        return (self.reals[s:s + c], self.ints[s:s + c], self.state.anchor_m[s:s + c], self.state.in_contact[s:s + c],
+                self.planes[s:s + c])
 
     def world(self, position_m: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """World positions (n_points, 3) of the points for element centres ``position_m``
@@ -195,46 +229,224 @@ def soil_constants(soil, bekker_width_m: float) -> SoilConstants:
                          laws.passive_earth_factor(tan_phi))
 
 
-def soil_constants_lookup(terrain, bekker_width_m: float) -> Callable[[float, float], SoilConstants]:
-    """Fast ``(x, y) -> SoilConstants`` for ``terrain`` (hot path of the contact).
+def soil_table(soils, bekker_width_m: float) -> np.ndarray:
+    """Rows of :class:`SoilConstants` (one per soil, in the order of ``soils``) as the float
+    table the compiled law reads: columns ``SOIL_*`` below."""
+    return np.array([dataclasses.astuple(soil_constants(soil, bekker_width_m)) for soil in soils],
+                    dtype=float).reshape(-1, len(dataclasses.fields(SoilConstants)))
 
-    A uniform terrain answers with its one precomputed set; otherwise the constants are cached
-    per soil object (hashing a Soil dataclass on every call cost about 1 us).
+
+#: Columns of :func:`soil_table` (the fields of :class:`SoilConstants`).
+(SOIL_K, SOIL_N, SOIL_K_VT, SOIL_MU_S, SOIL_COHESION, SOIL_TAN_PHI, SOIL_K_SHEAR, SOIL_GAMMA,
+ SOIL_N_PHI) = range(9)
+#: Real columns of :func:`point_tables`.
+PT_X, PT_Y, PT_Z, PT_AREA, PT_K_RUBBER, PT_HEIGHT_CAP, PT_EDGE_LENGTH, PT_STRIP_WIDTH = range(8)
+#: Integer columns of :func:`point_tables`.
+PT_IS_GROUSER, PT_PART, PT_EDGE, PT_FACE_FRONT, PT_FACE_BACK = range(5)
+#: Columns of the per-point output of :func:`element_terrain_wrench`: total sinkage, soil
+#: sinkage, rubber deflection [m], pressure, shear stress [Pa].
+OUT_TOTAL_SINKAGE, OUT_SOIL_SINKAGE, OUT_RUBBER_DEFLECTION, OUT_PRESSURE, OUT_SHEAR = range(5)
+OUTPUT_COLUMNS = 5
+
+
+def point_tables(points: list[ContactPoint]) -> tuple[np.ndarray, np.ndarray]:
+    """The contact points as a float table (n, 8) and an integer table (n, 5) (columns ``PT_*``)."""
+    reals = np.array([[*pt.position_m, pt.area_m2, pt.rubber_stiffness_Pa_per_m, pt.height_cap_m, pt.edge_length_m,
+                       pt.strip_width_m] for pt in points], dtype=float).reshape(-1, 8)
+    ints = np.array([[int(pt.is_grouser), pt.part, pt.edge, int(pt.face_front), int(pt.face_back)] for pt in points],
+                    dtype=np.int64).reshape(-1, 5)
+    return reals, ints
+
+
+@compiled
+def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_contact, surface, planes, soils,
+                           rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out):
+    """Terrain force and torque on one element (paper Sec. 2.4; facts sheet §6): the one
+    definition of the element-terrain law, compiled, called by the implicit solve's kernels, the
+    Exudyn connectors of the slow reference path, the recorder and the rigs.
+
+    For every contact point of the element (the flat point and, with a grouser section, the
+    grouser tip of each transversal part, in the order of :func:`element_contact_points`):
+
+    * total sinkage s = surface height - point height (vertical, as in the authors' code), split
+      between soil (Bekker) and rubber in series with the damping of :func:`laws.series_pressure`;
+    * shear tau = min(mu_s p, c + p tan phi) (1 - exp(-|j|/K)) against the slip direction, with
+      j the displacement of the point since contact began, on the element's x and y axes;
+    * bulldozing on the lateral edges and grouser traction on the grouser faces where the soil
+      sinkage along the face exceeds 1 mm, applied half the face sinkage towards the surface.
+
+    Parameters
+    ----------
+    centre, vel, omega : ndarray (3,)
+        Element centre [m], its velocity [m/s] and angular velocity [rad/s], world.
+    rot : ndarray (3, 3)
+        Element rotation (element -> world). [-]
+    reals, ints : ndarray
+        The element's rows of :func:`point_tables`.
+    anchors : ndarray (n, 3)
+        World position of each point when its contact began (valid where ``in_contact``). [m]
+    in_contact : ndarray (n,) of bool
+    surface : tuple
+        The terrain's :data:`~.surface.Surface`; ``planes`` the element's rows of the per-point
+        tangent planes (read by the PLANES kind only).
+    soils : ndarray
+        :func:`soil_table` of the soil rows the surface returns.
+    rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s : float
+        k_vr [Pa s/m] and the slip speed below which the shear is scaled down [m/s].
+    out : ndarray (n, OUTPUT_COLUMNS) or (0, OUTPUT_COLUMNS)
+        Filled with the per-point quantities (columns ``OUT_*``) when it has n rows.
+
+    Returns
+    -------
+    tuple
+        (F_x, F_y, F_z, M_x, M_y, M_z) on the element, world frame, moment about its centre.
+        [N], [N m]
     """
-    if getattr(terrain, "is_uniform", False):
-        constants = soil_constants(terrain.soil_at(0.0, 0.0), bekker_width_m)
-        return lambda x_m, y_m: constants
-    cache: dict[int, SoilConstants] = {}
+    ex0, ex1, ex2 = rot[0, 0], rot[1, 0], rot[2, 0]
+    ey0, ey1, ey2 = rot[0, 1], rot[1, 1], rot[2, 1]
+    ez0, ez1, ez2 = rot[0, 2], rot[1, 2], rot[2, 2]
+    cos_t = ez2 if ez2 > laws.COS_THETA_MIN else laws.COS_THETA_MIN
+    record = out.shape[0] > 0
+    fx = fy = fz = mx = my = mz = 0.0
+    # pressure of the latest flat point and its part: a part's flat point precedes its grouser
+    # tip (element_contact_points), whose traction takes it as surcharge
+    flat_part, flat_pressure = -1, 0.0
+    for k in range(reals.shape[0]):
+        is_grouser, part = ints[k, PT_IS_GROUSER], ints[k, PT_PART]
+        if is_grouser == 0:
+            flat_part, flat_pressure = part, 0.0
+        lx, ly, lz = reals[k, PT_X], reals[k, PT_Y], reals[k, PT_Z]
+        r0 = ex0 * lx + ey0 * ly + ez0 * lz
+        r1 = ex1 * lx + ey1 * ly + ez1 * lz
+        r2 = ex2 * lx + ey2 * ly + ez2 * lz
+        px, py, pz = centre[0] + r0, centre[1] + r1, centre[2] + r2
+        z_surface, gx, gy, soil = surface_point(surface, planes, k, px, py)
+        s = z_surface - pz
+        if s <= 0.0:  # out of contact (a NaN height propagates: the solve then stops as diverged)
+            if record:
+                for c in range(OUTPUT_COLUMNS):
+                    out[k, c] = 0.0
+            continue
+        sc = soils[soil]
+        vpx = vel[0] + (omega[1] * r2 - omega[2] * r1)
+        vpy = vel[1] + (omega[2] * r0 - omega[0] * r2)
+        vpz = vel[2] + (omega[0] * r1 - omega[1] * r0)
+        s_rate = gx * vpx + gy * vpy - vpz
+        p, dz, dl = laws.series_pressure(s, s_rate, sc[SOIL_K], sc[SOIL_N], sc[SOIL_K_VT], reals[k, PT_K_RUBBER],
+                                         rubber_damping_Pa_s_per_m, cos_t)
+        if is_grouser == 0:
+            flat_pressure = p
+        # slip velocity in the element's x and y (lateral) directions
+        vx = vpx * ex0 + vpy * ex1 + vpz * ex2
+        vy = vpx * ey0 + vpy * ey1 + vpz * ey2
+        if in_contact[k]:
+            jw0, jw1, jw2 = px - anchors[k, 0], py - anchors[k, 1], pz - anchors[k, 2]
+            jx = jw0 * ex0 + jw1 * ex1 + jw2 * ex2
+            jy = jw0 * ey0 + jw1 * ey1 + jw2 * ey2
+            j = math.hypot(jx, jy)
+        else:
+            jx = j = 0.0
+        tau_max = laws.shear_strength_cap(p, sc[SOIL_MU_S], sc[SOIL_COHESION], sc[SOIL_TAN_PHI])
+        tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
+        cd, sd = laws.slip_direction(vx, vy, slip_regularisation_m_per_s)
+        area = reals[k, PT_AREA]
+        f_n, f_x, f_y = p * area, -tau * cd * area, -tau * sd * area
+        # element frame -> world: normal along +ez, shear along ex / ey
+        fpx = f_n * ez0 + f_x * ex0 + f_y * ey0
+        fpy = f_n * ez1 + f_x * ex1 + f_y * ey1
+        fpz = f_n * ez2 + f_x * ex2 + f_y * ey2
+        # bulldozing (edges) and grouser traction (faces): the 1 mm rule
+        h_face = laws.face_sinkage(dz, cos_t)
+        if laws.is_soil_deformed(dz, cos_t):
+            n_phi, gamma_s, cohesion = sc[SOIL_N_PHI], sc[SOIL_GAMMA], sc[SOIL_COHESION]
+            cap = reals[k, PT_HEIGHT_CAP]
+            extra_x = extra_y = 0.0
+            edge = ints[k, PT_EDGE]
+            if edge != 0:
+                fb = laws.bulldozing_force_per_length(h_face, cap, gamma_s, cohesion, n_phi) * reals[k, PT_EDGE_LENGTH]
+                ramp = laws.speed_ramp(vy) if is_grouser == 0 else 1.0
+                if edge == 1 or edge == 2:
+                    extra_y -= fb * laws.tanh_switch(vy) * ramp
+                if edge == -1 or edge == 2:
+                    extra_y += fb * laws.tanh_switch(-vy) * ramp
+            front, back = ints[k, PT_FACE_FRONT], ints[k, PT_FACE_BACK]
+            if is_grouser == 1 and (front == 1 or back == 1):
+                surcharge = abs(flat_pressure) if flat_part == part else 0.0
+                ft = laws.grouser_traction_force(h_face, cap, surcharge, gamma_s, cohesion, n_phi,
+                                                 reals[k, PT_STRIP_WIDTH], jx, sc[SOIL_K_SHEAR])
+                if front == 1:
+                    extra_x -= ft * laws.tanh_switch(vx)
+                if back == 1:
+                    extra_x += ft * laws.tanh_switch(-vx)
+            fpx += extra_x * ex0 + extra_y * ey0
+            fpy += extra_x * ex1 + extra_y * ey1
+            fpz += extra_x * ex2 + extra_y * ey2
+        fx += fpx
+        fy += fpy
+        fz += fpz
+        l0, l1, l2 = r0 + 0.5 * h_face * ez0, r1 + 0.5 * h_face * ez1, r2 + 0.5 * h_face * ez2
+        mx += l1 * fpz - l2 * fpy
+        my += l2 * fpx - l0 * fpz
+        mz += l0 * fpy - l1 * fpx
+        if record:
+            out[k, OUT_TOTAL_SINKAGE] = s
+            out[k, OUT_SOIL_SINKAGE] = dz
+            out[k, OUT_RUBBER_DEFLECTION] = dl
+            out[k, OUT_PRESSURE] = p
+            out[k, OUT_SHEAR] = tau
+    return fx, fy, fz, mx, my, mz
 
-    def lookup(x_m: float, y_m: float) -> SoilConstants:
-        soil = terrain.soil_at(x_m, y_m)
-        sc = cache.get(id(soil))
-        if sc is None:
-            sc = cache[id(soil)] = soil_constants(soil, bekker_width_m)
-        return sc
-    return lookup
+
+@dataclass(frozen=True)
+class TerrainTables:
+    """What the compiled law needs of a terrain: its surface, the soil table of its soil rows,
+    and whether the surface is the per-step tangent planes of a Python terrain (PLANES)."""
+
+    surface: tuple
+    soils: np.ndarray
+    per_point_planes: bool
+    soils_by_row: tuple
+
+    @classmethod
+    def of(cls, terrain, bekker_width_m: float) -> "TerrainTables":
+        """Tables of ``terrain`` for the Bekker width ``bekker_width_m`` [m]."""
+        compiled_surface = getattr(terrain, "surface", None)
+        rows = terrain.soils_by_row() if hasattr(terrain, "soils_by_row") else (terrain.soil_at(0.0, 0.0),)
+        if compiled_surface is None:
+            compiled_surface = analytic_surface(PLANES)
+        return cls(compiled_surface, soil_table(rows, bekker_width_m), compiled_surface[0] == PLANES, tuple(rows))
+
+    def soil_row(self, terrain) -> Callable[[float, float], int]:
+        """``(x, y) -> soil row`` of a PLANES terrain (by identity of its ``soil_at``)."""
+        index = {id(soil): k for k, soil in enumerate(self.soils_by_row)}
+        return lambda x_m, y_m: index[id(terrain.soil_at(x_m, y_m))]
 
 
-def _cross(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+@functools.lru_cache(maxsize=256)
+def _point_tables_cached(points: tuple[ContactPoint, ...]) -> tuple[np.ndarray, np.ndarray]:
+    return point_tables(list(points))
+
+
+@functools.lru_cache(maxsize=64)
+def _terrain_tables_cached(terrain, bekker_width_m: float) -> TerrainTables:
+    return TerrainTables.of(terrain, bekker_width_m)
 
 
 def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], terrain,
                           gc: GroundContact, state: PointState, out: PointOutput | None,
-                          bekker_width_m: float,
-                          constants_at: Callable[[float, float], SoilConstants] | None = None) -> tuple[float, ...]:
-    """Terrain force and torque on one element (world frame, torque about the element centre).
+                          bekker_width_m: float) -> tuple[float, ...]:
+    """:func:`element_terrain_wrench` for one element given as Python data (rigs, tests).
 
     Parameters
     ----------
-    centre : sequence of 3 floats
-        Element centre, world. [m]
+    centre, vel, omega : sequence of 3 floats
+        Element centre [m], velocity [m/s], angular velocity [rad/s], world.
     rot : 3x3 nested sequence
         Element rotation matrix (element -> world). [-]
-    vel, omega : sequence of 3 floats
-        Velocity of the centre and angular velocity, world. [m/s], [rad/s]
     points : list of ContactPoint
-    terrain : terrain object with ``height``, ``gradient`` and ``soil_at``
+    terrain : terrain object
+        A terrain without a compiled surface is evaluated on its tangent planes at the points'
+        current positions (exact heights and slopes there).
     gc : GroundContact
     state : PointState
         Anchors for the shear displacement.
@@ -242,127 +454,71 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
         Filled with the per-point quantities when given.
     bekker_width_m : float
         b of k_c/b (the authors use the full belt width). [m]
-    constants_at : callable or None
-        ``(x, y) -> SoilConstants`` from :func:`soil_constants_lookup` (for the same terrain and
-        width); built here when not given.
 
     Returns
     -------
     tuple
-        (F_x, F_y, F_z, M_x, M_y, M_z) on the element. [N], [N m]
+        (F_x, F_y, F_z, M_x, M_y, M_z) on the element, world, about its centre. [N], [N m]
     """
-    if constants_at is None:
-        constants_at = soil_constants_lookup(terrain, bekker_width_m)
-    ex = (rot[0][0], rot[1][0], rot[2][0])
-    ey = (rot[0][1], rot[1][1], rot[2][1])
-    ez = (rot[0][2], rot[1][2], rot[2][2])
-    cos_theta = max(1e-6, ez[2])
-    fx = fy = fz = mx = my = mz = 0.0
-    flat_pressure = {}
-    v_reg = gc.slip_velocity_regularisation_m_per_s
-    for k, pt in enumerate(points):
-        lx, ly, lz = pt.position_m
-        r = (ex[0] * lx + ey[0] * ly + ez[0] * lz,
-             ex[1] * lx + ey[1] * ly + ez[1] * lz,
-             ex[2] * lx + ey[2] * ly + ez[2] * lz)
-        px, py, pz = centre[0] + r[0], centre[1] + r[1], centre[2] + r[2]
-        surface = terrain.height(px, py)
-        s = surface - pz
-        if s <= 0.0:
-            if out is not None:
-                out.total_sinkage_m[k] = out.soil_sinkage_m[k] = out.rubber_deflection_m[k] = 0.0
-                out.pressure_Pa[k] = out.shear_stress_Pa[k] = 0.0
-            continue
-        sc = constants_at(px, py)
-        wr = _cross(omega, r)
-        vp = (vel[0] + wr[0], vel[1] + wr[1], vel[2] + wr[2])
-        gx, gy = terrain.gradient(px, py)
-        s_rate = gx * vp[0] + gy * vp[1] - vp[2]
-        p, dz, dl = laws.series_pressure(s, s_rate, sc.k_soil, sc.n, sc.k_vt,
-                                         pt.rubber_stiffness_Pa_per_m, gc.rubber_damping_Pa_s_per_m,
-                                         cos_theta)
-        if not pt.is_grouser:
-            flat_pressure[pt.part] = p
-        # slip velocity in the element's x and y (lateral) directions
-        vx = vp[0] * ex[0] + vp[1] * ex[1] + vp[2] * ex[2]
-        vy = vp[0] * ey[0] + vp[1] * ey[1] + vp[2] * ey[2]
-        if state.in_contact[k]:
-            a = state.anchor_m[k]
-            jw = (px - a[0], py - a[1], pz - a[2])
-            jx = jw[0] * ex[0] + jw[1] * ex[1] + jw[2] * ex[2]
-            jy = jw[0] * ey[0] + jw[1] * ey[1] + jw[2] * ey[2]
-            j = math.hypot(jx, jy)
-        else:
-            jx = j = 0.0
-        tau_max = laws.shear_strength_cap(p, sc.mu_s, sc.cohesion_Pa, sc.tan_phi)
-        tau = laws.janosi_shear_stress(j, tau_max, sc.K_m)
-        cd, sd = laws.slip_direction(vx, vy, v_reg)
-        a_k = pt.area_m2
-        f_n, f_x, f_y = p * a_k, -tau * cd * a_k, -tau * sd * a_k
-        # element frame -> world: normal along +ez, shear along ex / ey
-        fpx = f_n * ez[0] + f_x * ex[0] + f_y * ey[0]
-        fpy = f_n * ez[1] + f_x * ex[1] + f_y * ey[1]
-        fpz = f_n * ez[2] + f_x * ex[2] + f_y * ey[2]
-        # bulldozing (edges) and grouser traction (faces): 1 mm rule
-        h_face = laws.face_sinkage(dz, cos_theta)
-        if laws.is_soil_deformed(dz, cos_theta):
-            n_phi = sc.n_phi
-            extra_x = extra_y = 0.0
-            if pt.edge != 0:
-                fb = laws.bulldozing_force_per_length(h_face, pt.height_cap_m, sc.gamma_s,
-                                                      sc.cohesion_Pa, n_phi) * pt.edge_length_m
-                ramp = laws.speed_ramp(vy) if not pt.is_grouser else 1.0
-                if pt.edge in (1, 2):
-                    extra_y -= fb * laws.tanh_switch(vy) * ramp
-                if pt.edge in (-1, 2):
-                    extra_y += fb * laws.tanh_switch(-vy) * ramp
-            if pt.is_grouser and (pt.face_front or pt.face_back):
-                ft = laws.grouser_traction_force(h_face, pt.height_cap_m, abs(flat_pressure.get(pt.part, 0.0)),
-                                                 sc.gamma_s, sc.cohesion_Pa, n_phi,
-                                                 pt.strip_width_m, jx, sc.K_m)
-                if pt.face_front:
-                    extra_x -= ft * laws.tanh_switch(vx)
-                if pt.face_back:
-                    extra_x += ft * laws.tanh_switch(-vx)
-            if extra_x or extra_y:
-                fpx += extra_x * ex[0] + extra_y * ey[0]
-                fpy += extra_x * ex[1] + extra_y * ey[1]
-                fpz += extra_x * ex[2] + extra_y * ey[2]
-        fx += fpx
-        fy += fpy
-        fz += fpz
-        lever = (r[0] + 0.5 * h_face * ez[0], r[1] + 0.5 * h_face * ez[1], r[2] + 0.5 * h_face * ez[2])
-        m = _cross(lever, (fpx, fpy, fpz))
-        mx += m[0]
-        my += m[1]
-        mz += m[2]
-        if out is not None:
-            out.total_sinkage_m[k] = s
-            out.soil_sinkage_m[k] = dz
-            out.rubber_deflection_m[k] = dl
-            out.pressure_Pa[k] = p
-            out.shear_stress_Pa[k] = tau
-    return (fx, fy, fz, mx, my, mz)
+    reals, ints = _point_tables_cached(tuple(points))
+    tables = _terrain_tables_cached(terrain, bekker_width_m)
+    c, r = np.asarray(centre, dtype=float), np.ascontiguousarray(rot, dtype=float)
+    planes = NO_PLANES
+    if tables.per_point_planes:
+        world = c + reals[:, :3] @ r.T
+        planes = plane_rows(terrain, world[:, 0], world[:, 1], tables.soil_row(terrain))
+    table = np.zeros((len(points) if out is not None else 0, OUTPUT_COLUMNS))
+    w = element_terrain_wrench(c, r, np.asarray(vel, dtype=float), np.asarray(omega, dtype=float), reals, ints,
+                               np.asarray(state.anchor_m, dtype=float), np.asarray(state.in_contact, dtype=bool),
+                               tables.surface, planes, tables.soils, gc.rubber_damping_Pa_s_per_m,
+                               gc.slip_velocity_regularisation_m_per_s, table)
+    if out is not None:
+        for column, target in enumerate((out.total_sinkage_m, out.soil_sinkage_m, out.rubber_deflection_m,
+                                         out.pressure_Pa, out.shear_stress_Pa)):
+            target[:] = table[:, column]
+    return w
 
 
-def element_contact_summary(points: list[ContactPoint], out: PointOutput) -> tuple[float, float, float, float, float]:
-    """Per-element contact quantities from the per-point output of :func:`element_ground_wrench`.
+@compiled
+def track_terrain_fields(pos, rot, vel, omega, starts, counts, reals, ints, anchors, in_contact, surface, planes,
+                         soils, rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out_points, out_wrench):
+    """:func:`element_terrain_wrench` of every element of a track (states (n, ...) world), with
+    the per-point quantities into ``out_points`` (points, OUTPUT_COLUMNS) and the wrenches
+    (F, M about the centre, world) into ``out_wrench`` (n, 6). [N], [N m]"""
+    for i in range(pos.shape[0]):
+        s, c = starts[i], counts[i]
+        w = element_terrain_wrench(pos[i], rot[i], vel[i], omega[i], reals[s:s + c], ints[s:s + c], anchors[s:s + c],
+                                   in_contact[s:s + c], surface, planes[s:s + c], soils, rubber_damping_Pa_s_per_m,
+                                   slip_regularisation_m_per_s, out_points[s:s + c])
+        for j in range(6):
+            out_wrench[i, j] = w[j]
+
+
+def contact_summary(points: "TrackPoints", out: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per-element contact quantities of a track from the per-point output of
+    :func:`track_terrain_fields`.
 
     Returns
     -------
-    tuple
+    tuple of ndarray (n_elements,)
         (deepest soil sinkage [m], deepest rubber deflection [m], area-weighted mean pressure
         over the element's ground face [Pa], area-weighted mean shear stress [Pa], mean soil
         sinkage of the grouser tips [m] or NaN if the element carries no grouser).
         The means weight every point by its area, so sum(p A) / sum(A) times the face area is
         the normal force the element carries (up to the tilt of the element).
     """
-    areas = np.array([pt.area_m2 for pt in points])
-    grouser = np.array([pt.is_grouser for pt in points])
-    total_area = areas.sum()
-    return (float(out.soil_sinkage_m.max(initial=0.0)), float(out.rubber_deflection_m.max(initial=0.0)),
-            float(areas @ out.pressure_Pa / total_area), float(areas @ out.shear_stress_Pa / total_area),
-            float(out.soil_sinkage_m[grouser].mean()) if grouser.any() else math.nan)
+    starts = points.starts
+    area = points.reals[:, PT_AREA]
+    grouser = points.ints[:, PT_IS_GROUSER] == 1
+    total_area = np.add.reduceat(area, starts)
+    grouser_count = np.add.reduceat(grouser.astype(float), starts)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        grouser_sinkage = np.add.reduceat(np.where(grouser, out[:, OUT_SOIL_SINKAGE], 0.0), starts) / grouser_count
+    return (np.maximum(np.maximum.reduceat(out[:, OUT_SOIL_SINKAGE], starts), 0.0),
+            np.maximum(np.maximum.reduceat(out[:, OUT_RUBBER_DEFLECTION], starts), 0.0),
+            np.add.reduceat(area * out[:, OUT_PRESSURE], starts) / total_area,
+            np.add.reduceat(area * out[:, OUT_SHEAR], starts) / total_area,
+            np.where(grouser_count > 0, grouser_sinkage, np.nan))
 
 
 def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray) -> None:
@@ -378,23 +534,39 @@ def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.
     state.in_contact[:] = touching
 
 
-def make_ground_user_function(points: list[ContactPoint], terrain, gc: GroundContact, state: PointState,
-                              bekker_width_m: float) -> Callable:
-    """Exudyn ``springForceTorqueUserFunction`` for marker 0 = ground (world), marker 1 = element centre.
+@compiled
+def _connector_terrain_wrench(cx, cy, cz, a, b, c, vx, vy, vz, wx, wy, wz, reals, ints, anchors, in_contact,
+                              surface, planes, soils, rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s):
+    """:func:`element_terrain_wrench` from the scalars Exudyn hands a connector user function:
+    centre [m], Tait-Bryan x-y-z angles of the element [rad], velocity [m/s], angular velocity
+    [rad/s] (world)."""
+    rot = xyz_rotation(a, b, c)
+    return element_terrain_wrench(np.array((cx, cy, cz)), rot, np.array((vx, vy, vz)), np.array((wx, wy, wz)),
+                                  reals, ints, anchors, in_contact, surface, planes, soils, rubber_damping_Pa_s_per_m,
+                                  slip_regularisation_m_per_s, np.zeros((0, OUTPUT_COLUMNS)))
+
+
+def make_ground_user_function(points: "TrackPoints", element: int, tables: TerrainTables,
+                              gc: GroundContact) -> Callable:
+    """Exudyn ``springForceTorqueUserFunction`` of element ``element``'s terrain connector
+    (marker 0 = ground, world frame; marker 1 = element centre), on the slow reference path.
 
     Exudyn applies (-f, -m) of the returned vector to marker 1, so we return minus the wrench on
-    the element. ``displacement`` is the element centre in world coordinates because marker 0 is
-    the world origin with identity orientation.
+    the element. ``displacement`` is the element centre in world coordinates and ``rotation``
+    the element's Tait-Bryan angles because marker 0 is the world origin with identity
+    orientation. The arrays are views into ``points``, which the contact manager updates in
+    place between steps.
     """
-
-    constants_at = soil_constants_lookup(terrain, bekker_width_m)
+    reals, ints, anchors, in_contact, planes = points.element_views(element)
+    surface, soils = tables.surface, tables.soils
+    k_vr, v_reg = gc.rubber_damping_Pa_s_per_m, gc.slip_velocity_regularisation_m_per_s
 
     def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
                       stiffness, damping, rot_j0, rot_j1, offset):
-        # marker 0 is the world origin with identity orientation, so the relative rotation of
-        # marker 1 is the element orientation (Tait-Bryan x-y-z angles)
-        w = element_ground_wrench(displacement, rotation_xyz(rotation), velocity, angular_velocity, points, terrain, gc,
-                                  state, None, bekker_width_m, constants_at)
+        w = _connector_terrain_wrench(displacement[0], displacement[1], displacement[2], rotation[0], rotation[1],
+                                      rotation[2], velocity[0], velocity[1], velocity[2], angular_velocity[0],
+                                      angular_velocity[1], angular_velocity[2], reals, ints, anchors, in_contact,
+                                      surface, planes, soils, k_vr, v_reg)
         return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
 
     return user_function

@@ -7,9 +7,10 @@ Section 2.4 ("Track-terrain interaction"), in the form used by the authors' Mode
 
 Two flavours of every law:
 
-* scalar functions (``bekker_pressure``, ``series_sinkage_split``, ...) take and return plain
-  Python floats and use :mod:`math` only. They are meant for the hot path (Exudyn force user
-  functions, thousands of calls per simulated second): no numpy, no allocation, no scipy.
+* scalar functions (``bekker_pressure``, ``series_sinkage_split``, ...) take and return floats
+  and use :mod:`math` only. They are compiled by numba (:func:`bunker_exudyn.jit.compiled`) and
+  called, compiled, by the contact kernels inside the implicit solve; Python code calls them
+  like plain functions, and ``.py_func`` is the uncompiled definition.
 * ``*_array`` functions accept numpy arrays (broadcast against each other) and return arrays;
   meant for soil test rigs, post-processing and tests.
 
@@ -29,6 +30,8 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from bunker_exudyn.jit import compiled
 
 __all__ = [
     "COS_THETA_MIN",
@@ -85,6 +88,7 @@ _MAX_ITERATIONS: int = 200
 # --------------------------------------------------------------------------------------------
 # Pressure-sinkage (Bekker)
 # --------------------------------------------------------------------------------------------
+@compiled
 def bekker_modulus(width_m: float, k_c: float, k_phi: float) -> float:
     """Bekker modulus ``k = k_c / b + k_phi`` of a plate of width ``b``.
 
@@ -109,6 +113,7 @@ def bekker_modulus(width_m: float, k_c: float, k_phi: float) -> float:
     return k_c / width_m + k_phi
 
 
+@compiled
 def bekker_pressure(soil_sinkage_m: float, width_m: float, k_c: float, k_phi: float,
                     n: float) -> float:
     """Static Bekker pressure ``p = (k_c / b + k_phi) z^n`` (zero for ``z <= 0``).
@@ -171,6 +176,7 @@ def bekker_pressure_array(soil_sinkage_m: ArrayLike, width_m: ArrayLike, k_c: Ar
 # --------------------------------------------------------------------------------------------
 # Soil and rubber springs in series (paper Sec. 2.4, Fig. 10)
 # --------------------------------------------------------------------------------------------
+@compiled
 def _solve_convex(b: float, q: float, c: float) -> float:
     """Root of ``h(x) = x + b x^q - c`` on ``(0, c]`` for ``b > 0``, ``q >= 1``, ``c > 0``.
 
@@ -218,6 +224,7 @@ def _solve_convex(b: float, q: float, c: float) -> float:
     return x
 
 
+@compiled
 def series_sinkage_split(total_sinkage_m: float, k_soil: float, n: float,
                          k_rubber_Pa_per_m: float, cos_theta: float
                          ) -> tuple[float, float, float]:
@@ -272,6 +279,7 @@ def series_sinkage_split(total_sinkage_m: float, k_soil: float, n: float,
     return _series_split_soft(s, k_soil, n, k_rubber_Pa_per_m, a)
 
 
+@compiled
 def _series_split_soft(s: float, k_soil: float, n: float, k_rubber_Pa_per_m: float,
                        a: float) -> tuple[float, float, float]:
     """:func:`series_sinkage_split` for s > 0, k_soil > 0 and a finite rubber, given
@@ -290,6 +298,7 @@ def _series_split_soft(s: float, k_soil: float, n: float, k_rubber_Pa_per_m: flo
     return dz, p / k_rubber_Pa_per_m, p
 
 
+@compiled
 def _series_compliances(soil_sinkage_m: float, k_soil: float, n: float,
                         k_rubber_Pa_per_m: float, cos_t: float) -> tuple[float, float]:
     """Tangent compliances ``d(dz)/dp`` and ``cos(theta) d(dl)/dp`` at a static split.
@@ -325,6 +334,7 @@ def _series_compliances(soil_sinkage_m: float, k_soil: float, n: float,
     return math.inf, c_rubber
 
 
+@compiled
 def _tangent_and_soil_weight(c_soil: float, c_rubber: float) -> tuple[float, float]:
     """Series tangent ``dp/ds`` and soil share ``w_soil = d(dz)/ds`` from two compliances.
 
@@ -348,6 +358,7 @@ def _tangent_and_soil_weight(c_soil: float, c_rubber: float) -> tuple[float, flo
     return 1.0 / total, c_soil / total
 
 
+@compiled
 def series_stiffness(total_sinkage_m: float, k_soil: float, n: float,
                      k_rubber_Pa_per_m: float, cos_theta: float) -> float:
     """Tangent ``dp/ds`` of the static series law :func:`series_sinkage_split`.
@@ -389,6 +400,7 @@ def series_stiffness(total_sinkage_m: float, k_soil: float, n: float,
     return _tangent_and_soil_weight(c_soil, c_rubber)[0]
 
 
+@compiled
 def series_damping(k_vt_soil: float, k_vr_rubber: float, cos_theta: float,
                    soil_sinkage_m: float, k_soil: float, n: float,
                    k_rubber_Pa_per_m: float) -> float:
@@ -459,6 +471,7 @@ def series_damping(k_vt_soil: float, k_vr_rubber: float, cos_theta: float,
     return k_vt_soil * w_soil * w_soil + k_vr_rubber / cos_t * w_rubber * w_rubber
 
 
+@compiled
 def series_pressure(total_sinkage_m: float, sinkage_rate_m_per_s: float, k_soil: float,
                     n: float, k_vt_soil: float, k_rubber_Pa_per_m: float,
                     k_vr_rubber: float, cos_theta: float) -> tuple[float, float, float]:
@@ -776,6 +789,7 @@ def series_pressure_array(total_sinkage_m: ArrayLike, sinkage_rate_m_per_s: Arra
 # --------------------------------------------------------------------------------------------
 # Shear (Mohr-Coulomb / friction cap, Janosi-Hanamoto)
 # --------------------------------------------------------------------------------------------
+@compiled
 def shear_strength_cap(pressure_Pa: float, mu_s: float, cohesion_Pa: float,
                        tan_phi: float) -> float:
     """Maximum shear stress ``tau_max = min(mu_s p, c + p tan(phi))`` (zero for ``p <= 0``).
@@ -833,6 +847,7 @@ def shear_strength_cap_array(pressure_Pa: ArrayLike, mu_s: ArrayLike, cohesion_P
     return np.where(p > 0.0, cap, 0.0)
 
 
+@compiled
 def janosi_shear_stress(shear_displacement_m: float, tau_max_Pa: float, K_m: float) -> float:
     """Janosi-Hanamoto shear stress ``tau = tau_max (1 - exp(-|j| / K))``.
 
@@ -879,6 +894,7 @@ def janosi_shear_stress_array(shear_displacement_m: ArrayLike, tau_max_Pa: Array
     return -np.asarray(tau_max_Pa, float) * np.expm1(-j / np.asarray(K_m, float))
 
 
+@compiled
 def slip_direction(v_x: float, v_z: float,
                    v_min: float = SLIP_SPEED_MIN_M_PER_S) -> tuple[float, float]:
     """Slip direction ``(cos(delta), sin(delta)) = (v_x, v_z) / max(v_min, |v|)``.
@@ -937,6 +953,7 @@ def slip_direction_array(v_x: ArrayLike, v_z: ArrayLike,
 # --------------------------------------------------------------------------------------------
 # Bulldozing and grouser traction (paper Sec. 2.4, Fig. 12; facts sheet §6.4)
 # --------------------------------------------------------------------------------------------
+@compiled
 def passive_earth_factor(tan_phi: float) -> float:
     """Rankine passive earth pressure factor ``N_phi = tan^2(pi/4 + phi/2)``.
 
@@ -974,6 +991,7 @@ def passive_earth_factor_array(tan_phi: ArrayLike) -> NDArray[np.float64]:
     return np.tan(0.25 * np.pi + 0.5 * np.arctan(np.asarray(tan_phi, dtype=float))) ** 2
 
 
+@compiled
 def face_sinkage(soil_sinkage_m: float, cos_theta: float) -> float:
     """Soil sinkage measured along the element face, ``dz / cos(theta)``.
 
@@ -992,6 +1010,7 @@ def face_sinkage(soil_sinkage_m: float, cos_theta: float) -> float:
     return soil_sinkage_m / (cos_theta if cos_theta > COS_THETA_MIN else COS_THETA_MIN)
 
 
+@compiled
 def is_soil_deformed(soil_sinkage_m: float, cos_theta: float,
                      threshold_m: float = RIGID_SINKAGE_THRESHOLD_M) -> bool:
     """The "1 mm rule": True if ``dz / cos(theta) > threshold`` (bulldozing/grouser forces on).
@@ -1040,6 +1059,7 @@ def is_soil_deformed_array(soil_sinkage_m: ArrayLike, cos_theta: ArrayLike,
     return np.asarray(soil_sinkage_m, dtype=float) / cos_t > threshold_m
 
 
+@compiled
 def tanh_switch(value: float, gain: float = SWITCH_GAIN_S_PER_M) -> float:
     """Smooth step ``0.5 (tanh(gain v) + 1)`` replacing ``(sign(v) + 1) / 2`` (authors' code).
 
@@ -1062,6 +1082,7 @@ def tanh_switch(value: float, gain: float = SWITCH_GAIN_S_PER_M) -> float:
     return 0.5 * (math.tanh(gain * value) + 1.0)
 
 
+@compiled
 def speed_ramp(speed_m_per_s: float, ramp_speed_m_per_s: float = SLIP_SPEED_MIN_M_PER_S
                ) -> float:
     """Linear ramp ``min(|v| / v_ramp, 1)`` applied to the flat-part bulldozing (code, §6.4).
@@ -1082,6 +1103,7 @@ def speed_ramp(speed_m_per_s: float, ramp_speed_m_per_s: float = SLIP_SPEED_MIN_
     return r if r < 1.0 else 1.0
 
 
+@compiled
 def bulldozing_force_per_length(sinkage_m: float, height_cap_m: float, gamma_s: float,
                                 cohesion: float, N_phi: float, squared: bool = True) -> float:
     """Passive (bulldozing) soil resistance per unit length of an element edge.
@@ -1164,6 +1186,7 @@ def bulldozing_force_per_length_array(sinkage_m: ArrayLike, height_cap_m: ArrayL
             + 2.0 * np.asarray(cohesion, float) * h * np.sqrt(n_phi))
 
 
+@compiled
 def grouser_traction_force(sinkage_m: float, height_cap_m: float, flat_pressure_Pa: float,
                            gamma_s: float, cohesion: float, N_phi: float, width_m: float,
                            shear_displacement_x_m: float, K_m: float,

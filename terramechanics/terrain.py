@@ -71,8 +71,6 @@ have no file form (that would need code execution); build them in Python.
 """
 from __future__ import annotations
 
-import array
-import bisect
 import dataclasses
 import difflib
 import importlib.resources
@@ -88,6 +86,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from bunker_exudyn.terramechanics import surface as surf
 from bunker_exudyn.terramechanics.soils import (Soil, SoilError, list_soils, load_soil,
                                                 soil_from_mapping)
 # the soil loader's wording for unknown keys and its name-or-path rule, shared on purpose
@@ -100,7 +99,7 @@ if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
 
 __all__ = ["TerrainError", "SCHEMA_VERSION", "DEFAULT_FD_STEP_M", "FlatTerrain", "InclinedPlane",
-           "StepTerrain", "AnalyticTerrain", "HermiteSurface", "GridTerrain", "node_slopes",
+           "StepTerrain", "AnalyticTerrain", "GridTerrain", "node_slopes",
            "hermite_coefficients", "load_terrain", "list_terrains", "terrain_from_mapping"]
 
 #: Version of the terrain TOML schema understood by this loader.
@@ -122,8 +121,6 @@ MAX_ABS_COORDINATE_M: float = 1e7
 #: the slopes and twists of the interpolant, which divide by the spacing).
 MIN_GRID_SPACING_M: float = 1e-6
 
-#: |u| beyond which tanh(u) rounds to +-1 in double precision (1 - tanh(20) ~ 8e-18).
-_TANH_SATURATION: float = 20.0
 
 #: Hermite basis: row a holds the weights of (p(0), p(1), p'(0), p'(1)) in the s^a coefficient.
 _HERMITE = np.array([[1.0, 0.0, 0.0, 0.0],
@@ -213,10 +210,19 @@ class _UniformSoil:
 
     def __post_init__(self) -> None:
         _validate_fields(self)
+        object.__setattr__(self, "surface", self._surface())
+
+    def _surface(self):
+        """The compiled :data:`~.surface.Surface` of this terrain (None: no compiled form)."""
+        return None
 
     def soil_at(self, x_m: float, y_m: float) -> Soil:
         """Soil at (x, y): the terrain's only soil."""
         return self.soil  # type: ignore[attr-defined]
+
+    def soils_by_row(self) -> tuple[Soil, ...]:
+        """The soils of the rows :func:`~.surface.surface_point` returns (row 0: the only soil)."""
+        return (self.soil,)  # type: ignore[attr-defined]
 
     @property
     def is_uniform(self) -> bool:
@@ -224,11 +230,33 @@ class _UniformSoil:
         return True
 
 
+class _CompiledSurface:
+    """Mixin of the terrains with a compiled surface (attribute ``surface``, a
+    :data:`~.surface.Surface`): height, slope and vectorised heights all evaluate
+    :func:`~.surface.surface_point`, the function the contact kernels call."""
+
+    def height(self, x_m: float, y_m: float) -> float:
+        """Surface height at (x, y). [m]"""
+        return surf.surface_point(self.surface, surf.NO_PLANES, 0, float(x_m), float(y_m))[0]
+
+    def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """Surface slope (dz/dx, dz/dy) at (x, y). [-]"""
+        _, gx, gy, _ = surf.surface_point(self.surface, surf.NO_PLANES, 0, float(x_m), float(y_m))
+        return (gx, gy)
+
+    def heights(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Surface heights at the points (x, y) (arrays that broadcast). [m]"""
+        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+        flat = surf.surface_heights_array(self.surface, np.ascontiguousarray(x.ravel()),
+                                          np.ascontiguousarray(y.ravel()))
+        return flat.reshape(x.shape)
+
+
 # --------------------------------------------------------------------------------------------
 # analytic terrains
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class FlatTerrain(_UniformSoil):
+class FlatTerrain(_CompiledSurface, _UniformSoil):
     """Horizontal plane z = height_m with one soil everywhere.
 
     Attributes
@@ -244,22 +272,14 @@ class FlatTerrain(_UniformSoil):
     soil: Soil
     height_m: float = 0.0
     name: str = "flat"
+    surface: tuple = field(init=False, repr=False, compare=False)
 
-    def height(self, x_m: float, y_m: float) -> float:
-        """Surface height at (x, y). [m]"""
-        return self.height_m
-
-    def heights(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
-        """Surface heights at the points (x, y) (arrays of one shape). [m]"""
-        return np.full(np.shape(x_m), self.height_m)
-
-    def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
-        """Surface slope (dz/dx, dz/dy). [-]"""
-        return (0.0, 0.0)
+    def _surface(self):
+        return surf.analytic_surface(surf.FLAT, self.height_m)
 
 
 @dataclass(frozen=True)
-class InclinedPlane(_UniformSoil):
+class InclinedPlane(_CompiledSurface, _UniformSoil):
     """Plane z = height_m + tan(alpha) x + tan(beta) y with one soil everywhere.
 
     A positive longitudinal slope rises along +x (uphill for a vehicle heading +x); a positive
@@ -288,27 +308,19 @@ class InclinedPlane(_UniformSoil):
     name: str = "inclined"
     slope_x: float = field(init=False, repr=False, compare=False)
     slope_y: float = field(init=False, repr=False, compare=False)
+    surface: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        super().__post_init__()
         object.__setattr__(self, "slope_x", math.tan(math.radians(self.longitudinal_slope_deg)))
         object.__setattr__(self, "slope_y", math.tan(math.radians(self.side_slope_deg)))
+        super().__post_init__()
 
-    def height(self, x_m: float, y_m: float) -> float:
-        """Surface height at (x, y). [m]"""
-        return self.height_m + self.slope_x * x_m + self.slope_y * y_m
-
-    def heights(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
-        """Surface heights at the points (x, y) (arrays of one shape). [m]"""
-        return self.height(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
-
-    def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
-        """Surface slope (dz/dx, dz/dy) = (tan alpha, tan beta). [-]"""
-        return (self.slope_x, self.slope_y)
+    def _surface(self):
+        return surf.analytic_surface(surf.INCLINED, self.height_m, self.slope_x, self.slope_y)
 
 
 @dataclass(frozen=True)
-class StepTerrain(_UniformSoil):
+class StepTerrain(_CompiledSurface, _UniformSoil):
     """Smoothed step z = H 0.5 (tanh(a (x - x_e)) + 1), edge parallel to y (paper Fig. 21).
 
     The authors' ``Surface_with_step`` elevation (facts sheet §7): the vehicle approaches from -x
@@ -336,27 +348,11 @@ class StepTerrain(_UniformSoil):
     edge_x_m: float = 0.3
     sharpness_per_m: float = 1e4
     name: str = "step"
+    surface: tuple = field(init=False, repr=False, compare=False)
 
-    def height(self, x_m: float, y_m: float) -> float:
-        """Surface height at (x, y) (math.tanh saturates to +-1, it cannot overflow). [m]"""
-        return self.height_m * 0.5 * (math.tanh(self.sharpness_per_m * (x_m - self.edge_x_m)) + 1.0)
-
-    def heights(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
-        """Surface heights at the points (x, y) (arrays of one shape; as :meth:`height`). [m]"""
-        x = np.asarray(x_m, dtype=float)
-        return self.height_m * 0.5 * (np.tanh(self.sharpness_per_m * (x - self.edge_x_m)) + 1.0)
-
-    def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
-        """Surface slope (H a / 2 sech^2(a (x - x_e)), 0). [-]
-
-        sech^2(u) = 4 e^(-2|u|) / (1 + e^(-2|u|))^2 cannot overflow; beyond the tanh saturation
-        the height is constant in double precision and the slope is exactly 0.
-        """
-        u = self.sharpness_per_m * (x_m - self.edge_x_m)
-        if abs(u) >= _TANH_SATURATION:
-            return (0.0, 0.0)
-        e = math.exp(-2.0 * abs(u))
-        return (2.0 * self.height_m * self.sharpness_per_m * e / (1.0 + e) ** 2, 0.0)
+    def _surface(self):
+        # slope H a / 2 sech^2(a (x - x_e)), written so that it cannot overflow (surface.py)
+        return surf.analytic_surface(surf.STEP, self.height_m, self.edge_x_m, self.sharpness_per_m)
 
 
 @dataclass(frozen=True)
@@ -486,109 +482,6 @@ def hermite_coefficients(x_m: np.ndarray, y_m: np.ndarray, heights_m: np.ndarray
     return _HERMITE @ corners @ _HERMITE.T
 
 
-def _cell(axis: tuple[float, ...], inv_width: tuple[float, ...],
-          value: float) -> tuple[int, float, bool]:
-    """Cell of ``value`` on an axis, clamped to the edge cells outside.
-
-    Parameters
-    ----------
-    axis : tuple of float
-        Strictly increasing node coordinates. [m]
-    inv_width : tuple of float
-        1 / cell width per cell. [1/m]
-    value : float
-        Coordinate. [m]
-
-    Returns
-    -------
-    tuple
-        (cell index, local coordinate in [0, 1] (0 or 1 when clamped), inside the axis range).
-        A value on an interior node belongs to the cell above it; NaN gives a NaN coordinate.
-    """
-    if value < axis[0]:
-        return 0, 0.0, False
-    last = len(inv_width) - 1
-    if value >= axis[-1]:
-        return last, 1.0, value == axis[-1]
-    i = min(bisect.bisect_right(axis, value) - 1, last)
-    return i, (value - axis[i]) * inv_width[i], True
-
-
-@dataclass(frozen=True, eq=False)
-class HermiteSurface:
-    """C1 piecewise-bicubic surface z(x, y) on a rectangular grid (:func:`hermite_coefficients`).
-
-    Outside the grid the surface is clamped: z(x, y) = z(clamp(x), clamp(y)), i.e. the edge
-    heights continue horizontally (C0 at the grid boundary, slope 0 along a clamped direction).
-    Build with :meth:`from_grid`.
-
-    Attributes
-    ----------
-    x_m, y_m : tuple of float
-        Node axes. [m]
-    inv_dx, inv_dy : tuple of float
-        1 / cell widths. [1/m]
-    coefficients : array.array
-        16 doubles per cell, cell k = j (nx - 1) + i, entry 4 a + b multiplies s^a t^b. [m]
-    """
-
-    x_m: tuple[float, ...]
-    y_m: tuple[float, ...]
-    inv_dx: tuple[float, ...]
-    inv_dy: tuple[float, ...]
-    coefficients: array.array
-
-    @classmethod
-    def from_grid(cls, x_m: np.ndarray, y_m: np.ndarray, heights_m: np.ndarray) -> HermiteSurface:
-        """Interpolant of validated grid data (axes strictly increasing, heights (ny, nx)) [m]."""
-        coefficients = array.array("d", hermite_coefficients(x_m, y_m, heights_m).ravel())
-        return cls(tuple(map(float, x_m)), tuple(map(float, y_m)),
-                   tuple((1.0 / np.diff(x_m)).tolist()), tuple((1.0 / np.diff(y_m)).tolist()),
-                   coefficients)
-
-    def _patch(self, x_m: float, y_m: float) -> tuple[Sequence[float], float, float, int, int,
-                                                       bool, bool]:
-        """Coefficients, local (s, t), cell (i, j) and inside flags (x, y) at a point."""
-        i, s, inside_x = _cell(self.x_m, self.inv_dx, x_m)
-        j, t, inside_y = _cell(self.y_m, self.inv_dy, y_m)
-        k = 16 * (j * len(self.inv_dx) + i)
-        return self.coefficients[k:k + 16], s, t, i, j, inside_x, inside_y
-
-    def height(self, x_m: float, y_m: float) -> float:
-        """Surface height at (x, y). [m]"""
-        c, s, t = self._patch(x_m, y_m)[:3]
-        return (((_cubic(c[12], c[13], c[14], c[15], t) * s + _cubic(c[8], c[9], c[10], c[11], t))
-                 * s + _cubic(c[4], c[5], c[6], c[7], t)) * s + _cubic(c[0], c[1], c[2], c[3], t))
-
-    def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
-        """Analytic slope (dz/dx, dz/dy) of the interpolant (0 along a clamped direction). [-]"""
-        c, s, t, i, j, inside_x, inside_y = self._patch(x_m, y_m)
-        # z = sum_a q_a(t) s^a with q_a(t) = sum_b c[4a + b] t^b
-        dz_ds = (_cubic(c[4], c[5], c[6], c[7], t)
-                 + (2.0 * _cubic(c[8], c[9], c[10], c[11], t)
-                    + 3.0 * _cubic(c[12], c[13], c[14], c[15], t) * s) * s)
-        dz_dt = (((_cubic_slope(c[13], c[14], c[15], t) * s + _cubic_slope(c[9], c[10], c[11], t))
-                  * s + _cubic_slope(c[5], c[6], c[7], t)) * s + _cubic_slope(c[1], c[2], c[3], t))
-        return (dz_ds * self.inv_dx[i] if inside_x else 0.0,
-                dz_dt * self.inv_dy[j] if inside_y else 0.0)
-
-    def cell(self, x_m: float, y_m: float) -> int | None:
-        """Index j (nx - 1) + i of the cell holding (x, y), None outside the grid. [-]"""
-        i, _, inside_x = _cell(self.x_m, self.inv_dx, x_m)
-        j, _, inside_y = _cell(self.y_m, self.inv_dy, y_m)
-        return j * len(self.inv_dx) + i if inside_x and inside_y else None
-
-
-def _cubic(c0: float, c1: float, c2: float, c3: float, t: float) -> float:
-    """c0 + c1 t + c2 t^2 + c3 t^3 by Horner's rule."""
-    return ((c3 * t + c2) * t + c1) * t + c0
-
-
-def _cubic_slope(c1: float, c2: float, c3: float, t: float) -> float:
-    """d/dt (c0 + c1 t + c2 t^2 + c3 t^3) = c1 + 2 c2 t + 3 c3 t^2."""
-    return c1 + (2.0 * c2 + 3.0 * c3 * t) * t
-
-
 def _check_axis(values: Any, origin: str, key: str) -> np.ndarray:
     """A read-only, finite, strictly increasing float axis with at least two nodes [m]."""
     axis = _as_float_array(values, origin, key)
@@ -668,12 +561,14 @@ def _check_soils(soils: Any, origin: str, key: str) -> tuple[Soil, ...]:
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class GridTerrain:
+class GridTerrain(_CompiledSurface):
     """Gridded elevation map with C1 bicubic Hermite interpolation and one soil per cell.
 
-    Heights and slopes are those of :class:`HermiteSurface` (see :func:`hermite_coefficients`:
-    exact at the nodes and for biquadratic surfaces, third order for smooth ones). Outside the
-    grid the edge heights continue horizontally (clamped) and the soil is ``default_soil``.
+    Heights and slopes are those of the bicubic Hermite patches of :func:`hermite_coefficients`
+    (exact at the nodes and for biquadratic surfaces, third order for smooth ones), evaluated by
+    :func:`~.surface.surface_point`. Outside the grid the surface is clamped, z(x, y) =
+    z(clamp(x), clamp(y)) (the edge heights continue horizontally, slope 0 along a clamped
+    direction), and the soil is ``default_soil``.
 
     Attributes
     ----------
@@ -693,8 +588,9 @@ class GridTerrain:
         Soil outside the grid; None: soils[0].
     name : str
         Label used in results. [-]
-    surface : HermiteSurface
-        The interpolant, built at construction.
+    surface : tuple
+        The compiled :data:`~.surface.Surface` (patch coefficients, soil row per cell), built
+        at construction; soil rows index :meth:`soils_by_row`.
     """
 
     x_m: np.ndarray
@@ -704,8 +600,7 @@ class GridTerrain:
     soil_index: np.ndarray | None = None
     default_soil: Soil | None = None
     name: str = "grid"
-    surface: HermiteSurface = field(init=False)
-    _cell_soils: tuple[Soil, ...] = field(init=False)
+    surface: tuple = field(init=False)
     _uniform: bool = field(init=False)
 
     def __post_init__(self) -> None:
@@ -719,16 +614,17 @@ class GridTerrain:
         outside = soils[0] if self.default_soil is None else self.default_soil
         if not isinstance(outside, Soil):
             raise _fail(origin, "default_soil", f"must be a Soil, got {type(outside).__name__}")
-        cell_soils = tuple(soils[k] for k in index.ravel().tolist())
-        surface = HermiteSurface.from_grid(x, y, heights)
-        if not np.isfinite(np.frombuffer(surface.coefficients, dtype=np.float64)).all():  # guard; the checks
-            # above (|height| <= 1e4 m, spacing >= 1e-6 m) should prevent it
+        coefficients = hermite_coefficients(x, y, heights)
+        if not np.isfinite(coefficients).all():  # guard; the checks above (|height| <= 1e4 m,
+            # spacing >= 1e-6 m) should prevent it
             raise _fail(origin, "heights_m", "heights and node spacing give a non-finite interpolant")
+        # soil rows: the soils in order, then the outside soil
+        surface = surf.grid_surface(x, y, coefficients, index, len(soils))
+        cell_soils = {soils[k] for k in np.unique(index).tolist()}
         for key, value in (("x_m", x), ("y_m", y), ("heights_m", heights), ("soils", soils),
                            ("soil_index", index), ("default_soil", outside),
                            ("surface", surface),
-                           ("_cell_soils", cell_soils),
-                           ("_uniform", len(set(cell_soils) | {outside}) == 1)):
+                           ("_uniform", len(cell_soils | {outside}) == 1)):
             object.__setattr__(self, key, value)
 
     def __repr__(self) -> str:
@@ -737,18 +633,15 @@ class GridTerrain:
                 f"y_m=[{y[0]:g} .. {y[-1]:g}] ({y.size}), soils={[s.name for s in self.soils]}, "
                 f"default_soil={self.default_soil.name!r})")
 
-    def height(self, x_m: float, y_m: float) -> float:
-        """Surface height at (x, y) (edge height outside the grid). [m]"""
-        return self.surface.height(x_m, y_m)
-
-    def gradient(self, x_m: float, y_m: float) -> tuple[float, float]:
-        """Surface slope (dz/dx, dz/dy) of the interpolant. [-]"""
-        return self.surface.gradient(x_m, y_m)
-
     def soil_at(self, x_m: float, y_m: float) -> Soil:
         """Soil of the cell holding (x, y); ``default_soil`` outside the grid."""
-        k = self.surface.cell(x_m, y_m)
-        return self.default_soil if k is None else self._cell_soils[k]
+        row = surf.surface_point(self.surface, surf.NO_PLANES, 0, float(x_m), float(y_m))[3]
+        return self.soils_by_row()[row]
+
+    def soils_by_row(self) -> tuple[Soil, ...]:
+        """The soils of the rows :func:`~.surface.surface_point` returns: ``soils``, then
+        ``default_soil`` (outside the grid)."""
+        return (*self.soils, self.default_soil)
 
     @property
     def is_uniform(self) -> bool:

@@ -26,6 +26,9 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
+from bunker_exudyn.jit import compiled
 from bunker_exudyn.params import Belt, RollerContact, Wheel
 
 
@@ -86,12 +89,6 @@ def friction_gammas(c: RollerContact) -> tuple[float, float, float, float, float
     return (g1, g2, g3, g4, g2, kv)
 
 
-def friction_coefficient(speed_m_per_s: float, g: tuple[float, ...]) -> float:
-    """mu(|v|) = g1 (tanh(g2 v) - tanh(g3 v)) + g4 tanh(g5 v) + g6 v (paper Sec. 2.3). [-]"""
-    v = abs(speed_m_per_s)
-    return g[0] * (math.tanh(g[1] * v) - math.tanh(g[2] * v)) + g[3] * math.tanh(g[4] * v) + g[5] * v
-
-
 def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element_length_m: float,
                        is_sprocket: bool) -> RollerContactLaw:
     """Contact law of ``wheel`` against the belt (stiffnesses of facts §5 from E*, L and lar)."""
@@ -115,30 +112,58 @@ def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element
     )
 
 
-def smoothing_window(d_x: float, d_z: float, law: RollerContactLaw) -> float:
-    """s(|d_x|, d_z) = 1/2 (tanh(-k (d_z - R)) + 1) 1/2 (tanh(-k (|d_x| - l_e/2)) + 1) (Sec. 2.3)."""
-    k = law.kappa_per_m
-    return 0.25 * (math.tanh(-k * (d_z - law.radius_m)) + 1.0) * (
-        math.tanh(-k * (abs(d_x) - law.half_element_length_m)) + 1.0)
+#: Entries of the float vector a compiled roller law reads (:func:`law_vector`).
+(LAW_RADIUS, LAW_HALF_LENGTH, LAW_KAPPA, LAW_K_N, LAW_D_N, LAW_K_L, LAW_D_L, LAW_K_TILT, LAW_D_TILT, LAW_D_T,
+ LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6) = range(16)
+LAW_SIZE = 16
 
 
-def roller_contact_wrench(d: tuple[float, float, float], v: tuple[float, float, float],
-                          w_rel: tuple[float, float, float], wheel_axis: tuple[float, float, float],
-                          law: RollerContactLaw) -> tuple[float, ...]:
-    """Contact force and torque on the WHEEL, in the element frame (paper Sec. 2.3).
+def law_vector(law: RollerContactLaw) -> np.ndarray:
+    """The numbers of ``law`` as the float vector of :func:`roller_wrench` (entries ``LAW_*``)."""
+    return np.array([law.radius_m, law.half_element_length_m, law.kappa_per_m, law.normal_stiffness_N_per_m,
+                     law.normal_damping_N_s_per_m, law.lateral_stiffness_N_per_m, law.lateral_damping_N_s_per_m,
+                     law.tilt_stiffness_N_m_per_rad, law.tilt_damping_N_m_s_per_rad,
+                     law.tangential_damping_N_s_per_m, *law.friction_gammas], dtype=float)
+
+
+@compiled
+def friction_coefficient(speed_m_per_s: float, g1: float, g2: float, g3: float, g4: float, g5: float,
+                         g6: float) -> float:
+    """mu(|v|) = g1 (tanh(g2 v) - tanh(g3 v)) + g4 tanh(g5 v) + g6 v (paper Sec. 2.3,
+    Oestersoetebier et al. 2014). [-]"""
+    v = abs(speed_m_per_s)
+    return g1 * (math.tanh(g2 * v) - math.tanh(g3 * v)) + g4 * math.tanh(g5 * v) + g6 * v
+
+
+@compiled
+def smoothing_window(d_x: float, d_z: float, radius_m: float, half_length_m: float, kappa_per_m: float) -> float:
+    """s(|d_x|, d_z) = 1/2 (tanh(-k (d_z - R)) + 1) 1/2 (tanh(-k (|d_x| - l_e/2)) + 1) (Sec. 2.3). [-]"""
+    return 0.25 * (math.tanh(-kappa_per_m * (d_z - radius_m)) + 1.0) * (
+        math.tanh(-kappa_per_m * (abs(d_x) - half_length_m)) + 1.0)
+
+
+@compiled
+def roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
+    """Contact force and torque on the WHEEL, in the element frame (paper Sec. 2.3; facts §5).
+
+    The one definition of the roller-belt law: compiled, called by the implicit solve's kernel
+    (:mod:`bunker_exudyn.compiled_forces`) and by the Exudyn connectors of the slow reference
+    path.
 
     Parameters
     ----------
-    d : tuple
-        Wheel centre relative to the element's inner-face centre N. [m]
-    v : tuple
+    dx, dy, dz : float
+        Wheel centre relative to the element's inner-face centre N, element frame (x along the
+        belt, y lateral, z the normal towards the wheels). [m]
+    vx, vy, vz : float
         Velocity of the wheel material at its centre relative to the element material at the
         same point. [m/s]
-    w_rel : tuple
+    wx, wy, wz : float
         Angular velocity of the wheel relative to the element. [rad/s]
-    wheel_axis : tuple
+    ax, ay, az : float
         Wheel spin axis (its local y) in element coordinates; (0, 1, 0) when aligned. [-]
-    law : RollerContactLaw
+    law : ndarray
+        :func:`law_vector` of the wheel's :class:`RollerContactLaw`.
 
     Returns
     -------
@@ -147,34 +172,39 @@ def roller_contact_wrench(d: tuple[float, float, float], v: tuple[float, float, 
         centre [N m], including the moment of the force applied at the contact point
         C = centre - (d_y, d_z) offsets, i.e. on the element face under the wheel.
     """
-    dx, dy, dz = d
     if dz <= 0.0:  # wheel centre on the outer side of the element: no contact by construction
-        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    s = smoothing_window(dx, dz, law)
-    gap = dz - law.radius_m
-    # slip of the wheel surface at C relative to the element: v + w_rel x (C - centre)
-    rcx, rcy, rcz = 0.0, -dy, -dz
-    vcx = v[0] + w_rel[1] * rcz - w_rel[2] * rcy
-    vcy = v[1] + w_rel[2] * rcx - w_rel[0] * rcz
-    f_n = s * max(0.0, -(law.normal_stiffness_N_per_m * gap + law.normal_damping_N_s_per_m * v[2]))
-    if law.tangential_damping_N_s_per_m > 0.0:
-        f_t = -s * law.tangential_damping_N_s_per_m * vcx
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    s = smoothing_window(dx, dz, law[LAW_RADIUS], law[LAW_HALF_LENGTH], law[LAW_KAPPA])
+    # slip of the wheel surface at C relative to the element: v + w_rel x (C - centre),
+    # C - centre = (0, -dy, -dz)
+    vcx = vx - wy * dz + wz * dy
+    vcy = vy + wx * dz
+    f_n = -(law[LAW_K_N] * (dz - law[LAW_RADIUS]) + law[LAW_D_N] * vz)
+    f_n = s * f_n if f_n > 0.0 else 0.0
+    if law[LAW_D_T] > 0.0:  # the sprocket: viscous no-slip law
+        f_t = -s * law[LAW_D_T] * vcx
     else:
-        mu = friction_coefficient(vcx, law.friction_gammas)
-        f_t = -mu * f_n * (1.0 if vcx > 0.0 else -1.0 if vcx < 0.0 else 0.0)
-    f_l = -s * (law.lateral_stiffness_N_per_m * dy + law.lateral_damping_N_s_per_m * vcy)
+        mu = friction_coefficient(vcx, law[LAW_G1], law[LAW_G2], law[LAW_G3], law[LAW_G4], law[LAW_G5], law[LAW_G6])
+        f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
+    f_l = -s * (law[LAW_K_L] * dy + law[LAW_D_L] * vcy)
     # misalignment of the spin axis: about the element x (tilt) and z (yaw)
-    ax, ay, az = wheel_axis
-    th_x = math.atan2(az, ay)
-    th_z = math.atan2(-ax, ay)
-    kt, dt = law.tilt_stiffness_N_m_per_rad, law.tilt_damping_N_m_s_per_rad
-    t_x = -s * (kt * th_x + dt * w_rel[0])
-    t_z = -s * (kt * th_z + dt * w_rel[2])
+    t_x = -s * (law[LAW_K_TILT] * math.atan2(az, ay) + law[LAW_D_TILT] * wx)
+    t_z = -s * (law[LAW_K_TILT] * math.atan2(-ax, ay) + law[LAW_D_TILT] * wz)
     # moment of the force at C about the wheel centre: (C - centre) x F
-    m_x = rcy * f_n - rcz * f_l + t_x
-    m_y = rcz * f_t - rcx * f_n
-    m_z = rcx * f_l - rcy * f_t + t_z
-    return (f_t, f_l, f_n, m_x, m_y, m_z)
+    m_x = -dy * f_n + dz * f_l + t_x
+    m_y = -dz * f_t
+    m_z = dy * f_t + t_z
+    return f_t, f_l, f_n, m_x, m_y, m_z
+
+
+def roller_contact_wrench(d: tuple[float, float, float], v: tuple[float, float, float],
+                          w_rel: tuple[float, float, float], wheel_axis: tuple[float, float, float],
+                          law: RollerContactLaw) -> tuple[float, ...]:
+    """:func:`roller_wrench` with vector arguments and a :class:`RollerContactLaw` (see there):
+    force [N] and torque [N m] on the wheel, element frame."""
+    return roller_wrench(float(d[0]), float(d[1]), float(d[2]), float(v[0]), float(v[1]), float(v[2]),
+                         float(w_rel[0]), float(w_rel[1]), float(w_rel[2]), float(wheel_axis[0]),
+                         float(wheel_axis[1]), float(wheel_axis[2]), law_vector(law))
 
 
 #: Rotation of both pair markers relative to their bodies: marker axes (x', y', z') =
@@ -196,8 +226,25 @@ def from_pair_frame(v) -> tuple[float, float, float]:
     return (v[0], -v[2], v[1])
 
 
+@compiled
+def _connector_roller_wrench(ox, oy, oz, ux, uy, uz, ra, rb, vx, vy, vz, wx, wy, wz, law):
+    """:func:`roller_wrench` from what Exudyn hands a pair connector's user function, in
+    pair-marker components (x', y', z') = (x, z, -y) of the element frame: the offset of marker
+    0 from N [m], the displacement of marker 1 [m], the first two relative Tait-Bryan angles
+    [rad], the relative velocity [m/s] and angular velocity [rad/s]; returns minus the wheel
+    wrench in pair-marker components (the force Exudyn applies to marker 0)."""
+    # element frame (x, y, z) = pair frame (x', -z', y')
+    # wheel spin axis -z'' of marker 1 (third column of Rx Ry Rz, negated), element frame
+    ca, sa = math.cos(ra), math.sin(ra)
+    cb, sb = math.cos(rb), math.sin(rb)
+    f_t, f_l, f_n, m_x, m_y, m_z = roller_wrench(ox + ux, -(oz + uz), oy + uy, vx, -vz, vy, wx, -wz, wy,
+                                                 -sb, ca * cb, sa * cb, law)
+    return -f_t, -f_n, f_l, -m_x, -m_z, m_y
+
+
 def make_roller_user_function(law: RollerContactLaw) -> Callable:
-    """Exudyn ``springForceTorqueUserFunction`` for a pair (marker 0 on the element, 1 on the wheel).
+    """Exudyn ``springForceTorqueUserFunction`` for a pair (marker 0 on the element, 1 on the
+    wheel) on the slow reference path.
 
     Both markers carry :data:`PAIR_MARKER_ROTATION`, so every vector the connector hands over is
     in pair-marker components (x', y', z') = (x, z, -y) of the element frame. The connector's
@@ -205,55 +252,14 @@ def make_roller_user_function(law: RollerContactLaw) -> Callable:
     (pair-marker components), updated each step by the contact manager; the wheel centre
     relative to N is ``offset[0:3] + displacement``. Exudyn applies the returned (f, m) to marker
     0 and (-f, -m) to marker 1, so we return minus the wheel wrench.
-
-    Hot path. This is :func:`roller_contact_wrench` composed with the frame conversions, written
-    out with local floats (Exudyn calls it about 15 times per active pair and Jacobian; the
-    composed version cost 10.8 us per call, this one about 4). The unit tests check it against
-    the composition to 1e-12 on random states; change both together.
     """
-    k = law.kappa_per_m
-    radius, half_le = law.radius_m, law.half_element_length_m
-    k_n, d_n = law.normal_stiffness_N_per_m, law.normal_damping_N_s_per_m
-    k_l, d_l = law.lateral_stiffness_N_per_m, law.lateral_damping_N_s_per_m
-    kt, dt = law.tilt_stiffness_N_m_per_rad, law.tilt_damping_N_m_s_per_rad
-    d_t = law.tangential_damping_N_s_per_m
-    g1, g2, g3, g4, g5, g6 = law.friction_gammas
-    tanh, atan2, cos, sin = math.tanh, math.atan2, math.cos, math.sin
-    zero = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    vector = law_vector(law)
 
     def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
                       stiffness, damping, rot_j0, rot_j1, offset):
-        # element-frame (x, y, z) = pair-frame (x', -z', y')
-        dz = offset[1] + displacement[1]
-        if dz <= 0.0:
-            return zero
-        dx = offset[0] + displacement[0]
-        dy = -(offset[2] + displacement[2])
-        s = 0.25 * (tanh(-k * (dz - radius)) + 1.0) * (tanh(-k * (abs(dx) - half_le)) + 1.0)
-        vx, vy, vz = velocity[0], -velocity[2], velocity[1]
-        wx, wy, wz = angular_velocity[0], -angular_velocity[2], angular_velocity[1]
-        # slip at C = centre + (0, -dy, -dz)
-        vcx = vx - wy * dz + wz * dy
-        vcy = vy + wx * dz
-        f_n = -(k_n * (dz - radius) + d_n * vz)
-        f_n = s * f_n if f_n > 0.0 else 0.0
-        if d_t > 0.0:
-            f_t = -s * d_t * vcx
-        else:
-            a = vcx if vcx >= 0.0 else -vcx
-            mu = g1 * (tanh(g2 * a) - tanh(g3 * a)) + g4 * tanh(g5 * a) + g6 * a
-            f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
-        f_l = -s * (k_l * dy + d_l * vcy)
-        # wheel spin axis -z'' of marker 1 (third column of Rx Ry Rz, negated), element frame
-        ca, sa = cos(rotation[0]), sin(rotation[0])
-        cb, sb = cos(rotation[1]), sin(rotation[1])
-        ax, ay, az = -sb, ca * cb, sa * cb
-        t_x = -s * (kt * atan2(az, ay) + dt * wx)
-        t_z = -s * (kt * atan2(-ax, ay) + dt * wz)
-        m_x = -dy * f_n + dz * f_l + t_x
-        m_y = -dz * f_t
-        m_z = dy * f_t + t_z
-        # minus the wheel wrench, pair-frame components (x, z, -y)
-        return [-f_t, -f_n, f_l, -m_x, -m_z, m_y]
+        return list(_connector_roller_wrench(offset[0], offset[1], offset[2], displacement[0], displacement[1],
+                                             displacement[2], rotation[0], rotation[1], velocity[0], velocity[1],
+                                             velocity[2], angular_velocity[0], angular_velocity[1],
+                                             angular_velocity[2], vector))
 
     return user_function

@@ -34,12 +34,12 @@ def test_stiffness_table_of_fact_sheet(laws):
 def test_friction_law_matches_fact_sheet(params):
     g = friction_gammas(params.roller_contact)
     assert g[:5] == pytest.approx((0.1245912, 200.0, 30.0, 0.3, 200.0), rel=1e-6)
-    assert friction_coefficient(0.0, g) == 0.0
+    assert friction_coefficient(0.0, *g) == 0.0
     v = np.linspace(1e-4, 0.2, 20001)
-    mu = np.array([friction_coefficient(x, g) for x in v])
+    mu = np.array([friction_coefficient(x, *g) for x in v])
     assert mu.max() == pytest.approx(0.3748, abs=2e-4) and v[mu.argmax()] == pytest.approx(0.0115, abs=5e-4)
-    assert friction_coefficient(0.1, g) == pytest.approx(0.3006, abs=1e-4)
-    assert friction_coefficient(5.0, g) == pytest.approx(0.3, abs=1e-6)
+    assert friction_coefficient(0.1, *g) == pytest.approx(0.3006, abs=1e-4)
+    assert friction_coefficient(5.0, *g) == pytest.approx(0.3, abs=1e-6)
 
 
 def test_no_force_without_contact(laws):

@@ -1,0 +1,232 @@
+"""The compiled belt-force object (bunker_exudyn/compiled_forces.py) against independent truths:
+
+* every compiled law equals its uncompiled Python definition (bunker_exudyn.jit.uncompiled) on
+  random states;
+* the object's generalized forces equal the residual of Exudyn's own connectors (bushings as
+  ObjectConnectorRigidBodySpringDamper, pairs and terrain as the reference path's connectors) on
+  the same state;
+* its Jacobian equals a central-difference Jacobian of its forces.
+
+The states are built without solving (unit tier): the vehicle 0.5 mm into a floor (every
+element's terrain contact and the wheel overlaps of the initial belt layout are active), random
+position, rotation and velocity perturbations of every node, Euler parameters renormalised.
+"""
+from __future__ import annotations
+
+import math
+
+import exudyn as exu
+import numpy as np
+import pytest
+from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
+
+from bunker_exudyn.compiled_forces import belt_forces
+from bunker_exudyn.contact_manager import ContactManager
+from bunker_exudyn.jit import uncompiled
+from bunker_exudyn.params import load_vehicle
+from bunker_exudyn.simulate import build_model
+from bunker_exudyn.studies.manoeuvres import rest_inputs
+from bunker_exudyn.terramechanics import surface as surf
+from bunker_exudyn.terramechanics.contact import (OUTPUT_COLUMNS, TerrainTables, element_contact_points,
+                                                  element_terrain_wrench, point_tables)
+from bunker_exudyn.terramechanics.terrain import load_terrain
+from bunker_exudyn.track.belt import grouser_layout
+from bunker_exudyn.track.roller_contact import law_vector, roller_contact_law, roller_wrench
+from bunker_exudyn.vehicle import Pose
+
+TERRAINS = ("linoleum", "sandy_loam_paper", "dry_sand_lll", "heavy_clay_wes", "slope_10deg_sandy_loam",
+            "side_slope_10deg_sandy_loam", "step_0153_concrete", "example_grid")
+
+
+def _close(a, b, rel: float) -> float:
+    """max |a - b| relative to max(1, |b|) (N, N m scale: 1 N is far below any force here)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max() / max(1.0, float(np.abs(b).max())))
+
+
+@pytest.mark.parametrize("name", TERRAINS)
+def test_compiled_terrain_law_equals_its_python_definition(name):
+    """1e-12 of max(1 N, |wrench|): the same operations in the same order (measured at the last
+    bit). Random states: centres from 1 cm above to 3 cm below the surface, tilts of a few
+    degrees, slip speeds to ~1 m/s, 70 % of the anchors set; elements 0-19 cover every grouser
+    section kind and both edge kinds; on the step the centres straddle the edge."""
+    params = load_vehicle()
+    belt, gc = params.belt, params.ground_contact
+    terrain = load_terrain(name)
+    tables = TerrainTables.of(terrain, belt.width_m)
+    python_law = uncompiled(element_terrain_wrench)
+    sections = grouser_layout(belt, 80)
+    rng = np.random.default_rng(7)
+    touching = 0
+    for index in range(20):
+        reals, ints = point_tables(element_contact_points(sections[index], belt, belt.length_m / 80,
+                                                          gc.transversal_parts))
+        n = len(reals)
+        for _ in range(20):
+            anchors = rng.normal(0.0, 0.01, (n, 3))
+            in_contact = rng.random(n) < 0.7
+            x, y = rng.uniform(-1.0, 1.0) + (0.3 if name.startswith("step") else 0.0), rng.uniform(-1.0, 1.0)
+            centre = np.array([x, y, terrain.height(x, y) - rng.uniform(-0.01, 0.03)])
+            a, b, c = rng.normal(0.0, 0.05, 3)
+            rot = np.array(RotXYZ2RotationMatrix([a, b, c]))
+            vel, omega = rng.normal(0.0, 0.3, 3), rng.normal(0.0, 0.5, 3)
+            if rng.random() < 0.1:
+                vel[2], omega[:] = 0.0, 0.0  # the zero-sinkage-rate branch
+            out_c, out_p = np.zeros((n, OUTPUT_COLUMNS)), np.zeros((n, OUTPUT_COLUMNS))
+            args = (reals, ints, anchors, in_contact, tables.surface, surf.NO_PLANES, tables.soils,
+                    gc.rubber_damping_Pa_s_per_m, gc.slip_velocity_regularisation_m_per_s)
+            got = element_terrain_wrench(centre, rot, vel, omega, *args, out_c)
+            want = python_law(centre, rot, vel, omega, *args, out_p)
+            assert _close(got, want, 1e-12) <= 1e-12
+            np.testing.assert_allclose(out_c, out_p, rtol=1e-12, atol=1e-18)
+            touching += any(abs(v) > 0 for v in want)
+    assert touching > 200  # most states are in contact
+
+
+def test_compiled_roller_law_equals_its_python_definition(params):
+    """Random states around contact (gap +-1 mm, misalignments, slip across the friction law's
+    range and exactly zero) for every wheel kind; 1e-12 of max(1, |wrench|)."""
+    python_law = uncompiled(roller_wrench)
+    le = params.belt.length_m / 80
+    rng = np.random.default_rng(3)
+    for wheel in ("sprocket", "idler_1", "support_roller", "road_wheel"):
+        law = roller_contact_law(getattr(params.wheels, wheel), params.belt, params.roller_contact, le,
+                                 wheel == "sprocket")
+        vector = law_vector(law)
+        for _ in range(300):
+            d = (rng.normal(0, 0.01), rng.normal(0, 3e-3), law.radius_m + rng.normal(0, 1e-3))
+            v = tuple(rng.normal(0, 0.05, 3) * rng.choice([0.0, 0.1, 1.0, 10.0]))
+            w = tuple(rng.normal(0, 1.0, 3))
+            axis = tuple(np.array([0.0, 1.0, 0.0]) + rng.normal(0, 0.02, 3))
+            got = roller_wrench(*d, *v, *w, *axis, vector)
+            want = python_law(*d, *v, *w, *axis, vector)
+            assert _close(got, want, 1e-12) <= 1e-12
+
+
+@pytest.mark.parametrize("name", TERRAINS)
+def test_compiled_surface_equals_its_python_definition(name):
+    terrain = load_terrain(name)
+    python_surface = uncompiled(surf.surface_point)
+    rng = np.random.default_rng(5)
+    for x, y in rng.uniform(-2.0, 4.0, (200, 2)):
+        got = surf.surface_point(terrain.surface, surf.NO_PLANES, 0, x, y)
+        want = python_surface(terrain.surface, surf.NO_PLANES, 0, x, y)
+        assert got[3] == want[3]
+        np.testing.assert_allclose(got[:3], want[:3], rtol=1e-14, atol=1e-15)
+
+
+# ------------------------------------------------------------------------------------------
+# the object against Exudyn's connectors, and its Jacobian
+# ------------------------------------------------------------------------------------------
+ELEMENTS = 40
+
+
+def _perturbed_state(mbs, rng) -> tuple[np.ndarray, np.ndarray]:
+    """The assembled system's initial state with every node moved by ~0.1 mm and ~1 mrad and
+    given random velocities (0.1 m/s, 2 rad/s), unit Euler parameters."""
+    sd = mbs.systemData
+    q = np.array(sd.GetODE2Coordinates())
+    q_t = rng.normal(0.0, 0.1, q.shape)
+    reference = np.array(sd.GetODE2Coordinates(configuration=exu.ConfigurationType.Reference))
+    for node in range(mbs.systemData.NumberOfNodes()):
+        if mbs.GetNode(node)["nodeType"] != "RigidBodyEP":
+            continue
+        i = mbs.GetNodeODE2Index(node)
+        q[i:i + 3] += rng.normal(0.0, 1e-4, 3)
+        e = reference[i + 3:i + 7] + q[i + 3:i + 7] + rng.normal(0.0, 5e-4, 4)
+        e /= np.linalg.norm(e)
+        q[i + 3:i + 7] = e - reference[i + 3:i + 7]
+        q_t[i + 3:i + 7] = rng.normal(0.0, 1.0, 4)
+        q_t[i + 3:i + 7] -= e * (e @ q_t[i + 3:i + 7])  # e . e_t = 0 (unit norm kept)
+    return q, q_t
+
+
+def _residual(mbs, model, q, q_t) -> np.ndarray:
+    """Exudyn's ODE2 right-hand side of the whole system at (q, q_t), contacts set by the manager."""
+    solver = exu.MainSolverImplicitSecondOrder()
+    sim = exu.SimulationSettings()
+    sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    sim.solution.file.write = False
+    solver.InitializeSolver(mbs, sim)
+    mbs.systemData.SetODE2Coordinates(q)
+    mbs.systemData.SetODE2Coordinates_t(q_t)
+    ContactManager(model).update(mbs)
+    solver.ComputeODE2RHS(mbs)
+    return np.array(solver.GetSystemResidual())[:len(q)]
+
+
+@pytest.fixture(scope="module")
+def systems():
+    """The vehicle on the linoleum floor, 0.5 mm deep, on both force paths, and one state."""
+    params = load_vehicle()
+    drive = rest_inputs(1.0).filtered(params.drive.speed_filter_cutoff_Hz)
+    built = {path: build_model(params, load_terrain("linoleum"), drive, ELEMENTS, Pose(ground_clearance_m=-5e-4),
+                               force_path=path) for path in ("compiled", "connectors")}
+    q, q_t = _perturbed_state(built["compiled"][1], np.random.default_rng(11))
+    return built, q, q_t
+
+
+def test_object_forces_equal_the_connectors_residual(systems):
+    """The whole system's residual is the same on both paths: bushings against Exudyn's
+    RigidBodySpringDamper, pairs and terrain against the reference path's connectors. 1e-12 of
+    the largest entry (the bushing forces, ~1e4 N): rounding only (measured ~1e-15)."""
+    built, q, q_t = systems
+    residuals = {path: _residual(mbs, model, q, q_t) for path, (sc, mbs, model) in built.items()}
+    model = built["compiled"][2]
+    pairs, elements = model.compiled_forces.pairs[0][0], model.compiled_forces.terrain[0][0]
+    assert pairs > 20 and elements > 20  # the state exercises every interaction kind (bottom runs on the floor)
+    scale = np.abs(residuals["connectors"]).max()
+    assert scale > 1e3
+    assert np.abs(residuals["compiled"] - residuals["connectors"]).max() <= 1e-12 * scale
+
+
+def test_object_jacobian_equals_central_differences_of_its_forces(systems):
+    """The kernel's forward-difference Jacobian against central differences (step 1e-7) of the
+    force kernel, both weighted as Exudyn asks (factors 1 and 1/(gamma h) ~ 1000 1/s).
+
+    Tolerances: 1e-6 of the largest entry of the whole matrix (the issue's criterion); per
+    column 1e-4 of its largest entry plus a floor of 1e-7 of the matrix's largest entry. The
+    forward step 1e-9 has a truncation error of ~1e-6..1e-5 relative against the laws' length
+    scales (kappa = 1000 1/m smoothing, 0.2 mm shear modulus of the floor) and a round-off
+    floor eps |F| / 1e-9 (bushing damping forces of ~1e5 N give ~1e-2 N s/m, times the factor
+    1000): measured worst 1.5e-5 (bushings), 1.4e-3 (a terrain column of 12 N/m beside
+    1e9 N/m bushing entries) relative."""
+    built, q, q_t = systems
+    sc, mbs, model = built["compiled"]
+    _residual(mbs, model, q, q_t)  # sets the contacts
+    # the shear law has a kink at zero shear displacement (tau ~ |j|), where the manager has
+    # just put the anchors of new contact points: move every anchor 10 um away from it (as
+    # after some slip), so that central and forward differences have the same limit
+    anchors = model.all_points.state.anchor_m
+    anchors += np.random.default_rng(2).normal(0.0, 1e-5, anchors.shape)
+    cf = model.compiled_forces
+    n = len(cf.nodes) * 7
+    factor_q, factor_v = 1.0, 1000.0
+    triplets = cf.jacobian_triplets(q, q_t, factor_q, factor_v)
+    got = np.zeros((n, n))
+    np.add.at(got, (triplets[:, 0].astype(int), triplets[:, 1].astype(int)), triplets[:, 2])
+
+    def forces(qq, vv):
+        out = np.zeros(n)
+        belt_forces(qq, vv, cf.index, cf.reference, *cf._states, cf.bushings, cf.pairs, cf.terrain, out)
+        return out
+
+    want = np.zeros((n, n))
+    h = 1e-7
+    for k in range(len(cf.nodes)):
+        for c in range(7):
+            i = cf.index[k] + c
+            column = np.zeros(n)
+            for vector, factor in ((q, factor_q), (q_t, factor_v)):
+                keep = vector[i]
+                vector[i] = keep + h
+                plus = forces(q, q_t)
+                vector[i] = keep - h
+                minus = forces(q, q_t)
+                vector[i] = keep
+                column -= factor * (plus - minus) / (2 * h)
+            want[:, 7 * k + c] = column
+    assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max()
+    floor = 1e-7 * np.abs(want).max()
+    excess = np.abs(got - want).max(axis=0) - (1e-4 * np.abs(want).max(axis=0) + floor)
+    assert excess.max() <= 0.0, excess.max()
