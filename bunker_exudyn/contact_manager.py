@@ -30,9 +30,10 @@ import numpy as np
 import exudyn as exu
 
 from bunker_exudyn.geometry import WHEEL_NAMES
+from bunker_exudyn.jit import compiled
+from bunker_exudyn.kinematics import ep_rotation
 from bunker_exudyn.terramechanics.contact import update_anchors
-from bunker_exudyn.terramechanics.surface import plane_rows
-from bunker_exudyn.terramechanics.terrain import surface_heights
+from bunker_exudyn.terramechanics.surface import plane_rows, surface_point
 from bunker_exudyn.track.roller_contact import PAIR_MARKER_ROTATION
 
 
@@ -92,6 +93,50 @@ class RigidNodeReader:
         return q_t[self.position_index], np.einsum("nij,nj->ni", rotation, w_local)
 
 
+@compiled
+def _node_pose(q, index, reference, k, pos, rot):
+    """Position and rotation of Euler-parameter node ``k`` (rows of ``index``/``reference``)
+    from the system coordinates ``q``, into pos[k], rot[k]."""
+    i = index[k]
+    e = np.empty(4)
+    for c in range(3):
+        pos[k, c] = reference[k, c] + q[i + c]
+    for c in range(4):
+        e[c] = reference[k, 3 + c] + q[i + 3 + c]
+    ep_rotation(e, rot[k])
+
+
+@compiled
+def track_contact_state(q, element_index, element_reference, wheel_index, wheel_reference, radii, face_offset_m,
+                        half_length_m, gap_margin_m, x_margin_m, point_element, point_local, surface, planes,
+                        pos, rot, wheel_pos, wheel_rot, d, want, world, heights):
+    """Contact candidates of one track at the state ``q`` (compiled; the rules of
+    :class:`ContactManager`): every wheel centre relative to every element's inner-face centre
+    in element axes ``d`` (wheels, elements, 3) [m] and the pairs that can touch in the next
+    step ``want``; the world positions of the terrain points ``world`` [m] and the surface
+    heights under them ``heights`` [m]. Element and wheel poses go to the given arrays."""
+    n, m = element_index.shape[0], wheel_index.shape[0]
+    for i in range(n):
+        _node_pose(q, element_index, element_reference, i, pos, rot)
+    for k in range(m):
+        _node_pose(q, wheel_index, wheel_reference, k, wheel_pos, wheel_rot)
+    for k in range(m):
+        for i in range(n):
+            rx = wheel_pos[k, 0] - (pos[i, 0] + face_offset_m * rot[i, 0, 2])
+            ry = wheel_pos[k, 1] - (pos[i, 1] + face_offset_m * rot[i, 1, 2])
+            rz = wheel_pos[k, 2] - (pos[i, 2] + face_offset_m * rot[i, 2, 2])
+            for c in range(3):
+                d[k, i, c] = rot[i, 0, c] * rx + rot[i, 1, c] * ry + rot[i, 2, c] * rz
+            want[k, i] = (d[k, i, 2] > 0.0 and d[k, i, 2] < radii[k] + gap_margin_m
+                          and abs(d[k, i, 0]) < half_length_m + x_margin_m and abs(d[k, i, 1]) < 0.1)
+    for j in range(point_element.shape[0]):
+        e = point_element[j]
+        for c in range(3):
+            world[j, c] = (pos[e, c] + rot[e, c, 0] * point_local[j, 0] + rot[e, c, 1] * point_local[j, 1]
+                           + rot[e, c, 2] * point_local[j, 2])
+        heights[j] = surface_point(surface, planes, j, world[j, 0], world[j, 1])[0]
+
+
 class NonFiniteTerrain(ValueError):
     """The terrain's height under a belt point is NaN or infinite (a broken terrain function):
     the run stops with this as its reason rather than treating the point as off the ground."""
@@ -114,38 +159,61 @@ class ContactManager:
                             for s, t in model.tracks.items()}
         self.ground_active = {s: np.zeros(len(t.element_nodes), dtype=bool) for s, t in model.tracks.items()}
         mbs = model.mbs
-        self.elements = {s: RigidNodeReader(mbs, t.element_nodes) for s, t in model.tracks.items()}
-        self.wheels = {s: RigidNodeReader(mbs, [t.wheel_nodes[w] for w in WHEEL_NAMES]) for s, t in model.tracks.items()}
         self.compiled = model.compiled_forces
         if self.compiled is not None:
             self.compiled.bind(mbs)
         tables = model.terrain_tables
         self.soil_row = tables.soil_row(model.terrain) if tables is not None and tables.per_point_planes else None
+        self.surface = tables.surface
+        self._tracks = {side: self._track_arrays(mbs, tm) for side, tm in model.tracks.items()}
+
+    @staticmethod
+    def _track_arrays(mbs, tm) -> dict:
+        """Node indices, reference coordinates and work arrays of one track's contact kernel."""
+        elements = RigidNodeReader(mbs, tm.element_nodes)
+        wheels = RigidNodeReader(mbs, [tm.wheel_nodes[w] for w in WHEEL_NAMES])
+        n, m, n_points = len(tm.element_nodes), len(WHEEL_NAMES), len(tm.points.element)
+
+        def nodes(reader: RigidNodeReader) -> tuple[np.ndarray, np.ndarray]:
+            return (reader.position_index[:, 0].astype(np.int64),
+                    np.ascontiguousarray(np.hstack([reader.reference_position_m, reader.reference_parameters])))
+
+        return {"elements": nodes(elements), "wheels": nodes(wheels), "pos": np.zeros((n, 3)),
+                "rot": np.zeros((n, 3, 3)), "wheel_pos": np.zeros((m, 3)), "wheel_rot": np.zeros((m, 3, 3)),
+                "d": np.zeros((m, n, 3)), "want": np.zeros((m, n), dtype=bool), "world": np.zeros((n_points, 3)),
+                "heights": np.zeros(n_points)}
+
+    def _state(self, q: np.ndarray, side: str, tm) -> dict:
+        """Run the compiled contact kernel for one track; its arrays (updated in place)."""
+        a = self._tracks[side]
+        track_contact_state(q, *a["elements"], *a["wheels"], self.radii, self.model.inner_face_offset_m,
+                            0.5 * tm.element_length_m, self.gap_margin_m, self.x_margin_m, tm.points.element,
+                            tm.points.local_m, self.surface, tm.points.planes, a["pos"], a["rot"], a["wheel_pos"],
+                            a["wheel_rot"], a["d"], a["want"], a["world"], a["heights"])
+        return a
 
     def update(self, mbs) -> None:
         """Refresh the active sets, marker positions and anchors (call before every step)."""
+        q = np.asarray(mbs.systemData.GetODE2Coordinates())
         pairs = []
         ground = []
         for side, tm in self.model.tracks.items():
-            pos, rot = self.elements[side].read(mbs)
-            pairs.append(self._update_pairs(mbs, side, tm, pos, rot))
-            ground.append(self._update_ground(mbs, side, tm, pos, rot))
+            a = self._state(q, side, tm)
+            if self.soil_row is not None:  # a Python terrain: tangent planes at the step's start
+                world = a["world"]
+                tm.points.planes[:] = plane_rows(self.model.terrain, world[:, 0], world[:, 1], self.soil_row)
+                a = self._state(q, side, tm)  # heights on the refreshed planes
+            pairs.append(self._update_pairs(mbs, tm, a["d"], a["want"], self.pair_active[side]))
+            ground.append(self._update_ground(mbs, side, tm, a["world"], a["heights"]))
         if self.compiled is not None:
             self.compiled.set_pairs(*(np.concatenate(column) for column in zip(*pairs)))
             self.compiled.set_terrain_elements(np.concatenate(ground))
 
-    def _update_pairs(self, mbs, side: str, tm, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Switch and re-place the roller-belt pairs of one track; on the compiled path, return
-        the active pairs' (element node, wheel node, marker anchor, law row) for the object."""
+    def _update_pairs(self, mbs, tm, d: np.ndarray, want: np.ndarray, active_now: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Switch and re-place the roller-belt pairs of one track (``d``, ``want`` from
+        :func:`track_contact_state`); on the compiled path, return the active pairs' (element
+        node, wheel node, marker anchor, law row) for the object."""
         h2 = self.model.inner_face_offset_m
-        wpos = self.wheels[side].read(mbs)[0]
-        n_face = pos + h2 * rot[:, :, 2]
-        le2 = 0.5 * tm.element_length_m
-        active_now = self.pair_active[side]
-        # wheel centres relative to every element's inner-face centre, element frame: [wheel, element]
-        d = np.einsum("nji,knj->kni", rot, wpos[:, None, :] - n_face[None, :, :])
-        want = ((d[..., 2] > 0.0) & (d[..., 2] < self.radii[:, None] + self.gap_margin_m)
-                & (np.abs(d[..., 0]) < le2 + self.x_margin_m) & (np.abs(d[..., 1]) < 0.1))
         if self.compiled is not None:
             active_now[:] = want
             k, i = np.nonzero(want)
@@ -165,15 +233,11 @@ class ContactManager:
         active_now[:] = want
         return ()
 
-    def _update_ground(self, mbs, side: str, tm, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    def _update_ground(self, mbs, side: str, tm, world: np.ndarray, heights: np.ndarray) -> np.ndarray:
         """Shear anchors of all points of one track, and its terrain contacts switched on where
         any point of the element is within ``ground_margin_m`` of the surface; returns the
         active elements' indices among all elements (for the compiled object)."""
         points = tm.points
-        world = points.world(pos, rot)
-        if self.soil_row is not None:  # a Python terrain: tangent planes at the step's start
-            points.planes[:] = plane_rows(self.model.terrain, world[:, 0], world[:, 1], self.soil_row)
-        heights = surface_heights(self.model.terrain, world[:, 0], world[:, 1])
         if not np.all(np.isfinite(heights)):
             k = int(np.flatnonzero(~np.isfinite(heights))[0])
             raise NonFiniteTerrain(f"terrain {getattr(self.model.terrain, 'name', '?')!r} has no finite height under "

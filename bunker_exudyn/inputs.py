@@ -1015,15 +1015,19 @@ class _FirstOrderResponse:
 
     def speed(self, t_s: np.ndarray) -> np.ndarray:
         """Filtered speed w(t) [rad/s] at times ``t_s`` [s]."""
+        return self.state(t_s)[0]
+
+    def state(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Filtered speed w(t) [rad/s] and angle theta(t) [rad] at times ``t_s`` [s] (one segment
+        lookup for both)."""
         k, h = self._segment(t_s)
-        lag, _ = _segment_terms(h, self.time_constant_s, self.error[k], self.slope[k])
-        return self.reference[k] + self.slope[k] * h + lag
+        lag, integral = _segment_terms(h, self.time_constant_s, self.error[k], self.slope[k])
+        return (self.reference[k] + self.slope[k] * h + lag,
+                self.angle_rad[k] + self.reference[k] * h + self.slope[k] * h * h / 2.0 + integral)
 
     def angle(self, t_s: np.ndarray) -> np.ndarray:
         """Angle theta(t) = integral of w from 0 [rad] at times ``t_s`` [s]."""
-        k, h = self._segment(t_s)
-        _, integral = _segment_terms(h, self.time_constant_s, self.error[k], self.slope[k])
-        return self.angle_rad[k] + self.reference[k] * h + self.slope[k] * h * h / 2.0 + integral
+        return self.state(t_s)[1]
 
 
 def _segment_terms(
@@ -1132,6 +1136,13 @@ class FilteredSpeeds:
             _scalar_or_array(self.right.speed(t), scalar),
             _scalar_or_array(self.left.speed(t), scalar),
         )
+
+    def state(self, t_s: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """((right, left) speed [rad/s], (right, left) angle [rad]) at the time ``t_s`` [s] (the
+        interface of :class:`LiveFilteredSpeeds`)."""
+        t = np.asarray(float(t_s))
+        (w_r, a_r), (w_l, a_l) = self.right.state(t), self.left.state(t)
+        return (float(w_r), float(w_l)), (float(a_r), float(a_l))
 
     def angle(self, t_s: ArrayLike) -> tuple[float | np.ndarray, float | np.ndarray]:
         """(right, left) rotor angle = integral of the filtered speed from 0.

@@ -13,7 +13,7 @@ from bunker_exudyn.contact_manager import ContactManager, NonFiniteTerrain, Rigi
 from bunker_exudyn.inputs import FilteredSpeeds
 from bunker_exudyn.terramechanics.contact import (OUT_PRESSURE, OUT_SHEAR, OUT_SOIL_SINKAGE, OUT_TOTAL_SINKAGE,
                                                  OUTPUT_COLUMNS, contact_summary, track_terrain_fields)
-from bunker_exudyn.vehicle import FORCE_PATHS, Pose, VehicleBuilder, VehicleModel, make_chain_user_function
+from bunker_exudyn.vehicle import FORCE_PATHS, Pose, VehicleBuilder, VehicleModel
 
 OVT = exu.OutputVariableType
 
@@ -46,7 +46,9 @@ class SolverSettings:
         slow reference).
     """
 
-    step_s: float = 1e-3
+    # 2 ms: the compiled path converges at it with the Stribeck velocities of data/vehicles
+    # (issue 15, docs/performance.md); the solver halves a step whose Newton fails
+    step_s: float = 2e-3
     newton_relative_tolerance: float = 1e-4
     newton_absolute_tolerance: float = 1e-6
     spectral_radius: float = 0.8
@@ -62,6 +64,16 @@ class SolverSettings:
     jacobian_once_per_step: bool = True
     numerical_ode2_jacobian: bool = True
     force_path: str = "compiled"
+    # modified Newton recomputes the Jacobian when an iteration reduces the error by less than
+    # this factor (Exudyn's modifiedNewtonContractivity; its default 0.5 gave 1.3-1.5 Jacobians
+    # per step at h = 2 ms, 0.8 gives 1.15 at 6 % more Newton iterations: 5-10 % less time)
+    newton_contractivity: float = 0.8
+    # Exudyn's reuse of the sparse LU's symbolic analysis: off, it gained 6 % (measured) and its
+    # safety rests on Exudyn noticing pattern changes by the number of nonzeros alone
+    reuse_analyzed_pattern: bool = False
+    # compiled path: numerical (True) or Exudyn's analytic (False) Jacobians of the suspension
+    # springs, chain and stops; the analytic ones give the same steps and 1 ms less per Jacobian
+    numerical_connector_jacobian: bool = False
 
     def __post_init__(self) -> None:
         if self.force_path not in FORCE_PATHS:
@@ -117,8 +129,8 @@ def sprocket_state(mbs, track, rotation: np.ndarray, chassis_omega: np.ndarray) 
     torque on the sprocket [N m] of one track (positive = driving forward)."""
     w_s = np.array(mbs.GetNodeOutput(track.wheel_nodes["sprocket"], OVT.AngularVelocity))
     speed = float(np.dot(w_s - chassis_omega, rotation[:, 1]))
-    # Exudyn applies minus the chain user function's value to the sprocket, see
-    # vehicle.make_chain_user_function
+    # the connector's torque K (phi - offset) + D (w - velocity offset) acts negatively on the
+    # sprocket (see ChainReference)
     return speed, -float(mbs.GetObjectOutput(track.sprocket_chain, OVT.TorqueLocal))
 
 
@@ -220,6 +232,7 @@ class RunStatistics:
     simulated_s: float = 0.0
     step_log: list = field(default_factory=list)
     timer_s: dict = field(default_factory=dict)
+    bogie_stop_misses: int = 0
 
 
 def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> exu.SimulationSettings:
@@ -237,6 +250,7 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
         ti.newton.useModifiedNewton = True
         ti.newton.modifiedNewtonJacUpdatePerStep = True
         ti.newton.maxModifiedNewtonIterations = settings.max_newton_iterations
+        ti.newton.modifiedNewtonContractivity = settings.newton_contractivity
     ti.generalizedAlpha.spectralRadius = settings.spectral_radius
     # start from zero accelerations: the initial state is a constructed (near-)equilibrium, and
     # accelerations computed from its residual imbalances ruin the first predictor (measured:
@@ -251,31 +265,65 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
         # the compiled object brings its Jacobian, which Exudyn uses only with forODE2 off; the
         # joints and suspension connectors keep numerical Jacobians
         ti.newton.numericalDifferentiation.forODE2 = False
-        ti.newton.numericalDifferentiation.forODE2Connectors = True
+        ti.newton.numericalDifferentiation.forODE2Connectors = settings.numerical_connector_jacobian
     ti.adaptiveStep = True
     ti.verboseMode = 0
     sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    sim.linearSolver.reuseAnalyzedPattern = settings.reuse_analyzed_pattern
     sim.solution.file.write = False
     sim.show.computationTime = True  # fills the solver's CPU-time split (RunStatistics.timer_s)
     return sim
 
 
-class DriveCache:
-    """Rotor angle and speed of both sides at the last queried time (Newton iterations of one
-    step query the same t many times; the filter's closed form is evaluated once per t)."""
+class ChainReference:
+    """The drive input as the chain connectors' offsets (facts §3.5): rotor angle and speed
+    relative to the chassis, divided by the chain ratio, so that the chain torque is
+    K (theta_ref - phi) + D (w_ref - w) on the sprocket.
 
-    def __init__(self, drive: FilteredSpeeds, ratio: float) -> None:
-        self.drive, self.ratio = drive, ratio
-        self.t = None
-        self.values = None
+    The implicit solver evaluates a step's equations at its end time, so :meth:`apply` is called
+    with each step's end time before the step (and with the start time before the first); a
+    sample taken in the pre-step, before :meth:`apply`, therefore reads the torque with the
+    reference of its own state's time.
+    """
 
-    def at(self, t: float):
-        if t != self.t:
-            a, w = self.drive.angle(t), self.drive.speed(t)
-            r = self.ratio
-            self.values = ((float(a[0]) / r, float(w[0]) / r), (float(a[1]) / r, float(w[1]) / r))
-            self.t = t
-        return self.values
+    def __init__(self, model: VehicleModel, drive: FilteredSpeeds) -> None:
+        self.chains = (model.tracks["right"].sprocket_chain, model.tracks["left"].sprocket_chain)
+        self.drive, self.ratio = drive, model.params.drive.chain_ratio
+
+    def apply(self, mbs, t_s: float) -> None:
+        """Set the offsets to the reference at time ``t_s``. [s]"""
+        speed, angle = self.drive.state(t_s)
+        for index, chain in enumerate(self.chains):
+            mbs.SetObjectParameter(chain, "offset", float(angle[index]) / self.ratio)
+            mbs.SetObjectParameter(chain, "velocityOffset", float(speed[index]) / self.ratio)
+
+
+class BogieStops:
+    """Switches the bogie stops' connectors off while their angle is within ``margin_rad`` of the
+    middle of the free range (their torque is exactly zero there) and on near and beyond the
+    limits: the stops then cost no Python callbacks in the Jacobians of normal driving.
+
+    Exact as long as a stop cannot cross the margin within one step (|w| h < margin: 13 rad/s
+    at h = 2 ms for the default 1.5 deg); a stop found beyond its limit while it was off is
+    counted in ``missed`` (and switched on).
+    """
+
+    def __init__(self, model: VehicleModel, margin_rad: float = math.radians(1.5)) -> None:
+        self.stops = [k for tm in model.tracks.values() for k in tm.bogie_stops]
+        self.limit = math.radians(model.params.suspension.bogie_stop_angle_deg)
+        self.margin = margin_rad
+        self.active = [True] * len(self.stops)
+        self.missed = 0
+
+    def update(self, mbs) -> None:
+        for i, stop in enumerate(self.stops):
+            angle = abs(float(mbs.GetObjectOutput(stop, OVT.Rotation)))
+            want = angle > self.limit - self.margin
+            if not self.active[i] and angle > self.limit:
+                self.missed += 1
+            if want != self.active[i]:
+                mbs.SetObjectParameter(stop, "activeConnector", want)
+                self.active[i] = want
 
 
 def state_time(t_step_end_s: float, step_size_s: float) -> float:
@@ -307,21 +355,10 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
     (``force_path``: see :class:`VehicleBuilder`)."""
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
-    d = params.drive
-    ratio = d.chain_ratio
-
-    cache = DriveCache(drive, ratio)
-
-    def side_input(index: int) -> Callable:
-        def angle_and_speed(t: float):
-            return cache.at(t)[index]
-        return angle_and_speed
-
-    chains = {"right": make_chain_user_function(side_input(0), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad),
-              "left": make_chain_user_function(side_input(1), d.chain_stiffness_N_m_per_rad, d.chain_damping_N_m_s_per_rad)}
     builder = VehicleBuilder(params, elements_per_track, pretension_N, force_path)
-    model = builder.build(mbs, terrain, chains, pose)
+    model = builder.build(mbs, terrain, pose)
     mbs.Assemble()
+    ChainReference(model, drive).apply(mbs, 0.0)
     return sc, mbs, model
 
 
@@ -350,6 +387,9 @@ class Runner:
         self.progress, self.max_wall_s = progress, max_wall_s
         self.checkpoint, self.checkpoint_every_s = checkpoint, checkpoint_every_s
         self.manager = ContactManager(model)
+        self.chain = ChainReference(model, drive)
+        self.chain.apply(mbs, start_s)
+        self.stops = BogieStops(model)
         self.recorder = Recorder(model, drive, record_element_fields)
         self.stats = RunStatistics()
         self.failure: list[str] = []
@@ -413,7 +453,34 @@ class Runner:
         except NonFiniteTerrain as exc:
             self.failure.append(str(exc))
             return False
+        self.stops.update(mbs_)
+        self.chain.apply(mbs_, t_step_end)  # after the sample, which reads the torque of its own time
         return True
+
+    def restart(self) -> None:
+        """Start a new solve from the current state, as a run restored from a settled state
+        starts (:mod:`bunker_exudyn.settling`): the state becomes the initial state of a freshly
+        initialised solver, so the generalized-alpha algorithmic accelerations and the step
+        control begin from it as they do after a restore; the recorded channels and the
+        statistics go on. A no-op once the run has failed."""
+        if not self.running or self._finished:
+            return
+        mbs, initial = self.mbs, exu.ConfigurationType.Initial
+        sd = mbs.systemData
+        t = self.time_s
+        sd.SetODE2Coordinates(sd.GetODE2Coordinates(), configuration=initial)
+        sd.SetODE2Coordinates_t(sd.GetODE2Coordinates_t(), configuration=initial)
+        sd.SetODE2Coordinates_tt(sd.GetODE2Coordinates_tt(), configuration=initial)
+        sd.SetAECoordinates(sd.GetAECoordinates(), configuration=initial)
+        sd.SetDataCoordinates(sd.GetDataCoordinates(), configuration=initial)
+        horizon = float(self.sim.timeIntegration.endTime)
+        try:
+            self.solver.FinalizeSolver(mbs, self.sim)
+            self.sim = configure(self.settings, horizon, t)
+            self.chain.apply(mbs, t)
+            self.solver.InitializeSolver(mbs, self.sim)
+        except Exception as exc:
+            self._fail(exc)
 
     def advance(self, end_s: float) -> bool:
         """Integrate to ``end_s`` [s]; False once the run has failed (see :meth:`finish`)."""
@@ -442,6 +509,7 @@ class Runner:
         stats = self.stats
         stats.wall_s = time.perf_counter() - self._t_wall0
         stats.cpu_s = time.process_time() - self._t_cpu0
+        stats.bogie_stop_misses = self.stops.missed
         timer = self.solver.timer
         stats.timer_s = {name: float(getattr(timer, attr)) for name, attr in (
             ("jacobian", "totalJacobian"), ("factorization", "factorization"), ("rhs", "ODE2RHS"),

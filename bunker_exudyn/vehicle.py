@@ -4,7 +4,8 @@ Topology per track (paper Sec. 2.1, facts sheet §3): sprocket on a spring-loade
 on the motor axis P1; idler rocker (spring S2) carrying two idlers; support roller on the chassis;
 two road-wheel arms pivoting at C with the scissor spring S1; a bogie on each arm carrying two road
 wheels, with +-3 deg rotational stops; a chain (torsional spring-damper on the sprocket angle
-relative to the chassis) driven by the filtered sprocket-speed input. The two tracks are one
+relative to the chassis) driven by the filtered sprocket-speed input (its angle and speed set as
+the connector's offsets before every step, see simulate.ChainReference). The two tracks are one
 template placed at y = +-gauge/2 (left/right).
 """
 from __future__ import annotations
@@ -77,6 +78,7 @@ class TrackModel:
     # all contact points of the track as one array; points.states[i] is element i's PointState
     points: TrackPoints | None = None
     sprocket_chain: int = -1
+    bogie_stops: list = field(default_factory=list)  # rotational stops (front, rear)
     # compiled path: index of element 0 among all elements (= its node in the compiled object)
     # and the compiled object's node of each wheel (WHEEL_NAMES order)
     element_offset: int = 0
@@ -154,15 +156,13 @@ class VehicleBuilder:
         hg = self.p.belt.grouser_height_m
         return float(z_mid.min() - 0.5 * self.p.belt.thickness_m - hg)
 
-    def build(self, mbs, terrain, chain_torque_functions: dict, pose: Pose = Pose()) -> VehicleModel:
+    def build(self, mbs, terrain, pose: Pose = Pose()) -> VehicleModel:
         """Create all bodies, joints, springs and contacts.
 
         Parameters
         ----------
         mbs : exudyn MainSystem
         terrain : terrain object (height, gradient, soil_at)
-        chain_torque_functions : dict side -> callable
-            Exudyn ``springTorqueUserFunction`` of the chain for each side (the drive input).
         pose : Pose
         """
         p = self.p
@@ -198,8 +198,7 @@ class VehicleBuilder:
         tracks = {}
         for t, side in enumerate(SIDES):
             y_side = half if side == "left" else -half
-            tm = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity, ground,
-                                   chain_torque_functions[side], masses)
+            tm = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, masses)
             tm.contact_points, tm.points, tm.element_offset = element_points, track_points[t], t * self.n
             if self.force_path == "connectors":
                 self._add_connectors(mbs, tm, ground_marker, tables)
@@ -216,8 +215,7 @@ class VehicleBuilder:
                             compiled_forces=compiled)
 
     # -- one track ------------------------------------------------------------------------
-    def _build_track(self, mbs, side, y_side, chassis, com_v, world, rot, gravity, ground,
-                     chain_uf, masses) -> TrackModel:
+    def _build_track(self, mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, masses) -> TrackModel:
         p, s, lay = self.p, self.p.suspension, self.layout
         lateral = rot @ np.array([0.0, 1.0, 0.0])
         tm = TrackModel(side=side, lateral_y_m=y_side, layout=lay, element_length_m=self.le)
@@ -288,17 +286,20 @@ class VehicleBuilder:
                chassis, np.array(sp2.point_on_other_m), sp2)
         # bogie rotational stops (facts §3.4)
         for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", fb), ("rear_arm", "rear_bogie", rb)):
-            mbs.CreateTorsionalSpringDamper(itemNumbers=[links[arm_name], links[bogie_name]],
-                                            position=list(plane(pivot)), axis=list(lateral),
-                                            springTorqueUserFunction=make_stop_user_function(
-                                                math.radians(s.bogie_stop_angle_deg),
-                                                s.bogie_stop_stiffness_N_m_per_rad,
-                                                s.bogie_stop_damping_N_m_s_per_rad),
-                                            show=False)
-        # chain: sprocket angle relative to the chassis follows the motor rotor (ratio 1:1)
+            tm.bogie_stops.append(mbs.CreateTorsionalSpringDamper(
+                itemNumbers=[links[arm_name], links[bogie_name]], position=list(plane(pivot)), axis=list(lateral),
+                springTorqueUserFunction=make_stop_user_function(math.radians(s.bogie_stop_angle_deg),
+                                                                 s.bogie_stop_stiffness_N_m_per_rad,
+                                                                 s.bogie_stop_damping_N_m_s_per_rad),
+                show=False))
+        # chain: sprocket angle relative to the chassis follows the motor rotor (ratio 1:1); the
+        # connector's torque is K (phi - offset) + D (w - velocity offset), with the rotor angle
+        # and speed as offsets (set before every step from the drive input)
+        d = p.drive
         tm.sprocket_chain = mbs.CreateTorsionalSpringDamper(
             itemNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(plane(centres["sprocket"])),
-            axis=list(lateral), springTorqueUserFunction=chain_uf, unlimitedRotations=True, show=False)
+            axis=list(lateral), stiffness=d.chain_stiffness_N_m_per_rad, damping=d.chain_damping_N_m_s_per_rad,
+            unlimitedRotations=True, show=False)
         self._build_belt(mbs, tm, plane, rot, gravity, masses)
         return tm
 
@@ -427,20 +428,5 @@ def make_stop_user_function(limit_rad: float, stiffness: float, damping: float):
         if rotation < -limit_rad:
             return min(0.0, stiffness * (rotation + limit_rad) + damping * angular_velocity)
         return 0.0
-
-    return user_function
-
-
-def make_chain_user_function(angle_and_speed, stiffness: float, damping: float):
-    """Exudyn torsional user function of the chain drive (facts §3.5).
-
-    ``angle_and_speed(t) -> (rotor angle [rad], rotor speed [rad/s])`` relative to the chassis
-    (the filtered speed input and its integral). The torque on the sprocket is
-    K (theta_ref - phi) + D (w_ref - w); Exudyn applies minus the returned value to the sprocket.
-    """
-
-    def user_function(mbs, t, item_index, rotation, angular_velocity, k, d, offset):
-        theta, omega = angle_and_speed(t)
-        return stiffness * (rotation - theta) + damping * (angular_velocity - omega)
 
     return user_function

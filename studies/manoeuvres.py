@@ -128,6 +128,7 @@ class Study:
         # same steps as one that settled (measured: equal to 1e-9 m, 1e-7 rad/s)
         if plan.capture_s is not None and runner.advance(plan.capture_s):
             plan.keep(mbs, model, runner.time_s)
+            runner.restart()
         runner.advance(end_s)
         channels, stats, status, _ = runner.finish(end_s)
         # a run that stopped early keeps its settling samples too (at negative time): nothing
@@ -153,6 +154,9 @@ class Study:
             "steps": stats.steps,
             "newton_iterations": stats.newton_iterations,
             "jacobian_evaluations": stats.jacobians,
+            # steps in which a bogie stop switched off inside its free range was found beyond its
+            # limit (its torque missed for one step; simulate.BogieStops); 0 in every run measured
+            "bogie_stop_misses": stats.bogie_stop_misses,
             "settle_s": self.settle_s,
             "duration_s": self.duration_s,
             "elements_per_track": self.elements_per_track,

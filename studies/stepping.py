@@ -332,6 +332,7 @@ class Simulation(SteppingSimulation):
             self._solve_to(self._settling.capture_s)
             if self.diverged is None:
                 self._settling.keep(mbs, model, self.runner.time_s)
+                self.runner.restart()
         if study.settle_s > 0.0 and self.diverged is None:
             self._solve_to(study.settle_s)
         if self.diverged is not None:

@@ -8,6 +8,7 @@ import numpy as np
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.results import Result
+from bunker_exudyn.simulate import SolverSettings
 
 ARGS = ["run", "step-steer", "--elements", "40", "--duration", "0.03", "--settle-s", "0.02", "--quiet",
         "--set", "belt.grouser_height_m=0.012"]
@@ -23,5 +24,5 @@ def test_same_inputs_give_bit_identical_results(tmp_path):
     # provenance: the same parameter hash (overrides included), input hash and solver settings
     for key in ("vehicle_parameters_sha256", "inputs_sha256", "solver_settings", "initial_pose", "git_commit", "source_sha256"):
         assert a.attributes.get(key) == b.attributes.get(key), key
-    assert json.loads(a.attributes["solver_settings"])["step_s"] == 1e-3
+    assert json.loads(a.attributes["solver_settings"])["step_s"] == SolverSettings().step_s
     assert json.loads(a.attributes["vehicle_parameter_overrides"]) == {"belt.grouser_height_m": 0.012}

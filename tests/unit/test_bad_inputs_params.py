@@ -129,7 +129,7 @@ FILE_CASES = [
     ("name not text", replace('name = "AgileX BUNKER PRO"', "name = 3"), "name", "must be a string"),
     ("grouser longer than pitch", value("belt", "grouser_length_m", "0.06"), "belt.grouser_length_m",
      "< belt.grouser_pitch_m"),
-    ("friction speeds swapped", value("roller_contact", "friction_v_e1_m_per_s", "0.2"),
+    ("friction speeds swapped", value("roller_contact", "friction_v_e1_m_per_s", "0.6"),
      "roller_contact.friction_v_e1_m_per_s", "< friction_v_e2_m_per_s"),
     ("syntax error", replace("chain_ratio = {", "chain_ratio = = {"), "TOML", "not valid TOML"),
     ("duplicate key", lambda t: t.replace("[drive]\n", "[drive]\nchain_ratio = { value = 1.0, source = \"x\" }\n", 1),

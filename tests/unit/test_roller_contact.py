@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -32,7 +33,10 @@ def test_stiffness_table_of_fact_sheet(laws):
 
 
 def test_friction_law_matches_fact_sheet(params):
-    g = friction_gammas(params.roller_contact)
+    # the authors' arguments (facts §5: v_e1 = 0.01, v_e2 = 0.1 m/s; the built-in set uses 5x
+    # both since issue 15, see test_default_friction_is_the_authors_law_on_a_5x_speed_scale)
+    authors = replace(params.roller_contact, friction_v_e1_m_per_s=0.01, friction_v_e2_m_per_s=0.1)
+    g = friction_gammas(authors)
     assert g[:5] == pytest.approx((0.1245912, 200.0, 30.0, 0.3, 200.0), rel=1e-6)
     assert friction_coefficient(0.0, *g) == 0.0
     v = np.linspace(1e-4, 0.2, 20001)
@@ -40,6 +44,18 @@ def test_friction_law_matches_fact_sheet(params):
     assert mu.max() == pytest.approx(0.3748, abs=2e-4) and v[mu.argmax()] == pytest.approx(0.0115, abs=5e-4)
     assert friction_coefficient(0.1, *g) == pytest.approx(0.3006, abs=1e-4)
     assert friction_coefficient(5.0, *g) == pytest.approx(0.3, abs=1e-6)
+
+
+def test_default_friction_is_the_authors_law_on_a_5x_speed_scale(params):
+    """With k_v = 0, gamma_1 depends on v_e1/v_e2 only and gamma_2,3,5 scale as 1/v_e: the
+    built-in law (v_e1 = 0.05, v_e2 = 0.5 m/s) is mu_authors(v / 5) exactly (to rounding)."""
+    c = params.roller_contact
+    assert (c.friction_v_e1_m_per_s, c.friction_v_e2_m_per_s, c.friction_k_v_s_per_m) == (0.05, 0.5, 0.0)
+    authors = friction_gammas(replace(c, friction_v_e1_m_per_s=0.01, friction_v_e2_m_per_s=0.1))
+    built_in = friction_gammas(c)
+    for v in np.linspace(0.0, 2.0, 401):
+        assert friction_coefficient(v, *built_in) == pytest.approx(friction_coefficient(v / 5.0, *authors),
+                                                                   rel=1e-12, abs=1e-15)
 
 
 def test_no_force_without_contact(laws):
