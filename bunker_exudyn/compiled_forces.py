@@ -48,6 +48,13 @@ NODE_COORDINATES = 7
 #: positions (1e-16 m), so an entry is accurate to about 1e-5 relative (tested against central
 #: differences).
 FD_STEP = 1e-9
+#: Step of the contacts' combined difference [m, -]: the position coordinate moves by it and its
+#: rate by it times f_v / f_q (about 800 1/s at h = 2 ms: 8e-8 m/s), so that one force
+#: evaluation per coordinate gives f_q dQ/dq + f_v dQ/dq_t (half the evaluations of separate
+#: differences). Smaller than FD_STEP so that the rate step stays small against the laws' sharpest
+#: velocity switches (tanh(1000 v) of bulldozing and grouser traction); the round-off floor is
+#: then eps |x| / 1e-10, ~2e-6 relative at |x| ~ 1 m (measured in the Jacobian test).
+COMBINED_STEP = 1e-10
 
 
 # ------------------------------------------------------------------------------------------
@@ -349,8 +356,8 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
     and restored.
 
     Bushings: position and velocity columns in closed form (:func:`bushing_analytic_block`),
-    Euler-parameter columns by forward differences; contacts: every column by forward
-    differences (steps :data:`FD_STEP`).
+    Euler-parameter columns by forward differences (step :data:`FD_STEP`); contacts: every
+    column by one forward difference along (f_q, f_v) (step :data:`COMBINED_STEP`).
     """
     _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
     base_q = np.empty((2, NODE_COORDINATES))
@@ -360,7 +367,13 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
     nodes = np.empty(2, dtype=np.int64)
     scratch = np.empty(2, dtype=np.int64)
     no_output = np.zeros((0, OUTPUT_COLUMNS))
-    weight_q, weight_v = factor_q / FD_STEP, factor_v / FD_STEP
+    weight_q = factor_q / FD_STEP
+    # contacts: one perturbation (step_c, step_c_t) proportional to (factor_q, factor_v) per
+    # coordinate gives the weighted sum of both derivatives at once
+    if factor_q > 0.0:
+        step_c, step_c_t, weight_c = COMBINED_STEP, COMBINED_STEP * factor_v / factor_q, factor_q / COMBINED_STEP
+    else:
+        step_c, step_c_t, weight_c = 0.0, COMBINED_STEP, factor_v / COMBINED_STEP
     written = 0
     counts = _counts(bushings, pairs, terrain)
     for kind in range(3):
@@ -372,30 +385,25 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
                 k = nodes[a]
                 i = index[k]
                 for c in range(3 if kind == 0 else 0, NODE_COORDINATES):
-                    keep = q[i + c]
-                    q[i + c] = keep + FD_STEP
+                    keep, keep_t = q[i + c], q_t[i + c]
+                    if kind == 0:  # bushing: the Euler-parameter columns of dQ/dq only
+                        q[i + c] = keep + FD_STEP
+                        weight = weight_q
+                    else:  # contact: f_q dQ/dq + f_v dQ/dq_t from one step along (f_q, f_v)
+                        q[i + c] = keep + step_c
+                        q_t[i + c] = keep_t + step_c_t
+                        weight = weight_c
                     node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
                     _interaction(kind, item, scratch, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output,
                                  step_q)
-                    q[i + c] = keep
+                    q[i + c], q_t[i + c] = keep, keep_t
                     for b in range(n):
                         for r in range(NODE_COORDINATES):
-                            value = (base_q[b, r] - step_q[b, r]) * weight_q
+                            value = (base_q[b, r] - step_q[b, r]) * weight
                             if kind == 0:
                                 block[b, r, a, c] += value
                             else:
                                 block[b, r, a, c] = value
-                    if kind == 0:
-                        continue
-                    keep = q_t[i + c]
-                    q_t[i + c] = keep + FD_STEP
-                    node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
-                    _interaction(kind, item, scratch, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output,
-                                 step_q)
-                    q_t[i + c] = keep
-                    for b in range(n):
-                        for r in range(NODE_COORDINATES):
-                            block[b, r, a, c] += (base_q[b, r] - step_q[b, r]) * weight_v
                 node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
             for b in range(n):
                 for r in range(NODE_COORDINATES):

@@ -74,6 +74,10 @@ class SolverSettings:
     # compiled path: numerical (True) or Exudyn's analytic (False) Jacobians of the suspension
     # springs, chain and stops; the analytic ones give the same steps and 1 ms less per Jacobian
     numerical_connector_jacobian: bool = False
+    # steps at the reduced size after a step failed before the solver doubles it again
+    # (Exudyn's adaptiveStepRecoverySteps; its default 10 spent a third of the steps at half
+    # size; 3 needs 13 % less Jacobian and Newton work on the bench cases, docs/performance.md)
+    step_recovery_steps: int = 3
 
     def __post_init__(self) -> None:
         if self.force_path not in FORCE_PATHS:
@@ -267,6 +271,7 @@ def configure(settings: SolverSettings, end_s: float, start_s: float = 0.0) -> e
         ti.newton.numericalDifferentiation.forODE2 = False
         ti.newton.numericalDifferentiation.forODE2Connectors = settings.numerical_connector_jacobian
     ti.adaptiveStep = True
+    ti.adaptiveStepRecoverySteps = settings.step_recovery_steps
     ti.verboseMode = 0
     sim.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     sim.linearSolver.reuseAnalyzedPattern = settings.reuse_analyzed_pattern

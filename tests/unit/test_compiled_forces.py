@@ -230,3 +230,31 @@ def test_object_jacobian_equals_central_differences_of_its_forces(systems):
     floor = 1e-7 * np.abs(want).max()
     excess = np.abs(got - want).max(axis=0) - (1e-4 * np.abs(want).max(axis=0) + floor)
     assert excess.max() <= 0.0, excess.max()
+
+
+def test_contact_kernel_equals_the_numpy_rules(systems):
+    """The compiled contact kernel of the manager (track_contact_state) against the same rules
+    written with numpy: wheel centres relative to the elements' inner faces, the pairs that can
+    touch, the world positions of the terrain points and the heights under them (1e-15 m:
+    the same operations)."""
+    from bunker_exudyn.contact_manager import RigidNodeReader
+    from bunker_exudyn.geometry import WHEEL_NAMES
+    built, q, q_t = systems
+    sc, mbs, model = built["compiled"]
+    _residual(mbs, model, q, q_t)
+    manager = ContactManager(model)
+    q_now = np.asarray(mbs.systemData.GetODE2Coordinates())
+    for side, tm in model.tracks.items():
+        got = manager._state(q_now, side, tm)
+        pos, rot = RigidNodeReader(mbs, tm.element_nodes).read(mbs)
+        wheels = RigidNodeReader(mbs, [tm.wheel_nodes[w] for w in WHEEL_NAMES]).read(mbs)[0]
+        face = pos + model.inner_face_offset_m * rot[:, :, 2]
+        d = np.einsum("nji,knj->kni", rot, wheels[:, None, :] - face[None, :, :])
+        want = ((d[..., 2] > 0.0) & (d[..., 2] < manager.radii[:, None] + manager.gap_margin_m)
+                & (np.abs(d[..., 0]) < 0.5 * tm.element_length_m + manager.x_margin_m) & (np.abs(d[..., 1]) < 0.1))
+        world = tm.points.world(pos, rot)
+        np.testing.assert_allclose(got["d"], d, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(got["want"], want)
+        np.testing.assert_allclose(got["world"], world, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(got["heights"], model.terrain.heights(world[:, 0], world[:, 1]), rtol=0, atol=1e-15)
+        assert want.sum() > 5
