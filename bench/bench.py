@@ -12,7 +12,8 @@ Paths (``--paths``):
 * ``connectors``: the slow reference, what the toolkit ran before issue 15: one Exudyn
   connector per bushing, pair and element (the same compiled laws), h = 1 ms, the authors'
   roller friction (Stribeck velocities 0.01 / 0.1 m/s), Exudyn's Newton contractivity 0.5 and
-  step recovery (10 steps), numerical connector Jacobians;
+  step recovery (10 steps), numerical connector Jacobians, one Jacobian per step also while
+  settling;
 * ``compiled-old-options``: the compiled path with the connectors' model and solver options,
   which isolates the gain of the path from that of the options (and must give the connectors'
   answers: same laws, same steps).
@@ -79,7 +80,8 @@ def path_setup(path: str):
     if path == "compiled":
         return params, SolverSettings()
     old = SolverSettings(step_s=1e-3, newton_contractivity=0.5, numerical_connector_jacobian=True,
-                         step_recovery_steps=10, force_path="connectors" if path == "connectors" else "compiled")
+                         step_recovery_steps=10, settling_jacobian_reuse_after_s=0.0,
+                         force_path="connectors" if path == "connectors" else "compiled")
     return params.replace_values(OLD_FRICTION), old
 
 

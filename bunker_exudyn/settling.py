@@ -214,6 +214,26 @@ class SettlePlan:
         if self.cache is not None and self.key is not None:
             self.cache.put(self.key, SettledState.capture(mbs, model, time_s))
 
+    def run(self, runner, mbs, model) -> bool:
+        """Settle ``runner`` (a :class:`~bunker_exudyn.simulate.Runner` of ``mbs``, ``model``)
+        up to the capture time, keep the state there if keyed, and restart its solve, as a run
+        restored from this state starts; a no-op when the state was restored or there is no
+        settling. After ``settling_jacobian_reuse_after_s`` of the solver settings the vehicle
+        is nearly at rest, and the solver keeps its Jacobian across steps until the capture.
+        Returns False once the run has failed."""
+        if self.capture_s is None:
+            return runner.running
+        quiet_s = runner.settings.settling_jacobian_reuse_after_s
+        if 0.0 < quiet_s < self.capture_s:
+            if not runner.advance(quiet_s):
+                return False
+            runner.restart(keep_jacobian=True)
+        if not runner.advance(self.capture_s):
+            return False
+        self.keep(mbs, model, runner.time_s)
+        runner.restart()
+        return runner.running
+
 
 def plan_settling(study, mbs, model, cache: SettleCache | None, source_sha256: str) -> SettlePlan:
     """Restore the settled state of ``study`` from ``cache`` into the freshly assembled ``mbs``

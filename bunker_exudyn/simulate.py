@@ -74,6 +74,11 @@ class SolverSettings:
     # compiled path: numerical (True) or Exudyn's analytic (False) Jacobians of the suspension
     # springs, chain and stops; the analytic ones give the same steps and 1 ms less per Jacobian
     numerical_connector_jacobian: bool = False
+    # settling: after this time the vehicle is nearly at rest and the solver keeps its Jacobian
+    # across steps until the settled state is taken (settling.run_settling; measured on the
+    # floor: the last 0.3 s of a 0.5 s settling need 6 Jacobians instead of 99, 19 % less CPU
+    # for the settling, the settled state within 2e-8 m); 0 keeps one Jacobian per step [s]
+    settling_jacobian_reuse_after_s: float = 0.2
     # steps at the reduced size after a step failed before the solver doubles it again
     # (Exudyn's adaptiveStepRecoverySteps; its default 10 spent a third of the steps at half
     # size; 3 needs 13 % less Jacobian and Newton work on the bench cases, docs/performance.md)
@@ -462,12 +467,14 @@ class Runner:
         self.chain.apply(mbs_, t_step_end)  # after the sample, which reads the torque of its own time
         return True
 
-    def restart(self) -> None:
+    def restart(self, keep_jacobian: bool = False) -> None:
         """Start a new solve from the current state, as a run restored from a settled state
         starts (:mod:`bunker_exudyn.settling`): the state becomes the initial state of a freshly
         initialised solver, so the generalized-alpha algorithmic accelerations and the step
         control begin from it as they do after a restore; the recorded channels and the
-        statistics go on. A no-op once the run has failed."""
+        statistics go on. ``keep_jacobian``: the new solve keeps its Jacobian across steps
+        (plain modified Newton, for a vehicle nearly at rest) instead of one per step. A no-op
+        once the run has failed."""
         if not self.running or self._finished:
             return
         mbs, initial = self.mbs, exu.ConfigurationType.Initial
@@ -482,6 +489,9 @@ class Runner:
         try:
             self.solver.FinalizeSolver(mbs, self.sim)
             self.sim = configure(self.settings, horizon, t)
+            if keep_jacobian:
+                self.sim.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = False
+                self.sim.timeIntegration.newton.useModifiedNewton = True
             self.chain.apply(mbs, t)
             self.solver.InitializeSolver(mbs, self.sim)
         except Exception as exc:

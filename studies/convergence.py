@@ -2,7 +2,9 @@
 
 Run ``python -m bunker_exudyn.studies.convergence --out DIR``; writes ``convergence.json`` and
 prints a table. Each case is a commanded step steer (V = 0.5 m/s, omega = 1 rad/s from t = 0 after
-settling) on linoleum; steady values are means over the last 40 % of the run.
+settling) on linoleum; steady values are means over the last 40 % of the run. The first case is
+the default (N = 80, the default step h), then h/2, h/4, N = 40 and N = 160; changes are against
+the first.
 """
 from __future__ import annotations
 
@@ -43,7 +45,9 @@ def main(argv=None) -> int:
     ap.add_argument("--duration-s", type=float, default=2.5)
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    cases = [("step-steer", 80, 1e-3), ("step-steer", 80, 5e-4), ("step-steer", 40, 1e-3), ("step-steer", 160, 1e-3)]
+    h = SolverSettings().step_s
+    cases = [("step-steer", 80, h), ("step-steer", 80, h / 2), ("step-steer", 80, h / 4), ("step-steer", 40, h),
+             ("step-steer", 160, h)]
     rows = []
     for manoeuvre, n, h in cases:
         row = run_case(manoeuvre, n, h, args.duration_s)
@@ -53,13 +57,13 @@ def main(argv=None) -> int:
     ref = rows[0]
     for r in rows[1:]:
         for k in ("speed_m_per_s", "yaw_rate_rad_per_s"):
-            r[f"{k}_change_vs_N80_h1ms_pct"] = 100.0 * (r[k] - ref[k]) / ref[k]
+            r[f"{k}_change_vs_first_pct"] = 100.0 * (r[k] - ref[k]) / ref[k]
     (args.out / "convergence.json").write_text(json.dumps(rows, indent=2))
     print(f"{'case':<12} {'N':>4} {'h [s]':>7} {'V [m/s]':>9} {'yaw [rad/s]':>11} {'dV %':>7} {'dyaw %':>7} {'wall s':>7}")
     for r in rows:
         print(f"{r['manoeuvre']:<12} {r['elements']:>4} {r['step_s']:>7.0e} {r['speed_m_per_s']:>9.4f} "
-              f"{r['yaw_rate_rad_per_s']:>11.4f} {r.get('speed_m_per_s_change_vs_N80_h1ms_pct', 0):>7.2f} "
-              f"{r.get('yaw_rate_rad_per_s_change_vs_N80_h1ms_pct', 0):>7.2f} {r['wall_s']:>7.0f}")
+              f"{r['yaw_rate_rad_per_s']:>11.4f} {r.get('speed_m_per_s_change_vs_first_pct', 0):>7.2f} "
+              f"{r.get('yaw_rate_rad_per_s_change_vs_first_pct', 0):>7.2f} {r['wall_s']:>7.0f}")
     return 0
 
 

@@ -124,11 +124,9 @@ class Study:
                         max_wall_s, write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
                         start_s=plan.start_s)
         # every run stops at the capture time, kept or not, and continues from there as a
-        # restored run does (each solve starts at the nominal step): so a restored run takes the
-        # same steps as one that settled (measured: equal to 1e-9 m, 1e-7 rad/s)
-        if plan.capture_s is not None and runner.advance(plan.capture_s):
-            plan.keep(mbs, model, runner.time_s)
-            runner.restart()
+        # restored run does (a new solve from that state), so a restored run takes the same
+        # steps as one that settled
+        plan.run(runner, mbs, model)
         runner.advance(end_s)
         channels, stats, status, _ = runner.finish(end_s)
         # a run that stopped early keeps its settling samples too (at negative time): nothing

@@ -328,11 +328,10 @@ class Simulation(SteppingSimulation):
                              max_wall_s=max_wall_s, start_s=self._settling.start_s)
         self._settle_s = study.settle_s
         self._closed = False
-        if self._settling.capture_s is not None:  # the restart of Study.run, so both take the same steps
-            self._solve_to(self._settling.capture_s)
-            if self.diverged is None:
-                self._settling.keep(mbs, model, self.runner.time_s)
-                self.runner.restart()
+        # settled as Study.run settles, so that both take the same steps
+        if not self._settling.run(self.runner, mbs, model):
+            _, _, status = self.runner.snapshot()
+            self.diverged = _shift_status(status, self._settle_s)
         if study.settle_s > 0.0 and self.diverged is None:
             self._solve_to(study.settle_s)
         if self.diverged is not None:
