@@ -4,6 +4,11 @@ tests/unit/test_identification.py and the issue note cover)."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+from pathlib import Path
+
+from reduced_truth import synthetic_run as _synthetic_run  # tests/reduced_truth.py
 
 from bunker_exudyn import cli
 from bunker_exudyn.reduced import ReducedParameters
@@ -23,3 +28,27 @@ def test_identify_runs_the_full_model_then_fits(tmp_path, monkeypatch, capsys):
     assert params.terrain == "linoleum" and "identification" in params.source
     # the first command (V = 0.5 m/s at 0.5 s) is in the shortened run: the fit follows it
     assert report["fit"]["identification"]["forward_speed_m_per_s"]["tic"] < 0.1
+
+
+def _cli() -> list[str]:
+    return [str(Path(sys.executable).with_name("bunker-exudyn"))]
+
+
+def test_identify_cli_on_given_runs_and_its_bad_inputs(tmp_path):
+    run = _synthetic_run(identification.identification_profile(), identification.IDENTIFICATION_DURATION_S, "identification")
+    run.to_hdf5(tmp_path / "ident.h5")
+    out = tmp_path / "reduced.toml"
+    done = subprocess.run(_cli() + ["identify", "--terrain", "linoleum", "--runs", str(tmp_path / "ident.h5"),
+                                    "--validate", str(tmp_path / "ident.h5"), "--out", str(out)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert ReducedParameters.from_toml(out).terrain == "linoleum"
+    assert out.with_suffix(".validation.json").is_file()
+    (tmp_path / "junk.h5").write_text("not hdf5")
+    for argv, match in ((["--runs", str(tmp_path / "nosuch.h5")], "--runs"),
+                        (["--runs", str(tmp_path / "junk.h5")], "not a readable result file"),
+                        (["--runs", str(tmp_path / "ident.h5"), "--terrain", "nosuchsoil"], "--terrain")):
+        args = ["identify", "--terrain", "linoleum", "--out", str(tmp_path / "x.toml")] + argv
+        bad = subprocess.run(_cli() + args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        assert bad.returncode == 2, (argv, bad.stderr)
+        assert match in bad.stderr and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1

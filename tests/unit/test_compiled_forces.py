@@ -13,7 +13,6 @@ position, rotation and velocity perturbations of every node, Euler parameters re
 """
 from __future__ import annotations
 
-import math
 
 import exudyn as exu
 import numpy as np

@@ -3,27 +3,15 @@ with known coefficients must be fitted back (an independent check of residuals, 
 solver; the fit to the full model is reported in the issue note and validated in the CLI)."""
 from __future__ import annotations
 
-import subprocess
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bunker_exudyn.reduced import ReducedParameters
 from bunker_exudyn.studies import identification as ident
-from bunker_exudyn.studies.reduced_stepping import simulate_profile
 
-TRUTH = ReducedParameters(mass_kg=183.0, yaw_inertia_kg_m2=16.0, rolling_radius_m=0.0856, track_gauge_m=0.574,
-                          contact_length_m=0.72, friction_coefficient=0.85, slip_speed_scale_m_per_s=0.03,
-                          lateral_resistance_factor=0.8, rolling_resistance_coefficient=0.02, terrain="synthetic")
-
-
-def _synthetic_run(profile, end_s: float, study: str):
-    result = simulate_profile(TRUTH, profile, end_s)
-    result.attributes.update({"study": study, "wall_time_s": 100.0})
-    return result
+from reduced_truth import TRUTH, synthetic_run as _synthetic_run  # noqa: E402  (tests/reduced_truth.py)
 
 
 def test_identification_manoeuvre_avoids_the_validation_commands():
@@ -64,30 +52,6 @@ def test_validation_reports_tic_and_speed_ratio(tmp_path):
     back = ReducedParameters.from_toml(out)
     assert replace(back, source="") == replace(TRUTH, source="")
     assert "TIC V" in back.source
-
-
-def _cli() -> list[str]:
-    return [str(Path(sys.executable).with_name("bunker-exudyn"))]
-
-
-def test_identify_cli_on_given_runs_and_its_bad_inputs(tmp_path):
-    run = _synthetic_run(ident.identification_profile(), ident.IDENTIFICATION_DURATION_S, "identification")
-    run.to_hdf5(tmp_path / "ident.h5")
-    out = tmp_path / "reduced.toml"
-    done = subprocess.run(_cli() + ["identify", "--terrain", "linoleum", "--runs", str(tmp_path / "ident.h5"),
-                                    "--validate", str(tmp_path / "ident.h5"), "--out", str(out)],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
-    assert done.returncode == 0, done.stderr
-    assert ReducedParameters.from_toml(out).terrain == "linoleum"
-    assert out.with_suffix(".validation.json").is_file()
-    (tmp_path / "junk.h5").write_text("not hdf5")
-    for argv, match in ((["--runs", str(tmp_path / "nosuch.h5")], "--runs"),
-                        (["--runs", str(tmp_path / "junk.h5")], "not a readable result file"),
-                        (["--runs", str(tmp_path / "ident.h5"), "--terrain", "nosuchsoil"], "--terrain")):
-        args = ["identify", "--terrain", "linoleum", "--out", str(tmp_path / "x.toml")] + argv
-        bad = subprocess.run(_cli() + args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
-        assert bad.returncode == 2, (argv, bad.stderr)
-        assert match in bad.stderr and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
 
 
 def _forward_speed_run(t: np.ndarray, v: np.ndarray, study: str):
