@@ -205,7 +205,7 @@ OVERVIEW_COLUMNS = (("status", "status"), ("wall_time_s", "wall [s]"), ("simulat
                     ("steady_yaw_rate_rad_per_s", "steady yaw rate [rad/s]"),
                     ("no_slip_yaw_rate_rad_per_s", "no-slip yaw rate [rad/s]"),
                     ("peak_nose_up_pitch_deg", "peak nose-up pitch [deg]"), ("final_pitch_deg", "final pitch [deg]"),
-                    ("ends_on_top", "ends on top"), ("max_contact_penetration_m", "max penetration [m]"))
+                    ("ends_on_top", "ends on top"), ("max_contact_penetration_m", "max penetration along the surface normal [m]"))
 
 
 def _overview(records: list[StudyRecord]) -> str:

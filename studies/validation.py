@@ -329,25 +329,28 @@ def _nanmax_channel(result: Result, names: tuple[str, ...]) -> float | None:
     return float(max(values)) if values else None
 
 
-def step_climb_summary(result: Result, edge_x_m: float, step_height_m: float) -> dict:
+def step_climb_summary(result: Result, terrain) -> dict:
     """Fig. 21 key numbers: peak nose-up pitch, final pitch, height gain, on top, deepest penetration.
 
     Parameters
     ----------
     result : Result
-    edge_x_m : float
-        World x of the step edge. [m]
-    step_height_m : float
-        Step height. [m]
+    terrain : StepTerrain
+        The step (edge ``edge_x_m`` [m], height ``height_m`` [m]).
 
     Returns
     -------
     dict
         Pitch in deg (REP 103: nose-up is negative, reported as a positive nose-up angle), height
         gain of the CoM [m], ``ends_on_top`` (every contact point beyond the edge and the CoM
-        within 20 % of the step height of its climbed height), largest contact-point
-        penetration [m] (into the step face it would be up to the step height).
+        within 20 % of the step height of its climbed height), the largest contact-point
+        penetration along the surface normal [m] (a point that passed through the step face
+        would be up to the step height deep) and the largest vertical sinkage [m]. The contact
+        law measures sinkage vertically (facts §7), so a point a fraction of a millimetre into
+        the face's steep tanh transition (slope up to H a / 2 = 765) already has a vertical
+        sinkage of centimetres while it is only micrometres inside the surface.
     """
+    edge_x_m, step_height_m = float(terrain.edge_x_m), float(terrain.height_m)
     pitch_deg = np.degrees(result["chassis/rpy_rad"][:, 1])
     z = result["chassis/position_m"][:, 2]
     gain = float(z[-1] - z[0])
@@ -359,9 +362,28 @@ def step_climb_summary(result: Result, edge_x_m: float, step_height_m: float) ->
         "final_pitch_deg": round(float(pitch_deg[-1]), 3),
         "com_height_gain_m": round(gain, 4),
         "ends_on_top": bool(beyond and abs(gain - step_height_m) < 0.2 * step_height_m),
-        "max_contact_penetration_m": _nanmax_channel(result, ("track_left/point_total_sinkage_m",
-                                                              "track_right/point_total_sinkage_m")),
+        "max_contact_penetration_m": _max_normal_penetration(result, terrain),
+        "max_vertical_sinkage_m": _nanmax_channel(result, ("track_left/point_total_sinkage_m",
+                                                           "track_right/point_total_sinkage_m")),
     }
+
+
+def _max_normal_penetration(result: Result, terrain) -> float | None:
+    """Largest sinkage of any contact point measured along the surface normal, s / sqrt(1 + |grad z|^2)
+    (the distance into the tangent plane at the point) [m]; None without point channels."""
+    deepest = None
+    for side in ("left", "right"):
+        names = (f"track_{side}/point_total_sinkage_m", f"track_{side}/point_position_m")
+        if not all(n in result.channels for n in names):
+            continue
+        sinkage, position = result[names[0]], result[names[1]]
+        touching = np.isfinite(sinkage) & (sinkage > 0.0)
+        if not touching.any():
+            continue
+        slope = terrain.gradients(position[..., 0][touching], position[..., 1][touching])
+        normal = sinkage[touching] / np.sqrt(1.0 + (slope ** 2).sum(axis=-1))
+        deepest = max(float(normal.max()), deepest or 0.0)
+    return deepest
 
 
 def spiral_radii(result: Result, times_s: tuple[float, ...]) -> list[float | None]:
@@ -383,8 +405,7 @@ def summary_extras(case: ValidationCase, terrain, result: Result) -> dict:
     if len(result["time_s"]) < 2:
         return out
     if "fig21" in case.figures:
-        out.update(step_climb_summary(result, float(getattr(terrain, "edge_x_m", math.nan)),
-                                      float(getattr(terrain, "height_m", math.nan))))
+        out.update(step_climb_summary(result, terrain))
     if case.name == "fig16":
         times = tuple(float(t) for t in (6.0, 9.0, 12.0, 15.0, 18.0) if t <= result["time_s"][-1])
         out["path_radius_at_s"] = dict(zip((f"{t:g}" for t in times), spiral_radii(result, times)))

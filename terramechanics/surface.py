@@ -146,6 +146,16 @@ def surface_heights_array(surface, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarr
 
 
 
+@compiled
+def surface_gradients_array(surface, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """Slopes (dz/dx, dz/dy) (n, 2) [-] of ``surface`` at the points (x, y) (not PLANES)."""
+    out = np.empty((x_m.shape[0], 2))
+    for k in range(x_m.shape[0]):
+        _, gx, gy, _ = surface_point(surface, NO_PLANES, 0, x_m[k], y_m[k])
+        out[k, 0], out[k, 1] = gx, gy
+    return out
+
+
 def plane_rows(terrain, x_m: np.ndarray, y_m: np.ndarray, soil_row) -> np.ndarray:
     """PLANES rows (x0, y0, z0, dz/dx, dz/dy, soil row) of a terrain without a compiled surface
     at the points (x, y) [m], by its Python ``height``/``gradient`` (``soil_row(x, y)`` gives the

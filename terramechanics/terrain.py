@@ -251,6 +251,14 @@ class _CompiledSurface:
                                           np.ascontiguousarray(y.ravel()))
         return flat.reshape(x.shape)
 
+    def gradients(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Surface slopes (dz/dx, dz/dy) at the points (x, y) (arrays that broadcast), shape
+        (..., 2). [-]"""
+        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+        flat = surf.surface_gradients_array(self.surface, np.ascontiguousarray(x.ravel()),
+                                            np.ascontiguousarray(y.ravel()))
+        return flat.reshape(x.shape + (2,))
+
 
 # --------------------------------------------------------------------------------------------
 # analytic terrains

@@ -78,7 +78,9 @@ def test_fig16_spiral_radius_shrinks(runs):
 def test_fig21_climbs_the_step_without_penetration(runs):
     _, result, s = runs("fig21")
     # a contact point passing through the step face would sink up to the step height (0.153 m)
-    # below the surface; the rubber and penalty deflection on concrete is millimetres
+    # below the surface; the rubber and penalty deflection on concrete is millimetres (measured
+    # along the surface normal: at the face's steep transition the vertical sinkage of a point
+    # 0.2 mm inside is centimetres, see validation.step_climb_summary)
     assert s["max_contact_penetration_m"] < 0.01
     assert s["ends_on_top"] is True
     assert s["com_height_gain_m"] == pytest.approx(0.153, abs=0.02)
