@@ -178,10 +178,16 @@ class Study:
 
 
 def _effort_at(step_log: list, t_s: float, stats) -> list:
-    """[wall s, steps, Newton iterations, Jacobians] when the solver passed ``t_s`` (step log)."""
-    for i, row in enumerate(step_log):
+    """[wall s, steps, Newton iterations, Jacobians] when the solver passed ``t_s`` (step log).
+
+    The log has a row per step attempt (a step whose Newton failed is retried from the same
+    start time), so the steps done before ``t_s`` are the distinct start times before it.
+    """
+    starts: set[float] = set()
+    for row in step_log:
         if row[0] >= t_s - 1e-9:
-            return [float(row[1]), i, int(row[3]), int(row[4])]
+            return [float(row[1]), len(starts), int(row[3]), int(row[4])]
+        starts.add(row[0])
     return [stats.wall_s, stats.steps, stats.newton_iterations, stats.jacobians]
 
 
