@@ -1,7 +1,7 @@
 """Settled states: the state at the end of a study's settling phase, kept and restored.
 
 Settling (the vehicle dropped onto the terrain with its belts pretensioned, zero input) costs
-about 19 s of wall time per 0.5 s on linoleum and 16 s per 0.5 s on the sandy loam (bench, N = 80). It is the same
+about 4 CPU s per 0.5 s on linoleum and 3 s per 0.5 s on the sandy loam (bench, N = 80). It is the same
 for every study with the same vehicle parameters, element count, terrain, initial pose, belt
 pretension, settling time, solver settings and code, however the study then drives. A
 :class:`SettleCache` keeps the state reached in a directory, keyed by a hash of all of these
@@ -11,16 +11,12 @@ restores it instead of settling again.
 The state is taken at :func:`capture_time_s`, 10 ms before the end of settling: the last 10 ms
 may hold the ramp-in of an input that starts moving at once (``Study.shifted_inputs``), so
 before it every study's input is zero and the state does not depend on the input. Every study
-run stops its solve there and starts a new one (at the nominal step), kept or not, so that a
-restored run takes the steps of one that settled.
-
-What a restore does not reproduce: Exudyn's generalized-alpha algorithmic accelerations (not
-settable from Python; the restored run starts them from the accelerations). Measured effect:
-6e-10 m in the chassis position and 1e-7 rad/s in its angular velocity 0.15 s after the
-restore, through the start of a step steer (N = 40, linoleum); the test holds it to 1e-6 m
-and 1e-5 rad/s. (Without the common restart the two runs take different steps after the
-restore and differ by their time-step error instead: 2e-5 m and 2e-3 rad/s in a step steer's
-first 0.1 s, measured.)
+run stops its solve there and starts a new one from that state (``Runner.restart``: a freshly
+initialised solver, as after a restore), kept or not, so that a restored run takes the steps
+of one that settled: measured bitwise equal (N = 40, a step steer after 0.3 s of settling).
+Exudyn's generalized-alpha algorithmic accelerations cannot be set from Python, so without the
+common restart the two runs would differ by their time-step error (2e-5 m and 2e-3 rad/s in a
+step steer's first 0.1 s, measured). :meth:`SettlePlan.run` runs the phases.
 """
 from __future__ import annotations
 
