@@ -74,8 +74,8 @@ PATHS = ("compiled", "connectors", "compiled-old-options")
 
 def path_setup(path: str):
     """(vehicle parameters, solver settings) of a bench path (see the module docstring)."""
-    from bunker_exudyn.params import load_vehicle
-    from bunker_exudyn.simulate import SolverSettings
+    from bunker_exudyn.params.vehicle import load_vehicle
+    from bunker_exudyn.simulation.runner import SolverSettings
     params = load_vehicle()
     if path == "compiled":
         return params, SolverSettings()
@@ -128,10 +128,10 @@ def reference_workload(seconds: float = 0.5) -> float:
 
 def run_case(case: str, path: str, elements: int, steady_s: float, settle_s: float, settle_cache=None) -> CaseResult:
     """Run one bench case on one path and measure it (settling and steady part separately;
-    ``settle_cache``: a :class:`~bunker_exudyn.settling.SettleCache` to keep or restore the
+    ``settle_cache``: a :class:`~bunker_exudyn.simulation.settling.SettleCache` to keep or restore the
     settled state in)."""
-    from bunker_exudyn.studies.manoeuvres import Study, step_steer_inputs, straight_inputs
-    from bunker_exudyn.terramechanics.terrain import load_terrain
+    from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
+    from bunker_exudyn.params.terrain import load_terrain
     soil, v, omega = CASES[case]
     if v is None:
         inputs = straight_inputs(10.0, steady_s, start_s=0.0)
@@ -208,7 +208,7 @@ def main(argv=None) -> int:
     print(f"{'case':<11} {'path':<20} {'N':>4} {'settle':>8} {'steady':>8} {'cpu/s':>8} {'x ref':>7} {'steps/s':>7} "
           f"{'newton':>7} {'jac':>6} {'jac':>5} {'fact':>5} {'rhs':>5} {'py':>5} "
           f"{'V [m/s]':>8} {'yaw [1/s]':>9} {'sink[mm]':>8}")
-    from bunker_exudyn.settling import SettleCache
+    from bunker_exudyn.simulation.settling import SettleCache
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         cache = SettleCache(tmp) if args.settle_cache else None

@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 import time
 
-from bunker_exudyn.reduced import load_reduced_parameters
-from bunker_exudyn.studies.manoeuvres import step_steer_inputs
-from bunker_exudyn.studies.reduced_stepping import ReducedSimulation, simulate_profile
+from bunker_exudyn.model.reduced import load_reduced_parameters
+from bunker_exudyn.simulation.study import step_steer_inputs
+from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation, simulate_profile
 
 
 def _timed(fn, repeats: int = 5) -> tuple[float, float]:
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     for name, wall, cpu in rows:
         print(f"{name:34s} {wall / args.seconds:10.2e} {cpu / args.seconds:10.2e} {args.seconds / wall:19.0f}")
     if args.full:
-        from bunker_exudyn.results import Result
+        from bunker_exudyn.io.results import Result
         full = Result.from_hdf5(args.full)
         full_wall = float(full.attributes["wall_time_s"]) / (float(full["time_s"][-1]) + float(full.attributes.get("settle_s", 0.0)))
         print(f"full model ({args.full}): {full_wall:.1f} wall s per simulated s -> open-loop ratio "

@@ -18,13 +18,13 @@ import time
 
 import numpy as np
 
-from bunker_exudyn.energy import MECHANISMS, energy_summary
-from bunker_exudyn.params import load_vehicle, parse_overrides
-from bunker_exudyn.simulate import SolverSettings
-from bunker_exudyn.studies.manoeuvres import Study, step_steer_inputs, straight_inputs
+from bunker_exudyn.simulation.energy import MECHANISMS, energy_summary
+from bunker_exudyn.params.vehicle import load_vehicle, parse_overrides
+from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
 from bunker_exudyn.studies.registry import steady_window
-from bunker_exudyn.terramechanics.soils import list_soils, load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.params.soils import list_soils, load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 #: The balance cases: (soil, commanded V [m/s], commanded omega [rad/s]); None: both sprockets
 #: at 10 rad/s.

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from bunker_exudyn.params import load_vehicle
+from bunker_exudyn.params.vehicle import load_vehicle
 
 #: ../shared/data/recorded_inputs seen from the project root (never copied into the repo)
 RECORDED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "recorded_inputs"

@@ -3,8 +3,8 @@ identification tests fit back (tests/unit/test_identification.py, and the identi
 tests/integration/test_identify_run.py)."""
 from __future__ import annotations
 
-from bunker_exudyn.reduced import ReducedParameters
-from bunker_exudyn.studies.reduced_stepping import simulate_profile
+from bunker_exudyn.model.reduced import ReducedParameters
+from bunker_exudyn.simulation.reduced_stepping import simulate_profile
 
 TRUTH = ReducedParameters(mass_kg=183.0, yaw_inertia_kg_m2=16.0, rolling_radius_m=0.0856, track_gauge_m=0.574,
                           contact_length_m=0.72, friction_coefficient=0.85, slip_speed_scale_m_per_s=0.03,

@@ -8,10 +8,10 @@ import pytest
 from PIL import Image
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies.manoeuvres import Study, straight_inputs
+from bunker_exudyn.simulation.study import Study, straight_inputs
 from bunker_exudyn.studies.registry import summarise, write_outputs
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from bunker_exudyn.results import Result
+from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import sweep
 
 TINY = """

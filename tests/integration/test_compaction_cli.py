@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.results import Result
+from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies.compaction import result_from_patches
 
 PRESSURE_PA = 30e3

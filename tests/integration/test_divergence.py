@@ -10,10 +10,10 @@ import math
 
 import numpy as np
 
-from bunker_exudyn.params import load_vehicle
-from bunker_exudyn.studies.manoeuvres import Study, straight_inputs
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import AnalyticTerrain
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.simulation.study import Study, straight_inputs
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import AnalyticTerrain
 
 
 def test_diverging_run_keeps_its_results_and_says_why():

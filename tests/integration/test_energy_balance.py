@@ -1,4 +1,4 @@
-"""The energy account of a run (bunker_exudyn/energy.py): straight driving on linoleum, 0.3 s
+"""The energy account of a run (src/bunker_exudyn/simulation/energy.py): straight driving on linoleum, 0.3 s
 of settling and 0.6 s at 10 rad/s (acceleration, then ~0.3 s steady), and a drop onto the
 ground (the closed form of energy conservation).
 
@@ -13,14 +13,14 @@ import h5py
 import numpy as np
 import pytest
 
-from bunker_exudyn.energy import MECHANISMS
-from bunker_exudyn.results import Result
-from bunker_exudyn.simulate import Runner, build_model
-from bunker_exudyn.studies.manoeuvres import Study, rest_inputs, straight_inputs
+from bunker_exudyn.simulation.energy import MECHANISMS
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.simulation.runner import Runner, build_model
+from bunker_exudyn.simulation.study import Study, rest_inputs, straight_inputs
 from bunker_exudyn.studies.registry import summarise
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain, load_terrain
-from bunker_exudyn.vehicle import Pose
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain, load_terrain
+from bunker_exudyn.model.vehicle import Pose
 
 
 @pytest.fixture(scope="module")

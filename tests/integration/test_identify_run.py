@@ -11,7 +11,7 @@ from pathlib import Path
 from reduced_truth import synthetic_run as _synthetic_run  # tests/reduced_truth.py
 
 from bunker_exudyn import cli
-from bunker_exudyn.reduced import ReducedParameters
+from bunker_exudyn.model.reduced import ReducedParameters
 from bunker_exudyn.studies import identification
 
 

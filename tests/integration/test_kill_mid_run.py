@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bunker_exudyn.results import Result
+from bunker_exudyn.io.results import Result
 
 
 def test_killed_run_leaves_a_readable_checkpoint(tmp_path):

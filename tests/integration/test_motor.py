@@ -1,4 +1,4 @@
-"""The motor option of the drive (bunker_exudyn/motor.py): a straight run at a 10 rad/s command on
+"""The motor option of the drive (src/bunker_exudyn/physics/motor.py): a straight run at a 10 rad/s command on
 linoleum with an envelope too weak for it, against its closed form.
 
 Envelope at the sprocket: T_max(w) = N eta min(T_peak, P / (N |w|)) with N = 18, eta = 0.9,
@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bunker_exudyn.motor import MotorEnvelope
-from bunker_exudyn.studies.manoeuvres import Study, straight_inputs
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.physics.motor import MotorEnvelope
+from bunker_exudyn.simulation.study import Study, straight_inputs
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 RATIO, EFFICIENCY = 18.0, 0.9
 PEAK = 20.0 / (RATIO * EFFICIENCY)

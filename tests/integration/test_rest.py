@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import exudyn as exu
 
-from bunker_exudyn.geometry import WHEEL_NAMES, wheel_parameters
-from bunker_exudyn.studies.manoeuvres import Study, rest_inputs
-from bunker_exudyn.simulate import build_model
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.model.track_geometry import WHEEL_NAMES, wheel_parameters
+from bunker_exudyn.simulation.study import Study, rest_inputs
+from bunker_exudyn.simulation.runner import build_model
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 
 @pytest.fixture(scope="module")

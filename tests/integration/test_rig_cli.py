@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.terramechanics import rig
+from bunker_exudyn.studies import rig
 
 PLATE = ["rig", "plate-sinkage", "--soil", "sandy_loam_paper", "--load-N", "900", "--width-m", "0.15",
          "--length-m", "0.6"]

@@ -5,10 +5,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from bunker_exudyn.params import load_vehicle
-from bunker_exudyn.settling import SettleCache
-from bunker_exudyn.studies.manoeuvres import Study, step_steer_inputs
-from bunker_exudyn.terramechanics.terrain import load_terrain
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.simulation.settling import SettleCache
+from bunker_exudyn.simulation.study import Study, step_steer_inputs
+from bunker_exudyn.params.terrain import load_terrain
 
 CHANNELS = ("chassis/position_m", "chassis/velocity_vehicle_m_per_s", "chassis/angular_velocity_rad_per_s")
 
@@ -60,7 +60,7 @@ def test_restored_settling_continues_like_the_computed_one(tmp_path):
 
 def test_cli_keeps_and_restores_settled_states(tmp_path, capsys):
     from bunker_exudyn.cli import main
-    from bunker_exudyn.results import Result
+    from bunker_exudyn.io.results import Result
     args = ["run", "rest", "--elements", "40", "--duration", "0.02", "--settle-s", "0.04", "--quiet",
             "--settle-cache", str(tmp_path / "cache")]
     assert main(args + ["--out", str(tmp_path / "a")]) == 0
@@ -73,7 +73,7 @@ def test_cli_keeps_and_restores_settled_states(tmp_path, capsys):
 def test_stepping_api_shares_the_settled_state(tmp_path):
     # the controller-in-the-loop simulation settles with zero input like a study: it restores
     # a study's kept state, and a restored and a settling simulation start from the same state
-    from bunker_exudyn.studies.stepping import Simulation
+    from bunker_exudyn.simulation.stepping import Simulation
     study = Study("s", load_vehicle(), load_terrain("linoleum"), step_steer_inputs(0.5, 1.0, 0.02, start_s=0.0),
                   0.02, 40, settle_s=0.1, record_element_fields=False)
     cache = SettleCache(tmp_path / "settled")
@@ -124,8 +124,8 @@ def test_a_state_that_cannot_be_written_leaves_the_run_going(tmp_path):
     """A cache folder that cannot take the file (here: a directory in the file's place; a
     read-only folder does not stop root) only disables keeping, with one warning."""
     import pytest
-    from bunker_exudyn.settling import SettleCacheWarning, settle_key
-    from bunker_exudyn.results import source_sha256
+    from bunker_exudyn.simulation.settling import SettleCacheWarning, settle_key
+    from bunker_exudyn.io.results import source_sha256
     study = _short_study()
     cache = SettleCache(tmp_path / "settled")
     cache.path(settle_key(study, source_sha256())).mkdir(parents=True)

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from bunker_exudyn.results import Result
+from bunker_exudyn.io.results import Result
 
 
 @pytest.mark.parametrize("signum, word, code", [(signal.SIGINT, "interrupted", 130), (signal.SIGTERM, "terminated", 143)])

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bunker_exudyn.studies.manoeuvres import Study, rest_inputs
-from bunker_exudyn.terramechanics.closed_form import static_plate_sinkage
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.simulation.study import Study, rest_inputs
+from bunker_exudyn.physics.closed_form import static_plate_sinkage
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 
 @pytest.fixture(scope="module")

@@ -12,13 +12,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bunker_exudyn.inputs import SprocketSpeedProfile
-from bunker_exudyn.results import Result
-from bunker_exudyn.simulate import Runner, SimulationDiverged, build_model
-from bunker_exudyn.studies.manoeuvres import Study, straight_inputs
-from bunker_exudyn.studies.stepping import Simulation
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.simulation.runner import Runner, SimulationDiverged, build_model
+from bunker_exudyn.simulation.study import Study, straight_inputs
+from bunker_exudyn.simulation.stepping import Simulation
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 N = 40
 SETTLE_S = 0.1

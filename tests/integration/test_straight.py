@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import pytest
 
-from bunker_exudyn.geometry import effective_rolling_radius, layout_track
-from bunker_exudyn.studies.manoeuvres import Study, straight_inputs
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
+from bunker_exudyn.simulation.study import Study, straight_inputs
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,9 @@ import h5py
 import pytest
 
 from bunker_exudyn import cli
-from bunker_exudyn.params import default_vehicle_path
-from bunker_exudyn.studies import identification, manoeuvres, stepping, sweep
+from bunker_exudyn.params.vehicle import default_vehicle_path
+from bunker_exudyn.studies import identification, sweep
+from bunker_exudyn.simulation import study as manoeuvres, stepping
 
 DATA = default_vehicle_path().parents[1]
 
@@ -355,10 +356,10 @@ def test_values_that_cannot_work_are_refused_before_a_model_is_built(capsys) -> 
     3600 s limit each give one line and exit 2; the Python API refuses the same values."""
     import dataclasses
 
-    from bunker_exudyn.params import load_vehicle
-    from bunker_exudyn.simulate import SolverSettings
-    from bunker_exudyn.studies.manoeuvres import Study, StudyError, straight_inputs
-    from bunker_exudyn.terramechanics.terrain import load_terrain
+    from bunker_exudyn.params.vehicle import load_vehicle
+    from bunker_exudyn.simulation.runner import SolverSettings
+    from bunker_exudyn.simulation.study import Study, StudyError, straight_inputs
+    from bunker_exudyn.params.terrain import load_terrain
     for argv, fragment in ((["run", "straight", "--out", "/nonexistent/x", "--step-s", "1e-12"], "--step-s must be in"),
                            (["run", "straight", "--out", "/nonexistent/x", "--set", "belt.thickness_m=" + "9" * 5000],
                             "too many digits"),
@@ -384,9 +385,9 @@ def test_numbers_in_files_are_numbers(tmp_path) -> None:
     as heights."""
     import numpy as np
 
-    from bunker_exudyn.inputs import InputError, SprocketSpeedProfile
-    from bunker_exudyn.studies.metrics import ReferenceFileError, load_reference_csv
-    from bunker_exudyn.terramechanics.terrain import TerrainError, load_terrain
+    from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
+    from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
+    from bunker_exudyn.params.terrain import TerrainError, load_terrain
     inputs = tmp_path / "speeds.csv"
     inputs.write_text("time_s,right_rad_per_s,left_rad_per_s\n0,1_0,10\n1,10,10\n")
     with pytest.raises(InputError, match="1_0"):

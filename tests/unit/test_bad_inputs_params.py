@@ -10,7 +10,7 @@ from typing import Callable
 
 import pytest
 
-from bunker_exudyn.params import ParameterError, default_vehicle_path, load_vehicle, parse_overrides
+from bunker_exudyn.params.vehicle import ParameterError, default_vehicle_path, load_vehicle, parse_overrides
 
 ORIGINAL = default_vehicle_path().read_text(encoding="utf-8")
 

@@ -14,7 +14,7 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from bunker_exudyn.inputs import InputError, SprocketSpeedProfile
+from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
 
 T = np.array([[0.0, 0.02, 0.04, 0.06]])
 W = np.array([[0.0, 1.0, 2.0, 2.0]])

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from bunker_exudyn.studies.metrics import ReferenceFileError, load_reference_csv
+from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
 from bunker_exudyn.studies.validation import load_reference
 
 # (id, file content, column / what is named, what is allowed / what is wrong)

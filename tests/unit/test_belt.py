@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bunker_exudyn.geometry import (_spring_torque_about, cross2, effective_rolling_radius, layout_track,
-                                    rotate2, vertex_wheel_forces)
-from bunker_exudyn.track.belt import bushing_stiffness, grouser_layout
+from bunker_exudyn.model.track_geometry import (
+    _spring_torque_about, cross2, effective_rolling_radius, layout_track, rotate2, vertex_wheel_forces)
+from bunker_exudyn.physics.belt import bushing_stiffness, grouser_layout
 
 # The authors' full-grouser elements for N = 80 (facts sheet §4.4, 1-based)
 FULL = [7, 9, 11, 13, 15, 26, 28, 30, 32, 34, 47, 49, 51, 53, 55, 66, 68, 70, 72, 74]
@@ -86,7 +86,7 @@ def test_loss_factor_damping_is_eta_k_over_omega(params):
     D = 0.1 K (0.01 K for the wrapping bending)."""
     import dataclasses
     import math
-    from bunker_exudyn.track.belt import bushing_stiffness
+    from bunker_exudyn.physics.belt import bushing_stiffness
     le = params.belt.length_m / 80
     authors = bushing_stiffness(params.belt, le)
     assert authors.damping == pytest.approx([0.1 * k for k in authors.stiffness[:4]] + [0.01 * authors.stiffness[4],

@@ -1,4 +1,4 @@
-"""Soil compaction assessment (studies/compaction.py) against closed forms and conservation laws.
+"""Soil compaction assessment (src/bunker_exudyn/studies/compaction.py) against closed forms and conservation laws.
 
 Oracles implemented here, independently of the module: Boussinesq's point-load solution and the
 Newmark (1935) / Steinbrenner corner formula for a uniformly loaded rectangle (xi = 3), itself

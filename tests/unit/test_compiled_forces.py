@@ -1,4 +1,4 @@
-"""The compiled belt-force object (bunker_exudyn/compiled_forces.py) against independent truths:
+"""The compiled belt-force object (src/bunker_exudyn/model/compiled_forces.py) against independent truths:
 
 * every compiled law equals its uncompiled Python definition (bunker_exudyn.jit.uncompiled) on
   random states;
@@ -19,19 +19,19 @@ import numpy as np
 import pytest
 from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
 
-from bunker_exudyn.compiled_forces import belt_forces
-from bunker_exudyn.contact_manager import ContactManager
+from bunker_exudyn.model.compiled_forces import belt_forces
+from bunker_exudyn.model.contact_manager import ContactManager
 from bunker_exudyn.jit import uncompiled
-from bunker_exudyn.params import load_vehicle
-from bunker_exudyn.simulate import build_model
-from bunker_exudyn.studies.manoeuvres import rest_inputs
-from bunker_exudyn.terramechanics import surface as surf
-from bunker_exudyn.terramechanics.contact import (OUTPUT_COLUMNS, TerrainTables, element_contact_points,
-                                                  element_terrain_wrench, point_tables)
-from bunker_exudyn.terramechanics.terrain import load_terrain
-from bunker_exudyn.track.belt import grouser_layout
-from bunker_exudyn.track.roller_contact import law_vector, roller_contact_law, roller_wrench
-from bunker_exudyn.vehicle import Pose
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.simulation.runner import build_model
+from bunker_exudyn.simulation.study import rest_inputs
+from bunker_exudyn.params import surface as surf
+from bunker_exudyn.physics.element_contact import (
+    OUTPUT_COLUMNS, TerrainTables, element_contact_points, element_terrain_wrench, point_tables)
+from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.physics.belt import grouser_layout
+from bunker_exudyn.physics.roller_contact import law_vector, roller_contact_law, roller_wrench
+from bunker_exudyn.model.vehicle import Pose
 from perturbed_state import perturbed_state  # tests/perturbed_state.py
 
 TERRAINS = ("linoleum", "sandy_loam_paper", "dry_sand_lll", "heavy_clay_wes", "slope_10deg_sandy_loam",
@@ -217,8 +217,8 @@ def test_contact_kernel_equals_the_numpy_rules(systems):
     written with numpy: wheel centres relative to the elements' inner faces, the pairs that can
     touch, the world positions of the terrain points and the heights under them (1e-15 m:
     the same operations)."""
-    from bunker_exudyn.contact_manager import RigidNodeReader
-    from bunker_exudyn.geometry import WHEEL_NAMES
+    from bunker_exudyn.model.contact_manager import RigidNodeReader
+    from bunker_exudyn.model.track_geometry import WHEEL_NAMES
     built, q, q_t = systems
     sc, mbs, model = built["compiled"]
     _residual(mbs, model, q, q_t)

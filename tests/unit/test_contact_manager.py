@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from exudyn.utilities import InertiaCuboid, RotationVector2RotationMatrix
 
-from bunker_exudyn.contact_manager import RigidNodeReader, rotation_from_euler_parameters
+from bunker_exudyn.model.contact_manager import RigidNodeReader, rotation_from_euler_parameters
 
 
 def test_rotation_from_euler_parameters_is_a_rotation_for_unit_parameters():

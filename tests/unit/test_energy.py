@@ -1,4 +1,4 @@
-"""The energy account's pieces (bunker_exudyn/energy.py) against independent truths:
+"""The energy account's pieces (src/bunker_exudyn/simulation/energy.py) against independent truths:
 
 * the kinetic energy of every rigid body equals Exudyn's own ``KineticEnergy`` body output, the
   gravitational energy sum m g z of the centres of mass from Exudyn's body positions;
@@ -16,17 +16,19 @@ import exudyn as exu
 import numpy as np
 import pytest
 
-from bunker_exudyn.compiled_forces import (EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_GROUSER_POWER, EN_PAIR_POWER,
-                                           EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER)
-from bunker_exudyn.contact_manager import ContactManager
-from bunker_exudyn.energy import MECHANISMS, RigidBodies, energy_summary, stop_stored_energy
-from bunker_exudyn.params import load_vehicle
-from bunker_exudyn.simulate import build_model
-from bunker_exudyn.studies.manoeuvres import rest_inputs
-from bunker_exudyn.terramechanics import laws
-from bunker_exudyn.terramechanics.terrain import load_terrain
-from bunker_exudyn.track.roller_contact import law_vector, roller_contact_law, roller_stored_energy, roller_wrench
-from bunker_exudyn.vehicle import Pose, make_stop_user_function
+from bunker_exudyn.model.compiled_forces import (
+    EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_GROUSER_POWER, EN_PAIR_POWER, EN_TERRAIN_NORMAL_POWER,
+    EN_TERRAIN_SHEAR_POWER)
+from bunker_exudyn.model.contact_manager import ContactManager
+from bunker_exudyn.simulation.energy import MECHANISMS, RigidBodies, energy_summary, stop_stored_energy
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.simulation.runner import build_model
+from bunker_exudyn.simulation.study import rest_inputs
+from bunker_exudyn.physics import laws
+from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.physics.roller_contact import (
+    law_vector, roller_contact_law, roller_stored_energy, roller_wrench)
+from bunker_exudyn.model.vehicle import Pose, make_stop_user_function
 from perturbed_state import perturbed_state  # tests/perturbed_state.py
 
 OVT = exu.OutputVariableType

@@ -30,12 +30,12 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from bunker_exudyn.inputs import InputError, SprocketSpeedProfile
-from bunker_exudyn.params import ParameterError, default_vehicle_path, load_vehicle, parse_overrides
-from bunker_exudyn.studies.metrics import ReferenceFileError, load_reference_csv
+from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
+from bunker_exudyn.params.vehicle import ParameterError, default_vehicle_path, load_vehicle, parse_overrides
+from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
 from bunker_exudyn.studies.validation import load_reference
-from bunker_exudyn.terramechanics.soils import Soil, SoilError, load_soil
-from bunker_exudyn.terramechanics.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.soils import Soil, SoilError, load_soil
+from bunker_exudyn.params.terrain import TerrainError, load_terrain
 
 SEED = int(os.environ.get("BUNKER_FUZZ_SEED", "20250607"))
 SCALE = float(os.environ.get("BUNKER_FUZZ_SCALE", "1"))
@@ -346,7 +346,7 @@ def test_fuzz_parameter_overrides(params) -> None:
 
 
 def test_fuzz_reduced_model_parameter_files(tmp_path: Path) -> None:
-    from bunker_exudyn.reduced import ReducedParameters, ReducedParametersError, builtin_reduced_dir
+    from bunker_exudyn.model.reduced import ReducedParameters, ReducedParametersError, builtin_reduced_dir
     _fuzz_toml_file("reduced", "reduced-model parameter TOML", sorted(builtin_reduced_dir().glob("*.toml")), tmp_path,
                     ReducedParameters.from_toml, ReducedParametersError, _finite_leaves)
 

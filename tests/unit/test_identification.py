@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bunker_exudyn.reduced import ReducedParameters
+from bunker_exudyn.model.reduced import ReducedParameters
 from bunker_exudyn.studies import identification as ident
 
 from reduced_truth import TRUTH, synthetic_run as _synthetic_run  # noqa: E402  (tests/reduced_truth.py)
@@ -41,7 +41,7 @@ def test_fit_recovers_known_coefficients():
 
 
 def test_validation_reports_tic_and_speed_ratio(tmp_path):
-    from bunker_exudyn.studies.manoeuvres import step_steer_inputs
+    from bunker_exudyn.simulation.study import step_steer_inputs
     other = _synthetic_run(step_steer_inputs(0.5, 1.0, 6.0), 6.0, "fig15-like")
     rows = ident.validate_reduced_model(TRUTH, [other])
     assert rows[0]["metrics"]["yaw_rate_rad_per_s"]["tic"] < 0.01
@@ -55,7 +55,7 @@ def test_validation_reports_tic_and_speed_ratio(tmp_path):
 
 
 def _forward_speed_run(t: np.ndarray, v: np.ndarray, study: str):
-    from bunker_exudyn.results import Result
+    from bunker_exudyn.io.results import Result
     zeros = np.zeros((t.size, 3))
     velocity = zeros.copy()
     velocity[:, 0] = v

@@ -1,4 +1,4 @@
-"""Unit tests of bunker_exudyn.inputs (recorded and commanded sprocket speeds, speed filter)."""
+"""Unit tests of bunker_exudyn.simulation.inputs (recorded and commanded sprocket speeds, speed filter)."""
 from __future__ import annotations
 
 import math
@@ -10,19 +10,10 @@ import pytest
 import scipy.io
 from scipy.integrate import solve_ivp
 
-from bunker_exudyn.inputs import (
-    DEFAULT_CONTROLLER_MAP,
-    MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
-    CommandRamp,
-    CommandStep,
-    ControllerMap,
-    InputError,
-    SprocketSpeedProfile,
-    commanded_velocity,
-    derive_controller_map,
-    integrate_kinematic_trajectory,
-    no_slip_kinematics,
-)
+from bunker_exudyn.simulation.inputs import (
+    DEFAULT_CONTROLLER_MAP, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, CommandRamp, CommandStep, ControllerMap,
+    InputError, SprocketSpeedProfile, commanded_velocity, derive_controller_map,
+    integrate_kinematic_trajectory, no_slip_kinematics)
 
 RECORDED_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "recorded_inputs"
 needs_recorded = pytest.mark.skipif(

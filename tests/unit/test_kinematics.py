@@ -2,7 +2,7 @@
 import numpy as np
 from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
 
-from bunker_exudyn.kinematics import rotation_xyz
+from bunker_exudyn.physics.kinematics import rotation_xyz
 
 
 def test_rotation_xyz_matches_exudyn():
@@ -13,7 +13,7 @@ def test_rotation_xyz_matches_exudyn():
 
 
 def test_column_helper_matches_full_matrix():
-    from bunker_exudyn.kinematics import rotation_xyz_column_y, rotation_xyz_column_z
+    from bunker_exudyn.physics.kinematics import rotation_xyz_column_y, rotation_xyz_column_z
     for angles in ([0.1, 0.2, 0.3], [-2.0, 1.4, 3.0], [0.0, 1.5707963, 0.2]):
         r = rotation_xyz(angles)
         assert np.allclose(rotation_xyz_column_y(angles), [r[0][1], r[1][1], r[2][1]], atol=1e-15)

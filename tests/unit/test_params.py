@@ -6,8 +6,8 @@ import re
 import numpy as np
 import pytest
 
-from bunker_exudyn.params import (ParameterError, authors_inertia_to_vehicle, authors_to_vehicle,
-                                  default_vehicle_path, load_vehicle)
+from bunker_exudyn.params.vehicle import (
+    ParameterError, authors_inertia_to_vehicle, authors_to_vehicle, default_vehicle_path, load_vehicle)
 
 
 def test_builtin_set_loads_with_hash(params):
@@ -90,7 +90,7 @@ def test_overrides_are_validated(params):
 
 
 def test_overrides_change_the_provenance_hash_and_keep_the_cross_checks(params):
-    from bunker_exudyn.params import ParameterError
+    from bunker_exudyn.params.vehicle import ParameterError
     changed = params.replace_values({"belt.grouser_height_m": 0.010})
     assert changed.belt.grouser_height_m == 0.010
     assert changed.sha256 != params.sha256
@@ -106,13 +106,13 @@ def test_overrides_change_the_provenance_hash_and_keep_the_cross_checks(params):
     (['x.y=[1.0, 2.0]'], {"x.y": [1.0, 2.0]}),
 ])
 def test_parse_overrides(items, expected):
-    from bunker_exudyn.params import parse_overrides
+    from bunker_exudyn.params.vehicle import parse_overrides
     assert parse_overrides(items) == expected
 
 
 @pytest.mark.parametrize("item", ["belt.grouser_height_m", "=3", "a.b=__import__('os')", "a.b=1 2"])
 def test_parse_overrides_rejects_bad_items_in_one_line(item):
-    from bunker_exudyn.params import ParameterError, parse_overrides
+    from bunker_exudyn.params.vehicle import ParameterError, parse_overrides
     with pytest.raises(ParameterError) as e:
         parse_overrides([item])
     assert "\n" not in str(e.value) and "--set" in str(e.value)
@@ -121,7 +121,7 @@ def test_parse_overrides_rejects_bad_items_in_one_line(item):
 def test_bushing_damping_law_is_a_named_choice():
     """belt.bushing_damping takes "authors" or "loss_factor"; anything else is refused in one
     line naming the key and the choices."""
-    from bunker_exudyn.params import parse_overrides
+    from bunker_exudyn.params.vehicle import parse_overrides
     p = load_vehicle()
     assert p.belt.bushing_damping == "authors"
     assert p.replace_values(parse_overrides(['belt.bushing_damping="loss_factor"'])).belt.bushing_damping == "loss_factor"

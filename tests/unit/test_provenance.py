@@ -1,25 +1,31 @@
 """Provenance identifies the code that ran, also outside a git checkout."""
 from __future__ import annotations
 
-import hashlib
-import importlib
+import shutil
 from pathlib import Path
 
-from bunker_exudyn import results
+import bunker_exudyn
+
+from bunker_exudyn.io import results
 
 
-def test_source_hash_covers_every_module_of_the_packages():
-    """Recomputed independently: the hash over (package/file name, bytes) of every .py file."""
-    digest = hashlib.sha256()
-    count = 0
-    for name in ("bunker_exudyn", "bunker_exudyn.studies", "bunker_exudyn.track", "bunker_exudyn.terramechanics"):
-        folder = Path(importlib.import_module(name).__file__).resolve().parent
-        for path in sorted(folder.glob("*.py")):
-            digest.update(f"{name}/{path.name}\0".encode() + path.read_bytes())
-            count += 1
-    assert count > 20  # the sub-packages were found, not only the top level
-    assert results.source_sha256() == digest.hexdigest()
-    assert results.provenance()["source_sha256"] == digest.hexdigest()
+def test_source_hash_covers_every_module_of_the_package(tmp_path):
+    """The recorded hash is the tree hash of the installed package; it changes when a module deep
+    in a sub-package changes or is added, and not when a data file changes."""
+    package = Path(bunker_exudyn.__file__).resolve().parent
+    copy = tmp_path / "bunker_exudyn"
+    shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert results.provenance()["source_sha256"] == results.source_sha256() == results.tree_sha256(copy)
+    law = copy / "physics" / "laws.py"
+    law.write_bytes(law.read_bytes() + b"\n")
+    changed = results.tree_sha256(copy)
+    assert changed != results.source_sha256()
+    (copy / "studies" / "extra.py").write_text("x = 1\n")
+    assert results.tree_sha256(copy) != changed
+    added = results.tree_sha256(copy)
+    vehicle = copy / "data" / "vehicles" / "bunker_pro.toml"
+    vehicle.write_text(vehicle.read_text() + "\n")
+    assert results.tree_sha256(copy) == added
 
 
 def test_commit_is_recorded_only_for_this_projects_own_tracked_files(tmp_path, monkeypatch):
@@ -66,9 +72,11 @@ def test_the_checkout_imports_from_the_project_root():
     import subprocess
     import sys
     root = Path(__file__).resolve().parents[2]
-    code = ("import bunker_exudyn.studies.stepping, bunker_exudyn.track.belt, bunker_exudyn.terramechanics.laws; "
-            "from bunker_exudyn.params import load_vehicle; load_vehicle(); "
-            "print(bunker_exudyn.track.belt.__file__)")
+    code = ("import bunker_exudyn.simulation.stepping, bunker_exudyn.physics.belt, bunker_exudyn.physics.laws; "
+            "from bunker_exudyn.params.vehicle import load_vehicle; load_vehicle(); "
+            "print(bunker_exudyn.physics.belt.__file__)")
     done = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-500:]
-    assert Path(done.stdout.strip()) == root / "track" / "belt.py"
+    loaded = Path(done.stdout.strip())
+    assert loaded.parts[-3:] == ("bunker_exudyn", "physics", "belt.py")
+    assert not (root / "bunker_exudyn").exists()

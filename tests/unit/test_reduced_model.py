@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from bunker_exudyn.inputs import SprocketSpeedProfile
-from bunker_exudyn.reduced import (PlanarState, ReducedParameters, ReducedParametersError, damping_coefficient,
-                                   implicit_step, track_forces)
-from bunker_exudyn.studies.reduced_stepping import ReducedSimulation, simulate_profile
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
+from bunker_exudyn.model.reduced import (
+    PlanarState, ReducedParameters, ReducedParametersError, damping_coefficient, implicit_step, track_forces)
+from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation, simulate_profile
 
 P = ReducedParameters(mass_kg=180.0, yaw_inertia_kg_m2=15.0, rolling_radius_m=0.0856, track_gauge_m=0.574,
                       contact_length_m=0.75, friction_coefficient=0.9, slip_speed_scale_m_per_s=0.02,

@@ -8,7 +8,7 @@ import h5py
 import numpy as np
 import pytest
 
-from bunker_exudyn.results import Result, channel_units
+from bunker_exudyn.io.results import Result, channel_units
 
 
 @pytest.mark.parametrize("name, unit", [("time_s", "s"), ("chassis/position_m", "m"), ("a/sprocket_torque_N_m", "N m"),
@@ -51,7 +51,7 @@ def _synthetic(n: int = 4) -> Result:
 
 def test_csv_export_names_components_and_lists_what_it_cannot_hold(tmp_path):
     import pandas as pd
-    from bunker_exudyn.results import export_csv
+    from bunker_exudyn.io.results import export_csv
     done = export_csv(_synthetic(), tmp_path)
     series = pd.read_csv(tmp_path / "timeseries.csv")
     assert list(series.columns) == ["time_s", "chassis/position_x_m", "chassis/position_y_m", "chassis/position_z_m",
@@ -64,7 +64,7 @@ def test_csv_export_names_components_and_lists_what_it_cannot_hold(tmp_path):
 
 def test_mat_export_round_trips_with_units(tmp_path):
     from scipy.io import loadmat
-    from bunker_exudyn.results import export_mat
+    from bunker_exudyn.io.results import export_mat
     r = _synthetic()
     mat = loadmat(export_mat(r, tmp_path / "r.mat"))
     np.testing.assert_array_equal(mat["chassis__position_m"], r["chassis/position_m"])

@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from bunker_exudyn.terramechanics import closed_form as cf
-from bunker_exudyn.terramechanics import rig
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import FlatTerrain
+from bunker_exudyn.physics import closed_form as cf
+from bunker_exudyn.studies import rig
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 
 W, B, L = 900.0, 0.15, 0.6  # one BUNKER PRO track: load [N], width [m], contact length [m]
 SOILS = ["sandy_loam_paper", "sandy_loam_michigan", "heavy_clay_wes", "dry_sand_lll", "snow_us",

@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bunker_exudyn.track.roller_contact import (friction_coefficient, friction_gammas, roller_contact_law,
-                                                roller_contact_wrench)
+from bunker_exudyn.physics.roller_contact import (
+    friction_coefficient, friction_gammas, roller_contact_law, roller_contact_wrench)
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,7 @@ def test_wrench_torque_is_the_moment_of_the_force_at_the_contact_point(laws):
 def test_user_function_converts_frames_consistently(laws):
     """The Exudyn adapter sees pair-marker components (x, z, -y) and must return minus the wheel
     wrench in those components (Exudyn applies +f to marker 0 = element, -f to the wheel)."""
-    from bunker_exudyn.track.roller_contact import make_roller_user_function, to_pair_frame
+    from bunker_exudyn.physics.roller_contact import make_roller_user_function, to_pair_frame
     law = laws["sprocket"]
     d = (0.002, 0.003, law.radius_m - 4e-4)
     v = (0.05, -0.01, 0.002)
@@ -119,8 +119,8 @@ def test_user_function_converts_frames_consistently(laws):
 
 def _reference_user_function(law, displacement, rotation, velocity, angular_velocity, offset):
     """The adapter as the plain composition of the documented pieces (what the hot path inlines)."""
-    from bunker_exudyn.kinematics import rotation_xyz_column_z
-    from bunker_exudyn.track.roller_contact import from_pair_frame, to_pair_frame
+    from bunker_exudyn.physics.kinematics import rotation_xyz_column_z
+    from bunker_exudyn.physics.roller_contact import from_pair_frame, to_pair_frame
     d = from_pair_frame([o + u for o, u in zip(offset[:3], displacement)])
     col = rotation_xyz_column_z(rotation)
     axis = from_pair_frame([-c for c in col])
@@ -130,7 +130,7 @@ def _reference_user_function(law, displacement, rotation, velocity, angular_velo
 
 @pytest.mark.parametrize("wheel", ["sprocket", "road_wheel", "idler_1", "support_roller"])
 def test_hot_path_user_function_equals_the_reference_composition(laws, wheel):
-    from bunker_exudyn.track.roller_contact import make_roller_user_function
+    from bunker_exudyn.physics.roller_contact import make_roller_user_function
     law = laws[wheel]
     uf = make_roller_user_function(law)
     rng = np.random.default_rng(7)

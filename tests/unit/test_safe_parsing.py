@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 import bunker_exudyn
-from bunker_exudyn.params import ParameterError, parse_overrides
+from bunker_exudyn.params.vehicle import ParameterError, parse_overrides
 from bunker_exudyn.studies.report import write_report
-from bunker_exudyn.terramechanics.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.terrain import TerrainError, load_terrain
 
 PACKAGE = Path(bunker_exudyn.__file__).resolve().parent
 ROOT = PACKAGE.parent

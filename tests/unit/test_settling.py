@@ -1,4 +1,4 @@
-"""Settled-state keys and files (bunker_exudyn.settling)."""
+"""Settled-state keys and files (bunker_exudyn.simulation.settling)."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -6,13 +6,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bunker_exudyn.params import load_vehicle
-from bunker_exudyn.settling import SettleCache, SettledState, capture_time_s, settle_key
-from bunker_exudyn.simulate import SolverSettings
-from bunker_exudyn.studies.manoeuvres import Study, rest_inputs, step_steer_inputs
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import AnalyticTerrain, FlatTerrain, GridTerrain
-from bunker_exudyn.vehicle import Pose
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.simulation.settling import SettleCache, SettledState, capture_time_s, settle_key
+from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.study import Study, rest_inputs, step_steer_inputs
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import AnalyticTerrain, FlatTerrain, GridTerrain
+from bunker_exudyn.model.vehicle import Pose
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Unit tests of bunker_exudyn.terramechanics.soils (Soil record, TOML loader, bundled data)."""
+"""Unit tests of bunker_exudyn.params.soils (Soil record, TOML loader, bundled data)."""
 from __future__ import annotations
 
 import dataclasses
@@ -7,9 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from bunker_exudyn.terramechanics import laws
-from bunker_exudyn.terramechanics.soils import (SCHEMA_VERSION, SoilError, list_soils,
-                                                load_soil)
+from bunker_exudyn.physics import laws
+from bunker_exudyn.params.soils import SCHEMA_VERSION, SoilError, list_soils, load_soil
 
 EXPECTED_SOILS = {"dry_sand_lll", "sandy_loam_michigan", "clayey_soil_thailand",
                   "heavy_clay_wes", "snow_us", "sandy_loam_paper", "linoleum", "concrete"}

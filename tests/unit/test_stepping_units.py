@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from bunker_exudyn.inputs import (DEFAULT_CONTROLLER_MAP, FilteredSpeeds, LiveFilteredSpeeds, SprocketSpeedProfile,
-                                  track_slip)
-from bunker_exudyn.studies.stepping import CommandLog, ImuErrors, ImuNoise, sprocket_command
+from bunker_exudyn.simulation.inputs import (
+    DEFAULT_CONTROLLER_MAP, FilteredSpeeds, LiveFilteredSpeeds, SprocketSpeedProfile, track_slip)
+from bunker_exudyn.simulation.stepping import CommandLog, ImuErrors, ImuNoise, sprocket_command
 
 
 def test_live_filter_equals_the_closed_form_filter_of_the_same_steps():

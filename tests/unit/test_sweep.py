@@ -17,9 +17,9 @@ import pandas as pd
 import pytest
 
 from bunker_exudyn.cli import UsageError, build_parser
-from bunker_exudyn.results import Result
+from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import sweep
-from bunker_exudyn.terramechanics.terrain import load_terrain
+from bunker_exudyn.params.terrain import load_terrain
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -136,7 +136,7 @@ def test_missing_spec_file(tmp_path):
 
 def test_relative_files_resolve_against_the_spec(tmp_path):
     (tmp_path / "sub").mkdir()
-    params = (ROOT / "data" / "vehicles" / "bunker_pro.toml").read_text()
+    params = (ROOT / "src" / "bunker_exudyn" / "data" / "vehicles" / "bunker_pro.toml").read_text()
     (tmp_path / "sub" / "vehicle.toml").write_text(params)
     spec = sweep.load_spec(_spec_file(tmp_path / "sub", _vary('path = "params"\nvalues = ["vehicle.toml"]')))
     assert spec.points[0]["params"] == str((tmp_path / "sub" / "vehicle.toml").resolve())
@@ -144,7 +144,7 @@ def test_relative_files_resolve_against_the_spec(tmp_path):
 
 @pytest.mark.parametrize("name", ["example_grouser_height.toml", "example_suspension_lhs.toml"])
 def test_example_specs_load(name):
-    spec = sweep.load_spec(ROOT / "data" / "sweeps" / name)
+    spec = sweep.load_spec(ROOT / "src" / "bunker_exudyn" / "data" / "sweeps" / name)
     assert len(spec.points) in (9, 16)
 
 
@@ -350,7 +350,7 @@ def test_energy_metrics_with_energy_channels(straight_study):
     """Constant 60 W + 40 W at 0.5 m/s over the steady window (last 30 %): energy per metre
     100 / 0.5 J/m, cost of transport 100 / (m g 0.5), peak power 60 W; without the channels the
     metrics are unavailable with a note."""
-    from bunker_exudyn.energy import MECHANISMS
+    from bunker_exudyn.simulation.energy import MECHANISMS
     result = _synthetic(straight_study)
     t = result["time_s"]
     result.channels["chassis/velocity_m_per_s"] = np.tile([0.5, 0.0, 0.0], (len(t), 1))

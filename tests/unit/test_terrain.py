@@ -1,4 +1,4 @@
-"""Unit tests of bunker_exudyn.terramechanics.terrain (terrain library, paper Sec. 2.5)."""
+"""Unit tests of bunker_exudyn.params.terrain (terrain library, paper Sec. 2.5)."""
 from __future__ import annotations
 
 import math
@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bunker_exudyn.terramechanics.soils import load_soil
-from bunker_exudyn.terramechanics.terrain import (AnalyticTerrain, FlatTerrain, GridTerrain,
-                                                  InclinedPlane, StepTerrain, TerrainError,
-                                                  list_terrains, load_terrain, surface_heights)
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import (
+    AnalyticTerrain, FlatTerrain, GridTerrain, InclinedPlane, StepTerrain, TerrainError, list_terrains,
+    load_terrain, surface_heights)
 
-DATA = Path(__file__).resolve().parents[2] / "data"
+DATA = Path(__file__).resolve().parents[2] / "src" / "bunker_exudyn" / "data"
 BUILT_IN = {"flat_linoleum", "step_0153_concrete", "slope_10deg_sandy_loam",
             "side_slope_10deg_sandy_loam", "example_grid"}
 POINTS = [(-3.2, 1.7), (0.0, 0.0), (0.3, -0.4), (0.30001, 2.5), (12.0, -7.5)]

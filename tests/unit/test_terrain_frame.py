@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from bunker_exudyn.vehicle import terrain_frame
+from bunker_exudyn.model.vehicle import terrain_frame
 
 
 def test_level_ground_is_a_yaw_rotation():

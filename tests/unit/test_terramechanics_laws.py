@@ -1,4 +1,4 @@
-"""Unit tests of bunker_exudyn.terramechanics.laws and .closed_form.
+"""Unit tests of bunker_exudyn.physics.laws and .closed_form.
 
 Paper: Febbraro et al., Comput. Electron. Agric. 230 (2025) 109921, Sec. 2.4.
 Closed forms: terramechanics_reference.md sections 1-5 (Bekker 1969, Wong 2001 Ch. 2).
@@ -11,8 +11,8 @@ import timeit
 import numpy as np
 import pytest
 
-from bunker_exudyn.terramechanics import closed_form as cf
-from bunker_exudyn.terramechanics import laws as L
+from bunker_exudyn.physics import closed_form as cf
+from bunker_exudyn.physics import laws as L
 
 # Paper's sandy loam as the authors' code uses it (facts sheet §6.5), b = 0.15 m.
 K_SANDY = 52530.0 / 0.15 + 1127970.0

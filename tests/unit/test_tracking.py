@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from bunker_exudyn.reduced import load_reduced_parameters
+from bunker_exudyn.model.reduced import load_reduced_parameters
 from bunker_exudyn.studies import tracking
-from bunker_exudyn.studies.reduced_stepping import ReducedSimulation
+from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 
 
 def test_lane_change_geometry():
@@ -83,7 +83,7 @@ def test_tracking_cli_with_the_reduced_model(tmp_path):
 def test_tracking_run_checkpoints_while_it_drives(tmp_path, monkeypatch):
     """With a ~0 interval every control period writes the run so far (status ``running:
     checkpoint ...``) atomically; the file is readable and ends at the time of the last write."""
-    from bunker_exudyn.results import Result
+    from bunker_exudyn.io.results import Result
     statuses = []
     original = Result.to_hdf5
 

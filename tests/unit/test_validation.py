@@ -18,11 +18,11 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from bunker_exudyn.cli import main  # noqa: E402
-from bunker_exudyn.inputs import DEFAULT_CONTROLLER_MAP  # noqa: E402
-from bunker_exudyn.params import authors_to_vehicle  # noqa: E402
-from bunker_exudyn.results import Result  # noqa: E402
+from bunker_exudyn.simulation.inputs import DEFAULT_CONTROLLER_MAP  # noqa: E402
+from bunker_exudyn.params.vehicle import authors_to_vehicle  # noqa: E402
+from bunker_exudyn.io.results import Result  # noqa: E402
 from bunker_exudyn.studies import validation  # noqa: E402
-from bunker_exudyn.studies.metrics import ReferenceFileError, theil_inequality_coefficient  # noqa: E402
+from bunker_exudyn.studies.agreement import ReferenceFileError, theil_inequality_coefficient  # noqa: E402
 from bunker_exudyn.studies.registry import STUDY_NAMES, make_study  # noqa: E402
 from bunker_exudyn.studies.report import ReportError, read_study_dir, write_report  # noqa: E402
 
@@ -339,7 +339,7 @@ def test_steadiness_warnings_name_runs_that_are_not_steady():
     window starting at 0.5 s includes the step; one starting at 2 s is steady. A ramp ending at
     16.2 s makes a window from 10 s transient. Recorded-like noise (0.1 % of the command) is no
     change."""
-    from bunker_exudyn.inputs import SprocketSpeedProfile
+    from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
     from bunker_exudyn.studies.registry import steadiness_warnings
     step = SprocketSpeedProfile(np.array([0.0, 1.0, 1.001, 5.0]), np.array([0.0, 0.0, 9.8, 9.8]),
                                 np.array([0.0, 0.0, 1.7, 1.7]))

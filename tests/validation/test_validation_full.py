@@ -16,7 +16,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from bunker_exudyn.results import Result
+from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import validation
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 

@@ -1,0 +1,292 @@
+"""Result of a run: named, unit-bearing channels plus provenance, stored as HDF5 (h5py).
+
+Datasets are named by path with the unit in the name (``time_s``, ``chassis/position_m``, ...);
+attributes on the root carry provenance (parameter hashes, versions, git commit, solver settings,
+manoeuvre, wall time, status). No pickle.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import platform
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+import bunker_exudyn
+
+
+#: Unit of a channel from the suffix of its name (the longest suffix that matches), as written
+#: to the dataset's ``units`` attribute (UDUNITS-style strings, readable by xarray/pint).
+UNIT_SUFFIXES = {
+    "_s": "s", "_m": "m", "_m2": "m^2", "_m_per_s": "m/s", "_m_per_s2": "m/s^2", "_rad": "rad",
+    "_rad_per_s": "rad/s", "_rad_per_s2": "rad/s^2", "_deg": "deg", "_N": "N", "_N_m": "N m",
+    "_N_per_m": "N/m", "_Pa": "Pa", "_J": "J", "_W": "W", "_kg": "kg", "_Hz": "Hz", "_J_per_m": "J/m",
+    "_1": "1",
+}
+#: Frame of the vector channels (ROS REP 103: world z up; vehicle x forward, y left, z up).
+CHANNEL_FRAMES = {
+    "chassis/position_m": "world", "chassis/velocity_m_per_s": "world", "chassis/angular_velocity_rad_per_s": "world",
+    "chassis/rpy_rad": "roll, pitch, yaw (z-y-x) of vehicle in world", "chassis/velocity_vehicle_m_per_s": "vehicle",
+    "imu/specific_force_m_per_s2": "vehicle", "imu/angular_rate_rad_per_s": "vehicle", "imu/position_m": "world",
+    "ground/force_N": "world",
+}
+
+
+def unit_suffix(name: str) -> str:
+    """The longest suffix of :data:`UNIT_SUFFIXES` that channel ``name`` ends with, or ''."""
+    leaf = name.rsplit("/", 1)[-1]
+    return max((suffix for suffix in UNIT_SUFFIXES if leaf.endswith(suffix)), key=len, default="")
+
+
+def channel_units(name: str) -> str | None:
+    """The unit of channel ``name`` from its suffix (:data:`UNIT_SUFFIXES`), None if it has none."""
+    suffix = unit_suffix(name)
+    return UNIT_SUFFIXES[suffix] if suffix else None
+
+
+def _axis_labels(name: str, shape: tuple[int, ...]) -> list[str]:
+    """Dimension names of the axes of a channel after the first (time): the element, contact-point
+    or wheel axes of the track channels, then xyz (rpy) components or the (right, left) sides."""
+    leaf = name.rsplit("/", 1)[-1]
+    if name.startswith("track_"):
+        labels = ["wheel"] if leaf.startswith("wheel_") else ["element"] + (["point"] if leaf.startswith("point_") else [])
+    else:
+        labels = []
+    labels = labels[:len(shape) - 1]
+    for axis in range(len(labels) + 1, len(shape)):
+        size = shape[axis]
+        if size == 3:
+            labels.append("rpy" if leaf == "rpy_rad" else "xyz")
+        elif size == 2 and name.startswith("energy/"):
+            labels.append("side")
+        else:
+            labels.append(f"axis{axis}_{size}")
+    return labels
+
+
+#: What the entries of the named dimensions are (the ``long_name`` of their scale).
+DIMENSION_MEANINGS = {"xyz": "x, y, z", "rpy": "roll, pitch, yaw", "side": "right, left",
+                      "element": "belt element (index)", "point": "contact point of the element (index)",
+                      "wheel": "sprocket, idler 1, idler 2, support roller, road wheels 1-4"}
+
+
+@dataclass
+class Result:
+    """Channels (name -> ndarray, first axis = time sample) and provenance attributes."""
+
+    channels: dict[str, np.ndarray]
+    attributes: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        return str(self.attributes.get("status", "unknown"))
+
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name]
+
+    def window(self, start_s: float, end_s: float | None = None) -> np.ndarray:
+        """Boolean mask of the samples with start_s <= t <= end_s."""
+        t = self.channels["time_s"]
+        return (t >= start_s) & (t <= (t[-1] if end_s is None else end_s))
+
+    def to_hdf5(self, path: str | Path) -> Path:
+        """Write all channels and attributes; returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        with h5py.File(tmp, "w") as f:
+            for name, data in self.channels.items():
+                f.create_dataset(name, data=np.asarray(data), compression="gzip", compression_opts=4)
+            _describe(f, self.channels)
+            for key, value in self.attributes.items():
+                f.attrs[key] = value if isinstance(value, (int, float, str, np.number)) else json.dumps(value)
+        tmp.replace(path)  # atomic: a reader never sees a half-written file
+        return path
+
+    @classmethod
+    def from_hdf5(cls, path: str | Path) -> "Result":
+        channels: dict[str, np.ndarray] = {}
+        with h5py.File(path, "r") as f:
+            def visit(name, obj):
+                if isinstance(obj, h5py.Dataset) and not _is_dimension_scale(name, obj):
+                    channels[name] = obj[()]
+            f.visititems(visit)
+            attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        return cls(channels, attrs)
+
+
+def _column_names(name: str, width: int, label: str) -> list[str]:
+    """CSV column names of a (n, width) channel: xyz / rpy / side suffixes before the unit."""
+    suffix = unit_suffix(name)
+    parts = {"xyz": ("x", "y", "z"), "rpy": ("roll", "pitch", "yaw"), "side": ("right", "left")}
+    tags = parts.get(label, tuple(str(k) for k in range(width)))
+    if not suffix:
+        return [f"{name}[{tag}]" for tag in tags]
+    return [f"{name[:-len(suffix)]}_{tag}{suffix}" for tag in tags]
+
+
+def export_csv(result: "Result", out_dir: str | Path) -> dict[str, list[str]]:
+    """Write the result as CSV: ``timeseries.csv`` with every channel of one or two axes (one
+    column per component, named with its unit suffix), ``<channel>.csv`` (slashes as ``__``) for
+    the per-element channels (time x element), and ``attributes.json``. Channels of more axes
+    (per contact point) are not written and are listed under ``not_exported`` (use the MAT
+    export). Returns {"files": [...], "not_exported": [...]}."""
+    import pandas as pd
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(result["time_s"])
+    n = len(t)
+    columns: dict[str, np.ndarray] = {"time_s": t}
+    files, skipped = [], []
+    for name, data in result.channels.items():
+        data = np.asarray(data)
+        if name == "time_s":
+            continue
+        if data.ndim == 0 or data.shape[0] != n or not np.issubdtype(data.dtype, np.number):
+            skipped.append(name)
+        elif data.ndim == 1:
+            columns[name] = data
+        elif data.ndim == 2 and name.startswith("track_"):
+            path = out / (name.replace("/", "__") + ".csv")
+            frame = pd.DataFrame(data, columns=[f"element_{k}" for k in range(data.shape[1])])
+            frame.insert(0, "time_s", t)
+            frame.to_csv(path, index=False)
+            files.append(str(path))
+        elif data.ndim == 2:
+            labels = _axis_labels(name, data.shape)
+            for column, values in zip(_column_names(name, data.shape[1], labels[0]), data.T):
+                columns[column] = values
+        else:
+            skipped.append(name)
+    path = out / "timeseries.csv"
+    pd.DataFrame(columns).to_csv(path, index=False)
+    (out / "attributes.json").write_text(json.dumps({k: (v if isinstance(v, (str, int, float)) else str(v))
+                                                     for k, v in result.attributes.items()}, indent=1))
+    return {"files": [str(path), *files, str(out / "attributes.json")], "not_exported": skipped}
+
+
+def export_mat(result: "Result", path: str | Path) -> Path:
+    """Write every channel to a MATLAB file (scipy.io.savemat, v5): names with ``/`` as ``__``,
+    a struct ``units`` of the same names, and the attributes as strings in ``attributes``."""
+    from scipy.io import savemat
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {name.replace("/", "__"): np.asarray(values) for name, values in result.channels.items()}
+    data["units"] = {name.replace("/", "__"): channel_units(name) or "" for name in result.channels}
+    data["attributes"] = {k: str(v) for k, v in result.attributes.items()}
+    savemat(path, data, long_field_names=True, do_compression=True)
+    return path
+
+
+def _describe(f: h5py.File, channels: dict) -> None:
+    """Self-describing datasets: ``units`` (from the name), ``frame`` where it applies, and a
+    named dimension scale on every axis (``time_s`` for the first, root-level scales ``xyz``,
+    ``side``, ``element``, ... for the others), so that xarray (engine h5netcdf) opens every
+    group with named dimensions."""
+    time = f["time_s"] if "time_s" in f else None
+    n = time.shape[0] if time is not None and time.ndim == 1 else None
+    if time is not None:
+        time.make_scale("time_s")
+    scales: dict[tuple[str, int], h5py.Dataset] = {}
+
+    def scale(label: str, size: int) -> h5py.Dataset:
+        key = (label, size)
+        if key not in scales:
+            name = label if all(k[0] != label for k in scales) else f"{label}_{size}"
+            ds = f.create_dataset(name, data=np.arange(size))
+            ds.make_scale(name)
+            ds.attrs["long_name"] = DIMENSION_MEANINGS.get(label, "index")
+            scales[key] = ds
+        return scales[key]
+
+    for name in channels:
+        ds = f[name]
+        units = channel_units(name)
+        if units is not None:
+            ds.attrs["units"] = units
+        if name in CHANNEL_FRAMES:
+            ds.attrs["frame"] = CHANNEL_FRAMES[name]
+        if name == "time_s" or n is None or ds.ndim == 0 or ds.shape[0] != n:
+            continue
+        ds.dims[0].attach_scale(time)
+        for axis, label in enumerate(_axis_labels(name, ds.shape), start=1):
+            ds.dims[axis].attach_scale(scale(label, ds.shape[axis]))
+
+
+def _is_dimension_scale(name: str, obj) -> bool:
+    """A scale :func:`_describe` added (not a channel): every scale but ``time_s``."""
+    return name != "time_s" and obj.attrs.get("CLASS") == b"DIMENSION_SCALE"
+
+
+def _git(directory: Path, *args: str) -> subprocess.CompletedProcess | None:
+    try:
+        return subprocess.run(["git", "-C", str(directory), *args], capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+@functools.lru_cache(maxsize=1)
+def git_state() -> tuple[str, bool | None]:
+    """(commit, dirty) of the code that runs: the commit only when the package's own files are
+    tracked by the enclosing git repository (a checkout of this project, e.g. an editable
+    install), with dirty = tracked files modified; ('unknown', None) for an installed copy, even
+    one inside some repository's virtual environment (asked once per process; the code is then
+    identified by :func:`source_sha256`)."""
+    package = Path(bunker_exudyn.__file__).resolve()
+    tracked = _git(package.parent, "ls-files", "--error-unmatch", package.name)
+    if tracked is None or tracked.returncode != 0:
+        return "unknown", None
+    head = _git(package.parent, "rev-parse", "HEAD")
+    status = _git(package.parent, "status", "--porcelain", "--untracked-files=no")
+    commit = head.stdout.strip() if head is not None and head.returncode == 0 else ""
+    if not commit:
+        return "unknown", None
+    return commit, bool(status.stdout.strip()) if status is not None and status.returncode == 0 else None
+
+
+def git_commit() -> str:
+    """Commit of the running source tree, or 'unknown' (see :func:`git_state`)."""
+    return git_state()[0]
+
+
+def tree_sha256(folder: Path) -> str:
+    """SHA-256 over every ``.py`` file below ``folder`` (sub-packages included), by
+    folder-relative POSIX path and content, in sorted path order. Data files do not count."""
+    digest = hashlib.sha256()
+    for path in sorted(folder.rglob("*.py"), key=lambda p: p.relative_to(folder).as_posix()):
+        if "__pycache__" in path.parts:
+            continue
+        digest.update(f"{path.relative_to(folder).as_posix()}\0".encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def source_sha256() -> str:
+    """SHA-256 over the Python source of the code that ran (:func:`tree_sha256` of the installed
+    package). Identifies the code also where :func:`git_commit` cannot: an installed wheel or an
+    exported tree."""
+    return tree_sha256(Path(bunker_exudyn.__file__).resolve().parent)
+
+
+def provenance() -> dict[str, str]:
+    """Versions and commit for the result attributes."""
+    import exudyn as exu
+    return {
+        "bunker_exudyn_version": bunker_exudyn.__version__,
+        "exudyn_version": exu.config.Version() if hasattr(exu, "config") else "unknown",
+        "numpy_version": np.__version__,
+        "python_version": platform.python_version(),
+        "git_commit": git_commit(),
+        "git_dirty": "unknown" if git_state()[1] is None else str(git_state()[1]).lower(),
+        "source_sha256": source_sha256(),
+    }

@@ -1,0 +1,617 @@
+"""All belt forces of the vehicle in one Exudyn object, evaluated by compiled kernels.
+
+One ``ObjectGenericODE2`` over every belt-element and wheel node carries
+
+* the belt bushings between consecutive elements (Exudyn's ``RigidBodySpringDamper`` law:
+  f = K u + D u', u = relative displacement and Tait-Bryan angles in the first marker's frame,
+  paper Sec. 2.2; :func:`connector_kinematics`),
+* the roller-belt contacts of the active (wheel, element) pairs (:func:`track.roller_contact.roller_wrench`,
+  paper Sec. 2.3), with the kinematics of the pair connectors of the reference path,
+* the belt-terrain contacts of the active elements (:func:`terramechanics.contact.element_terrain_wrench`,
+  paper Sec. 2.4),
+
+so that the forces and their Jacobian enter Exudyn's implicit solve from two compiled calls: a
+force vector and a sparse Jacobian (triplets). The laws are the same compiled functions the
+Exudyn connectors of the reference path call (``SolverSettings(force_path="connectors")``); the
+active pairs, marker anchors and shear anchors come from the same contact manager, once per step,
+so pair changes only change index arrays, never Exudyn objects.
+
+Generalized forces. A force F (world) at the body-fixed point b of an Euler-parameter node and a
+torque T (world) give Q_x = F and Q_e = G_loc(e)^T (b x A^T F + A^T T), the virtual work of the
+body-frame moment on omega_loc = G_loc(e) e_t (Exudyn's marker Jacobians for unit e; measured
+equal to the connectors' residual to 1e-16 relative, tests/unit/test_compiled_forces.py).
+
+Jacobian. Exudyn asks for the Jacobian of the object's left-hand side, -(f_q dQ/dq + f_v dQ/dq_t)
+with its factors f_q, f_v. Each interaction depends on one or two nodes; its 7 x 7 or 14 x 14
+block is formed by forward differences of that interaction alone (two evaluations per
+coordinate, steps :data:`FD_STEP`), so a Jacobian costs about as many law evaluations as
+Exudyn's object-wise differentiation of the connectors, but compiled, and without one Python
+callback per evaluation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import exudyn as exu
+import numpy as np
+
+from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
+from bunker_exudyn.physics.element_contact import (
+    OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR, OUT_STORED_ENERGY,
+    OUTPUT_COLUMNS, element_terrain_wrench)
+from bunker_exudyn.physics.roller_contact import roller_stored_energy, roller_wrench
+
+#: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).
+NODE_COORDINATES = 7
+#: Forward-difference steps of the Jacobian for positions [m], Euler parameters [-] and their
+#: rates [m/s, 1/s]: small against the contact laws' length scales (the 1 mm smoothing width,
+#: the 0.2 mm shear modulus of the rigid floor), large against the round-off of world
+#: positions (1e-16 m), so an entry is accurate to about 1e-5 relative (tested against central
+#: differences).
+FD_STEP = 1e-9
+#: Step of the contacts' combined difference [m, -]: the position coordinate moves by it and its
+#: rate by it times f_v / f_q (about 800 1/s at h = 2 ms: 8e-8 m/s), so that one force
+#: evaluation per coordinate gives f_q dQ/dq + f_v dQ/dq_t (half the evaluations of separate
+#: differences). Smaller than FD_STEP so that the rate step stays small against the laws' sharpest
+#: velocity switches (tanh(1000 v) of bulldozing and grouser traction); the round-off floor is
+#: then eps |x| / 1e-10, ~2e-6 relative at |x| ~ 1 m (measured in the Jacobian test).
+COMBINED_STEP = 1e-10
+
+
+# ------------------------------------------------------------------------------------------
+# node states (scalar code throughout: a small numpy array allocated per law evaluation cost
+# more than the law itself, measured 1.8 us against 0.2 us per evaluation)
+# ------------------------------------------------------------------------------------------
+@compiled
+def node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep):
+    """State of node ``k`` from the system coordinates: position [m], rotation, velocity [m/s],
+    world angular velocity A G_loc(e) e_t [rad/s] (the connectors' definition) and Euler
+    parameters, written to row k of the state arrays."""
+    i = index[k]
+    for c in range(3):
+        pos[k, c] = reference[k, c] + q[i + c]
+        vel[k, c] = q_t[i + c]
+    for c in range(4):
+        ep[k, c] = reference[k, 3 + c] + q[i + 3 + c]
+    ep_rotation(ep[k], rot[k])
+    e0, e1, e2, e3 = ep[k, 0], ep[k, 1], ep[k, 2], ep[k, 3]
+    wx, wy, wz = ep_local_angular_velocity(e0, e1, e2, e3, q_t[i + 3], q_t[i + 4], q_t[i + 5], q_t[i + 6])
+    r = rot[k]
+    for c in range(3):
+        omega[k, c] = r[c, 0] * wx + r[c, 1] * wy + r[c, 2] * wz
+
+
+@compiled
+def add_wrench(rot, ep, k, lx, ly, lz, fx, fy, fz, tx, ty, tz, out, row):
+    """Add the generalized forces of a force F at the body point (lx, ly, lz) [m] and a torque T
+    (both world) [N, N m] on node ``k`` to row ``row`` of ``out`` (7 coordinates):
+    Q_x += F, Q_e += G_loc(e)^T (l x A^T F + A^T T)."""
+    out[row, 0] += fx
+    out[row, 1] += fy
+    out[row, 2] += fz
+    flx = rot[k, 0, 0] * fx + rot[k, 1, 0] * fy + rot[k, 2, 0] * fz
+    fly = rot[k, 0, 1] * fx + rot[k, 1, 1] * fy + rot[k, 2, 1] * fz
+    flz = rot[k, 0, 2] * fx + rot[k, 1, 2] * fy + rot[k, 2, 2] * fz
+    mx = ly * flz - lz * fly + rot[k, 0, 0] * tx + rot[k, 1, 0] * ty + rot[k, 2, 0] * tz
+    my = lz * flx - lx * flz + rot[k, 0, 1] * tx + rot[k, 1, 1] * ty + rot[k, 2, 1] * tz
+    mz = lx * fly - ly * flx + rot[k, 0, 2] * tx + rot[k, 1, 2] * ty + rot[k, 2, 2] * tz
+    e0, e1, e2, e3 = ep[k, 0], ep[k, 1], ep[k, 2], ep[k, 3]
+    out[row, 3] += 2.0 * (-e1 * mx - e2 * my - e3 * mz)
+    out[row, 4] += 2.0 * (e0 * mx - e3 * my + e2 * mz)
+    out[row, 5] += 2.0 * (e3 * mx + e0 * my - e1 * mz)
+    out[row, 6] += 2.0 * (-e2 * mx + e1 * my + e0 * mz)
+
+
+@compiled
+def marker_motion(pos, rot, vel, omega, k, lx, ly, lz):
+    """World position [m] and velocity [m/s] of the body point (lx, ly, lz) of node ``k``."""
+    mx = rot[k, 0, 0] * lx + rot[k, 0, 1] * ly + rot[k, 0, 2] * lz
+    my = rot[k, 1, 0] * lx + rot[k, 1, 1] * ly + rot[k, 1, 2] * lz
+    mz = rot[k, 2, 0] * lx + rot[k, 2, 1] * ly + rot[k, 2, 2] * lz
+    wx, wy, wz = omega[k, 0], omega[k, 1], omega[k, 2]
+    return (pos[k, 0] + mx, pos[k, 1] + my, pos[k, 2] + mz,
+            vel[k, 0] + wy * mz - wz * my, vel[k, 1] + wz * mx - wx * mz, vel[k, 2] + wx * my - wy * mx)
+
+
+@compiled
+def to_frame(rot, k, x, y, z):
+    """Components A_k^T (x, y, z) of a world vector in the frame of node ``k``."""
+    return (rot[k, 0, 0] * x + rot[k, 1, 0] * y + rot[k, 2, 0] * z,
+            rot[k, 0, 1] * x + rot[k, 1, 1] * y + rot[k, 2, 1] * z,
+            rot[k, 0, 2] * x + rot[k, 1, 2] * y + rot[k, 2, 2] * z)
+
+
+@compiled
+def from_frame(rot, k, x, y, z):
+    """World components A_k (x, y, z) of a vector given in the frame of node ``k``."""
+    return (rot[k, 0, 0] * x + rot[k, 0, 1] * y + rot[k, 0, 2] * z,
+            rot[k, 1, 0] * x + rot[k, 1, 1] * y + rot[k, 1, 2] * z,
+            rot[k, 2, 0] * x + rot[k, 2, 1] * y + rot[k, 2, 2] * z)
+
+
+@compiled
+def relative_xyz_angles(rot, k0, k1):
+    """Tait-Bryan angles of A_k0^T A_k1 (Exudyn's RotationMatrix2RotXYZ). [rad]"""
+    def entry(i: int, j: int) -> float:
+        return rot[k0, 0, i] * rot[k1, 0, j] + rot[k0, 1, i] * rot[k1, 1, j] + rot[k0, 2, i] * rot[k1, 2, j]
+    return xyz_angles(entry(0, 0), entry(0, 1), entry(0, 2), entry(1, 0), entry(1, 1), entry(1, 2), entry(2, 2))
+
+
+# ------------------------------------------------------------------------------------------
+# interactions: each writes the generalized forces of its node(s) into rows 0, 1 of ``q_out``
+# ------------------------------------------------------------------------------------------
+@compiled(inline=True)
+def bushing_deformation(k0, k1, pos, rot, vel, omega, bushings, item):
+    """Deformation and its rate of bushing ``item`` between nodes k0 and k1 (markers at its
+    local points, marker frames = body frames), in marker 0's frame (Exudyn's
+    RigidBodySpringDamper kinematics): u = (relative displacement [m], Tait-Bryan angles of
+    A0^T A1 [rad]) and u' = (relative velocity [m/s], relative angular velocity [rad/s]),
+    returned as (u_0..u_5, u'_0..u'_5)."""
+    local0, local1 = bushings[2], bushings[3]
+    x0, y0, z0, vx0, vy0, vz0 = marker_motion(pos, rot, vel, omega, k0, local0[item, 0], local0[item, 1],
+                                              local0[item, 2])
+    x1, y1, z1, vx1, vy1, vz1 = marker_motion(pos, rot, vel, omega, k1, local1[item, 0], local1[item, 1],
+                                              local1[item, 2])
+    ux, uy, uz = to_frame(rot, k0, x1 - x0, y1 - y0, z1 - z0)
+    dux, duy, duz = to_frame(rot, k0, vx1 - vx0, vy1 - vy0, vz1 - vz0)
+    dax, day, daz = to_frame(rot, k0, omega[k1, 0] - omega[k0, 0], omega[k1, 1] - omega[k0, 1],
+                             omega[k1, 2] - omega[k0, 2])
+    ax, ay, az = relative_xyz_angles(rot, k0, k1)
+    return ux, uy, uz, ax, ay, az, dux, duy, duz, dax, day, daz
+
+
+@compiled(inline=True)
+def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
+    """Belt bushing ``item`` between nodes k0 and k1: the connector's law f = K u + D u' in
+    marker 0's frame (paper Sec. 2.2; u, u' of :func:`bushing_deformation`); marker 0 receives
+    +f, marker 1 -f."""
+    local0, local1, stiffness, damping = bushings[2], bushings[3], bushings[4], bushings[5]
+    ux, uy, uz, ax, ay, az, dux, duy, duz, dax, day, daz = bushing_deformation(k0, k1, pos, rot, vel, omega,
+                                                                             bushings, item)
+    fx, fy, fz = from_frame(rot, k0, stiffness[item, 0] * ux + damping[item, 0] * dux,
+                            stiffness[item, 1] * uy + damping[item, 1] * duy,
+                            stiffness[item, 2] * uz + damping[item, 2] * duz)
+    tx, ty, tz = from_frame(rot, k0, stiffness[item, 3] * ax + damping[item, 3] * dax,
+                            stiffness[item, 4] * ay + damping[item, 4] * day,
+                            stiffness[item, 5] * az + damping[item, 5] * daz)
+    for c in range(NODE_COORDINATES):
+        q_out[0, c] = 0.0
+        q_out[1, c] = 0.0
+    add_wrench(rot, ep, k0, local0[item, 0], local0[item, 1], local0[item, 2], fx, fy, fz, tx, ty, tz, q_out, 0)
+    add_wrench(rot, ep, k1, local1[item, 0], local1[item, 1], local1[item, 2], -fx, -fy, -fz, -tx, -ty, -tz,
+               q_out, 1)
+
+
+@compiled(inline=True)
+def pair_kinematics(ke, kw, pos, rot, vel, omega, pairs, item):
+    """Relative kinematics of roller-belt contact ``item`` (wheel node ``kw`` on element node
+    ``ke``), the arguments of :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`.
+
+    The kinematics are those of the reference path's pair connector, resolved in the element
+    frame: marker 0 on the element at the element-fixed anchor point (where the wheel centre was
+    at the start of the step), marker 1 at the wheel centre. The wheel centre relative to the
+    inner-face centre N (the face offset along the normal) is anchor - N + A_e^T (p_w - p_0);
+    the relative velocity is that of the wheel centre against the element material at marker
+    0; the spin axis is the wheel's y axis in element axes (what the connector derives from the
+    relative angles). Returns (d_x, d_y, d_z [m], v_x, v_y, v_z [m/s], w_x, w_y, w_z [rad/s],
+    a_x, a_y, a_z [-]).
+    """
+    anchors, face_offset = pairs[3], pairs[6]
+    lx, ly, lz = anchors[item, 0], anchors[item, 1], anchors[item, 2]
+    x0, y0, z0, vx0, vy0, vz0 = marker_motion(pos, rot, vel, omega, ke, lx, ly, lz)
+    ux, uy, uz = to_frame(rot, ke, pos[kw, 0] - x0, pos[kw, 1] - y0, pos[kw, 2] - z0)
+    vx, vy, vz = to_frame(rot, ke, vel[kw, 0] - vx0, vel[kw, 1] - vy0, vel[kw, 2] - vz0)
+    wx, wy, wz = to_frame(rot, ke, omega[kw, 0] - omega[ke, 0], omega[kw, 1] - omega[ke, 1],
+                          omega[kw, 2] - omega[ke, 2])
+    axis_x, axis_y, axis_z = to_frame(rot, ke, rot[kw, 0, 1], rot[kw, 1, 1], rot[kw, 2, 1])
+    return lx + ux, ly + uy, lz - face_offset + uz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z
+
+
+@compiled(inline=True)
+def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
+    """Roller-belt contact ``item``: wheel node ``kw`` on element node ``ke`` (paper Sec. 2.3),
+    the law :func:`~bunker_exudyn.physics.roller_contact.roller_wrench` at the kinematics of
+    :func:`pair_kinematics`, the force applied at the element's anchor point. Row 0: element,
+    row 1: wheel."""
+    anchors, law_rows, laws = pairs[3], pairs[4], pairs[5]
+    dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z = pair_kinematics(ke, kw, pos, rot, vel, omega,
+                                                                               pairs, item)
+    f_t, f_l, f_n, m_x, m_y, m_z = roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z,
+                                                 laws[law_rows[item]])
+    fx, fy, fz = from_frame(rot, ke, f_t, f_l, f_n)
+    tx, ty, tz = from_frame(rot, ke, m_x, m_y, m_z)
+    for c in range(NODE_COORDINATES):
+        q_out[0, c] = 0.0
+        q_out[1, c] = 0.0
+    add_wrench(rot, ep, ke, anchors[item, 0], anchors[item, 1], anchors[item, 2], -fx, -fy, -fz, -tx, -ty, -tz,
+               q_out, 0)
+    add_wrench(rot, ep, kw, 0.0, 0.0, 0.0, fx, fy, fz, tx, ty, tz, q_out, 1)
+
+
+@compiled(inline=True)
+def terrain_forces(k, pos, rot, vel, omega, ep, reals, ints, anchors, in_contact, surface, planes, soils,
+                   rubber_damping, slip_regularisation, no_output, q_out):
+    """Terrain contact of element node ``k`` (paper Sec. 2.4): the element law's wrench about the
+    centre, as generalized forces in row 0 of ``q_out``."""
+    w = element_terrain_wrench(pos[k], rot[k], vel[k], omega[k], reals, ints, anchors, in_contact, surface, planes,
+                               soils, rubber_damping, slip_regularisation, no_output)
+    for c in range(NODE_COORDINATES):
+        q_out[0, c] = 0.0
+    add_wrench(rot, ep, k, 0.0, 0.0, 0.0, w[0], w[1], w[2], w[3], w[4], w[5], q_out, 0)
+
+
+# ------------------------------------------------------------------------------------------
+# the object's force vector and Jacobian
+# ------------------------------------------------------------------------------------------
+@compiled(inline=True)
+def _interaction(kind, item, nodes_out, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output,
+                 q_out) -> int:
+    """Evaluate interaction ``item`` of ``kind`` (0 bushing, 1 pair, 2 terrain element) into
+    ``q_out``; its node indices into ``nodes_out``; returns the number of nodes (1 or 2)."""
+    if kind == 0:
+        k0, k1 = bushings[0][item], bushings[1][item]
+        bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out)
+        nodes_out[0], nodes_out[1] = k0, k1
+        return 2
+    if kind == 1:
+        ke, kw = pairs[1][item], pairs[2][item]
+        pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out)
+        nodes_out[0], nodes_out[1] = ke, kw
+        return 2
+    (count, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, planes,
+     surface, soils, rubber_damping, slip_regularisation) = terrain
+    e = active[item]
+    k = element_node[e]
+    s, n = point_start[e], point_count[e]
+    terrain_forces(k, pos, rot, vel, omega, ep, reals[s:s + n], ints[s:s + n], point_anchors[s:s + n],
+                   point_contact[s:s + n], surface, planes[s:s + n], soils, rubber_damping, slip_regularisation,
+                   no_output, q_out)
+    nodes_out[0] = k
+    return 1
+
+
+@compiled
+def _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep):
+    for k in range(index.shape[0]):
+        node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
+
+
+@compiled
+def _counts(bushings, pairs, terrain):
+    return bushings[0].shape[0], pairs[0][0], terrain[0][0]
+
+
+@compiled
+def belt_forces(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pairs, terrain, out):
+    """Generalized forces (n_nodes * 7,) of all interactions at the system state (q, q_t) [N, N m]."""
+    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    out[:] = 0.0
+    q_item = np.empty((2, NODE_COORDINATES))
+    nodes = np.empty(2, dtype=np.int64)
+    no_output = np.zeros((0, OUTPUT_COLUMNS))
+    counts = _counts(bushings, pairs, terrain)
+    for kind in range(3):
+        for item in range(counts[kind]):
+            n = _interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, q_item)
+            for a in range(n):
+                base = NODE_COORDINATES * nodes[a]
+                for c in range(NODE_COORDINATES):
+                    out[base + c] += q_item[a, c]
+
+
+#: Entries of :func:`belt_energy`'s output: power of the forces on the bodies [W] and stored
+#: elastic energy [J] of the bushings, the roller-belt contacts and the terrain contacts (power
+#: by mechanism: normal, shear, bulldozing, grouser traction).
+(EN_BUSHING_POWER, EN_BUSHING_STORED, EN_PAIR_POWER, EN_PAIR_STORED, EN_TERRAIN_NORMAL_POWER,
+ EN_TERRAIN_SHEAR_POWER, EN_BULLDOZING_POWER, EN_GROUSER_POWER, EN_TERRAIN_STORED) = range(9)
+ENERGY_ENTRIES = 9
+
+
+@compiled
+def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pairs, terrain, out):
+    """Energy terms of all interactions at the state (q, q_t) into ``out`` (entries ``EN_*``).
+
+    The power of an interaction is its generalized forces times the coordinate rates,
+    Q . q_t, i.e. exactly the work rate of the forces the solve uses (for the terrain contact the
+    split by mechanism of :func:`element_terrain_wrench`, whose sum is the same number). Stored
+    energies: bushings 1/2 sum K u^2 (the deformation of the law), roller contacts
+    :func:`~bunker_exudyn.physics.roller_contact.roller_stored_energy`, terrain contacts
+    :func:`~bunker_exudyn.physics.laws.series_stored_energy_per_area`. [W], [J]
+    """
+    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    for c in range(ENERGY_ENTRIES):
+        out[c] = 0.0
+    q_item = np.empty((2, NODE_COORDINATES))
+    nodes = np.empty(2, dtype=np.int64)
+    no_output = np.zeros((0, OUTPUT_COLUMNS))
+    counts = _counts(bushings, pairs, terrain)
+    stiffness = bushings[4]
+    laws = pairs[5]
+    (_, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, planes,
+     surface, soils, rubber_damping, slip_regularisation) = terrain
+    points = np.zeros((point_count.max(), OUTPUT_COLUMNS))
+    for kind in range(2):
+        for item in range(counts[kind]):
+            n = _interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, q_item)
+            power = 0.0
+            for a in range(n):
+                i = index[nodes[a]]
+                for c in range(NODE_COORDINATES):
+                    power += q_item[a, c] * q_t[i + c]
+            if kind == 0:
+                u = bushing_deformation(nodes[0], nodes[1], pos, rot, vel, omega, bushings, item)
+                stored = 0.0
+                for c in range(6):
+                    stored += 0.5 * stiffness[item, c] * u[c] * u[c]
+                out[EN_BUSHING_POWER] += power
+                out[EN_BUSHING_STORED] += stored
+            else:
+                dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, axis_x, axis_y, axis_z = pair_kinematics(
+                    nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
+                out[EN_PAIR_POWER] += power
+                out[EN_PAIR_STORED] += roller_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z,
+                                                            laws[pairs[4][item]])
+    for item in range(counts[2]):
+        e = active[item]
+        k = element_node[e]
+        s, m = point_start[e], point_count[e]
+        element_terrain_wrench(pos[k], rot[k], vel[k], omega[k], reals[s:s + m], ints[s:s + m],
+                               point_anchors[s:s + m], point_contact[s:s + m], surface, planes[s:s + m], soils,
+                               rubber_damping, slip_regularisation, points[:m])
+        for j in range(m):
+            out[EN_TERRAIN_NORMAL_POWER] += points[j, OUT_POWER_NORMAL]
+            out[EN_TERRAIN_SHEAR_POWER] += points[j, OUT_POWER_SHEAR]
+            out[EN_BULLDOZING_POWER] += points[j, OUT_POWER_BULLDOZING]
+            out[EN_GROUSER_POWER] += points[j, OUT_POWER_GROUSER]
+            out[EN_TERRAIN_STORED] += points[j, OUT_STORED_ENERGY]
+
+
+@compiled(inline=True)
+def bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map):
+    """The bushing's velocity map B (6, 14): (u', theta') = B (q_t of node k0, q_t of node k1),
+    u' = A0^T (v1 + w1 x A1 l1 - v0 - w0 x A0 l0), theta' = A0^T (w1 - w0), w = A G_loc e_t.
+
+    Blocks (columns: position 0-2, Euler parameters 3-6 of each node)::
+
+        u'     = [-A0^T,  l0~ G0,  A0^T,  -A01 l1~ G1]
+        theta' = [ 0,    -G0,      0,      A01 G1    ]      A01 = A0^T A1
+
+    The generalized forces are Q = -B^T f (f = K u + D B q_t in marker 0's frame), so the
+    bushing's velocity Jacobian is exactly dQ/dq_t = -B^T D B (the law is linear in q_t).
+    """
+    local0, local1 = bushings[2], bushings[3]
+    for r in range(6):
+        for c in range(2 * NODE_COORDINATES):
+            b_map[r, c] = 0.0
+    for node in range(2):
+        k = k0 if node == 0 else k1
+        local = local0 if node == 0 else local1
+        e0, e1, e2, e3 = ep[k, 0], ep[k, 1], ep[k, 2], ep[k, 3]
+        g = ((-e1, e0, e3, -e2), (-e2, -e3, e0, e1), (-e3, e2, -e1, e0))
+        lx, ly, lz = local[item, 0], local[item, 1], local[item, 2]
+        base = NODE_COORDINATES * node
+        for j in range(4):
+            gx, gy, gz = 2.0 * g[0][j], 2.0 * g[1][j], 2.0 * g[2][j]
+            # (l~ G)[:, j] = l x G[:, j]
+            cx, cy, cz = ly * gz - lz * gy, lz * gx - lx * gz, lx * gy - ly * gx
+            if node == 0:
+                b_map[0, base + 3 + j], b_map[1, base + 3 + j], b_map[2, base + 3 + j] = cx, cy, cz
+                b_map[3, base + 3 + j], b_map[4, base + 3 + j], b_map[5, base + 3 + j] = -gx, -gy, -gz
+            else:
+                for r in range(3):
+                    # A01[r, :] = (column r of A0) . A1
+                    a01x = rot[k0, 0, r] * rot[k1, 0, 0] + rot[k0, 1, r] * rot[k1, 1, 0] + rot[k0, 2, r] * rot[k1, 2, 0]
+                    a01y = rot[k0, 0, r] * rot[k1, 0, 1] + rot[k0, 1, r] * rot[k1, 1, 1] + rot[k0, 2, r] * rot[k1, 2, 1]
+                    a01z = rot[k0, 0, r] * rot[k1, 0, 2] + rot[k0, 1, r] * rot[k1, 1, 2] + rot[k0, 2, r] * rot[k1, 2, 2]
+                    b_map[r, base + 3 + j] = -(a01x * cx + a01y * cy + a01z * cz)
+                    b_map[3 + r, base + 3 + j] = a01x * gx + a01y * gy + a01z * gz
+        sign = -1.0 if node == 0 else 1.0
+        for r in range(3):
+            for c in range(3):
+                b_map[r, base + c] = sign * rot[k0, c, r]
+
+
+@compiled(inline=True)
+def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, b_map, block):
+    """The bushing's Jacobian columns that are exact in closed form, into ``block`` [row node,
+    row coordinate, column node, column coordinate]: every velocity column, f_v B^T D B, and
+    the position columns -f_q dQ/dx = +-f_q B^T [K_t A0^T; 0] (the law is linear in the
+    positions: u = A0^T (x1 + ... - x0 - ...)). The Euler-parameter columns of f_q dQ/dq are
+    left to finite differences."""
+    stiffness, damping = bushings[4], bushings[5]
+    bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map)
+    for rb in range(2):
+        for r in range(NODE_COORDINATES):
+            row = NODE_COORDINATES * rb + r
+            for ca in range(2):
+                for c in range(NODE_COORDINATES):
+                    col = NODE_COORDINATES * ca + c
+                    value = 0.0
+                    for k in range(6):
+                        value += b_map[k, row] * damping[item, k] * b_map[k, col]
+                    block[rb, r, ca, c] = factor_v * value
+            # position columns: d f / d x1 = [K_t A0^T; 0] = -d f / d x0
+            for c in range(3):
+                value = 0.0
+                for k in range(3):
+                    value += b_map[k, row] * stiffness[item, k] * rot[k0, c, k]
+                block[rb, r, 0, c] -= factor_q * value
+                block[rb, r, 1, c] += factor_q * value
+
+
+@compiled
+def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pairs, terrain, factor_q,
+                  factor_v, triplets) -> int:
+    """Jacobian of the object's left-hand side, -(factor_q dQ/dq + factor_v dQ/dq_t), as
+    (row, column, value) triplets in object coordinates (zeros left out, duplicates summed by
+    Exudyn); returns the number of triplets written. ``q`` and ``q_t`` are perturbed in place
+    and restored.
+
+    Bushings: position and velocity columns in closed form (:func:`bushing_analytic_block`),
+    Euler-parameter columns by forward differences (step :data:`FD_STEP`); contacts: every
+    column by one forward difference along (f_q, f_v) (step :data:`COMBINED_STEP`).
+    """
+    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    base_q = np.empty((2, NODE_COORDINATES))
+    step_q = np.empty((2, NODE_COORDINATES))
+    block = np.empty((2, NODE_COORDINATES, 2, NODE_COORDINATES))  # [row node, row coord, col node, col coord]
+    b_map = np.empty((6, 2 * NODE_COORDINATES))
+    nodes = np.empty(2, dtype=np.int64)
+    scratch = np.empty(2, dtype=np.int64)
+    no_output = np.zeros((0, OUTPUT_COLUMNS))
+    weight_q = factor_q / FD_STEP
+    # contacts: one perturbation (step_c, step_c_t) proportional to (factor_q, factor_v) per
+    # coordinate gives the weighted sum of both derivatives at once
+    if factor_q > 0.0:
+        step_c, step_c_t, weight_c = COMBINED_STEP, COMBINED_STEP * factor_v / factor_q, factor_q / COMBINED_STEP
+    else:
+        step_c, step_c_t, weight_c = 0.0, COMBINED_STEP, factor_v / COMBINED_STEP
+    written = 0
+    counts = _counts(bushings, pairs, terrain)
+    for kind in range(3):
+        for item in range(counts[kind]):
+            n = _interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, base_q)
+            if kind == 0:
+                bushing_analytic_block(nodes[0], nodes[1], rot, ep, bushings, item, factor_q, factor_v, b_map, block)
+            for a in range(n):
+                k = nodes[a]
+                i = index[k]
+                for c in range(3 if kind == 0 else 0, NODE_COORDINATES):
+                    keep, keep_t = q[i + c], q_t[i + c]
+                    if kind == 0:  # bushing: the Euler-parameter columns of dQ/dq only
+                        q[i + c] = keep + FD_STEP
+                        weight = weight_q
+                    else:  # contact: f_q dQ/dq + f_v dQ/dq_t from one step along (f_q, f_v)
+                        q[i + c] = keep + step_c
+                        q_t[i + c] = keep_t + step_c_t
+                        weight = weight_c
+                    node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
+                    _interaction(kind, item, scratch, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output,
+                                 step_q)
+                    q[i + c], q_t[i + c] = keep, keep_t
+                    for b in range(n):
+                        for r in range(NODE_COORDINATES):
+                            value = (base_q[b, r] - step_q[b, r]) * weight
+                            if kind == 0:
+                                block[b, r, a, c] += value
+                            else:
+                                block[b, r, a, c] = value
+                node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
+            for b in range(n):
+                for r in range(NODE_COORDINATES):
+                    row = NODE_COORDINATES * nodes[b] + r
+                    for a in range(n):
+                        for c in range(NODE_COORDINATES):
+                            value = block[b, r, a, c]
+                            if value != 0.0:
+                                triplets[written, 0] = row
+                                triplets[written, 1] = NODE_COORDINATES * nodes[a] + c
+                                triplets[written, 2] = value
+                                written += 1
+    return written
+
+
+# ------------------------------------------------------------------------------------------
+# Exudyn adapter
+# ------------------------------------------------------------------------------------------
+@dataclass
+class CompiledForces:
+    """The generic object and the arrays its kernels read (build with :meth:`add_to`).
+
+    The pair and terrain tables have room for every (wheel, element) pair and every element;
+    the contact manager writes the active ones and their counts before each step
+    (:meth:`set_pairs`, :meth:`set_terrain_elements`).
+    """
+
+    nodes: list
+    bushings: tuple
+    pair_laws: np.ndarray
+    face_offset_m: float
+    terrain_static: tuple
+    pair_capacity: int
+    object_number: int = -1
+    index: np.ndarray = field(default=None)
+    reference: np.ndarray = field(default=None)
+    pairs: tuple = field(default=None)
+    terrain: tuple = field(default=None)
+
+    def __post_init__(self) -> None:
+        n = len(self.nodes)
+        self._states = (np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 4)))
+        self._force = np.zeros(n * NODE_COORDINATES)
+        cap = self.pair_capacity
+        self._pair_arrays = (np.zeros(1, dtype=np.int64), np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64),
+                             np.zeros((cap, 3)), np.zeros(cap, dtype=np.int64))
+        self.pairs = (*self._pair_arrays, self.pair_laws, float(self.face_offset_m))
+        element_node, point_start, point_count = self.terrain_static[:3]
+        self._terrain_count = np.zeros(1, dtype=np.int64)
+        self._terrain_active = np.zeros(len(element_node), dtype=np.int64)
+        self.terrain = (self._terrain_count, self._terrain_active, *self.terrain_static)
+        blocks = self.bushings[0].shape[0] + cap
+        self._triplets = np.zeros((blocks * (2 * NODE_COORDINATES) ** 2 + len(element_node) * NODE_COORDINATES ** 2, 3))
+        self._matrix = exu.MatrixContainer()
+
+    def add_to(self, mbs) -> int:
+        """Add the ObjectGenericODE2 to ``mbs`` (before ``Assemble``); returns its number."""
+        from exudyn.itemInterface import ObjectGenericODE2
+        self.object_number = mbs.AddObject(ObjectGenericODE2(
+            nodeNumbers=[int(k) for k in self.nodes], forceUserFunction=self._force_function,
+            jacobianUserFunction=self._jacobian_function))
+        return self.object_number
+
+    def bind(self, mbs) -> None:
+        """Read the coordinate indices and reference values of the nodes (after ``Assemble``)."""
+        self.index = np.array([mbs.GetNodeODE2Index(int(k)) for k in self.nodes], dtype=np.int64)
+        if np.any(self.index < 0):
+            raise ValueError("CompiledForces.bind: the system is not assembled")
+        reference = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Reference))
+        self.reference = np.ascontiguousarray(reference[self.index[:, None] + np.arange(NODE_COORDINATES)])
+
+    # -- per-step tables -------------------------------------------------------------------
+    def set_pairs(self, elements: np.ndarray, wheels: np.ndarray, anchors: np.ndarray, law_rows: np.ndarray) -> None:
+        """Active pairs: object node indices of element and wheel, marker anchor on the element
+        (element frame) [m], law row."""
+        count, e, w, a, rows = self._pair_arrays
+        n = len(elements)
+        count[0] = n
+        e[:n], w[:n], a[:n], rows[:n] = elements, wheels, anchors, law_rows
+
+    def set_terrain_elements(self, active: np.ndarray) -> None:
+        """Active terrain elements (indices into the element tables)."""
+        self._terrain_count[0] = len(active)
+        self._terrain_active[:len(active)] = active
+
+    # -- evaluation --------------------------------------------------------------------------
+    def forces(self, q: np.ndarray, q_t: np.ndarray) -> np.ndarray:
+        """Generalized forces of the object at system coordinates (q, q_t). [N, N m]"""
+        belt_forces(q, q_t, self.index, self.reference, *self._states, self.bushings, self.pairs, self.terrain,
+                    self._force)
+        return self._force
+
+    def energy(self, q: np.ndarray, q_t: np.ndarray) -> np.ndarray:
+        """:func:`belt_energy` at system coordinates (q, q_t): entries ``EN_*``. [W], [J]"""
+        out = np.zeros(ENERGY_ENTRIES)
+        belt_energy(q, q_t, self.index, self.reference, *self._states, self.bushings, self.pairs, self.terrain, out)
+        return out
+
+    def jacobian_triplets(self, q: np.ndarray, q_t: np.ndarray, factor_q: float, factor_v: float) -> np.ndarray:
+        """Triplets (n, 3) of -(factor_q dQ/dq + factor_v dQ/dq_t) in object coordinates."""
+        n = belt_jacobian(np.array(q), np.array(q_t), self.index, self.reference, *self._states, self.bushings,
+                          self.pairs, self.terrain, float(factor_q), float(factor_v), self._triplets)
+        return self._triplets[:n]
+
+    def _force_function(self, mbs, t, item_number, q, q_t):
+        if self.index is None:  # a solver evaluates the system before anything bound it
+            self.bind(mbs)
+        sd = mbs.systemData
+        return self.forces(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
+
+    def _jacobian_function(self, mbs, t, item_number, q, q_t, factor_q, factor_v):
+        if self.index is None:
+            self.bind(mbs)
+        sd = mbs.systemData
+        triplets = self.jacobian_triplets(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), factor_q, factor_v)
+        n = len(self._force)
+        self._matrix.SetWithSparseMatrixCSR(n, n, triplets, useDenseMatrix=False)
+        return self._matrix

@@ -1,0 +1,447 @@
+"""Assembly of the BUNKER PRO on one Exudyn MainSystem (thin adapter over the physics modules).
+
+Topology per track (paper Sec. 2.1, facts sheet §3): sprocket on a spring-loaded arm (S0) pivoting
+on the motor axis P1; idler rocker (spring S2) carrying two idlers; support roller on the chassis;
+two road-wheel arms pivoting at C with the scissor spring S1; a bogie on each arm carrying two road
+wheels, with +-3 deg rotational stops; a chain (torsional spring-damper on the sprocket angle
+relative to the chassis) driven by the filtered sprocket-speed input (its angle and speed set as
+the connector's offsets before every step, see simulate.ChainReference). The two tracks are one
+template placed at y = +-gauge/2 (left/right).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import exudyn as exu
+import numpy as np
+from exudyn.itemInterface import MarkerBodyRigid, ObjectConnectorRigidBodySpringDamper, ObjectGround
+from exudyn.utilities import RigidBodyInertia
+
+from bunker_exudyn.model.compiled_forces import CompiledForces
+from bunker_exudyn.model.track_geometry import (
+    WHEEL_NAMES, TrackLayout, layout_track, rotate2, wheel_parameters)
+from bunker_exudyn.physics.motor import MotorEnvelope, make_drive_user_function
+from bunker_exudyn.params.vehicle import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
+from bunker_exudyn.physics.element_contact import (
+    TerrainTables, TrackPoints, element_contact_points, make_ground_user_function)
+from bunker_exudyn.physics.belt import bushing_stiffness, grouser_layout
+from bunker_exudyn.physics.roller_contact import (
+    PAIR_MARKER_ROTATION, law_vector, make_roller_user_function, roller_contact_law)
+
+SIDES = ("left", "right")
+#: How the belt forces (bushings, roller-belt and belt-terrain contact) enter the solve: one
+#: compiled Exudyn object (the default), or one Exudyn connector per bushing, pair and element
+#: calling the same compiled laws (the slow reference of bench/ and the tests).
+FORCE_PATHS = ("compiled", "connectors")
+_HIDDEN = {"show": False, "drawSize": -1.0, "color": [-1.0, -1.0, -1.0, -1.0]}
+LINK_NAMES = ("sprocket_arm", "idler_rocker", "front_arm", "rear_arm", "front_bogie", "rear_bogie")
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Initial planar pose of the vehicle origin V (centre plane, at the height of C).
+
+    Attributes
+    ----------
+    x_m, y_m : float
+        World position of V. [m]
+    yaw_rad : float
+        Heading, counter-clockwise from world x. [rad]
+    ground_clearance_m : float
+        Initial gap between the lowest belt point and the terrain. [m]
+    """
+
+    x_m: float = 0.0
+    y_m: float = 0.0
+    yaw_rad: float = 0.0
+    ground_clearance_m: float = 5e-4
+
+
+@dataclass
+class TrackModel:
+    """Exudyn handles and contact data of one track."""
+
+    side: str
+    lateral_y_m: float
+    layout: TrackLayout
+    element_bodies: list = field(default_factory=list)
+    element_nodes: list = field(default_factory=list)
+    element_length_m: float = 0.0
+    wheel_bodies: dict = field(default_factory=dict)
+    wheel_nodes: dict = field(default_factory=dict)
+    wheel_laws: dict = field(default_factory=dict)
+    link_bodies: dict = field(default_factory=dict)
+    # roller pairs: arrays indexed [wheel_index, element]
+    pair_connectors: np.ndarray | None = None
+    pair_markers: np.ndarray | None = None
+    ground_connectors: list = field(default_factory=list)
+    contact_points: list = field(default_factory=list)  # per element: list[ContactPoint]
+    # all contact points of the track as one array; points.states[i] is element i's PointState
+    points: TrackPoints | None = None
+    sprocket_chain: int = -1
+    bogie_stops: list = field(default_factory=list)  # rotational stops (front, rear)
+    # compiled path: index of element 0 among all elements (= its node in the compiled object)
+    # and the compiled object's node of each wheel (WHEEL_NAMES order)
+    element_offset: int = 0
+    wheel_object_nodes: np.ndarray | None = None
+
+
+@dataclass
+class VehicleModel:
+    """Everything a simulation needs to drive, observe and manage the assembled vehicle."""
+
+    params: VehicleParameters
+    mbs: object
+    chassis_body: int
+    chassis_node: int
+    tracks: dict
+    imu_local_m: np.ndarray
+    com_local_m: np.ndarray
+    total_mass_kg: float
+    part_masses: dict
+    inner_face_offset_m: float
+    terrain: object
+    force_path: str = "compiled"
+    terrain_tables: TerrainTables | None = None
+    # the points of both tracks as one array (the tracks' points are views into it)
+    all_points: TrackPoints | None = None
+    compiled_forces: CompiledForces | None = None
+
+
+def terrain_frame(gradient: tuple[float, float], yaw_rad: float) -> np.ndarray:
+    """Initial vehicle rotation (vehicle -> world) standing on a plane of slope ``gradient``.
+
+    The vehicle z axis is the surface normal n = (-dz/dx, -dz/dy, 1)/|.|, the x axis is the
+    surface tangent in the vertical plane of the heading ``yaw_rad`` (plan-view heading kept),
+    y = z x x (REP 103). On level ground this is the rotation about world z by ``yaw_rad``.
+    """
+    gx, gy = gradient
+    n = np.array([-gx, -gy, 1.0]) / math.sqrt(gx * gx + gy * gy + 1.0)
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    x = np.array([c, s, gx * c + gy * s])  # tangent of the surface in the heading's vertical plane
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(n, x), n])
+
+
+class VehicleBuilder:
+    """Builds the vehicle on a MainSystem from parameters (the vehicle never reads files).
+
+    Parameters
+    ----------
+    params : VehicleParameters
+    elements_per_track : int
+        Belt elements N per track (default 80 as in the paper; 40 and 160 work too).
+    pretension_N : float or None
+        Belt pretension at the start; None = the S0-spring equilibrium (see layout_track). [N]
+    force_path : str
+        One of :data:`FORCE_PATHS`: the belt forces in one compiled object (``"compiled"``) or in
+        Exudyn connectors (``"connectors"``, the slow reference); both call the same laws.
+    """
+
+    def __init__(self, params: VehicleParameters, elements_per_track: int = 80,
+                 pretension_N: float | None = None, force_path: str = "compiled") -> None:
+        if force_path not in FORCE_PATHS:
+            raise ValueError(f"force_path must be one of {FORCE_PATHS}, got {force_path!r}")
+        self.p = params
+        self.force_path = force_path
+        self.n = elements_per_track
+        self.layout = layout_track(params, elements_per_track, pretension_N)
+        self.le = params.belt.length_m / elements_per_track
+        self.sections = grouser_layout(params.belt, elements_per_track)
+
+    # -- geometry helpers ------------------------------------------------------------------
+    def lowest_point_z_m(self) -> float:
+        """Lowest belt point (grouser tip or outer face) below C in the initial layout. [m]"""
+        v = self.layout.belt_vertices
+        z_mid = 0.5 * (v[:, 1] + np.roll(v[:, 1], -1))
+        hg = self.p.belt.grouser_height_m
+        return float(z_mid.min() - 0.5 * self.p.belt.thickness_m - hg)
+
+    def build(self, mbs, terrain, pose: Pose = Pose()) -> VehicleModel:
+        """Create all bodies, joints, springs and contacts.
+
+        Parameters
+        ----------
+        mbs : exudyn MainSystem
+        terrain : terrain object (height, gradient, soil_at)
+        pose : Pose
+        """
+        p = self.p
+        g = p.environment.gravity_m_per_s2
+        gravity = [0.0, 0.0, -g]
+        half = 0.5 * p.chassis.track_gauge_m
+        # stand on the tangent plane of the terrain at the start point, the lowest belt point
+        # ground_clearance_m above it along the normal
+        rot = terrain_frame(terrain.gradient(pose.x_m, pose.y_m), pose.yaw_rad)
+        surface = np.array([pose.x_m, pose.y_m, terrain.height(pose.x_m, pose.y_m)])
+        origin = surface + rot[:, 2] * (pose.ground_clearance_m - self.lowest_point_z_m())
+
+        def world(pv: np.ndarray) -> np.ndarray:
+            return origin + rot @ pv
+
+        ground = mbs.AddObject(ObjectGround())
+        ground_marker = mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=[0.0, 0.0, 0.0]))
+        # chassis (its mass carries the 12 link masses' complement so the total is unchanged)
+        link_total = 2 * len(LINK_NAMES) * p.suspension.link_mass_kg
+        com_v = authors_to_vehicle(p.chassis.centre_of_mass_m, half)
+        chassis_mass = p.chassis.mass_kg - link_total
+        inertia = RigidBodyInertia(mass=chassis_mass,
+                                   inertiaTensor=np.diag(authors_inertia_to_vehicle(p.chassis.inertia_diag_kg_m2)),
+                                   com=[0, 0, 0])
+        chassis = mbs.CreateRigidBody(referencePosition=list(world(com_v)), referenceRotationMatrix=rot,
+                                      inertia=inertia, gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters)
+        chassis_node = mbs.GetObject(chassis)["nodeNumber"]
+        masses = {"chassis": chassis_mass}
+        tables = TerrainTables.of(terrain, p.belt.width_m)
+        element_points = [element_contact_points(self.sections[i], p.belt, self.le, p.ground_contact.transversal_parts)
+                          for i in range(self.n)]
+        track_points, all_points = TrackPoints.shared([element_points for _ in SIDES])
+        tracks = {}
+        for t, side in enumerate(SIDES):
+            y_side = half if side == "left" else -half
+            tm = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, masses)
+            tm.contact_points, tm.points, tm.element_offset = element_points, track_points[t], t * self.n
+            if self.force_path == "connectors":
+                self._add_connectors(mbs, tm, ground_marker, tables)
+            tracks[side] = tm
+        compiled = self._compiled_forces(tracks, all_points, tables) if self.force_path == "compiled" else None
+        if compiled is not None:
+            compiled.add_to(mbs)
+        imu_v = authors_to_vehicle(p.chassis.imu_position_m, half)
+        total = sum(masses.values())
+        return VehicleModel(params=p, mbs=mbs, chassis_body=chassis, chassis_node=chassis_node, tracks=tracks,
+                            imu_local_m=imu_v - com_v, com_local_m=com_v, total_mass_kg=total, part_masses=masses,
+                            inner_face_offset_m=0.5 * p.belt.thickness_m, terrain=terrain,
+                            force_path=self.force_path, terrain_tables=tables, all_points=all_points,
+                            compiled_forces=compiled)
+
+    # -- one track ------------------------------------------------------------------------
+    def _build_track(self, mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, masses) -> TrackModel:
+        p, s, lay = self.p, self.p.suspension, self.layout
+        lateral = rot @ np.array([0.0, 1.0, 0.0])
+        tm = TrackModel(side=side, lateral_y_m=y_side, layout=lay, element_length_m=self.le)
+
+        def plane(xz) -> np.ndarray:  # track-plane (x, z) -> world
+            return world(np.array([xz[0], y_side, xz[1]]))
+
+        def body(name: str, centre_xz, mass: float, inertia_diag) -> int:
+            inertia = RigidBodyInertia(mass=mass, inertiaTensor=np.diag(inertia_diag), com=[0, 0, 0])
+            b = mbs.CreateRigidBody(referencePosition=list(plane(centre_xz)), referenceRotationMatrix=rot,
+                                    inertia=inertia, gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters)
+            masses[f"{side}/{name}"] = mass
+            return b
+
+        def revolute(b0: int, b1: int, at_xz) -> None:
+            mbs.CreateRevoluteJoint(itemNumbers=[b0, b1], position=list(plane(at_xz)), axis=list(lateral),
+                                    useGlobalFrame=True, show=False)
+
+        def spring(b_moving: int, moving_xz, b_other: int, other_xz, sp) -> None:
+            pos_m, pos_o = plane(moving_xz), plane(other_xz)
+            mbs.CreateSpringDamper(itemNumbers=[b_moving, b_other],
+                                   localPosition0=list(self._local(mbs, b_moving, pos_m)),
+                                   localPosition1=list(self._local(mbs, b_other, pos_o)),
+                                   referenceLength=sp.free_length_m, stiffness=sp.stiffness_N_per_m,
+                                   damping=sp.damping_N_s_per_m, show=False)
+
+        centres = lay.wheel_centres
+        arm = lay.sprocket_arm_angle_rad
+        p1 = np.array(s.sprocket_arm_pivot_m)
+        p2 = np.array(s.idler_rocker_pivot_m)
+        c0 = np.zeros(2)
+        fb, rb = np.array(s.front_bogie_pivot_m), np.array(s.rear_bogie_pivot_m)
+        ml = s.link_mass_kg
+        link_inertia = [ml * 0.01 / 12.0] * 3  # a 0.1 m rod-like link; tiny, only to carry joints
+        links = {
+            "sprocket_arm": body("sprocket_arm", 0.5 * (p1 + centres["sprocket"]), ml, link_inertia),
+            "idler_rocker": body("idler_rocker", 0.5 * (p2 + centres["idler_1"]), ml, link_inertia),
+            "front_arm": body("front_arm", 0.5 * (c0 + fb), ml, link_inertia),
+            "rear_arm": body("rear_arm", 0.5 * (c0 + rb), ml, link_inertia),
+            "front_bogie": body("front_bogie", fb, ml, link_inertia),
+            "rear_bogie": body("rear_bogie", rb, ml, link_inertia),
+        }
+        tm.link_bodies = links
+        revolute(chassis, links["sprocket_arm"], p1)
+        revolute(chassis, links["idler_rocker"], p2)
+        revolute(chassis, links["front_arm"], c0)
+        revolute(chassis, links["rear_arm"], c0)
+        revolute(links["front_arm"], links["front_bogie"], fb)
+        revolute(links["rear_arm"], links["rear_bogie"], rb)
+        carriers = {"sprocket": links["sprocket_arm"], "idler_1": links["idler_rocker"],
+                    "idler_2": links["idler_rocker"], "support_roller": chassis,
+                    "road_wheel_1": links["front_bogie"], "road_wheel_2": links["front_bogie"],
+                    "road_wheel_3": links["rear_bogie"], "road_wheel_4": links["rear_bogie"]}
+        for name in WHEEL_NAMES:
+            w = wheel_parameters(p, name)
+            it, ia = w.inertia_transverse_kg_m2, w.inertia_axial_kg_m2
+            b = body(name, centres[name], w.mass_kg, [it, ia, it])
+            tm.wheel_bodies[name] = b
+            tm.wheel_nodes[name] = mbs.GetObject(b)["nodeNumber"]
+            revolute(carriers[name], b, centres[name])
+            tm.wheel_laws[name] = roller_contact_law(w, p.belt, p.roller_contact, self.le, name == "sprocket")
+        # springs S0 (arm-chassis), S1 (front arm - rear arm), S2 (rocker-chassis)
+        sp0, sp1, sp2 = s.sprocket_arm_spring, s.road_arm_spring, s.idler_rocker_spring
+        spring(links["sprocket_arm"], p1 + rotate2(np.array(sp0.point_on_moving_m) - p1, arm),
+               chassis, np.array(sp0.point_on_other_m), sp0)
+        spring(links["front_arm"], np.array(sp1.point_on_moving_m), links["rear_arm"], np.array(sp1.point_on_other_m), sp1)
+        spring(links["idler_rocker"], p2 + rotate2(np.array(sp2.point_on_moving_m) - p2, lay.idler_rocker_angle_rad),
+               chassis, np.array(sp2.point_on_other_m), sp2)
+        # bogie rotational stops (facts §3.4)
+        for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", fb), ("rear_arm", "rear_bogie", rb)):
+            tm.bogie_stops.append(mbs.CreateTorsionalSpringDamper(
+                itemNumbers=[links[arm_name], links[bogie_name]], position=list(plane(pivot)), axis=list(lateral),
+                springTorqueUserFunction=make_stop_user_function(math.radians(s.bogie_stop_angle_deg),
+                                                                 s.bogie_stop_stiffness_N_m_per_rad,
+                                                                 s.bogie_stop_damping_N_m_s_per_rad),
+                show=False))
+        # chain: sprocket angle relative to the chassis follows the motor rotor (ratio 1:1); the
+        # connector's torque is K (phi - offset) + D (w - velocity offset), with the rotor angle
+        # and speed as offsets (set before every step from the drive input)
+        # with the motor option, the speed controller's law clipped to the motors' envelope
+        # (bunker_exudyn.physics.motor)
+        d = p.drive
+        motor = {"springTorqueUserFunction": make_drive_user_function(MotorEnvelope.of(d))} if d.source == "motor" else {}
+        stiffness, damping = d.controller_gains()
+        tm.sprocket_chain = mbs.CreateTorsionalSpringDamper(
+            itemNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(plane(centres["sprocket"])),
+            axis=list(lateral), stiffness=stiffness, damping=damping, unlimitedRotations=True, show=False, **motor)
+        self._build_belt(mbs, tm, plane, rot, gravity, masses)
+        return tm
+
+    @staticmethod
+    def _local(mbs, b: int, world_point: np.ndarray) -> np.ndarray:
+        node = mbs.GetObject(b)["nodeNumber"]
+        ref = np.array(mbs.GetNodeParameter(node, "referenceCoordinates")[0:3])
+        rot = np.array(mbs.GetNodeOutput(node, exu.OutputVariableType.RotationMatrix,
+                                         configuration=exu.ConfigurationType.Reference)).reshape(3, 3)
+        return rot.T @ (world_point - ref)
+
+    def _build_belt(self, mbs, tm: TrackModel, plane, rot, gravity, masses) -> None:
+        """The belt element bodies of one track (their forces are added by the force path)."""
+        p, le, n = self.p, self.le, self.n
+        b = p.belt
+        verts = self.layout.belt_vertices
+        m_el = b.mass_kg / n
+        h = b.thickness_m
+        for i in range(n):
+            a, c = verts[i], verts[(i + 1) % n]
+            u = (c - a) / np.linalg.norm(c - a)
+            ex = rot @ np.array([u[0], 0.0, u[1]])
+            ey = rot @ np.array([0.0, 1.0, 0.0])
+            ez = np.cross(ex, ey)
+            r_el = np.column_stack([ex, ey, ez])
+            sec = self.sections[i]
+            m_g = sec.mass_fraction * b.grouser_mass_kg
+            # box inertia of the element (scaled as configured) plus the grouser part, about the
+            # element centre; the grouser part's own inertia is neglected (point mass, 1e-6 kg m^2)
+            ibox = np.array([b.width_m ** 2 + h ** 2, le ** 2 + h ** 2, le ** 2 + b.width_m ** 2]) * m_el / 12.0
+            ibox *= b.element_inertia_scale
+            mass = m_el + m_g
+            if m_g > 0.0:
+                rg = np.array([sec.centre_m - 0.5 * le, 0.0, -0.5 * h - 0.5 * b.grouser_height_m])
+                com = rg * m_g / mass
+                i_ref = np.diag(ibox) + m_g * (np.dot(rg, rg) * np.eye(3) - np.outer(rg, rg))
+                i_com = i_ref - mass * (np.dot(com, com) * np.eye(3) - np.outer(com, com))
+            else:
+                com, i_com = np.zeros(3), np.diag(ibox)
+            inertia = RigidBodyInertia(mass=mass, inertiaTensor=i_com, com=list(com), inertiaTensorAtCOM=True)
+            centre = plane(0.5 * (a + c))
+            body = mbs.CreateRigidBody(referencePosition=list(centre), referenceRotationMatrix=r_el, inertia=inertia,
+                                       gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters, show=False)
+            masses[f"{tm.side}/element_{i}"] = mass
+            tm.element_bodies.append(body)
+            tm.element_nodes.append(mbs.GetObject(body)["nodeNumber"])
+
+    def _add_connectors(self, mbs, tm: TrackModel, ground_marker: int, tables: TerrainTables) -> None:
+        """The reference path's belt forces of one track: a bushing connector per element pair,
+        a (switched) connector per (wheel, element) pair, a terrain connector per element."""
+        p, le, n = self.p, self.le, self.n
+        h = p.belt.thickness_m
+        bush = bushing_stiffness(p.belt, le)
+        element_markers_w = [mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[-0.5 * le, 0, 0]))
+                             for body in tm.element_bodies]
+        element_markers_e = [mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[0.5 * le, 0, 0]))
+                             for body in tm.element_bodies]
+        for i in range(n):
+            mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
+                markerNumbers=[element_markers_e[i], element_markers_w[(i + 1) % n]],
+                stiffness=np.diag(bush.stiffness), damping=np.diag(bush.damping),
+                visualization=_HIDDEN))
+        # roller-belt contact pairs (inactive until the contact manager switches them on)
+        nw = len(WHEEL_NAMES)
+        tm.pair_connectors = np.zeros((nw, n), dtype=int)
+        tm.pair_markers = np.zeros((nw, n), dtype=int)
+        for k, name in enumerate(WHEEL_NAMES):
+            wm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.wheel_bodies[name],
+                                               localHT=exu.HT(np.array(PAIR_MARKER_ROTATION), [0.0, 0.0, 0.0])))
+            uf = make_roller_user_function(tm.wheel_laws[name])
+            for i in range(n):
+                em = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i],
+                                                   localHT=exu.HT(np.array(PAIR_MARKER_ROTATION), [0.0, 0.0, 0.5 * h])))
+                tm.pair_markers[k, i] = em
+                tm.pair_connectors[k, i] = mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
+                    markerNumbers=[em, wm], springForceTorqueUserFunction=uf, activeConnector=False,
+                    visualization=_HIDDEN))
+        # terrain contact: one connector per element
+        for i in range(n):
+            cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
+            uf = make_ground_user_function(tm.points, i, tables, p.ground_contact)
+            tm.ground_connectors.append(mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
+                markerNumbers=[ground_marker, cm], springForceTorqueUserFunction=uf, activeConnector=False,
+                visualization=_HIDDEN)))
+
+    def _compiled_forces(self, tracks: dict, all_points: TrackPoints, tables: TerrainTables) -> CompiledForces:
+        """The compiled path's object: every bushing, pair and terrain contact of both tracks.
+
+        Object nodes: the elements of the tracks in :data:`SIDES` order (track t, element i at
+        t N + i), then the wheels of each track in :data:`WHEEL_NAMES` order.
+        """
+        p, le, n = self.p, self.le, self.n
+        bush = bushing_stiffness(p.belt, le)
+        nodes = [k for side in SIDES for k in tracks[side].element_nodes]
+        for side in SIDES:
+            tm = tracks[side]
+            tm.wheel_object_nodes = len(nodes) + np.arange(len(WHEEL_NAMES))
+            nodes += [tm.wheel_nodes[w] for w in WHEEL_NAMES]
+        first = np.arange(len(SIDES) * n)
+        second = (first // n) * n + (first + 1) % n  # the next element of the same track
+        m = len(first)
+        bushings = (first.astype(np.int64), second.astype(np.int64), np.tile([0.5 * le, 0.0, 0.0], (m, 1)),
+                    np.tile([-0.5 * le, 0.0, 0.0], (m, 1)), np.tile(np.array(bush.stiffness), (m, 1)),
+                    np.tile(np.array(bush.damping), (m, 1)))
+        laws = np.array([law_vector(tracks[SIDES[0]].wheel_laws[w]) for w in WHEEL_NAMES])
+        gc = p.ground_contact
+        pts = all_points
+        terrain_static = (np.arange(m, dtype=np.int64), pts.starts.astype(np.int64), pts.counts.astype(np.int64),
+                          pts.reals, pts.ints, pts.state.anchor_m, pts.state.in_contact, pts.planes, tables.surface,
+                          tables.soils, float(gc.rubber_damping_Pa_s_per_m),
+                          float(gc.slip_velocity_regularisation_m_per_s))
+        return CompiledForces(nodes, bushings, laws, 0.5 * p.belt.thickness_m, terrain_static,
+                              pair_capacity=len(SIDES) * len(WHEEL_NAMES) * n)
+
+
+def sprocket_state(mbs, track, rotation: np.ndarray, chassis_omega: np.ndarray) -> tuple[float, float]:
+    """Sprocket speed relative to the chassis about the lateral axis [rad/s] and the chain
+    torque on the sprocket [N m] of one track (positive = driving forward)."""
+    w_s = np.array(mbs.GetNodeOutput(track.wheel_nodes["sprocket"], exu.OutputVariableType.AngularVelocity))
+    speed = float(np.dot(w_s - chassis_omega, rotation[:, 1]))
+    # the connector's torque K (phi - offset) + D (w - velocity offset) acts negatively on the
+    # sprocket (see ChainReference)
+    return speed, -float(mbs.GetObjectOutput(track.sprocket_chain, exu.OutputVariableType.TorqueLocal))
+
+
+def make_stop_user_function(limit_rad: float, stiffness: float, damping: float):
+    """Exudyn torsional user function of a rotational stop (facts §3.4).
+
+    tau = max(0, K (phi - phi0) + D w) beyond +phi0, min(0, K (phi + phi0) + D w) beyond -phi0,
+    0 inside; Exudyn applies -tau to the second body, so the stop pushes back towards the range.
+    """
+
+    def user_function(mbs, t, item_index, rotation, angular_velocity, k, d, offset):
+        if rotation > limit_rad:
+            return max(0.0, stiffness * (rotation - limit_rad) + damping * angular_velocity)
+        if rotation < -limit_rad:
+            return min(0.0, stiffness * (rotation + limit_rad) + damping * angular_velocity)
+        return 0.0
+
+    return user_function

@@ -1,0 +1,523 @@
+"""Soil parameter sets: the :class:`Soil` record and its TOML loader.
+
+Bundled files live in ``bunker_exudyn/data/soils/NAME.toml`` (repository ``src/bunker_exudyn/data/soils``).
+File format (``schema_version = 1``)::
+
+    schema_version = 1
+    name = "sandy_loam_paper"
+    description = "..."
+    citation = "..."
+    is_rigid = false
+    k_c_N_per_m_n1 = 52530.0          # or k_c_kN_per_m_n1 = 52.53
+    k_phi_N_per_m_n2 = 1127970.0      # or k_phi_kN_per_m_n2 = 1127.97
+    n = 0.9
+    cohesion_Pa = 0.0                 # or cohesion_kPa
+    friction_angle_deg = 20.0
+    shear_modulus_K_m = 0.025
+    friction_coefficient_mu_s = 0.9
+    damping_k_vt_Pa_s_per_m = 530100.0
+    specific_weight_N_per_m3 = 11000.0   # or specific_weight_kN_per_m3
+
+    [source]                          # optional, one string per value key
+    n = "Wong (2001) Table 2.3"
+
+Every key states its unit. kN-based values are accepted only through the explicitly named
+``*_kN_*`` / ``*_kPa`` keys and are converted to SI once, at load time. Any problem raises a
+one-line :class:`SoilError` naming the file, the key and the allowed range.
+
+Bekker moduli are those of the paper, Sec. 2.4 (Febbraro et al. 2025); parameter meaning as in
+Wong (2001) Ch. 2.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib.resources
+import math
+import os
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = ["Soil", "SoilError", "SCHEMA_VERSION", "load_soil", "list_soils", "soil_from_mapping"]
+
+#: Version of the soil TOML schema understood by this loader.
+SCHEMA_VERSION: int = 1
+
+_TEXT_KEYS: tuple[str, ...] = ("name", "description", "citation")
+
+#: value key -> (check, description of the allowed range). The upper bounds are far beyond any
+#: soil (the stiffest set, linoleum, has k_phi = 1e10, c = 2.3e6 Pa, n <= 1.6, mu_s <= 0.9): they
+#: catch unit errors and keep k_c / b + k_phi and the pressures finite.
+_NUMERIC_RULES: dict[str, tuple[Callable[[float], bool], str]] = {
+    "k_c_N_per_m_n1": (lambda v: 0.0 <= v <= 1e15, ">= 0 and <= 1e+15"),
+    "k_phi_N_per_m_n2": (lambda v: 0.0 <= v <= 1e15, ">= 0 and <= 1e+15"),
+    "n": (lambda v: 0.0 < v <= 10.0, "> 0 and <= 10"),
+    "cohesion_Pa": (lambda v: 0.0 <= v <= 1e12, ">= 0 and <= 1e+12"),
+    "friction_angle_deg": (lambda v: 0.0 <= v < 90.0, "0 <= value < 90"),
+    "shear_modulus_K_m": (lambda v: 0.0 < v <= 10.0, "> 0 and <= 10"),
+    "friction_coefficient_mu_s": (lambda v: 0.0 <= v <= 10.0, ">= 0 and <= 10"),
+    "damping_k_vt_Pa_s_per_m": (lambda v: 0.0 <= v <= 1e15, ">= 0 and <= 1e+15"),
+    "specific_weight_N_per_m3": (lambda v: 0.0 <= v <= 1e6, ">= 0 and <= 1e+06"),
+}
+
+#: Explicitly named non-SI keys: key -> (SI key, factor to SI).
+_SCALED_KEYS: dict[str, tuple[str, float]] = {
+    "k_c_kN_per_m_n1": ("k_c_N_per_m_n1", 1e3),
+    "k_phi_kN_per_m_n2": ("k_phi_N_per_m_n2", 1e3),
+    "cohesion_kPa": ("cohesion_Pa", 1e3),
+    "damping_k_vt_kN_s_per_m3": ("damping_k_vt_Pa_s_per_m", 1e3),
+    "specific_weight_kN_per_m3": ("specific_weight_N_per_m3", 1e3),
+}
+
+_VALUE_KEYS: tuple[str, ...] = tuple(_NUMERIC_RULES) + ("is_rigid",)
+_FILE_KEYS: tuple[str, ...] = (("schema_version",) + _TEXT_KEYS + _VALUE_KEYS
+                               + tuple(_SCALED_KEYS) + ("source",))
+
+
+class SoilError(ValueError):
+    """Invalid or missing soil definition (one-line message naming file and key)."""
+
+    def __init__(self, message: str) -> None:
+        # one line whatever a value or a parser message holds
+        super().__init__(" ".join(str(message).split()))
+
+
+def _read_utf8(resource, origin: str, what: str, fail) -> str:
+    """Text of a UTF-8 file (a Path or package resource); any failure as one-line ``fail(origin, None, msg)``.
+
+    Shared by the soil and terrain loaders (``fail`` builds their own error class).
+    """
+    try:
+        return resource.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise fail(origin, None, f"cannot read {what} ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise fail(origin, None, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+    except ValueError as exc:  # a NUL byte in the name
+        raise fail(origin, None, f"cannot read {what} ({exc})") from None
+
+
+def _fail(origin: str, key: str | None, message: str) -> SoilError:
+    """Build a one-line :class:`SoilError`.
+
+    Parameters
+    ----------
+    origin : str
+        File path or other origin of the data [-].
+    key : str or None
+        Offending key, if any [-].
+    message : str
+        What is wrong and what is allowed [-].
+
+    Returns
+    -------
+    SoilError
+        The error to raise.
+    """
+    where = f"{origin}: key '{key}'" if key is not None else origin
+    return SoilError(f"{where}: {message}".replace("\n", " "))
+
+
+@dataclass(frozen=True)
+class Soil:
+    """One terrain parameter set, SI units (paper Sec. 2.4, Table 1; Wong 2001 Table 2.3).
+
+    Parameters
+    ----------
+    name : str
+        Identifier (file stem for bundled soils) [-].
+    description : str
+        Human-readable description [-].
+    citation : str
+        Where the values come from [-].
+    k_c_N_per_m_n1 : float
+        Cohesive modulus of deformation k_c [N/m^(n+1)].
+    k_phi_N_per_m_n2 : float
+        Frictional modulus of deformation k_phi [N/m^(n+2)].
+    n : float
+        Exponent of deformation [-].
+    cohesion_Pa : float
+        Apparent cohesion c [Pa].
+    friction_angle_deg : float
+        Angle of internal shearing resistance phi [deg].
+    shear_modulus_K_m : float
+        Janosi-Hanamoto shear deformation modulus K [m].
+    friction_coefficient_mu_s : float
+        Track-soil friction coefficient mu_s [-].
+    damping_k_vt_Pa_s_per_m : float
+        Soil damping coefficient k_vt [Pa s/m] (= N s/m^3).
+    specific_weight_N_per_m3 : float
+        Specific weight gamma_s [N/m^3].
+    is_rigid : bool
+        True for rigid surfaces (linoleum, concrete) [-].
+    sources : tuple of (str, str)
+        Per-value source notes as (key, text) pairs [-].
+    """
+
+    name: str
+    description: str
+    citation: str
+    k_c_N_per_m_n1: float
+    k_phi_N_per_m_n2: float
+    n: float
+    cohesion_Pa: float
+    friction_angle_deg: float
+    shear_modulus_K_m: float
+    friction_coefficient_mu_s: float
+    damping_k_vt_Pa_s_per_m: float
+    specific_weight_N_per_m3: float
+    is_rigid: bool = False
+    sources: tuple[tuple[str, str], ...] = field(default=(), compare=False)
+
+    def __post_init__(self) -> None:
+        """Validate the values (same rules as the TOML loader)."""
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                  if f.name in _VALUE_KEYS}
+        checked = _check_values(values, f"Soil({self.name!r})")
+        for key, value in checked.items():   # store ints given by a caller as floats
+            object.__setattr__(self, key, value)
+
+    @property
+    def tan_phi(self) -> float:
+        """Tangent of the friction angle [-]."""
+        return math.tan(math.radians(self.friction_angle_deg))
+
+    @property
+    def friction_angle_rad(self) -> float:
+        """Friction angle phi [rad]."""
+        return math.radians(self.friction_angle_deg)
+
+    def bekker_modulus(self, width_m: float) -> float:
+        """Bekker modulus ``k_c / b + k_phi`` for a contact width ``b``.
+
+        Parameters
+        ----------
+        width_m : float
+            Contact width b (the authors' code uses the full belt width 0.15) [m].
+
+        Returns
+        -------
+        float
+            k_c / b + k_phi [N/m^(n+2)].
+        """
+        return self.k_c_N_per_m_n1 / width_m + self.k_phi_N_per_m_n2
+
+    def source(self, key: str) -> str:
+        """Source note of one value ('' if none was given).
+
+        Parameters
+        ----------
+        key : str
+            SI value key, e.g. ``"n"`` [-].
+
+        Returns
+        -------
+        str
+            Source text [-].
+        """
+        return dict(self.sources).get(key, "")
+
+
+# --------------------------------------------------------------------------------------------
+# validation helpers
+# --------------------------------------------------------------------------------------------
+def _check_number(value: Any, key: str, origin: str) -> float:
+    """Coerce a TOML number (int or float, not bool) to a finite float and range-check it.
+
+    Parameters
+    ----------
+    value : Any
+        Raw value [unit of the key].
+    key : str
+        SI key naming the rule [-].
+    origin : str
+        File or origin for messages [-].
+
+    Returns
+    -------
+    float
+        The value [unit of the key].
+    """
+    check, allowed = _NUMERIC_RULES[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _fail(origin, key, f"must be a number ({allowed}), got {type(value).__name__} "
+                                 f"{_short(value)}")
+    number = _as_float(value)
+    if not math.isfinite(number) or not check(number):
+        raise _fail(origin, key, f"must be {allowed} and finite, got {_short(value)}")
+    return number
+
+
+def _as_float(value: int | float) -> float:
+    """float(value), inf for an integer beyond the float range (TOML integers are unbounded)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
+
+
+def _short(value: Any) -> str:
+    """repr of a value for a message, cut to 60 characters."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _check_values(values: Mapping[str, Any], origin: str) -> dict[str, Any]:
+    """Check all SI value keys (types, ranges, k_c/k_phi not both zero).
+
+    Parameters
+    ----------
+    values : Mapping
+        SI key -> raw value [units of the keys].
+    origin : str
+        File or origin for messages [-].
+
+    Returns
+    -------
+    dict
+        Checked values (floats, bool for is_rigid) [units of the keys].
+    """
+    checked: dict[str, Any] = {}
+    for key in _NUMERIC_RULES:
+        if key not in values:
+            alternatives = [k for k, (si, _) in _SCALED_KEYS.items() if si == key]
+            alt = f" (or '{alternatives[0]}')" if alternatives else ""
+            raise _fail(origin, key, f"missing (required{alt}, {_NUMERIC_RULES[key][1]})")
+        checked[key] = _check_number(values[key], key, origin)
+    rigid = values.get("is_rigid", False)
+    if not isinstance(rigid, bool):
+        raise _fail(origin, "is_rigid", f"must be true or false, got {_short(rigid)}")
+    checked["is_rigid"] = rigid
+    if checked["k_c_N_per_m_n1"] == 0.0 and checked["k_phi_N_per_m_n2"] == 0.0:
+        raise _fail(origin, "k_phi_N_per_m_n2", "k_c and k_phi must not both be 0 "
+                                                "(the soil would carry no load)")
+    return checked
+
+
+def _did_you_mean(key: str, allowed: tuple[str, ...]) -> str:
+    """Suggestion text for an unknown key.
+
+    Parameters
+    ----------
+    key : str
+        Unknown key [-].
+    allowed : tuple of str
+        Known keys [-].
+
+    Returns
+    -------
+    str
+        "; did you mean 'x'?" or a list of the allowed keys [-].
+    """
+    prefixed = [a for a in allowed if a.startswith(key + "_")]  # e.g. 'k_c' -> unit variants
+    if prefixed:
+        return f"; did you mean {' or '.join(repr(a) for a in prefixed)}? (units are in the key)"
+    close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+    if close:
+        return f"; did you mean '{close[0]}'?"
+    return f"; allowed keys: {', '.join(allowed)}"
+
+
+def _resolve_scaled_keys(data: Mapping[str, Any], origin: str) -> dict[str, Any]:
+    """Convert explicitly named kN/kPa keys to SI keys (once), refusing duplicates.
+
+    Parameters
+    ----------
+    data : Mapping
+        File content [units of the keys].
+    origin : str
+        File or origin for messages [-].
+
+    Returns
+    -------
+    dict
+        Content with only SI value keys [SI].
+    """
+    resolved = {k: v for k, v in data.items() if k not in _SCALED_KEYS}
+    for key, (si_key, factor) in _SCALED_KEYS.items():
+        if key not in data:
+            continue
+        if si_key in data:
+            raise _fail(origin, key, f"given together with '{si_key}'; use only one of them")
+        raw = data[key]
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise _fail(origin, key, f"must be a number, got {type(raw).__name__} {_short(raw)}")
+        resolved[si_key] = _as_float(raw) * factor
+    return resolved
+
+
+def _check_sources(raw: Any, origin: str) -> tuple[tuple[str, str], ...]:
+    """Validate the optional ``[source]`` table.
+
+    Parameters
+    ----------
+    raw : Any
+        The table (key -> text) [-].
+    origin : str
+        File or origin for messages [-].
+
+    Returns
+    -------
+    tuple of (str, str)
+        Source notes keyed by SI value key (kN keys mapped to their SI key) [-].
+    """
+    if not isinstance(raw, Mapping):
+        raise _fail(origin, "source", "must be a table of key = \"text\"")
+    allowed = _VALUE_KEYS + tuple(_SCALED_KEYS)
+    notes = []
+    for key, text in raw.items():
+        if key not in allowed:
+            raise _fail(origin, f"source.{key}", "unknown value key" + _did_you_mean(key,
+                                                                                     allowed))
+        if not isinstance(text, str):
+            raise _fail(origin, f"source.{key}", f"must be a string, got {text!r}")
+        notes.append((_SCALED_KEYS.get(key, (key, 1.0))[0], text))
+    return tuple(notes)
+
+
+def soil_from_mapping(data: Mapping[str, Any], origin: str = "<mapping>") -> Soil:
+    """Build a validated :class:`Soil` from parsed TOML content.
+
+    Parameters
+    ----------
+    data : Mapping
+        Parsed file content (see the module docstring for the keys) [units of the keys].
+    origin : str, optional
+        Name used in error messages (file path) [-].
+
+    Returns
+    -------
+    Soil
+        The soil, SI units [-].
+
+    Raises
+    ------
+    SoilError
+        Unknown, missing, mistyped or out-of-range keys.
+    """
+    for key in data:
+        if key not in _FILE_KEYS:
+            raise _fail(origin, key, "unknown key" + _did_you_mean(key, _FILE_KEYS))
+    version = data.get("schema_version")
+    if not isinstance(version, int) or isinstance(version, bool) or version != SCHEMA_VERSION:
+        raise _fail(origin, "schema_version",
+                    f"must be {SCHEMA_VERSION}, got {version!r}" if version is not None
+                    else f"missing (required, = {SCHEMA_VERSION})")
+    for key in _TEXT_KEYS:
+        if key not in data:
+            raise _fail(origin, key, "missing (required, a string)")
+        if not isinstance(data[key], str) or (key == "name" and not data[key].strip()):
+            raise _fail(origin, key, f"must be a non-empty string, got {data[key]!r}")
+    values = _check_values(_resolve_scaled_keys(data, origin), origin)
+    sources = _check_sources(data.get("source", {}), origin)
+    return Soil(name=data["name"], description=data["description"],
+                citation=data["citation"], sources=sources, **values)
+
+
+# --------------------------------------------------------------------------------------------
+# loading
+# --------------------------------------------------------------------------------------------
+def _package_soil_dir() -> Any:
+    """Folder of the bundled soil files (a Traversable).
+
+    Returns
+    -------
+    importlib.resources.abc.Traversable
+        ``bunker_exudyn.data / soils`` [-].
+    """
+    return importlib.resources.files("bunker_exudyn.data") / "soils"
+
+
+def list_soils() -> list[str]:
+    """Names of the bundled soils (sorted).
+
+    Returns
+    -------
+    list of str
+        File stems of ``data/soils/*.toml`` [-].
+    """
+    return sorted(entry.name[:-5] for entry in _package_soil_dir().iterdir()
+                  if entry.name.endswith(".toml"))
+
+
+def _is_bare_name(name_or_path: str | os.PathLike[str]) -> bool:
+    """True if the argument is a bundled-soil name rather than a path.
+
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        Argument of :func:`load_soil` [-].
+
+    Returns
+    -------
+    bool
+        No directory part and no ``.toml`` suffix, given as a str [-].
+    """
+    if not isinstance(name_or_path, str):
+        return False
+    return (os.sep not in name_or_path and "/" not in name_or_path
+            and not name_or_path.endswith(".toml"))
+
+
+def _parse_toml(text: str, origin: str) -> dict[str, Any]:
+    """Parse TOML text, turning syntax errors into :class:`SoilError`.
+
+    Parameters
+    ----------
+    text : str
+        File content [-].
+    origin : str
+        File path for messages [-].
+
+    Returns
+    -------
+    dict
+        Parsed content [-].
+    """
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise _fail(origin, None, f"invalid TOML ({exc})") from None
+
+
+def load_soil(name_or_path: str | os.PathLike[str]) -> Soil:
+    """Load a soil by bundled name (``"sandy_loam_paper"``) or from a user's TOML path.
+
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        A bare name looks up ``bunker_exudyn/data/soils/NAME.toml``; anything with a
+        directory part or a ``.toml`` suffix (or a Path object) is read as a file [-].
+
+    Returns
+    -------
+    Soil
+        Validated soil in SI units [-].
+
+    Raises
+    ------
+    SoilError
+        Unknown name, unreadable file, invalid TOML or invalid values.
+    """
+    if _is_bare_name(name_or_path):
+        resource = _package_soil_dir() / f"{name_or_path}.toml"
+        origin = str(resource)
+        try:
+            found = resource.is_file()
+        except (OSError, ValueError):  # a name that cannot be a file (too long, NUL byte)
+            found = False
+        if not found:
+            available = list_soils()
+            close = difflib.get_close_matches(str(name_or_path), available, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            # named by what the user typed, not by the package folder searched
+            raise _fail(str(name_or_path), None, f"unknown soil{hint} (available: {', '.join(available)})")
+        text = resource.read_text(encoding="utf-8")
+    else:
+        path = Path(name_or_path)
+        origin = str(path)
+        text = _read_utf8(path, origin, "soil file", _fail)
+    return soil_from_mapping(_parse_toml(text, origin), origin)

@@ -1,0 +1,167 @@
+"""Surface elevation of the terrains, compiled: one definition per terrain kind (paper Sec. 2.5).
+
+Every terrain of :mod:`.terrain` describes its surface as a :data:`Surface` tuple of numbers and
+arrays; :func:`surface_point` evaluates the height, the slope and the soil row at a point. The
+terrain classes' ``height``/``gradient``/``soil_at`` methods and the contact kernels inside the
+implicit solve (:mod:`bunker_exudyn.physics.element_contact`) call this same function.
+
+Kinds
+-----
+``FLAT``      z = h (params[0] = h).
+``INCLINED``  z = h + s_x x + s_y y (params[0:3] = h, s_x, s_y).
+``STEP``      z = H 0.5 (tanh(a (x - x_e)) + 1) (params[0:3] = H, x_e, a), the paper's Fig. 21 step.
+``GRID``      C1 bicubic Hermite patches on a rectangular grid (coefficients from
+              :func:`.terrain.hermite_coefficients`), clamped outside; one soil row per cell and
+              ``params[0]`` = the soil row outside the grid.
+``PLANES``    a tangent plane per contact point, refreshed once per time step from a terrain that
+              has no compiled form (:class:`.terrain.AnalyticTerrain`, a Python function); see
+              :func:`plane_rows`. Within a step the surface under a point is then its tangent
+              plane at the point's position at the start of the step: the error is
+              0.5 |z''| d^2 for a point that moved d since (0.5 mm per ms at 0.5 m/s), measured in
+              tests/unit/test_terrain_surface.py.
+
+A ``Surface`` is ``(kind, params, x_m, y_m, inv_dx, inv_dy, coefficients, cell_soil)``: kind
+(int), params (8 floats), the grid axes and inverse cell widths (1-element dummies for the
+analytic kinds), coefficients (cells, 16) with cell k = j (nx - 1) + i and entry 4 a + b the
+factor of s^a t^b, and the soil row of each cell (int64).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bunker_exudyn.jit import compiled
+
+FLAT, INCLINED, STEP, GRID, PLANES = 0, 1, 2, 3, 4
+#: |u| beyond which tanh(u) rounds to +-1 in double precision (1 - tanh(20) ~ 8e-18).
+TANH_SATURATION: float = 20.0
+#: Columns of a PLANES row: (x0, y0, z0, dz/dx, dz/dy, soil row).
+PLANE_COLUMNS: int = 6
+
+#: Placeholder ``planes`` argument of :func:`surface_point` for the kinds other than PLANES.
+NO_PLANES = np.zeros((1, PLANE_COLUMNS))
+_DUMMY_AXIS = np.zeros(1)
+_DUMMY_COEFFICIENTS = np.zeros((1, 16))
+_DUMMY_CELLS = np.zeros(1, dtype=np.int64)
+
+
+def analytic_surface(kind: int, *params: float):
+    """The :data:`Surface` of an analytic kind (FLAT, INCLINED, STEP or PLANES) from its
+    parameters (see the kinds above; PLANES takes none)."""
+    values = np.zeros(8)
+    values[:len(params)] = params
+    return (int(kind), values, _DUMMY_AXIS, _DUMMY_AXIS, _DUMMY_AXIS, _DUMMY_AXIS, _DUMMY_COEFFICIENTS,
+            _DUMMY_CELLS)
+
+
+def grid_surface(x_m: np.ndarray, y_m: np.ndarray, coefficients: np.ndarray, cell_soil: np.ndarray,
+                 outside_soil: int):
+    """The :data:`Surface` of a Hermite grid: axes [m], coefficients (ny-1, nx-1, 4, 4) [m],
+    soil row per cell (ny-1, nx-1) and outside the grid."""
+    x, y = np.ascontiguousarray(x_m, dtype=float), np.ascontiguousarray(y_m, dtype=float)
+    params = np.zeros(8)
+    params[0] = outside_soil
+    return (GRID, params, x, y, 1.0 / np.diff(x), 1.0 / np.diff(y),
+            np.ascontiguousarray(coefficients, dtype=float).reshape(-1, 16),
+            np.ascontiguousarray(cell_soil, dtype=np.int64).ravel())
+
+
+@compiled
+def axis_cell(axis: np.ndarray, inv_width: np.ndarray, value: float) -> tuple[int, float, bool]:
+    """Cell of ``value`` on a strictly increasing axis, clamped to the edge cells outside.
+
+    Returns (cell index, local coordinate in [0, 1] (0 or 1 when clamped), inside the axis
+    range). A value on an interior node belongs to the cell above it; NaN gives the last cell
+    and a NaN coordinate.
+    """
+    if value < axis[0]:
+        return 0, 0.0, False
+    last = inv_width.shape[0] - 1
+    if value >= axis[-1]:
+        return last, 1.0, value == axis[-1]
+    i = np.searchsorted(axis, value, side="right") - 1
+    if i > last:
+        i = last
+    return i, (value - axis[i]) * inv_width[i], True
+
+
+@compiled
+def _cubic(c: np.ndarray, k: int, t: float) -> float:
+    """c[k] + c[k+1] t + c[k+2] t^2 + c[k+3] t^3 (Horner)."""
+    return ((c[k + 3] * t + c[k + 2]) * t + c[k + 1]) * t + c[k]
+
+
+@compiled
+def _cubic_slope(c: np.ndarray, k: int, t: float) -> float:
+    """d/dt of :func:`_cubic`: c[k+1] + 2 c[k+2] t + 3 c[k+3] t^2."""
+    return c[k + 1] + (2.0 * c[k + 2] + 3.0 * c[k + 3] * t) * t
+
+
+@compiled
+def surface_point(surface, planes: np.ndarray, point: int, x_m: float, y_m: float) -> tuple[float, float, float, int]:
+    """Height [m], slope (dz/dx, dz/dy) [-] and soil row [-] of ``surface`` at (x, y).
+
+    ``planes`` (rows of :data:`PLANE_COLUMNS`) and ``point`` (the row of this point) are read
+    only by the PLANES kind.
+    """
+    kind, params = surface[0], surface[1]
+    if kind == FLAT:
+        return params[0], 0.0, 0.0, 0
+    if kind == INCLINED:
+        return params[0] + params[1] * x_m + params[2] * y_m, params[1], params[2], 0
+    if kind == STEP:
+        u = params[2] * (x_m - params[1])
+        z = params[0] * 0.5 * (math.tanh(u) + 1.0)
+        if abs(u) >= TANH_SATURATION:  # the height is constant in double precision there
+            return z, 0.0, 0.0, 0
+        e = math.exp(-2.0 * abs(u))  # sech^2(u) = 4 e^-2|u| / (1 + e^-2|u|)^2 cannot overflow
+        return z, 2.0 * params[0] * params[2] * e / (1.0 + e) ** 2, 0.0, 0
+    if kind == GRID:
+        x_axis, y_axis, inv_dx, inv_dy, coefficients = surface[2], surface[3], surface[4], surface[5], surface[6]
+        i, s, inside_x = axis_cell(x_axis, inv_dx, x_m)
+        j, t, inside_y = axis_cell(y_axis, inv_dy, y_m)
+        cell = j * inv_dx.shape[0] + i
+        c = coefficients[cell]
+        z = (((_cubic(c, 12, t) * s + _cubic(c, 8, t)) * s + _cubic(c, 4, t)) * s + _cubic(c, 0, t))
+        # z = sum_a q_a(t) s^a with q_a(t) = sum_b c[4a + b] t^b; 0 slope along a clamped direction
+        dz_ds = _cubic(c, 4, t) + (2.0 * _cubic(c, 8, t) + 3.0 * _cubic(c, 12, t) * s) * s
+        dz_dt = (((_cubic_slope(c, 12, t) * s + _cubic_slope(c, 8, t)) * s + _cubic_slope(c, 4, t)) * s
+                 + _cubic_slope(c, 0, t))
+        soil = surface[7][cell] if inside_x and inside_y else int(params[0])
+        return (z, dz_ds * inv_dx[i] if inside_x else 0.0, dz_dt * inv_dy[j] if inside_y else 0.0, soil)
+    # PLANES: the point's tangent plane
+    row = planes[point]
+    return (row[2] + row[3] * (x_m - row[0]) + row[4] * (y_m - row[1]), row[3], row[4], int(row[5]))
+
+
+@compiled
+def surface_heights_array(surface, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """Heights [m] of ``surface`` at the points (x, y) (1-D arrays of one length; not PLANES)."""
+    out = np.empty(x_m.shape[0])
+    for k in range(x_m.shape[0]):
+        out[k] = surface_point(surface, NO_PLANES, 0, x_m[k], y_m[k])[0]
+    return out
+
+
+
+
+@compiled
+def surface_gradients_array(surface, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """Slopes (dz/dx, dz/dy) (n, 2) [-] of ``surface`` at the points (x, y) (not PLANES)."""
+    out = np.empty((x_m.shape[0], 2))
+    for k in range(x_m.shape[0]):
+        _, gx, gy, _ = surface_point(surface, NO_PLANES, 0, x_m[k], y_m[k])
+        out[k, 0], out[k, 1] = gx, gy
+    return out
+
+
+def plane_rows(terrain, x_m: np.ndarray, y_m: np.ndarray, soil_row) -> np.ndarray:
+    """PLANES rows (x0, y0, z0, dz/dx, dz/dy, soil row) of a terrain without a compiled surface
+    at the points (x, y) [m], by its Python ``height``/``gradient`` (``soil_row(x, y)`` gives the
+    row of the soil there)."""
+    rows = np.empty((len(x_m), PLANE_COLUMNS))
+    for k, (x, y) in enumerate(zip(np.asarray(x_m, float).tolist(), np.asarray(y_m, float).tolist())):
+        gx, gy = terrain.gradient(x, y)
+        rows[k] = (x, y, terrain.height(x, y), gx, gy, soil_row(x, y))
+    return rows

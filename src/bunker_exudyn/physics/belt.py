@@ -1,0 +1,295 @@
+"""Track belt: element geometry, bushing stiffness, wrapping around the wheels, grouser layout.
+
+Pure geometry and physics; no Exudyn. All 2-D geometry is in the track plane with coordinates
+(x forward, z up) of the vehicle frame, relative to the track reference point C.
+
+References: the paper, Sec. 2.2 (elements and bushings); facts sheet §4 (authors' code).
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from bunker_exudyn.params.vehicle import Belt
+
+
+# ----------------------------------------------------------------------------------------------
+# bushings
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BushingStiffness:
+    """Diagonal bushing stiffness and damping in the element frame (x along, y lateral, z normal).
+
+    Attributes are 6-vectors (3 translations [N/m], 3 rotations [N m/rad]) and damping
+    [N s/m, N m s/rad].
+    """
+
+    stiffness: tuple[float, ...]
+    damping: tuple[float, ...]
+
+
+def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
+    """Bushing stiffness from the rubber's E and G and the element section (paper Sec. 2.2).
+
+    Uses the formulas of the authors' code (facts §4.3), which differ from the paper's print:
+    axial E A/l, shear G A/l, torsion G h b^3/(12 l), in-plane bending E h b^3/(12 l), each
+    multiplied by ``belt.bushing_stiffness_factor``; the wrapping bending E b h^3/(12 l) is not
+    multiplied. Damping by ``belt.bushing_damping``: ``"authors"`` D = ratio x K (ratio 0.1 s;
+    0.01 s for the wrapping bending), as in the authors' code; ``"loss_factor"`` D = eta K /
+    (2 pi f_ref), the viscous damping that dissipates per cycle what a rubber of loss factor eta
+    does at the frequency f_ref (hysteretic damping; exact at f_ref only: at frequency f it
+    damps f / f_ref times as much per cycle).
+
+    Parameters
+    ----------
+    belt : Belt
+        Belt parameters (E, nu, thickness h, width b, factor k).
+    element_length_m : float
+        Bushing length l = unstretched element length. [m]
+    """
+    e, g = belt.youngs_modulus_Pa, belt.shear_modulus_Pa
+    h, b, l, k = belt.thickness_m, belt.width_m, element_length_m, belt.bushing_stiffness_factor
+    area = h * b
+    axial = e * area / l * k
+    shear = g * area / l * k
+    torsion = g * h * b ** 3 / (12.0 * l) * k
+    wrap_bending = e * b * h ** 3 / (12.0 * l)  # about the lateral axis: no factor (authors' code)
+    inplane_bending = e * h * b ** 3 / (12.0 * l) * k  # about the belt normal
+    stiff = (axial, shear, shear, torsion, wrap_bending, inplane_bending)
+    if belt.bushing_damping == "loss_factor":
+        r = rb = belt.bushing_loss_factor / (2.0 * math.pi * belt.bushing_loss_reference_frequency_Hz)
+    else:
+        r, rb = belt.bushing_damping_ratio_s, belt.bushing_bending_damping_ratio_s
+    damp = (r * axial, r * shear, r * shear, r * torsion, rb * wrap_bending, r * inplane_bending)
+    return BushingStiffness(stiff, damp)
+
+
+# ----------------------------------------------------------------------------------------------
+# grousers
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GrouserSection:
+    """Grouser layout of one element (element-local x from the element start, 0..l_e).
+
+    Attributes
+    ----------
+    length_m : float
+        lg, grouser length inside the element (0 = no grouser). [m]
+    centre_m : float
+        cm2, x of the centre of the grouser part. [m]
+    free_centre_m : float
+        cm1, x of the centroid of the grouser-free part. [m]
+    front_face, back_face : bool
+        fr: a +x-facing grouser face lies in this element; fl: a -x-facing face does.
+    mass_fraction : float
+        Sum of (section length / grouser length) over the sections: share of grouser masses.
+    """
+
+    length_m: float
+    centre_m: float
+    free_centre_m: float
+    front_face: bool
+    back_face: bool
+    mass_fraction: float
+
+    @property
+    def has_grouser(self) -> bool:
+        return self.length_m > 0.0
+
+
+def grouser_layout(belt: Belt, n_elements: int) -> list[GrouserSection]:
+    """Place the grousers from the grouser pitch on the unrolled belt, for any element count.
+
+    Grouser i (i = 0..count-1) is centred at arc length i x pitch from the start of element 0 and
+    spans +-length/2 (facts §4.4, the authors' ``script_grouser``); a grouser may straddle two or
+    more elements (wrap-around included). Section lengths, centres and face flags follow.
+    """
+    le = belt.length_m / n_elements
+    lg_full = belt.grouser_length_m
+    intervals: list[list[tuple[float, float]]] = [[] for _ in range(n_elements)]
+    back_faces = [False] * n_elements
+    front_faces = [False] * n_elements
+    eps = 1e-12
+    for i in range(belt.grouser_count):
+        a = i * belt.grouser_pitch_m - 0.5 * lg_full  # back (-x facing) face
+        b = a + lg_full  # front (+x facing) face
+        # the element holding each face: a in [e0, e0 + le), b in (e0, e0 + le]
+        back_faces[math.floor(a / le + eps) % n_elements] = True
+        front_faces[(math.ceil(b / le - eps) - 1) % n_elements] = True
+        for k in range(math.floor(a / le + eps), math.floor((b - eps) / le) + 1):
+            e0 = k * le
+            lo, hi = max(a, e0), min(b, e0 + le)
+            if hi - lo > eps:
+                intervals[k % n_elements].append((lo - e0, hi - e0))
+    out = []
+    for idx, ivs in enumerate(intervals):
+        lg = sum(h - l for l, h in ivs)
+        if lg <= 0.0:
+            out.append(GrouserSection(0.0, 0.0, 0.5 * le, False, False, 0.0))
+            continue
+        cm2 = sum((h - l) * 0.5 * (l + h) for l, h in ivs) / lg
+        free = le - lg
+        cm1 = (0.5 * le * le - cm2 * lg) / free if free > 1e-12 else 0.5 * le
+        out.append(GrouserSection(lg, cm2, cm1, front_faces[idx], back_faces[idx], lg / lg_full))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# wrapping: the belt centre line as the convex hull of the wheel circles
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Circle:
+    centre: tuple[float, float]
+    radius: float
+
+
+class _Arc:
+    """Counter-clockwise arc in the (x, z) plane (plain floats: evaluated ~1e6 times per layout)."""
+
+    def __init__(self, centre, radius: float, angle0: float, sweep: float) -> None:
+        self.centre = np.asarray(centre, float)
+        self.cx, self.cz = float(centre[0]), float(centre[1])
+        self.radius, self.angle0, self.sweep = float(radius), float(angle0), float(sweep)
+        self.length = self.radius * self.sweep
+
+    def point(self, s: float) -> tuple[float, float]:
+        a = self.angle0 + s / self.radius
+        return (self.cx + self.radius * math.cos(a), self.cz + self.radius * math.sin(a))
+
+
+class _Line:
+    """Straight segment in the (x, z) plane."""
+
+    def __init__(self, p0, p1) -> None:
+        self.x0, self.z0 = float(p0[0]), float(p0[1])
+        self.dx, self.dz = float(p1[0]) - self.x0, float(p1[1]) - self.z0
+        self.length = math.hypot(self.dx, self.dz)
+
+    def point(self, s: float) -> tuple[float, float]:
+        f = s / self.length
+        return (self.x0 + self.dx * f, self.z0 + self.dz * f)
+
+
+class ClosedPath:
+    """A closed convex curve of arcs and tangent lines, traversed counter-clockwise in (x, z)."""
+
+    def __init__(self, pieces: list) -> None:
+        self.pieces = [p for p in pieces if p.length > 1e-12]
+        self.starts = [0.0]
+        for piece in self.pieces:
+            self.starts.append(self.starts[-1] + piece.length)
+
+    @property
+    def length(self) -> float:
+        return self.starts[-1]
+
+    def point(self, s: float) -> tuple[float, float]:
+        """Point at arc length ``s`` (wrapped to one loop). [m]"""
+        s = s % self.starts[-1]
+        k = min(max(bisect.bisect_right(self.starts, s) - 1, 0), len(self.pieces) - 1)
+        return self.pieces[k].point(s - self.starts[k])
+
+
+def _tangent_normal_angle(ci: Circle, cj: Circle) -> float:
+    """Outward-normal angle of the outer tangent from circle i to j (CCW traversal)."""
+    dx, dz = cj.centre[0] - ci.centre[0], cj.centre[1] - ci.centre[1]
+    d = math.hypot(dx, dz)
+    alpha = math.atan2(dz, dx)
+    return alpha - math.acos(max(-1.0, min(1.0, (ci.radius - cj.radius) / d)))
+
+
+def convex_hull_path(circles: list[Circle]) -> ClosedPath:
+    """Belt centre line around ``circles``: their convex hull (gift wrapping on circles).
+
+    Circles not on the hull (or touching it only tangentially between two others) get no arc.
+    The traversal starts at the bottom of the lowest circle and runs counter-clockwise seen with
+    x to the right and z up (bottom run forward, front up, top run rearward).
+    """
+    two_pi = 2.0 * math.pi
+    start = min(range(len(circles)), key=lambda k: (circles[k].centre[1] - circles[k].radius, circles[k].centre[0]))
+    current, beta = start, -0.5 * math.pi
+    pieces: list = []
+    visited = 0
+    while True:
+        best, best_delta, best_dist = None, None, -1.0
+        for j, cj in enumerate(circles):
+            if j == current:
+                continue
+            b = _tangent_normal_angle(circles[current], cj)
+            delta = (b - beta) % two_pi
+            if delta > two_pi - 1e-9:
+                delta = 0.0
+            dist = math.dist(circles[current].centre, cj.centre)
+            if best is None or delta < best_delta - 1e-9 or (abs(delta - best_delta) <= 1e-9 and dist > best_dist):
+                best, best_delta, best_dist = j, delta, dist
+        ci, cj = circles[current], circles[best]
+        c_i = np.asarray(ci.centre, float)
+        pieces.append(_Arc(c_i, ci.radius, beta, best_delta))
+        beta = beta + best_delta
+        n = np.array([math.cos(beta), math.sin(beta)])
+        pieces.append(_Line(c_i + ci.radius * n, np.asarray(cj.centre, float) + cj.radius * n))
+        current = best
+        visited += 1
+        if current == start:
+            final = (-0.5 * math.pi - beta) % two_pi
+            pieces.append(_Arc(np.asarray(circles[start].centre, float), circles[start].radius, beta, final))
+            break
+        if visited > 4 * len(circles):
+            raise RuntimeError("convex hull of the wheel circles did not close")
+    return ClosedPath(pieces)
+
+
+def _secant(fun, x0: float, x1: float, tol: float, max_iter: int = 50) -> float:
+    """Secant iteration for a smooth, nearly linear scalar equation fun(x) = 0."""
+    f0, f1 = fun(x0), fun(x1)
+    for _ in range(max_iter):
+        if f1 == f0:
+            return x1
+        x2 = x1 - f1 * (x1 - x0) / (f1 - f0)
+        x0, f0, x1 = x1, f1, x2
+        f1 = fun(x1)
+        if abs(x1 - x0) < tol:
+            return x1
+    raise RuntimeError("secant iteration did not converge")
+
+
+def _next_vertex(path: ClosedPath, s0: float, chord: float) -> float:
+    """Arc length s > s0 at which |P(s) - P(s0)| = chord (first crossing; the distance grows
+    almost linearly with s over one chord on a convex path, so a secant iteration converges in
+    3-5 steps)."""
+    x0, z0 = path.point(s0)
+
+    def f(s: float) -> float:
+        x, z = path.point(s)
+        return math.hypot(x - x0, z - z0) - chord
+
+    return _secant(f, s0 + chord, s0 + 1.001 * chord, 1e-15)
+
+
+def equal_chord_polygon(path: ClosedPath, n: int) -> tuple[np.ndarray, float]:
+    """N vertices on ``path`` with equal chords that close the loop exactly.
+
+    Returns
+    -------
+    vertices : ndarray (n, 2)
+        Bushing points (x, z). [m]
+    chord : float
+        Common chord length. [m]
+    """
+    total = path.length
+
+    def closure(chord: float) -> float:
+        s = 0.0
+        for _ in range(n):
+            s = _next_vertex(path, s, chord)
+        return s - total
+
+    chord = _secant(closure, total / n * 0.999, total / n, 1e-16)
+    verts, s = [path.point(0.0)], 0.0
+    for _ in range(n - 1):
+        s = _next_vertex(path, s, chord)
+        verts.append(path.point(s))
+    return np.array(verts), chord

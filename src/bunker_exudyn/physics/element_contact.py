@@ -1,0 +1,588 @@
+"""Belt element - terrain contact (paper Sec. 2.4; facts sheet §6) and its Exudyn adapter.
+
+One Exudyn ``RigidBodySpringDamper`` connects a ground marker (marker 0, world frame) with the
+element centre (marker 1). Its user function evaluates, for every transversal part of the
+element, the flat point and (if the element carries a grouser section) the grouser tip:
+
+* total sinkage s = surface height - point height (measured vertically, as in the authors' code),
+  split between soil (Bekker) and rubber in series (:func:`laws.series_pressure`);
+* shear: Janosi-Hanamoto tau = min(mu_s p, c + p tan phi) (1 - exp(-j/K)), direction from the
+  slip velocity (regularised below 1 cm/s);
+* bulldozing on the lateral edges and grouser traction on the grouser faces, active only where
+  the soil sinkage exceeds 1 mm (the "1 mm rule" that switches them off on rigid ground).
+
+Shear displacement. The paper integrates dj/dt = slip velocity while in contact and resets j
+quickly when contact is lost. On ground that does not move, that integral is the displacement of
+the point since contact began, projected on the element axes. We therefore store, per point, the
+world position at contact start (the *anchor*, updated once per step by the contact manager) and
+compute j = (p - anchor) projected on the element x and y axes. j is then a function of the
+current positions, so the stiff shear spring (K = 0.2 mm on rigid ground) enters the implicit
+solve; j resets to zero at once when contact is lost (the paper's kappa_j = 1000 1/s gives
+~1 ms). Approximation: a point that touches down inside a step gets its anchor at the next step
+start; during that one step it carries no shear (error <= one step of slip displacement).
+
+Moment arms of bulldozing and grouser-traction forces: applied at the contact point shifted
+half the face sinkage towards the surface (paper Sec. 2.4 uses the same half-height rule).
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.kinematics import xyz_rotation
+from bunker_exudyn.params.vehicle import Belt, GroundContact
+from bunker_exudyn.physics import laws
+from bunker_exudyn.params.surface import (
+    NO_PLANES, PLANE_COLUMNS, PLANES, analytic_surface, plane_rows, surface_point)
+from bunker_exudyn.physics.belt import GrouserSection
+
+
+@dataclass(frozen=True)
+class ContactPoint:
+    """One terrain contact point of an element (element frame, origin at the element centre).
+
+    Attributes
+    ----------
+    position_m : tuple
+        (x along, y lateral, z normal) of the point; the outer face is at z = -h/2. [m]
+    area_m2 : float
+        Area carried by the point. [m^2]
+    rubber_stiffness_Pa_per_m : float
+        k_r = E / (rubber thickness under the point). [Pa/m]
+    is_grouser : bool
+    part : int
+        Transversal part index, 0 at the +y (left) edge.
+    edge : int
+        +1 for the part at the +y edge, -1 at the -y edge, 0 inside (both for a single part).
+    face_front, face_back : bool
+        Grouser faces in this element (grouser points only).
+    height_cap_m : float
+        Cap of the bulldozing height: element thickness (flat) or grouser height. [m]
+    edge_length_m : float
+        Length of the element edge along the belt carried by the point (l_e flat, lg grouser). [m]
+    strip_width_m : float
+        Width of the point's transversal part, w_e / n (grouser face width). [m]
+    """
+
+    position_m: tuple[float, float, float]
+    area_m2: float
+    rubber_stiffness_Pa_per_m: float
+    is_grouser: bool
+    part: int
+    edge: int
+    face_front: bool
+    face_back: bool
+    height_cap_m: float
+    edge_length_m: float
+    strip_width_m: float
+
+
+def element_contact_points(section: GrouserSection, belt: Belt, element_length_m: float,
+                           parts: int) -> list[ContactPoint]:
+    """Contact points of one element: per part a flat point and, with a grouser, a tip point.
+
+    Positions follow the paper's Sec. 2.4 (O_i,1 at cm1, O_i,2 at cm2 and -h_g), expressed from
+    the element centre; rubber stiffness k_r = E/(h/2) for the flat face and E/(h/2 + h_g) at a
+    grouser tip (facts §6.2).
+    """
+    h, b, hg = belt.thickness_m, belt.width_m, belt.grouser_height_m
+    le = element_length_m
+    strip = b / parts
+    points = []
+    for i in range(parts):
+        y = 0.5 * b - (i + 0.5) * strip
+        edge = (1 if i == 0 else 0) - (1 if i == parts - 1 else 0)
+        if parts == 1:
+            edge = 2  # both edges belong to the single part
+        a_g = section.length_m * strip
+        a_f = le * strip - a_g
+        x_f = section.free_centre_m - 0.5 * le
+        if a_f > 1e-12:
+            points.append(ContactPoint((x_f, y, -0.5 * h), a_f, belt.youngs_modulus_Pa / (0.5 * h), False,
+                                       i, edge, False, False, h, le, strip))
+        if section.has_grouser:
+            points.append(ContactPoint((section.centre_m - 0.5 * le, y, -0.5 * h - hg), a_g,
+                                       belt.youngs_modulus_Pa / (0.5 * h + hg), True, i, edge,
+                                       section.front_face, section.back_face, hg, section.length_m, strip))
+    return points
+
+
+@dataclass
+class PointState:
+    """Per-element contact state owned by the contact manager (mutable, numpy arrays).
+
+    Attributes
+    ----------
+    anchor_m : ndarray (n_points, 3)
+        World position of each point when its contact began. [m]
+    in_contact : ndarray (n_points,) of bool
+        Whether the anchor is valid (point was in contact at the last step start).
+    """
+
+    anchor_m: np.ndarray
+    in_contact: np.ndarray
+
+
+class TrackPoints:
+    """All terrain contact points of one track as one array (for the once-per-step update).
+
+    Attributes
+    ----------
+    element : ndarray (n_points,) of int
+        Element index of each point. [-]
+    starts : ndarray (n_elements,) of int
+        Index of each element's first point. [-]
+    local_m : ndarray (n_points, 3)
+        Point positions in their element's body frame. [m]
+    state : PointState
+        Shear state of all points; ``states[i]`` (element i's, read by its terrain user
+        function) is a view into it, so updating ``state`` in place updates every element.
+    states : list of PointState
+    """
+
+    def __init__(self, contact_points: list[list["ContactPoint"]], buffers: tuple | None = None) -> None:
+        counts = [len(pts) for pts in contact_points]
+        if min(counts, default=0) < 1:
+            raise ValueError("TrackPoints: every element needs at least one contact point")
+        self.element = np.repeat(np.arange(len(counts)), counts)
+        self.starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
+        self.local_m = np.array([p.position_m for pts in contact_points for p in pts], dtype=float).reshape(-1, 3)
+        self.counts = np.asarray(counts, dtype=int)
+        n = len(self.element)
+        # anchors, contact flags and tangent planes (of a terrain without a compiled surface,
+        # refreshed once per step); views into shared arrays when ``buffers`` are given
+        anchor, in_contact, planes = buffers if buffers is not None else (
+            np.zeros((n, 3)), np.zeros(n, dtype=bool), np.zeros((n, PLANE_COLUMNS)))
+        self.state = PointState(anchor_m=anchor, in_contact=in_contact)
+        self.states = [PointState(anchor_m=self.state.anchor_m[s:s + c], in_contact=self.state.in_contact[s:s + c])
+                       for s, c in zip(self.starts, counts)]
+        self.reals, self.ints = point_tables([p for pts in contact_points for p in pts])
+        self.planes = planes
+
+    @classmethod
+    def shared(cls, tracks: list[list[list["ContactPoint"]]]) -> tuple[list["TrackPoints"], "TrackPoints"]:
+        """TrackPoints of several tracks whose state arrays are views into those of one
+        TrackPoints over all their elements (returned second, elements in track order), so that
+        a kernel over all tracks and the per-track updates see the same memory."""
+        joint = cls([pts for track in tracks for pts in track])
+        parts, start = [], 0
+        for track in tracks:
+            n = sum(len(pts) for pts in track)
+            views = (joint.state.anchor_m[start:start + n], joint.state.in_contact[start:start + n],
+                     joint.planes[start:start + n])
+            parts.append(cls(track, views))
+            start += n
+        return parts, joint
+
+    def element_views(self, element: int) -> tuple[np.ndarray, ...]:
+        """Element ``element``'s rows of (reals, ints, anchors, contact flags, planes): views into
+        the track's arrays, so in-place updates of the track reach them."""
+        s, c = self.starts[element], self.counts[element]
+        return (self.reals[s:s + c], self.ints[s:s + c], self.state.anchor_m[s:s + c], self.state.in_contact[s:s + c],
+                self.planes[s:s + c])
+
+    def world(self, position_m: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """World positions (n_points, 3) of the points for element centres ``position_m``
+        (n_elements, 3) [m] and rotation matrices ``rotation`` (n_elements, 3, 3). [m]"""
+        return position_m[self.element] + np.einsum("nij,nj->ni", rotation[self.element], self.local_m)
+
+
+@dataclass
+class PointOutput:
+    """Last evaluated per-point quantities, for result channels (written by the user function)."""
+
+    total_sinkage_m: np.ndarray
+    soil_sinkage_m: np.ndarray
+    rubber_deflection_m: np.ndarray
+    pressure_Pa: np.ndarray
+    shear_stress_Pa: np.ndarray
+
+
+@dataclass(frozen=True)
+class SoilConstants:
+    """Per-soil numbers the contact needs at every point, computed once per (soil, width)."""
+
+    k_soil: float  # k_c / b + k_phi [N/m^(n+2)]
+    n: float
+    k_vt: float  # soil damping [Pa s/m]
+    mu_s: float
+    cohesion_Pa: float
+    tan_phi: float
+    K_m: float
+    gamma_s: float  # [N/m^3]
+    n_phi: float  # passive earth factor [-]
+
+
+@functools.lru_cache(maxsize=256)
+def soil_constants(soil, bekker_width_m: float) -> SoilConstants:
+    """:class:`SoilConstants` of ``soil`` for the Bekker width ``bekker_width_m`` [m]."""
+    tan_phi = math.tan(math.radians(soil.friction_angle_deg))
+    return SoilConstants(soil.k_c_N_per_m_n1 / bekker_width_m + soil.k_phi_N_per_m_n2, soil.n,
+                         soil.damping_k_vt_Pa_s_per_m, soil.friction_coefficient_mu_s, soil.cohesion_Pa,
+                         tan_phi, soil.shear_modulus_K_m, soil.specific_weight_N_per_m3,
+                         laws.passive_earth_factor(tan_phi))
+
+
+def soil_table(soils, bekker_width_m: float) -> np.ndarray:
+    """Rows of :class:`SoilConstants` (one per soil, in the order of ``soils``) as the float
+    table the compiled law reads: columns ``SOIL_*`` below."""
+    return np.array([dataclasses.astuple(soil_constants(soil, bekker_width_m)) for soil in soils],
+                    dtype=float).reshape(-1, len(dataclasses.fields(SoilConstants)))
+
+
+#: Columns of :func:`soil_table` (the fields of :class:`SoilConstants`).
+(SOIL_K, SOIL_N, SOIL_K_VT, SOIL_MU_S, SOIL_COHESION, SOIL_TAN_PHI, SOIL_K_SHEAR, SOIL_GAMMA,
+ SOIL_N_PHI) = range(9)
+#: Real columns of :func:`point_tables`.
+PT_X, PT_Y, PT_Z, PT_AREA, PT_K_RUBBER, PT_HEIGHT_CAP, PT_EDGE_LENGTH, PT_STRIP_WIDTH = range(8)
+#: Integer columns of :func:`point_tables`.
+PT_IS_GROUSER, PT_PART, PT_EDGE, PT_FACE_FRONT, PT_FACE_BACK = range(5)
+#: Columns of the per-point output of :func:`element_terrain_wrench`: total sinkage, soil
+#: sinkage, rubber deflection [m], pressure, shear stress [Pa]; the power [W] of the point's
+#: normal force, shear force, bulldozing force and grouser traction on the element (force times
+#: the velocity of its point of application; their sum over the points is the power of the
+#: element's wrench, F . v + M . omega) and the elastic energy stored under the point [J]
+#: (:func:`laws.series_stored_energy_per_area` times the area), for the energy account.
+(OUT_TOTAL_SINKAGE, OUT_SOIL_SINKAGE, OUT_RUBBER_DEFLECTION, OUT_PRESSURE, OUT_SHEAR, OUT_POWER_NORMAL,
+ OUT_POWER_SHEAR, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_STORED_ENERGY) = range(10)
+OUTPUT_COLUMNS = 10
+
+
+def point_tables(points: list[ContactPoint]) -> tuple[np.ndarray, np.ndarray]:
+    """The contact points as a float table (n, 8) and an integer table (n, 5) (columns ``PT_*``)."""
+    reals = np.array([[*pt.position_m, pt.area_m2, pt.rubber_stiffness_Pa_per_m, pt.height_cap_m, pt.edge_length_m,
+                       pt.strip_width_m] for pt in points], dtype=float).reshape(-1, 8)
+    ints = np.array([[int(pt.is_grouser), pt.part, pt.edge, int(pt.face_front), int(pt.face_back)] for pt in points],
+                    dtype=np.int64).reshape(-1, 5)
+    return reals, ints
+
+
+@compiled
+def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_contact, surface, planes, soils,
+                           rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out):
+    """Terrain force and torque on one element (paper Sec. 2.4; facts sheet §6): the one
+    definition of the element-terrain law, compiled, called by the implicit solve's kernels, the
+    Exudyn connectors of the slow reference path, the recorder and the rigs.
+
+    For every contact point of the element (the flat point and, with a grouser section, the
+    grouser tip of each transversal part, in the order of :func:`element_contact_points`):
+
+    * total sinkage s = surface height - point height (vertical, as in the authors' code), split
+      between soil (Bekker) and rubber in series with the damping of :func:`laws.series_pressure`;
+    * shear tau = min(mu_s p, c + p tan phi) (1 - exp(-|j|/K)) against the slip direction, with
+      j the displacement of the point since contact began, on the element's x and y axes;
+    * bulldozing on the lateral edges and grouser traction on the grouser faces where the soil
+      sinkage along the face exceeds 1 mm, applied half the face sinkage towards the surface.
+
+    Parameters
+    ----------
+    centre, vel, omega : ndarray (3,)
+        Element centre [m], its velocity [m/s] and angular velocity [rad/s], world.
+    rot : ndarray (3, 3)
+        Element rotation (element -> world). [-]
+    reals, ints : ndarray
+        The element's rows of :func:`point_tables`.
+    anchors : ndarray (n, 3)
+        World position of each point when its contact began (valid where ``in_contact``). [m]
+    in_contact : ndarray (n,) of bool
+    surface : tuple
+        The terrain's :data:`~.surface.Surface`; ``planes`` the element's rows of the per-point
+        tangent planes (read by the PLANES kind only).
+    soils : ndarray
+        :func:`soil_table` of the soil rows the surface returns.
+    rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s : float
+        k_vr [Pa s/m] and the slip speed below which the shear is scaled down [m/s].
+    out : ndarray (n, OUTPUT_COLUMNS) or (0, OUTPUT_COLUMNS)
+        Filled with the per-point quantities (columns ``OUT_*``) when it has n rows.
+
+    Returns
+    -------
+    tuple
+        (F_x, F_y, F_z, M_x, M_y, M_z) on the element, world frame, moment about its centre.
+        [N], [N m]
+    """
+    ex0, ex1, ex2 = rot[0, 0], rot[1, 0], rot[2, 0]
+    ey0, ey1, ey2 = rot[0, 1], rot[1, 1], rot[2, 1]
+    ez0, ez1, ez2 = rot[0, 2], rot[1, 2], rot[2, 2]
+    cos_t = ez2 if ez2 > laws.COS_THETA_MIN else laws.COS_THETA_MIN
+    record = out.shape[0] > 0
+    fx = fy = fz = mx = my = mz = 0.0
+    # pressure of the latest flat point and its part: a part's flat point precedes its grouser
+    # tip (element_contact_points), whose traction takes it as surcharge
+    flat_part, flat_pressure = -1, 0.0
+    for k in range(reals.shape[0]):
+        is_grouser, part = ints[k, PT_IS_GROUSER], ints[k, PT_PART]
+        if is_grouser == 0:
+            flat_part, flat_pressure = part, 0.0
+        lx, ly, lz = reals[k, PT_X], reals[k, PT_Y], reals[k, PT_Z]
+        r0 = ex0 * lx + ey0 * ly + ez0 * lz
+        r1 = ex1 * lx + ey1 * ly + ez1 * lz
+        r2 = ex2 * lx + ey2 * ly + ez2 * lz
+        px, py, pz = centre[0] + r0, centre[1] + r1, centre[2] + r2
+        z_surface, gx, gy, soil = surface_point(surface, planes, k, px, py)
+        s = z_surface - pz
+        if s <= 0.0:  # out of contact (a NaN height propagates: the solve then stops as diverged)
+            if record:
+                for c in range(OUTPUT_COLUMNS):
+                    out[k, c] = 0.0
+            continue
+        sc = soils[soil]
+        vpx = vel[0] + (omega[1] * r2 - omega[2] * r1)
+        vpy = vel[1] + (omega[2] * r0 - omega[0] * r2)
+        vpz = vel[2] + (omega[0] * r1 - omega[1] * r0)
+        s_rate = gx * vpx + gy * vpy - vpz
+        p, dz, dl = laws.series_pressure(s, s_rate, sc[SOIL_K], sc[SOIL_N], sc[SOIL_K_VT], reals[k, PT_K_RUBBER],
+                                         rubber_damping_Pa_s_per_m, cos_t)
+        if is_grouser == 0:
+            flat_pressure = p
+        # slip velocity in the element's x and y (lateral) directions
+        vx = vpx * ex0 + vpy * ex1 + vpz * ex2
+        vy = vpx * ey0 + vpy * ey1 + vpz * ey2
+        if in_contact[k]:
+            jw0, jw1, jw2 = px - anchors[k, 0], py - anchors[k, 1], pz - anchors[k, 2]
+            jx = jw0 * ex0 + jw1 * ex1 + jw2 * ex2
+            jy = jw0 * ey0 + jw1 * ey1 + jw2 * ey2
+            j = math.hypot(jx, jy)
+        else:
+            jx = j = 0.0
+        tau_max = laws.shear_strength_cap(p, sc[SOIL_MU_S], sc[SOIL_COHESION], sc[SOIL_TAN_PHI])
+        tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
+        cd, sd = laws.slip_direction(vx, vy, slip_regularisation_m_per_s)
+        area = reals[k, PT_AREA]
+        f_n, f_x, f_y = p * area, -tau * cd * area, -tau * sd * area
+        # element frame -> world: normal along +ez, shear along ex / ey
+        fpx = f_n * ez0 + f_x * ex0 + f_y * ey0
+        fpy = f_n * ez1 + f_x * ex1 + f_y * ey1
+        fpz = f_n * ez2 + f_x * ex2 + f_y * ey2
+        # bulldozing (edges) and grouser traction (faces): the 1 mm rule
+        h_face = laws.face_sinkage(dz, cos_t)
+        extra_x = extra_y = 0.0  # grouser traction along ex, bulldozing along ey [N]
+        if laws.is_soil_deformed(dz, cos_t):
+            n_phi, gamma_s, cohesion = sc[SOIL_N_PHI], sc[SOIL_GAMMA], sc[SOIL_COHESION]
+            cap = reals[k, PT_HEIGHT_CAP]
+            edge = ints[k, PT_EDGE]
+            if edge != 0:
+                fb = laws.bulldozing_force_per_length(h_face, cap, gamma_s, cohesion, n_phi) * reals[k, PT_EDGE_LENGTH]
+                ramp = laws.speed_ramp(vy) if is_grouser == 0 else 1.0
+                if edge == 1 or edge == 2:
+                    extra_y -= fb * laws.tanh_switch(vy) * ramp
+                if edge == -1 or edge == 2:
+                    extra_y += fb * laws.tanh_switch(-vy) * ramp
+            front, back = ints[k, PT_FACE_FRONT], ints[k, PT_FACE_BACK]
+            if is_grouser == 1 and (front == 1 or back == 1):
+                surcharge = abs(flat_pressure) if flat_part == part else 0.0
+                ft = laws.grouser_traction_force(h_face, cap, surcharge, gamma_s, cohesion, n_phi,
+                                                 reals[k, PT_STRIP_WIDTH], jx, sc[SOIL_K_SHEAR])
+                if front == 1:
+                    extra_x -= ft * laws.tanh_switch(vx)
+                if back == 1:
+                    extra_x += ft * laws.tanh_switch(-vx)
+            fpx += extra_x * ex0 + extra_y * ey0
+            fpy += extra_x * ex1 + extra_y * ey1
+            fpz += extra_x * ex2 + extra_y * ey2
+        fx += fpx
+        fy += fpy
+        fz += fpz
+        l0, l1, l2 = r0 + 0.5 * h_face * ez0, r1 + 0.5 * h_face * ez1, r2 + 0.5 * h_face * ez2
+        mx += l1 * fpz - l2 * fpy
+        my += l2 * fpx - l0 * fpz
+        mz += l0 * fpy - l1 * fpx
+        if record:
+            out[k, OUT_TOTAL_SINKAGE] = s
+            out[k, OUT_SOIL_SINKAGE] = dz
+            out[k, OUT_RUBBER_DEFLECTION] = dl
+            out[k, OUT_PRESSURE] = p
+            out[k, OUT_SHEAR] = tau
+            # velocity of the point of application l: v + omega x l
+            ux = vel[0] + (omega[1] * l2 - omega[2] * l1)
+            uy = vel[1] + (omega[2] * l0 - omega[0] * l2)
+            uz = vel[2] + (omega[0] * l1 - omega[1] * l0)
+            u_x = ux * ex0 + uy * ex1 + uz * ex2
+            u_y = ux * ey0 + uy * ey1 + uz * ey2
+            out[k, OUT_POWER_NORMAL] = f_n * (ux * ez0 + uy * ez1 + uz * ez2)
+            out[k, OUT_POWER_SHEAR] = f_x * u_x + f_y * u_y
+            out[k, OUT_POWER_BULLDOZING] = extra_y * u_y
+            out[k, OUT_POWER_GROUSER] = extra_x * u_x
+            out[k, OUT_STORED_ENERGY] = area * laws.series_stored_energy_per_area(dz, dl, sc[SOIL_K], sc[SOIL_N])
+    return fx, fy, fz, mx, my, mz
+
+
+@dataclass(frozen=True)
+class TerrainTables:
+    """What the compiled law needs of a terrain: its surface, the soil table of its soil rows,
+    and whether the surface is the per-step tangent planes of a Python terrain (PLANES)."""
+
+    surface: tuple
+    soils: np.ndarray
+    per_point_planes: bool
+    soils_by_row: tuple
+
+    @classmethod
+    def of(cls, terrain, bekker_width_m: float) -> "TerrainTables":
+        """Tables of ``terrain`` for the Bekker width ``bekker_width_m`` [m]."""
+        compiled_surface = getattr(terrain, "surface", None)
+        rows = terrain.soils_by_row() if hasattr(terrain, "soils_by_row") else (terrain.soil_at(0.0, 0.0),)
+        if compiled_surface is None:
+            compiled_surface = analytic_surface(PLANES)
+        return cls(compiled_surface, soil_table(rows, bekker_width_m), compiled_surface[0] == PLANES, tuple(rows))
+
+    def soil_row(self, terrain) -> Callable[[float, float], int]:
+        """``(x, y) -> soil row`` of a PLANES terrain (by identity of its ``soil_at``)."""
+        index = {id(soil): k for k, soil in enumerate(self.soils_by_row)}
+        return lambda x_m, y_m: index[id(terrain.soil_at(x_m, y_m))]
+
+
+@functools.lru_cache(maxsize=256)
+def _point_tables_cached(points: tuple[ContactPoint, ...]) -> tuple[np.ndarray, np.ndarray]:
+    return point_tables(list(points))
+
+
+@functools.lru_cache(maxsize=64)
+def _terrain_tables_cached(terrain, bekker_width_m: float) -> TerrainTables:
+    return TerrainTables.of(terrain, bekker_width_m)
+
+
+def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], terrain,
+                          gc: GroundContact, state: PointState, out: PointOutput | None,
+                          bekker_width_m: float) -> tuple[float, ...]:
+    """:func:`element_terrain_wrench` for one element given as Python data (rigs, tests).
+
+    Parameters
+    ----------
+    centre, vel, omega : sequence of 3 floats
+        Element centre [m], velocity [m/s], angular velocity [rad/s], world.
+    rot : 3x3 nested sequence
+        Element rotation matrix (element -> world). [-]
+    points : list of ContactPoint
+    terrain : terrain object
+        A terrain without a compiled surface is evaluated on its tangent planes at the points'
+        current positions (exact heights and slopes there).
+    gc : GroundContact
+    state : PointState
+        Anchors for the shear displacement.
+    out : PointOutput or None
+        Filled with the per-point quantities when given.
+    bekker_width_m : float
+        b of k_c/b (the authors use the full belt width). [m]
+
+    Returns
+    -------
+    tuple
+        (F_x, F_y, F_z, M_x, M_y, M_z) on the element, world, about its centre. [N], [N m]
+    """
+    reals, ints = _point_tables_cached(tuple(points))
+    tables = _terrain_tables_cached(terrain, bekker_width_m)
+    c, r = np.asarray(centre, dtype=float), np.ascontiguousarray(rot, dtype=float)
+    planes = NO_PLANES
+    if tables.per_point_planes:
+        world = c + reals[:, :3] @ r.T
+        planes = plane_rows(terrain, world[:, 0], world[:, 1], tables.soil_row(terrain))
+    table = np.zeros((len(points) if out is not None else 0, OUTPUT_COLUMNS))
+    w = element_terrain_wrench(c, r, np.asarray(vel, dtype=float), np.asarray(omega, dtype=float), reals, ints,
+                               np.asarray(state.anchor_m, dtype=float), np.asarray(state.in_contact, dtype=bool),
+                               tables.surface, planes, tables.soils, gc.rubber_damping_Pa_s_per_m,
+                               gc.slip_velocity_regularisation_m_per_s, table)
+    if out is not None:
+        for column, target in enumerate((out.total_sinkage_m, out.soil_sinkage_m, out.rubber_deflection_m,
+                                         out.pressure_Pa, out.shear_stress_Pa)):
+            target[:] = table[:, column]
+    return w
+
+
+@compiled
+def track_terrain_fields(pos, rot, vel, omega, starts, counts, reals, ints, anchors, in_contact, surface, planes,
+                         soils, rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out_points, out_wrench):
+    """:func:`element_terrain_wrench` of every element of a track (states (n, ...) world), with
+    the per-point quantities into ``out_points`` (points, OUTPUT_COLUMNS) and the wrenches
+    (F, M about the centre, world) into ``out_wrench`` (n, 6). [N], [N m]"""
+    for i in range(pos.shape[0]):
+        s, c = starts[i], counts[i]
+        w = element_terrain_wrench(pos[i], rot[i], vel[i], omega[i], reals[s:s + c], ints[s:s + c], anchors[s:s + c],
+                                   in_contact[s:s + c], surface, planes[s:s + c], soils, rubber_damping_Pa_s_per_m,
+                                   slip_regularisation_m_per_s, out_points[s:s + c])
+        for j in range(6):
+            out_wrench[i, j] = w[j]
+
+
+def contact_summary(points: "TrackPoints", out: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per-element contact quantities of a track from the per-point output of
+    :func:`track_terrain_fields`.
+
+    Returns
+    -------
+    tuple of ndarray (n_elements,)
+        (deepest soil sinkage [m], deepest rubber deflection [m], area-weighted mean pressure
+        over the element's ground face [Pa], area-weighted mean shear stress [Pa], mean soil
+        sinkage of the grouser tips [m] or NaN if the element carries no grouser).
+        The means weight every point by its area, so sum(p A) / sum(A) times the face area is
+        the normal force the element carries (up to the tilt of the element).
+    """
+    starts = points.starts
+    area = points.reals[:, PT_AREA]
+    grouser = points.ints[:, PT_IS_GROUSER] == 1
+    total_area = np.add.reduceat(area, starts)
+    grouser_count = np.add.reduceat(grouser.astype(float), starts)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        grouser_sinkage = np.add.reduceat(np.where(grouser, out[:, OUT_SOIL_SINKAGE], 0.0), starts) / grouser_count
+    return (np.maximum(np.maximum.reduceat(out[:, OUT_SOIL_SINKAGE], starts), 0.0),
+            np.maximum(np.maximum.reduceat(out[:, OUT_RUBBER_DEFLECTION], starts), 0.0),
+            np.add.reduceat(area * out[:, OUT_PRESSURE], starts) / total_area,
+            np.add.reduceat(area * out[:, OUT_SHEAR], starts) / total_area,
+            np.where(grouser_count > 0, grouser_sinkage, np.nan))
+
+
+def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray) -> None:
+    """Set the shear anchor of points that touched down, clear those that lost contact.
+
+    Called once per time step: a point in contact (sinkage > 0) that was not keeps its current
+    world position as anchor (j = 0 there); a point out of contact is cleared, which resets its
+    shear displacement to zero (the paper's fast reset with kappa_j).
+    """
+    touching = sinkage_m > 0.0
+    new = touching & ~state.in_contact
+    state.anchor_m[new] = world_points_m[new]
+    state.in_contact[:] = touching
+
+
+@compiled
+def _connector_terrain_wrench(cx, cy, cz, a, b, c, vx, vy, vz, wx, wy, wz, reals, ints, anchors, in_contact,
+                              surface, planes, soils, rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s):
+    """:func:`element_terrain_wrench` from the scalars Exudyn hands a connector user function:
+    centre [m], Tait-Bryan x-y-z angles of the element [rad], velocity [m/s], angular velocity
+    [rad/s] (world)."""
+    rot = xyz_rotation(a, b, c)
+    return element_terrain_wrench(np.array((cx, cy, cz)), rot, np.array((vx, vy, vz)), np.array((wx, wy, wz)),
+                                  reals, ints, anchors, in_contact, surface, planes, soils, rubber_damping_Pa_s_per_m,
+                                  slip_regularisation_m_per_s, np.zeros((0, OUTPUT_COLUMNS)))
+
+
+def make_ground_user_function(points: "TrackPoints", element: int, tables: TerrainTables,
+                              gc: GroundContact) -> Callable:
+    """Exudyn ``springForceTorqueUserFunction`` of element ``element``'s terrain connector
+    (marker 0 = ground, world frame; marker 1 = element centre), on the slow reference path.
+
+    Exudyn applies (-f, -m) of the returned vector to marker 1, so we return minus the wrench on
+    the element. ``displacement`` is the element centre in world coordinates and ``rotation``
+    the element's Tait-Bryan angles because marker 0 is the world origin with identity
+    orientation. The arrays are views into ``points``, which the contact manager updates in
+    place between steps.
+    """
+    reals, ints, anchors, in_contact, planes = points.element_views(element)
+    surface, soils = tables.surface, tables.soils
+    k_vr, v_reg = gc.rubber_damping_Pa_s_per_m, gc.slip_velocity_regularisation_m_per_s
+
+    def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
+                      stiffness, damping, rot_j0, rot_j1, offset):
+        w = _connector_terrain_wrench(displacement[0], displacement[1], displacement[2], rotation[0], rotation[1],
+                                      rotation[2], velocity[0], velocity[1], velocity[2], angular_velocity[0],
+                                      angular_velocity[1], angular_velocity[2], reals, ints, anchors, in_contact,
+                                      surface, planes, soils, k_vr, v_reg)
+        return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
+
+    return user_function

@@ -1,0 +1,348 @@
+"""Energy account of a run: drive work, kinetic and potential energy, dissipation by mechanism.
+
+The account is kept at every solver step (not only at the recorded samples) from the same forces
+the implicit solve uses, and closes as
+
+    drive work = (kinetic + potential)(t) - (kinetic + potential)(t0) + sum of the dissipation
+                 + balance residual,
+
+where the potential energy is gravity plus every elastic energy stored in the model. What each
+term is:
+
+* **drive work** of a side: the integral of the chain torque on the sprocket times the
+  sprocket's speed relative to the chassis (the torque the chain transmits, at the state it
+  acts on; the chain itself, outside the vehicle, is the motor's side of the account).
+* **kinetic energy**: 1/2 m v^2 + m v . (omega x A c) + 1/2 omega_loc . J omega_loc of every rigid
+  body (reference-point form of Exudyn's ObjectRigidBody: J about the node, c its centre of
+  mass); **gravitational energy** m g z of every centre of mass.
+* **dissipation of a mechanism X**: -integral of P_X - (E_X(t) - E_X(t0)), P_X the power of X's
+  forces on the bodies and E_X its stored elastic energy, for the belt bushings, the roller-belt
+  contacts, the terrain contacts (split into normal: soil and rubber damping; shear and
+  friction; bulldozing; grouser traction) and the bogie stops; the suspension spring-dampers
+  by their damping power d L'^2 directly (their law is linear). Energy released when the contact
+  manager re-places a contact's anchors between steps is booked to that contact's dissipation.
+  Approximations, each booked where it stays: the terrain shear (Janosi-Hanamoto on the shear
+  displacement since contact began) has no stored-energy term, so the elastic part of a
+  sticking shear spring shows as a transient negative shear dissipation and is returned to it;
+  the roller contact's stored energy is approximate where its smoothing window varies
+  (:func:`~bunker_exudyn.physics.roller_contact.roller_stored_energy`).
+* **balance residual**: what the books leave, i.e. the time-integration error of the solver
+  (generalized-alpha's numerical damping at spectral radius < 1, the constraint drift of the
+  joints) and of the trapezoidal quadrature of the powers at the solver's steps. Measured
+  (docs/energy.md): 1-4 % of the drive work while rolling at the default step and tolerance,
+  falling with both; 0.2-0.4 % of the released energy in a drop onto the ground
+  (tests/integration/test_energy_balance.py).
+
+Exudyn calls of this module: node coordinates (through the compiled object's arrays), connector
+outputs and parameters; it needs the compiled force path, which evaluates the belt's energy
+terms from its kernels (:func:`bunker_exudyn.model.compiled_forces.belt_energy`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import exudyn as exu
+import numpy as np
+
+from bunker_exudyn.model.compiled_forces import (
+    EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_BUSHING_STORED, EN_GROUSER_POWER, EN_PAIR_POWER,
+    EN_PAIR_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER, EN_TERRAIN_STORED, NODE_COORDINATES)
+from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation
+from bunker_exudyn.model.vehicle import make_stop_user_function, sprocket_state
+
+OVT = exu.OutputVariableType
+
+#: Mechanisms of ``energy/dissipated_<mechanism>_J``, in the order of the account's arrays.
+MECHANISMS = ("belt_bushings", "roller_belt", "terrain_normal", "terrain_shear", "bulldozing", "grouser_traction",
+              "bogie_stops", "suspension_dampers")
+#: (power entry, stored-energy entry or -1) of :func:`~bunker_exudyn.model.compiled_forces.belt_energy`
+#: for the belt mechanisms (the first six of :data:`MECHANISMS`); the terrain's stored energy
+#: belongs to its normal contact.
+_BELT_ENTRIES = ((EN_BUSHING_POWER, EN_BUSHING_STORED), (EN_PAIR_POWER, EN_PAIR_STORED),
+                 (EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_STORED), (EN_TERRAIN_SHEAR_POWER, -1),
+                 (EN_BULLDOZING_POWER, -1), (EN_GROUSER_POWER, -1))
+#: A later state time than the last one by more than this is a new step (a step the solver
+#: retries after a Newton failure starts again from the same time). [s]
+_NEW_STEP_S = 1e-12
+
+
+@compiled
+def body_energies(q, q_t, index, reference, mass, com, inertia, gravity_m_per_s2):
+    """(kinetic [J], gravitational [J]) of rigid bodies on Euler-parameter nodes.
+
+    Parameters
+    ----------
+    q, q_t : ndarray
+        System ODE2 coordinates and their rates (Exudyn's current configuration).
+    index : ndarray (n,) of int
+        First ODE2 coordinate of each body's node.
+    reference : ndarray (n, 7)
+        Reference coordinates of the nodes (position, Euler parameters).
+    mass : ndarray (n,)
+        [kg]
+    com : ndarray (n, 3)
+        Centre of mass relative to the node, body frame. [m]
+    inertia : ndarray (n, 6)
+        Inertia about the node, body frame, Exudyn's order (J_xx, J_yy, J_zz, J_yz, J_xz, J_xy).
+        [kg m^2]
+    gravity_m_per_s2 : float
+        g, acting along -z. [m/s^2]
+    """
+    rot = np.empty((3, 3))
+    ep = np.empty(4)
+    kinetic = potential = 0.0
+    for b in range(index.shape[0]):
+        i = index[b]
+        for c in range(4):
+            ep[c] = reference[b, 3 + c] + q[i + 3 + c]
+        ep_rotation(ep, rot)
+        wx, wy, wz = ep_local_angular_velocity(ep[0], ep[1], ep[2], ep[3], q_t[i + 3], q_t[i + 4], q_t[i + 5],
+                                               q_t[i + 6])
+        cx, cy, cz = com[b, 0], com[b, 1], com[b, 2]
+        # omega_loc x c in body axes, then to world
+        lx, ly, lz = wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx
+        vx, vy, vz = q_t[i], q_t[i + 1], q_t[i + 2]
+        cross = (vx * (rot[0, 0] * lx + rot[0, 1] * ly + rot[0, 2] * lz)
+                 + vy * (rot[1, 0] * lx + rot[1, 1] * ly + rot[1, 2] * lz)
+                 + vz * (rot[2, 0] * lx + rot[2, 1] * ly + rot[2, 2] * lz))
+        j = inertia[b]
+        spin = (j[0] * wx * wx + j[1] * wy * wy + j[2] * wz * wz
+                + 2.0 * (j[3] * wy * wz + j[4] * wx * wz + j[5] * wx * wy))
+        kinetic += 0.5 * mass[b] * (vx * vx + vy * vy + vz * vz) + mass[b] * cross + 0.5 * spin
+        z = reference[b, 2] + q[i + 2] + rot[2, 0] * cx + rot[2, 1] * cy + rot[2, 2] * cz
+        potential += mass[b] * gravity_m_per_s2 * z
+    return kinetic, potential
+
+
+@dataclass(frozen=True)
+class RigidBodies:
+    """Mass data of every rigid body of a system, as the arrays of :func:`body_energies`."""
+
+    index: np.ndarray
+    reference: np.ndarray
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+
+    @classmethod
+    def of(cls, mbs) -> "RigidBodies":
+        """All ObjectRigidBody items of the assembled ``mbs`` (Euler-parameter nodes)."""
+        rows = []
+        for o in range(mbs.systemData.NumberOfObjects()):
+            obj = mbs.GetObject(o)
+            if obj["objectType"] != "RigidBody":
+                continue
+            node = obj["nodeNumber"]
+            if mbs.GetNode(node)["nodeType"] != "RigidBodyEP":
+                raise ValueError(f"energy account: body {o} is not on an Euler-parameter node")
+            rows.append((mbs.GetNodeODE2Index(node), np.asarray(mbs.GetNodeParameter(node, "referenceCoordinates")),
+                         obj["mass"], obj["centerOfMass"], obj["inertia"]))
+        reference = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Reference))
+        index = np.array([r[0] for r in rows], dtype=np.int64)
+        return cls(index=index,
+                   reference=np.ascontiguousarray(reference[index[:, None] + np.arange(NODE_COORDINATES)]),
+                   mass=np.array([r[2] for r in rows], dtype=float),
+                   com=np.array([r[3] for r in rows], dtype=float).reshape(-1, 3),
+                   inertia=np.array([r[4] for r in rows], dtype=float).reshape(-1, 6))
+
+    def energies(self, q: np.ndarray, q_t: np.ndarray, gravity_m_per_s2: float) -> tuple[float, float]:
+        """(kinetic, gravitational) energy at (q, q_t). [J]"""
+        return body_energies(q, q_t, self.index, self.reference, self.mass, self.com, self.inertia,
+                             float(gravity_m_per_s2))
+
+
+def stop_stored_energy(angle_rad: float, limit_rad: float, stiffness_N_m_per_rad: float) -> float:
+    """Elastic energy of a rotational stop (facts §3.4) at ``angle_rad``: 1/2 K (|phi| - phi0)^2
+    beyond the limit phi0, 0 inside. [J]"""
+    beyond = abs(angle_rad) - limit_rad
+    return 0.5 * stiffness_N_m_per_rad * beyond * beyond if beyond > 0.0 else 0.0
+
+
+@dataclass
+class _Terms:
+    """Powers [W] and stored energies [J] of the mechanisms at one state, and the drive power."""
+
+    power: np.ndarray  # (len(MECHANISMS),); suspension dampers: their damping power (>= 0)
+    stored: np.ndarray  # (len(MECHANISMS) + 1,): the mechanisms', then the suspension springs'
+    drive_power: np.ndarray  # (2,) right, left
+    kinetic: float
+    gravitational: float
+
+
+class EnergyAccount:
+    """Keeps the energy books of one running vehicle (see the module docstring).
+
+    Call :meth:`end_of_step` with every state the solver reaches (and the initial one), and
+    :meth:`start_of_step` after the contact manager has updated the contact tables for the next
+    step; :meth:`channels` gives the result channels at the last state.
+    """
+
+    def __init__(self, model, mbs, stops) -> None:
+        """``stops``: the run's :class:`~bunker_exudyn.simulation.runner.BogieStops` (which connectors
+        are switched on, kept by it once per step)."""
+        if model.compiled_forces is None:
+            raise ValueError("the energy account needs the compiled force path (SolverSettings.force_path)")
+        self.model, self.mbs = model, mbs
+        self.forces = model.compiled_forces
+        self.bodies = RigidBodies.of(mbs)
+        self.gravity = model.params.environment.gravity_m_per_s2
+        s = model.params.suspension
+        self.stop_limit = math.radians(s.bogie_stop_angle_deg)
+        self.stop_stiffness = s.bogie_stop_stiffness_N_m_per_rad
+        self.stop_law = make_stop_user_function(self.stop_limit, self.stop_stiffness,
+                                                s.bogie_stop_damping_N_m_s_per_rad)
+        self.stops = stops
+        self.springs = [o for o in range(mbs.systemData.NumberOfObjects())
+                        if mbs.GetObject(o)["objectType"] == "ConnectorSpringDamper"]
+        self.spring_data = [(mbs.GetObject(o)["stiffness"], mbs.GetObject(o)["damping"],
+                             mbs.GetObject(o)["referenceLength"]) for o in self.springs]
+        if self.forces.index is None:
+            self.forces.bind(mbs)
+        n = len(MECHANISMS)
+        self.time_s: float | None = None
+        self.initial: _Terms | None = None
+        self.start: _Terms | None = None
+        self.end: _Terms | None = None
+        self.dissipated_J = np.zeros(n)
+        self.drive_work_J = np.zeros(2)
+        self._needs_start = False
+
+    # -- evaluation --------------------------------------------------------------------------
+    def _belt_terms(self, power: np.ndarray, stored: np.ndarray) -> None:
+        """The compiled object's mechanisms into ``power`` and ``stored``."""
+        sd = self.mbs.systemData
+        belt = self.forces.energy(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
+        for m, (p_entry, e_entry) in enumerate(_BELT_ENTRIES):
+            power[m] = belt[p_entry]
+            stored[m] = belt[e_entry] if e_entry >= 0 else 0.0
+
+    def _terms(self) -> _Terms:
+        mbs, sd = self.mbs, self.mbs.systemData
+        q, q_t = sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t()
+        n = len(MECHANISMS)
+        power, stored = np.zeros(n), np.zeros(n + 1)
+        self._belt_terms(power, stored)
+        stops = MECHANISMS.index("bogie_stops")
+        for stop, active in zip(self.stops.stops, self.stops.active):
+            angle = float(mbs.GetObjectOutput(stop, OVT.Rotation))
+            rate = float(mbs.GetObjectOutput(stop, OVT.AngularVelocityLocal))
+            torque = self.stop_law(mbs, 0.0, stop, angle, rate, 0.0, 0.0, 0.0) if active else 0.0
+            power[stops] -= torque * rate  # Exudyn applies +tau to body 0 and -tau to body 1
+            stored[stops] += stop_stored_energy(angle, self.stop_limit, self.stop_stiffness) if active else 0.0
+        dampers = MECHANISMS.index("suspension_dampers")
+        for spring, (k, d, length0) in zip(self.springs, self.spring_data):
+            length = float(mbs.GetObjectOutput(spring, OVT.Distance))
+            rate = float(np.dot(mbs.GetObjectOutput(spring, OVT.Displacement),
+                                mbs.GetObjectOutput(spring, OVT.Velocity))) / length
+            power[dampers] += d * rate * rate
+            stored[n] += 0.5 * k * (length - length0) ** 2
+        drive = np.zeros(2)
+        rot = np.array(mbs.GetNodeOutput(self.model.chassis_node, OVT.RotationMatrix)).reshape(3, 3)
+        omega = np.array(mbs.GetNodeOutput(self.model.chassis_node, OVT.AngularVelocity))
+        for i, side in enumerate(("right", "left")):
+            speed, torque = sprocket_state(mbs, self.model.tracks[side], rot, omega)
+            drive[i] = speed * torque
+        kinetic, gravitational = self.bodies.energies(q, q_t, self.gravity)
+        return _Terms(power, stored, drive, kinetic, gravitational)
+
+    # -- the books ---------------------------------------------------------------------------
+    def end_of_step(self, t_s: float) -> None:
+        """Book the step that ended at the current state (time ``t_s`` [s]); the first call
+        opens the account. A repeated call at the same time (a retried step) is ignored."""
+        if self.time_s is not None and t_s <= self.time_s + _NEW_STEP_S:
+            return
+        end = self._terms()
+        if self.time_s is None:
+            self.initial = end
+        else:
+            dt, start = t_s - self.time_s, self.start
+            damper = MECHANISMS.index("suspension_dampers")
+            work = 0.5 * (start.power + end.power) * dt
+            stored_change = end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
+            booked = -work - stored_change
+            booked[damper] = work[damper]  # damping power, booked directly
+            self.dissipated_J += booked
+            self.drive_work_J += 0.5 * (start.drive_power + end.drive_power) * dt
+        self.time_s, self.end = t_s, end
+        self.start = end
+        self._needs_start = True
+
+    def start_of_step(self) -> None:
+        """Re-evaluate the contacts after the contact manager changed their tables (pairs,
+        anchors) at the last state; the stored energy this releases is dissipated."""
+        if not self._needs_start:
+            return
+        self._needs_start = False
+        # only the contacts changed: re-evaluate the compiled object's terms, keep the others
+        end = self.end
+        start = _Terms(end.power.copy(), end.stored.copy(), end.drive_power, end.kinetic, end.gravitational)
+        self._belt_terms(start.power, start.stored)
+        if self.initial is self.end:  # the account opens with the contacts as the first step sees them
+            self.initial = self.end = start
+        else:
+            self.dissipated_J += self.end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
+        self.start = start
+
+    # -- results -----------------------------------------------------------------------------
+    @property
+    def potential_J(self) -> float:
+        """Gravitational plus elastic energy at the last state. [J]"""
+        return self.end.gravitational + float(self.end.stored.sum())
+
+    @property
+    def balance_residual_J(self) -> float:
+        """Drive work - (kinetic + potential change) - all dissipation since the first state. [J]"""
+        e, e0 = self.end, self.initial
+        change = (e.kinetic - e0.kinetic) + (self.potential_J - e0.gravitational - float(e0.stored.sum()))
+        return float(self.drive_work_J.sum() - change - self.dissipated_J.sum())
+
+    def channels(self) -> dict[str, object]:
+        """The ``energy/...`` result channels at the last state (cumulative since the first)."""
+        out: dict[str, object] = {
+            "energy/drive_work_J": self.drive_work_J.copy(),
+            "energy/drive_power_W": self.end.drive_power.copy(),
+            "energy/kinetic_J": self.end.kinetic,
+            "energy/potential_J": self.potential_J,
+            "energy/potential_gravity_J": self.end.gravitational,
+            "energy/potential_elastic_J": float(self.end.stored.sum()),
+        }
+        for m, name in enumerate(MECHANISMS):
+            out[f"energy/dissipated_{name}_J"] = float(self.dissipated_J[m])
+        out["energy/balance_residual_J"] = self.balance_residual_J
+        return out
+
+
+def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
+    """Energy numbers of a run over the samples ``mask`` (e.g. the steady window), from its
+    ``energy/...`` channels.
+
+    Keys: ``drive_work_J`` (both sides), ``distance_m`` (path length of the chassis),
+    ``energy_per_metre_J_per_m``, ``cost_of_transport`` (drive work / (weight x distance), the
+    motion-resistance coefficient of a steady run) [-], ``mean_drive_power_W`` and
+    ``peak_drive_power_W`` ([right, left]), ``dissipation_share`` (each mechanism's share of
+    the dissipation in the window) and ``balance_residual_fraction`` (residual change / drive
+    work). Raises KeyError without the energy channels, ValueError with fewer than 2 samples.
+    """
+    t = np.asarray(channels["time_s"])[mask]
+    if len(t) < 2:
+        raise ValueError("energy summary: fewer than 2 samples in the window")
+    work = np.asarray(channels["energy/drive_work_J"])[mask]
+    power = np.asarray(channels["energy/drive_power_W"])[mask]
+    speed = np.linalg.norm(np.asarray(channels["chassis/velocity_m_per_s"])[mask, :2], axis=1)
+    distance = float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))
+    drive = float(work[-1].sum() - work[0].sum())
+    lost = {name: float(channels[f"energy/dissipated_{name}_J"][mask][-1] - channels[f"energy/dissipated_{name}_J"][mask][0])
+            for name in MECHANISMS}
+    total_lost = sum(lost.values())
+    residual = np.asarray(channels["energy/balance_residual_J"])[mask]
+    out = {"drive_work_J": drive, "distance_m": distance,
+           "energy_per_metre_J_per_m": drive / distance if distance > 1e-6 else float("nan"),
+           "cost_of_transport": drive / (weight_N * distance) if distance > 1e-6 else float("nan"),
+           "mean_drive_power_W": ((work[-1] - work[0]) / (t[-1] - t[0])).tolist(),
+           "peak_drive_power_W": np.max(np.abs(power), axis=0).tolist(),
+           "dissipation_share": {name: (value / total_lost if total_lost > 0 else float("nan"))
+                                 for name, value in lost.items()},
+           "balance_residual_fraction": float((residual[-1] - residual[0]) / drive) if drive != 0 else float("nan")}
+    return out

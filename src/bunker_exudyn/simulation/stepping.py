@@ -1,0 +1,425 @@
+"""Controller-in-the-loop stepping API: ``observe()`` the vehicle, ``step()`` it with a command.
+
+The same interface drives the full multibody model (:class:`Simulation`) and the reduced model
+(:class:`~bunker_exudyn.simulation.reduced_stepping.ReducedSimulation`), so a controller developed
+on the reduced model runs unchanged on the full one::
+
+    from bunker_exudyn.simulation.stepping import Simulation
+    sim = Simulation.create(terrain="sandy_loam_paper")      # settles, then t = 0
+    while sim.time_s < 5.0:
+        obs = sim.observe()                                  # IMU, sprockets, pose, slip
+        sim.step(0.02, v_m_per_s=0.5, omega_rad_per_s=0.3)   # or sprocket_rad_per_s=(right, left)
+    sim.save("out/result.h5")                                # same HDF5 format as a study
+
+The control period is the caller's (``duration_s`` of each step); the solver step stays the
+solver's. Commands are held (zero-order hold) over each step and pass through the robot's
+first-order speed filter, as recorded inputs do in the studies. Time 0 is the end of settling.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from bunker_exudyn.model.track_geometry import effective_rolling_radius
+from bunker_exudyn.simulation.inputs import (
+    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S,
+    ControllerMap, LiveFilteredSpeeds, track_slip)
+from bunker_exudyn.io.results import Result, source_sha256
+from bunker_exudyn.simulation.settling import SettleCache, plan_settling
+from bunker_exudyn.simulation.runner import (
+    Runner, SimulationDiverged, build_model, chassis_kinematics, sprocket_state)
+from bunker_exudyn.simulation.study import Study, _drop_settling, _shift_status, rest_inputs
+
+
+
+# ------------------------------------------------------------------------------------------
+# IMU error model
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ImuNoise:
+    """IMU error model: constant bias + bias random walk + white noise, per axis.
+
+    Attributes
+    ----------
+    accel_white_m_per_s2 : float
+        Standard deviation of the white noise of each accelerometer sample. [m/s^2]
+    gyro_white_rad_per_s : float
+        Standard deviation of the white noise of each gyroscope sample. [rad/s]
+    accel_bias_m_per_s2, gyro_bias_rad_per_s : tuple of 3 floats
+        Initial bias (IMU axes = vehicle x, y, z). [m/s^2], [rad/s]
+    accel_bias_walk_m_per_s2_per_sqrt_s, gyro_bias_walk_rad_per_s_per_sqrt_s : float
+        Bias random walk: the bias changes by N(0, sigma^2 dt) between two observations dt
+        apart. [m/s^2/sqrt(s)], [rad/s/sqrt(s)]
+    seed : int
+        Seed of the noise generator (same seed, same noise). [-]
+    """
+
+    accel_white_m_per_s2: float = 0.0
+    gyro_white_rad_per_s: float = 0.0
+    accel_bias_m_per_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gyro_bias_rad_per_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    accel_bias_walk_m_per_s2_per_sqrt_s: float = 0.0
+    gyro_bias_walk_rad_per_s_per_sqrt_s: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("accel_white_m_per_s2", "gyro_white_rad_per_s", "accel_bias_walk_m_per_s2_per_sqrt_s",
+                     "gyro_bias_walk_rad_per_s_per_sqrt_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"ImuNoise: {name} must be finite and >= 0 (got {value!r})")
+        for name in ("accel_bias_m_per_s2", "gyro_bias_rad_per_s"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"ImuNoise: {name} must be 3 finite numbers (got {getattr(self, name)!r})")
+
+
+class ImuErrors:
+    """Applies an :class:`ImuNoise` model to true IMU signals, observation by observation."""
+
+    def __init__(self, noise: ImuNoise) -> None:
+        self.noise = noise
+        self.rng = np.random.default_rng(noise.seed)
+        self.accel_bias = np.array(noise.accel_bias_m_per_s2, dtype=float)
+        self.gyro_bias = np.array(noise.gyro_bias_rad_per_s, dtype=float)
+        self.last_time_s: float | None = None
+        self.ideal = noise == ImuNoise(seed=noise.seed)  # no error terms: measurements are the truth
+
+    def measure(self, time_s: float, specific_force: np.ndarray, angular_rate: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """Measured (specific force [m/s^2], angular rate [rad/s]) at ``time_s`` [s]."""
+        if self.ideal:
+            return specific_force, angular_rate
+        n = self.noise
+        dt = 0.0 if self.last_time_s is None else max(time_s - self.last_time_s, 0.0)
+        self.last_time_s = time_s
+        if dt > 0.0:
+            self.accel_bias += n.accel_bias_walk_m_per_s2_per_sqrt_s * math.sqrt(dt) * self.rng.standard_normal(3)
+            self.gyro_bias += n.gyro_bias_walk_rad_per_s_per_sqrt_s * math.sqrt(dt) * self.rng.standard_normal(3)
+        a = specific_force + self.accel_bias + n.accel_white_m_per_s2 * self.rng.standard_normal(3)
+        w = angular_rate + self.gyro_bias + n.gyro_white_rad_per_s * self.rng.standard_normal(3)
+        return a, w
+
+
+# ------------------------------------------------------------------------------------------
+# observation and commands
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Observation:
+    """What a controller or estimator sees at one instant (time 0 = end of settling).
+
+    Attributes
+    ----------
+    time_s : float
+        [s]
+    imu_specific_force_m_per_s2, imu_angular_rate_rad_per_s : ndarray (3,)
+        IMU signals in the IMU (= vehicle) frame, with the IMU error model applied. [m/s^2], [rad/s]
+    sprocket_speed_rad_per_s, sprocket_torque_N_m : tuple (right, left)
+        Measured sprocket speeds relative to the chassis and chain torques. [rad/s], [N m]
+    position_m : ndarray (3,)
+        Ground truth: chassis reference point, world. [m]
+    rpy_rad : ndarray (3,)
+        Ground truth: roll, pitch, yaw. [rad]
+    velocity_m_per_s, velocity_vehicle_m_per_s : ndarray (3,)
+        Ground truth velocity, world and vehicle frame. [m/s]
+    angular_velocity_rad_per_s : ndarray (3,)
+        Ground truth angular velocity, world. [rad/s]
+    track_slip : tuple (right, left)
+        Longitudinal slip 1 - v_track / (r omega_s) of each track, NaN while a sprocket stands
+        (:func:`~bunker_exudyn.simulation.inputs.track_slip`). [-]
+    """
+
+    time_s: float
+    imu_specific_force_m_per_s2: np.ndarray
+    imu_angular_rate_rad_per_s: np.ndarray
+    sprocket_speed_rad_per_s: tuple[float, float]
+    sprocket_torque_N_m: tuple[float, float]
+    position_m: np.ndarray
+    rpy_rad: np.ndarray
+    velocity_m_per_s: np.ndarray
+    velocity_vehicle_m_per_s: np.ndarray
+    angular_velocity_rad_per_s: np.ndarray
+    track_slip: tuple[float, float]
+
+    @property
+    def yaw_rad(self) -> float:
+        """Heading. [rad]"""
+        return float(self.rpy_rad[2])
+
+    @property
+    def forward_speed_m_per_s(self) -> float:
+        """Ground-truth forward speed (vehicle x). [m/s]"""
+        return float(self.velocity_vehicle_m_per_s[0])
+
+    @property
+    def yaw_rate_rad_per_s(self) -> float:
+        """Ground-truth yaw rate (world z). [rad/s]"""
+        return float(self.angular_velocity_rad_per_s[2])
+
+
+def sprocket_command(sprocket_rad_per_s: tuple[float, float] | None = None, v_m_per_s: float | None = None,
+                     omega_rad_per_s: float | None = None, controller: ControllerMap = DEFAULT_CONTROLLER_MAP
+                     ) -> tuple[float, float, float, float]:
+    """(right, left) sprocket reference [rad/s] and the (V, omega) command [m/s, rad/s] (NaN for a
+    direct sprocket command) from either form of command; ValueError on a bad command.
+
+    (V, omega) maps through the robot's own controller (:class:`ControllerMap`), as the
+    commanded profiles of the studies do.
+    """
+    direct = sprocket_rad_per_s is not None
+    if direct == (v_m_per_s is not None or omega_rad_per_s is not None):
+        raise ValueError("step: give either sprocket_rad_per_s=(right, left) or v_m_per_s/omega_rad_per_s")
+    if direct:
+        try:
+            right, left = (float(x) for x in sprocket_rad_per_s)
+        except (TypeError, ValueError):
+            raise ValueError(f"step: sprocket_rad_per_s must be two numbers (right, left), got "
+                             f"{sprocket_rad_per_s!r}") from None
+        for name, w in (("right", right), ("left", left)):
+            if not (math.isfinite(w) and abs(w) <= MAX_ABS_SPROCKET_SPEED_RAD_PER_S):
+                raise ValueError(f"step: {name} sprocket speed {w!r} rad/s outside "
+                                 f"[-{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g}, {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g}]")
+        return right, left, math.nan, math.nan
+    v = 0.0 if v_m_per_s is None else float(v_m_per_s)
+    omega = 0.0 if omega_rad_per_s is None else float(omega_rad_per_s)
+    if not (math.isfinite(v) and abs(v) <= MAX_ABS_V_M_PER_S):
+        raise ValueError(f"step: v_m_per_s {v!r} outside [-{MAX_ABS_V_M_PER_S:g}, {MAX_ABS_V_M_PER_S:g}] m/s")
+    if not (math.isfinite(omega) and abs(omega) <= MAX_ABS_OMEGA_RAD_PER_S):
+        raise ValueError(f"step: omega_rad_per_s {omega!r} outside "
+                         f"[-{MAX_ABS_OMEGA_RAD_PER_S:g}, {MAX_ABS_OMEGA_RAD_PER_S:g}] rad/s")
+    right, left = controller.wheel_speeds(v, omega)
+    return float(right), float(left), v, omega
+
+
+@dataclass
+class CommandLog:
+    """Commands in time order: (t [s], right [rad/s], left [rad/s], V [m/s], omega [rad/s])."""
+
+    rows: list = field(default_factory=list)
+
+    def add(self, t_s: float, right: float, left: float, v: float, omega: float) -> None:
+        if self.rows and abs(self.rows[-1][0] - t_s) < 1e-12:
+            self.rows[-1] = (t_s, right, left, v, omega)
+        else:
+            self.rows.append((t_s, right, left, v, omega))
+
+    def channels(self, time_s: np.ndarray) -> dict[str, np.ndarray]:
+        """The held command at the sample times ``time_s`` (zero before the first command)."""
+        names = ("inputs/command_sprocket_speed_right_rad_per_s", "inputs/command_sprocket_speed_left_rad_per_s",
+                 "inputs/command_v_m_per_s", "inputs/command_omega_rad_per_s")
+        if not self.rows:
+            return {name: np.zeros_like(time_s) for name in names}
+        table = np.array(self.rows, dtype=float)
+        k = np.searchsorted(table[:, 0], time_s + 1e-12, side="right") - 1
+        out = {}
+        for j, name in enumerate(names, start=1):
+            column = np.where(k >= 0, table[np.clip(k, 0, None), j], 0.0)
+            out[name] = column
+        return out
+
+
+class SteppingSimulation:
+    """Common part of the stepping API: command checking, time keeping, IMU errors, saving.
+
+    Subclasses implement ``_advance(end_s, right, left)`` (integrate to user time ``end_s`` [s]
+    with the held sprocket reference), ``_truth()`` (the noise-free observation) and
+    ``result()``.
+    """
+
+    name = "closed-loop"
+
+    def __init__(self, imu_noise: ImuNoise = ImuNoise(), controller: ControllerMap = DEFAULT_CONTROLLER_MAP) -> None:
+        self.imu = ImuErrors(imu_noise)
+        self.imu_noise = imu_noise
+        self.controller = controller
+        self.commands = CommandLog()
+        self.diverged: str | None = None
+
+    @property
+    def time_s(self) -> float:
+        """Current time (0 = end of settling). [s]"""
+        raise NotImplementedError
+
+    def _advance(self, end_s: float, right: float, left: float) -> None:
+        raise NotImplementedError
+
+    def _truth(self) -> Observation:
+        raise NotImplementedError
+
+    def result(self) -> Result:
+        raise NotImplementedError
+
+    def observe(self) -> Observation:
+        """The current observation, IMU error model applied."""
+        truth = self._truth()
+        if self.imu.ideal:
+            return truth
+        a, w = self.imu.measure(truth.time_s, truth.imu_specific_force_m_per_s2, truth.imu_angular_rate_rad_per_s)
+        return replace(truth, imu_specific_force_m_per_s2=a, imu_angular_rate_rad_per_s=w)
+
+    def step(self, duration_s: float, sprocket_rad_per_s: tuple[float, float] | None = None,
+             v_m_per_s: float | None = None, omega_rad_per_s: float | None = None) -> None:
+        """Hold a command for ``duration_s`` [s] and integrate.
+
+        The command is either the sprocket speeds ``sprocket_rad_per_s = (right, left)`` [rad/s]
+        or a forward speed ``v_m_per_s`` [m/s] and yaw rate ``omega_rad_per_s`` [rad/s] (mapped
+        like the robot's controller does). Raises ValueError on a bad command and
+        :class:`SimulationDiverged` when the model diverges (the data up to then stays
+        available through :meth:`result` / :meth:`save`).
+        """
+        if self.diverged is not None:
+            raise SimulationDiverged(self.time_s, f"already stopped: {self.diverged}")
+        if isinstance(duration_s, bool) or not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s)
+                                                and 0.0 < duration_s <= 3600.0):
+            raise ValueError(f"step: duration_s must be in (0, 3600] s (got {duration_s!r})")
+        right, left, v, omega = sprocket_command(sprocket_rad_per_s, v_m_per_s, omega_rad_per_s, self.controller)
+        t0 = self.time_s
+        self.commands.add(t0, right, left, v, omega)
+        # round away the drift of summed control periods (0.1 + 0.2 != 0.3) below 1 ps
+        self._advance(round(t0 + float(duration_s), 12), right, left)
+
+    def save(self, path: str | Path) -> Path:
+        """Write :meth:`result` to ``path`` (HDF5, the study format). Returns the path."""
+        return self.result().to_hdf5(path)
+
+
+# ------------------------------------------------------------------------------------------
+# full multibody model
+# ------------------------------------------------------------------------------------------
+class Simulation(SteppingSimulation):
+    """The full multibody model with a controller in the loop.
+
+    Built from a :class:`Study` (its parameters, terrain, elements, pose, solver and settling;
+    its input and duration are ignored: the controller provides them). The vehicle settles with
+    zero input for ``study.settle_s`` during construction; time 0 is the end of settling.
+
+    Parameters
+    ----------
+    study : Study
+        Any study (for example from :meth:`create` or ``registry.make_study``).
+    imu_noise : ImuNoise
+        IMU error model of :meth:`observe`.
+    controller : ControllerMap
+        Map of (V, omega) commands to sprocket speeds.
+    max_wall_s : float, optional
+        Stop (diverged) after this much wall time. [s]
+    settle_cache : SettleCache, optional
+        Where the settled state is restored from or kept (as for ``Study.run``; the settling
+        of a controller-in-the-loop run has zero input too, so it shares the state with the
+        studies of the same vehicle, terrain and pose).
+    """
+
+    def __init__(self, study: Study, imu_noise: ImuNoise = ImuNoise(),
+                 controller: ControllerMap = DEFAULT_CONTROLLER_MAP, max_wall_s: float | None = None,
+                 settle_cache: SettleCache | None = None) -> None:
+        super().__init__(imu_noise, controller)
+        self.study = study
+        self.name = study.name
+        p = study.params
+        self.drive = LiveFilteredSpeeds(p.drive.speed_filter_cutoff_Hz, "controller in the loop")
+        sc, mbs, model = build_model(p, study.terrain, self.drive, study.elements_per_track, study.pose,
+                                     study.pretension_N, study.solver.force_path)
+        self._system = (sc, mbs)
+        self.model = model
+        self.rolling_radius_m = effective_rolling_radius(p, model.tracks["left"].layout)
+        self._settling = plan_settling(study, mbs, model, settle_cache, source_sha256())
+        self.runner = Runner(mbs, model, self.drive, study.solver, record_element_fields=study.record_element_fields,
+                             max_wall_s=max_wall_s, start_s=self._settling.start_s)
+        self._settle_s = study.settle_s
+        self._closed = False
+        # settled as Study.run settles, so that both take the same steps
+        if not self._settling.run(self.runner, mbs, model):
+            _, _, status = self.runner.snapshot()
+            self.diverged = _shift_status(status, self._settle_s)
+        if study.settle_s > 0.0 and self.diverged is None:
+            self._solve_to(study.settle_s)
+        if self.diverged is not None:
+            raise SimulationDiverged(self.time_s, f"during settling: {self.diverged}")
+
+    @classmethod
+    def create(cls, terrain: str | None = None, params: str | None = None, elements: int = 80,
+               overrides: list[str] | None = None, x_m: float = 0.0, y_m: float = 0.0, yaw_deg: float = 0.0,
+               settle_s: float | None = None, step_s: float | None = None, record_element_fields: bool = False,
+               imu_noise: ImuNoise = ImuNoise(), max_wall_s: float | None = None,
+               settle_cache: SettleCache | None = None) -> "Simulation":
+        """A simulation set up like ``bunker-exudyn run`` would from the same options.
+
+        ``terrain`` is a built-in terrain or soil name or a TOML path (default linoleum),
+        ``params`` a vehicle TOML (default built-in), ``overrides`` ``PATH=VALUE`` strings like
+        ``--set``. Per-element ground fields are not recorded unless asked (they dominate the
+        result size and the Python cost of sampling).
+        """
+        from bunker_exudyn.studies.registry import make_study
+        args = SimpleNamespace(terrain=terrain, params=params, elements=elements, set=overrides, x_m=x_m, y_m=y_m,
+                               yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s, duration=1.0)
+        study = replace(make_study("rest", args), name="closed-loop", description="controller in the loop",
+                        record_element_fields=record_element_fields)
+        return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache)
+
+    @property
+    def time_s(self) -> float:
+        # rounded to 1 ps: the solver time minus the settling time carries rounding noise, and a
+        # loop `while sim.time_s < 0.3` must not take one step too many
+        return round(self.runner.time_s - self._settle_s, 12)
+
+    def _solve_to(self, solver_end_s: float) -> None:
+        if self._closed:
+            raise RuntimeError("Simulation: closed (close() was called); create a new one")
+        if not self.runner.advance(solver_end_s):
+            _, _, status = self.runner.snapshot(solver_end_s)
+            self.diverged = _shift_status(status, self._settle_s)
+
+    def _advance(self, end_s: float, right: float, left: float) -> None:
+        self.drive.set_reference(self.runner.time_s, right, left)
+        self._solve_to(end_s + self._settle_s)
+        if self.diverged is not None:
+            raise SimulationDiverged(self.time_s, self.diverged)
+
+    def _truth(self) -> Observation:
+        mbs = self._system[1]
+        kin = chassis_kinematics(mbs, self.model)
+        rot, omega = kin["rotation"], kin["chassis/angular_velocity_rad_per_s"]
+        speeds, torques = {}, {}
+        for side, tm in self.model.tracks.items():
+            speeds[side], torques[side] = sprocket_state(mbs, tm, rot, omega)
+        gauge = self.study.params.chassis.track_gauge_m
+        yaw_rate = float(kin["imu/angular_rate_rad_per_s"][2])
+        v_x = float(kin["chassis/velocity_vehicle_m_per_s"][0])
+        slip = tuple(track_slip(v_x, yaw_rate, y, self.rolling_radius_m, speeds[side])
+                     for side, y in (("right", -0.5 * gauge), ("left", 0.5 * gauge)))
+        return Observation(
+            time_s=self.time_s, imu_specific_force_m_per_s2=kin["imu/specific_force_m_per_s2"],
+            imu_angular_rate_rad_per_s=kin["imu/angular_rate_rad_per_s"],
+            sprocket_speed_rad_per_s=(speeds["right"], speeds["left"]),
+            sprocket_torque_N_m=(torques["right"], torques["left"]), position_m=kin["chassis/position_m"],
+            rpy_rad=kin["chassis/rpy_rad"], velocity_m_per_s=kin["chassis/velocity_m_per_s"],
+            velocity_vehicle_m_per_s=kin["chassis/velocity_vehicle_m_per_s"],
+            angular_velocity_rad_per_s=kin["chassis/angular_velocity_rad_per_s"], track_slip=slip)
+
+    def result(self) -> Result:
+        """Everything recorded so far, in the study result format (time 0 = end of settling).
+
+        Status ``completed`` unless the model diverged. The held commands are the channels
+        ``inputs/command_*``; the attributes carry the provenance of a study.
+        """
+        channels, stats, status = self.runner.snapshot(self.runner.time_s)
+        channels = _drop_settling(channels, self._settle_s, keep_settling=self.diverged is not None)
+        if "time_s" in channels:
+            channels.update(self.commands.channels(channels["time_s"]))
+        status = self.diverged or _shift_status(status, self._settle_s)
+        study = replace(self.study, inputs=rest_inputs(max(self.time_s, 0.01)), duration_s=max(self.time_s, 0.0))
+        attributes = study.result_attributes(self.model, stats, status, 0.0, self._settling.description)
+        attributes.update({"inputs_source": "controller in the loop (stepping API)", "inputs_sha256": "",
+                           "imu_noise": asdict(self.imu_noise), "controller_map": asdict(self.controller)})
+        return Result(channels, attributes)
+
+    def close(self) -> None:
+        """Release the solver (the recorded data stays available)."""
+        if not self._closed:
+            self._closed = True
+            self.runner.finish(self.runner.time_s)
+

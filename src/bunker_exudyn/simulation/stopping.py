@@ -1,0 +1,54 @@
+"""Stopping a run on a signal with everything it computed (issue 18).
+
+A signal that raises inside Exudyn's solver (KeyboardInterrupt in a Python user function) was
+reported as a solver error. :func:`stop_on_signals` instead turns SIGINT and SIGTERM into a
+:class:`StopRequest` that the running :class:`~bunker_exudyn.simulation.runner.Runner` reads before every
+step: the solve stops at the last completed step, the result keeps all samples, and its status
+is ``interrupted at t = ... s`` (SIGINT) or ``terminated at t = ... s`` (SIGTERM). A second
+SIGINT raises KeyboardInterrupt as usual.
+"""
+from __future__ import annotations
+
+import signal
+from contextlib import contextmanager
+from typing import Iterator
+
+#: Status word and exit code of each handled signal.
+SIGNAL_STOPS = {signal.SIGINT: ("interrupted", 130), signal.SIGTERM: ("terminated", 143)}
+
+
+class StopRequest:
+    """Set by a signal handler; a run stops at its next step once ``reason`` is set."""
+
+    def __init__(self) -> None:
+        self.reason: str | None = None
+        self.exit_code: int = 0
+
+    def request(self, reason: str, exit_code: int) -> None:
+        if self.reason is None:
+            self.reason, self.exit_code = reason, exit_code
+
+
+@contextmanager
+def stop_on_signals() -> Iterator[StopRequest]:
+    """SIGINT and SIGTERM set the yielded :class:`StopRequest` while the block runs (the
+    previous handlers are restored after it). Only in the main thread (signals reach only it)."""
+    stop = StopRequest()
+    previous = {}
+
+    def handler(signum, frame) -> None:
+        reason, code = SIGNAL_STOPS[signum]
+        if stop.reason is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt  # a second Ctrl-C: stop at once
+        stop.request(reason, code)
+
+    try:
+        for signum in SIGNAL_STOPS:
+            previous[signum] = signal.signal(signum, handler)
+    except ValueError:  # not the main thread: signals keep their handlers
+        pass
+    try:
+        yield stop
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old)

@@ -1,0 +1,274 @@
+"""Manoeuvres (studies) of the toolkit: what drives the vehicle, for how long, on which terrain.
+
+A :class:`Study` owns the parameter set, terrain, sprocket-speed input and solver settings and
+returns a :class:`~bunker_exudyn.io.results.Result`. Every run starts with a settling phase
+(zero input) of ``settle_s`` that is not part of the result: the input is shifted by
+``settle_s`` and result time 0 is the end of settling.
+"""
+from __future__ import annotations
+
+import hashlib
+import re
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from bunker_exudyn.simulation.inputs import DEFAULT_CONTROLLER_MAP, CommandStep, SprocketSpeedProfile
+from bunker_exudyn.params.vehicle import VehicleParameters
+from bunker_exudyn.io.results import Result, provenance, source_sha256
+from bunker_exudyn.simulation.settling import SettleCache, plan_settling
+from bunker_exudyn.simulation.runner import Runner, SolverSettings, build_model
+from bunker_exudyn.simulation.stopping import StopRequest
+from bunker_exudyn.model.vehicle import Pose
+
+#: Settling time before the measured part of every run [s]: long enough for the drop of 0.5 mm
+#: and the suspension sag to decay (measured: chassis height within 0.1 mm after 0.3 s).
+DEFAULT_SETTLE_S = 0.5
+#: Settling time on deformable soil [s]: the soil damping makes the sinking a creep with time
+#: constant k_vt / k_tangent (about 0.23 s for the paper's sandy loam; measured sinking rate
+#: 2-5 mm/s at 0.5 s), so about 4.5 time constants.
+DEFAULT_SETTLE_DEFORMABLE_S = 1.0
+
+
+def default_settle_s(terrain, pose: Pose = Pose()) -> float:
+    """Settling time for a vehicle starting at ``pose`` on ``terrain``. [s]"""
+    rigid = terrain.soil_at(pose.x_m, pose.y_m).is_rigid
+    return DEFAULT_SETTLE_S if rigid else DEFAULT_SETTLE_DEFORMABLE_S
+
+
+#: Longest simulated time of one run, settling included (the CLI's limit). [s]
+MAX_RUN_S = 3600.0
+
+
+class StudyError(ValueError):
+    """A study that cannot run (a value out of its range); the message is one line."""
+
+
+@dataclass(frozen=True)
+class Study:
+    """One simulation: vehicle, terrain, input, duration and solver.
+
+    Attributes
+    ----------
+    name : str
+    params : VehicleParameters
+    terrain : object
+        Terrain (height, gradient, soil_at).
+    inputs : SprocketSpeedProfile
+        Sprocket speeds over result time (t = 0 is the end of settling). [rad/s]
+    duration_s : float
+        Simulated time after settling. [s]
+    elements_per_track : int
+    solver : SolverSettings
+    settle_s : float
+        Settling time before t = 0 with zero input. [s]
+    pose : Pose
+        Initial pose.
+    description : str
+    """
+
+    name: str
+    params: VehicleParameters
+    terrain: object
+    inputs: SprocketSpeedProfile
+    duration_s: float
+    elements_per_track: int = 80
+    solver: SolverSettings = SolverSettings()
+    settle_s: float = DEFAULT_SETTLE_S
+    pose: Pose = Pose()
+    pretension_N: float | None = None
+    description: str = ""
+    record_element_fields: bool = True
+
+    def __post_init__(self) -> None:
+        checks = (("duration_s", self.duration_s, 0.0, MAX_RUN_S, False), ("settle_s", self.settle_s, 0.0, 10.0, True),
+                  ("elements_per_track", self.elements_per_track, 20, 1000, True))
+        for name, value, lo, hi, closed in checks:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    (lo <= value if closed else lo < value) and value <= hi):
+                raise StudyError(f"study {self.name!r}: {name} must be a number in {'[' if closed else '('}{lo:g}, "
+                                 f"{hi:g}], got {value!r}")
+        if not isinstance(self.elements_per_track, int):
+            raise StudyError(f"study {self.name!r}: elements_per_track must be an integer, got {self.elements_per_track!r}")
+        if self.settle_s + self.duration_s > MAX_RUN_S:
+            raise StudyError(f"study {self.name!r}: settling ({self.settle_s:g} s) and duration ({self.duration_s:g} s) "
+                             f"exceed the {MAX_RUN_S:g} s a run may last")
+
+    def shifted_inputs(self) -> SprocketSpeedProfile:
+        """The input on solver time: zero during settling, then the study input."""
+        if self.settle_s <= 0.0:
+            return self.inputs
+        t = np.concatenate([[0.0], self.inputs.time_s + self.settle_s])
+        right = np.concatenate([[0.0], self.inputs.right_rad_per_s])
+        left = np.concatenate([[0.0], self.inputs.left_rad_per_s])
+        if self.inputs.time_s[0] <= 0.0 and (self.inputs.right_rad_per_s[0] or self.inputs.left_rad_per_s[0]):
+            # the study input starts moving at t = 0: ramp it in over the last 10 ms of settling
+            t[0] = 0.0
+            t = np.insert(t, 1, max(self.settle_s - 0.01, 0.5 * self.settle_s))
+            right, left = np.insert(right, 1, 0.0), np.insert(left, 1, 0.0)
+        return SprocketSpeedProfile(t, right, left, self.inputs.source)
+
+    def run(self, progress: Callable[[float, float], None] | None = None, max_wall_s: float | None = None,
+            checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0,
+            settle_cache: SettleCache | None = None, stop: StopRequest | None = None) -> Result:
+        """Build a fresh MainSystem, settle, run and return the result (never raises on divergence).
+
+        With ``checkpoint_path``, the result so far (settling samples included, status
+        ``running: checkpoint at t = ... s``) is written there atomically about every
+        ``checkpoint_every_s`` of wall time [s], so a run that is killed leaves a readable file
+        with its data up to the last checkpoint; the caller writes the final result over it.
+
+        With ``settle_cache``, the settled state is restored from it when it holds this study's
+        (:func:`~bunker_exudyn.simulation.settling.settle_key`), and kept in it otherwise; the result's
+        ``settled_state`` attribute says which (see :mod:`bunker_exudyn.simulation.settling`).
+
+        With ``stop`` (:func:`bunker_exudyn.simulation.stopping.stop_on_signals`), a signal stops the run at
+        its next step with everything so far (status ``interrupted at t = ...`` or
+        ``terminated at t = ...``).
+        """
+        solver_inputs = self.shifted_inputs()
+        drive = solver_inputs.filtered(self.params.drive.speed_filter_cutoff_Hz)
+        t0 = time.perf_counter()
+        sc, mbs, model = build_model(self.params, self.terrain, drive, self.elements_per_track, self.pose,
+                                     self.pretension_N, self.solver.force_path)
+        build_s = time.perf_counter() - t0
+
+        def shifted_progress(t: float, wall: float) -> None:
+            if progress is not None:
+                progress(t - self.settle_s, wall)
+
+        plan = plan_settling(self, mbs, model, settle_cache, source_sha256())
+
+        def write_checkpoint(channels: dict, stats, t: float) -> None:
+            partial = _drop_settling(channels, self.settle_s, keep_settling=True)
+            status = f"running: checkpoint at t = {t - self.settle_s:.4f} s"
+            Result(partial, self.result_attributes(model, stats, status, build_s, plan.description)).to_hdf5(checkpoint_path)
+
+        end_s = self.settle_s + self.duration_s
+        runner = Runner(mbs, model, drive, self.solver, end_s, shifted_progress, self.record_element_fields,
+                        max_wall_s, write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
+                        start_s=plan.start_s, stop=stop)
+        # every run stops at the capture time, kept or not, and continues from there as a
+        # restored run does (a new solve from that state), so a restored run takes the same
+        # steps as one that settled
+        plan.run(runner, mbs, model)
+        runner.advance(end_s)
+        channels, stats, status, _ = runner.finish(end_s)
+        # a run that stopped early keeps its settling samples too (at negative time): nothing
+        # it computed is lost
+        channels = _drop_settling(channels, self.settle_s, keep_settling=status != "completed")
+        return Result(channels, self.result_attributes(model, stats, _shift_status(status, self.settle_s), build_s,
+                                                       plan.description))
+
+    def result_attributes(self, model, stats, status: str, build_s: float, settled: str = "computed") -> dict:
+        """Result attributes: setup, solver effort, provenance (``settled``: how the settled
+        state was reached, see :meth:`run`)."""
+        return {
+            "study": self.name,
+            "description": self.description,
+            "status": status,
+            "settled_state": settled,
+            "wall_time_s": stats.wall_s,
+            "cpu_time_s": stats.cpu_s,
+            # wall [s], steps, Newton iterations and Jacobians at the end of settling
+            "settling_effort": _effort_at(stats.step_log, self.settle_s, stats),
+            "solver_time_split_s": stats.timer_s,  # Exudyn's wall-time split (jacobian, factorization, ...) [s]
+            "build_time_s": build_s,
+            "steps": stats.steps,
+            "newton_iterations": stats.newton_iterations,
+            "jacobian_evaluations": stats.jacobians,
+            # steps in which a bogie stop switched off inside its free range was found beyond its
+            # limit (its torque missed for one step; simulate.BogieStops); 0 in every run measured
+            "bogie_stop_misses": stats.bogie_stop_misses,
+            "settle_s": self.settle_s,
+            "duration_s": self.duration_s,
+            "elements_per_track": self.elements_per_track,
+            "vehicle_parameters_file": self.params.source_file,
+            "vehicle_parameters_sha256": self.params.sha256,
+            "vehicle_parameter_overrides": self.params.overrides_json,
+            "terrain": getattr(self.terrain, "name", type(self.terrain).__name__),
+            "soil": getattr(getattr(self.terrain, "soil", None), "name", "various"),
+            "inputs_source": self.inputs.source,
+            "inputs_sha256": hashlib.sha256(np.ascontiguousarray(np.stack(
+                [self.inputs.time_s, self.inputs.right_rad_per_s, self.inputs.left_rad_per_s])).tobytes()).hexdigest(),
+            "solver_settings": asdict(self.solver),
+            "initial_pose": asdict(self.pose),
+            "belt_pretension_N": model.tracks["left"].layout.pretension_N,
+            "total_mass_kg": model.total_mass_kg,
+            # per side, per element, per point (order of the point channels) [m^2]
+            "contact_point_area_m2": {side: [[pt.area_m2 for pt in pts] for pts in tm.contact_points]
+                                      for side, tm in model.tracks.items()},
+            **provenance(),
+        }
+
+
+def _effort_at(step_log: list, t_s: float, stats) -> list:
+    """[wall s, steps, Newton iterations, Jacobians] when the solver passed ``t_s`` (step log).
+
+    The log has a row per step attempt (a step whose Newton failed is retried from the same
+    start time), so the steps done before ``t_s`` are the distinct start times before it.
+    """
+    starts: set[float] = set()
+    for row in step_log:
+        if row[0] >= t_s - 1e-9:
+            return [float(row[1]), len(starts), int(row[3]), int(row[4])]
+        starts.add(row[0])
+    return [stats.wall_s, stats.steps, stats.newton_iterations, stats.jacobians]
+
+
+def _shift_status(status: str, settle_s: float) -> str:
+    """Express a 'diverged / interrupted / terminated at t = X s' status in result time
+    (X - settle_s)."""
+    match = re.match(r"^(diverged|interrupted|terminated) at t = ([-+0-9.eE]+) s(.*)$", status, re.S)
+    if match is None:
+        return status
+    word, t_text, rest = match.groups()
+    return f"{word} at t = {float(t_text) - settle_s:.4f} s{rest}"
+
+
+def _drop_settling(channels: dict[str, np.ndarray], settle_s: float, keep_settling: bool = False
+                   ) -> dict[str, np.ndarray]:
+    """Shift result time so that 0 is the end of settling; drop the settling samples unless asked."""
+    t = channels.get("time_s")
+    if t is None or len(t) == 0:
+        return channels
+    keep = np.ones_like(t, dtype=bool) if keep_settling else t >= settle_s - 1e-9
+    out = {k: v[keep] for k, v in channels.items()}
+    out["time_s"] = out["time_s"] - settle_s
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# built-in manoeuvres
+# ------------------------------------------------------------------------------------------
+def constant_speed_profile(right_rad_per_s: float, left_rad_per_s: float, start_s: float, end_s: float,
+                           source: str) -> SprocketSpeedProfile:
+    """Zero until ``start_s``, then a step (over 10 ms) to constant sprocket speeds."""
+    if start_s <= 0.0:  # moving from t = 0 (the settling phase ramps the input in)
+        t = np.array([0.0, max(end_s, 0.01)])
+        return SprocketSpeedProfile(t, np.full(2, right_rad_per_s), np.full(2, left_rad_per_s), source)
+    t = np.array([0.0, start_s, start_s + 0.01, max(end_s, start_s + 0.02)])
+    return SprocketSpeedProfile(t, np.array([0.0, 0.0, right_rad_per_s, right_rad_per_s]),
+                                np.array([0.0, 0.0, left_rad_per_s, left_rad_per_s]), source)
+
+
+def rest_inputs(duration_s: float) -> SprocketSpeedProfile:
+    return constant_speed_profile(0.0, 0.0, 0.0, duration_s, "rest: zero sprocket speed")
+
+
+def straight_inputs(speed_rad_per_s: float, duration_s: float, start_s: float = 0.0) -> SprocketSpeedProfile:
+    return constant_speed_profile(speed_rad_per_s, speed_rad_per_s, start_s, duration_s,
+                                  f"straight: both sprockets at {speed_rad_per_s:g} rad/s from t = {start_s:g} s")
+
+
+def step_steer_inputs(v_m_per_s: float, omega_rad_per_s: float, duration_s: float, start_s: float = 1.0,
+                      controller=DEFAULT_CONTROLLER_MAP) -> SprocketSpeedProfile:
+    """Commanded V and omega steps at ``start_s``, mapped like the robot's controller does."""
+    prof = SprocketSpeedProfile.commanded([CommandStep(t_s=start_s, v_m_per_s=v_m_per_s, omega_rad_per_s=omega_rad_per_s)],
+                                          controller=controller, dt_s=0.01, end_s=duration_s)
+    return replace(prof, source=f"step-steer command V = {v_m_per_s:g} m/s, omega = {omega_rad_per_s:g} rad/s "
+                                f"at t = {start_s:g} s (controller map r = {controller.rolling_radius_m:.5f} m, "
+                                f"B = {controller.track_width_m:.4f} m)")

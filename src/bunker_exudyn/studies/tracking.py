@@ -1,0 +1,247 @@
+"""Closed-loop trajectory tracking: a pure-pursuit skid-steer controller on the stepping API.
+
+``bunker-exudyn run tracking --path figure-eight --terrain SOIL`` follows a path with the full
+model (or, with ``--model reduced``, the identified reduced model) and reports the cross-track
+error. The controller sees only what a robot has: its pose (ground truth here, as from a
+localisation system) and commands (V, omega) through the robot's own controller map, once per
+control period.
+
+Pure pursuit (Coulter 1992): the goal point is the path point one look-ahead distance L_d ahead
+of the point closest to the vehicle; the commanded curvature kappa = 2 sin(alpha) / L_d with
+alpha the bearing of the goal point in the vehicle frame; omega = V kappa, limited to
+``max_omega_rad_per_s``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from bunker_exudyn.io.results import Result
+
+#: Built-in paths (names for ``--path``).
+PATH_NAMES = ("lane-change", "figure-eight")
+
+
+@dataclass(frozen=True)
+class Path2D:
+    """A planar path as a dense polyline with arc length.
+
+    Attributes
+    ----------
+    name : str
+    xy_m : ndarray (n, 2)
+        Points, world frame. [m]
+    s_m : ndarray (n,)
+        Arc length at the points, from 0. [m]
+    closed : bool
+        The path ends where it starts (a lap).
+    """
+
+    name: str
+    xy_m: np.ndarray
+    s_m: np.ndarray
+    closed: bool = False
+
+    @classmethod
+    def from_points(cls, name: str, xy_m: np.ndarray, closed: bool = False) -> "Path2D":
+        seg = np.linalg.norm(np.diff(xy_m, axis=0), axis=1)
+        return cls(name, np.asarray(xy_m, dtype=float), np.concatenate([[0.0], np.cumsum(seg)]), closed)
+
+    @property
+    def length_m(self) -> float:
+        return float(self.s_m[-1])
+
+    def start_pose(self) -> tuple[float, float, float]:
+        """x [m], y [m] and heading [rad] at the start of the path."""
+        d = self.xy_m[1] - self.xy_m[0]
+        return float(self.xy_m[0, 0]), float(self.xy_m[0, 1]), math.atan2(d[1], d[0])
+
+    def point_at(self, s_m: float) -> np.ndarray:
+        """Point at arc length ``s_m`` (clamped to the path). [m]"""
+        s = min(max(s_m, 0.0), self.length_m)
+        return np.array([np.interp(s, self.s_m, self.xy_m[:, 0]), np.interp(s, self.s_m, self.xy_m[:, 1])])
+
+    def closest(self, xy_m: np.ndarray, s_hint_m: float, window_m: float = 1.0) -> tuple[float, float, np.ndarray]:
+        """(arc length, distance, point) of the path point closest to ``xy_m``, searched within
+        ``window_m`` of ``s_hint_m`` (so a figure-eight's crossing is not mistaken for progress)."""
+        lo = np.searchsorted(self.s_m, s_hint_m - window_m)
+        hi = np.searchsorted(self.s_m, s_hint_m + window_m, side="right")
+        lo, hi = max(lo - 1, 0), min(max(hi, lo + 2), len(self.s_m))
+        a, b = self.xy_m[lo:hi - 1], self.xy_m[lo + 1:hi]
+        d = b - a
+        length2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
+        f = np.clip(np.einsum("ij,ij->i", xy_m - a, d) / length2, 0.0, 1.0)
+        proj = a + f[:, None] * d
+        dist = np.linalg.norm(proj - xy_m, axis=1)
+        k = int(np.argmin(dist))
+        return float(self.s_m[lo + k] + f[k] * math.sqrt(length2[k])), float(dist[k]), proj[k]
+
+
+def lane_change_path(lateral_offset_m: float = 1.0, lead_m: float = 2.0, change_m: float = 3.0,
+                     tail_m: float = 3.0, points: int = 2001) -> Path2D:
+    """Straight ``lead_m``, a cosine-shaped lateral shift of ``lateral_offset_m`` to the left over
+    ``change_m``, straight ``tail_m`` (x forward from the origin). [m]"""
+    x = np.linspace(0.0, lead_m + change_m + tail_m, points)
+    phase = np.clip((x - lead_m) / change_m, 0.0, 1.0)
+    y = 0.5 * lateral_offset_m * (1.0 - np.cos(math.pi * phase))
+    return Path2D.from_points("lane-change", np.column_stack([x, y]))
+
+
+def figure_eight_path(half_width_m: float = 2.0, points: int = 4001) -> Path2D:
+    """Lemniscate of Gerono x = a sin t, y = a sin t cos t, t in [0, 2 pi] (one lap through the
+    origin, where it starts heading +x and up). ``half_width_m`` = a. [m]"""
+    t = np.linspace(0.0, 2.0 * math.pi, points)
+    a = half_width_m
+    return Path2D.from_points("figure-eight", np.column_stack([a * np.sin(t), a * np.sin(t) * np.cos(t)]),
+                              closed=True)
+
+
+def builtin_path(name: str) -> Path2D:
+    if name == "lane-change":
+        return lane_change_path()
+    if name == "figure-eight":
+        return figure_eight_path()
+    raise ValueError(f"--path must be one of {', '.join(PATH_NAMES)} (got {name!r})")
+
+
+@dataclass(frozen=True)
+class PurePursuit:
+    """Pure-pursuit controller (module docstring).
+
+    Attributes
+    ----------
+    speed_m_per_s : float
+        Commanded forward speed V. [m/s]
+    lookahead_m : float
+        Look-ahead distance L_d. [m]
+    max_omega_rad_per_s : float
+        Limit of the commanded yaw rate. [rad/s]
+    """
+
+    speed_m_per_s: float = 0.5
+    lookahead_m: float = 0.6
+    max_omega_rad_per_s: float = 1.5
+
+    def command(self, path: Path2D, xy_m: np.ndarray, yaw_rad: float, s_closest_m: float) -> tuple[float, float]:
+        """(V [m/s], omega [rad/s]) towards the goal point L_d ahead of ``s_closest_m``."""
+        goal = path.point_at(s_closest_m + self.lookahead_m)
+        d = goal - xy_m
+        alpha = math.atan2(d[1], d[0]) - yaw_rad
+        distance = max(math.hypot(d[0], d[1]), 1e-6)
+        kappa = 2.0 * math.sin(alpha) / max(distance, 0.5 * self.lookahead_m)
+        omega = max(-self.max_omega_rad_per_s, min(self.max_omega_rad_per_s, self.speed_m_per_s * kappa))
+        return self.speed_m_per_s, omega
+
+
+@dataclass
+class TrackingOutcome:
+    """Result of :func:`track_path`: the run, the per-sample tracking error and the summary."""
+
+    result: Result
+    summary: dict
+
+
+def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: float = 0.02,
+               max_time_s: float | None = None, progress: Callable[[float, float], None] | None = None,
+               checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0) -> TrackingOutcome:
+    """Drive ``sim`` (any stepping simulation, starting at the path's start pose) along ``path``.
+
+    Stops when the closest path point reaches the end of the path, after ``max_time_s``
+    (default: 1.5 x the path time at the commanded speed + 2 s), or when the model diverges (the
+    run up to then is kept). The cross-track error is the distance of the chassis reference point
+    from the path, per control period. With ``checkpoint_path``, the run so far (status
+    ``running: checkpoint at t = ... s``) is written there atomically about every
+    ``checkpoint_every_s`` of wall time [s], so a killed run leaves a readable file.
+    """
+    from bunker_exudyn.simulation.runner import SimulationDiverged
+    limit = max_time_s if max_time_s is not None else 1.5 * path.length_m / controller.speed_m_per_s + 2.0
+    s_hint, log = 0.0, []
+    wall0, status = time.perf_counter(), "completed"
+    last_checkpoint = wall0
+    while sim.time_s < limit - 1e-9:
+        obs = sim.observe()
+        xy = obs.position_m[:2]
+        s_hint, error, _ = path.closest(xy, s_hint)
+        log.append((obs.time_s, s_hint, error))
+        if s_hint >= path.length_m - 1e-3:
+            break
+        v, omega = controller.command(path, xy, obs.yaw_rad, s_hint)
+        try:
+            sim.step(control_period_s, v_m_per_s=v, omega_rad_per_s=omega)
+        except SimulationDiverged as exc:
+            status = str(exc)
+            break
+        if progress is not None:
+            progress(sim.time_s, time.perf_counter() - wall0)
+        if checkpoint_path is not None and time.perf_counter() - last_checkpoint >= checkpoint_every_s:
+            partial = sim.result()
+            partial.attributes["status"] = f"running: checkpoint at t = {sim.time_s:.4f} s"
+            partial.to_hdf5(checkpoint_path)
+            last_checkpoint = time.perf_counter()
+    wall = time.perf_counter() - wall0
+    result = sim.result()
+    table = np.array(log)
+    t = result["time_s"]
+    xy = result["chassis/position_m"][:, :2]
+    errors, hint = np.zeros(len(t)), 0.0
+    for k in range(len(t)):
+        hint, errors[k], _ = path.closest(xy[k], float(np.interp(t[k], table[:, 0], table[:, 1])))
+    result.channels["tracking/cross_track_error_m"] = errors
+    result.channels["tracking/path_arc_length_m"] = np.interp(t, table[:, 0], table[:, 1])
+    reached = bool(table[-1, 1] >= path.length_m - 1e-3)
+    if status == "completed" and not reached:
+        status = f"path end not reached in {limit:g} s (at s = {table[-1, 1]:.2f} of {path.length_m:.2f} m)"
+    result.attributes.update({"study": "tracking", "tracking_path": path.name,
+                              "tracking_controller": json.dumps(controller.__dict__),
+                              "control_period_s": control_period_s})
+    summary = {
+        "study": "tracking", "path": path.name, "model": result.attributes.get("model", "full"),
+        "status": status if status != "completed" else result.status,
+        "path_length_m": round(path.length_m, 4), "reached_path_end": reached,
+        "simulated_s": round(float(sim.time_s), 4), "wall_time_s": round(wall, 3),
+        "wall_s_per_simulated_s": round(wall / max(sim.time_s, 1e-9), 5),
+        "rms_cross_track_error_m": float(np.sqrt(np.mean(errors ** 2))),
+        "max_cross_track_error_m": float(errors.max()),
+        "final_cross_track_error_m": float(errors[-1]),
+        "controller": controller.__dict__, "control_period_s": control_period_s,
+    }
+    result.attributes["summary"] = json.dumps(summary)
+    return TrackingOutcome(result, summary)
+
+
+def write_tracking_outputs(outcome: TrackingOutcome, path: Path2D, out_dir: str | Path, title: str) -> None:
+    """result.h5, summary.json and tracking.png (path and driven trajectory, error over time)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    outcome.result.to_hdf5(out / "result.h5")
+    (out / "summary.json").write_text(json.dumps(outcome.summary, indent=2))
+    r = outcome.result
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
+    a.plot(path.xy_m[:, 0], path.xy_m[:, 1], "k--", lw=1, label="path")
+    xy = r["chassis/position_m"]
+    a.plot(xy[:, 0], xy[:, 1], "C0", label="vehicle")
+    a.plot(xy[0, 0], xy[0, 1], "go", label="start")
+    a.plot(xy[-1, 0], xy[-1, 1], "rs", label="end")
+    a.set_aspect("equal")
+    a.set_xlabel("x [m]")
+    a.set_ylabel("y [m]")
+    a.legend(loc="best")
+    a.grid(True)
+    b.plot(r["time_s"], 1e3 * r["tracking/cross_track_error_m"])
+    b.set_xlabel("t [s]")
+    b.set_ylabel("cross-track error [mm]")
+    b.grid(True)
+    s = outcome.summary
+    fig.suptitle(f"{title}\nRMS {1e3 * s['rms_cross_track_error_m']:.1f} mm, max {1e3 * s['max_cross_track_error_m']:.1f} mm")
+    fig.tight_layout()
+    fig.savefig(out / "tracking.png", dpi=110)
+    plt.close(fig)

@@ -1,0 +1,601 @@
+"""The paper's five validation experiments (Section 3, Figs. 15-21) as data, and their comparison.
+
+Each :class:`ValidationCase` restates one of the authors' experiment models (facts sheet §9):
+terrain, duration (their ``StopTime``), initial pose (their IMU/VICON point and yaw, converted from
+their y-up world to REP 103 here) and the command the operator gave (paper Secs. 3.1.1-3.3), timed
+like the recorded files (facts sheet §10.1: the first non-zero sample). The registry turns a case
+into a :class:`~bunker_exudyn.simulation.study.Study` (:func:`case_inputs`, :func:`case_pose`);
+every part can be overridden from the command line.
+
+Comparison with measurements (:func:`load_reference`, :func:`compare_with_reference`): a reference
+CSV (``time_s,<signal>_<unit>,...``, :func:`bunker_exudyn.studies.agreement.load_reference_csv`)
+names signals of :data:`SIGNALS`; each is compared on the reference time base with TIC (paper
+eq. 6), RMSE, largest error and correlation (:func:`~bunker_exudyn.studies.agreement.compare_signals`)
+in the reference's unit. TIC < 0.3 is the paper's "good agreement" (Sec. 3). Reference signals are
+in the project's frames: world REP 103 (z up) with result time (0 = end of settling), vehicle
+x forward, y left, z up; angles about those axes (pitch positive = nose down).
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Union
+
+import numpy as np
+
+from bunker_exudyn.simulation.inputs import CommandRamp, CommandStep, SprocketSpeedProfile
+from bunker_exudyn.params.vehicle import VehicleParameters, authors_to_vehicle
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.studies import plots
+from bunker_exudyn.simulation.study import constant_speed_profile
+from bunker_exudyn.studies.agreement import (
+    ReferenceData, ReferenceFileError, compare_signals, load_reference_csv)
+from bunker_exudyn.model.vehicle import Pose
+
+#: The paper's criterion of good agreement (Sec. 3, after eq. 6): TIC below this value. [-]
+GOOD_AGREEMENT_TIC = 0.3
+#: Standard gravity, the unit "g" of the IMU accelerations (authors' IMU_sensor.a). [m/s^2]
+STANDARD_GRAVITY_M_PER_S2 = 9.80665
+#: Column of the paper's "13th element" (Fig. 19) in the per-element channels. [-]
+FIG19_ELEMENT_INDEX = 12
+
+
+# --------------------------------------------------------------------------------------------
+# case definitions
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SprocketStep:
+    """Step of both sprocket speeds at ``t_s`` (the authors' Fig. 21 ``Ramp`` blocks of duration 0).
+
+    Parameters
+    ----------
+    t_s : float
+        Time of the step. [s]
+    right_rad_per_s, left_rad_per_s : float
+        Sprocket speeds after the step, positive = forward. [rad/s]
+    """
+
+    t_s: float
+    right_rad_per_s: float
+    left_rad_per_s: float
+
+
+Command = Union[CommandStep, CommandRamp, SprocketStep]
+
+
+@dataclass(frozen=True)
+class AuthorsStart:
+    """Initial pose as the authors' experiment model sets it (facts sheet §9).
+
+    Parameters
+    ----------
+    imu_point_m : tuple of float
+        IMU/VICON point ``start`` in the authors' world (x, y up, z right). [m]
+    yaw_rad : float
+        Initial yaw b about the authors' (up) y axis, counter-clockwise seen from above. [rad]
+    """
+
+    imu_point_m: tuple[float, float, float]
+    yaw_rad: float
+
+
+@dataclass(frozen=True)
+class ValidationCase:
+    """One validation experiment of the paper.
+
+    Parameters
+    ----------
+    name : str
+        Study name (``fig15`` ...). [-]
+    title : str
+        Manoeuvre as the paper names it. [-]
+    paper_ref : str
+        Section and figure of the paper. [-]
+    terrain : str
+        Built-in terrain or soil name (:func:`~bunker_exudyn.params.terrain.load_terrain`). [-]
+    duration_s : float
+        Simulated time after settling, the authors' ``StopTime``. [s]
+    start : AuthorsStart
+        Initial pose in the authors' frame. [-]
+    commands : tuple
+        Commanded (V, omega) steps/ramps or direct sprocket steps, in time order. [-]
+    recorded_file : str or None
+        Name of the authors' recorded input file of this experiment. [-]
+    figures : tuple of str
+        Figures beyond the six-panel manoeuvre plot: ``"fig19"``, ``"fig21"``. [-]
+    paper_tic : dict
+        TIC per signal as printed in the paper's figure caption. [-]
+    """
+
+    name: str
+    title: str
+    paper_ref: str
+    terrain: str
+    duration_s: float
+    start: AuthorsStart
+    commands: tuple[Command, ...]
+    recorded_file: str | None = None
+    figures: tuple[str, ...] = ()
+    paper_tic: dict[str, float] = field(default_factory=dict)
+
+
+#: Fig. 21 sprocket step of the authors' model (facts sheet §3.6; negated there, positive = forward). [rad/s]
+FIG21_SPROCKET_SPEED_RAD_PER_S = 5.72846083117084
+
+# Start points and yaws as the facts sheet §9 prints them (sums of the authors' offsets kept);
+# command times = first non-zero sample of the recorded files (§10.1), durations = StopTime.
+VALIDATION_CASES: dict[str, ValidationCase] = {case.name: case for case in (
+    ValidationCase(
+        name="fig15", title="indoor step steering (V = 0.5 m/s, omega = 1 rad/s steps)",
+        paper_ref="Sec. 3.1.1, Fig. 15", terrain="flat_linoleum", duration_s=39.0,
+        start=AuthorsStart((5.411049943885385 + 0.012739630961239, 0.45838, 2.581958284866688 + 0.002017940438606),
+                           -0.162526466768425),
+        commands=(CommandStep(t_s=4.617, v_m_per_s=0.5, omega_rad_per_s=1.0),),
+        recorded_file="Fig_15_speeds.mat",
+        paper_tic={"yaw": 0.004, "vx": 0.039, "vy": 0.046, "linear_velocity": 0.028, "angular_velocity": 0.037}),
+    # the recorded ramp (facts sheet §10.2): V step at 3.2 s, right-left difference growing
+    # linearly to its plateau at about 16 s, i.e. omega 0 -> 1 rad/s in about 13 s
+    ValidationCase(
+        name="fig16", title="indoor ramp steering (V = 1 m/s step, omega ramp 0 -> 1 rad/s in 13 s)",
+        paper_ref="Sec. 3.1.2, Fig. 16", terrain="flat_linoleum", duration_s=39.0,
+        start=AuthorsStart((3.94715324412153 + 0.0127822495536560, 0.45838, 3.70264060014460 + 0.000298805176950356),
+                           -0.0237739431485454 + 4.47493047320627e-06),
+        commands=(CommandRamp(t0_s=3.2, t1_s=16.2, v0_m_per_s=1.0, v1_m_per_s=1.0,
+                              omega0_rad_per_s=0.0, omega1_rad_per_s=1.0),),
+        recorded_file="Fig_16_speeds.mat",
+        paper_tic={"yaw": 0.005, "vx": 0.060, "vy": 0.048, "linear_velocity": 0.021, "angular_velocity": 0.044}),
+    ValidationCase(
+        name="fig18", title="outdoor pivot turn (V = 0, omega = 1 rad/s step)",
+        paper_ref="Sec. 3.2.1, Figs. 18 and 19", terrain="sandy_loam_paper", duration_s=38.5,
+        start=AuthorsStart((-0.00838931800339814, 0.45838, -0.00527926685977642), 2.58039403953889),
+        commands=(CommandStep(t_s=3.878, v_m_per_s=0.0, omega_rad_per_s=1.0),),
+        recorded_file="Fig_18_speeds.mat", figures=("fig19",),
+        paper_tic={"yaw": 0.012, "vx": 0.756, "vy": 0.740, "linear_velocity": 0.424, "angular_velocity": 0.037}),
+    ValidationCase(
+        name="fig20", title="outdoor step steering (V = 0.5 m/s, omega = 1 rad/s steps)",
+        paper_ref="Sec. 3.2.2, Fig. 20", terrain="sandy_loam_paper", duration_s=37.5,
+        start=AuthorsStart((-0.00903874225186615 + 0.000928943489953018, 0.45838,
+                            -0.00496296610164084 + 0.000491427617430023), 2.73916727742618 - 0.1),
+        commands=(CommandStep(t_s=3.918, v_m_per_s=0.5, omega_rad_per_s=1.0),),
+        recorded_file="Fig_20_speeds.mat", figures=("fig19",),
+        paper_tic={"yaw": 0.012, "vx": 0.216, "vy": 0.212, "linear_velocity": 0.068, "angular_velocity": 0.080}),
+    ValidationCase(
+        name="fig21", title="climbing a 0.153 m step on concrete (both sprockets stepped, about 0.5 m/s)",
+        paper_ref="Sec. 3.3, Fig. 21", terrain="step_0153_concrete", duration_s=12.0,
+        start=AuthorsStart((-1.0601, 0.45838, 0.0), 0.0),
+        commands=(SprocketStep(t_s=3.0, right_rad_per_s=FIG21_SPROCKET_SPEED_RAD_PER_S,
+                               left_rad_per_s=FIG21_SPROCKET_SPEED_RAD_PER_S),),
+        figures=("fig21",),
+        paper_tic={"pitch_rate": 0.229, "pitch": 0.101, "longitudinal_acceleration": 0.374}),
+)}
+CASE_NAMES: tuple[str, ...] = tuple(VALIDATION_CASES)
+
+
+def first_command_s(case: ValidationCase) -> float:
+    """Time of the first command of ``case`` (the end of its standstill). [s]"""
+    return min(_command_start_s(c) for c in case.commands)
+
+
+def _command_start_s(command: Command) -> float:
+    return command.t0_s if isinstance(command, CommandRamp) else command.t_s
+
+
+def _shifted(command: Command, dt_s: float) -> Command:
+    """The command moved by ``dt_s`` in time. [s]"""
+    if isinstance(command, CommandRamp):
+        return replace(command, t0_s=command.t0_s + dt_s, t1_s=command.t1_s + dt_s)
+    return replace(command, t_s=command.t_s + dt_s)
+
+
+def case_timeline(case: ValidationCase, lead_in_s: float | None = None, duration_scale: float = 1.0,
+                  duration_s: float | None = None) -> tuple[tuple[Command, ...], float]:
+    """Commands and duration of ``case`` with the overrides of ``run``/``validate`` applied.
+
+    Parameters
+    ----------
+    case : ValidationCase
+    lead_in_s : float, optional
+        Standstill before the first command; default the paper's (3-4.6 s). All commands move
+        with it, the duration too. [s]
+    duration_scale : float
+        Factor on the part of the duration after the first command (the manoeuvre itself is not
+        compressed: a fig16 run with a factor below 1 stops during or soon after its ramp). [-]
+    duration_s : float, optional
+        Explicit duration; wins over ``duration_scale``. [s]
+
+    Returns
+    -------
+    tuple
+        (commands, duration [s]).
+    """
+    first = first_command_s(case)
+    lead = first if lead_in_s is None else float(lead_in_s)
+    commands = tuple(_shifted(c, lead - first) for c in case.commands)
+    if duration_s is None:
+        duration_s = lead + duration_scale * (case.duration_s - first)
+    return commands, float(duration_s)
+
+
+def commanded_profile(commands: tuple[Command, ...], duration_s: float) -> SprocketSpeedProfile:
+    """Sprocket speeds of the commands: (V, omega) through the robot's controller map
+    (:data:`~bunker_exudyn.simulation.inputs.DEFAULT_CONTROLLER_MAP`), or direct sprocket steps (10 ms ramp).
+
+    Parameters
+    ----------
+    commands : tuple
+        All :class:`SprocketStep`, or all CommandStep/CommandRamp. [-]
+    duration_s : float
+        Last sample of the profile. [s]
+
+    Returns
+    -------
+    SprocketSpeedProfile
+    """
+    steps = [c for c in commands if isinstance(c, SprocketStep)]
+    if steps:
+        if len(steps) != len(commands) or len(steps) > 1:
+            raise ValueError("commanded_profile: one SprocketStep and no other command is supported")
+        s = steps[0]
+        return constant_speed_profile(s.right_rad_per_s, s.left_rad_per_s, s.t_s, duration_s,
+                                      f"sprocket step to right {s.right_rad_per_s:.6g} / left "
+                                      f"{s.left_rad_per_s:.6g} rad/s at t = {s.t_s:g} s")
+    prof = SprocketSpeedProfile.commanded(list(commands), dt_s=0.01, end_s=max(duration_s, 0.02))
+    return replace(prof, source=f"{prof.source}: {describe_commands(commands)}")
+
+
+def describe_commands(commands: tuple[Command, ...]) -> str:
+    """One-line description of the commands, e.g. ``V = 0.5 m/s, omega = 1 rad/s at t = 4.617 s``."""
+    parts = []
+    for c in commands:
+        if isinstance(c, CommandStep):
+            parts.append(f"V = {c.v_m_per_s:g} m/s, omega = {c.omega_rad_per_s:g} rad/s at t = {c.t_s:g} s")
+        elif isinstance(c, CommandRamp):
+            v = (f"V = {c.v0_m_per_s:g} m/s" if c.v0_m_per_s == c.v1_m_per_s
+                 else f"V {c.v0_m_per_s:g} -> {c.v1_m_per_s:g} m/s")
+            parts.append(f"{v}, omega {c.omega0_rad_per_s:g} -> {c.omega1_rad_per_s:g} rad/s "
+                         f"over t = {c.t0_s:g}-{c.t1_s:g} s")
+        else:
+            parts.append(f"both sprockets to {c.right_rad_per_s:.6g} / {c.left_rad_per_s:.6g} rad/s at t = {c.t_s:g} s")
+    return "; ".join(parts)
+
+
+def case_inputs(case: ValidationCase, args) -> tuple[SprocketSpeedProfile, float, str]:
+    """Input, duration and description of ``case`` from ``run``-like arguments.
+
+    Reads ``inputs`` (recorded file, wins over the command), ``duration``, ``duration_scale`` and
+    ``lead_in_s`` (the latter only shifts the commanded profile).
+
+    Returns
+    -------
+    tuple
+        (profile, duration [s], description).
+    """
+    duration = getattr(args, "duration", None)
+    scale = getattr(args, "duration_scale", None) or 1.0
+    head = f"{case.title} (paper {case.paper_ref})"
+    inputs_path = getattr(args, "inputs", None)
+    if inputs_path is not None:
+        profile = SprocketSpeedProfile.load(inputs_path)
+        _, duration = case_timeline(case, None, scale, duration)
+        return profile, duration, f"{head}; recorded sprocket speeds from {inputs_path}"
+    commands, duration = case_timeline(case, getattr(args, "lead_in_s", None), scale, duration)
+    return commanded_profile(commands, duration), duration, f"{head}; commanded {describe_commands(commands)}"
+
+
+def authors_start_to_pose(start: AuthorsStart, params: VehicleParameters) -> Pose:
+    """Pose of the vehicle origin V (REP 103 world) from the authors' IMU start point and yaw.
+
+    The authors' world is (x, y up, z right) like their chassis frame, so the single conversion
+    :func:`~bunker_exudyn.params.vehicle.authors_to_vehicle` (with no lateral offset) maps a world point
+    to REP 103 (x, y left, z up); their yaw b about the up axis is counter-clockwise seen from
+    above, i.e. our yaw. V lies ``imu`` behind/below the IMU point in the vehicle frame.
+
+    Parameters
+    ----------
+    start : AuthorsStart
+    params : VehicleParameters
+        For the IMU position in the chassis. [-]
+
+    Returns
+    -------
+    Pose
+        x, y of V [m] and yaw [rad].
+    """
+    imu_world = authors_to_vehicle(start.imu_point_m, 0.0)
+    imu_vehicle = authors_to_vehicle(params.chassis.imu_position_m, 0.5 * params.chassis.track_gauge_m)
+    c, s = math.cos(start.yaw_rad), math.sin(start.yaw_rad)
+    return Pose(x_m=float(imu_world[0] - (c * imu_vehicle[0] - s * imu_vehicle[1])),
+                y_m=float(imu_world[1] - (s * imu_vehicle[0] + c * imu_vehicle[1])),
+                yaw_rad=float(start.yaw_rad))
+
+
+def case_pose(case: ValidationCase, params: VehicleParameters, args) -> Pose:
+    """Initial pose of ``case``; ``x_m``, ``y_m`` [m] and ``yaw_deg`` [deg] of ``args`` override it."""
+    pose = authors_start_to_pose(case.start, params)
+    x, y, yaw = (getattr(args, k, None) for k in ("x_m", "y_m", "yaw_deg"))
+    return replace(pose, x_m=pose.x_m if x is None else float(x), y_m=pose.y_m if y is None else float(y),
+                   yaw_rad=pose.yaw_rad if yaw is None else math.radians(yaw))
+
+
+# --------------------------------------------------------------------------------------------
+# summaries and figures
+# --------------------------------------------------------------------------------------------
+def _nanmax_channel(result: Result, names: tuple[str, ...]) -> float | None:
+    values = [np.nanmax(result[n]) for n in names if n in result.channels and np.isfinite(result[n]).any()]
+    return float(max(values)) if values else None
+
+
+def step_climb_summary(result: Result, terrain) -> dict:
+    """Fig. 21 key numbers: peak nose-up pitch, final pitch, height gain, on top, deepest penetration.
+
+    Parameters
+    ----------
+    result : Result
+    terrain : StepTerrain
+        The step (edge ``edge_x_m`` [m], height ``height_m`` [m]).
+
+    Returns
+    -------
+    dict
+        Pitch in deg (REP 103: nose-up is negative, reported as a positive nose-up angle), height
+        gain of the CoM [m], ``ends_on_top`` (every contact point beyond the edge and the CoM
+        within 20 % of the step height of its climbed height), the largest contact-point
+        penetration along the surface normal [m] (a point that passed through the step face
+        would be up to the step height deep) and the largest vertical sinkage [m]. The contact
+        law measures sinkage vertically (facts §7), so a point a fraction of a millimetre into
+        the face's steep tanh transition (slope up to H a / 2 = 765) already has a vertical
+        sinkage of centimetres while it is only micrometres inside the surface.
+    """
+    edge_x_m, step_height_m = float(terrain.edge_x_m), float(terrain.height_m)
+    pitch_deg = np.degrees(result["chassis/rpy_rad"][:, 1])
+    z = result["chassis/position_m"][:, 2]
+    gain = float(z[-1] - z[0])
+    points = [result[n][-1, ..., 0] for n in ("track_left/point_position_m", "track_right/point_position_m")
+              if n in result.channels]
+    beyond = bool(points) and all(np.nanmin(p) > edge_x_m for p in points)
+    return {
+        "peak_nose_up_pitch_deg": round(float(-pitch_deg.min()), 3),
+        "final_pitch_deg": round(float(pitch_deg[-1]), 3),
+        "com_height_gain_m": round(gain, 4),
+        "ends_on_top": bool(beyond and abs(gain - step_height_m) < 0.2 * step_height_m),
+        "max_contact_penetration_m": _max_normal_penetration(result, terrain),
+        "max_vertical_sinkage_m": _nanmax_channel(result, ("track_left/point_total_sinkage_m",
+                                                           "track_right/point_total_sinkage_m")),
+    }
+
+
+def _max_normal_penetration(result: Result, terrain) -> float | None:
+    """Largest sinkage of any contact point measured along the surface normal, s / sqrt(1 + |grad z|^2)
+    (the distance into the tangent plane at the point) [m]; None without point channels."""
+    deepest = None
+    for side in ("left", "right"):
+        names = (f"track_{side}/point_total_sinkage_m", f"track_{side}/point_position_m")
+        if not all(n in result.channels for n in names):
+            continue
+        sinkage, position = result[names[0]], result[names[1]]
+        touching = np.isfinite(sinkage) & (sinkage > 0.0)
+        if not touching.any():
+            continue
+        slope = terrain.gradients(position[..., 0][touching], position[..., 1][touching])
+        normal = sinkage[touching] / np.sqrt(1.0 + (slope ** 2).sum(axis=-1))
+        deepest = max(float(normal.max()), deepest or 0.0)
+    return deepest
+
+
+def spiral_radii(result: Result, times_s: tuple[float, ...]) -> list[float | None]:
+    """Instantaneous radius of the path V / omega at the given times (fig16: shrinks as omega ramps). [m]"""
+    t = result["time_s"]
+    v = result["chassis/velocity_vehicle_m_per_s"][:, 0]
+    w = result["chassis/angular_velocity_rad_per_s"][:, 2]
+    out: list[float | None] = []
+    for tq in times_s:
+        m = np.abs(t - tq) <= 0.25
+        wq = float(np.mean(w[m])) if m.any() else 0.0
+        out.append(round(float(np.mean(v[m])) / wq, 4) if m.any() and abs(wq) > 1e-3 else None)
+    return out
+
+
+def summary_extras(case: ValidationCase, terrain, result: Result) -> dict:
+    """Case-specific numbers added to the run summary (``done when`` criteria of the issue)."""
+    out: dict = {"paper": case.paper_ref}
+    if len(result["time_s"]) < 2:
+        return out
+    if "fig21" in case.figures:
+        out.update(step_climb_summary(result, terrain))
+    if case.name == "fig16":
+        times = tuple(float(t) for t in (6.0, 9.0, 12.0, 15.0, 18.0) if t <= result["time_s"][-1])
+        out["path_radius_at_s"] = dict(zip((f"{t:g}" for t in times), spiral_radii(result, times)))
+    return out
+
+
+def write_case_figures(case: ValidationCase, terrain, result: Result, out_dir: str | Path, title: str,
+                       rolling_radius_m: float, track_width_m: float,
+                       figure_format: plots.FigureFormat = plots.FigureFormat()) -> list[Path]:
+    """The case's figures beyond the six-panel plot: Fig. 19 (grouser sinkage) and Fig. 21 (step;
+    its side view needs the ``terrain``, without which it is left out)."""
+    paths = []
+    if "fig19" in case.figures:
+        path = plots.plot_grouser_sinkage(result, out_dir, title, FIG19_ELEMENT_INDEX, figure_format)
+        paths += [path] if path is not None else []
+    if "fig21" in case.figures and terrain is not None:
+        paths.append(plots.plot_step_climb(result, out_dir, title, terrain, rolling_radius_m, track_width_m,
+                                           STANDARD_GRAVITY_M_PER_S2, figure_format))
+    return paths
+
+
+# --------------------------------------------------------------------------------------------
+# signals and comparison with measurements
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Signal:
+    """A comparable signal of a result.
+
+    Parameters
+    ----------
+    unit : str
+        SI unit of the extracted values (a unit suffix of the reference CSV). [-]
+    channel : str
+        Result channel. [-]
+    column : int or None
+        Column of a 2-D channel. [-]
+    angle : bool
+        Continuous angle: unwrapped, and the reference moved by whole turns to the simulation. [-]
+    description : str
+    """
+
+    unit: str
+    channel: str
+    column: int | None
+    angle: bool = False
+    description: str = ""
+
+    def values(self, result: Result) -> np.ndarray:
+        """The signal over result time, in :attr:`unit`."""
+        data = np.asarray(result[self.channel], dtype=float)
+        y = data if self.column is None else data[:, self.column]
+        return np.unwrap(y) if self.angle else y
+
+
+SIGNALS: dict[str, Signal] = {
+    "x": Signal("m", "chassis/position_m", 0, description="CoM world x (panel a)"),
+    "y": Signal("m", "chassis/position_m", 1, description="CoM world y (panel a)"),
+    "yaw": Signal("rad", "chassis/rpy_rad", 2, True, "yaw, counter-clockwise from world x (panel b)"),
+    "vx": Signal("m_per_s", "chassis/velocity_m_per_s", 0, description="CoM velocity along world x (panel c)"),
+    "vy": Signal("m_per_s", "chassis/velocity_m_per_s", 1, description="CoM velocity along world y (panel d)"),
+    "linear_velocity": Signal("m_per_s", "chassis/velocity_vehicle_m_per_s", 0,
+                              description="forward velocity of the CoM, vehicle x (panel e)"),
+    "angular_velocity": Signal("rad_per_s", "chassis/angular_velocity_rad_per_s", 2,
+                               description="yaw rate about world z (panel f)"),
+    "roll": Signal("rad", "chassis/rpy_rad", 0, True, "roll about vehicle x"),
+    "pitch": Signal("rad", "chassis/rpy_rad", 1, True, "pitch about vehicle y (left), positive = nose down (Fig. 21c)"),
+    "pitch_rate": Signal("rad_per_s", "imu/angular_rate_rad_per_s", 1,
+                         description="IMU rate about vehicle y (left), positive = nose down (Fig. 21b)"),
+    "longitudinal_acceleration": Signal("m_per_s2", "imu/specific_force_m_per_s2", 0,
+                                        description="IMU specific force along vehicle x (Fig. 21d)"),
+    "grouser_sinkage_left": Signal("m", "track_left/element_grouser_sinkage_m", FIG19_ELEMENT_INDEX,
+                                   description="grouser sinkage of element 13, left track (Fig. 19a)"),
+    "grouser_sinkage_right": Signal("m", "track_right/element_grouser_sinkage_m", FIG19_ELEMENT_INDEX,
+                                    description="grouser sinkage of element 13, right track (Fig. 19b)"),
+}
+
+#: Reference units accepted per SI unit, with their factor to the SI unit. [-]
+UNIT_FACTORS: dict[str, dict[str, float]] = {
+    "m": {"m": 1.0},
+    "rad": {"rad": 1.0, "deg": math.pi / 180.0},
+    "m_per_s": {"m_per_s": 1.0},
+    "rad_per_s": {"rad_per_s": 1.0, "deg_per_s": math.pi / 180.0},
+    "m_per_s2": {"m_per_s2": 1.0, "g": STANDARD_GRAVITY_M_PER_S2},
+}
+
+
+def load_reference(path: str | Path) -> ReferenceData:
+    """Read a reference CSV and check that every column is a known signal in a fitting unit.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV ``time_s,<signal>_<unit>,...``, e.g. ``time_s,yaw_deg,angular_velocity_deg_per_s``. [-]
+
+    Returns
+    -------
+    ReferenceData
+
+    Raises
+    ------
+    ReferenceFileError
+        One line naming the file and the column (unknown signal, unit not convertible).
+    """
+    data = load_reference_csv(path)
+    label = Path(path).name
+    for name, (unit, _) in data.signals.items():
+        signal = SIGNALS.get(name)
+        if signal is None:
+            raise ReferenceFileError(f"{label}: column '{name}_{unit}' is no known signal "
+                                     f"(signals: {', '.join(SIGNALS)})")
+        if unit not in UNIT_FACTORS[signal.unit]:
+            raise ReferenceFileError(f"{label}: column '{name}_{unit}' has unit '{unit}'; signal '{name}' "
+                                     f"takes {', '.join(UNIT_FACTORS[signal.unit])}")
+    return data
+
+
+def compare_with_reference(result: Result, reference: ReferenceData, paper_tic: dict[str, float] | None = None
+                           ) -> list[dict]:
+    """Per reference signal: TIC (paper eq. 6), RMSE, largest error, correlation, on the reference times.
+
+    The simulation is converted to the reference's unit and interpolated onto the reference
+    samples inside the common time range (:func:`~bunker_exudyn.studies.agreement.compare_signals`).
+    A signal that cannot be compared (channel missing, NaN in the simulation, no overlap) gets
+    ``None`` metrics and a ``note``.
+
+    Parameters
+    ----------
+    result : Result
+    reference : ReferenceData
+        From :func:`load_reference`. [-]
+    paper_tic : dict, optional
+        The paper's TIC per signal, carried into the rows. [-]
+
+    Returns
+    -------
+    list of dict
+        Rows: signal, unit, tic, rmse, max_abs_error, correlation (None if undefined), n_samples,
+        t_start_s, t_end_s, good_agreement (TIC < 0.3), paper_tic, note. [unit of the reference]
+    """
+    rows = []
+    t_sim = result["time_s"]
+    for name, (unit, y_ref) in reference.signals.items():
+        signal = SIGNALS[name]
+        row = {"signal": name, "unit": unit, "tic": None, "rmse": None, "max_abs_error": None,
+               "correlation": None, "n_samples": 0, "t_start_s": None, "t_end_s": None,
+               "good_agreement": None, "paper_tic": (paper_tic or {}).get(name), "note": ""}
+        try:
+            if signal.channel not in result.channels:
+                raise ValueError(f"the result has no channel {signal.channel}")
+            y_sim = signal.values(result) / UNIT_FACTORS[signal.unit][unit]
+            y = _aligned_angle(t_sim, y_sim, reference.time_s, y_ref, unit) if signal.angle else y_ref
+            cmp = compare_signals(t_sim, y_sim, reference.time_s, y, name=name)
+        except ValueError as exc:
+            row["note"] = str(exc)
+            rows.append(row)
+            continue
+        row.update(tic=cmp.tic, rmse=cmp.rmse, max_abs_error=cmp.max_abs_error,
+                   correlation=None if math.isnan(cmp.correlation) else cmp.correlation,
+                   n_samples=cmp.n_samples, t_start_s=cmp.t_start_s, t_end_s=cmp.t_end_s,
+                   good_agreement=bool(cmp.tic < GOOD_AGREEMENT_TIC))
+        rows.append(row)
+    return rows
+
+
+def _aligned_angle(t_sim: np.ndarray, y_sim: np.ndarray, t_ref: np.ndarray, y_ref: np.ndarray,
+                   unit: str) -> np.ndarray:
+    """Reference angle unwrapped and moved by whole turns to within half a turn of the simulation."""
+    turn = 360.0 if unit == "deg" else 2.0 * math.pi
+    y = np.unwrap(y_ref, period=turn)
+    t0 = max(t_sim[0], t_ref[0])
+    offset = float(np.interp(t0, t_sim, y_sim) - np.interp(t0, t_ref, y))
+    return y + turn * round(offset / turn)
+
+
+METRIC_COLUMNS = ("signal", "unit", "tic", "rmse", "max_abs_error", "correlation", "n_samples", "t_start_s",
+                  "t_end_s", "good_agreement", "paper_tic", "note")
+
+
+def write_metrics(rows: list[dict], reference_path: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
+    """metrics.json and metrics.csv into ``out_dir`` (None = not defined, empty in the CSV)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ref = Path(reference_path)
+    doc = {"reference_file": str(ref), "reference_sha256": hashlib.sha256(ref.read_bytes()).hexdigest(),
+           "criterion": f"TIC < {GOOD_AGREEMENT_TIC:g} = good agreement (paper Sec. 3, eq. 6)", "signals": rows}
+    json_path = out / "metrics.json"
+    json_path.write_text(json.dumps(doc, indent=2, allow_nan=False))
+    csv_path = out / "metrics.csv"
+    with csv_path.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=METRIC_COLUMNS)
+        writer.writeheader()
+        writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in METRIC_COLUMNS} for row in rows)
+    return json_path, csv_path
