@@ -106,7 +106,7 @@ CASES = {
         ("duration zero", ["run", "rest", "--out", "{missing}", "--duration", "0"], ["--duration", "(0, 3600]"]),
         ("duration nan", ["run", "rest", "--out", "{missing}", "--duration", "nan"], ["--duration", "(0, 3600]"]),
         ("duration text", ["run", "rest", "--out", "{missing}", "--duration", "long"], ["--duration", "a number"]),
-        ("elements too few", ["run", "rest", "--out", "{missing}", "--elements", "10"], ["--elements", "(19, 1000]"]),
+        ("elements too few", ["run", "rest", "--out", "{missing}", "--elements", "10"], ["--elements", "[20, 1000]"]),
         ("elements float", ["run", "rest", "--out", "{missing}", "--elements", "80.5"], ["--elements", "an integer"]),
         ("sprocket speed nan", ["run", "straight", "--out", "{missing}", "--sprocket-speed-rad-per-s", "nan"],
          ["--sprocket-speed-rad-per-s", "[-60, 60]"]),
@@ -272,7 +272,7 @@ CASES = {
                                      "{corrupt_run}/result.h5", "--validate", "{missing}/v.h5"],
          ["--validate", "file not found"]),
         ("elements too few", ["identify", "--terrain", "linoleum", "--out", "{missing}/p.toml", "--elements", "5"],
-         ["--elements", "(19, 1000]"]),
+         ["--elements", "[20, 1000]"]),
     ],
     "validate": [
         ("missing --out", ["validate"], ["required: --out"]),
@@ -288,7 +288,7 @@ CASES = {
          ["fig15.csv", "strictly increasing"]),
         ("duration scale zero", ["validate", "--out", "{missing}", "--duration-scale", "0"],
          ["--duration-scale", "(0, 10]"]),
-        ("elements too few", ["validate", "--out", "{missing}", "--elements", "5"], ["--elements", "(19, 1000]"]),
+        ("elements too few", ["validate", "--out", "{missing}", "--elements", "5"], ["--elements", "[20, 1000]"]),
         ("max wall negative", ["validate", "--out", "{missing}", "--max-wall-s", "-1"], ["--max-wall-s", "(0, inf]"]),
     ],
 }

@@ -7,7 +7,6 @@ import json
 import math
 from html.parser import HTMLParser
 from pathlib import Path
-from types import SimpleNamespace
 
 import matplotlib
 
@@ -23,14 +22,15 @@ from bunker_exudyn.params.vehicle import authors_to_vehicle  # noqa: E402
 from bunker_exudyn.io.results import Result  # noqa: E402
 from bunker_exudyn.studies import validation  # noqa: E402
 from bunker_exudyn.studies.agreement import ReferenceFileError, theil_inequality_coefficient  # noqa: E402
+from bunker_exudyn.simulation.options import RunOptions  # noqa: E402
 from bunker_exudyn.studies.registry import STUDY_NAMES, make_study  # noqa: E402
 from bunker_exudyn.studies.report import ReportError, read_study_dir, write_report  # noqa: E402
 
 CASES = ("fig15", "fig16", "fig18", "fig20", "fig21")
 
 
-def _args(**kw) -> SimpleNamespace:
-    return SimpleNamespace(**kw)
+def _args(**kw) -> RunOptions:
+    return RunOptions(**kw)
 
 
 def _commanded_omega(profile, t_s: float) -> float:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -31,7 +30,7 @@ def runs(tmp_path_factory):
 
     def get(name: str):
         if name not in cache:
-            study = make_study(name, SimpleNamespace())
+            study = make_study(name)
             path = Path(made or "/nonexistent") / name / "result.h5"
             result = Result.from_hdf5(path) if path.is_file() else None
             if result is None or not result.completed:

@@ -21,6 +21,7 @@ from bunker_exudyn.simulation.inputs import (
     InputError)
 from bunker_exudyn.params.vehicle import ParameterError
 from bunker_exudyn.model.reduced import ReducedParametersError
+from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.studies.compaction import CompactionError
 from bunker_exudyn.simulation.study import StudyError
@@ -62,18 +63,27 @@ def _positive(name: str, lo: float = 0.0, hi: float = math.inf, integer: bool = 
     return parse
 
 
-def _finite(name: str, bound: float):
-    """Parser of a finite number in [-bound, bound]."""
-    def parse(text: str) -> float:
+def _run_option(flag: str, name: str):
+    """argparse type of a run option: read as its kind and checked against its one declaration
+    (:data:`~bunker_exudyn.simulation.options.RUN_OPTION_FIELDS`)."""
+    spec = RUN_OPTION_FIELDS[name]
+
+    def parse(text: str):
         try:
-            value = float(text)
+            value = int(text) if spec.kind == "int" else float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number (got {text!r})")
-        if not (math.isfinite(value) and abs(value) <= bound):
-            raise argparse.ArgumentTypeError(f"{name} must be in [{-bound:g}, {bound:g}] (got {text})")
-        return value
+            raise argparse.ArgumentTypeError(
+                f"{flag} must be a{'n integer' if spec.kind == 'int' else ' number'} (got {text!r})")
+        try:
+            return spec.check(value)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{flag} {exc}")
     return parse
 
+
+def run_options(args: argparse.Namespace) -> RunOptions:
+    """The run options of parsed ``run``-like arguments (the only place that reads them for a Study)."""
+    return RunOptions.from_mapping(vars(args))
 
 
 def _path(name: str):
@@ -95,28 +105,28 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("study", choices=STUDY_NAMES + ("tracking",))
     r.add_argument("--out", required=True, type=_path("--out"), help="output directory")
     r.add_argument("--inputs", type=_path("--inputs"), help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
-    r.add_argument("--duration", type=_positive("--duration", 0.0, 3600.0), help="simulated time after settling [s]")
-    r.add_argument("--elements", type=_positive("--elements", 19, 1000, integer=True), default=80,
+    r.add_argument("--duration", type=_run_option("--duration", "duration"), help="simulated time after settling [s]")
+    r.add_argument("--elements", type=_run_option("--elements", "elements"), default=80,
                    help="belt elements per track (default 80)")
-    r.add_argument("--sprocket-speed-rad-per-s", type=_finite("--sprocket-speed-rad-per-s", MAX_ABS_SPROCKET_SPEED_RAD_PER_S),
+    r.add_argument("--sprocket-speed-rad-per-s", type=_run_option("--sprocket-speed-rad-per-s", "sprocket_speed_rad_per_s"),
                    default=10.0, help=f"straight: both sprockets [rad/s] (default 10; |W| <= {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g})")
-    r.add_argument("--v-m-per-s", type=_finite("--v-m-per-s", MAX_ABS_V_M_PER_S), default=None,
+    r.add_argument("--v-m-per-s", type=_run_option("--v-m-per-s", "v_m_per_s"), default=None,
                    help=f"step-steer, pivot-turn: commanded forward speed [m/s] (defaults 0.5, 0; |V| <= {MAX_ABS_V_M_PER_S:g})")
-    r.add_argument("--omega-rad-per-s", type=_finite("--omega-rad-per-s", MAX_ABS_OMEGA_RAD_PER_S), default=None,
+    r.add_argument("--omega-rad-per-s", type=_run_option("--omega-rad-per-s", "omega_rad_per_s"), default=None,
                    help=f"step-steer, pivot-turn: commanded yaw rate [rad/s] (default 1; |W| <= {MAX_ABS_OMEGA_RAD_PER_S:g})")
     r.add_argument("--terrain", default=None, help="terrain or soil: a built-in name (data/terrains, data/soils) or a path to a terrain or soil TOML")
-    r.add_argument("--x-m", type=_finite("--x-m", 1e4), default=None,
+    r.add_argument("--x-m", type=_run_option("--x-m", "x_m"), default=None,
                    help="initial world x of the vehicle [m] (default 0; fig*: the paper's)")
-    r.add_argument("--y-m", type=_finite("--y-m", 1e4), default=None,
+    r.add_argument("--y-m", type=_run_option("--y-m", "y_m"), default=None,
                    help="initial world y of the vehicle [m] (default 0; fig*: the paper's)")
-    r.add_argument("--yaw-deg", type=_finite("--yaw-deg", 360.0), default=None,
+    r.add_argument("--yaw-deg", type=_run_option("--yaw-deg", "yaw_deg"), default=None,
                    help="initial heading [deg] (default 0; fig*: the paper's)")
     r.add_argument("--params", type=_path("--params"), default=None, help="vehicle parameter TOML (default: built-in)")
     r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override one parameter by its dotted path, e.g. --set belt.grouser_height_m=0.01 (repeatable)")
-    r.add_argument("--step-s", type=_positive("--step-s", 1e-5, 0.01, closed=True), default=None,
+    r.add_argument("--step-s", type=_run_option("--step-s", "step_s"), default=None,
                    help="solver time step, 1e-5 to 0.01 [s]")
-    r.add_argument("--settle-s", type=_positive("--settle-s", -1e-12, 10.0), default=None, help="settling time [s]")
+    r.add_argument("--settle-s", type=_run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
     r.add_argument("--max-wall-s", type=_positive("--max-wall-s", 0.0), default=None,
                    help="stop (status diverged) after this much wall time [s]")
     r.add_argument("--checkpoint-every-s", type=_positive("--checkpoint-every-s", 0.0, 86400.0), default=30.0,
@@ -127,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--reference", type=_path("--reference"), default=None,
                    help="measured signals CSV (time_s,<signal>_<unit>,...): TIC, RMSE, max error, "
                         "correlation -> DIR/metrics.json, metrics.csv")
-    r.add_argument("--lead-in-s", type=_positive("--lead-in-s", 0.0, 3600.0, closed=True), default=None,
+    r.add_argument("--lead-in-s", type=_run_option("--lead-in-s", "lead_in_s"), default=None,
                    help="fig*: standstill before the first command [s] (default: the paper's, 3-4.6 s)")
     r.add_argument("--path", choices=("lane-change", "figure-eight"), default="lane-change",
                    help="tracking: the path to follow (default lane-change)")
@@ -162,7 +172,7 @@ def _add_identify_parser(sub) -> None:
     i.add_argument("--validate", nargs="+", type=_path("--validate"), default=[],
                    help="result files of other full-model runs (e.g. fig15/result.h5) to validate on: TIC "
                         "of forward speed and yaw rate and the speed ratio")
-    i.add_argument("--elements", type=_positive("--elements", 19, 1000, integer=True), default=80,
+    i.add_argument("--elements", type=_run_option("--elements", "elements"), default=80,
                    help="belt elements per track of the identification run (default 80)")
     i.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -313,13 +323,13 @@ def _add_validation_parsers(sub) -> None:
     v.add_argument("--out", required=True, type=_path("--out"), help="output directory")
     v.add_argument("--duration-scale", type=_positive("--duration-scale", 0.0, 10.0), default=1.0,
                    help="factor on each study's duration after its first command (default 1 = the paper's)")
-    v.add_argument("--duration", type=_positive("--duration", 0.0, 3600.0), default=None,
+    v.add_argument("--duration", type=_run_option("--duration", "duration"), default=None,
                    help="one duration for every study [s] (smoke runs; overrides --duration-scale)")
-    v.add_argument("--elements", type=_positive("--elements", 19, 1000, integer=True), default=80,
+    v.add_argument("--elements", type=_run_option("--elements", "elements"), default=80,
                    help="belt elements per track (default 80)")
-    v.add_argument("--lead-in-s", type=_positive("--lead-in-s", 0.0, 3600.0, closed=True), default=None,
+    v.add_argument("--lead-in-s", type=_run_option("--lead-in-s", "lead_in_s"), default=None,
                    help="standstill before the first command [s] (default: the paper's, 3-4.6 s)")
-    v.add_argument("--settle-s", type=_positive("--settle-s", -1e-12, 10.0), default=None, help="settling time [s]")
+    v.add_argument("--settle-s", type=_run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
     v.add_argument("--inputs-dir", type=_path("--inputs-dir"), default=None,
                    help="folder of the recorded Fig_NN_speeds.mat: studies whose file is there use it")
     v.add_argument("--reference-dir", type=_path("--reference-dir"), default=None, help="folder of reference CSVs named fig15.csv ...")
@@ -452,7 +462,7 @@ def cmd_identify(args) -> int:
         ns = argparse.Namespace(study="identification", terrain=args.terrain, elements=args.elements, quiet=args.quiet,
                                 out=run_dir, max_wall_s=None, checkpoint_every_s=60.0)
         from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
-        study = make_study("identification", ns)
+        study = make_study("identification", RunOptions(terrain=args.terrain, elements=args.elements))
         run_dir.mkdir(parents=True, exist_ok=True)
         if _execute(study, ns, summarise, write_outputs, print_summary=False) != 0:
             raise RuntimeError(f"the identification run diverged (see {run_dir}/result.h5)")
@@ -507,7 +517,7 @@ def cmd_tracking(args) -> int:
             except TerrainError as exc:
                 raise UsageError(f"--terrain {exc}") from None
         args.x_m, args.y_m, args.yaw_deg = x0, y0, math.degrees(yaw0)
-        study = replace(make_study("rest", args), name="tracking", description=f"pure pursuit along {path.name}",
+        study = replace(make_study("rest", run_options(args)), name="tracking", description=f"pure pursuit along {path.name}",
                         record_element_fields=False)
         sim = Simulation(study, max_wall_s=args.max_wall_s, settle_cache=_settle_cache(args))
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
@@ -538,7 +548,7 @@ def cmd_run(args) -> int:
             load_terrain(args.terrain)
         except TerrainError as exc:
             raise UsageError(f"--terrain {exc}") from None
-    study = make_study(args.study, args)  # all user input is read and validated here
+    study = make_study(args.study, run_options(args))  # all user input is read and validated here
     reference = None if args.reference is None else (args.reference, load_reference(args.reference))
     try:  # an unwritable --out fails now, not after the run
         args.out.mkdir(parents=True, exist_ok=True)

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -32,6 +31,7 @@ from bunker_exudyn.io.results import Result, source_sha256
 from bunker_exudyn.simulation.settling import SettleCache, plan_settling
 from bunker_exudyn.simulation.runner import (
     Runner, SimulationDiverged, build_model, chassis_kinematics, sprocket_state)
+from bunker_exudyn.simulation.options import RunOptions, manoeuvre_study
 from bunker_exudyn.simulation.study import Study, _drop_settling, _shift_status, rest_inputs
 
 
@@ -300,7 +300,7 @@ class Simulation(SteppingSimulation):
     Parameters
     ----------
     study : Study
-        Any study (for example from :meth:`create` or ``registry.make_study``).
+        Any study (for example from :meth:`create` or ``studies.registry.make_study``).
     imu_noise : ImuNoise
         IMU error model of :meth:`observe`.
     controller : ControllerMap
@@ -353,10 +353,9 @@ class Simulation(SteppingSimulation):
         ``--set``. Per-element ground fields are not recorded unless asked (they dominate the
         result size and the Python cost of sampling).
         """
-        from bunker_exudyn.studies.registry import make_study
-        args = SimpleNamespace(terrain=terrain, params=params, elements=elements, set=overrides, x_m=x_m, y_m=y_m,
-                               yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s, duration=1.0)
-        study = replace(make_study("rest", args), name="closed-loop", description="controller in the loop",
+        options = RunOptions(terrain=terrain, params=params, elements=elements, overrides=tuple(overrides or ()),
+                             x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s, duration=1.0)
+        study = replace(manoeuvre_study("rest", options), name="closed-loop", description="controller in the loop",
                         record_element_fields=record_element_fields)
         return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache)
 

@@ -1,8 +1,8 @@
-"""The studies the CLI knows: how each is set up from arguments, summarised and written out."""
+"""The named studies (``bunker-exudyn run NAME``): how each is built from the run options,
+summarised and written out."""
 from __future__ import annotations
 
 import json
-import math
 import textwrap
 from pathlib import Path
 
@@ -11,74 +11,39 @@ import numpy as np
 from bunker_exudyn.simulation.energy import energy_summary
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
 from bunker_exudyn.simulation.inputs import DEFAULT_CONTROLLER_MAP, SprocketSpeedProfile, no_slip_kinematics
-from bunker_exudyn.params.vehicle import load_vehicle, parse_overrides
+from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_study, study_from_options
+from bunker_exudyn.simulation.study import Study
 from bunker_exudyn.studies import plots, validation
-from bunker_exudyn.simulation.study import (
-    Study, default_settle_s, rest_inputs, step_steer_inputs, straight_inputs)
 from bunker_exudyn.studies.agreement import ReferenceData
 from bunker_exudyn.params.terrain import TerrainError, load_terrain
-from bunker_exudyn.model.vehicle import Pose
 
-STUDY_NAMES = ("rest", "straight", "step-steer", "pivot-turn", "identification") + validation.CASE_NAMES
-DEFAULT_INDOOR_SOIL = "linoleum"
+STUDY_NAMES = MANOEUVRES + ("identification",) + validation.CASE_NAMES
 
 
-def make_study(name: str, args) -> Study:
-    """Build the study ``name`` from CLI-like arguments (attributes as in ``bunker-exudyn run``).
+def make_study(name: str, options: RunOptions = RunOptions()) -> Study:
+    """Build the study ``name`` (one of :data:`STUDY_NAMES`) from the user's run options.
 
     The paper's validation studies (``fig15`` ... ``fig21``) are defined in
     :mod:`~bunker_exudyn.studies.validation`; their terrain, pose, input and duration are the
-    paper's unless an argument overrides them.
+    paper's unless an option overrides them. The others are the manoeuvres of
+    :func:`~bunker_exudyn.simulation.options.manoeuvre_study` and the identification manoeuvre.
     """
     case = validation.VALIDATION_CASES.get(name)
-    params = load_vehicle(getattr(args, "params", None)).replace_values(
-        parse_overrides(getattr(args, "set", None) or []))
-    terrain = load_terrain(getattr(args, "terrain", None) or (case.terrain if case else DEFAULT_INDOOR_SOIL))
-    solver = SolverSettings() if getattr(args, "step_s", None) is None else SolverSettings(step_s=args.step_s)
-    n = getattr(args, "elements", 80)
-    inputs_path = getattr(args, "inputs", None)
-    duration = getattr(args, "duration", None)
     if case is not None:
-        pose = validation.case_pose(case, params, args)
-        settle = default_settle_s(terrain, pose) if getattr(args, "settle_s", None) is None else args.settle_s
-        inputs, duration, description = validation.case_inputs(case, args)
-        return Study(name=name, params=params, terrain=terrain, inputs=inputs, duration_s=float(duration),
-                     elements_per_track=n, solver=solver, settle_s=settle, pose=pose, description=description)
-    settle = default_settle_s(terrain) if getattr(args, "settle_s", None) is None else args.settle_s
-    if inputs_path is not None:
-        inputs = SprocketSpeedProfile.load(inputs_path)
-        duration = duration or float(inputs.end_s)
-        description = f"recorded sprocket speeds from {inputs_path}"
-    elif name == "rest":
-        duration = duration or 1.0
-        inputs = rest_inputs(duration)
-        description = "standing still on flat ground"
-    elif name == "straight":
-        w = float(getattr(args, "sprocket_speed_rad_per_s", 10.0))
-        duration = duration or 5.0
-        inputs = straight_inputs(w, duration, start_s=0.2)
-        description = f"straight driving, both sprockets at {w:g} rad/s"
-    elif name == "identification":
+        params = options.vehicle()
+        inputs, duration, description = validation.case_inputs(case, options)
+        return study_from_options(name, options, inputs, duration, description, terrain=case.terrain,
+                                  params=params, pose=validation.case_pose(case, params, options))
+    if name == "identification" and options.inputs is None:
         from bunker_exudyn.studies.identification import IDENTIFICATION_DURATION_S, identification_profile
-        duration = duration or IDENTIFICATION_DURATION_S
-        inputs = identification_profile()
-        description = "identification manoeuvre of the reduced model (command steps, src/bunker_exudyn/studies/identification.py)"
-    elif name in ("step-steer", "pivot-turn"):
-        v = getattr(args, "v_m_per_s", None)
-        om = getattr(args, "omega_rad_per_s", None)
-        v = (0.5 if name == "step-steer" else 0.0) if v is None else v
-        om = 1.0 if om is None else om
-        duration = duration or 10.0
-        inputs = step_steer_inputs(v, om, duration, start_s=1.0)
-        description = f"{name}, commanded V = {v:g} m/s and omega = {om:g} rad/s at t = 1 s"
-    else:
+        return study_from_options(name, options, identification_profile(), options.duration or IDENTIFICATION_DURATION_S,
+                                  "identification manoeuvre of the reduced model (command steps, "
+                                  "studies/identification.py)")
+    if name not in STUDY_NAMES:
         raise ValueError(f"unknown study {name!r}")
-    pose = Pose(x_m=getattr(args, "x_m", 0.0) or 0.0, y_m=getattr(args, "y_m", 0.0) or 0.0,
-                yaw_rad=math.radians(getattr(args, "yaw_deg", 0.0) or 0.0))
-    return Study(name=name, params=params, terrain=terrain, inputs=inputs, duration_s=float(duration),
-                 elements_per_track=n, solver=solver, settle_s=settle, pose=pose, description=description)
+    return manoeuvre_study(name, options)
 
 
 def steady_window(result: Result, fraction: float = 0.3) -> np.ndarray:

@@ -20,7 +20,6 @@ import numbers
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Callable, Iterable
 
 import h5py
@@ -28,6 +27,7 @@ import numpy as np
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import validation
+from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies.registry import figures_from_attributes, make_study, summarise, write_outputs
 
 #: Figures in the order the report shows them; any other PNG of a run directory follows. [-]
@@ -350,12 +350,12 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
     plan = []
     for name, case in validation.VALIDATION_CASES.items():
         recorded = Path(inputs_dir) / case.recorded_file if inputs_dir and case.recorded_file else None
-        args = SimpleNamespace(elements=elements, duration_scale=duration_scale, duration=duration_s,
-                               lead_in_s=lead_in_s, settle_s=settle_s,
-                               inputs=recorded if recorded and recorded.is_file() else None)
+        options = RunOptions(elements=elements, duration_scale=duration_scale, duration=duration_s,
+                             lead_in_s=lead_in_s, settle_s=settle_s,
+                             inputs=str(recorded) if recorded and recorded.is_file() else None)
         ref_path = Path(reference_dir) / f"{name}.csv" if reference_dir else None
         reference = (ref_path, validation.load_reference(ref_path)) if ref_path and ref_path.is_file() else None
-        plan.append((make_study(name, args), reference))
+        plan.append((make_study(name, options), reference))
     summaries = []
     for study, reference in plan:
         if log:

@@ -116,15 +116,13 @@ import tomllib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, ProcessPoolExecutor, wait
 from pathlib import Path
-from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, get_type_hints
 
 import numpy as np
 
 from bunker_exudyn.simulation.energy import energy_summary
-from bunker_exudyn.simulation.inputs import (
-    MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S, InputError,
-    SprocketSpeedProfile)
+from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
+from bunker_exudyn.simulation.options import DEFAULT_INDOOR_SOIL, RUN_OPTION_FIELDS, OptionField, RunOptions, is_number
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.params.soils import Soil, SoilError
@@ -478,36 +476,15 @@ def evaluate_metrics(metrics: Sequence[Metric], study: Any, result: Result,
 # ============================================================================================
 # specification
 # ============================================================================================
-@dataclasses.dataclass(frozen=True)
-class _Option:
-    """A study option: kind (float, int, text, path, terrain) and the range ``bunker-exudyn run`` allows."""
-
-    kind: str
-    lo: float = -math.inf
-    hi: float = math.inf
-    lo_open: bool = False
-    default: Any = None
-
-
-#: Study options of ``[base]`` and ``[[vary]]``: the ``bunker-exudyn run`` options with the
-#: CLI's ranges (a unit test checks them against the CLI parser), plus the Study field pretension_N.
-STUDY_OPTIONS: Mapping[str, _Option] = {
-    "duration": _Option("float", 0.0, 3600.0, lo_open=True),
-    "elements": _Option("int", 20, 1000, default=80),
-    "settle_s": _Option("float", 0.0, 10.0),
-    "step_s": _Option("float", 1e-5, 0.01),
-    "v_m_per_s": _Option("float", -MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S),
-    "omega_rad_per_s": _Option("float", -MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S),
-    "sprocket_speed_rad_per_s": _Option("float", -MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
-                                        default=10.0),
-    "x_m": _Option("float", -1e4, 1e4),  # None: the study's own start (fig21 starts before the step)
-    "y_m": _Option("float", -1e4, 1e4),
-    "yaw_deg": _Option("float", -360.0, 360.0),
-    "terrain": _Option("terrain"),
-    "params": _Option("path"),
-    "inputs": _Option("path"),
-    "max_wall_s": _Option("float", 0.0, lo_open=True),
-    "pretension_N": _Option("float", 0.0, lo_open=True),
+#: Study options of ``[base]`` and ``[[vary]]``: the run options of ``bunker-exudyn run`` (their one
+#: declaration, :data:`~bunker_exudyn.simulation.options.RUN_OPTION_FIELDS`), plus the sweep's own
+#: max_wall_s and the Study field pretension_N.
+STUDY_OPTIONS: Mapping[str, OptionField] = {
+    **{name: RUN_OPTION_FIELDS[name] for name in (
+        "duration", "elements", "settle_s", "step_s", "v_m_per_s", "omega_rad_per_s", "sprocket_speed_rad_per_s",
+        "x_m", "y_m", "yaw_deg", "terrain", "params", "inputs")},
+    "max_wall_s": OptionField("float", 0.0, lo_open=True, unit="s"),
+    "pretension_N": OptionField("float", 0.0, lo_open=True, unit="N"),
 }
 _TOP_KEYS = ("schema_version", "description", "metrics", "base", "sampling", "vary", "metric_options")
 _SAMPLING_KEYS = ("method", "samples", "seed")
@@ -531,15 +508,6 @@ def _check_keys(table: Mapping[str, Any], allowed: Sequence[str], file: str, whe
             raise _fail(file, f"{where}{key}", "unknown key" + _suggest(key, allowed))
 
 
-def _is_number(value: Any) -> bool:
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        return False
-    try:
-        return math.isfinite(value)
-    except OverflowError:  # an integer beyond the float range (TOML integers are unbounded)
-        return False
-
-
 def check_option(name: str, value: Any) -> Any:
     """Validate a study option's value as ``bunker-exudyn run`` would; ValueError says what is allowed.
 
@@ -555,18 +523,7 @@ def check_option(name: str, value: Any) -> Any:
     Any
         The value (int for integer options, float for numeric ones). [unit of the option]
     """
-    opt = STUDY_OPTIONS[name]
-    if opt.kind in ("text", "path", "terrain"):
-        if not isinstance(value, str) or not value.strip():
-            raise ValueError(f"must be a non-empty string (got {value!r})")
-        return value
-    if opt.kind == "int" and not (isinstance(value, int) and not isinstance(value, bool)):
-        raise ValueError(f"must be an integer in [{opt.lo:g}, {opt.hi:g}] (got {value!r})")
-    if not _is_number(value):
-        raise ValueError(f"must be a finite number (got {value!r})")
-    if not ((opt.lo < value if opt.lo_open else opt.lo <= value) and value <= opt.hi):
-        raise ValueError(f"must be in {'(' if opt.lo_open else '['}{opt.lo:g}, {opt.hi:g}] (got {value!r})")
-    return int(value) if opt.kind == "int" else float(value)
+    return STUDY_OPTIONS[name].check(value)
 
 
 def vehicle_parameter_paths(params: VehicleParameters) -> dict[str, bool]:
@@ -587,7 +544,7 @@ def vehicle_parameter_paths(params: VehicleParameters) -> dict[str, bool]:
                 walk(value, f"{prefix}{f.name}.")
             elif isinstance(value, tuple):
                 out.update({f"{prefix}{f.name}[{i}]": False for i in range(len(value))})
-            elif _is_number(value):
+            elif is_number(value):
                 out[prefix + f.name] = hints[f.name] is int
 
     walk(params, "")
@@ -834,7 +791,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _parse_base(table: Any, ctx: _Context) -> dict[str, Any]:
-    from bunker_exudyn.studies.registry import DEFAULT_INDOOR_SOIL, STUDY_NAMES
+    from bunker_exudyn.studies.registry import STUDY_NAMES
     if not isinstance(table, Mapping):
         raise _fail(ctx.file, "base", "must be a table [base] with study = ... and its options")
     _check_keys(table, ("study",) + tuple(STUDY_OPTIONS), ctx.file, "[base] ")
@@ -882,7 +839,7 @@ def _parse_values(raw: Any, integer: bool, numeric: bool, field: str, ctx: _Cont
     if not isinstance(raw, list) or not raw:
         raise _fail(ctx.file, field, f"must be a non-empty list (got {raw!r})")
     for value in raw:
-        ok = (_is_number(value) and (not integer or isinstance(value, int))) if numeric else isinstance(value, str)
+        ok = (is_number(value) and (not integer or isinstance(value, int))) if numeric else isinstance(value, str)
         if not ok:
             what = "integers" if integer else "finite numbers" if numeric else "strings"
             raise _fail(ctx.file, field, f"must be a list of {what} (got {value!r})")
@@ -892,7 +849,7 @@ def _parse_values(raw: Any, integer: bool, numeric: bool, field: str, ctx: _Cont
 
 
 def _parse_range(raw: Any, scale: str, integer: bool, field: str, ctx: _Context) -> tuple[float, float]:
-    if not (isinstance(raw, list) and len(raw) == 2 and all(_is_number(v) for v in raw) and raw[0] < raw[1]):
+    if not (isinstance(raw, list) and len(raw) == 2 and all(is_number(v) for v in raw) and raw[0] < raw[1]):
         raise _fail(ctx.file, field, f"must be [lo, hi] of two finite numbers with lo < hi (got {raw!r})")
     if integer and not all(isinstance(v, int) for v in raw):
         raise _fail(ctx.file, field, f"must be [lo, hi] of integers for an integer quantity (got {raw!r})")
@@ -1083,15 +1040,14 @@ def build_point_study(base: Mapping[str, Any], values: Mapping[str, Any]) -> Any
     Study
     """
     from bunker_exudyn.studies.registry import make_study
-    options = {name: opt.default for name, opt in STUDY_OPTIONS.items()}
-    options.update({k: v for k, v in base.items() if k in STUDY_OPTIONS})
+    options = {k: v for k, v in base.items() if k in STUDY_OPTIONS}
     options.update({k: v for k, v in values.items() if k in STUDY_OPTIONS})
-    study = make_study(base["study"], SimpleNamespace(**options))
+    study = make_study(base["study"], RunOptions.from_mapping(options))
     vehicle = {k: v for k, v in values.items() if k not in STUDY_OPTIONS and not k.startswith("soil.")}
     soil = {k[len("soil."):]: v for k, v in values.items() if k.startswith("soil.")}
     changes: dict[str, Any] = {"params": apply_vehicle_overrides(study.params, vehicle),
                                "terrain": apply_soil_overrides(study.terrain, soil)}
-    if options["pretension_N"] is not None:
+    if options.get("pretension_N") is not None:
         changes["pretension_N"] = options["pretension_N"]
     return dataclasses.replace(study, **changes)
 

@@ -31,6 +31,7 @@ from bunker_exudyn.simulation.inputs import CommandRamp, CommandStep, SprocketSp
 from bunker_exudyn.params.vehicle import VehicleParameters, authors_to_vehicle
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import plots
+from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.study import constant_speed_profile
 from bunker_exudyn.studies.agreement import (
     ReferenceData, ReferenceFileError, compare_signals, load_reference_csv)
@@ -263,8 +264,8 @@ def describe_commands(commands: tuple[Command, ...]) -> str:
     return "; ".join(parts)
 
 
-def case_inputs(case: ValidationCase, args) -> tuple[SprocketSpeedProfile, float, str]:
-    """Input, duration and description of ``case`` from ``run``-like arguments.
+def case_inputs(case: ValidationCase, options: RunOptions) -> tuple[SprocketSpeedProfile, float, str]:
+    """Input, duration and description of ``case`` from the run options.
 
     Reads ``inputs`` (recorded file, wins over the command), ``duration``, ``duration_scale`` and
     ``lead_in_s`` (the latter only shifts the commanded profile).
@@ -274,15 +275,15 @@ def case_inputs(case: ValidationCase, args) -> tuple[SprocketSpeedProfile, float
     tuple
         (profile, duration [s], description).
     """
-    duration = getattr(args, "duration", None)
-    scale = getattr(args, "duration_scale", None) or 1.0
+    duration = options.duration
+    scale = options.duration_scale or 1.0
     head = f"{case.title} (paper {case.paper_ref})"
-    inputs_path = getattr(args, "inputs", None)
+    inputs_path = options.inputs
     if inputs_path is not None:
         profile = SprocketSpeedProfile.load(inputs_path)
         _, duration = case_timeline(case, None, scale, duration)
         return profile, duration, f"{head}; recorded sprocket speeds from {inputs_path}"
-    commands, duration = case_timeline(case, getattr(args, "lead_in_s", None), scale, duration)
+    commands, duration = case_timeline(case, options.lead_in_s, scale, duration)
     return commanded_profile(commands, duration), duration, f"{head}; commanded {describe_commands(commands)}"
 
 
@@ -313,12 +314,9 @@ def authors_start_to_pose(start: AuthorsStart, params: VehicleParameters) -> Pos
                 yaw_rad=float(start.yaw_rad))
 
 
-def case_pose(case: ValidationCase, params: VehicleParameters, args) -> Pose:
-    """Initial pose of ``case``; ``x_m``, ``y_m`` [m] and ``yaw_deg`` [deg] of ``args`` override it."""
-    pose = authors_start_to_pose(case.start, params)
-    x, y, yaw = (getattr(args, k, None) for k in ("x_m", "y_m", "yaw_deg"))
-    return replace(pose, x_m=pose.x_m if x is None else float(x), y_m=pose.y_m if y is None else float(y),
-                   yaw_rad=pose.yaw_rad if yaw is None else math.radians(yaw))
+def case_pose(case: ValidationCase, params: VehicleParameters, options: RunOptions) -> Pose:
+    """Initial pose of ``case``; ``x_m``, ``y_m`` [m] and ``yaw_deg`` [deg] of ``options`` override it."""
+    return options.pose(authors_start_to_pose(case.start, params))
 
 
 # --------------------------------------------------------------------------------------------

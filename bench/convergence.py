@@ -1,0 +1,21 @@
+"""Convergence in time step and element count: ``python bench/convergence.py --out DIR`` (about
+10 min). The cases and what they report: :mod:`bunker_exudyn.studies.convergence`."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from bunker_exudyn.studies.convergence import format_table, run_convergence
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True, help="output folder (convergence.json)")
+    ap.add_argument("--duration-s", type=float, default=2.5, help="simulated time of each case [s]")
+    args = ap.parse_args(argv)
+    print(format_table(run_convergence(args.out, args.duration_s, log=lambda line: print(line, flush=True))))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,229 @@
+"""What a user chooses for one run, declared once: the run options with their ranges and units.
+
+:class:`RunOptions` is the scenario as the user states it (vehicle file and overrides, terrain,
+start pose, manoeuvre settings, solver step, settling); :func:`manoeuvre_study` and
+``studies.registry.make_study`` turn it into a :class:`~bunker_exudyn.simulation.study.Study`.
+The command line, the sweep specification and the stepping API all build a ``RunOptions``:
+:data:`RUN_OPTION_FIELDS` is the one table of ranges that ``bunker-exudyn run`` parses with and a
+sweep's ``[base]``/``[[vary]]`` options are checked against. ``None`` means "the study's own
+default" everywhere.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
+from bunker_exudyn.simulation.inputs import (
+    MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S, SprocketSpeedProfile)
+from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.study import (
+    MAX_RUN_S, Study, StudyError, default_settle_s, rest_inputs, step_steer_inputs, straight_inputs)
+
+#: Terrain of a study that names none (the indoor floor of the paper's Sec. 3.1).
+DEFAULT_INDOOR_SOIL = "linoleum"
+
+
+def is_number(value: Any) -> bool:
+    """A finite real number (``bool`` excluded; an integer beyond the float range is not finite)."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
+@dataclass(frozen=True)
+class OptionField:
+    """One option: its kind, allowed range and unit.
+
+    ``kind`` is ``float``, ``int``, ``path`` (a file) or ``terrain`` (a built-in name or a file).
+    The range is ``[lo, hi]``, open at ``lo`` with ``lo_open``. ``unit`` is SI, as in the name.
+    """
+
+    kind: str
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    unit: str = ""
+
+    def describe(self) -> str:
+        """The allowed values in words, e.g. ``in (0, 3600]``."""
+        if self.kind in ("path", "terrain"):
+            return "a non-empty string"
+        return f"in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}]"
+
+    def check(self, value: Any) -> Any:
+        """``value`` as the option's type; ValueError (one line) if it is outside the range."""
+        if self.kind in ("path", "terrain"):
+            if isinstance(value, os.PathLike):
+                value = os.fspath(value)
+            if not isinstance(value, str) or not value.strip() or "\0" in value:
+                raise ValueError(f"must be a non-empty string (got {value!r})")
+            return value
+        if self.kind == "int" and not (isinstance(value, int) and not isinstance(value, bool)):
+            raise ValueError(f"must be an integer in [{self.lo:g}, {self.hi:g}] (got {value!r})")
+        if not is_number(value):
+            raise ValueError(f"must be a finite number {self.describe()} (got {value!r})")
+        if not ((self.lo < value if self.lo_open else self.lo <= value) and value <= self.hi):
+            raise ValueError(f"must be {'an integer ' if self.kind == 'int' else ''}{self.describe()} (got {value!r})")
+        return int(value) if self.kind == "int" else float(value)
+
+
+#: The run options of ``bunker-exudyn run`` (and of a sweep's ``[base]``), by field name of
+#: :class:`RunOptions`. The limits: a run lasts at most MAX_RUN_S; N >= 20 elements close the belt
+#: around the wheels; the command limits are those of the recorded-input reader.
+RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
+    "duration": OptionField("float", 0.0, MAX_RUN_S, lo_open=True, unit="s"),
+    "elements": OptionField("int", 20, 1000),
+    "settle_s": OptionField("float", 0.0, 10.0, unit="s"),
+    "step_s": OptionField("float", 1e-5, 0.01, unit="s"),
+    "v_m_per_s": OptionField("float", -MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s"),
+    "omega_rad_per_s": OptionField("float", -MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s"),
+    "sprocket_speed_rad_per_s": OptionField("float", -MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
+                                            MAX_ABS_SPROCKET_SPEED_RAD_PER_S, unit="rad/s"),
+    "x_m": OptionField("float", -1e4, 1e4, unit="m"),
+    "y_m": OptionField("float", -1e4, 1e4, unit="m"),
+    "yaw_deg": OptionField("float", -360.0, 360.0, unit="deg"),
+    "lead_in_s": OptionField("float", 0.0, MAX_RUN_S, unit="s"),
+    "duration_scale": OptionField("float", 0.0, 10.0, lo_open=True),
+    "terrain": OptionField("terrain"),
+    "params": OptionField("path"),
+    "inputs": OptionField("path"),
+}
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """The user's choices for one run; ``None`` keeps the study's default.
+
+    Attributes
+    ----------
+    params : str or None
+        Vehicle parameter TOML (default: the built-in BUNKER PRO).
+    overrides : tuple of str
+        ``PATH=VALUE`` parameter overrides, as ``--set``.
+    terrain : str or None
+        Built-in terrain or soil name, or a TOML path (default: the study's, else linoleum).
+    inputs : str or None
+        Recorded sprocket speeds (.mat or .csv); wins over the study's own command.
+    duration : float or None
+        Simulated time after settling. [s]
+    elements : int
+        Belt elements per track. [-]
+    settle_s, step_s : float or None
+        Settling time and solver step. [s]
+    sprocket_speed_rad_per_s : float or None
+        ``straight``: both sprockets (default 10). [rad/s]
+    v_m_per_s, omega_rad_per_s : float or None
+        ``step-steer``/``pivot-turn`` command (defaults 0.5 or 0 m/s, 1 rad/s). [m/s], [rad/s]
+    x_m, y_m, yaw_deg : float or None
+        Start pose in the world (default the origin, or the paper's for fig*). [m], [m], [deg]
+    lead_in_s : float or None
+        fig*: standstill before the first command (default the paper's). [s]
+    duration_scale : float or None
+        fig*: multiple of the paper's duration (the report's quick suite uses less than 1). [-]
+    """
+
+    params: str | None = None
+    overrides: tuple[str, ...] = ()
+    terrain: str | None = None
+    inputs: str | None = None
+    duration: float | None = None
+    elements: int = 80
+    settle_s: float | None = None
+    step_s: float | None = None
+    sprocket_speed_rad_per_s: float | None = None
+    v_m_per_s: float | None = None
+    omega_rad_per_s: float | None = None
+    x_m: float | None = None
+    y_m: float | None = None
+    yaw_deg: float | None = None
+    lead_in_s: float | None = None
+    duration_scale: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, spec in RUN_OPTION_FIELDS.items():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            try:
+                object.__setattr__(self, name, spec.check(value))
+            except ValueError as exc:
+                raise StudyError(f"run option {name}: {exc}") from None
+        object.__setattr__(self, "overrides", tuple(self.overrides or ()))
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> "RunOptions":
+        """The options among ``values`` (other keys are ignored; ``set`` is read as ``overrides``)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        chosen = {k: v for k, v in values.items() if k in names and v is not None}
+        if values.get("set"):
+            chosen["overrides"] = tuple(values["set"])
+        return cls(**chosen)
+
+    def vehicle(self) -> VehicleParameters:
+        """The vehicle parameters: the file (or the built-in set) with the overrides applied."""
+        return load_vehicle(self.params).replace_values(parse_overrides(list(self.overrides)))
+
+    def solver(self) -> SolverSettings:
+        """Solver settings: the defaults, with ``step_s`` if given."""
+        return SolverSettings() if self.step_s is None else SolverSettings(step_s=self.step_s)
+
+    def pose(self, default: Pose = Pose()) -> Pose:
+        """Start pose: ``default`` with the given x, y [m] and yaw [deg] in its place."""
+        return Pose(x_m=default.x_m if self.x_m is None else self.x_m,
+                    y_m=default.y_m if self.y_m is None else self.y_m,
+                    yaw_rad=default.yaw_rad if self.yaw_deg is None else math.radians(self.yaw_deg))
+
+
+def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProfile, duration_s: float,
+                       description: str, terrain: str | None = None, params: VehicleParameters | None = None,
+                       pose: Pose | None = None) -> Study:
+    """A Study of ``inputs`` [rad/s] for ``duration_s`` [s] with the vehicle, terrain, pose, solver
+    and settling of ``options``; ``terrain``, ``params`` and ``pose`` are the study's own defaults."""
+    params = options.vehicle() if params is None else params
+    world = load_terrain(options.terrain or terrain or DEFAULT_INDOOR_SOIL)
+    pose = options.pose() if pose is None else pose
+    settle = default_settle_s(world, pose) if options.settle_s is None else options.settle_s
+    return Study(name=name, params=params, terrain=world, inputs=inputs, duration_s=float(duration_s),
+                 elements_per_track=options.elements, solver=options.solver(), settle_s=settle, pose=pose,
+                 description=description)
+
+
+#: The manoeuvres :func:`manoeuvre_study` builds (the paper's cases are in ``studies.validation``).
+MANOEUVRES = ("rest", "straight", "step-steer", "pivot-turn")
+
+
+def manoeuvre_study(name: str, options: RunOptions = RunOptions()) -> Study:
+    """The built-in manoeuvre ``name`` (one of :data:`MANOEUVRES`), or any name driven by the
+    recorded inputs of ``options.inputs``."""
+    duration = options.duration
+    if options.inputs is not None:
+        inputs = SprocketSpeedProfile.load(options.inputs)
+        duration = duration or float(inputs.end_s)
+        description = f"recorded sprocket speeds from {options.inputs}"
+    elif name == "rest":
+        duration = duration or 1.0
+        inputs = rest_inputs(duration)
+        description = "standing still on flat ground"
+    elif name == "straight":
+        w = 10.0 if options.sprocket_speed_rad_per_s is None else options.sprocket_speed_rad_per_s
+        duration = duration or 5.0
+        inputs = straight_inputs(w, duration, start_s=0.2)
+        description = f"straight driving, both sprockets at {w:g} rad/s"
+    elif name in ("step-steer", "pivot-turn"):
+        v = (0.5 if name == "step-steer" else 0.0) if options.v_m_per_s is None else options.v_m_per_s
+        om = 1.0 if options.omega_rad_per_s is None else options.omega_rad_per_s
+        duration = duration or 10.0
+        inputs = step_steer_inputs(v, om, duration, start_s=1.0)
+        description = f"{name}, commanded V = {v:g} m/s and omega = {om:g} rad/s at t = 1 s"
+    else:
+        raise ValueError(f"unknown manoeuvre {name!r} (one of {', '.join(MANOEUVRES)})")
+    return study_from_options(name, options, inputs, duration, description)
