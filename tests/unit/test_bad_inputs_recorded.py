@@ -14,7 +14,7 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
+from bunker_exudyn.simulation.inputs import InputError, RecordedInputError, SprocketSpeedProfile
 
 T = np.array([[0.0, 0.02, 0.04, 0.06]])
 W = np.array([[0.0, 1.0, 2.0, 2.0]])
@@ -169,7 +169,7 @@ def test_bad_recorded_input(tmp_path: Path, case_id: str, name: str, writer, fie
     with pytest.raises(InputError) as info:
         SprocketSpeedProfile.load(path)
     message = str(info.value)
-    assert type(info.value) is InputError
+    assert type(info.value) is RecordedInputError
     assert len(message.splitlines()) == 1, message
     assert message.startswith(f"{name}: "), message
     assert field in message and allowed in message, message

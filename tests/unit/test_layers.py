@@ -14,7 +14,7 @@ import pytest
 import bunker_exudyn
 
 PACKAGE = Path(bunker_exudyn.__file__).resolve().parent
-RANK = {"jit": 0, "data": 0, "params": 1, "io": 1, "physics": 2, "model": 3, "simulation": 4, "studies": 5,
+RANK = {"jit": 0, "schema": 0, "data": 0, "params": 1, "io": 1, "physics": 2, "model": 3, "simulation": 4, "studies": 5,
         "cli": 6, "__main__": 7}
 
 

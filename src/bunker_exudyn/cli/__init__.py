@@ -17,26 +17,20 @@ from pathlib import Path
 
 import bunker_exudyn
 from bunker_exudyn.simulation.inputs import (
-    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S,
-    InputError)
-from bunker_exudyn.params.vehicle import ParameterError
+    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S)
 from bunker_exudyn.model.reduced import ReducedParametersError
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.stopping import stop_on_signals
-from bunker_exudyn.studies.compaction import CompactionError
-from bunker_exudyn.simulation.study import StudyError
 from bunker_exudyn.params.soils import SoilError
 from bunker_exudyn.params.terrain import TerrainError
-from bunker_exudyn.studies.sweep import SweepError
-from bunker_exudyn.studies.agreement import ReferenceFileError
-from bunker_exudyn.studies.report import ReportError
+from bunker_exudyn.schema import InputError, one_line
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 1
 EXIT_INTERNAL = 3
 
 
-class UsageError(ValueError):
+class UsageError(InputError):
     """A command-line argument is invalid (one-line message)."""
 
 
@@ -430,7 +424,7 @@ def _load_result(option: str, path: Path):
     try:
         result = Result.from_hdf5(path)
     except (OSError, KeyError, ValueError) as exc:
-        raise UsageError(f"{option} {path}: not a readable result file ({_one_line(exc)[:120]})") from None
+        raise UsageError(f"{option} {path}: not a readable result file ({one_line(exc)[:120]})") from None
     missing = [c for c in ("time_s", "chassis/velocity_vehicle_m_per_s", "chassis/angular_velocity_rad_per_s",
                            "inputs/sprocket_speed_right_rad_per_s", "inputs/sprocket_speed_left_rad_per_s")
                if c not in result.channels]
@@ -556,7 +550,7 @@ def cmd_run(args) -> int:
         raise UsageError(f"--out {args.out}: cannot create the directory ({exc.strerror or exc})") from None
     try:
         return _execute(study, args, summarise, functools.partial(write_outputs, reference=reference))
-    except (ParameterError, InputError, SoilError, TerrainError) as exc:  # raised by our own code, not the input
+    except InputError as exc:  # raised by our own code after every input was read and checked
         raise RuntimeError(f"internal error after input validation: {exc}") from exc
 
 
@@ -643,14 +637,9 @@ def cmd_sweep(args) -> int:
     return 0 if outcome.all_completed else EXIT_DIVERGED
 
 
-def _one_line(exc: BaseException) -> str:
-    """The message on one line (any line break of a value it quotes becomes a space)."""
-    return " ".join(str(exc).split())
-
-
 def _warning_line(message, category, filename, lineno, line=None) -> str:
     """Warnings of the library (e.g. a settled state that could not be kept) as one line."""
-    return f"warning: {_one_line(message)}\n"
+    return f"warning: {one_line(message)}\n"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -670,11 +659,10 @@ def _dispatch(argv: list[str], debug: bool) -> int:
                     "sweep": cmd_sweep, "compaction": cmd_compaction, "identify": cmd_identify, "plot": cmd_plot,
                     "export": cmd_export, "animate": cmd_animate}
         return commands[args.command](args)
-    except (UsageError, ParameterError, InputError, SoilError, TerrainError, CompactionError, SweepError,
-            ReferenceFileError, ReportError, ReducedParametersError, StudyError) as exc:
+    except InputError as exc:  # every reader's bad-input error (bunker_exudyn.schema), UsageError included
         if debug:
             raise
-        print(f"error: {_one_line(exc) or type(exc).__name__}", file=sys.stderr)
+        print(f"error: {one_line(exc) or type(exc).__name__}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
@@ -682,7 +670,7 @@ def _dispatch(argv: list[str], debug: bool) -> int:
     except Exception as exc:  # an internal error: say so in one line, never a traceback
         if debug:
             raise
-        print(f"internal error: {type(exc).__name__}: {_one_line(exc)[:300]} "
+        print(f"internal error: {type(exc).__name__}: {one_line(exc)[:300]} "
               f"(rerun with --debug for a traceback)", file=sys.stderr)
         return EXIT_INTERNAL
 

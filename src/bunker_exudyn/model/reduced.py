@@ -39,12 +39,13 @@ import math
 import tomllib
 from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
+from bunker_exudyn.schema import InputError
 
 #: Speed below which rolling resistance fades out linearly (regularisation). [m/s]
 ROLLING_RESISTANCE_REGULARISATION_M_PER_S = 0.05
 
 
-class ReducedParametersError(ValueError):
+class ReducedParametersError(InputError):
     """A reduced-model parameter file or value is invalid (one-line message)."""
 
 

@@ -40,6 +40,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+from bunker_exudyn.schema import InputError, as_float, did_you_mean, is_bare_name, read_utf8, short
 
 __all__ = ["Soil", "SoilError", "SCHEMA_VERSION", "load_soil", "list_soils", "soil_from_mapping"]
 
@@ -64,7 +65,7 @@ _NUMERIC_RULES: dict[str, tuple[Callable[[float], bool], str]] = {
 }
 
 #: Explicitly named non-SI keys: key -> (SI key, factor to SI).
-_SCALED_KEYS: dict[str, tuple[str, float]] = {
+SCALED_KEYS: dict[str, tuple[str, float]] = {
     "k_c_kN_per_m_n1": ("k_c_N_per_m_n1", 1e3),
     "k_phi_kN_per_m_n2": ("k_phi_N_per_m_n2", 1e3),
     "cohesion_kPa": ("cohesion_Pa", 1e3),
@@ -72,32 +73,13 @@ _SCALED_KEYS: dict[str, tuple[str, float]] = {
     "specific_weight_kN_per_m3": ("specific_weight_N_per_m3", 1e3),
 }
 
-_VALUE_KEYS: tuple[str, ...] = tuple(_NUMERIC_RULES) + ("is_rigid",)
-_FILE_KEYS: tuple[str, ...] = (("schema_version",) + _TEXT_KEYS + _VALUE_KEYS
-                               + tuple(_SCALED_KEYS) + ("source",))
+VALUE_KEYS: tuple[str, ...] = tuple(_NUMERIC_RULES) + ("is_rigid",)
+_FILE_KEYS: tuple[str, ...] = (("schema_version",) + _TEXT_KEYS + VALUE_KEYS
+                               + tuple(SCALED_KEYS) + ("source",))
 
 
-class SoilError(ValueError):
+class SoilError(InputError):
     """Invalid or missing soil definition (one-line message naming file and key)."""
-
-    def __init__(self, message: str) -> None:
-        # one line whatever a value or a parser message holds
-        super().__init__(" ".join(str(message).split()))
-
-
-def _read_utf8(resource, origin: str, what: str, fail) -> str:
-    """Text of a UTF-8 file (a Path or package resource); any failure as one-line ``fail(origin, None, msg)``.
-
-    Shared by the soil and terrain loaders (``fail`` builds their own error class).
-    """
-    try:
-        return resource.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise fail(origin, None, f"cannot read {what} ({exc.strerror or exc})") from None
-    except UnicodeDecodeError as exc:
-        raise fail(origin, None, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-    except ValueError as exc:  # a NUL byte in the name
-        raise fail(origin, None, f"cannot read {what} ({exc})") from None
 
 
 def _fail(origin: str, key: str | None, message: str) -> SoilError:
@@ -175,7 +157,7 @@ class Soil:
     def __post_init__(self) -> None:
         """Validate the values (same rules as the TOML loader)."""
         values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                  if f.name in _VALUE_KEYS}
+                  if f.name in VALUE_KEYS}
         checked = _check_values(values, f"Soil({self.name!r})")
         for key, value in checked.items():   # store ints given by a caller as floats
             object.__setattr__(self, key, value)
@@ -244,25 +226,11 @@ def _check_number(value: Any, key: str, origin: str) -> float:
     check, allowed = _NUMERIC_RULES[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _fail(origin, key, f"must be a number ({allowed}), got {type(value).__name__} "
-                                 f"{_short(value)}")
-    number = _as_float(value)
+                                 f"{short(value)}")
+    number = as_float(value)
     if not math.isfinite(number) or not check(number):
-        raise _fail(origin, key, f"must be {allowed} and finite, got {_short(value)}")
+        raise _fail(origin, key, f"must be {allowed} and finite, got {short(value)}")
     return number
-
-
-def _as_float(value: int | float) -> float:
-    """float(value), inf for an integer beyond the float range (TOML integers are unbounded)."""
-    try:
-        return float(value)
-    except OverflowError:
-        return math.inf if value > 0 else -math.inf
-
-
-def _short(value: Any) -> str:
-    """repr of a value for a message, cut to 60 characters."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _check_values(values: Mapping[str, Any], origin: str) -> dict[str, Any]:
@@ -283,42 +251,18 @@ def _check_values(values: Mapping[str, Any], origin: str) -> dict[str, Any]:
     checked: dict[str, Any] = {}
     for key in _NUMERIC_RULES:
         if key not in values:
-            alternatives = [k for k, (si, _) in _SCALED_KEYS.items() if si == key]
+            alternatives = [k for k, (si, _) in SCALED_KEYS.items() if si == key]
             alt = f" (or '{alternatives[0]}')" if alternatives else ""
             raise _fail(origin, key, f"missing (required{alt}, {_NUMERIC_RULES[key][1]})")
         checked[key] = _check_number(values[key], key, origin)
     rigid = values.get("is_rigid", False)
     if not isinstance(rigid, bool):
-        raise _fail(origin, "is_rigid", f"must be true or false, got {_short(rigid)}")
+        raise _fail(origin, "is_rigid", f"must be true or false, got {short(rigid)}")
     checked["is_rigid"] = rigid
     if checked["k_c_N_per_m_n1"] == 0.0 and checked["k_phi_N_per_m_n2"] == 0.0:
         raise _fail(origin, "k_phi_N_per_m_n2", "k_c and k_phi must not both be 0 "
                                                 "(the soil would carry no load)")
     return checked
-
-
-def _did_you_mean(key: str, allowed: tuple[str, ...]) -> str:
-    """Suggestion text for an unknown key.
-
-    Parameters
-    ----------
-    key : str
-        Unknown key [-].
-    allowed : tuple of str
-        Known keys [-].
-
-    Returns
-    -------
-    str
-        "; did you mean 'x'?" or a list of the allowed keys [-].
-    """
-    prefixed = [a for a in allowed if a.startswith(key + "_")]  # e.g. 'k_c' -> unit variants
-    if prefixed:
-        return f"; did you mean {' or '.join(repr(a) for a in prefixed)}? (units are in the key)"
-    close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
-    if close:
-        return f"; did you mean '{close[0]}'?"
-    return f"; allowed keys: {', '.join(allowed)}"
 
 
 def _resolve_scaled_keys(data: Mapping[str, Any], origin: str) -> dict[str, Any]:
@@ -336,16 +280,16 @@ def _resolve_scaled_keys(data: Mapping[str, Any], origin: str) -> dict[str, Any]
     dict
         Content with only SI value keys [SI].
     """
-    resolved = {k: v for k, v in data.items() if k not in _SCALED_KEYS}
-    for key, (si_key, factor) in _SCALED_KEYS.items():
+    resolved = {k: v for k, v in data.items() if k not in SCALED_KEYS}
+    for key, (si_key, factor) in SCALED_KEYS.items():
         if key not in data:
             continue
         if si_key in data:
             raise _fail(origin, key, f"given together with '{si_key}'; use only one of them")
         raw = data[key]
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-            raise _fail(origin, key, f"must be a number, got {type(raw).__name__} {_short(raw)}")
-        resolved[si_key] = _as_float(raw) * factor
+            raise _fail(origin, key, f"must be a number, got {type(raw).__name__} {short(raw)}")
+        resolved[si_key] = as_float(raw) * factor
     return resolved
 
 
@@ -366,15 +310,15 @@ def _check_sources(raw: Any, origin: str) -> tuple[tuple[str, str], ...]:
     """
     if not isinstance(raw, Mapping):
         raise _fail(origin, "source", "must be a table of key = \"text\"")
-    allowed = _VALUE_KEYS + tuple(_SCALED_KEYS)
+    allowed = VALUE_KEYS + tuple(SCALED_KEYS)
     notes = []
     for key, text in raw.items():
         if key not in allowed:
-            raise _fail(origin, f"source.{key}", "unknown value key" + _did_you_mean(key,
+            raise _fail(origin, f"source.{key}", "unknown value key" + did_you_mean(key,
                                                                                      allowed))
         if not isinstance(text, str):
             raise _fail(origin, f"source.{key}", f"must be a string, got {text!r}")
-        notes.append((_SCALED_KEYS.get(key, (key, 1.0))[0], text))
+        notes.append((SCALED_KEYS.get(key, (key, 1.0))[0], text))
     return tuple(notes)
 
 
@@ -400,7 +344,7 @@ def soil_from_mapping(data: Mapping[str, Any], origin: str = "<mapping>") -> Soi
     """
     for key in data:
         if key not in _FILE_KEYS:
-            raise _fail(origin, key, "unknown key" + _did_you_mean(key, _FILE_KEYS))
+            raise _fail(origin, key, "unknown key" + did_you_mean(key, _FILE_KEYS))
     version = data.get("schema_version")
     if not isinstance(version, int) or isinstance(version, bool) or version != SCHEMA_VERSION:
         raise _fail(origin, "schema_version",
@@ -443,25 +387,6 @@ def list_soils() -> list[str]:
                   if entry.name.endswith(".toml"))
 
 
-def _is_bare_name(name_or_path: str | os.PathLike[str]) -> bool:
-    """True if the argument is a bundled-soil name rather than a path.
-
-    Parameters
-    ----------
-    name_or_path : str or os.PathLike
-        Argument of :func:`load_soil` [-].
-
-    Returns
-    -------
-    bool
-        No directory part and no ``.toml`` suffix, given as a str [-].
-    """
-    if not isinstance(name_or_path, str):
-        return False
-    return (os.sep not in name_or_path and "/" not in name_or_path
-            and not name_or_path.endswith(".toml"))
-
-
 def _parse_toml(text: str, origin: str) -> dict[str, Any]:
     """Parse TOML text, turning syntax errors into :class:`SoilError`.
 
@@ -502,7 +427,7 @@ def load_soil(name_or_path: str | os.PathLike[str]) -> Soil:
     SoilError
         Unknown name, unreadable file, invalid TOML or invalid values.
     """
-    if _is_bare_name(name_or_path):
+    if is_bare_name(name_or_path):
         resource = _package_soil_dir() / f"{name_or_path}.toml"
         origin = str(resource)
         try:
@@ -519,5 +444,5 @@ def load_soil(name_or_path: str | os.PathLike[str]) -> Soil:
     else:
         path = Path(name_or_path)
         origin = str(path)
-        text = _read_utf8(path, origin, "soil file", _fail)
+        text = read_utf8(path, origin, "soil file", _fail)
     return soil_from_mapping(_parse_toml(text, origin), origin)

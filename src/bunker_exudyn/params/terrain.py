@@ -89,10 +89,10 @@ import numpy as np
 from bunker_exudyn.params import surface as surf
 from bunker_exudyn.params.soils import Soil, SoilError, list_soils, load_soil, soil_from_mapping
 # the soil loader's wording for unknown keys and its name-or-path rule, shared on purpose
-from bunker_exudyn.params.soils import _as_float, _did_you_mean, _is_bare_name, _read_utf8, _short
-from bunker_exudyn.params.soils import _SCALED_KEYS, _VALUE_KEYS
+from bunker_exudyn.params.soils import SCALED_KEYS, VALUE_KEYS
+from bunker_exudyn.schema import InputError, as_float, did_you_mean, is_bare_name, read_utf8, short
 
-_SOIL_VALUE_KEYS = frozenset(_VALUE_KEYS) | frozenset(_SCALED_KEYS)
+_SOIL_VALUE_KEYS = frozenset(VALUE_KEYS) | frozenset(SCALED_KEYS)
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
@@ -139,12 +139,8 @@ _NUMBER_RULES: dict[str, tuple[Callable[[float], bool], str]] = {
 }
 
 
-class TerrainError(ValueError):
+class TerrainError(InputError):
     """Invalid or missing terrain definition (one-line message naming file and key)."""
-
-    def __init__(self, message: str) -> None:
-        # one line whatever a value or a parser message holds
-        super().__init__(" ".join(str(message).split()))
 
 
 def _fail(origin: str, key: str | None, message: str) -> TerrainError:
@@ -172,10 +168,10 @@ def _check_number(value: Any, key: str, origin: str) -> float:
     """
     check, allowed = _NUMBER_RULES[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(origin, key, f"must be a number ({allowed}), got {_short(value)}")
-    number = _as_float(value)
+        raise _fail(origin, key, f"must be a number ({allowed}), got {short(value)}")
+    number = as_float(value)
     if not (math.isfinite(number) and check(number)):
-        raise _fail(origin, key, f"must be finite and {allowed}, got {_short(value)}")
+        raise _fail(origin, key, f"must be finite and {allowed}, got {short(value)}")
     return number
 
 
@@ -712,7 +708,7 @@ def load_terrain(spec: str | os.PathLike[str], default_soil: Soil | None = None)
     TerrainError
         Unknown name, unreadable file, invalid TOML or any invalid value (one line).
     """
-    if not _is_bare_name(spec):
+    if not is_bare_name(spec):
         path = Path(spec)
         return _load_file(path, path.parent, default_soil)
     name = str(spec)
@@ -737,7 +733,7 @@ def _load_file(resource: Path | Traversable, base: Path | Traversable,
                default_soil: Soil | None) -> Any:
     """Read, parse and build a terrain (or soil) TOML file; see :func:`load_terrain`."""
     origin = str(resource)
-    text = _read_utf8(resource, origin, "terrain file", _fail)
+    text = read_utf8(resource, origin, "terrain file", _fail)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -781,7 +777,7 @@ def terrain_from_mapping(data: Mapping[str, Any], origin: str = "<mapping>",
             other = [k for k, keys in _TYPE_KEYS.items() if key in keys]
             note = f" (a key of type '{other[0]}')" if other else ""
             raise _fail(origin, key, f"unknown key for type '{kind}'{note}"
-                        + _did_you_mean(key, allowed))
+                        + did_you_mean(key, allowed))
     name = _text(data, "name", default_name, origin)
     _text(data, "description", "", origin)
     if kind == "grid":
@@ -800,7 +796,7 @@ def _check_header(data: Mapping[str, Any], origin: str) -> str:
                     if version is not None else f"missing (required, = {SCHEMA_VERSION})")
     kind = data.get("type")
     if not isinstance(kind, str) or kind not in _TYPE_KEYS:
-        hint = "missing (required)" if kind is None else f"unknown type {_short(kind)}"
+        hint = "missing (required)" if kind is None else f"unknown type {short(kind)}"
         raise _fail(origin, "type", f"{hint}; allowed: {', '.join(map(repr, _TYPE_KEYS))}")
     return kind
 
@@ -830,7 +826,7 @@ def _load_soil_spec(spec: Any, origin: str, key: str, base: Path | Traversable) 
     if not isinstance(spec, str) or not spec.strip():
         raise _fail(origin, key, f"must be a soil name or soil TOML path, got {spec!r}")
     try:
-        return load_soil(spec if _is_bare_name(spec) else base / spec)
+        return load_soil(spec if is_bare_name(spec) else base / spec)
     except SoilError as exc:
         raise _fail(origin, key, str(exc)) from None
 
@@ -922,16 +918,16 @@ def _regular_axis(spec: Mapping[str, Any], key: str, count: int, origin: str) ->
     """Axis start + step * arange(count) from a ``{start, step, count}`` table."""
     for sub in spec:
         if sub not in _AXIS_KEYS:
-            raise _fail(origin, f"{key}.{sub}", "unknown key" + _did_you_mean(sub, _AXIS_KEYS))
+            raise _fail(origin, f"{key}.{sub}", "unknown key" + did_you_mean(sub, _AXIS_KEYS))
     values = [spec.get(sub) for sub in ("start", "step")]
     n = spec.get("count", count)
     if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
-        raise _fail(origin, key, f"'start' and 'step' must be numbers, got {[_short(v) for v in values]}")
+        raise _fail(origin, key, f"'start' and 'step' must be numbers, got {[short(v) for v in values]}")
     if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-        raise _fail(origin, f"{key}.count", f"must be an integer >= 2, got {_short(n)}")
+        raise _fail(origin, f"{key}.count", f"must be an integer >= 2, got {short(n)}")
     if n != count:  # before building it: a count of 10**12 must not allocate
-        raise _fail(origin, key, f"has {_short(n)} nodes (count) but 'heights' has {count} along it")
-    start, step = (_as_float(v) for v in values)
+        raise _fail(origin, key, f"has {short(n)} nodes (count) but 'heights' has {count} along it")
+    start, step = (as_float(v) for v in values)
     with np.errstate(over="ignore", invalid="ignore"):
         axis = start + step * np.arange(n)
     return _check_axis(axis, origin, key)

@@ -24,16 +24,13 @@ from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
 
 import numpy as np
+from bunker_exudyn.schema import InputError, short
 
 SCHEMA_VERSION = 1
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter file is invalid; the message is one line naming file, key and allowed range."""
-
-    def __init__(self, message: str) -> None:
-        # one line whatever a value or a parser message holds (newlines of a bad file's text)
-        super().__init__(" ".join(str(message).split()))
 
 
 def _rng(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
@@ -409,24 +406,24 @@ def _leaf(raw: Any, typ: Any, meta: Any, file: str, key: str) -> Any:
         return vals
     if "choices" in meta:
         if value not in meta["choices"]:
-            raise ParameterError(f"{file}: '{key}' = {_short(value)} is not one of {', '.join(meta['choices'])}")
+            raise ParameterError(f"{file}: '{key}' = {short(value)} is not one of {', '.join(meta['choices'])}")
         return value
     return _number(value, typ, meta, file, key, unit)
 
 
 def _number(value: Any, typ: Any, meta: Any, file: str, key: str, unit: str) -> Any:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{file}: '{key}' must be a number [{unit}] (got {_short(value)})")
+        raise ParameterError(f"{file}: '{key}' must be a number [{unit}] (got {short(value)})")
     if typ is int:
         if not isinstance(value, int):
-            raise ParameterError(f"{file}: '{key}' must be an integer (got {_short(value)})")
+            raise ParameterError(f"{file}: '{key}' must be an integer (got {short(value)})")
     elif not _finite(value):
-        raise ParameterError(f"{file}: '{key}' must be finite (got {_short(value)})")
+        raise ParameterError(f"{file}: '{key}' must be finite (got {short(value)})")
     lo, hi = meta.get("lo"), meta.get("hi")
     bad = (lo is not None and (value < lo or (meta.get("lo_open") and value == lo))) or \
           (hi is not None and (value > hi or (meta.get("hi_open") and value == hi)))
     if bad:
-        raise ParameterError(f"{file}: '{key}' = {_short(value)} is outside the allowed range {_range_text(meta)}")
+        raise ParameterError(f"{file}: '{key}' = {short(value)} is outside the allowed range {_range_text(meta)}")
     return typ(value) if typ in (int, float) else value
 
 
@@ -436,12 +433,6 @@ def _finite(value: int | float) -> bool:
         return math.isfinite(float(value))
     except OverflowError:
         return False
-
-
-def _short(value: Any) -> str:
-    """repr of a value for a message, cut to 60 characters (a 400-digit integer stays readable)."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _range_text(meta: Any) -> str:

@@ -31,6 +31,8 @@ import numpy as np
 import scipy.io
 from numpy.typing import ArrayLike
 
+from bunker_exudyn.schema import InputError, one_line
+
 
 def csv_number(cell: str) -> float:
     """A number of a CSV cell as written in a table: Python's float() without its underscore
@@ -72,12 +74,8 @@ _CSV_TIME_ALIASES: tuple[str, str] = ("time_s", "t_s")
 PathLike = Union[str, Path]
 
 
-class InputError(ValueError):
+class RecordedInputError(InputError):
     """Invalid input file or input data; the message is one line naming file, field and rule."""
-
-    def __init__(self, message: str) -> None:
-        # one line whatever a cell or a parser message holds (a quoted CSV cell may span lines)
-        super().__init__(_one_line(message))
 
 
 # --------------------------------------------------------------------------------------------
@@ -92,11 +90,6 @@ def _label(source: str) -> str:
     if source.lower().endswith((".mat", ".csv")):
         return Path(source).name
     return source
-
-
-def _one_line(text: object) -> str:
-    """Collapse any whitespace (including newlines) of ``text`` into single spaces."""
-    return " ".join(str(text).split())
 
 
 def _as_vector(label: str, name: str, value: object) -> np.ndarray:
@@ -118,13 +111,13 @@ def _as_vector(label: str, name: str, value: object) -> np.ndarray:
     """
     array = np.asarray(value)
     if array.dtype.kind not in "iuf":
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' must contain real numbers (got dtype {array.dtype})"
         )
     if array.ndim == 2 and 1 in array.shape:
         array = array.reshape(-1)
     if array.ndim != 1:
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' must be a 1 x N row of numbers (got shape {array.shape})"
         )
     return np.array(array, dtype=np.float64)
@@ -134,7 +127,7 @@ def _check_finite(label: str, name: str, values: np.ndarray) -> None:
     """Raise :class:`InputError` if ``values`` contains NaN or inf."""
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' must be finite (sample {bad[0]} is {values[bad[0]]})"
         )
 
@@ -142,14 +135,14 @@ def _check_finite(label: str, name: str, values: np.ndarray) -> None:
 def _check_time(label: str, name: str, time_s: np.ndarray) -> None:
     """Raise :class:`InputError` unless ``time_s`` has >= 2 samples, starts >= 0, increases."""
     if time_s.size < 2:
-        raise InputError(f"{label}: field '{name}' must have at least 2 samples (got {time_s.size})")
+        raise RecordedInputError(f"{label}: field '{name}' must have at least 2 samples (got {time_s.size})")
     _check_finite(label, name, time_s)
     if time_s[0] < 0.0:
-        raise InputError(f"{label}: field '{name}' must start at >= 0 s (got {float(time_s[0])!r})")
+        raise RecordedInputError(f"{label}: field '{name}' must start at >= 0 s (got {float(time_s[0])!r})")
     bad = np.flatnonzero(np.diff(time_s) <= 0.0)
     if bad.size:
         k = int(bad[0]) + 1
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' must be strictly increasing "
             f"(sample {k} = {float(time_s[k])!r} <= sample {k - 1} = {float(time_s[k - 1])!r})"
         )
@@ -159,14 +152,14 @@ def _check_file_time(label: str, name: str, time_s: np.ndarray) -> None:
     """Raise :class:`InputError` unless a file's (valid) time ends <= MAX_FILE_TIME_S and its
     samples are at least MIN_FILE_SAMPLE_INTERVAL_S apart."""
     if time_s[-1] > MAX_FILE_TIME_S:
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' must end at <= {MAX_FILE_TIME_S:g} s "
             f"(got {float(time_s[-1])!r} s; a time column in ms?)"
         )
     short = np.flatnonzero(np.diff(time_s) < MIN_FILE_SAMPLE_INTERVAL_S)
     if short.size:
         k = int(short[0]) + 1
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' samples must be >= {MIN_FILE_SAMPLE_INTERVAL_S:g} s apart "
             f"(sample {k} = {float(time_s[k])!r}, sample {k - 1} = {float(time_s[k - 1])!r})"
         )
@@ -175,14 +168,14 @@ def _check_file_time(label: str, name: str, time_s: np.ndarray) -> None:
 def _check_speed(label: str, name: str, speed: np.ndarray, n_time: int, time_name: str) -> None:
     """Raise :class:`InputError` on a length mismatch, NaN/inf or an absurd magnitude."""
     if speed.size != n_time:
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' must have as many samples as '{time_name}' "
             f"({n_time}), got {speed.size}"
         )
     _check_finite(label, name, speed)
     bad = np.flatnonzero(np.abs(speed) > MAX_ABS_SPROCKET_SPEED_RAD_PER_S)
     if bad.size:
-        raise InputError(
+        raise RecordedInputError(
             f"{label}: field '{name}' must satisfy |speed| <= "
             f"{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g} rad/s (sample {bad[0]} is {float(speed[bad[0]])!r})"
         )
@@ -569,32 +562,32 @@ class SprocketSpeedProfile:
         label = path.name
         expected = "expected fields 't', 'speed0', 'speed1' as 1 x N rows"
         if not path.is_file():
-            raise InputError(f"{label}: file not found ({path}); {expected}")
+            raise RecordedInputError(f"{label}: file not found ({path}); {expected}")
         try:
             raw = path.read_bytes()
         except OSError as exc:
-            raise InputError(f"{label}: cannot read the file ({exc.strerror or exc}); {expected}") from None
+            raise RecordedInputError(f"{label}: cannot read the file ({exc.strerror or exc}); {expected}") from None
         # scipy's reader indexes C tables with type and class codes taken from the file, so a
         # corrupt file can crash the process (segmentation fault, scipy 1.17): check the layout
         # first, then let loadmat read only the three fields
         try:
             present, classes = _mat5_layout(raw, _MAT_FIELDS)
         except _Mat5Error as exc:
-            raise InputError(f"{label}: file is not a readable MATLAB 5 file ({exc}); {expected}") from None
+            raise RecordedInputError(f"{label}: file is not a readable MATLAB 5 file ({exc}); {expected}") from None
         if classes:
             name, kind = next(iter(classes.items()))
-            raise InputError(f"{label}: field '{name}' must contain real numbers (got a MATLAB {kind} array)")
+            raise RecordedInputError(f"{label}: field '{name}' must contain real numbers (got a MATLAB {kind} array)")
         try:
             content = scipy.io.loadmat(io.BytesIO(raw), variable_names=list(_MAT_FIELDS))
         except Exception as exc:  # noqa: BLE001 - a corrupt file makes the parser fail in many ways
             # (zlib.error, IndexError, struct errors, ...): any of them means "not readable"
-            reason = _one_line(exc) or type(exc).__name__
-            raise InputError(
+            reason = one_line(exc) or type(exc).__name__
+            raise RecordedInputError(
                 f"{label}: file is not a readable MATLAB 5 file ({reason[:200]}); {expected}"
             ) from None
         for name in _MAT_FIELDS:
             if name not in content:
-                raise InputError(
+                raise RecordedInputError(
                     f"{label}: field '{name}' missing (file has {present}); {expected}"
                 )
         arrays = _validated(label, _MAT_FIELDS, *(content[name] for name in _MAT_FIELDS))
@@ -621,22 +614,22 @@ class SprocketSpeedProfile:
         label = path.name
         header_text = ",".join(_CSV_FIELDS)
         if not path.is_file():
-            raise InputError(f"{label}: file not found ({path}); expected header '{header_text}'")
+            raise RecordedInputError(f"{label}: file not found ({path}); expected header '{header_text}'")
         try:
             with path.open(newline="", encoding="utf-8") as stream:
                 reader = csv.reader(stream)
                 numbered = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
             rows = [row for _, row in numbered]
         except (OSError, UnicodeDecodeError, csv.Error) as exc:
-            raise InputError(
-                f"{label}: file is not a readable CSV file ({_one_line(exc)}); "
+            raise RecordedInputError(
+                f"{label}: file is not a readable CSV file ({one_line(exc)}); "
                 f"expected header '{header_text}'"
             ) from exc
         if not rows:
-            raise InputError(f"{label}: header row missing (file is empty); expected '{header_text}'")
+            raise RecordedInputError(f"{label}: header row missing (file is empty); expected '{header_text}'")
         header = [cell.strip() for cell in rows[0]]
         if len(header) != 3 or header[0] not in _CSV_TIME_ALIASES or header[1:] != list(_CSV_FIELDS[1:]):
-            raise InputError(
+            raise RecordedInputError(
                 f"{label}: header must be '{header_text}' ('t_s' accepted for time), "
                 f"got '{','.join(header)}'"
             )
@@ -665,7 +658,7 @@ class SprocketSpeedProfile:
             return cls.from_mat(path)
         if suffix == ".csv":
             return cls.from_csv(path)
-        raise InputError(
+        raise RecordedInputError(
             f"{path.name}: unsupported file suffix '{path.suffix}' (allowed: '.mat', '.csv')"
         )
 
@@ -757,7 +750,7 @@ def _parse_csv_rows(
     columns: list[list[float]] = [[], [], []]
     for line, row in zip(range(2, len(rows) + 2) if lines is None else lines, rows):
         if len(row) != len(header):
-            raise InputError(
+            raise RecordedInputError(
                 f"{label}: row {line} must have {len(header)} values "
                 f"({','.join(header)}), got {len(row)}"
             )
@@ -765,7 +758,7 @@ def _parse_csv_rows(
             try:
                 columns[column].append(csv_number(cell))
             except ValueError:
-                raise InputError(
+                raise RecordedInputError(
                     f"{label}: field '{name}' row {line} is not a number ({cell.strip()!r})"
                 ) from None
     return [np.array(column, dtype=float) for column in columns]

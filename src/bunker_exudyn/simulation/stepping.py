@@ -32,7 +32,7 @@ from bunker_exudyn.simulation.settling import SettleCache, plan_settling
 from bunker_exudyn.simulation.runner import (
     Runner, SimulationDiverged, build_model, chassis_kinematics, sprocket_state)
 from bunker_exudyn.simulation.options import RunOptions, manoeuvre_study
-from bunker_exudyn.simulation.study import Study, _drop_settling, _shift_status, rest_inputs
+from bunker_exudyn.simulation.study import Study, drop_settling, shift_status, rest_inputs
 
 
 
@@ -334,7 +334,7 @@ class Simulation(SteppingSimulation):
         # settled as Study.run settles, so that both take the same steps
         if not self._settling.run(self.runner, mbs, model):
             _, _, status = self.runner.snapshot()
-            self.diverged = _shift_status(status, self._settle_s)
+            self.diverged = shift_status(status, self._settle_s)
         if study.settle_s > 0.0 and self.diverged is None:
             self._solve_to(study.settle_s)
         if self.diverged is not None:
@@ -370,7 +370,7 @@ class Simulation(SteppingSimulation):
             raise RuntimeError("Simulation: closed (close() was called); create a new one")
         if not self.runner.advance(solver_end_s):
             _, _, status = self.runner.snapshot(solver_end_s)
-            self.diverged = _shift_status(status, self._settle_s)
+            self.diverged = shift_status(status, self._settle_s)
 
     def _advance(self, end_s: float, right: float, left: float) -> None:
         self.drive.set_reference(self.runner.time_s, right, left)
@@ -406,10 +406,10 @@ class Simulation(SteppingSimulation):
         ``inputs/command_*``; the attributes carry the provenance of a study.
         """
         channels, stats, status = self.runner.snapshot(self.runner.time_s)
-        channels = _drop_settling(channels, self._settle_s, keep_settling=self.diverged is not None)
+        channels = drop_settling(channels, self._settle_s, keep_settling=self.diverged is not None)
         if "time_s" in channels:
             channels.update(self.commands.channels(channels["time_s"]))
-        status = self.diverged or _shift_status(status, self._settle_s)
+        status = self.diverged or shift_status(status, self._settle_s)
         study = replace(self.study, inputs=rest_inputs(max(self.time_s, 0.01)), duration_s=max(self.time_s, 0.0))
         attributes = study.result_attributes(self.model, stats, status, 0.0, self._settling.description)
         attributes.update({"inputs_source": "controller in the loop (stepping API)", "inputs_sha256": "",

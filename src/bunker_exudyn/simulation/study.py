@@ -23,6 +23,7 @@ from bunker_exudyn.simulation.settling import SettleCache, plan_settling
 from bunker_exudyn.simulation.runner import Runner, SolverSettings, build_model
 from bunker_exudyn.simulation.stopping import StopRequest
 from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.schema import InputError
 
 #: Settling time before the measured part of every run [s]: long enough for the drop of 0.5 mm
 #: and the suspension sag to decay (measured: chassis height within 0.1 mm after 0.3 s).
@@ -43,7 +44,7 @@ def default_settle_s(terrain, pose: Pose = Pose()) -> float:
 MAX_RUN_S = 3600.0
 
 
-class StudyError(ValueError):
+class StudyError(InputError):
     """A study that cannot run (a value out of its range); the message is one line."""
 
 
@@ -143,7 +144,7 @@ class Study:
         plan = plan_settling(self, mbs, model, settle_cache, source_sha256())
 
         def write_checkpoint(channels: dict, stats, t: float) -> None:
-            partial = _drop_settling(channels, self.settle_s, keep_settling=True)
+            partial = drop_settling(channels, self.settle_s, keep_settling=True)
             status = f"running: checkpoint at t = {t - self.settle_s:.4f} s"
             Result(partial, self.result_attributes(model, stats, status, build_s, plan.description)).to_hdf5(checkpoint_path)
 
@@ -159,8 +160,8 @@ class Study:
         channels, stats, status, _ = runner.finish(end_s)
         # a run that stopped early keeps its settling samples too (at negative time): nothing
         # it computed is lost
-        channels = _drop_settling(channels, self.settle_s, keep_settling=status != "completed")
-        return Result(channels, self.result_attributes(model, stats, _shift_status(status, self.settle_s), build_s,
+        channels = drop_settling(channels, self.settle_s, keep_settling=status != "completed")
+        return Result(channels, self.result_attributes(model, stats, shift_status(status, self.settle_s), build_s,
                                                        plan.description))
 
     def result_attributes(self, model, stats, status: str, build_s: float, settled: str = "computed") -> dict:
@@ -219,7 +220,7 @@ def _effort_at(step_log: list, t_s: float, stats) -> list:
     return [stats.wall_s, stats.steps, stats.newton_iterations, stats.jacobians]
 
 
-def _shift_status(status: str, settle_s: float) -> str:
+def shift_status(status: str, settle_s: float) -> str:
     """Express a 'diverged / interrupted / terminated at t = X s' status in result time
     (X - settle_s)."""
     match = re.match(r"^(diverged|interrupted|terminated) at t = ([-+0-9.eE]+) s(.*)$", status, re.S)
@@ -229,7 +230,7 @@ def _shift_status(status: str, settle_s: float) -> str:
     return f"{word} at t = {float(t_text) - settle_s:.4f} s{rest}"
 
 
-def _drop_settling(channels: dict[str, np.ndarray], settle_s: float, keep_settling: bool = False
+def drop_settling(channels: dict[str, np.ndarray], settle_s: float, keep_settling: bool = False
                    ) -> dict[str, np.ndarray]:
     """Shift result time so that 0 is the end of settling; drop the settling samples unless asked."""
     t = channels.get("time_s")

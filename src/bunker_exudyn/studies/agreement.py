@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from bunker_exudyn.simulation.inputs import csv_number
+from bunker_exudyn.schema import InputError
 
 #: Unit suffixes a reference column name may end with (longest match wins, so
 #: ``yaw_rate_rad_per_s`` has the unit ``rad_per_s``, not ``s``).
@@ -34,12 +35,8 @@ TIME_COLUMN: str = "time_s"
 PathLike = Union[str, Path]
 
 
-class ReferenceFileError(ValueError):
+class ReferenceFileError(InputError):
     """Invalid reference CSV; the message is one line naming file, column and what is allowed."""
-
-    def __init__(self, message: str) -> None:
-        # one line whatever a cell holds (a quoted CSV cell may span lines)
-        super().__init__(" ".join(str(message).split()))
 
 
 # --------------------------------------------------------------------------------------------

@@ -29,11 +29,12 @@ from matplotlib.patches import Circle  # noqa: E402
 
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES, wheel_parameters  # noqa: E402
 from bunker_exudyn.io.results import Result  # noqa: E402
+from bunker_exudyn.schema import InputError
 
 SIDES = ("left", "right")
 
 
-class AnimationError(ValueError):
+class AnimationError(InputError):
     """A result that cannot be animated, or an output the machine cannot write; one line."""
 
 

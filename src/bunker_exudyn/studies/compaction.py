@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.results import Result
+from bunker_exudyn.schema import InputError
 
 SIDES = ("left", "right")
 DEFAULT_DEPTHS_M = (0.1, 0.2, 0.3, 0.5)
@@ -75,7 +76,7 @@ RUT_NOTE = ("rut depth = maximum soil sinkage a ground cell experienced: the mod
             "contact is elastic (no plastic memory), so no permanent rut is left behind")
 
 
-class CompactionError(ValueError):
+class CompactionError(InputError):
     """Bad input to the compaction assessment: one line naming the argument or file."""
 
     def __init__(self, argument: str, reason: str) -> None:

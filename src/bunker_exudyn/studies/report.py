@@ -29,6 +29,7 @@ from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import validation
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies.registry import figures_from_attributes, make_study, summarise, write_outputs
+from bunker_exudyn.schema import InputError
 
 #: Figures in the order the report shows them; any other PNG of a run directory follows. [-]
 FIGURE_ORDER = ("manoeuvre.png", "fig19.png", "fig21.png", "sprocket_speeds.png", "ground_reaction.png")
@@ -68,7 +69,7 @@ section { border-top: 2px solid #888; margin-top: 2em; }
 """
 
 
-class ReportError(ValueError):
+class ReportError(InputError):
     """A run directory cannot be reported; the message is one line naming it."""
 
 

@@ -59,6 +59,7 @@ from bunker_exudyn.physics.element_contact import (
     ContactPoint, PointOutput, PointState, element_ground_wrench, soil_constants, update_anchors)
 from bunker_exudyn.params.soils import Soil, load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
+from bunker_exudyn.schema import InputError
 
 __all__ = [
     "DEFAULT_POINTS",
@@ -99,7 +100,7 @@ _COMPACTION_SAMPLES: int = 400
 _SINKAGE_BRACKET_DECADES: float = 300.0
 
 
-class RigError(ValueError):
+class RigError(InputError):
     """A rig input is invalid; ``argument`` names the offending parameter (one-line message)."""
 
     def __init__(self, argument: str, reason: str) -> None:

@@ -121,12 +121,13 @@ from typing import TYPE_CHECKING, Any, get_type_hints
 import numpy as np
 
 from bunker_exudyn.simulation.energy import energy_summary
-from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.options import DEFAULT_INDOOR_SOIL, RUN_OPTION_FIELDS, OptionField, RunOptions, is_number
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.params.soils import Soil, SoilError
 from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.schema import InputError, is_bare_name, one_line, suggestion
 
 if TYPE_CHECKING:  # h5py is imported only where results are read
     from bunker_exudyn.io.results import Result
@@ -140,7 +141,7 @@ LEDGER_NAME = "ledger.jsonl"
 POINTS_DIR = "points"
 
 
-class SweepError(ValueError):
+class SweepError(InputError):
     """Invalid sweep specification or sweep folder (one line naming file, field and what is allowed)."""
 
 
@@ -464,7 +465,7 @@ def evaluate_metrics(metrics: Sequence[Metric], study: Any, result: Result,
             values[metric.column], notes[metric.name] = math.nan, f"unavailable: {exc}"
             continue
         except Exception as exc:  # a metric's bug must not lose the run
-            values[metric.column], notes[metric.name] = math.nan, f"error: {_one_line(exc)}"
+            values[metric.column], notes[metric.name] = math.nan, f"error: {one_line(exc)}"
             continue
         if isinstance(out, Mapping):
             values.update({f"{metric.column}.{key}": float(value) for key, value in out.items()})
@@ -497,15 +498,10 @@ def _fail(file: str, field: str, message: str) -> SweepError:
     return SweepError(f"{file}: {field}: {message}".replace("\n", " "))
 
 
-def _suggest(key: str, allowed: Sequence[str]) -> str:
-    close = difflib.get_close_matches(key, list(allowed), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else f" (allowed: {', '.join(allowed)})"
-
-
 def _check_keys(table: Mapping[str, Any], allowed: Sequence[str], file: str, where: str) -> None:
     for key in table:
         if key not in allowed:
-            raise _fail(file, f"{where}{key}", "unknown key" + _suggest(key, allowed))
+            raise _fail(file, f"{where}{key}", "unknown key" + suggestion(key, allowed))
 
 
 def check_option(name: str, value: Any) -> Any:
@@ -756,8 +752,7 @@ class _Context:
 
     def resolve(self, name: str, value: str) -> str:
         """File-name options relative to the specification folder (bare terrain names kept)."""
-        from bunker_exudyn.params.soils import _is_bare_name
-        if STUDY_OPTIONS[name].kind == "path" or (STUDY_OPTIONS[name].kind == "terrain" and not _is_bare_name(value)):
+        if STUDY_OPTIONS[name].kind == "path" or (STUDY_OPTIONS[name].kind == "terrain" and not is_bare_name(value)):
             return str((self.folder / value).resolve())
         return value
 
@@ -772,7 +767,7 @@ class _Context:
                 check_option(var.path, value)
                 _load_option_file(var.path, value)
         except (ValueError, ParameterError, SoilError, TerrainError, InputError) as exc:
-            raise _fail(self.file, field, f"value {value!r}: {_one_line(exc)}") from None
+            raise _fail(self.file, field, f"value {value!r}: {one_line(exc)}") from None
 
 
 def _load_option_file(name: str, value: Any) -> None:
@@ -783,11 +778,6 @@ def _load_option_file(name: str, value: Any) -> None:
         load_vehicle(value)
     elif name == "inputs":
         SprocketSpeedProfile.load(value)
-
-
-def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _parse_base(table: Any, ctx: _Context) -> dict[str, Any]:
@@ -807,7 +797,7 @@ def _parse_base(table: Any, ctx: _Context) -> dict[str, Any]:
                 base[name] = ctx.resolve(name, value)
                 _load_option_file(name, base[name])
         except (ValueError, ParameterError, SoilError, TerrainError, InputError) as exc:
-            raise _fail(ctx.file, f"[base] {name}", _one_line(exc)) from None
+            raise _fail(ctx.file, f"[base] {name}", one_line(exc)) from None
     ctx.params = load_vehicle(base.get("params"))
     ctx.terrain = load_terrain(base.get("terrain") or DEFAULT_INDOOR_SOIL)
     ctx.parameter_paths = vehicle_parameter_paths(ctx.params)
@@ -907,7 +897,7 @@ def _parse_sampling(table: Any, file: str) -> tuple[str, int | None, int]:
     _check_keys(table, _SAMPLING_KEYS, file, "[sampling] ")
     method = table.get("method", "grid")
     if method not in METHODS:
-        raise _fail(file, "[sampling] method", f"unknown method {method!r}" + _suggest(str(method), METHODS))
+        raise _fail(file, "[sampling] method", f"unknown method {method!r}" + suggestion(str(method), METHODS))
     seed = table.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise _fail(file, "[sampling] seed", f"must be an integer >= 0 (got {seed!r})")
@@ -930,7 +920,7 @@ def _parse_metrics(raw: Any, options: Any, registry: MetricRegistry, file: str
         raise _fail(file, "metrics", f"must be a non-empty list of metric names (allowed: {', '.join(registry.names())})")
     for name in raw:
         if name not in registry:
-            raise _fail(file, "metrics", f"unknown metric '{name}'" + _suggest(name, registry.names()))
+            raise _fail(file, "metrics", f"unknown metric '{name}'" + suggestion(name, registry.names()))
     if len(set(raw)) != len(raw):
         raise _fail(file, "metrics", f"has repeated names {raw!r}")
     metrics = tuple(registry[name] for name in raw)
@@ -940,7 +930,7 @@ def _parse_metrics(raw: Any, options: Any, registry: MetricRegistry, file: str
     checked: dict[str, dict[str, Any]] = {}
     for name, table in options.items():
         if name not in raw:
-            raise _fail(file, f"metric_options.{name}", f"names no metric of 'metrics'" + _suggest(name, raw))
+            raise _fail(file, f"metric_options.{name}", "names no metric of 'metrics'" + suggestion(name, raw))
         allowed = registry[name].options
         if not isinstance(table, Mapping):
             raise _fail(file, f"metric_options.{name}", "must be a table of keyword = value")
@@ -990,7 +980,7 @@ def load_spec(path: str | os.PathLike[str], metrics: MetricRegistry | None = Non
     try:
         base = _parse_base(data.get("base"), ctx)
     except (ParameterError, TerrainError) as exc:
-        raise _fail(file, "[base]", _one_line(exc)) from None
+        raise _fail(file, "[base]", one_line(exc)) from None
     method, samples, seed = _parse_sampling(data.get("sampling"), file)
     entries = data.get("vary")
     if not isinstance(entries, list) or not entries:
@@ -1132,7 +1122,7 @@ def run_point(task: PointTask) -> dict[str, Any]:
         if result.completed:
             metrics, notes = evaluate_metrics(task.metrics, study, result, task.metric_options)
     except Exception as exc:  # recorded, the sweep goes on
-        status = f"error: {type(exc).__name__}: {_one_line(exc)}"
+        status = f"error: {type(exc).__name__}: {one_line(exc)}"
     return {"status": status, "metrics": metrics, "metric_notes": notes,
             "wall_time_s": round(time.perf_counter() - t0, 3),
             "result": f"{final.parent.name}/{final.name}/result.h5" if (final / "result.h5").is_file() else None,
@@ -1258,7 +1248,7 @@ def open_executor(workers: int | None = 1, scheduler: str | None = None) -> Iter
         try:
             client = Client(scheduler, timeout=10)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"--scheduler: cannot connect to {scheduler} ({_one_line(exc)})") from None
+            raise SweepError(f"--scheduler: cannot connect to {scheduler} ({one_line(exc)})") from None
         try:
             slots = workers or max(1, sum(client.nthreads().values()))
             executor = client.get_executor()
@@ -1480,7 +1470,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
                     try:
                         in_flight[executor.submit(runner, task)] = index
                     except (BrokenExecutor, RuntimeError) as exc:  # the pool died before this point
-                        stopped.append(f"the executor refused point {index} ({type(exc).__name__}: {_one_line(exc)})")
+                        stopped.append(f"the executor refused point {index} ({type(exc).__name__}: {one_line(exc)})")
                         break
                     ledger.append({"event": "running", "point": index, "time": _now()})
                 if not in_flight:
@@ -1492,7 +1482,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
                         raise KeyboardInterrupt
                     index = in_flight.pop(future)
                     if future.cancelled() or exc is not None:  # the machinery failed, not the run
-                        reason = "cancelled" if exc is None else f"{type(exc).__name__}: {_one_line(exc)}"
+                        reason = "cancelled" if exc is None else f"{type(exc).__name__}: {one_line(exc)}"
                         ledger.append({"event": "interrupted", "point": index, "reason": reason, "time": _now()})
                         if isinstance(exc, BrokenExecutor) and not stopped:
                             stopped.append(f"a worker process died ({reason})")

@@ -1,0 +1,94 @@
+"""Bad input, one way: the base of every input error and the helpers their messages are made of.
+
+Every reader of user input (vehicle, soil, terrain, recorded inputs, reference signals, sweep
+specifications, run options, result files handed to a command) raises a subclass of
+:class:`InputError` whose message is one line: where (file or option), which field, what is
+allowed and what was found. The CLI turns any of them into ``error: <message>`` and exit code 2.
+This module sits on the floor of the package: it imports nothing of it.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import os
+from typing import Any, Callable, Sequence
+
+
+class InputError(ValueError):
+    """Bad user input. The message is collapsed to one line (a quoted value or a parser message
+    may hold line breaks)."""
+
+    def __init__(self, message: object = "") -> None:
+        super().__init__(one_line(message))
+
+
+def one_line(text: object) -> str:
+    """``text`` with every run of whitespace (line breaks included) as one space."""
+    return " ".join(str(text).split())
+
+
+def short(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for messages (a 400-digit integer stays readable)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def as_float(value: int | float) -> float:
+    """``float(value)``; +-inf for an integer beyond the float range (TOML integers are unbounded)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
+
+
+def is_number(value: Any) -> bool:
+    """A finite real number: ``int`` or ``float``, not ``bool``, within the float range."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    return math.isfinite(as_float(value))
+
+
+def closest(key: str, allowed: Sequence[str]) -> str | None:
+    """The allowed name closest to ``key`` (difflib, ratio >= 0.6), or None."""
+    found = difflib.get_close_matches(key, list(allowed), n=1, cutoff=0.6)
+    return found[0] if found else None
+
+
+def suggestion(key: str, allowed: Sequence[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest allowed name, else `` (allowed: a, b, ...)``."""
+    close = closest(key, allowed)
+    return f" (did you mean '{close}'?)" if close else f" (allowed: {', '.join(allowed)})"
+
+
+def did_you_mean(key: str, allowed: Sequence[str]) -> str:
+    """Suggestion text for an unknown file key: ``; did you mean 'k_c_N_per_m_n1'? (units are in
+    the key)`` for a key that lacks its unit suffix, ``; did you mean 'x'?`` for a near miss, else
+    the allowed keys."""
+    prefixed = [a for a in allowed if a.startswith(key + "_")]  # e.g. 'k_c' -> unit variants
+    if prefixed:
+        return f"; did you mean {' or '.join(repr(a) for a in prefixed)}? (units are in the key)"
+    close = closest(key, allowed)
+    if close:
+        return f"; did you mean '{close}'?"
+    return f"; allowed keys: {', '.join(allowed)}"
+
+
+def is_bare_name(name_or_path: object) -> bool:
+    """True for a built-in name (a ``str`` with no folder part and no ``.toml`` suffix), False
+    for a path to a user's file."""
+    if not isinstance(name_or_path, str):
+        return False
+    return "/" not in name_or_path and os.sep not in name_or_path and not name_or_path.endswith(".toml")
+
+
+def read_utf8(resource: Any, origin: str, what: str, fail: Callable[[str, str | None, str], InputError]) -> str:
+    """Text of a UTF-8 file (a ``Path`` or a package resource); any failure as the one-line error
+    ``fail(origin, None, message)`` of the caller's reader."""
+    try:
+        return resource.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise fail(origin, None, f"cannot read {what} ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise fail(origin, None, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+    except ValueError as exc:  # a NUL byte in the name
+        raise fail(origin, None, f"cannot read {what} ({exc})") from None
