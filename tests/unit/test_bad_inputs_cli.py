@@ -341,7 +341,7 @@ def test_progress_reports_settling_and_excludes_it_from_the_time_left(capsys) ->
     """Settling (negative study time) is reported; the estimate of the time left uses the rate
     since the settling ended: 180 s of settling, then 1 s of study time per 10 s of wall time,
     at t = 2 of 10 s: 80 s left (not (180 + 20) / 2 x 8 = 800 s)."""
-    show = cli._progress_printer(10.0, quiet=False)
+    show = cli.progress_printer(10.0, quiet=False)
     show(-0.3, 0.0)
     show(0.0, 180.0)
     show(2.0, 200.0)

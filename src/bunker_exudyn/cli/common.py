@@ -1,0 +1,181 @@
+"""Shared pieces of the subcommands: exit codes, argument types, progress, running a study."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.schema import InputError, one_line
+from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
+from bunker_exudyn.simulation.settling import SettleCache
+from bunker_exudyn.simulation.stopping import stop_on_signals
+
+
+EXIT_BAD_INPUT = 2
+
+
+EXIT_DIVERGED = 1
+
+
+EXIT_INTERNAL = 3
+
+
+class UsageError(InputError):
+    """A command-line argument is invalid (one-line message)."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        raise UsageError(f"{self.prog}: {message}")
+
+
+SETTLE_CACHE_HELP = ("keep the state reached after settling in DIR and restore it in later runs with the same "
+                      "vehicle, elements, terrain, pose, settling time, solver and code instead of settling again "
+                      "(tracking: the full model)")
+
+
+def positive(name: str, lo: float = 0.0, hi: float = math.inf, integer: bool = False, closed: bool = False):
+    """argparse type: a finite number in (lo, hi], or in [lo, hi] with ``closed``."""
+    def parse(text: str):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a{'n integer' if integer else ' number'} (got {text!r})")
+        if not ((lo <= value if closed else lo < value) and value <= hi) or not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{name} must be in {'[' if closed else '('}{lo:g}, {hi:g}] (got {text})")
+        return value
+    return parse
+
+
+def run_option(flag: str, name: str):
+    """argparse type of a run option: read as its kind and checked against its one declaration
+    (:data:`~bunker_exudyn.simulation.options.RUN_OPTION_FIELDS`)."""
+    spec = RUN_OPTION_FIELDS[name]
+
+    def parse(text: str):
+        try:
+            value = int(text) if spec.kind == "int" else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{flag} must be a{'n integer' if spec.kind == 'int' else ' number'} (got {text!r})")
+        try:
+            return spec.check(value)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{flag} {exc}")
+    return parse
+
+
+def run_options(args: argparse.Namespace) -> RunOptions:
+    """The run options of parsed ``run``-like arguments (the only place that reads them for a Study)."""
+    return RunOptions.from_mapping(vars(args))
+
+
+def path_arg(name: str):
+    """argparse type: a non-empty path without NUL bytes ('' would silently mean the current folder)."""
+    def parse(text: str) -> Path:
+        if not text.strip() or "\0" in text:
+            raise argparse.ArgumentTypeError(f"{name} must be a non-empty path without NUL bytes (got {text!r})")
+        return Path(text)
+    return parse
+
+
+def not_a_file(option: str, path: Path) -> None:
+    """An output directory option must not name an existing file (found before any run)."""
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{option} {path}: is a file; give a directory (new or existing)")
+
+
+def settle_cache(args):
+    """The ``--settle-cache`` of ``args`` as a SettleCache (checked: not a file), or None."""
+    folder = getattr(args, "settle_cache", None)
+    if folder is None:
+        return None
+    not_a_file("--settle-cache", folder)
+    if folder.is_dir() and not os.access(folder, os.W_OK):
+        print(f"warning: --settle-cache {folder}: not writable; settled states are restored from it but not kept",
+              file=sys.stderr)
+    return SettleCache(folder)
+
+
+def code_of(result) -> str:
+    """'git abcdef12', else 'source sha256 0123456789ab' (code installed outside git), else 'code unknown'."""
+    commit = str(result.attributes.get("git_commit", "unknown"))
+    if commit != "unknown":
+        return f"git {commit[:8]}"
+    source = str(result.attributes.get("source_sha256", ""))
+    return f"source sha256 {source[:12]}" if source else "code unknown"
+
+
+def progress_printer(total_s: float, quiet: bool):
+    """Progress lines on stderr about every 5 s of wall time: while settling (negative study time)
+    how far it is, then the study time with an estimate of the time left from the rate since
+    the settling ended (the settling's cost is not the run's)."""
+    last = [-math.inf]
+    start = [None]  # wall time of the first sample at t >= 0 [s]
+
+    def show(t: float, wall: float) -> None:
+        if quiet:
+            return
+        if t < 0.0:
+            if wall - last[0] >= 5.0:
+                last[0] = wall
+                print(f"  settling: {-t:5.2f} s to go   wall {wall:7.1f} s", file=sys.stderr, flush=True)
+            return
+        if start[0] is None:
+            start[0] = wall
+        if wall - last[0] < 5.0 and t < total_s - 1e-9:
+            return
+        last[0] = wall
+        rate = (wall - start[0]) / t if t > 0.05 else float("nan")
+        left = f"~{rate * (total_s - t):6.0f} s left" if math.isfinite(rate) else "~     ? s left"
+        print(f"  t = {t:7.2f} / {total_s:.2f} s   wall {wall:7.1f} s   {left}", file=sys.stderr, flush=True)
+    return show
+
+
+def load_result(option: str, path: Path):
+    """A result file given on the command line, or a UsageError naming the option."""
+    if not path.is_file():
+        raise UsageError(f"{option} {path}: file not found")
+    try:
+        result = Result.from_hdf5(path)
+    except (OSError, KeyError, ValueError) as exc:
+        raise UsageError(f"{option} {path}: not a readable result file ({one_line(exc)[:120]})") from None
+    missing = [c for c in ("time_s", "chassis/velocity_vehicle_m_per_s", "chassis/angular_velocity_rad_per_s",
+                           "inputs/sprocket_speed_right_rad_per_s", "inputs/sprocket_speed_left_rad_per_s")
+               if c not in result.channels]
+    if missing:
+        raise UsageError(f"{option} {path}: channel {missing[0]} missing (not a run of the full model?)")
+    if len(result["time_s"]) < 3 or result["time_s"][-1] <= 0.0:
+        raise UsageError(f"{option} {path}: the run has no samples after settling")
+    return result
+
+
+def execute(study, args, summarise, write_outputs, print_summary: bool = True) -> int:
+    if not args.quiet:
+        print(f"{study.name}: {study.description}", file=sys.stderr)
+        print(f"  elements per track {study.elements_per_track}, settling {study.settle_s:g} s, "
+              f"duration {study.duration_s:g} s, step {study.solver.step_s:g} s", file=sys.stderr)
+    with stop_on_signals() as stop:
+        result = study.run(progress=progress_printer(study.duration_s, args.quiet), max_wall_s=args.max_wall_s,
+                           checkpoint_path=Path(args.out) / "result.h5",
+                           checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0),
+                           settle_cache=settle_cache(args), stop=stop)
+    summary = summarise(study, result)
+    write_outputs(study, result, summary, args.out)
+    if print_summary:
+        print(json.dumps(summary, indent=2))
+    for warning in summary.get("warnings", []):
+        print(f"warning: {warning}", file=sys.stderr)
+    if not result.completed:
+        print(f"bunker-exudyn: {result.status}", file=sys.stderr)
+        return stop.exit_code if stop.reason is not None else EXIT_DIVERGED
+    return 0
+
+
+def warning_line(message, category, filename, lineno, line=None) -> str:
+    """Warnings of the library (e.g. a settled state that could not be kept) as one line."""
+    return f"warning: {one_line(message)}\n"

@@ -1,0 +1,34 @@
+"""``bunker-exudyn compaction``: the soil compaction assessment of a run on deformable soil."""
+from __future__ import annotations
+
+import json
+
+from bunker_exudyn.cli.common import path_arg, positive
+from bunker_exudyn.studies.compaction import DEFAULT_CELL_M, DEFAULT_DEPTHS_M, DEFAULT_XI, run_assessment
+
+
+def add_parser(sub) -> None:
+    """``compaction RESULT.h5``: footprint, rut and soil stress at depth of a run on deformable soil."""
+    c = sub.add_parser("compaction", help="soil compaction assessment of a run: plots and CSV in DIR, "
+                                          "one JSON summary on stdout")
+    c.add_argument("result", type=path_arg("RESULT"), help="result file of a run (DIR/result.h5)")
+    c.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
+    c.add_argument("--xi", type=positive("--xi", 0.0, 20.0), default=DEFAULT_XI,
+                   help=f"concentration factor (3 Boussinesq, 4 hard, 5 normal, 6 soft soil; default {DEFAULT_XI:g})")
+    c.add_argument("--depths-m", nargs="+", type=positive("--depths-m", 0.0, 100.0), default=list(DEFAULT_DEPTHS_M),
+                   help="depths below the contact for the stress maps [m] (default 0.1 0.2 0.3 0.5)")
+    c.add_argument("--precompression-kPa", dest="precompression_kPa", type=positive("--precompression-kPa", 0.0, 1e5),
+                   default=None, help="soil precompression stress for the risk maps [kPa] (default: no risk map)")
+    c.add_argument("--cell-m", type=positive("--cell-m", 0.0, 1.0), default=DEFAULT_CELL_M,
+                   help=f"footprint ground cell [m] (default {DEFAULT_CELL_M:g})")
+    c.add_argument("--every", type=positive("--every", 1, 10**6, integer=True, closed=True), default=None,
+                   help="evaluate the soil stress at every K-th sample (default: automatic per depth)")
+
+
+def command(args) -> int:
+    """Assess a result file, write plots and CSV into ``--out`` and print one JSON summary (exit 0)."""
+    pc = None if args.precompression_kPa is None else 1e3 * args.precompression_kPa
+    summary = run_assessment(args.result, args.out, xi=args.xi, depths_m=args.depths_m, precompression_Pa=pc,
+                             cell_m=args.cell_m, time_stride=args.every)
+    print(json.dumps(summary, indent=2))
+    return 0

@@ -1,0 +1,69 @@
+"""``bunker-exudyn identify``: the reduced model's coefficients from runs of the full model."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from bunker_exudyn.cli.common import UsageError, code_of, execute, load_result, path_arg, run_option
+from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
+from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.simulation.options import RunOptions
+from bunker_exudyn.studies import identification as ident
+from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
+
+
+def add_parser(sub) -> None:
+    """``identify --terrain SOIL --out params.toml``: the reduced model from full-model runs."""
+    i = sub.add_parser("identify", help="identify the reduced model's coefficients from full-model runs "
+                                        "(runs the identification manoeuvre unless --runs are given)")
+    i.add_argument("--terrain", required=True, help="terrain or soil of the identification (built-in name or TOML)")
+    i.add_argument("--out", required=True, type=path_arg("--out"), help="parameter TOML to write")
+    i.add_argument("--runs", nargs="+", type=path_arg("--runs"), default=None,
+                   help="result files of full-model runs to fit (default: run `run identification` now)")
+    i.add_argument("--validate", nargs="+", type=path_arg("--validate"), default=[],
+                   help="result files of other full-model runs (e.g. fig15/result.h5) to validate on: TIC "
+                        "of forward speed and yaw rate and the speed ratio")
+    i.add_argument("--elements", type=run_option("--elements", "elements"), default=80,
+                   help="belt elements per track of the identification run (default 80)")
+    i.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def command(args) -> int:
+    """Fit the reduced model; write the TOML and print the fit and validation as JSON."""
+    try:
+        load_terrain(args.terrain)  # a bad name or file fails now, before any run
+    except TerrainError as exc:
+        raise UsageError(f"--terrain {exc}") from None
+    if args.out.is_dir():
+        raise UsageError(f"--out {args.out}: is a directory; give the TOML file to write")
+    validation_runs = [load_result("--validate", path) for path in args.validate]
+    if args.runs:
+        runs = [load_result("--runs", path) for path in args.runs]
+        names = [str(path) for path in args.runs]
+    else:
+        run_dir = args.out.with_name(args.out.stem + "_identification_run")
+        ns = argparse.Namespace(study="identification", terrain=args.terrain, elements=args.elements, quiet=args.quiet,
+                                out=run_dir, max_wall_s=None, checkpoint_every_s=60.0)
+        study = make_study("identification", RunOptions(terrain=args.terrain, elements=args.elements))
+        run_dir.mkdir(parents=True, exist_ok=True)
+        if execute(study, ns, summarise, write_outputs, print_summary=False) != 0:
+            raise RuntimeError(f"the identification run diverged (see {run_dir}/result.h5)")
+        runs = [load_result("--runs", run_dir / "result.h5")]
+        names = [str(run_dir / "result.h5")]
+    params = load_vehicle(None)
+    mass = float(runs[0].attributes.get("total_mass_kg", 180.0))
+    radius = effective_rolling_radius(params, layout_track(params, int(runs[0].attributes.get("elements_per_track", 80))))
+    initial = ident.initial_parameters(mass, radius, params.chassis.track_gauge_m, str(args.terrain),
+                                       params.environment.gravity_m_per_s2, params.drive.speed_filter_cutoff_Hz)
+    outcome = ident.fit_reduced_model(runs, initial)
+    described = [f"{name}: full-model run '{r.attributes.get('study', '?')}' on {r.attributes.get('terrain', '?')} "
+                 f"(N = {r.attributes.get('elements_per_track', '?')}, {code_of(r)})" for name, r in zip(names, runs)]
+    path = ident.write_identification(outcome, args.out, described)
+    report = {"parameters": str(path), "identified": outcome.params.as_dict(), "fit": outcome.fit,
+              "least_squares": {"cost": outcome.cost, "evaluations": outcome.evaluations, "wall_s": outcome.wall_s},
+              "validation": ident.validate_reduced_model(outcome.params, validation_runs)}
+    if args.validate:
+        args.out.with_suffix(".validation.json").write_text(json.dumps(report, indent=2))
+    print(json.dumps(report, indent=2))
+    return 0

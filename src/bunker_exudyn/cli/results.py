@@ -1,0 +1,92 @@
+"""``bunker-exudyn plot``, ``export`` and ``animate``: everything made from a result file alone."""
+from __future__ import annotations
+
+import json
+
+from bunker_exudyn.cli.common import UsageError, load_result, not_a_file, path_arg, positive
+from bunker_exudyn.io.results import export_csv, export_mat
+from bunker_exudyn.studies.animation import AnimationError, animate, export_vtk_series
+from bunker_exudyn.studies.plots import FIGURE_FORMATS, FigureFormat
+from bunker_exudyn.studies.registry import figures_from_attributes, params_of, terrain_of
+
+
+def _add_plot_parser(sub) -> None:
+    """``plot RESULT.h5``: every figure the study would have made, from the file alone."""
+    pl = sub.add_parser("plot", help="make every figure of a result.h5 from the file alone")
+    pl.add_argument("result", type=path_arg("RESULT"), help="result.h5 of a run or of the stepping API's save()")
+    pl.add_argument("--out", type=path_arg("--out"), default=None, help="output folder (default: the file's folder)")
+    pl.add_argument("--format", choices=FIGURE_FORMATS, default="png", help="file format (default png)")
+    pl.add_argument("--dpi", type=positive("--dpi", 10, 1200, integer=True, closed=True), default=110,
+                    help="resolution of raster output, 10-1200 (default 110)")
+
+
+def _add_export_parser(sub) -> None:
+    """``export RESULT.h5 --csv DIR | --mat FILE | --vtk DIR``."""
+    ex = sub.add_parser("export", help="write a result.h5 as CSV files, a MATLAB file or a ParaView series")
+    ex.add_argument("result", type=path_arg("RESULT"), help="result.h5")
+    to = ex.add_mutually_exclusive_group(required=True)
+    to.add_argument("--csv", type=path_arg("--csv"), metavar="DIR", help="folder for timeseries.csv and the per-element CSVs")
+    to.add_argument("--mat", type=path_arg("--mat"), metavar="FILE", help="MATLAB .mat file to write")
+    to.add_argument("--vtk", type=path_arg("--vtk"), metavar="DIR",
+                    help="folder for a ParaView time series (frame_NNNN.vtp and series.pvd)")
+    ex.add_argument("--every", type=positive("--every", 1, 100000, integer=True, closed=True), default=10,
+                    help="--vtk: one frame every K samples (default 10: 10 frames per simulated second)")
+
+
+def cmd_export(args) -> int:
+    """Export a result file; print what was written (and what a CSV cannot hold) as JSON."""
+    result = load_result("RESULT", args.result)
+    if args.csv is not None:
+        not_a_file("--csv", args.csv)
+        print(json.dumps(export_csv(result, args.csv), indent=2))
+    elif args.vtk is not None:
+        not_a_file("--vtk", args.vtk)
+        try:
+            print(json.dumps({"files": [str(export_vtk_series(result, args.vtk, args.every))]}, indent=2))
+        except AnimationError as exc:
+            raise UsageError(str(exc)) from None
+    else:
+        if args.mat.is_dir():
+            raise UsageError(f"--mat {args.mat}: is a directory; give the .mat file to write")
+        print(json.dumps({"files": [str(export_mat(result, args.mat))]}, indent=2))
+    return 0
+
+
+def _add_animate_parser(sub) -> None:
+    """``animate RESULT.h5 --out FILE``."""
+    an = sub.add_parser("animate", help="animate a result.h5 (side view following the vehicle, top view) as GIF or MP4")
+    an.add_argument("result", type=path_arg("RESULT"), help="result.h5 of a run with element fields")
+    an.add_argument("--out", required=True, type=path_arg("--out"), help="FILE.gif or FILE.mp4 (MP4 needs ffmpeg)")
+    an.add_argument("--fps", type=positive("--fps", 1, 60, closed=True), default=20.0, help="frames per second (1-60)")
+    an.add_argument("--speed", type=positive("--speed", 0.0, 100.0), default=1.0,
+                    help="simulated seconds per second of video (default 1)")
+    an.add_argument("--max-frames", type=positive("--max-frames", 2, 5000, integer=True, closed=True), default=600,
+                    help="frames at most (evenly thinned; default 600)")
+
+
+def cmd_animate(args) -> int:
+    """Write the animation of a result file; print the file as JSON."""
+    result = load_result("RESULT", args.result)
+    try:
+        path = animate(result, args.out, params_of(result), terrain_of(result), args.fps, args.speed, args.max_frames)
+    except AnimationError as exc:
+        raise UsageError(str(exc)) from None
+    print(json.dumps({"animation": str(path)}))
+    return 0
+
+
+def cmd_plot(args) -> int:
+    """Write the figures of a result file; print the files written as JSON."""
+    result = load_result("RESULT", args.result)
+    out = args.out if args.out is not None else args.result.parent
+    not_a_file("--out", out)
+    files = figures_from_attributes(result, out, FigureFormat(args.format, args.dpi))
+    print(json.dumps({"figures": [str(f) for f in files]}, indent=2))
+    return 0
+
+
+def add_parser(sub) -> None:
+    """``plot``, ``export`` and ``animate``."""
+    _add_plot_parser(sub)
+    _add_export_parser(sub)
+    _add_animate_parser(sub)

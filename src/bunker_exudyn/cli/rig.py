@@ -1,0 +1,45 @@
+"""``bunker-exudyn rig``: the soil test rigs on the vehicle's own contact law."""
+from __future__ import annotations
+
+import json
+
+from bunker_exudyn.cli.common import Parser, UsageError, positive
+from bunker_exudyn.params.soils import SoilError, load_soil
+from bunker_exudyn.studies import rig as soil_rig
+from bunker_exudyn.studies.rig import DEFAULT_POINTS, MAX_POINTS
+
+
+def add_parser(sub) -> None:
+    """``rig plate-sinkage`` and ``rig traction``: soil test rigs on the vehicle's contact code."""
+    rig = sub.add_parser("rig", help="soil test rigs on the vehicle's contact law; one JSON object on stdout")
+    rigs = rig.add_subparsers(dest="rig", required=True, parser_class=Parser)
+    plate = rigs.add_parser("plate-sinkage", help="static sinkage of a rigid plate under a vertical load")
+    traction = rigs.add_parser("traction", help="steady tractive effort, compaction resistance, drawbar pull at a slip")
+    for q in (plate, traction):
+        q.add_argument("--soil", required=True, help="soil: a built-in name (data/soils) or a path to a soil TOML")
+        q.add_argument("--load-N", dest="load_N", required=True, type=positive("--load-N"), help="vertical load [N]")
+        q.add_argument("--width-m", required=True, type=positive("--width-m", 0.0, 10.0), help="plate width [m]")
+        q.add_argument("--length-m", required=True, type=positive("--length-m", 0.0, 10.0),
+                       help="plate (contact) length [m]")
+        q.add_argument("--points", type=positive("--points", 2, MAX_POINTS, integer=True, closed=True),
+                       default=DEFAULT_POINTS,
+                       help=f"contact points along the length, edges included (default {DEFAULT_POINTS})")
+    traction.add_argument("--slip", required=True, type=positive("--slip", 0.0, 1.0, closed=True),
+                          help="slip i = 1 - V/V_t in [0, 1]")
+
+
+def command(args) -> int:
+    """Run one soil test rig and print its result as one JSON object (exit 0)."""
+    try:
+        soil = load_soil(args.soil)
+    except SoilError as exc:  # the message starts with the name or file given
+        raise UsageError(f"--soil {exc}") from None
+    try:
+        if args.rig == "plate-sinkage":
+            result = soil_rig.plate_sinkage(soil, args.load_N, args.width_m, args.length_m, points=args.points)
+        else:
+            result = soil_rig.traction_at_slip(soil, args.load_N, args.width_m, args.length_m, args.slip, points=args.points)
+    except soil_rig.RigError as exc:  # e.g. a load the soil cannot carry: name the option
+        raise UsageError(f"--{exc.argument.replace('_', '-')}: {exc.reason}") from None
+    print(json.dumps(result.as_dict(), indent=2))
+    return 0

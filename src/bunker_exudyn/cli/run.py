@@ -1,0 +1,154 @@
+"""``bunker-exudyn run``: one study, or closed-loop path tracking."""
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+from dataclasses import replace
+
+from bunker_exudyn.cli.common import (
+    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, not_a_file, path_arg, positive, progress_printer,
+    run_option, run_options, settle_cache)
+from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
+from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.schema import InputError
+from bunker_exudyn.simulation.inputs import (
+    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S)
+from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
+from bunker_exudyn.simulation.stepping import Simulation
+from bunker_exudyn.studies import tracking
+from bunker_exudyn.studies.registry import STUDY_NAMES, make_study, summarise, write_outputs
+from bunker_exudyn.studies.validation import load_reference
+
+
+def add_parser(sub) -> None:
+    """``run STUDY --out DIR``: one study (or ``tracking``), DIR/result.h5 and plots."""
+    r = sub.add_parser("run", help="run a study and write DIR/result.h5 and plots")
+    r.add_argument("study", choices=STUDY_NAMES + ("tracking",))
+    r.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
+    r.add_argument("--inputs", type=path_arg("--inputs"), help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
+    r.add_argument("--duration", type=run_option("--duration", "duration"), help="simulated time after settling [s]")
+    r.add_argument("--elements", type=run_option("--elements", "elements"), default=80,
+                   help="belt elements per track (default 80)")
+    r.add_argument("--sprocket-speed-rad-per-s", type=run_option("--sprocket-speed-rad-per-s", "sprocket_speed_rad_per_s"),
+                   default=10.0, help=f"straight: both sprockets [rad/s] (default 10; |W| <= {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g})")
+    r.add_argument("--v-m-per-s", type=run_option("--v-m-per-s", "v_m_per_s"), default=None,
+                   help=f"step-steer, pivot-turn: commanded forward speed [m/s] (defaults 0.5, 0; |V| <= {MAX_ABS_V_M_PER_S:g})")
+    r.add_argument("--omega-rad-per-s", type=run_option("--omega-rad-per-s", "omega_rad_per_s"), default=None,
+                   help=f"step-steer, pivot-turn: commanded yaw rate [rad/s] (default 1; |W| <= {MAX_ABS_OMEGA_RAD_PER_S:g})")
+    r.add_argument("--terrain", default=None, help="terrain or soil: a built-in name (data/terrains, data/soils) or a path to a terrain or soil TOML")
+    r.add_argument("--x-m", type=run_option("--x-m", "x_m"), default=None,
+                   help="initial world x of the vehicle [m] (default 0; fig*: the paper's)")
+    r.add_argument("--y-m", type=run_option("--y-m", "y_m"), default=None,
+                   help="initial world y of the vehicle [m] (default 0; fig*: the paper's)")
+    r.add_argument("--yaw-deg", type=run_option("--yaw-deg", "yaw_deg"), default=None,
+                   help="initial heading [deg] (default 0; fig*: the paper's)")
+    r.add_argument("--params", type=path_arg("--params"), default=None, help="vehicle parameter TOML (default: built-in)")
+    r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override one parameter by its dotted path, e.g. --set belt.grouser_height_m=0.01 (repeatable)")
+    r.add_argument("--step-s", type=run_option("--step-s", "step_s"), default=None,
+                   help="solver time step, 1e-5 to 0.01 [s]")
+    r.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
+    r.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,
+                   help="stop (status diverged) after this much wall time [s]")
+    r.add_argument("--checkpoint-every-s", type=positive("--checkpoint-every-s", 0.0, 86400.0), default=30.0,
+                   help="write DIR/result.h5 with the data so far about this often (wall time) [s]")
+    r.add_argument("--settle-cache", type=path_arg("--settle-cache"), default=None, metavar="DIR",
+                   help=SETTLE_CACHE_HELP)
+    r.add_argument("--quiet", action="store_true", help="no progress output")
+    r.add_argument("--reference", type=path_arg("--reference"), default=None,
+                   help="measured signals CSV (time_s,<signal>_<unit>,...): TIC, RMSE, max error, "
+                        "correlation -> DIR/metrics.json, metrics.csv")
+    r.add_argument("--lead-in-s", type=run_option("--lead-in-s", "lead_in_s"), default=None,
+                   help="fig*: standstill before the first command [s] (default: the paper's, 3-4.6 s)")
+    r.add_argument("--path", choices=("lane-change", "figure-eight"), default="lane-change",
+                   help="tracking: the path to follow (default lane-change)")
+    r.add_argument("--model", choices=("full", "reduced"), default="full",
+                   help="tracking: the full multibody model or the reduced model of --reduced-params")
+    r.add_argument("--reduced-params", default=None,
+                   help="tracking --model reduced: a TOML from `bunker-exudyn identify` or a built-in set "
+                        "(data/reduced: linoleum, sandy_loam_paper; default: the one named by --terrain)")
+    r.add_argument("--control-period-s", type=positive("--control-period-s", 0.0, 1.0), default=0.02,
+                   help="tracking: control period [s] (default 0.02)")
+    r.add_argument("--lookahead-m", type=positive("--lookahead-m", 0.0, 10.0), default=0.6,
+                   help="tracking: pure-pursuit look-ahead distance [m] (default 0.6)")
+
+
+def cmd_tracking(args) -> int:
+    """``run tracking``: pure pursuit along a path with the full or the reduced model."""
+    not_a_file("--out", args.out)
+    settle_cache(args)  # checked for both models; the reduced model does not settle
+    path = tracking.builtin_path(args.path)
+    x0, y0, yaw0 = path.start_pose()
+    speed = 0.5 if args.v_m_per_s is None else args.v_m_per_s
+    if not 0.0 < speed <= 2.0:
+        raise UsageError(f"--v-m-per-s: tracking speed must be in (0, 2] m/s (got {speed:g})")
+    controller = tracking.PurePursuit(speed_m_per_s=speed, lookahead_m=args.lookahead_m)
+    if args.model == "reduced":
+        source = args.reduced_params if args.reduced_params is not None else (args.terrain or "linoleum")
+        try:
+            reduced = load_reduced_parameters(source)
+        except ReducedParametersError as exc:
+            raise UsageError(f"--reduced-params {exc}") from None
+        sim = ReducedSimulation(reduced, (x0, y0, yaw0))
+        title = f"tracking {path.name}: reduced model ({reduced.terrain})"
+    else:
+        if args.terrain is not None:
+            try:
+                load_terrain(args.terrain)
+            except TerrainError as exc:
+                raise UsageError(f"--terrain {exc}") from None
+        args.x_m, args.y_m, args.yaw_deg = x0, y0, math.degrees(yaw0)
+        study = replace(make_study("rest", run_options(args)), name="tracking", description=f"pure pursuit along {path.name}",
+                        record_element_fields=False)
+        sim = Simulation(study, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args))
+        title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
+    args.out.mkdir(parents=True, exist_ok=True)
+    limit = args.duration if args.duration is not None else 1.5 * path.length_m / speed + 2.0
+    outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
+                                  progress=progress_printer(limit, args.quiet), checkpoint_path=args.out / "result.h5",
+                                  checkpoint_every_s=args.checkpoint_every_s)
+    tracking.write_tracking_outputs(outcome, path, args.out, title)
+    print(json.dumps(outcome.summary, indent=2))
+    if outcome.summary["status"] != "completed":
+        print(f"bunker-exudyn: {outcome.summary['status']}", file=sys.stderr)
+        return EXIT_DIVERGED
+    return 0
+
+
+def command(args) -> int:
+    """Run the study of ``args`` (or tracking); exit 0, 1 if it diverged, 130/143 on a signal."""
+    if args.study == "tracking":
+        return cmd_tracking(args)
+    not_a_file("--out", args.out)
+    settle_cache(args)
+    _check_command(args)
+    if args.terrain is not None:  # name the option (make_study loads it again: cheap)
+        try:
+            load_terrain(args.terrain)
+        except TerrainError as exc:
+            raise UsageError(f"--terrain {exc}") from None
+    study = make_study(args.study, run_options(args))  # all user input is read and validated here
+    reference = None if args.reference is None else (args.reference, load_reference(args.reference))
+    try:  # an unwritable --out fails now, not after the run
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out {args.out}: cannot create the directory ({exc.strerror or exc})") from None
+    try:
+        return execute(study, args, summarise, functools.partial(write_outputs, reference=reference))
+    except InputError as exc:  # raised by our own code after every input was read and checked
+        raise RuntimeError(f"internal error after input validation: {exc}") from exc
+
+
+def _check_command(args) -> None:
+    """The sprocket speeds of a commanded (V, omega) must stay within the input limit (as a file's)."""
+    if args.study not in ("step-steer", "pivot-turn") or args.inputs is not None:
+        return
+    v = (0.5 if args.study == "step-steer" else 0.0) if args.v_m_per_s is None else args.v_m_per_s
+    om = 1.0 if args.omega_rad_per_s is None else args.omega_rad_per_s
+    right, left = DEFAULT_CONTROLLER_MAP.wheel_speeds(v, om)
+    if max(abs(right), abs(left)) > MAX_ABS_SPROCKET_SPEED_RAD_PER_S:
+        raise UsageError(f"--v-m-per-s {v:g} with --omega-rad-per-s {om:g} needs sprocket speeds of {right:.1f} "
+                         f"(right) and {left:.1f} (left) rad/s; allowed: |speed| <= "
+                         f"{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g} rad/s")

@@ -1,0 +1,64 @@
+"""``bunker-exudyn report`` and ``validate``: the paper's validation (Sec. 3) and its HTML report."""
+from __future__ import annotations
+
+import json
+import sys
+
+from bunker_exudyn.cli.common import (
+    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, not_a_file, path_arg, positive, progress_printer,
+    run_option, settle_cache)
+from bunker_exudyn.simulation.stopping import stop_on_signals
+from bunker_exudyn.studies.report import run_validation, write_report
+
+
+def add_parser(sub) -> None:
+    """``report DIR... --out FILE`` and ``validate --out DIR``: the paper's validation (Sec. 3)."""
+    rep = sub.add_parser("report", help="one self-contained HTML report over run directories")
+    rep.add_argument("dirs", nargs="+", type=path_arg("DIR"), help="run directories (each with result.h5)")
+    rep.add_argument("--out", required=True, type=path_arg("--out"), help="HTML file to write")
+    v = sub.add_parser("validate", help="run the paper's five validation studies into DIR/fig15 ... "
+                                        "and write DIR/report.html")
+    v.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
+    v.add_argument("--duration-scale", type=positive("--duration-scale", 0.0, 10.0), default=1.0,
+                   help="factor on each study's duration after its first command (default 1 = the paper's)")
+    v.add_argument("--duration", type=run_option("--duration", "duration"), default=None,
+                   help="one duration for every study [s] (smoke runs; overrides --duration-scale)")
+    v.add_argument("--elements", type=run_option("--elements", "elements"), default=80,
+                   help="belt elements per track (default 80)")
+    v.add_argument("--lead-in-s", type=run_option("--lead-in-s", "lead_in_s"), default=None,
+                   help="standstill before the first command [s] (default: the paper's, 3-4.6 s)")
+    v.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
+    v.add_argument("--inputs-dir", type=path_arg("--inputs-dir"), default=None,
+                   help="folder of the recorded Fig_NN_speeds.mat: studies whose file is there use it")
+    v.add_argument("--reference-dir", type=path_arg("--reference-dir"), default=None, help="folder of reference CSVs named fig15.csv ...")
+    v.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,
+                   help="wall-time limit per study [s]")
+    v.add_argument("--settle-cache", type=path_arg("--settle-cache"), default=None, metavar="DIR",
+                   help=SETTLE_CACHE_HELP)
+    v.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def cmd_report(args) -> int:
+    if args.out.is_dir():
+        raise UsageError(f"--out {args.out}: is a directory; give the HTML file to write, e.g. {args.out / 'report.html'}")
+    print(write_report(args.dirs, args.out))
+    return 0
+
+
+def cmd_validate(args) -> int:
+    for name, folder in (("--inputs-dir", args.inputs_dir), ("--reference-dir", args.reference_dir)):
+        if folder is not None and not folder.is_dir():
+            raise UsageError(f"{name}: {folder} is not a directory")
+    not_a_file("--out", args.out)
+    with stop_on_signals() as stop:
+        report, summaries = run_validation(
+            args.out, duration_scale=args.duration_scale, duration_s=args.duration, elements=args.elements,
+            lead_in_s=args.lead_in_s, settle_s=args.settle_s, inputs_dir=args.inputs_dir,
+            reference_dir=args.reference_dir, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args),
+            progress_factory=lambda study: progress_printer(study.duration_s, args.quiet),
+            log=None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)), stop=stop)
+    print(json.dumps({"report": str(report), "studies": summaries}, indent=2))
+    if stop.reason is not None:
+        print(f"bunker-exudyn: validation {stop.reason}; the studies not begun were not run", file=sys.stderr)
+        return stop.exit_code
+    return 0 if all(s["status"] == "completed" for s in summaries) else EXIT_DIVERGED
