@@ -13,8 +13,10 @@ laws guard their divisions, so this only removes the exception checks from the c
 """
 from __future__ import annotations
 
+import functools
 from typing import Callable, TypeVar
 
+import numpy as np
 from numba import njit
 
 F = TypeVar("F", bound=Callable)
@@ -30,6 +32,26 @@ def compiled(fn: F | None = None, *, inline: bool = False):
     def wrap(f: F) -> F:
         return njit(cache=True, error_model="numpy", inline="always" if inline else "never")(f)
     return wrap if fn is None else wrap(fn)
+
+
+def vectorised(scalar: Callable, outputs: int = 1, dtype: type = np.float64) -> Callable:
+    """The array form of a scalar law: numpy broadcasting over its arguments, every element
+    evaluated by the law's one (compiled) definition. Returns an array, or a tuple of
+    ``outputs`` arrays for a law that returns a tuple.
+
+    For rigs, post-processing and plots: it costs about 1 us per element (a Python call into the
+    compiled function); the solver's kernels call the scalar law from compiled code instead.
+    """
+    array_form = np.vectorize(scalar, otypes=[dtype] * outputs)
+    name = getattr(scalar, "__name__", "law")
+
+    @functools.wraps(getattr(scalar, "py_func", scalar))
+    def evaluate(*args, **kwargs):
+        return array_form(*args, **kwargs)
+    evaluate.__name__ = evaluate.__qualname__ = f"{name}_array"
+    evaluate.__doc__ = (f"Array form of :func:`{name}` (numpy broadcasting over the arguments; the same law "
+                        f"element by element, :func:`bunker_exudyn.jit.vectorised`).")
+    return evaluate
 
 
 def uncompiled(fn: Callable, _memo: dict | None = None) -> Callable:

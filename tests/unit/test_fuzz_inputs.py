@@ -30,6 +30,7 @@ import pytest
 import scipy.io
 import scipy.sparse
 
+from bunker_exudyn.physics import laws
 from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
 from bunker_exudyn.params.vehicle import ParameterError, default_vehicle_path, load_vehicle, parse_overrides
 from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
@@ -280,7 +281,7 @@ def _check_vehicle(p: Any) -> None:
 
 def _check_soil(s: Soil) -> None:
     _finite_leaves(s)
-    assert math.isfinite(s.bekker_modulus(0.15)) and s.bekker_modulus(0.15) > 0
+    assert math.isfinite(laws.bekker_modulus(0.15, s.k_c_N_per_m_n1, s.k_phi_N_per_m_n2)) and laws.bekker_modulus(0.15, s.k_c_N_per_m_n1, s.k_phi_N_per_m_n2) > 0
 
 
 def _check_terrain(t: Any) -> None:

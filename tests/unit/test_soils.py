@@ -66,7 +66,7 @@ def test_load_every_bundled_soil(name: str) -> None:
                   "damping_k_vt_Pa_s_per_m", "specific_weight_N_per_m3"):
         assert soil.source(field), f"{name}: no source for {field}"
     # the rigid flag agrees with the 1 mm rule on a 50 kPa contact (grouser rubber)
-    k = soil.bekker_modulus(0.15)
+    k = laws.bekker_modulus(0.15, soil.k_c_N_per_m_n1, soil.k_phi_N_per_m_n2)
     s = 1e-4 if soil.is_rigid else 0.01
     dz = laws.series_sinkage_split(s, k, soil.n, 1e7 / 0.0185, 1.0)[0]
     if soil.is_rigid:
@@ -85,7 +85,7 @@ def test_paper_sandy_loam_exactly_as_code() -> None:
     assert soil.tan_phi == pytest.approx(0.363970, abs=1e-6)
     assert soil.shear_modulus_K_m == 0.025
     assert soil.specific_weight_N_per_m3 == 11000.0
-    assert soil.bekker_modulus(0.15) == pytest.approx(1.47817e6, rel=1e-5)
+    assert laws.bekker_modulus(0.15, soil.k_c_N_per_m_n1, soil.k_phi_N_per_m_n2) == pytest.approx(1.47817e6, rel=1e-5)
     assert laws.passive_earth_factor(soil.tan_phi) == pytest.approx(2.03961, rel=1e-5)
     assert not soil.is_rigid
 
@@ -132,7 +132,7 @@ def test_load_user_file_by_path(tmp_path: Path) -> None:
     soil = load_soil(path)
     assert soil == load_soil(str(path))
     assert soil.name == "user_soil"
-    assert soil.bekker_modulus(0.15) == pytest.approx(52530.0 / 0.15 + 1127970.0)
+    assert laws.bekker_modulus(0.15, soil.k_c_N_per_m_n1, soil.k_phi_N_per_m_n2) == pytest.approx(52530.0 / 0.15 + 1127970.0)
     assert dataclasses.replace(soil, friction_coefficient_mu_s=0.5).friction_coefficient_mu_s \
         == 0.5
 

@@ -11,6 +11,8 @@ import timeit
 import numpy as np
 import pytest
 
+from bunker_exudyn.jit import uncompiled
+
 from bunker_exudyn.physics import closed_form as cf
 from bunker_exudyn.physics import laws as L
 
@@ -237,46 +239,36 @@ def test_switch_helpers() -> None:
 
 
 # ---------------------------------------------------------------- arrays ------------------
-def test_array_versions_match_scalars() -> None:
+def test_array_forms_broadcast_the_one_definition() -> None:
+    """The *_array forms are made from the scalar laws (jit.vectorised): they broadcast their
+    arguments (here a column against a row), keep the argument order, return one array per
+    output with the law's type, and give, element by element, what the uncompiled definition
+    gives (so the array form cannot drift from the law)."""
     rng = np.random.default_rng(1)
-    m = 300
-    s = rng.uniform(-0.01, 0.05, m)
-    rate = rng.normal(0.0, 0.05, m)
-    n = rng.choice([0.5, 0.9, 1.0, 1.1, 1.6], m)
-    k = rng.choice([0.0, K_SANDY, 1e10], m)
-    kr = rng.choice([1e6, K_R_GROUSER, K_R_FLAT, np.inf], m)
-    cos_t = rng.uniform(0.0, 1.0, m)
-    dz, dl, p = L.series_sinkage_split_array(s, k, n, kr, cos_t)
-    tangent = L.series_stiffness_array(s, k, n, kr, cos_t)
-    pd, dzd, dld = L.series_pressure_array(s, rate, k, n, 530100.0, kr, 1e3, cos_t)
-    for i in range(m):
-        ref = L.series_sinkage_split(s[i], k[i], n[i], kr[i], cos_t[i])
-        np.testing.assert_allclose((dz[i], dl[i], p[i]), ref, rtol=1e-12, atol=0.0)
-        assert tangent[i] == pytest.approx(L.series_stiffness(s[i], k[i], n[i], kr[i],
-                                                              cos_t[i]), rel=1e-12)
-        ref_d = L.series_pressure(s[i], rate[i], k[i], n[i], 530100.0, kr[i], 1e3, cos_t[i])
-        np.testing.assert_allclose((pd[i], dzd[i], dld[i]), ref_d, rtol=1e-12, atol=1e-300)
-    j = rng.uniform(-0.1, 0.1, m)
-    tau_max = L.shear_strength_cap_array(p, 0.9, 1e3, 0.36)
-    tau = L.janosi_shear_stress_array(j, tau_max, 0.025)
-    cos_d, sin_d = L.slip_direction_array(rate, j)
-    n_phi = L.passive_earth_factor_array(np.full(m, 0.36))
-    bull = L.bulldozing_force_per_length_array(s, 0.012, 11000.0, 1e3, n_phi)
-    grou = L.grouser_traction_force_array(s, 0.0125, p, 11000.0, 1e3, n_phi, 0.075, j, 0.025)
+    s = rng.uniform(-0.01, 0.05, (40, 1))
+    cos_t = rng.uniform(0.0, 1.0, (1, 7))
+    n = 0.9
+    dz, dl, p = L.series_sinkage_split_array(s, K_SANDY, n, K_R_GROUSER, cos_t)
+    assert dz.shape == dl.shape == p.shape == (40, 7) and dz.dtype == np.float64
     on = L.is_soil_deformed_array(dz, cos_t)
-    for i in range(m):
-        assert tau_max[i] == pytest.approx(L.shear_strength_cap(p[i], 0.9, 1e3, 0.36))
-        assert tau[i] == pytest.approx(L.janosi_shear_stress(j[i], tau_max[i], 0.025))
-        assert (cos_d[i], sin_d[i]) == pytest.approx(L.slip_direction(rate[i], j[i]))
-        assert n_phi[i] == pytest.approx(L.passive_earth_factor(0.36))
-        assert bull[i] == pytest.approx(L.bulldozing_force_per_length(s[i], 0.012, 11000.0,
-                                                                      1e3, n_phi[i]))
-        assert grou[i] == pytest.approx(L.grouser_traction_force(
-            s[i], 0.0125, p[i], 11000.0, 1e3, n_phi[i], 0.075, j[i], 0.025))
-        assert on[i] == L.is_soil_deformed(dz[i], cos_t[i])
-    np.testing.assert_allclose(L.bekker_pressure_array(s, 0.15, 52530.0, 1127970.0, n),
-                               [L.bekker_pressure(a, 0.15, 52530.0, 1127970.0, b)
-                                for a, b in zip(s, n)], rtol=1e-14)
+    assert on.dtype == np.bool_ and on.shape == (40, 7)
+    split = uncompiled(L.series_sinkage_split)
+    deformed = uncompiled(L.is_soil_deformed)
+    for i in range(0, 40, 3):
+        for k in range(7):
+            assert (dz[i, k], dl[i, k], p[i, k]) == split(s[i, 0], K_SANDY, n, K_R_GROUSER, cos_t[0, k])
+            assert on[i, k] == deformed(dz[i, k], cos_t[0, k])
+    rate = rng.normal(0.0, 0.05, 30)
+    j = rng.uniform(-0.1, 0.1, 30)
+    cos_d, sin_d = L.slip_direction_array(rate, j)
+    grouser = L.grouser_traction_force_array(s[:30, 0], 0.0125, p[:30, 0], 11000.0, 1e3, 3.2, 0.075, j, 0.025)
+    slip, traction = uncompiled(L.slip_direction), uncompiled(L.grouser_traction_force)
+    for i in range(30):
+        assert (cos_d[i], sin_d[i]) == slip(rate[i], j[i])
+        assert grouser[i] == traction(s[i, 0], 0.0125, p[i, 0], 11000.0, 1e3, 3.2, 0.075, j[i], 0.025)
+    # a known value: Bekker on the paper's sandy loam (Table 1) at 2 cm
+    assert L.bekker_pressure_array([0.02], 0.15, 52530.0, 1127970.0, 0.9)[0] == pytest.approx(
+        (52530.0 / 0.15 + 1127970.0) * 0.02 ** 0.9, rel=1e-14)
 
 
 # ---------------------------------------------------------------- speed -------------------

@@ -172,21 +172,6 @@ class Soil:
         """Friction angle phi [rad]."""
         return math.radians(self.friction_angle_deg)
 
-    def bekker_modulus(self, width_m: float) -> float:
-        """Bekker modulus ``k_c / b + k_phi`` for a contact width ``b``.
-
-        Parameters
-        ----------
-        width_m : float
-            Contact width b (the authors' code uses the full belt width 0.15) [m].
-
-        Returns
-        -------
-        float
-            k_c / b + k_phi [N/m^(n+2)].
-        """
-        return self.k_c_N_per_m_n1 / width_m + self.k_phi_N_per_m_n2
-
     def source(self, key: str) -> str:
         """Source note of one value ('' if none was given).
 

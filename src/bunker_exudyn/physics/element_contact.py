@@ -223,7 +223,8 @@ class SoilConstants:
 def soil_constants(soil, bekker_width_m: float) -> SoilConstants:
     """:class:`SoilConstants` of ``soil`` for the Bekker width ``bekker_width_m`` [m]."""
     tan_phi = math.tan(math.radians(soil.friction_angle_deg))
-    return SoilConstants(soil.k_c_N_per_m_n1 / bekker_width_m + soil.k_phi_N_per_m_n2, soil.n,
+    k_soil = laws.bekker_modulus(bekker_width_m, soil.k_c_N_per_m_n1, soil.k_phi_N_per_m_n2)
+    return SoilConstants(k_soil, soil.n,
                          soil.damping_k_vt_Pa_s_per_m, soil.friction_coefficient_mu_s, soil.cohesion_Pa,
                          tan_phi, soil.shear_modulus_K_m, soil.specific_weight_N_per_m3,
                          laws.passive_earth_factor(tan_phi))

@@ -11,8 +11,9 @@ Two flavours of every law:
   and use :mod:`math` only. They are compiled by numba (:func:`bunker_exudyn.jit.compiled`) and
   called, compiled, by the contact kernels inside the implicit solve; Python code calls them
   like plain functions, and ``.py_func`` is the uncompiled definition.
-* ``*_array`` functions accept numpy arrays (broadcast against each other) and return arrays;
-  meant for soil test rigs, post-processing and tests.
+* ``*_array`` are the same laws over numpy arrays (broadcast against each other), made from the
+  scalar definitions by :func:`bunker_exudyn.jit.vectorised`; meant for soil test rigs,
+  post-processing and plots. Each law is written once.
 
 Conventions and units (SI throughout)
 -------------------------------------
@@ -29,9 +30,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
 
-from bunker_exudyn.jit import compiled
+from bunker_exudyn.jit import compiled, vectorised
 
 __all__ = [
     "COS_THETA_MIN",
@@ -144,33 +144,6 @@ def bekker_pressure(soil_sinkage_m: float, width_m: float, k_c: float, k_phi: fl
     if soil_sinkage_m <= 0.0:
         return 0.0
     return (k_c / width_m + k_phi) * soil_sinkage_m ** n
-
-
-def bekker_pressure_array(soil_sinkage_m: ArrayLike, width_m: ArrayLike, k_c: ArrayLike,
-                          k_phi: ArrayLike, n: ArrayLike) -> NDArray[np.float64]:
-    """Vectorised :func:`bekker_pressure` (inputs broadcast).
-
-    Parameters
-    ----------
-    soil_sinkage_m : array_like
-        Soil sinkage z [m].
-    width_m : array_like
-        Plate/track width b [m].
-    k_c : array_like
-        Cohesive modulus [N/m^(n+1)].
-    k_phi : array_like
-        Frictional modulus [N/m^(n+2)].
-    n : array_like
-        Exponent [-].
-
-    Returns
-    -------
-    numpy.ndarray
-        Pressure, zero where z <= 0 [Pa].
-    """
-    z = np.asarray(soil_sinkage_m, dtype=float)
-    k = np.asarray(k_c, dtype=float) / np.asarray(width_m, dtype=float) + np.asarray(k_phi, float)
-    return k * np.power(np.maximum(z, 0.0), np.asarray(n, dtype=float))
 
 
 # --------------------------------------------------------------------------------------------
@@ -555,265 +528,6 @@ def series_stored_energy_per_area(soil_sinkage_m: float, rubber_deflection_m: fl
     return p_static * (soil_sinkage_m / (n + 1.0) + 0.5 * rubber_deflection_m)
 
 
-# ---- vectorised series law -----------------------------------------------------------------
-def _as_float_arrays(*values: ArrayLike) -> list[NDArray[np.float64]]:
-    """Broadcast inputs to float arrays of one shape (writable copies).
-
-    Parameters
-    ----------
-    *values : array_like
-        Inputs [any unit].
-
-    Returns
-    -------
-    list of numpy.ndarray
-        Broadcast float arrays [same units].
-    """
-    return [np.array(v, dtype=float) for v in np.broadcast_arrays(*map(np.asarray, values))]
-
-
-def _solve_convex_array(b: NDArray[np.float64], q: NDArray[np.float64],
-                        c: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Vectorised :func:`_solve_convex` (same algorithm, all lanes iterated together).
-
-    Parameters
-    ----------
-    b : numpy.ndarray
-        Coefficients, > 0 [m^(1-q)].
-    q : numpy.ndarray
-        Powers, >= 1 [-].
-    c : numpy.ndarray
-        Right-hand sides, > 0 [m].
-
-    Returns
-    -------
-    numpy.ndarray
-        Roots [m].
-    """
-    x = np.minimum(c, (c / b) ** (1.0 / q))
-    lo = np.zeros_like(x)
-    hi = x.copy()
-    active = np.ones(x.shape, dtype=bool)
-    for _ in range(_MAX_ITERATIONS):
-        xa, ba, qa, ca = x[active], b[active], q[active], c[active]
-        xq1 = xa ** (qa - 1.0)
-        h = xa + ba * xa * xq1 - ca
-        la, ha = lo[active], hi[active]
-        ha = np.where(h > 0.0, xa, ha)
-        la = np.where(h < 0.0, xa, la)
-        step = h / (1.0 + qa * ba * xq1)
-        x_new = xa - step
-        converged = np.abs(step) <= _NEWTON_REL_TOL * xa
-        inside = (la < x_new) & (x_new < ha)
-        x_new = np.where(inside, x_new, np.where(converged, xa, 0.5 * (la + ha)))
-        done = converged | (h == 0.0)
-        x_new = np.where(h == 0.0, xa, x_new)
-        x[active], lo[active], hi[active] = x_new, la, ha
-        idx = np.flatnonzero(active)
-        active[idx[done]] = False
-        if not active.any():
-            break
-    return x
-
-
-def series_sinkage_split_array(total_sinkage_m: ArrayLike, k_soil: ArrayLike, n: ArrayLike,
-                               k_rubber_Pa_per_m: ArrayLike, cos_theta: ArrayLike
-                               ) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                          NDArray[np.float64]]:
-    """Vectorised :func:`series_sinkage_split` (inputs broadcast; same algorithm).
-
-    Parameters
-    ----------
-    total_sinkage_m : array_like
-        Total sinkage s [m].
-    k_soil : array_like
-        Bekker modulus k_c / b + k_phi [N/m^(n+2)].
-    n : array_like
-        Bekker exponent [-].
-    k_rubber_Pa_per_m : array_like
-        Rubber stiffness [Pa/m] (``inf`` allowed).
-    cos_theta : array_like
-        Cosine of the element tilt, clamped to ``COS_THETA_MIN`` [-].
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        (soil_sinkage_m [m], rubber_deflection_m [m], pressure_Pa [Pa]).
-    """
-    s, k, nn, kr, cos_t = _as_float_arrays(total_sinkage_m, k_soil, n, k_rubber_Pa_per_m,
-                                           cos_theta)
-    cos_t = np.maximum(cos_t, COS_THETA_MIN)
-    dz = np.zeros_like(s)
-    p = np.zeros_like(s)
-    contact = s > 0.0
-    no_soil = contact & (k <= 0.0)
-    dz[no_soil] = s[no_soil]
-    solid = contact & (k > 0.0)
-    a = np.zeros_like(s)
-    a[solid] = k[solid] * cos_t[solid] / kr[solid]
-    rigid_belt = solid & (a <= 0.0)
-    dz[rigid_belt] = s[rigid_belt]
-    p[rigid_belt] = k[rigid_belt] * s[rigid_belt] ** nn[rigid_belt]
-    m = solid & (a > 0.0)
-    if m.any():
-        am, sm, nm, km = a[m], s[m], nn[m], k[m]
-        hard = nm >= 1.0          # solve in dz; otherwise in x = dz^n
-        b = np.where(hard, am, 1.0 / am)
-        q = np.where(hard, nm, 1.0 / nm)
-        c = np.where(hard, sm, sm / am)
-        x = _solve_convex_array(b, q, c)
-        dz[m] = np.where(hard, x, x ** (1.0 / nm))
-        p[m] = np.where(hard, km * x ** nm, km * x)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dl = np.where(p > 0.0, p / kr, 0.0)
-    return dz, dl, p
-
-
-def _series_weights_array(dz: NDArray[np.float64], k: NDArray[np.float64],
-                          nn: NDArray[np.float64], kr: NDArray[np.float64],
-                          cos_t: NDArray[np.float64]
-                          ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Vectorised tangent ``dp/ds`` and soil share ``w_soil`` at a static split.
-
-    Parameters
-    ----------
-    dz : numpy.ndarray
-        Soil sinkage of the split [m].
-    k : numpy.ndarray
-        Bekker modulus [N/m^(n+2)].
-    nn : numpy.ndarray
-        Bekker exponent [-].
-    kr : numpy.ndarray
-        Rubber stiffness [Pa/m].
-    cos_t : numpy.ndarray
-        Clamped cos(theta) [-].
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        (dp/ds [Pa/m], w_soil [-]).
-    """
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        c_soil = np.where(dz > 0.0, np.abs(dz) ** (1.0 - nn) / (k * nn),
-                          np.where(nn < 1.0, 0.0, np.where(nn == 1.0, 1.0 / k, np.inf)))
-        c_soil = np.where(k <= 0.0, np.inf, c_soil)
-        c_rubber = cos_t / kr
-        total = c_soil + c_rubber
-        soft = np.isinf(c_soil)
-        tangent = np.where(soft, 0.0, np.where(total > 0.0, 1.0 / total, np.inf))
-        w_soil = np.where(soft, 1.0, np.where(total > 0.0, c_soil / total, 0.5))
-    return tangent, w_soil
-
-
-def series_stiffness_array(total_sinkage_m: ArrayLike, k_soil: ArrayLike, n: ArrayLike,
-                           k_rubber_Pa_per_m: ArrayLike, cos_theta: ArrayLike
-                           ) -> NDArray[np.float64]:
-    """Vectorised :func:`series_stiffness`.
-
-    Parameters
-    ----------
-    total_sinkage_m : array_like
-        Total sinkage s [m].
-    k_soil : array_like
-        Bekker modulus [N/m^(n+2)].
-    n : array_like
-        Bekker exponent [-].
-    k_rubber_Pa_per_m : array_like
-        Rubber stiffness [Pa/m].
-    cos_theta : array_like
-        Cosine of the element tilt [-].
-
-    Returns
-    -------
-    numpy.ndarray
-        dp/ds, zero where s <= 0 [Pa/m].
-    """
-    s, k, nn, kr, cos_t = _as_float_arrays(total_sinkage_m, k_soil, n, k_rubber_Pa_per_m,
-                                           cos_theta)
-    cos_t = np.maximum(cos_t, COS_THETA_MIN)
-    dz = series_sinkage_split_array(s, k, nn, kr, cos_t)[0]
-    tangent = _series_weights_array(dz, k, nn, kr, cos_t)[0]
-    return np.where(s > 0.0, tangent, 0.0)
-
-
-def series_damping_array(k_vt_soil: ArrayLike, k_vr_rubber: ArrayLike, cos_theta: ArrayLike,
-                         soil_sinkage_m: ArrayLike, k_soil: ArrayLike, n: ArrayLike,
-                         k_rubber_Pa_per_m: ArrayLike) -> NDArray[np.float64]:
-    """Vectorised :func:`series_damping` (same approximation, see there).
-
-    Parameters
-    ----------
-    k_vt_soil : array_like
-        Soil damping [Pa s/m].
-    k_vr_rubber : array_like
-        Rubber damping [Pa s/m].
-    cos_theta : array_like
-        Cosine of the element tilt [-].
-    soil_sinkage_m : array_like
-        Static soil sinkage dz [m].
-    k_soil : array_like
-        Bekker modulus [N/m^(n+2)].
-    n : array_like
-        Bekker exponent [-].
-    k_rubber_Pa_per_m : array_like
-        Rubber stiffness [Pa/m].
-
-    Returns
-    -------
-    numpy.ndarray
-        c_eff [Pa s/m].
-    """
-    cvt, cvr, cos_t, dz, k, nn, kr = _as_float_arrays(k_vt_soil, k_vr_rubber, cos_theta,
-                                                      soil_sinkage_m, k_soil, n,
-                                                      k_rubber_Pa_per_m)
-    cos_t = np.maximum(cos_t, COS_THETA_MIN)
-    w_soil = _series_weights_array(dz, k, nn, kr, cos_t)[1]
-    return cvt * w_soil ** 2 + cvr / cos_t * (1.0 - w_soil) ** 2
-
-
-def series_pressure_array(total_sinkage_m: ArrayLike, sinkage_rate_m_per_s: ArrayLike,
-                          k_soil: ArrayLike, n: ArrayLike, k_vt_soil: ArrayLike,
-                          k_rubber_Pa_per_m: ArrayLike, k_vr_rubber: ArrayLike,
-                          cos_theta: ArrayLike
-                          ) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                     NDArray[np.float64]]:
-    """Vectorised :func:`series_pressure`.
-
-    Parameters
-    ----------
-    total_sinkage_m : array_like
-        Total sinkage s [m].
-    sinkage_rate_m_per_s : array_like
-        ds/dt [m/s].
-    k_soil : array_like
-        Bekker modulus [N/m^(n+2)].
-    n : array_like
-        Bekker exponent [-].
-    k_vt_soil : array_like
-        Soil damping [Pa s/m].
-    k_rubber_Pa_per_m : array_like
-        Rubber stiffness [Pa/m].
-    k_vr_rubber : array_like
-        Rubber damping [Pa s/m].
-    cos_theta : array_like
-        Cosine of the element tilt [-].
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        (pressure_Pa >= 0 [Pa], soil_sinkage_m [m], rubber_deflection_m [m]).
-    """
-    s, rate, k, nn, cvt, kr, cvr, cos_t = _as_float_arrays(
-        total_sinkage_m, sinkage_rate_m_per_s, k_soil, n, k_vt_soil, k_rubber_Pa_per_m,
-        k_vr_rubber, cos_theta)
-    cos_t = np.maximum(cos_t, COS_THETA_MIN)
-    dz, dl, p = series_sinkage_split_array(s, k, nn, kr, cos_t)
-    c_eff = series_damping_array(cvt, cvr, cos_t, dz, k, nn, kr)
-    viscous = np.where(rate != 0.0, c_eff * rate, 0.0)
-    p = np.where(s > 0.0, np.maximum(p + viscous, 0.0), 0.0)
-    return p, dz, dl
-
-
 # --------------------------------------------------------------------------------------------
 # Shear (Mohr-Coulomb / friction cap, Janosi-Hanamoto)
 # --------------------------------------------------------------------------------------------
@@ -849,32 +563,6 @@ def shear_strength_cap(pressure_Pa: float, mu_s: float, cohesion_Pa: float,
     return friction if friction < soil else soil
 
 
-def shear_strength_cap_array(pressure_Pa: ArrayLike, mu_s: ArrayLike, cohesion_Pa: ArrayLike,
-                             tan_phi: ArrayLike) -> NDArray[np.float64]:
-    """Vectorised :func:`shear_strength_cap`.
-
-    Parameters
-    ----------
-    pressure_Pa : array_like
-        Normal pressure [Pa].
-    mu_s : array_like
-        Track-soil friction coefficient [-].
-    cohesion_Pa : array_like
-        Cohesion [Pa].
-    tan_phi : array_like
-        Tangent of the friction angle [-].
-
-    Returns
-    -------
-    numpy.ndarray
-        tau_max, zero where p <= 0 [Pa].
-    """
-    p = np.asarray(pressure_Pa, dtype=float)
-    cap = np.minimum(np.asarray(mu_s, float) * p,
-                     np.asarray(cohesion_Pa, float) + p * np.asarray(tan_phi, float))
-    return np.where(p > 0.0, cap, 0.0)
-
-
 @compiled
 def janosi_shear_stress(shear_displacement_m: float, tau_max_Pa: float, K_m: float) -> float:
     """Janosi-Hanamoto shear stress ``tau = tau_max (1 - exp(-|j| / K))``.
@@ -898,28 +586,6 @@ def janosi_shear_stress(shear_displacement_m: float, tau_max_Pa: float, K_m: flo
     Paper eq. (5); Janosi and Hanamoto (1961).
     """
     return -tau_max_Pa * math.expm1(-abs(shear_displacement_m) / K_m)
-
-
-def janosi_shear_stress_array(shear_displacement_m: ArrayLike, tau_max_Pa: ArrayLike,
-                              K_m: ArrayLike) -> NDArray[np.float64]:
-    """Vectorised :func:`janosi_shear_stress`.
-
-    Parameters
-    ----------
-    shear_displacement_m : array_like
-        Shear displacement j [m].
-    tau_max_Pa : array_like
-        Maximum shear stress [Pa].
-    K_m : array_like
-        Shear deformation modulus [m].
-
-    Returns
-    -------
-    numpy.ndarray
-        tau [Pa].
-    """
-    j = np.abs(np.asarray(shear_displacement_m, dtype=float))
-    return -np.asarray(tau_max_Pa, float) * np.expm1(-j / np.asarray(K_m, float))
 
 
 @compiled
@@ -953,31 +619,6 @@ def slip_direction(v_x: float, v_z: float,
     return v_x / denominator, v_z / denominator
 
 
-def slip_direction_array(v_x: ArrayLike, v_z: ArrayLike,
-                         v_min: float = SLIP_SPEED_MIN_M_PER_S
-                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Vectorised :func:`slip_direction`.
-
-    Parameters
-    ----------
-    v_x : array_like
-        Slip velocity along x [m/s].
-    v_z : array_like
-        Slip velocity along z [m/s].
-    v_min : float, optional
-        Regularisation speed [m/s].
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        (cos(delta), sin(delta)) [-].
-    """
-    vx = np.asarray(v_x, dtype=float)
-    vz = np.asarray(v_z, dtype=float)
-    denominator = np.maximum(np.hypot(vx, vz), v_min)
-    return vx / denominator, vz / denominator
-
-
 # --------------------------------------------------------------------------------------------
 # Bulldozing and grouser traction (paper Sec. 2.4, Fig. 12; facts sheet §6.4)
 # --------------------------------------------------------------------------------------------
@@ -1001,22 +642,6 @@ def passive_earth_factor(tan_phi: float) -> float:
     """
     t = math.tan(0.25 * math.pi + 0.5 * math.atan(tan_phi))
     return t * t
-
-
-def passive_earth_factor_array(tan_phi: ArrayLike) -> NDArray[np.float64]:
-    """Vectorised :func:`passive_earth_factor`.
-
-    Parameters
-    ----------
-    tan_phi : array_like
-        Tangent of the friction angle [-].
-
-    Returns
-    -------
-    numpy.ndarray
-        N_phi [-].
-    """
-    return np.tan(0.25 * np.pi + 0.5 * np.arctan(np.asarray(tan_phi, dtype=float))) ** 2
 
 
 @compiled
@@ -1062,29 +687,6 @@ def is_soil_deformed(soil_sinkage_m: float, cos_theta: float,
     Paper Sec. 2.4 (forces "set to zero ... when dz/cos(theta) <= 1 mm"); facts sheet §6.4.
     """
     return face_sinkage(soil_sinkage_m, cos_theta) > threshold_m
-
-
-def is_soil_deformed_array(soil_sinkage_m: ArrayLike, cos_theta: ArrayLike,
-                           threshold_m: float = RIGID_SINKAGE_THRESHOLD_M
-                           ) -> NDArray[np.bool_]:
-    """Vectorised :func:`is_soil_deformed`.
-
-    Parameters
-    ----------
-    soil_sinkage_m : array_like
-        Soil sinkage dz [m].
-    cos_theta : array_like
-        Cosine of the element tilt [-].
-    threshold_m : float, optional
-        Threshold [m].
-
-    Returns
-    -------
-    numpy.ndarray of bool
-        Switch per point [-].
-    """
-    cos_t = np.maximum(np.asarray(cos_theta, dtype=float), COS_THETA_MIN)
-    return np.asarray(soil_sinkage_m, dtype=float) / cos_t > threshold_m
 
 
 @compiled
@@ -1180,40 +782,6 @@ def bulldozing_force_per_length(sinkage_m: float, height_cap_m: float, gamma_s: 
     return 0.5 * gamma_s * h_gamma * N_phi + 2.0 * cohesion * h * math.sqrt(N_phi)
 
 
-def bulldozing_force_per_length_array(sinkage_m: ArrayLike, height_cap_m: ArrayLike,
-                                      gamma_s: ArrayLike, cohesion: ArrayLike,
-                                      N_phi: ArrayLike, squared: bool = True
-                                      ) -> NDArray[np.float64]:
-    """Vectorised :func:`bulldozing_force_per_length`.
-
-    Parameters
-    ----------
-    sinkage_m : array_like
-        Soil sinkage along the face [m].
-    height_cap_m : array_like
-        Cap of h [m].
-    gamma_s : array_like
-        Specific weight [N/m^3].
-    cohesion : array_like
-        Cohesion [Pa].
-    N_phi : array_like
-        Passive earth factor [-].
-    squared : bool, optional
-        Code form (h^2) if True, paper's printed form (h) otherwise.
-
-    Returns
-    -------
-    numpy.ndarray
-        Force per unit length [N/m].
-    """
-    h = np.clip(np.minimum(np.asarray(sinkage_m, float), np.asarray(height_cap_m, float)),
-                0.0, None)
-    n_phi = np.asarray(N_phi, dtype=float)
-    h_gamma = h * h if squared else h
-    return (0.5 * np.asarray(gamma_s, float) * h_gamma * n_phi
-            + 2.0 * np.asarray(cohesion, float) * h * np.sqrt(n_phi))
-
-
 @compiled
 def grouser_traction_force(sinkage_m: float, height_cap_m: float, flat_pressure_Pa: float,
                            gamma_s: float, cohesion: float, N_phi: float, width_m: float,
@@ -1268,47 +836,18 @@ def grouser_traction_force(sinkage_m: float, height_cap_m: float, flat_pressure_
     return -per_width * width_m * math.expm1(-abs(shear_displacement_x_m) / K_m)
 
 
-def grouser_traction_force_array(sinkage_m: ArrayLike, height_cap_m: ArrayLike,
-                                 flat_pressure_Pa: ArrayLike, gamma_s: ArrayLike,
-                                 cohesion: ArrayLike, N_phi: ArrayLike, width_m: ArrayLike,
-                                 shear_displacement_x_m: ArrayLike, K_m: ArrayLike,
-                                 squared: bool = True) -> NDArray[np.float64]:
-    """Vectorised :func:`grouser_traction_force`.
-
-    Parameters
-    ----------
-    sinkage_m : array_like
-        Grouser soil sinkage along the face [m].
-    height_cap_m : array_like
-        Grouser height [m].
-    flat_pressure_Pa : array_like
-        Flat-point pressure p_1 [Pa].
-    gamma_s : array_like
-        Specific weight [N/m^3].
-    cohesion : array_like
-        Cohesion [Pa].
-    N_phi : array_like
-        Passive earth factor [-].
-    width_m : array_like
-        Strip width [m].
-    shear_displacement_x_m : array_like
-        Longitudinal shear displacement [m].
-    K_m : array_like
-        Shear deformation modulus [m].
-    squared : bool, optional
-        Code form (h^2) if True.
-
-    Returns
-    -------
-    numpy.ndarray
-        Force magnitude [N].
-    """
-    h = np.clip(np.minimum(np.asarray(sinkage_m, float), np.asarray(height_cap_m, float)),
-                0.0, None)
-    n_phi = np.asarray(N_phi, dtype=float)
-    h_gamma = h * h if squared else h
-    per_width = (0.5 * np.asarray(gamma_s, float) * h_gamma * n_phi
-                 + np.abs(np.asarray(flat_pressure_Pa, float)) * h * n_phi
-                 + 2.0 * np.asarray(cohesion, float) * h * np.sqrt(n_phi))
-    jx = np.abs(np.asarray(shear_displacement_x_m, dtype=float))
-    return -per_width * np.asarray(width_m, float) * np.expm1(-jx / np.asarray(K_m, float))
+# --------------------------------------------------------------------------------------------
+# Array forms (numpy broadcasting) of the laws above, for rigs, post-processing and plots
+# --------------------------------------------------------------------------------------------
+bekker_pressure_array = vectorised(bekker_pressure)
+series_sinkage_split_array = vectorised(series_sinkage_split, outputs=3)
+series_stiffness_array = vectorised(series_stiffness)
+series_damping_array = vectorised(series_damping)
+series_pressure_array = vectorised(series_pressure, outputs=3)
+shear_strength_cap_array = vectorised(shear_strength_cap)
+janosi_shear_stress_array = vectorised(janosi_shear_stress)
+slip_direction_array = vectorised(slip_direction, outputs=2)
+passive_earth_factor_array = vectorised(passive_earth_factor)
+bulldozing_force_per_length_array = vectorised(bulldozing_force_per_length)
+grouser_traction_force_array = vectorised(grouser_traction_force)
+is_soil_deformed_array = vectorised(is_soil_deformed, dtype=np.bool_)
