@@ -42,7 +42,7 @@ def test_sweep_point_checkpoints_into_its_partial_folder(tmp_path, monkeypatch, 
     spec_path = tmp_path / "tiny.toml"
     spec_path.write_text(TINY)
     spec = sweep.load_spec(spec_path)
-    monkeypatch.setattr(sweep, "CHECKPOINT_EVERY_S", 1e-9)
+    monkeypatch.setattr(sweep.runner, "CHECKPOINT_EVERY_S", 1e-9)
     final = tmp_path / "out" / "points" / "0000"
     final.parent.mkdir(parents=True)
     stale = final.with_name(".0000.partial-1")  # left by a killed worker

@@ -18,6 +18,7 @@ import pytest
 
 from bunker_exudyn.cli import UsageError, build_parser
 from bunker_exudyn.io.results import Result
+from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.studies import sweep
 from bunker_exudyn.params.terrain import load_terrain
 
@@ -249,7 +250,7 @@ def test_build_point_study_applies_every_kind_of_override():
          "elements": 60, "pretension_N": 1500.0, "v_m_per_s": 0.3})
     assert study.params.belt.grouser_height_m == 0.02
     assert study.params.chassis.centre_of_mass_m[0] == 0.1
-    assert study.params.chassis.centre_of_mass_m[1:] == sweep.load_vehicle().chassis.centre_of_mass_m[1:]
+    assert study.params.chassis.centre_of_mass_m[1:] == load_vehicle().chassis.centre_of_mass_m[1:]
     assert study.terrain.soil.k_phi_N_per_m_n2 == 2e6 and study.terrain.soil.n == 0.9
     assert (study.elements_per_track, study.pretension_N, study.duration_s) == (60, 1500.0, 2.0)
     assert "V = 0.3 m/s" in study.description

@@ -1,0 +1,76 @@
+"""Where the points run: this process, local worker processes, or a Dask cluster
+(:class:`concurrent.futures.Executor` in every case).
+"""
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+from collections.abc import Callable, Iterator
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from typing import Any
+
+from bunker_exudyn.schema import one_line
+from bunker_exudyn.studies.sweep.spec import SweepError
+
+
+class SerialExecutor(Executor):
+    """Runs each submitted call at once in the calling process (``--workers 0``, tests).
+
+    An ``Exception`` goes into the future; a ``BaseException`` such as KeyboardInterrupt
+    propagates, as a Ctrl-C in the calling process would.
+    """
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except Exception as exc:
+            future.set_exception(exc)
+        return future
+
+
+@contextlib.contextmanager
+def open_executor(workers: int | None = 1, scheduler: str | None = None) -> Iterator[tuple[Executor, int]]:
+    """The executor of a sweep and how many points to keep in flight.
+
+    Parameters
+    ----------
+    workers : int or None
+        Local worker processes (0: in this process; None: 1). With ``scheduler``: the most
+        points in flight (None: the cluster's thread count). [-]
+    scheduler : str or None
+        Dask scheduler address (``tcp://host:8786``): run on that cluster through
+        ``Client.get_executor()``; the sweep folder must be on a file system the workers share.
+
+    Yields
+    ------
+    (Executor, int)
+    """
+    if scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise SweepError("--scheduler: dask.distributed is not installed (install it with: "
+                             "pip install 'dask[distributed]')") from None
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepError(f"--scheduler: cannot connect to {scheduler} ({one_line(exc)})") from None
+        try:
+            slots = workers or max(1, sum(client.nthreads().values()))
+            executor = client.get_executor()
+            yield executor, slots
+            executor.shutdown(wait=True)
+        finally:
+            client.close()
+        return
+    if workers == 0:
+        yield SerialExecutor(), 1
+        return
+    executor = ProcessPoolExecutor(max_workers=workers or 1, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        yield executor, workers or 1
+    except BaseException:
+        executor.shutdown(wait=False, cancel_futures=True)
+        raise
+    executor.shutdown(wait=True)

@@ -1,0 +1,342 @@
+"""Run metrics of a sweep point: small functions ``f(study, result, **options)`` with a unit, in one
+registry (:func:`default_metrics`); the compaction assessment plugs in as ``compaction``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import json
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+import numpy as np
+
+from bunker_exudyn.schema import one_line
+from bunker_exudyn.simulation.energy import energy_summary
+from bunker_exudyn.simulation.inputs import track_slip
+if TYPE_CHECKING:  # h5py is imported only where results are read
+    from bunker_exudyn.io.results import Result
+
+
+class MetricUnavailable(ValueError):
+    """A metric cannot be computed from this run (the message says why); recorded as NaN."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Metric:
+    """One quantity extracted from a finished run.
+
+    Attributes
+    ----------
+    name : str
+        Name used in the specification's ``metrics`` list. [-]
+    unit : str
+        Unit suffix of the table column (``"rad_per_s"``; ``""`` for dimensionless). [-]
+    function : callable
+        ``function(study, result, **options) -> float | Mapping[str, float]``; a module-level
+        function (it is pickled to the workers). [unit]
+    description : str
+        One line for the reader of the table. [-]
+    options : tuple of str or None
+        Keyword options the function accepts (``[metric_options.NAME]``); None: not checked
+        when the specification is read. [-]
+    """
+
+    name: str
+    unit: str
+    function: Callable[..., Any]
+    description: str = ""
+    options: tuple[str, ...] | None = ()
+
+    @property
+    def column(self) -> str:
+        """Table column: the name with its unit, e.g. ``steady_yaw_rate_rad_per_s``. [-]"""
+        return f"{self.name}_{self.unit}" if self.unit else self.name
+
+
+class MetricRegistry:
+    """Metrics by name; extensible with :meth:`register`."""
+
+    def __init__(self, metrics: Sequence[Metric] = ()) -> None:
+        self._metrics: dict[str, Metric] = {}
+        for metric in metrics:
+            self.register(metric)
+
+    def register(self, metric: Metric) -> None:
+        """Add ``metric`` (ValueError if its name is taken)."""
+        if metric.name in self._metrics:
+            raise ValueError(f"metric {metric.name!r} is already registered")
+        self._metrics[metric.name] = metric
+
+    def names(self) -> tuple[str, ...]:
+        """Registered names, in registration order. [-]"""
+        return tuple(self._metrics)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._metrics
+
+    def __getitem__(self, name: str) -> Metric:
+        return self._metrics[name]
+
+
+def _steady(result: Result) -> np.ndarray:
+    """Mask of the steady window (the last 30 % of the run, as in the run summary); >= 2 samples."""
+    from bunker_exudyn.studies.registry import steady_window
+    if len(result["time_s"]) < 2:
+        raise MetricUnavailable("fewer than 2 samples")
+    mask = steady_window(result)
+    if np.count_nonzero(mask) < 2:
+        raise MetricUnavailable("fewer than 2 samples in the steady window")
+    return mask
+
+
+def _channel(result: Result, name: str) -> np.ndarray:
+    """A result channel, or MetricUnavailable naming it."""
+    if name not in result.channels:
+        raise MetricUnavailable(f"the result has no channel '{name}'")
+    return np.asarray(result[name], dtype=float)
+
+
+def _attribute(result: Result, name: str) -> Any:
+    """A result attribute, JSON-decoded if it was stored as JSON text (HDF5); None if absent."""
+    value = result.attributes.get(name)
+    if isinstance(value, str) and value[:1] in "[{":
+        return json.loads(value)
+    return value
+
+
+def steady_forward_speed(study: Any, result: Result) -> float:
+    """Mean forward speed (vehicle x) of the centre of mass over the steady window. [m/s]"""
+    return float(np.mean(_channel(result, "chassis/velocity_vehicle_m_per_s")[_steady(result), 0]))
+
+
+def steady_yaw_rate(study: Any, result: Result) -> float:
+    """Mean yaw rate (world z, counter-clockwise positive) over the steady window. [rad/s]"""
+    return float(np.mean(_channel(result, "chassis/angular_velocity_rad_per_s")[_steady(result), 2]))
+
+
+def turning_radius(study: Any, result: Result) -> float:
+    """Steady turning radius R = V / omega of the centre of mass, positive turning left. [m]
+
+    NaN (unavailable) when |omega| < 1e-6 rad/s (a straight line).
+    """
+    omega = steady_yaw_rate(study, result)
+    if abs(omega) < 1e-6:
+        raise MetricUnavailable(f"steady yaw rate {omega:.2e} rad/s is ~0 (straight line)")
+    return steady_forward_speed(study, result) / omega
+
+
+def _rolling_radius_m(study: Any, result: Result) -> float:
+    """No-slip rolling radius of the model belt on the sprocket (as in the run summary). [m]
+
+    Read from the result's ``summary`` attribute when present (written by the run's output
+    path), else computed from the belt layout (a static solve, about 2 s).
+    """
+    summary = _attribute(result, "summary") or {}
+    if "model_rolling_radius_m" in summary:
+        return float(summary["model_rolling_radius_m"])
+    from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
+    layout = layout_track(study.params, study.elements_per_track, study.pretension_N)
+    return effective_rolling_radius(study.params, layout)
+
+
+def _steady_slip(study: Any, result: Result, side: str) -> float:
+    """Longitudinal slip of one track over the steady window: the run's mean forward speed, yaw
+    rate and sprocket speed in :func:`~bunker_exudyn.simulation.inputs.track_slip` (the speeds are
+    averaged before the ratio), with the no-slip rolling radius of the model belt. Positive:
+    driving slip; negative: skid. Unavailable when |r omega_s| < 1 mm/s. [-]
+
+    Parameters
+    ----------
+    side : str
+        ``"left"`` or ``"right"``. [-]
+    """
+    mask = _steady(result)
+    y_track = (0.5 if side == "left" else -0.5) * study.params.chassis.track_gauge_m
+    v_x = float(np.mean(_channel(result, "chassis/velocity_vehicle_m_per_s")[mask, 0]))
+    omega_z = float(np.mean(_channel(result, "imu/angular_rate_rad_per_s")[mask, 2]))
+    sprocket = float(np.mean(_channel(result, f"{side}/sprocket_speed_rad_per_s")[mask]))
+    radius = _rolling_radius_m(study, result)
+    if abs(radius * sprocket) < 1e-3:
+        raise MetricUnavailable(f"{side} sprocket not turning (r omega = {radius * sprocket:.1e} m/s)")
+    return float(track_slip(v_x, omega_z, y_track, radius, sprocket))
+
+
+def _energy(study: Any, result: Result) -> dict:
+    """:func:`bunker_exudyn.simulation.energy.energy_summary` of the steady window."""
+    if "energy/drive_work_J" not in result.channels:
+        raise MetricUnavailable("the result has no energy account (compiled force path only)")
+    weight = float(_attribute(result, "total_mass_kg")) * study.params.environment.gravity_m_per_s2
+    return energy_summary(result.channels, _steady(result), weight)
+
+
+def energy_per_metre(study: Any, result: Result) -> float:
+    """Drive work of both sprockets per metre driven, steady window. [J/m]"""
+    return float(_energy(study, result)["energy_per_metre_J_per_m"])
+
+
+def cost_of_transport(study: Any, result: Result) -> float:
+    """Drive work / (weight x distance), steady window (the motion-resistance coefficient). [-]"""
+    return float(_energy(study, result)["cost_of_transport"])
+
+
+def mean_drive_power(study: Any, result: Result) -> float:
+    """Mean drive power of both sprockets together, steady window. [W]"""
+    return float(sum(_energy(study, result)["mean_drive_power_W"]))
+
+
+def peak_drive_power(study: Any, result: Result) -> float:
+    """Largest |drive power| of either sprocket over the steady window. [W]"""
+    return float(max(_energy(study, result)["peak_drive_power_W"]))
+
+
+def slip_left(study: Any, result: Result) -> float:
+    """Slip of the left track, see :func:`_steady_slip`. [-]"""
+    return _steady_slip(study, result, "left")
+
+
+def slip_right(study: Any, result: Result) -> float:
+    """Slip of the right track, see :func:`_steady_slip`. [-]"""
+    return _steady_slip(study, result, "right")
+
+
+def _track_channels(result: Result, name: str) -> list[np.ndarray]:
+    """``track_left/NAME`` and ``track_right/NAME`` (both required). [unit of the channel]"""
+    return [_channel(result, f"track_{side}/{name}") for side in ("left", "right")]
+
+
+def peak_ground_pressure(study: Any, result: Result) -> float:
+    """Largest contact-point ground pressure under either track over the whole run. [Pa]"""
+    return float(max(np.nanmax(p, initial=0.0) for p in _track_channels(result, "point_pressure_Pa")))
+
+
+def mean_ground_pressure(study: Any, result: Result) -> float:
+    """Mean ground pressure over the loaded contact area, averaged over the steady window. [Pa]
+
+    Per sample: sum(p A) / sum(A) over the contact points of both tracks with p > 0 (areas from
+    the result attribute ``contact_point_area_m2``; equal areas if it is missing), then the mean
+    over the samples of the steady window.
+    """
+    mask = _steady(result)
+    areas = _attribute(result, "contact_point_area_m2") or {}
+    force = np.zeros(np.count_nonzero(mask))
+    area = np.zeros_like(force)
+    for side, pressure in zip(("left", "right"), _track_channels(result, "point_pressure_Pa")):
+        p = np.nan_to_num(pressure[mask])  # (samples, elements, points); NaN = no such point
+        a = np.ones(p.shape[1:])
+        if side in areas:
+            a = np.zeros(p.shape[1:])
+            for i, element in enumerate(areas[side]):
+                a[i, :len(element)] = element
+        loaded = p > 0.0
+        force += np.sum(np.where(loaded, p * a, 0.0), axis=(1, 2))
+        area += np.sum(np.where(loaded, a, 0.0), axis=(1, 2))
+    if not np.any(area > 0.0):
+        raise MetricUnavailable("no loaded contact point in the steady window")
+    return float(np.mean(force[area > 0.0] / area[area > 0.0]))
+
+
+def max_sinkage(study: Any, result: Result) -> float:
+    """Deepest soil sinkage of any belt element of either track over the whole run (0 on rigid floors). [m]"""
+    return float(max(np.nanmax(z, initial=0.0) for z in _track_channels(result, "element_soil_sinkage_m")))
+
+
+def imu_peak_acceleration(study: Any, result: Result) -> float:
+    """Largest magnitude of the IMU's acceleration (specific force plus gravity) over the run. [m/s^2]
+
+    a = f + R^T g with f the recorded specific force (vehicle frame) and R^T g = -g (-sin p,
+    cos p sin r, cos p cos r) the gravity in the vehicle frame from roll r and pitch p; 0 at rest.
+    """
+    f = _channel(result, "imu/specific_force_m_per_s2")
+    rpy = _channel(result, "chassis/rpy_rad")
+    roll, pitch = rpy[:, 0], rpy[:, 1]
+    g = study.params.environment.gravity_m_per_s2
+    gravity = -g * np.stack([-np.sin(pitch), np.cos(pitch) * np.sin(roll), np.cos(pitch) * np.cos(roll)], axis=1)
+    return float(np.max(np.linalg.norm(f + gravity, axis=1)))
+
+
+def sprocket_energy(study: Any, result: Result) -> float:
+    """Energy drawn at both sprockets, sum over sides of int T omega dt over the run. [J]
+
+    Uses the recorded chain torque on each sprocket ``{left,right}/sprocket_torque_N_m`` and the
+    sprocket speed relative to the chassis (trapezoidal rule over the 10 ms samples); a result
+    written before the torque was recorded gives NaN with a note.
+    """
+    t = _channel(result, "time_s")
+    power = sum(_channel(result, f"{side}/sprocket_torque_N_m") * _channel(result, f"{side}/sprocket_speed_rad_per_s")
+                for side in ("left", "right"))
+    return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+
+
+def compaction(study: Any, result: Result, **options: Any) -> Mapping[str, float]:
+    """Soil-compaction metrics of ``bunker_exudyn.studies.compaction.compaction_metrics``. [units of its keys]"""
+    from bunker_exudyn.studies.compaction import compaction_metrics
+    return compaction_metrics(result, **options)
+
+
+def _compaction_metric() -> Metric | None:
+    """The ``compaction`` metric if the compaction module is installed, else None."""
+    try:
+        from bunker_exudyn.studies.compaction import compaction_metrics
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.startswith("bunker_exudyn.studies.compaction"):
+            return None
+        raise
+    names = tuple(inspect.signature(compaction_metrics).parameters)[1:]
+    accepts_any = any(p.kind is p.VAR_KEYWORD for p in inspect.signature(compaction_metrics).parameters.values())
+    return Metric("compaction", "", compaction, "soil compaction assessment (dict of values)",
+                  None if accepts_any else names)
+
+
+def default_metrics() -> MetricRegistry:
+    """A new registry of the built-in metrics (plus ``compaction`` when available)."""
+    registry = MetricRegistry([
+        Metric("steady_forward_speed", "m_per_s", steady_forward_speed, "mean forward speed, steady window"),
+        Metric("steady_yaw_rate", "rad_per_s", steady_yaw_rate, "mean yaw rate, steady window"),
+        Metric("turning_radius", "m", turning_radius, "V / omega, steady window"),
+        Metric("slip_left", "", slip_left, "left track slip 1 - v_track / (r omega_s), steady window"),
+        Metric("slip_right", "", slip_right, "right track slip 1 - v_track / (r omega_s), steady window"),
+        Metric("peak_ground_pressure", "Pa", peak_ground_pressure, "largest contact-point pressure, whole run"),
+        Metric("mean_ground_pressure", "Pa", mean_ground_pressure, "load / loaded area, steady window"),
+        Metric("max_sinkage", "m", max_sinkage, "deepest element soil sinkage, whole run"),
+        Metric("sprocket_energy", "J", sprocket_energy, "int T omega dt at both sprockets"),
+        Metric("energy_per_metre", "J_per_m", energy_per_metre, "drive work per metre, steady window"),
+        Metric("cost_of_transport", "", cost_of_transport, "drive work / (weight x distance), steady window"),
+        Metric("mean_drive_power", "W", mean_drive_power, "mean drive power, both sprockets, steady window"),
+        Metric("peak_drive_power", "W", peak_drive_power, "largest |drive power| of a sprocket, steady window"),
+        Metric("imu_peak_acceleration", "m_per_s2", imu_peak_acceleration, "largest |a| at the IMU, whole run"),
+    ])
+    plugin = _compaction_metric()
+    if plugin is not None:
+        registry.register(plugin)
+    return registry
+
+
+def evaluate_metrics(metrics: Sequence[Metric], study: Any, result: Result,
+                     options: Mapping[str, Mapping[str, Any]] | None = None
+                     ) -> tuple[dict[str, float], dict[str, str]]:
+    """Compute ``metrics`` of one run; a metric that fails gives NaN and a note.
+
+    Returns
+    -------
+    values : dict
+        Column -> value (NaN where unavailable). [units of the columns]
+    notes : dict
+        Metric name -> why it is NaN. [-]
+    """
+    values: dict[str, float] = {}
+    notes: dict[str, str] = {}
+    for metric in metrics:
+        try:
+            out = metric.function(study, result, **dict((options or {}).get(metric.name, {})))
+        except MetricUnavailable as exc:
+            values[metric.column], notes[metric.name] = math.nan, f"unavailable: {exc}"
+            continue
+        except Exception as exc:  # a metric's bug must not lose the run
+            values[metric.column], notes[metric.name] = math.nan, f"error: {one_line(exc)}"
+            continue
+        if isinstance(out, Mapping):
+            values.update({f"{metric.column}.{key}": float(value) for key, value in out.items()})
+        else:
+            values[metric.column] = float(out)
+    return values, notes
