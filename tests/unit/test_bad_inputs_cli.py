@@ -385,7 +385,8 @@ def test_numbers_in_files_are_numbers(tmp_path) -> None:
     as heights."""
     import numpy as np
 
-    from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
+    from bunker_exudyn.schema import InputError
+    from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
     from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
     from bunker_exudyn.params.terrain import TerrainError, load_terrain
     inputs = tmp_path / "speeds.csv"

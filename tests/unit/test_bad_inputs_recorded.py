@@ -14,7 +14,9 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from bunker_exudyn.simulation.inputs import InputError, RecordedInputError, SprocketSpeedProfile
+from bunker_exudyn.schema import InputError
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
+from bunker_exudyn.io.recorded_inputs import RecordedInputError
 
 T = np.array([[0.0, 0.02, 0.04, 0.06]])
 W = np.array([[0.0, 1.0, 2.0, 2.0]])

@@ -31,7 +31,8 @@ import scipy.io
 import scipy.sparse
 
 from bunker_exudyn.physics import laws
-from bunker_exudyn.simulation.inputs import InputError, SprocketSpeedProfile
+from bunker_exudyn.schema import InputError
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.params.vehicle import ParameterError, default_vehicle_path, load_vehicle, parse_overrides
 from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
 from bunker_exudyn.studies.validation import load_reference

@@ -10,10 +10,13 @@ import pytest
 import scipy.io
 from scipy.integrate import solve_ivp
 
-from bunker_exudyn.simulation.inputs import (
-    DEFAULT_CONTROLLER_MAP, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, CommandRamp, CommandStep, ControllerMap,
-    InputError, SprocketSpeedProfile, commanded_velocity, derive_controller_map,
-    integrate_kinematic_trajectory, no_slip_kinematics)
+from bunker_exudyn.simulation.commands import (
+    DEFAULT_CONTROLLER_MAP, CommandRamp, CommandStep, ControllerMap, commanded_velocity,
+    derive_controller_map)
+from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
+from bunker_exudyn.schema import InputError
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile, integrate_kinematic_trajectory
+from bunker_exudyn.physics.skid_steer import no_slip_kinematics
 
 RECORDED_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "recorded_inputs"
 needs_recorded = pytest.mark.skipif(

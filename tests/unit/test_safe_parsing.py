@@ -72,7 +72,7 @@ def test_mat_files_are_read_by_scipy_loadmat_only() -> None:
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and "mat" in node.func.attr.lower() \
                     and node.func.attr.startswith("load"):
                 calls.append((path.name, node.func.attr, [k.arg for k in node.keywords]))
-    assert calls == [("inputs.py", "loadmat", ["variable_names"])], calls
+    assert calls == [("recorded_inputs.py", "loadmat", ["variable_names"])], calls
 
 
 class _Marker:

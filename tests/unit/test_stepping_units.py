@@ -6,8 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from bunker_exudyn.simulation.inputs import (
-    DEFAULT_CONTROLLER_MAP, FilteredSpeeds, LiveFilteredSpeeds, SprocketSpeedProfile, track_slip)
+from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
+from bunker_exudyn.simulation.drive_filter import FilteredSpeeds, LiveFilteredSpeeds
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
+from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.simulation.stepping import CommandLog, ImuErrors, ImuNoise, sprocket_command
 
 

@@ -17,7 +17,7 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from bunker_exudyn.cli import main  # noqa: E402
-from bunker_exudyn.simulation.inputs import DEFAULT_CONTROLLER_MAP  # noqa: E402
+from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP  # noqa: E402
 from bunker_exudyn.params.vehicle import authors_to_vehicle  # noqa: E402
 from bunker_exudyn.io.results import Result  # noqa: E402
 from bunker_exudyn.studies import validation  # noqa: E402

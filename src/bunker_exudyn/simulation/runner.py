@@ -12,7 +12,7 @@ import numpy as np
 from bunker_exudyn.model.contact_manager import ContactManager, NonFiniteTerrain, RigidNodeReader
 from bunker_exudyn.simulation.energy import EnergyAccount
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
-from bunker_exudyn.simulation.inputs import FilteredSpeeds
+from bunker_exudyn.simulation.drive_filter import FilteredSpeeds
 from bunker_exudyn.physics.motor import MotorEnvelope, anti_windup_offset
 from bunker_exudyn.simulation.stopping import StopRequest
 from bunker_exudyn.physics.element_contact import (

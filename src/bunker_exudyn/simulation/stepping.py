@@ -24,9 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.model.track_geometry import effective_rolling_radius
-from bunker_exudyn.simulation.inputs import (
-    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_V_M_PER_S,
-    ControllerMap, LiveFilteredSpeeds, track_slip)
+from bunker_exudyn.simulation.commands import (
+    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S, ControllerMap)
+from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
+from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
+from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.io.results import Result, source_sha256
 from bunker_exudyn.simulation.settling import SettleCache, plan_settling
 from bunker_exudyn.simulation.runner import (
@@ -130,7 +132,7 @@ class Observation:
         Ground truth angular velocity, world. [rad/s]
     track_slip : tuple (right, left)
         Longitudinal slip 1 - v_track / (r omega_s) of each track, NaN while a sprocket stands
-        (:func:`~bunker_exudyn.simulation.inputs.track_slip`). [-]
+        (:func:`~bunker_exudyn.physics.skid_steer.track_slip`). [-]
     """
 
     time_s: float

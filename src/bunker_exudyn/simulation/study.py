@@ -16,7 +16,8 @@ from typing import Callable
 
 import numpy as np
 
-from bunker_exudyn.simulation.inputs import DEFAULT_CONTROLLER_MAP, CommandStep, SprocketSpeedProfile
+from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP, CommandStep
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.io.results import Result, provenance, source_sha256
 from bunker_exudyn.simulation.settling import SettleCache, plan_settling

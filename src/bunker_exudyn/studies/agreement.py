@@ -19,7 +19,7 @@ from typing import NamedTuple, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from bunker_exudyn.simulation.inputs import csv_number
+from bunker_exudyn.io.recorded_inputs import csv_number
 from bunker_exudyn.schema import InputError
 
 #: Unit suffixes a reference column name may end with (longest match wins, so

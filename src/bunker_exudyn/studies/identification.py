@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bunker_exudyn.simulation.inputs import CommandStep, SprocketSpeedProfile
+from bunker_exudyn.simulation.commands import CommandStep
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.model.reduced import ReducedParameters
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies.agreement import compare_signals, lowpass, theil_inequality_coefficient

@@ -10,8 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from bunker_exudyn.simulation.inputs import (
-    DEFAULT_CONTROLLER_MAP, integrate_kinematic_trajectory, SprocketSpeedProfile)  # noqa: E402
+from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
+from bunker_exudyn.simulation.inputs import integrate_kinematic_trajectory, SprocketSpeedProfile
 from bunker_exudyn.io.results import Result  # noqa: E402
 
 #: File formats of the figures (matplotlib backends that need nothing beyond matplotlib).

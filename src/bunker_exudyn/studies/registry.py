@@ -10,7 +10,9 @@ import numpy as np
 
 from bunker_exudyn.simulation.energy import energy_summary
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
-from bunker_exudyn.simulation.inputs import DEFAULT_CONTROLLER_MAP, SprocketSpeedProfile, no_slip_kinematics
+from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
+from bunker_exudyn.physics.skid_steer import no_slip_kinematics
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_study, study_from_options

@@ -27,7 +27,8 @@ from typing import Union
 
 import numpy as np
 
-from bunker_exudyn.simulation.inputs import CommandRamp, CommandStep, SprocketSpeedProfile
+from bunker_exudyn.simulation.commands import CommandRamp, CommandStep
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.params.vehicle import VehicleParameters, authors_to_vehicle
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import plots
@@ -223,7 +224,7 @@ def case_timeline(case: ValidationCase, lead_in_s: float | None = None, duration
 
 def commanded_profile(commands: tuple[Command, ...], duration_s: float) -> SprocketSpeedProfile:
     """Sprocket speeds of the commands: (V, omega) through the robot's controller map
-    (:data:`~bunker_exudyn.simulation.inputs.DEFAULT_CONTROLLER_MAP`), or direct sprocket steps (10 ms ramp).
+    (:data:`~bunker_exudyn.simulation.commands.DEFAULT_CONTROLLER_MAP`), or direct sprocket steps (10 ms ramp).
 
     Parameters
     ----------

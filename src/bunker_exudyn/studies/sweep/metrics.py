@@ -13,7 +13,7 @@ import numpy as np
 
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.energy import energy_summary
-from bunker_exudyn.simulation.inputs import track_slip
+from bunker_exudyn.physics.skid_steer import track_slip
 if TYPE_CHECKING:  # h5py is imported only where results are read
     from bunker_exudyn.io.results import Result
 
@@ -142,7 +142,7 @@ def _rolling_radius_m(study: Any, result: Result) -> float:
 
 def _steady_slip(study: Any, result: Result, side: str) -> float:
     """Longitudinal slip of one track over the steady window: the run's mean forward speed, yaw
-    rate and sprocket speed in :func:`~bunker_exudyn.simulation.inputs.track_slip` (the speeds are
+    rate and sprocket speed in :func:`~bunker_exudyn.physics.skid_steer.track_slip` (the speeds are
     averaged before the ratio), with the no-slip rolling radius of the model belt. Positive:
     driving slip; negative: skid. Unavailable when |r omega_s| < 1 mm/s. [-]
 
