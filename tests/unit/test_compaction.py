@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import compaction as cp
 
 Q_PA = 20e3  # uniform track pressure [Pa]
@@ -265,7 +266,7 @@ def test_risk_classes():
 
 def test_a_result_without_contact_points_is_refused():
     t = np.arange(3) * 0.01
-    bare = cp.Result({"time_s": t, "chassis/position_m": np.zeros((3, 3))}, {})
+    bare = Result({"time_s": t, "chassis/position_m": np.zeros((3, 3))}, {})
     with pytest.raises(cp.CompactionError, match="no contact-point channels"):
         cp.contact_field(bare, "run.h5")
     result = cp.result_from_patches(t, {"left": rectangle_tracks(4, 2, times_s=t)})

@@ -17,9 +17,7 @@ from bunker_exudyn.simulation.stopping import stop_on_signals
 
 EXIT_BAD_INPUT = 2
 
-
 EXIT_DIVERGED = 1
-
 
 EXIT_INTERNAL = 3
 

@@ -7,10 +7,10 @@ from __future__ import annotations
 import csv
 import io
 import math
-from pathlib import Path
 import struct
-from typing import Sequence, Union
 import zlib
+from pathlib import Path
+from typing import Sequence, Union
 
 import numpy as np
 import scipy.io
@@ -32,25 +32,19 @@ def csv_number(cell: str) -> float:
 #: motor-shaft speed or deg/s), so it is rejected rather than simulated.
 MAX_ABS_SPROCKET_SPEED_RAD_PER_S: float = 60.0
 
-
 #: Latest accepted sample time of a recorded input file [s] (the CLI's --duration limit; a
 #: larger one is most likely a time column in milliseconds). The run lasts as long as the file.
 MAX_FILE_TIME_S: float = 3600.0
-
 
 #: Shortest accepted sample interval of a recorded input file [s] (recorders sample at 10-20 ms;
 #: a shorter interval is a unit error, and the filter divides by it).
 MIN_FILE_SAMPLE_INTERVAL_S: float = 1e-6
 
-
 MAT_FIELDS: tuple[str, str, str] = ("t", "speed0", "speed1")
-
 
 CSV_FIELDS: tuple[str, str, str] = ("time_s", "right_rad_per_s", "left_rad_per_s")
 
-
 CSV_TIME_ALIASES: tuple[str, str] = ("time_s", "t_s")
-
 
 PathLike = Union[str, Path]
 
@@ -234,15 +228,11 @@ class Mat5Error(ValueError):
 #: Bytes per value of the MAT 5 numeric data types (miINT8 ... miUINT64; 8, 10, 11 are reserved).
 _MI_ITEMSIZE: dict[int, int] = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8}
 
-
 _MI_TYPES = frozenset(_MI_ITEMSIZE) | {14, 15, 16, 17, 18}  # + miMATRIX, miCOMPRESSED, miUTF8/16/32
-
 
 _MX_NUMERIC = range(6, 16)  # mxDOUBLE_CLASS ... mxUINT64_CLASS
 
-
 _MX_KINDS = {1: "cell", 2: "struct", 3: "object", 4: "char", 5: "sparse", 16: "function handle", 17: "opaque"}
-
 
 #: Largest decompressed variable accepted [bytes] (a recorded input is a few hundred kB).
 _MAX_MAT_ELEMENT_BYTES = 256 * 2 ** 20

@@ -4,8 +4,8 @@ from (V, omega) to sprocket speeds (:class:`ControllerMap`, derived from the rec
 """
 from __future__ import annotations
 
-from dataclasses import astuple, dataclass
 import math
+from dataclasses import astuple, dataclass
 from typing import TYPE_CHECKING, Sequence, Union
 
 import numpy as np
@@ -21,10 +21,8 @@ if TYPE_CHECKING:  # annotations only (the profile module imports this one)
 #: it into about 58 rad/s of sprocket speed, just inside MAX_ABS_SPROCKET_SPEED_RAD_PER_S.
 MAX_ABS_V_M_PER_S: float = 5.0
 
-
 #: Largest |commanded yaw rate| [rad/s] (about 41 rad/s of sprocket speed with V = 0).
 MAX_ABS_OMEGA_RAD_PER_S: float = 10.0
-
 
 #: Tolerance used to decide whether a grid sample lies at (or after) a command time [s].
 TIME_TOLERANCE_S: float = 1e-9

@@ -5,8 +5,8 @@
 from __future__ import annotations
 
 import bisect
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np

@@ -9,8 +9,8 @@ Frames: vehicle x forward, y left, z up; positive yaw rate = left turn (right tr
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
@@ -19,10 +19,10 @@ from numpy.typing import ArrayLike
 
 from bunker_exudyn.io.recorded_inputs import (
     CSV_FIELDS, PathLike, RecordedInputError, read_csv, read_mat, source_label, validated_arrays)
+from bunker_exudyn.physics.skid_steer import no_slip_kinematics
 from bunker_exudyn.simulation.commands import (
     Command, ControllerMap, DEFAULT_CONTROLLER_MAP, TIME_TOLERANCE_S, uniform_grid, commanded_velocity)
 from bunker_exudyn.simulation.drive_filter import DEFAULT_FILTER_CUTOFF_HZ, FilteredSpeeds
-from bunker_exudyn.physics.skid_steer import no_slip_kinematics
 
 
 @dataclass(frozen=True, eq=False)

@@ -97,8 +97,6 @@ previous results.
 """
 from __future__ import annotations
 
-# The package in modules: spec (the TOML specification), sampling, metrics (the run metrics),
-# runner (points and the dispatch loop), executor (where points run), ledger (resume), sensitivity.
 from bunker_exudyn.studies.sweep.executor import SerialExecutor, open_executor
 from bunker_exudyn.studies.sweep.ledger import LEDGER_NAME, Ledger, json_safe, write_atomic
 from bunker_exudyn.studies.sweep.metrics import (

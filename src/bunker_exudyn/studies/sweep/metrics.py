@@ -9,11 +9,13 @@ import json
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
+from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.energy import energy_summary
-from bunker_exudyn.physics.skid_steer import track_slip
+
 if TYPE_CHECKING:  # h5py is imported only where results are read
     from bunker_exudyn.io.results import Result
 

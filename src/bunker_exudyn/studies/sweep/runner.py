@@ -86,7 +86,6 @@ class PointTask:
 #: Wall-time interval [s] between checkpoints of a running sweep point.
 CHECKPOINT_EVERY_S = 30.0
 
-
 #: Sub-folder of a sweep folder with the settled states its points share (bunker_exudyn.simulation.settling). [-]
 SETTLED_DIR = "settled"
 

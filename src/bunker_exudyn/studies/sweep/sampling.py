@@ -7,6 +7,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from typing import Any
+
 import numpy as np
 
 

@@ -7,6 +7,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
 import numpy as np
 
 from bunker_exudyn.studies.sweep.ledger import write_atomic

@@ -28,12 +28,9 @@ from bunker_exudyn.studies.sweep.sampling import Variable, sample_points
 
 SCHEMA_VERSION = 1
 
-
 METHODS = ("grid", "zip", "latin-hypercube", "sobol")
 
-
 SCALES = ("linear", "log")
-
 
 #: Largest number of points a specification may generate (guards against a typo in a count).
 MAX_POINTS = 100_000
@@ -54,18 +51,13 @@ STUDY_OPTIONS: Mapping[str, OptionField] = {
     "pretension_N": OptionField("float", 0.0, lo_open=True, unit="N"),
 }
 
-
 _TOP_KEYS = ("schema_version", "description", "metrics", "base", "sampling", "vary", "metric_options")
-
 
 _SAMPLING_KEYS = ("method", "samples", "seed")
 
-
 _VARY_KEYS = ("path", "values", "range", "count", "scale")
 
-
 _INDEXED = re.compile(r"^(?P<path>[A-Za-z0-9_.]+)\[(?P<index>\d+)\]$")
-
 
 _SOIL_FIELDS = tuple(f.name for f in dataclasses.fields(Soil) if get_type_hints(Soil)[f.name] is float)
 

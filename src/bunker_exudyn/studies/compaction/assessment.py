@@ -1,0 +1,316 @@
+"""The compaction assessment of a run (``bunker-exudyn compaction``): footprint, rut, stress maps at
+chosen depths and the compaction risk against a precompression stress; its CSV tables, plots and
+JSON summary.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.physics.soil_stress import DEFAULT_XI
+from bunker_exudyn.studies.compaction.field import (
+    CompactionError, ContactField, DEFAULT_CELL_M, Grid, contact_field, load_result, sample_durations_s)
+from bunker_exudyn.studies.compaction.maps import (
+    Footprint, RUT_NOTE, RutProfile, StressMap, depth_resolution_m, footprint, max_stress_profile_Pa,
+    max_vertical_stress_map, rut_profile)
+
+
+DEFAULT_DEPTHS_M = (0.1, 0.2, 0.3, 0.5)
+
+#: risk classes of sigma_z / sigma_pc: index = class, upper bounds of the ratio
+RISK_CLASSES = ("low", "moderate", "high")
+
+RISK_RATIO_BOUNDS = (0.5, 1.0)
+
+#: risk maps leave cells with sigma_z / sigma_pc below this blank (no load to speak of)
+NEGLIGIBLE_RATIO = 0.05
+
+
+def compaction_risk_class(stress_ratio) -> np.ndarray:
+    """Compaction risk class from sigma_z / sigma_pc (index into :data:`RISK_CLASSES`).
+
+    Parameters
+    ----------
+    stress_ratio : array_like
+        Vertical soil stress over the soil's precompression stress. [-]
+
+    Returns
+    -------
+    ndarray of int
+        0 "low" (ratio < 0.5), 1 "moderate" (0.5 <= ratio < 1: recompression range, elastic, but
+        with little margin for wetter soil or repeated passes), 2 "high" (ratio >= 1: the stress
+        exceeds the precompression stress, plastic (virgin) compression expected). The bound 1 is
+        the physical one (Terranimo principle: stress against soil strength); 0.5 is this
+        project's safety margin.
+    """
+    return np.digitize(np.asarray(stress_ratio, dtype=float), RISK_RATIO_BOUNDS).astype(int)
+
+
+def _check_settings(xi: float, depths_m, cell_m: float, precompression_Pa: float | None,
+                    time_stride: int | None) -> tuple[float, ...]:
+    if not (math.isfinite(xi) and 0.0 < xi <= 20.0):
+        raise CompactionError("xi", f"concentration factor must be in (0, 20] (got {xi:g})")
+    depths = tuple(sorted({float(z) for z in depths_m}))
+    if not depths or not all(math.isfinite(z) and 0.0 < z <= 100.0 for z in depths):
+        raise CompactionError("depths_m", f"depths must be in (0, 100] m, at least one (got {list(depths_m)})")
+    if not (math.isfinite(cell_m) and 0.0 < cell_m <= 1.0):
+        raise CompactionError("cell_m", f"cell size must be in (0, 1] m (got {cell_m:g})")
+    if precompression_Pa is not None and not (math.isfinite(precompression_Pa) and precompression_Pa > 0.0):
+        raise CompactionError("precompression_Pa", f"must be > 0 (got {precompression_Pa:g})")
+    if time_stride is not None and (int(time_stride) != time_stride or time_stride < 1):
+        raise CompactionError("time_stride", f"must be an integer >= 1 (got {time_stride})")
+    return depths
+
+
+@dataclass(frozen=True)
+class CompactionAssessment:
+    """Footprint, rut and stress of one run (see :func:`assess_compaction`)."""
+
+    field: ContactField
+    xi: float
+    precompression_Pa: float | None
+    footprint: Footprint
+    rut: RutProfile
+    stress: tuple[StressMap, ...]
+    profile_depths_m: np.ndarray
+    profile_points_m: np.ndarray  # (2, 2): under the shallowest peak, on the vehicle centre line
+    profile_Pa: np.ndarray  # (D, 2) max over time
+
+    def ground_pressure_Pa(self) -> tuple[float, float]:
+        """(peak point pressure, time-mean of total force / loaded contact area). [Pa]"""
+        f = self.field
+        on = f.loaded
+        if not on.any():
+            return 0.0, 0.0
+        area = (on * f.area_m2).sum(axis=1)
+        mean = np.divide(f.force_N.sum(axis=1), area, out=np.zeros_like(area), where=area > 0)
+        dt = sample_durations_s(f.time_s)
+        w = np.where(area > 0, dt if dt.sum() > 0 else 1.0, 0.0)
+        return float(f.pressure_Pa.max()), float((w * mean).sum() / w.sum())
+
+    def _centre_line_Pa(self, depth_m: float) -> float:
+        return float(np.interp(depth_m, self.profile_depths_m, self.profile_Pa[:, 1]))
+
+    def depth_rows(self) -> list[dict[str, float | None]]:
+        """One row per depth: peak stress, where and when, centre-line stress, area at risk."""
+        rows = []
+        for m in self.stress:
+            s, x, y, t = m.peak()
+            row = {"depth_m": m.depth_m, "max_vertical_stress_Pa": s, "x_of_max_m": round(x, 6),
+                   "y_of_max_m": round(y, 6), "time_of_max_s": round(t, 6) if math.isfinite(t) else None,
+                   "centre_line_max_vertical_stress_Pa": self._centre_line_Pa(m.depth_m),
+                   "resolution_m": round(m.grid.cell_m, 9), "time_stride": m.time_stride}
+            if self.precompression_Pa is not None:
+                pc = self.precompression_Pa
+                row.update({"precompression_Pa": pc, "max_stress_ratio": s / pc,
+                            "area_moderate_risk_m2": round(m.area_above_m2(RISK_RATIO_BOUNDS[0] * pc)
+                                                           - m.area_above_m2(RISK_RATIO_BOUNDS[1] * pc), 9),
+                            "area_above_precompression_m2": m.area_above_m2(pc)})
+            rows.append(row)
+        return rows
+
+    def metrics(self) -> dict[str, float]:
+        """Flat dict of floats for design sweeps (keys carry the unit and the depth in mm)."""
+        peak, mean = self.ground_pressure_Pa()
+        out = {"peak_ground_pressure_Pa": peak, "mean_ground_pressure_Pa": mean,
+               "max_soil_sinkage_m": float(self.field.soil_sinkage_m.max(initial=0.0)),
+               "footprint_area_m2": self.footprint.loaded_area_m2}
+        for row in self.depth_rows():
+            tag = f"{row['depth_m'] * 1000:g}_mm"
+            out[f"max_vertical_stress_Pa_at_{tag}"] = row["max_vertical_stress_Pa"]
+            if self.precompression_Pa is not None:
+                out[f"max_stress_ratio_at_{tag}"] = row["max_stress_ratio"]
+                out[f"area_above_precompression_m2_at_{tag}"] = row["area_above_precompression_m2"]
+        return {k: float(v) for k, v in out.items()}
+
+
+def assess_compaction(result: Result, xi: float = DEFAULT_XI, depths_m=DEFAULT_DEPTHS_M,
+                      precompression_Pa: float | None = None, cell_m: float = DEFAULT_CELL_M,
+                      time_stride: int | None = None, strip_width_m: float | None = None,
+                      source: str = "result") -> CompactionAssessment:
+    """Footprint, rut and vertical soil stress of a run (module notes for the conventions).
+
+    Parameters
+    ----------
+    result : Result
+        A run with contact-point channels.
+    xi : float
+        Concentration factor in (0, 20]. [-]
+    depths_m : sequence of float
+        Depths below the loaded surface for the stress maps. [m]
+    precompression_Pa : float, optional
+        Soil precompression stress sigma_pc; without it no risk is assessed. [Pa]
+    cell_m : float
+        Footprint cell (the stress maps have their own grids, :func:`depth_resolution_m`). [m]
+    time_stride : int, optional
+        Evaluate the stress every k-th sample (default: automatic per depth,
+        :func:`auto_time_stride`).
+    strip_width_m : float, optional
+        Lateral width of the contact patches (default: from the recorded positions). [m]
+    source : str
+        Name of the result in error messages.
+    """
+    depths = _check_settings(xi, depths_m, cell_m, precompression_Pa, time_stride)
+    field = contact_field(result, source, strip_width_m)
+    if not field.loaded.any():
+        raise CompactionError(source, "no contact point carries load at any sample (nothing touches deformable ground)")
+    fp = footprint(field, cell_m)
+    maps = tuple(max_vertical_stress_map(field, z, xi, time_stride=time_stride) for z in depths)
+    _, x, y, t = maps[0].peak()
+    k = int(np.argmin(np.abs(field.time_s - t)))
+    ea = np.array([math.cos(field.heading_rad[k]), math.sin(field.heading_rad[k])])
+    centre = field.path_m[k] + ((np.array([x, y]) - field.path_m[k]) @ ea) * ea
+    columns = np.array([[x, y], centre])
+    profile_depths = np.union1d(np.linspace(0.5 * depths[0], 1.2 * depths[-1], 24), depths)
+    profile = max_stress_profile_Pa(field, columns[:, 0], columns[:, 1], profile_depths, xi,
+                                    spacing_m=depth_resolution_m(depths[0]), time_stride=time_stride)
+    return CompactionAssessment(field, float(xi), precompression_Pa, fp, rut_profile(fp, field), maps,
+                                profile_depths, columns, profile)
+
+
+def compaction_metrics(result: Result, xi: float = DEFAULT_XI, depths_m=DEFAULT_DEPTHS_M,
+                       precompression_Pa: float | None = None, cell_m: float = DEFAULT_CELL_M,
+                       time_stride: int | None = None) -> dict[str, float]:
+    """Compaction metrics of a run as a flat dict of floats (for design sweeps).
+
+    Keys: ``peak_ground_pressure_Pa``, ``mean_ground_pressure_Pa`` (time mean of total normal
+    force over loaded contact area), ``max_soil_sinkage_m`` (elastic soil: maximum, not a
+    permanent rut), ``footprint_area_m2``, and per depth (e.g. ``..._at_100_mm``)
+    ``max_vertical_stress_Pa_at_*``; with ``precompression_Pa`` also ``max_stress_ratio_at_*``
+    and ``area_above_precompression_m2_at_*``. Arguments as :func:`assess_compaction`.
+    """
+    return assess_compaction(result, xi, depths_m, precompression_Pa, cell_m, time_stride).metrics()
+
+
+def _write_csv(path: Path, rows: list[dict]) -> Path:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return path
+
+
+def _map_panel(fig, ax, grid: Grid, values: np.ndarray, label: str, title: str, path_m=None, **kw):
+    """One map on ``grid`` (NaN blank) with its colour bar (returned) and the chassis path."""
+    mesh = ax.pcolormesh(grid.x_edges_m, grid.y_edges_m, np.ma.masked_invalid(values), shading="flat", **kw)
+    bar = fig.colorbar(mesh, ax=ax, label=label)
+    if path_m is not None:
+        ax.plot(path_m[:, 0], path_m[:, 1], "k-", lw=0.8, label="chassis path")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title, fontsize=9)
+    ax.set_aspect("equal")
+    return bar
+
+
+def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
+    """footprint.png, rut_profile.png, stress_depth.png, stress_maps.png and (with a
+    precompression stress) risk_maps.png in ``out_dir``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    files = []
+    fp, path = a.footprint, a.field.path_m
+    fig, ax = plt.subplots(2, 2, figsize=(12, 9))
+    never = fp.peak_pressure_Pa <= 0
+    _map_panel(fig, ax[0, 0], fp.grid, np.where(never, np.nan, fp.peak_pressure_Pa / 1e3), "kPa",
+               "peak contact pressure", path)
+    _map_panel(fig, ax[0, 1], fp.grid, fp.mean_pressure_Pa / 1e3, "kPa", "time-mean pressure while loaded", path)
+    _map_panel(fig, ax[1, 0], fp.grid, np.where(never, np.nan, fp.contact_time_s), "s", "contact time", path)
+    _map_panel(fig, ax[1, 1], fp.grid, np.where(never, np.nan, fp.max_soil_sinkage_m * 1e3), "mm",
+               "rut depth = max soil sinkage (elastic soil)", path)
+    fig.suptitle(f"footprint on a {fp.grid.cell_m * 100:g} cm grid")
+    fig.tight_layout()
+    files.append(out_dir / "footprint.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(a.rut.station_m, a.rut.left_m * 1e3, label="left track")
+    ax.plot(a.rut.station_m, a.rut.right_m * 1e3, label="right track")
+    ax.set_xlabel("distance travelled by the chassis [m]")
+    ax.set_ylabel("rut depth = max soil sinkage [mm]")
+    ax.set_title("rut depth along the path (elastic soil: maximum sinkage, no permanent rut)", fontsize=9)
+    ax.ticklabel_format(useOffset=False)
+    ax.legend()
+    fig.tight_layout()
+    files.append(out_dir / "rut_profile.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    rows = a.depth_rows()
+    ax.plot([r["max_vertical_stress_Pa"] / 1e3 for r in rows], [r["depth_m"] for r in rows], "ko-",
+            label="maximum over the ground")
+    (xp, yp), (xc, yc) = a.profile_points_m
+    ax.plot(a.profile_Pa[:, 0] / 1e3, a.profile_depths_m, "r-", label=f"under the peak ({xp:.2f}, {yp:.2f}) m")
+    ax.plot(a.profile_Pa[:, 1] / 1e3, a.profile_depths_m, "b--", label=f"vehicle centre line ({xc:.2f}, {yc:.2f}) m")
+    if a.precompression_Pa is not None:
+        ax.axvline(a.precompression_Pa / 1e3, color="grey", ls=":", label="precompression stress")
+    ax.invert_yaxis()
+    ax.set_xlabel("max vertical stress over time sigma_z [kPa]")
+    ax.set_ylabel("depth below the contact [m]")
+    ax.set_title(f"Froehlich/Soehne, xi = {a.xi:g}", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files.append(out_dir / "stress_depth.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    n = len(a.stress)
+    cmap = ListedColormap(["#4daf4a", "#ffd92f", "#e41a1c"])
+    norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5], cmap.N)
+    kinds = [("stress_maps.png", None)] + ([("risk_maps.png", a.precompression_Pa)] if a.precompression_Pa else [])
+    for name, pc in kinds:
+        fig, ax = plt.subplots(1, n, figsize=(4.5 * n, 4.2), squeeze=False)
+        for axis, m in zip(ax[0], a.stress):
+            if pc is None:
+                _map_panel(fig, axis, m.grid, m.max_stress_Pa / 1e3, "kPa", f"max sigma_z at {m.depth_m:g} m", path)
+            else:
+                ratio = m.max_stress_Pa / pc
+                risk = np.where(ratio >= NEGLIGIBLE_RATIO, compaction_risk_class(ratio), np.nan)
+                bar = _map_panel(fig, axis, m.grid, risk, "risk class", f"risk at {m.depth_m:g} m "
+                                 f"(sigma_pc = {pc / 1e3:g} kPa)", path, cmap=cmap, norm=norm)
+                bar.set_ticks(range(len(RISK_CLASSES)), labels=RISK_CLASSES)
+        fig.suptitle(f"xi = {a.xi:g}; risk low: sigma_z/sigma_pc < 0.5, moderate: < 1, high: >= 1; "
+                     f"blank: < {NEGLIGIBLE_RATIO:g}" if pc else f"xi = {a.xi:g}")
+        fig.tight_layout()
+        files.append(out_dir / name)
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+    return files
+
+
+def run_assessment(result_path: str | Path, out_dir: str | Path, xi: float = DEFAULT_XI,
+                   depths_m=DEFAULT_DEPTHS_M, precompression_Pa: float | None = None,
+                   cell_m: float = DEFAULT_CELL_M, time_stride: int | None = None) -> dict:
+    """Assess a result file and write its tables and plots (the ``compaction`` command).
+
+    Writes ``compaction_depths.csv`` (one row per depth), ``rut_profile.csv`` and the plots of
+    :func:`plot_assessment` into ``out_dir``; returns the JSON summary (metrics, per-depth
+    rows, settings, files).
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise CompactionError(str(out_dir), "--out must be a directory (a file of that name exists)")
+    result = load_result(result_path)
+    a = assess_compaction(result, xi, depths_m, precompression_Pa, cell_m, time_stride, source=str(result_path))
+    out.mkdir(parents=True, exist_ok=True)
+    rows = a.depth_rows()
+    files = [_write_csv(out / "compaction_depths.csv", rows),
+             _write_csv(out / "rut_profile.csv", [{"station_m": s, "left_rut_depth_m": l, "right_rut_depth_m": r}
+                                                  for s, l, r in zip(a.rut.station_m, a.rut.left_m, a.rut.right_m)])]
+    files += plot_assessment(a, out)
+    summary = {"result": str(result_path), "xi": a.xi, "depths_m": [m.depth_m for m in a.stress],
+               "precompression_Pa": precompression_Pa, "cell_m": cell_m,
+               "samples": int(a.field.time_s.size), "metrics": a.metrics(), "depths": rows,
+               "risk_classes": {"low": "sigma_z/sigma_pc < 0.5", "moderate": "0.5 <= ratio < 1", "high": "ratio >= 1"},
+               "rut_depth_note": RUT_NOTE, "files": [str(f) for f in files]}
+    return summary
