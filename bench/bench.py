@@ -131,7 +131,7 @@ def run_case(case: str, path: str, elements: int, steady_s: float, settle_s: flo
     ``settle_cache``: a :class:`~bunker_exudyn.simulation.settling.SettleCache` to keep or restore the
     settled state in)."""
     from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
-    from bunker_exudyn.params.terrain import load_terrain
+    from bunker_exudyn.params.terrain_files import load_terrain
     soil, v, omega = CASES[case]
     if v is None:
         inputs = straight_inputs(10.0, steady_s, start_s=0.0)

@@ -19,7 +19,8 @@ from bunker_exudyn.simulation.runner import Runner, build_model
 from bunker_exudyn.simulation.study import Study, rest_inputs, straight_inputs
 from bunker_exudyn.studies.registry import summarise
 from bunker_exudyn.params.soils import load_soil
-from bunker_exudyn.params.terrain import FlatTerrain, load_terrain
+from bunker_exudyn.params.terrain import FlatTerrain
+from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.model.vehicle import Pose
 
 

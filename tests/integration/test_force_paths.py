@@ -10,7 +10,7 @@ import pytest
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.runner import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs
-from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.params.terrain_files import load_terrain
 
 
 def _pair(terrain: str, n: int, duration_s: float, settle_s: float, v: float = 0.5):

@@ -8,7 +8,7 @@ import numpy as np
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.study import Study, step_steer_inputs
-from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.params.terrain_files import load_terrain
 
 CHANNELS = ("chassis/position_m", "chassis/velocity_vehicle_m_per_s", "chassis/angular_velocity_rad_per_s")
 

@@ -359,7 +359,7 @@ def test_values_that_cannot_work_are_refused_before_a_model_is_built(capsys) -> 
     from bunker_exudyn.params.vehicle import load_vehicle
     from bunker_exudyn.simulation.runner import SolverSettings
     from bunker_exudyn.simulation.study import Study, StudyError, straight_inputs
-    from bunker_exudyn.params.terrain import load_terrain
+    from bunker_exudyn.params.terrain_files import load_terrain
     for argv, fragment in ((["run", "straight", "--out", "/nonexistent/x", "--step-s", "1e-12"], "--step-s must be in"),
                            (["run", "straight", "--out", "/nonexistent/x", "--set", "belt.thickness_m=" + "9" * 5000],
                             "too many digits"),
@@ -388,7 +388,8 @@ def test_numbers_in_files_are_numbers(tmp_path) -> None:
     from bunker_exudyn.schema import InputError
     from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
     from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
-    from bunker_exudyn.params.terrain import TerrainError, load_terrain
+    from bunker_exudyn.params.terrain import TerrainError
+    from bunker_exudyn.params.terrain_files import load_terrain
     inputs = tmp_path / "speeds.csv"
     inputs.write_text("time_s,right_rad_per_s,left_rad_per_s\n0,1_0,10\n1,10,10\n")
     with pytest.raises(InputError, match="1_0"):

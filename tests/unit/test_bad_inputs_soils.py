@@ -14,7 +14,8 @@ import pytest
 
 from bunker_exudyn.params.vehicle import default_vehicle_path
 from bunker_exudyn.params.soils import SoilError, load_soil
-from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.params.terrain_files import load_terrain
 
 DATA = default_vehicle_path().parents[1]
 ORIGINAL = (DATA / "soils" / "sandy_loam_paper.toml").read_text(encoding="utf-8")

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.params.soils import load_soil
-from bunker_exudyn.params.terrain import GridTerrain, StepTerrain, TerrainError, load_terrain
+from bunker_exudyn.params.terrain import GridTerrain, StepTerrain, TerrainError
+from bunker_exudyn.params.terrain_files import load_terrain
 
 GRID = ('schema_version = 1\ntype = "grid"\nheights = "h.csv"\nx_m = [0.0, 1.0, 2.0]\ny_m = [0.0, 1.0]\n'
         'soils = ["linoleum", "dry_sand_lll"]\n')

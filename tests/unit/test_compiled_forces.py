@@ -28,7 +28,7 @@ from bunker_exudyn.simulation.study import rest_inputs
 from bunker_exudyn.params import surface as surf
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, TerrainTables, element_contact_points, element_terrain_wrench, point_tables)
-from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.physics.belt import grouser_layout
 from bunker_exudyn.physics.roller_contact import law_vector, roller_contact_law, roller_wrench
 from bunker_exudyn.model.vehicle import Pose

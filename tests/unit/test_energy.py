@@ -25,7 +25,7 @@ from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.runner import build_model
 from bunker_exudyn.simulation.study import rest_inputs
 from bunker_exudyn.physics import laws
-from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.physics.roller_contact import (
     law_vector, roller_contact_law, roller_stored_energy, roller_wrench)
 from bunker_exudyn.model.vehicle import Pose, make_stop_user_function

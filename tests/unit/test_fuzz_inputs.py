@@ -37,7 +37,8 @@ from bunker_exudyn.params.vehicle import ParameterError, default_vehicle_path, l
 from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
 from bunker_exudyn.studies.validation import load_reference
 from bunker_exudyn.params.soils import Soil, SoilError, load_soil
-from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.params.terrain_files import load_terrain
 
 SEED = int(os.environ.get("BUNKER_FUZZ_SEED", "20250607"))
 SCALE = float(os.environ.get("BUNKER_FUZZ_SCALE", "1"))

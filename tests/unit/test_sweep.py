@@ -20,7 +20,7 @@ from bunker_exudyn.cli import UsageError, build_parser
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.studies import sweep
-from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.params.terrain_files import load_terrain
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -9,8 +9,8 @@ import pytest
 
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import (
-    AnalyticTerrain, FlatTerrain, GridTerrain, InclinedPlane, StepTerrain, TerrainError, list_terrains,
-    load_terrain, surface_heights)
+    AnalyticTerrain, FlatTerrain, GridTerrain, InclinedPlane, StepTerrain, TerrainError, surface_heights)
+from bunker_exudyn.params.terrain_files import list_terrains, load_terrain
 
 DATA = Path(__file__).resolve().parents[2] / "src" / "bunker_exudyn" / "data"
 BUILT_IN = {"flat_linoleum", "step_0153_concrete", "slope_10deg_sandy_loam",

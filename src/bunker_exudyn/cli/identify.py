@@ -6,7 +6,8 @@ import json
 
 from bunker_exudyn.cli.common import UsageError, code_of, execute, load_result, path_arg, run_option
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
-from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies import identification as ident

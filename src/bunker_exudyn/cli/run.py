@@ -12,7 +12,8 @@ from bunker_exudyn.cli.common import (
     run_option, run_options, settle_cache)
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
-from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.commands import (
     DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S)

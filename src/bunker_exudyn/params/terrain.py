@@ -25,84 +25,26 @@ Terrains
 :class:`AnalyticTerrain`   a user elevation function (gradient given or by central differences).
 :class:`GridTerrain`       gridded elevation map, C1 bicubic Hermite patches, soil per cell.
 
-Terrain files (``schema_version = 1``)
---------------------------------------
-Bundled files live in ``bunker_exudyn/data/terrains/NAME.toml`` (repository
-``src/bunker_exudyn/data/terrains``). :func:`load_terrain` also accepts a soil name or soil TOML (a flat terrain of
-that soil) and a path to a user's terrain TOML. Keys common to all types::
-
-    schema_version = 1
-    type = "flat"              # "flat" | "inclined" | "step" | "grid"
-    name = "my_terrain"        # optional, default: the file stem
-    description = "..."        # optional
-    soil = "sandy_loam_paper"  # bundled soil name, or soil TOML path relative to this file;
-                               # optional only if load_terrain(..., default_soil=...) is given
-
-Type-specific keys (all optional, defaults as in the classes)::
-
-    # type = "flat"
-    height_m = 0.0
-    # type = "inclined": dz/dx = tan(longitudinal), dz/dy = tan(side); |angle| < 90
-    longitudinal_slope_deg = 10.0
-    side_slope_deg = 0.0
-    height_m = 0.0
-    # type = "step"
-    height_m = 0.153
-    edge_x_m = 0.3
-    sharpness_per_m = 1e4      # > 0 and <= 1e15
-    # type = "grid"
-    heights = "heights.csv"    # required; .csv (comma separated, '#' comments) or .npy, [m];
-                               # shape (ny, nx): row j is y_m[j], column i is x_m[i];
-                               # |height| <= 1e4 m (also height_m of the other types)
-    x_m = [0.0, 0.5, 1.0]      # required: explicit, strictly increasing axis [m] (spacing
-                               # >= 1e-6 m, |x| <= 1e7 m), or
-    x_m = { start = 0.0, step = 0.5, count = 3 }   # count optional (default: from heights)
-    y_m = ...                  # required, same forms
-    soils = ["sandy_loam_paper", "dry_sand_lll"]   # instead of `soil`: one soil per index
-    soil_index = "soils.csv"   # optional, integers in [0, len(soils)), shape (ny-1, nx-1):
-                               # one per cell, row j = cell [y_m[j], y_m[j+1]]; default all 0
-    outside_soil = "linoleum"  # optional soil outside the grid; default: the default_soil
-                               # argument of load_terrain, else the first soil
-
-Files are parsed without code execution (``tomllib``; ``np.load(..., allow_pickle=False)``).
-Every problem raises a one-line :class:`TerrainError` naming the file, the key and what is
-allowed (same style as :class:`~bunker_exudyn.params.soils.SoilError`). Analytic terrains
-have no file form (that would need code execution); build them in Python.
+Terrain files: :mod:`bunker_exudyn.params.terrain_files` (:func:`~bunker_exudyn.params.terrain_files.load_terrain`).
 """
 from __future__ import annotations
 
 import dataclasses
-import difflib
-import importlib.resources
-import io
 import math
-import os
-import tomllib
-import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from bunker_exudyn.params import surface as surf
-from bunker_exudyn.params.soils import Soil, SoilError, list_soils, load_soil, soil_from_mapping
-# the soil loader's wording for unknown keys and its name-or-path rule, shared on purpose
-from bunker_exudyn.params.soils import SCALED_KEYS, VALUE_KEYS
-from bunker_exudyn.schema import InputError, as_float, did_you_mean, is_bare_name, read_utf8, short
+from bunker_exudyn.params.soils import Soil
+from bunker_exudyn.schema import InputError, as_float, short
 
-_SOIL_VALUE_KEYS = frozenset(VALUE_KEYS) | frozenset(SCALED_KEYS)
 
-if TYPE_CHECKING:
-    from importlib.resources.abc import Traversable
 
-__all__ = ["TerrainError", "SCHEMA_VERSION", "DEFAULT_FD_STEP_M", "FlatTerrain", "InclinedPlane",
-           "StepTerrain", "AnalyticTerrain", "GridTerrain", "node_slopes",
-           "hermite_coefficients", "load_terrain", "list_terrains", "terrain_from_mapping"]
-
-#: Version of the terrain TOML schema understood by this loader.
-SCHEMA_VERSION: int = 1
+__all__ = ["TerrainError", "DEFAULT_FD_STEP_M", "FlatTerrain", "InclinedPlane", "StepTerrain", "AnalyticTerrain",
+           "GridTerrain", "node_slopes", "hermite_coefficients", "surface_heights"]
 
 #: Step of the central differences of :class:`AnalyticTerrain` [m]: near the optimum
 #: eps^(1/3) ~ 6e-6 for surfaces varying on the metre scale (truncation error ~ h^2 f''' / 6,
@@ -119,7 +61,6 @@ MAX_ABS_COORDINATE_M: float = 1e7
 #: Smallest accepted node spacing of a grid [m] (1 micrometre; with MAX_ABS_HEIGHT_M it bounds
 #: the slopes and twists of the interpolant, which divide by the spacing).
 MIN_GRID_SPACING_M: float = 1e-6
-
 
 #: Hermite basis: row a holds the weights of (p(0), p(1), p'(0), p'(1)) in the s^a coefficient.
 _HERMITE = np.array([[1.0, 0.0, 0.0, 0.0],
@@ -143,13 +84,13 @@ class TerrainError(InputError):
     """Invalid or missing terrain definition (one-line message naming file and key)."""
 
 
-def _fail(origin: str, key: str | None, message: str) -> TerrainError:
+def terrain_error(origin: str, key: str | None, message: str) -> TerrainError:
     """One-line :class:`TerrainError` ``"<origin>: key '<key>': <message>"``."""
     prefix = origin if key is None else f"{origin}: key '{key}'"
     return TerrainError(f"{prefix}: {message}".replace("\n", " "))
 
 
-def _check_number(value: Any, key: str, origin: str) -> float:
+def check_terrain_number(value: Any, key: str, origin: str) -> float:
     """A finite float obeying ``_NUMBER_RULES[key]``.
 
     Parameters
@@ -168,10 +109,10 @@ def _check_number(value: Any, key: str, origin: str) -> float:
     """
     check, allowed = _NUMBER_RULES[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(origin, key, f"must be a number ({allowed}), got {short(value)}")
+        raise terrain_error(origin, key, f"must be a number ({allowed}), got {short(value)}")
     number = as_float(value)
     if not (math.isfinite(number) and check(number)):
-        raise _fail(origin, key, f"must be finite and {allowed}, got {short(value)}")
+        raise terrain_error(origin, key, f"must be finite and {allowed}, got {short(value)}")
     return number
 
 
@@ -186,12 +127,12 @@ def _validate_fields(terrain: Any) -> None:
     """
     origin = f"{type(terrain).__name__}({terrain.name!r})"
     if not isinstance(terrain.soil, Soil):
-        raise _fail(origin, "soil", f"must be a Soil, got {type(terrain.soil).__name__}")
-    for key in _number_fields(type(terrain)):
-        object.__setattr__(terrain, key, _check_number(getattr(terrain, key), key, origin))
+        raise terrain_error(origin, "soil", f"must be a Soil, got {type(terrain.soil).__name__}")
+    for key in number_fields(type(terrain)):
+        object.__setattr__(terrain, key, check_terrain_number(getattr(terrain, key), key, origin))
 
 
-def _number_fields(cls: type) -> tuple[str, ...]:
+def number_fields(cls: type) -> tuple[str, ...]:
     """Names of the numeric (rule-checked) dataclass fields of ``cls``. [-]"""
     return tuple(f.name for f in dataclasses.fields(cls) if f.init and f.name in _NUMBER_RULES)
 
@@ -255,9 +196,6 @@ class _CompiledSurface:
         return flat.reshape(x.shape + (2,))
 
 
-# --------------------------------------------------------------------------------------------
-# analytic terrains
-# --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class FlatTerrain(_CompiledSurface, _UniformSoil):
     """Horizontal plane z = height_m with one soil everywhere.
@@ -388,7 +326,7 @@ class AnalyticTerrain(_UniformSoil):
         for key in ("height_fn", "gradient_fn"):
             fn = getattr(self, key)
             if not (callable(fn) or (key == "gradient_fn" and fn is None)):
-                raise _fail(f"AnalyticTerrain({self.name!r})", key,
+                raise terrain_error(f"AnalyticTerrain({self.name!r})", key,
                             f"must be a function of (x_m, y_m), got {fn!r}")
 
     def height(self, x_m: float, y_m: float) -> float:
@@ -405,9 +343,6 @@ class AnalyticTerrain(_UniformSoil):
                 float(f(x_m, y_m + h) - f(x_m, y_m - h)) / (2.0 * h))
 
 
-# --------------------------------------------------------------------------------------------
-# gridded terrain: C1 bicubic Hermite patches
-# --------------------------------------------------------------------------------------------
 def surface_heights(terrain: Any, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
     """Surface heights of any terrain at the points (x, y) (arrays of one shape). [m]
 
@@ -485,54 +420,54 @@ def hermite_coefficients(x_m: np.ndarray, y_m: np.ndarray, heights_m: np.ndarray
     return _HERMITE @ corners @ _HERMITE.T
 
 
-def _check_axis(values: Any, origin: str, key: str) -> np.ndarray:
+def check_axis(values: Any, origin: str, key: str) -> np.ndarray:
     """A read-only, finite, strictly increasing float axis with at least two nodes [m]."""
     axis = _as_float_array(values, origin, key)
     if axis.ndim != 1 or axis.size < 2:
-        raise _fail(origin, key, f"must be a list of >= 2 coordinates, got shape {axis.shape}")
+        raise terrain_error(origin, key, f"must be a list of >= 2 coordinates, got shape {axis.shape}")
     if not np.all(np.abs(axis) <= MAX_ABS_COORDINATE_M):  # NaN fails the comparison
-        raise _fail(origin, key, f"must be finite with |coordinate| <= {MAX_ABS_COORDINATE_M:g} m (no NaN or inf)")
+        raise terrain_error(origin, key, f"must be finite with |coordinate| <= {MAX_ABS_COORDINATE_M:g} m (no NaN or inf)")
     with np.errstate(over="ignore", invalid="ignore"):  # [-1e308, 1e308]: an infinite step, refused below
         steps = np.diff(axis)
     if not np.all(steps > 0.0):
         k = int(np.argmax(steps <= 0.0))
-        raise _fail(origin, key, f"must be strictly increasing, got {axis[k]:g} then "
+        raise terrain_error(origin, key, f"must be strictly increasing, got {axis[k]:g} then "
                                  f"{axis[k + 1]:g} at positions {k} and {k + 1}")
     spacing_ok = (steps >= MIN_GRID_SPACING_M) & np.isfinite(steps)
     if not np.all(spacing_ok):
         k = int(np.argmax(~spacing_ok))
-        raise _fail(origin, key, f"node spacing must be finite and >= {MIN_GRID_SPACING_M:g} m, got {steps[k]:g} "
+        raise terrain_error(origin, key, f"node spacing must be finite and >= {MIN_GRID_SPACING_M:g} m, got {steps[k]:g} "
                                  f"between positions {k} and {k + 1}")
     return _read_only(axis)
 
 
-def _check_heights(values: Any, shape: tuple[int, int], origin: str, key: str) -> np.ndarray:
+def check_heights(values: Any, shape: tuple[int, int], origin: str, key: str) -> np.ndarray:
     """A read-only, finite float height grid of the given (ny, nx) shape [m]."""
     heights = _as_float_array(values, origin, key)
     if heights.shape != shape:
-        raise _fail(origin, key, f"must have shape (len(y_m), len(x_m)) = {shape} (rows = y, "
+        raise terrain_error(origin, key, f"must have shape (len(y_m), len(x_m)) = {shape} (rows = y, "
                                  f"columns = x), got {heights.shape}")
     bad = np.argwhere(~(np.abs(heights) <= MAX_ABS_HEIGHT_M))  # NaN fails the comparison
     if bad.size:
         row, col = bad[0]
-        raise _fail(origin, key, f"must be finite with |height| <= {MAX_ABS_HEIGHT_M:g} m, got "
+        raise terrain_error(origin, key, f"must be finite with |height| <= {MAX_ABS_HEIGHT_M:g} m, got "
                                  f"{heights[row, col]:g} at row {row}, column {col}")
     return _read_only(heights)
 
 
-def _check_soil_index(values: Any, shape: tuple[int, int], n_soils: int, origin: str,
+def check_soil_index(values: Any, shape: tuple[int, int], n_soils: int, origin: str,
                       key: str) -> np.ndarray:
     """A read-only integer soil index per cell, shape (ny - 1, nx - 1), values < n_soils [-]."""
     if values is None:
         return _read_only(np.zeros(shape, dtype=np.intp))
     index = _as_float_array(values, origin, key)
     if index.shape != shape:
-        raise _fail(origin, key, f"must have one entry per cell, shape (len(y_m) - 1, "
+        raise terrain_error(origin, key, f"must have one entry per cell, shape (len(y_m) - 1, "
                                  f"len(x_m) - 1) = {shape}, got {index.shape}")
     valid = np.isfinite(index) & (index == np.round(index)) & (index >= 0) & (index < n_soils)
     if not np.all(valid):
         row, col = np.argwhere(~valid)[0]
-        raise _fail(origin, key, f"must hold integers 0 .. {n_soils - 1} (indices into soils), "
+        raise terrain_error(origin, key, f"must hold integers 0 .. {n_soils - 1} (indices into soils), "
                                  f"got {index[row, col]:g} at row {row}, column {col}")
     return _read_only(index.astype(np.intp))
 
@@ -540,11 +475,11 @@ def _check_soil_index(values: Any, shape: tuple[int, int], n_soils: int, origin:
 def _as_float_array(values: Any, origin: str, key: str) -> np.ndarray:
     """``values`` as a float ndarray (copy), or a TerrainError naming ``key``."""
     if isinstance(values, np.ndarray) and values.dtype.kind not in "biuf":  # e.g. complex, text, records
-        raise _fail(origin, key, f"must be real numbers, got an array of dtype {values.dtype}")
+        raise terrain_error(origin, key, f"must be real numbers, got an array of dtype {values.dtype}")
     try:
         return np.array(values, dtype=float)
     except (TypeError, ValueError, OverflowError) as exc:
-        raise _fail(origin, key, f"must be numbers ({exc})") from None
+        raise terrain_error(origin, key, f"must be numbers ({exc})") from None
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -559,7 +494,7 @@ def _check_soils(soils: Any, origin: str, key: str) -> tuple[Soil, ...]:
         soils = (soils,)
     soils = tuple(soils)
     if not soils or not all(isinstance(s, Soil) for s in soils):
-        raise _fail(origin, key, "must be a non-empty sequence of Soil objects")
+        raise terrain_error(origin, key, "must be a non-empty sequence of Soil objects")
     return soils
 
 
@@ -608,19 +543,19 @@ class GridTerrain(_CompiledSurface):
 
     def __post_init__(self) -> None:
         origin = f"GridTerrain({self.name!r})"
-        x = _check_axis(self.x_m, origin, "x_m")
-        y = _check_axis(self.y_m, origin, "y_m")
-        heights = _check_heights(self.heights_m, (y.size, x.size), origin, "heights_m")
+        x = check_axis(self.x_m, origin, "x_m")
+        y = check_axis(self.y_m, origin, "y_m")
+        heights = check_heights(self.heights_m, (y.size, x.size), origin, "heights_m")
         soils = _check_soils(self.soils, origin, "soils")
-        index = _check_soil_index(self.soil_index, (y.size - 1, x.size - 1), len(soils), origin,
+        index = check_soil_index(self.soil_index, (y.size - 1, x.size - 1), len(soils), origin,
                                   "soil_index")
         outside = soils[0] if self.default_soil is None else self.default_soil
         if not isinstance(outside, Soil):
-            raise _fail(origin, "default_soil", f"must be a Soil, got {type(outside).__name__}")
+            raise terrain_error(origin, "default_soil", f"must be a Soil, got {type(outside).__name__}")
         coefficients = hermite_coefficients(x, y, heights)
         if not np.isfinite(coefficients).all():  # guard; the checks above (|height| <= 1e4 m,
             # spacing >= 1e-6 m) should prevent it
-            raise _fail(origin, "heights_m", "heights and node spacing give a non-finite interpolant")
+            raise terrain_error(origin, "heights_m", "heights and node spacing give a non-finite interpolant")
         # soil rows: the soils in order, then the outside soil
         surface = surf.grid_surface(x, y, coefficients, index, len(soils))
         cell_soils = {soils[k] for k in np.unique(index).tolist()}
@@ -650,284 +585,3 @@ class GridTerrain(_CompiledSurface):
     def is_uniform(self) -> bool:
         """True if every cell and the outside have the same soil."""
         return self._uniform
-
-
-# --------------------------------------------------------------------------------------------
-# terrain files
-# --------------------------------------------------------------------------------------------
-_SIMPLE_TYPES: dict[str, type] = {"flat": FlatTerrain, "inclined": InclinedPlane,
-                                  "step": StepTerrain}
-_COMMON_KEYS: tuple[str, ...] = ("schema_version", "type", "name", "description", "soil")
-_GRID_KEYS: tuple[str, ...] = ("heights", "x_m", "y_m", "soils", "soil_index", "outside_soil")
-_AXIS_KEYS: tuple[str, ...] = ("start", "step", "count")
-_TYPE_KEYS: dict[str, tuple[str, ...]] = {
-    **{kind: _number_fields(cls) for kind, cls in _SIMPLE_TYPES.items()}, "grid": _GRID_KEYS}
-
-
-def _is_file(resource: Any) -> bool:
-    """``resource.is_file()``, False where the name cannot be a file (too long, NUL byte)."""
-    try:
-        return resource.is_file()
-    except (OSError, ValueError):
-        return False
-
-
-def _package_terrain_dir() -> Any:
-    """Folder of the bundled terrain files, ``bunker_exudyn.data / terrains`` (a Traversable)."""
-    return importlib.resources.files("bunker_exudyn.data") / "terrains"
-
-
-def list_terrains() -> list[str]:
-    """Names of the bundled terrains (sorted file stems of ``data/terrains/*.toml``). [-]"""
-    return sorted(entry.name[:-5] for entry in _package_terrain_dir().iterdir()
-                  if entry.name.endswith(".toml"))
-
-
-def load_terrain(spec: str | os.PathLike[str], default_soil: Soil | None = None) -> Any:
-    """Load a terrain by name or path.
-
-    Parameters
-    ----------
-    spec : str or os.PathLike
-        A bare name (no directory part, no ``.toml``) is looked up first among the bundled
-        terrains (:func:`list_terrains`), then among the bundled soils (giving a
-        :class:`FlatTerrain` of that soil, so ``--terrain linoleum`` keeps working). Anything
-        else is read as a file: a terrain TOML (module docstring), or a soil TOML (no ``type``
-        key and a soil value key such as ``k_phi_*``) giving a flat terrain. [-]
-    default_soil : Soil or None
-        Soil of a terrain file without ``soil`` / ``soils``, and the default soil outside a
-        grid. [-]
-
-    Returns
-    -------
-    FlatTerrain, InclinedPlane, StepTerrain or GridTerrain
-        The terrain.
-
-    Raises
-    ------
-    TerrainError
-        Unknown name, unreadable file, invalid TOML or any invalid value (one line).
-    """
-    if not is_bare_name(spec):
-        path = Path(spec)
-        return _load_file(path, path.parent, default_soil)
-    name = str(spec)
-    resource = _package_terrain_dir() / f"{name}.toml"
-    if _is_file(resource):
-        return _load_file(resource, _package_terrain_dir(), default_soil)
-    if name in list_soils():
-        return _flat_on(load_soil(name))
-    close = difflib.get_close_matches(name, list_terrains() + list_soils(), n=1)
-    hint = f"; did you mean '{close[0]}'?" if close else ""
-    # named by what the user typed, not by the package folder searched
-    raise _fail(name, None, f"unknown terrain or soil{hint} (terrains: {', '.join(list_terrains())}; "
-                            f"soils: {', '.join(list_soils())})")
-
-
-def _flat_on(soil: Soil) -> FlatTerrain:
-    """The flat terrain z = 0 of one soil, named like the CLI's ("flat <soil>")."""
-    return FlatTerrain(soil, name=f"flat {soil.name}")
-
-
-def _load_file(resource: Path | Traversable, base: Path | Traversable,
-               default_soil: Soil | None) -> Any:
-    """Read, parse and build a terrain (or soil) TOML file; see :func:`load_terrain`."""
-    origin = str(resource)
-    text = read_utf8(resource, origin, "terrain file", _fail)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise _fail(origin, None, f"invalid TOML ({exc})") from None
-    if "type" not in data and any(key in _SOIL_VALUE_KEYS for key in data):  # a soil file
-        try:
-            return _flat_on(soil_from_mapping(data, origin))
-        except SoilError as exc:
-            raise TerrainError(str(exc)) from None
-    stem = resource.name[:-5] if resource.name.endswith(".toml") else resource.name
-    return terrain_from_mapping(data, origin, base, default_soil, stem)
-
-
-def terrain_from_mapping(data: Mapping[str, Any], origin: str = "<mapping>",
-                         base: Path | Traversable = Path(), default_soil: Soil | None = None,
-                         default_name: str = "terrain") -> Any:
-    """Build a validated terrain from parsed terrain-TOML content (module docstring).
-
-    Parameters
-    ----------
-    data : Mapping
-        Parsed file content. [units of the keys]
-    origin : str
-        Name used in error messages (file path). [-]
-    base : Path or Traversable
-        Folder that relative soil and grid file names are resolved against. [-]
-    default_soil : Soil or None
-        Soil when the file names none; default soil outside a grid. [-]
-    default_name : str
-        Name when the file has no ``name`` key. [-]
-
-    Returns
-    -------
-    FlatTerrain, InclinedPlane, StepTerrain or GridTerrain
-        The terrain.
-    """
-    kind = _check_header(data, origin)
-    allowed = _COMMON_KEYS + _TYPE_KEYS[kind]
-    for key in data:
-        if key not in allowed:
-            other = [k for k, keys in _TYPE_KEYS.items() if key in keys]
-            note = f" (a key of type '{other[0]}')" if other else ""
-            raise _fail(origin, key, f"unknown key for type '{kind}'{note}"
-                        + did_you_mean(key, allowed))
-    name = _text(data, "name", default_name, origin)
-    _text(data, "description", "", origin)
-    if kind == "grid":
-        return _grid_from_mapping(data, origin, base, default_soil, name)
-    soil = _soil_key(data, "soil", origin, base, default_soil)
-    numbers = {key: _check_number(data[key], key, origin) for key in _TYPE_KEYS[kind]
-               if key in data}
-    return _SIMPLE_TYPES[kind](soil, name=name, **numbers)
-
-
-def _check_header(data: Mapping[str, Any], origin: str) -> str:
-    """Check ``schema_version`` and ``type``; return the type."""
-    version = data.get("schema_version")
-    if type(version) is not int or version != SCHEMA_VERSION:
-        raise _fail(origin, "schema_version", f"must be {SCHEMA_VERSION}, got {version!r}"
-                    if version is not None else f"missing (required, = {SCHEMA_VERSION})")
-    kind = data.get("type")
-    if not isinstance(kind, str) or kind not in _TYPE_KEYS:
-        hint = "missing (required)" if kind is None else f"unknown type {short(kind)}"
-        raise _fail(origin, "type", f"{hint}; allowed: {', '.join(map(repr, _TYPE_KEYS))}")
-    return kind
-
-
-def _text(data: Mapping[str, Any], key: str, default: str, origin: str) -> str:
-    """Optional non-empty string value ``data[key]`` (``default`` when absent)."""
-    value = data.get(key, default)
-    if not isinstance(value, str) or (key == "name" and not value.strip()):
-        raise _fail(origin, key, f"must be a non-empty string, got {value!r}")
-    return value
-
-
-def _soil_key(data: Mapping[str, Any], key: str, origin: str, base: Path | Traversable,
-              default: Soil | None) -> Soil:
-    """The soil named by ``data[key]`` (``default`` when absent and given)."""
-    if key not in data:
-        if default is not None:
-            return default
-        raise _fail(origin, key, f"missing (required: a bundled soil name ("
-                                 f"{', '.join(list_soils())}) or a soil TOML path relative to "
-                                 f"this file)")
-    return _load_soil_spec(data[key], origin, key, base)
-
-
-def _load_soil_spec(spec: Any, origin: str, key: str, base: Path | Traversable) -> Soil:
-    """Load one soil by bundled name or by a path relative to ``base``."""
-    if not isinstance(spec, str) or not spec.strip():
-        raise _fail(origin, key, f"must be a soil name or soil TOML path, got {spec!r}")
-    try:
-        return load_soil(spec if is_bare_name(spec) else base / spec)
-    except SoilError as exc:
-        raise _fail(origin, key, str(exc)) from None
-
-
-def _grid_from_mapping(data: Mapping[str, Any], origin: str, base: Path | Traversable,
-                       default_soil: Soil | None, name: str) -> GridTerrain:
-    """Build a :class:`GridTerrain` from a ``type = "grid"`` table (module docstring)."""
-    raw = _read_array(data, "heights", origin, base, required=True)
-    if raw.ndim != 2 or min(raw.shape) < 2:
-        raise _fail(origin, "heights", f"must be a 2-d table of at least 2 x 2 (rows = y, "
-                                       f"columns = x), got shape {raw.shape}")
-    x = _axis_key(data, "x_m", raw.shape[1], origin)
-    y = _axis_key(data, "y_m", raw.shape[0], origin)
-    heights = _check_heights(raw, (y.size, x.size), origin, "heights")
-    if "soil" in data and "soils" in data:
-        raise _fail(origin, "soils", "given together with 'soil'; use only one of them")
-    if "soils" in data:
-        specs = data["soils"]
-        if not isinstance(specs, list) or not specs:
-            raise _fail(origin, "soils", f"must be a non-empty list of soil names or paths, "
-                                         f"got {specs!r}")
-        soils = tuple(_load_soil_spec(spec, origin, "soils", base) for spec in specs)
-    else:
-        soils = (_soil_key(data, "soil", origin, base, default_soil),)
-    raw_index = _read_array(data, "soil_index", origin, base, required=False)
-    if raw_index is not None and "soils" not in data:
-        raise _fail(origin, "soil_index", "needs the list 'soils' it indexes")
-    index = _check_soil_index(raw_index, (y.size - 1, x.size - 1), len(soils), origin,
-                              "soil_index")
-    outside = (_load_soil_spec(data["outside_soil"], origin, "outside_soil", base)
-               if "outside_soil" in data else default_soil)
-    try:
-        return GridTerrain(x, y, heights, soils, index, outside, name)
-    except TerrainError as exc:  # name the file, not the object
-        raise _fail(origin, "heights", str(exc)) from None
-
-
-def _read_array(data: Mapping[str, Any], key: str, origin: str, base: Path | Traversable,
-                required: bool) -> np.ndarray | None:
-    """Array from the .csv or .npy file named by ``data[key]`` (relative to ``base``)."""
-    if key not in data:
-        if required:
-            raise _fail(origin, key, "missing (required: a .csv or .npy file relative to this "
-                                     "file)")
-        return None
-    rel = data[key]
-    if not isinstance(rel, str) or not rel.lower().endswith((".csv", ".npy")):
-        raise _fail(origin, key, f"must name a .csv or .npy file, got {rel!r}")
-    resource = base / rel
-    try:
-        if rel.lower().endswith(".npy"):
-            data_bytes = resource.read_bytes()
-            try:
-                array = np.load(io.BytesIO(data_bytes), allow_pickle=False)
-            except Exception as exc:  # noqa: BLE001 - a corrupt header fails in many ways (TokenError, ...)
-                raise ValueError(" ".join(str(exc).split())[:200] or type(exc).__name__) from None
-            if not isinstance(array, np.ndarray) or array.dtype.kind not in "iuf":
-                raise ValueError(f"its values are {getattr(array, 'dtype', type(array).__name__)}, not real numbers")
-            return array
-        with warnings.catch_warnings():  # an empty table is reported below by its shape
-            warnings.simplefilter("ignore", UserWarning)
-            return np.loadtxt(io.StringIO(resource.read_text(encoding="utf-8")), delimiter=",",
-                              comments="#", ndmin=2)
-    except OSError as exc:
-        raise _fail(origin, key, f"cannot read '{resource}' ({exc.strerror or exc})") from None
-    except ValueError as exc:
-        raise _fail(origin, key, f"'{resource}' is not a numeric table ({exc})") from None
-
-
-def _axis_key(data: Mapping[str, Any], key: str, count: int, origin: str) -> np.ndarray:
-    """Grid axis from an explicit list or a ``{start, step, count}`` table (``count`` nodes)."""
-    if key not in data:
-        raise _fail(origin, key, "missing (required: a list of coordinates or "
-                                 "{ start = ..., step = ..., count = ... })")
-    spec = data[key]
-    if isinstance(spec, Mapping):
-        axis = _regular_axis(spec, key, count, origin)
-    elif isinstance(spec, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in spec):
-        axis = _check_axis(spec, origin, key)
-    else:
-        raise _fail(origin, key, f"must be a list of coordinates or a table {{start, step, "
-                                 f"count}}, got {spec!r}")
-    if axis.size != count:
-        raise _fail(origin, key, f"has {axis.size} nodes but 'heights' has {count} along it")
-    return axis
-
-
-def _regular_axis(spec: Mapping[str, Any], key: str, count: int, origin: str) -> np.ndarray:
-    """Axis start + step * arange(count) from a ``{start, step, count}`` table."""
-    for sub in spec:
-        if sub not in _AXIS_KEYS:
-            raise _fail(origin, f"{key}.{sub}", "unknown key" + did_you_mean(sub, _AXIS_KEYS))
-    values = [spec.get(sub) for sub in ("start", "step")]
-    n = spec.get("count", count)
-    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
-        raise _fail(origin, key, f"'start' and 'step' must be numbers, got {[short(v) for v in values]}")
-    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-        raise _fail(origin, f"{key}.count", f"must be an integer >= 2, got {short(n)}")
-    if n != count:  # before building it: a count of 10**12 must not allocate
-        raise _fail(origin, key, f"has {short(n)} nodes (count) but 'heights' has {count} along it")
-    start, step = (as_float(v) for v in values)
-    with np.errstate(over="ignore", invalid="ignore"):
-        axis = start + step * np.arange(n)
-    return _check_axis(axis, origin, key)

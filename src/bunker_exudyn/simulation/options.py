@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from bunker_exudyn.model.vehicle import Pose
-from bunker_exudyn.params.terrain import load_terrain
+from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.simulation.commands import MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S

@@ -19,7 +19,8 @@ from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_s
 from bunker_exudyn.simulation.study import Study
 from bunker_exudyn.studies import plots, validation
 from bunker_exudyn.studies.agreement import ReferenceData
-from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.params.terrain_files import load_terrain
 
 STUDY_NAMES = MANOEUVRES + ("identification",) + validation.CASE_NAMES
 

@@ -98,7 +98,7 @@ class ValidationCase:
     paper_ref : str
         Section and figure of the paper. [-]
     terrain : str
-        Built-in terrain or soil name (:func:`~bunker_exudyn.params.terrain.load_terrain`). [-]
+        Built-in terrain or soil name (:func:`~bunker_exudyn.params.terrain_files.load_terrain`). [-]
     duration_s : float
         Simulated time after settling, the authors' ``StopTime``. [s]
     start : AuthorsStart

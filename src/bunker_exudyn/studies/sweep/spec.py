@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 from bunker_exudyn.params.soils import Soil, SoilError
-from bunker_exudyn.params.terrain import TerrainError, load_terrain
+from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
 from bunker_exudyn.schema import InputError, is_bare_name, one_line, suggestion
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
