@@ -16,7 +16,7 @@ def test_source_hash_covers_every_module_of_the_package(tmp_path):
     copy = tmp_path / "bunker_exudyn"
     shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
     assert results.provenance()["source_sha256"] == results.source_sha256() == results.tree_sha256(copy)
-    law = copy / "physics" / "laws.py"
+    law = copy / "physics" / "laws" / "pressure.py"
     law.write_bytes(law.read_bytes() + b"\n")
     changed = results.tree_sha256(copy)
     assert changed != results.source_sha256()
