@@ -75,7 +75,7 @@ PATHS = ("compiled", "connectors", "compiled-old-options")
 def path_setup(path: str):
     """(vehicle parameters, solver settings) of a bench path (see the module docstring)."""
     from bunker_exudyn.params.vehicle import load_vehicle
-    from bunker_exudyn.simulation.runner import SolverSettings
+    from bunker_exudyn.simulation.solver import SolverSettings
     params = load_vehicle()
     if path == "compiled":
         return params, SolverSettings()

@@ -20,7 +20,7 @@ import numpy as np
 
 from bunker_exudyn.simulation.energy import MECHANISMS, energy_summary
 from bunker_exudyn.params.vehicle import load_vehicle, parse_overrides
-from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
 from bunker_exudyn.studies.registry import steady_window
 from bunker_exudyn.params.soils import list_soils, load_soil

@@ -8,7 +8,7 @@ import numpy as np
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.solver import SolverSettings
 
 ARGS = ["run", "step-steer", "--elements", "40", "--duration", "0.03", "--settle-s", "0.02", "--quiet",
         "--set", "belt.grouser_height_m=0.012"]

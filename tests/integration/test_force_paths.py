@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.params.vehicle import load_vehicle
-from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs
 from bunker_exudyn.params.terrain_files import load_terrain
 

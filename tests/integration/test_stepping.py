@@ -14,7 +14,8 @@ import pytest
 
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.simulation.runner import Runner, SimulationDiverged, build_model
+from bunker_exudyn.simulation.runner import Runner, build_model
+from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.study import Study, straight_inputs
 from bunker_exudyn.simulation.stepping import Simulation
 from bunker_exudyn.params.soils import load_soil

@@ -357,7 +357,7 @@ def test_values_that_cannot_work_are_refused_before_a_model_is_built(capsys) -> 
     import dataclasses
 
     from bunker_exudyn.params.vehicle import load_vehicle
-    from bunker_exudyn.simulation.runner import SolverSettings
+    from bunker_exudyn.simulation.solver import SolverSettings
     from bunker_exudyn.simulation.study import Study, StudyError, straight_inputs
     from bunker_exudyn.params.terrain_files import load_terrain
     for argv, fragment in ((["run", "straight", "--out", "/nonexistent/x", "--step-s", "1e-12"], "--step-s must be in"),

@@ -8,7 +8,7 @@ import pytest
 
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.settling import SettleCache, SettledState, capture_time_s, settle_key
-from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, rest_inputs, step_steer_inputs
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import AnalyticTerrain, FlatTerrain, GridTerrain

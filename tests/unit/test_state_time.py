@@ -9,7 +9,7 @@ import exudyn as exu
 import pytest
 from exudyn.itemInterface import MassPoint, NodePoint
 
-from bunker_exudyn.simulation.runner import state_time
+from bunker_exudyn.simulation.solver import state_time
 
 
 @pytest.mark.parametrize("step_s", [1e-3, 2.5e-4])

@@ -22,7 +22,7 @@ from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_
 from bunker_exudyn.simulation.commands import MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import (
     MAX_RUN_S, Study, StudyError, default_settle_s, rest_inputs, step_steer_inputs, straight_inputs)
 

@@ -31,8 +31,10 @@ from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.io.results import Result, source_sha256
 from bunker_exudyn.simulation.settling import SettleCache, plan_settling
-from bunker_exudyn.simulation.runner import (
-    Runner, SimulationDiverged, build_model, chassis_kinematics, sprocket_state)
+from bunker_exudyn.simulation.runner import Runner, build_model
+from bunker_exudyn.simulation.solver import SimulationDiverged
+from bunker_exudyn.simulation.recorder import chassis_kinematics
+from bunker_exudyn.model.vehicle import sprocket_state
 from bunker_exudyn.simulation.options import RunOptions, manoeuvre_study
 from bunker_exudyn.simulation.study import Study, drop_settling, shift_status, rest_inputs
 

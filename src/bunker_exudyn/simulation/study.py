@@ -21,7 +21,8 @@ from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.io.results import Result, provenance, source_sha256
 from bunker_exudyn.simulation.settling import SettleCache, plan_settling
-from bunker_exudyn.simulation.runner import Runner, SolverSettings, build_model
+from bunker_exudyn.simulation.runner import Runner, build_model
+from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.stopping import StopRequest
 from bunker_exudyn.model.vehicle import Pose
 from bunker_exudyn.schema import InputError

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Callable
 
 from bunker_exudyn.params.vehicle import load_vehicle
-from bunker_exudyn.simulation.runner import SolverSettings
+from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
