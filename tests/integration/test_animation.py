@@ -1,4 +1,4 @@
-"""``bunker-exudyn animate`` (issue 19): a short straight run (N = 40, 0.3 s at 10 rad/s)
+"""``bunker-exudyn animate``: a short straight run (N = 40, 0.3 s at 10 rad/s)
 rendered to a GIF whose frames change as the vehicle moves; the wheel positions it draws are
 recorded in the result."""
 from __future__ import annotations

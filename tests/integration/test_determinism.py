@@ -1,5 +1,5 @@
 """Determinism: the same inputs give bit-identical results on the same machine, and the
-provenance attributes are enough to rerun a result exactly (issue 7)."""
+provenance attributes are enough to rerun a result exactly."""
 from __future__ import annotations
 
 import json

@@ -1,4 +1,4 @@
-"""A run that diverges stops with a clear status and keeps every result up to that time (issue 7).
+"""A run that diverges stops with a clear status and keeps every result up to that time.
 
 The divergence is provoked honestly through the physics inputs: a terrain whose elevation is NaN
 beyond x = 0.6 m, which the front of the belt reaches after about 0.1 s; the contact manager then

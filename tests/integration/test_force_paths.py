@@ -1,5 +1,5 @@
 """The compiled force path against the connector path (the slow reference): same laws, same
-answers (issue 15)."""
+answers."""
 from __future__ import annotations
 
 from dataclasses import replace

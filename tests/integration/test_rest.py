@@ -72,7 +72,7 @@ def test_ground_reaction_equals_weight_at_rest(params, rest_result):
     assert r.completed, r.status
     weight = r.attributes["total_mass_kg"] * params.environment.gravity_m_per_s2
     fz = r["ground/normal_force_N"]
-    # tolerance 0.5 % (issue 2); the residual is the decaying settling oscillation
+    # tolerance 0.5 %; the residual is the decaying settling oscillation
     assert fz.mean() == pytest.approx(weight, rel=5e-3)
     assert np.all(np.abs(fz / weight - 1.0) < 0.02)
     v = r["chassis/velocity_m_per_s"]

@@ -1,4 +1,4 @@
-"""Settled-state cache: a restored settling continues like the computed one (issue 5)."""
+"""Settled-state cache: a restored settling continues like the computed one."""
 from __future__ import annotations
 
 from dataclasses import replace

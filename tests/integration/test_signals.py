@@ -1,4 +1,4 @@
-"""Signals stop a run with everything it computed (issue 18): SIGINT gives the status
+"""Signals stop a run with everything it computed: SIGINT gives the status
 ``interrupted at t = ...`` and exit 130, SIGTERM ``terminated at t = ...`` and exit 143, with the
 result written (they were reported as a solver error, exit 1, or left a checkpoint status)."""
 from __future__ import annotations

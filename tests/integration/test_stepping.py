@@ -140,7 +140,7 @@ def test_bad_step_arguments_raise_value_errors(params, terrain):
 
 def test_plot_makes_every_figure_from_a_saved_stepping_result(params, terrain, tmp_path):
     """``bunker-exudyn plot`` on the stepping API's save(): the manoeuvre, ground-reaction and
-    sprocket-speed figures, in the format asked for (issue 19), with no figure of the run
+    sprocket-speed figures, in the format asked for, with no figure of the run
     itself made before."""
     from bunker_exudyn.cli import main
     sim = Simulation(Study("closed-loop", params, terrain, straight_inputs(0.0, 0.1), duration_s=0.1,

@@ -1,8 +1,8 @@
 """Straight driving on linoleum at 10 rad/s: steady speed against the no-slip rolling radius.
 
 Independent truth: the kinematic no-slip speed 10 rad/s x r with r the chord/pitch-angle radius
-of the belt polygon on the sprocket pitch circle (geometry only, facts sheet §10.2: 0.0856 m).
-Tolerance 3 % (issue 2). Short horizon: 0.6 s of driving after settling; the filter (3 ms) and
+of the belt polygon on the sprocket pitch circle (geometry only, docs/authors_model.md §10.2: 0.0856 m).
+Tolerance 3 %. Short horizon: 0.6 s of driving after settling; the filter (3 ms) and
 the vehicle's acceleration (~0.2 s) have settled by then (measured: V within 0.3 % of its
 3-s steady value after 0.4 s).
 """

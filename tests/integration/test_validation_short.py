@@ -74,7 +74,7 @@ def test_metrics_written_for_the_references(suite):
         assert {row["signal"] for row in doc["signals"]} == signals
         assert all(row["tic"] is not None and 0.0 <= row["tic"] <= 1.0 for row in doc["signals"])
         assert (out / name / "metrics.csv").is_file()
-    # fig15 starts at yaw = -9.312 deg (facts sheet §9): the reference -9.3 deg agrees well
+    # fig15 starts at yaw = -9.312 deg (docs/authors_model.md §9): the reference -9.3 deg agrees well
     yaw = next(r for r in json.loads((out / "fig15" / "metrics.json").read_text())["signals"] if r["signal"] == "yaw")
     assert yaw["good_agreement"] is True and yaw["paper_tic"] == 0.004
 

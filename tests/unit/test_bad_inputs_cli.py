@@ -1,4 +1,4 @@
-"""Bad command-line input to every subcommand (issue 7): exit code 2 and ONE line on stderr that
+"""Bad command-line input to every subcommand: exit code 2 and ONE line on stderr that
 names the option or file and what is allowed; never a traceback, and never a simulation.
 
 ``bunker_exudyn.cli.main`` is called in-process. Every runner is replaced by one that fails the

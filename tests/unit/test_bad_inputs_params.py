@@ -1,4 +1,4 @@
-"""Bad vehicle parameter files and ``--set`` overrides (issue 7): table-driven.
+"""Bad vehicle parameter files and ``--set`` overrides: table-driven.
 
 Every case must raise :class:`ParameterError` (the documented error) with a one-line message
 naming the file (for files), the field and what is allowed.

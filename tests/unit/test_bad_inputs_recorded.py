@@ -1,4 +1,4 @@
-"""Bad recorded input files, .mat and .csv (issue 7): table-driven.
+"""Bad recorded input files, .mat and .csv: table-driven.
 
 Every case must raise :class:`InputError` with a one-line message that starts with the file
 name, names the field and says what is allowed.

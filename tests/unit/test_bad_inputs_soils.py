@@ -1,4 +1,4 @@
-"""Bad soil files and soil names (issue 7): table-driven.
+"""Bad soil files and soil names: table-driven.
 
 Every case must raise :class:`SoilError` with a one-line message naming the file (or the name
 given), the key and what is allowed. A soil file given as a terrain (``--terrain my_soil.toml``)

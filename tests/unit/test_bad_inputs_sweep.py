@@ -1,4 +1,4 @@
-"""Bad sweep specifications (issue 7): table-driven, beyond ``test_sweep.py``'s cases.
+"""Bad sweep specifications: table-driven, beyond ``test_sweep.py``'s cases.
 
 Every case must raise :class:`SweepError` with a one-line message ``<file>: <field>: <what is
 wrong / allowed>``. No Exudyn run: ``load_spec`` validates everything before a sweep starts.

@@ -1,4 +1,4 @@
-"""Bad terrain files, grids and terrain names (issue 7): table-driven.
+"""Bad terrain files, grids and terrain names: table-driven.
 
 Every case must raise :class:`TerrainError` with a one-line message that starts with the terrain
 file (or the name given), names the key and says what is allowed.

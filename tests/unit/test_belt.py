@@ -8,12 +8,12 @@ from bunker_exudyn.model.track_geometry import (
     _spring_torque_about, cross2, effective_rolling_radius, layout_track, rotate2, vertex_wheel_forces)
 from bunker_exudyn.physics.belt import bushing_stiffness, grouser_layout
 
-# The authors' full-grouser elements for N = 80 (facts sheet §4.4, 1-based)
+# The authors' full-grouser elements for N = 80 (docs/authors_model.md §4.4, 1-based)
 FULL = [7, 9, 11, 13, 15, 26, 28, 30, 32, 34, 47, 49, 51, 53, 55, 66, 68, 70, 72, 74]
 
 
 def test_bushing_stiffness_matches_authors_code(params):
-    # facts sheet §4.3, derived values of the authors' code (k = 100)
+    # docs/authors_model.md §4.3, derived values of the authors' code (k = 100)
     b = bushing_stiffness(params.belt, params.belt.length_m / 80)
     expected = [6.466679e7, 2.155560e7, 2.155560e7, 4.041674e4, 7.760014, 1.212502e5]
     assert np.allclose(b.stiffness, expected, rtol=1e-6)
@@ -25,7 +25,7 @@ def test_grouser_layout_reproduces_authors_table(params):
     g = grouser_layout(params.belt, 80)
     assert sum(s.has_grouser for s in g) == 56
     assert [i + 1 for i, s in enumerate(g) if s.length_m == pytest.approx(0.0146)] == FULL
-    # rows of facts sheet Appendix A: (element, lg, cm2, cm1, fr, fl)
+    # rows of the authors' element table (docs/authors_model.md §4.4): (element, lg, cm2, cm1, fr, fl)
     rows = [(1, 0.0073, 0.00365, 0.0175675, True, False), (2, 0.00437, 0.02565, 0.0117325, False, True),
             (13, 0.0146, 0.01758, 0.009877265, True, True), (17, 0.011695, 0.0219875, 0.00807, False, True),
             (80, 0.0073, 0.024185, 0.0102675, False, True)]
@@ -76,7 +76,7 @@ def test_rolling_radius_tends_to_pitch_radius(params):
     rho = params.wheels.sprocket.radius_m + 0.5 * params.belt.thickness_m
     r = [effective_rolling_radius(params, layout_track(params, n)) for n in (40, 80, 160)]
     assert r[0] < r[1] < r[2] < rho
-    assert r[1] == pytest.approx(0.0856, abs=1e-4)  # facts sheet §10.2 (polygon-corrected, N = 80)
+    assert r[1] == pytest.approx(0.0856, abs=1e-4)  # docs/authors_model.md §10.2 (polygon-corrected, N = 80)
     assert r[2] == pytest.approx(rho, rel=2e-3)
 
 

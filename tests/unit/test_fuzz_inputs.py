@@ -1,4 +1,4 @@
-"""Seeded fuzz test of every file loader (issue 7).
+"""Seeded fuzz test of every file loader.
 
 Valid parameter, soil and terrain TOMLs, grid files, recorded input CSV/MAT files and reference
 CSVs are mutated (keys deleted, renamed or added, types changed, NaN/inf/huge/negative numbers,

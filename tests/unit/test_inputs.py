@@ -51,7 +51,7 @@ def test_fig15_contents(fig15: SprocketSpeedProfile) -> None:
     assert fig15.time_s.size == 2001
     assert fig15.time_s[0] == 0.0
     assert fig15.end_s == pytest.approx(39.977, abs=1e-3)
-    right, left = _window_mean(fig15, FIG15_WINDOW_S)  # fact sheet §10.2
+    right, left = _window_mean(fig15, FIG15_WINDOW_S)  # fact docs/authors_model.md §10.2
     assert right == pytest.approx(9.8778, abs=1e-4)
     assert left == pytest.approx(1.7009, abs=1e-4)
     assert fig15.at(2.0) == (0.0, 0.0)  # standstill before 4.6 s

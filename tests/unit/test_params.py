@@ -17,7 +17,7 @@ def test_builtin_set_loads_with_hash(params):
 
 
 def test_wheel_masses_match_fact_sheet(params):
-    # facts sheet §3.2 derived masses (kg), to the 5 digits printed there
+    # docs/authors_model.md §3.2 derived masses (kg), to the 5 digits printed there
     assert params.wheels.sprocket.mass_kg == pytest.approx(2.95437, abs=1e-5)
     assert params.wheels.idler_1.mass_kg == pytest.approx(1.64534, abs=1e-5)
     assert params.wheels.idler_2.mass_kg == pytest.approx(1.48611, abs=1e-5)
@@ -48,14 +48,14 @@ def _write(tmp_path, text):
 BAD_CASES = [
     ("negative mass", ("mass_kg = { value = 149.4571417177305", "mass_kg = { value = -1.0"), r"chassis\.mass_kg.*outside the allowed range \(0, 100000\] kg"),
     ("unknown key", ("track_gauge_m =", "track_gage_m ="), r"unknown key 'chassis\.track_gage_m' \(did you mean 'track_gauge_m'\?\)"),
-    ("missing source", ('grouser_count = { value = 38, source = "paper Table A.2; facts §4.4" }', "grouser_count = { value = 38 }"), r"belt\.grouser_count\.source"),
+    ("missing source", ('grouser_count = { value = 38, source = "paper Table A.2; docs/authors_model.md §4.4" }', "grouser_count = { value = 38 }"), r"belt\.grouser_count\.source"),
     ("wrong type", ("grouser_count = { value = 38,", 'grouser_count = { value = "38",'), r"belt\.grouser_count.*must be a number"),
     ("float for int", ("grouser_count = { value = 38,", "grouser_count = { value = 38.5,"), r"belt\.grouser_count.*integer"),
     ("poisson > 0.5", ("poisson_ratio = { value = 0.5,", "poisson_ratio = { value = 0.7,"), r"belt\.poisson_ratio.*\[0, 0\.5\]"),
     ("wrong list length", ("inertia_diag_kg_m2 = { value = [3.58309, 9.18668, 8.29163]", "inertia_diag_kg_m2 = { value = [3.58309, 9.18668]"), r"inertia_diag_kg_m2.*list of 3"),
     ("schema version", ("schema_version = 1", "schema_version = 7"), r"schema_version must be 1"),
     ("not a table", ("[drive]\n", "drive = 3\n[drive_x]\n"), r"drive"),
-    ("nan", ("stiffness_N_per_m = { value = 131389.9743, source = \"paper Table A.2 131.39 N/mm; facts §3.3\" }", "stiffness_N_per_m = { value = nan, source = \"x\" }"), r"must be finite|outside"),
+    ("nan", ("stiffness_N_per_m = { value = 131389.9743, source = \"paper Table A.2 131.39 N/mm; docs/authors_model.md §3.3\" }", "stiffness_N_per_m = { value = nan, source = \"x\" }"), r"must be finite|outside"),
 ]
 
 

@@ -68,7 +68,7 @@ def test_commit_is_recorded_only_for_this_projects_own_tracked_files(tmp_path, m
 def test_the_checkout_imports_from_the_project_root():
     """A script run in the project root (the README's examples) imports the checkout's package
     with all its sub-packages (setup.cfg maps them from the top-level folders), not a
-    ModuleNotFoundError for bunker_exudyn.studies (issue 19)."""
+    ModuleNotFoundError for bunker_exudyn.studies."""
     import subprocess
     import sys
     root = Path(__file__).resolve().parents[2]

@@ -1,4 +1,4 @@
-"""The result file describes itself (issue 19): units from the channel names, frames of the
+"""The result file describes itself: units from the channel names, frames of the
 vector channels, and a named dimension scale on every axis (``time_s``, ``xyz``, ``side``,
 ``element``, ...), which xarray's h5netcdf engine reads as named dimensions (checked by hand with
 xarray 2026.9 / h5netcdf 1.9, not a dependency)."""

@@ -1,7 +1,7 @@
 """Soil test rigs on the vehicle's contact code against the Bekker-Wong closed forms (paper Sec. 2.4).
 
 The oracles are :mod:`terramechanics.closed_form` (uniform pressure under a rigid plate/track,
-reference §1-4). The rigs compute everything with ``contact.element_ground_wrench``.
+docs/terramechanics.md §1-4). The rigs compute everything with ``contact.element_ground_wrench``.
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def _closed_traction(soil, slip: float, load_N: float = W) -> float:
 
 @pytest.mark.parametrize("name", SOILS)
 def test_plate_sinkage_is_bekker(name):
-    """Rigid plate, uniform pressure p = W/(b l): z0 = (p/(k_c/b + k_phi))^(1/n) (reference §1).
+    """Rigid plate, uniform pressure p = W/(b l): z0 = (p/(k_c/b + k_phi))^(1/n) (docs/terramechanics.md §1).
     Exact up to the root solve (relative 1e-13 in log sinkage) and round-off: 1e-9."""
     soil = load_soil(name)
     r = rig.plate_sinkage(soil, W, B, L)
@@ -52,7 +52,7 @@ def test_plate_sinkage_independent_of_points_and_bekker_width_is_smaller_side():
 def test_plate_with_series_rubber_splits_the_sinkage():
     """Series law (paper Sec. 2.4): the soil sinkage stays Bekker's z0, the rubber adds p / k_r."""
     soil = load_soil("sandy_loam_paper")
-    k_r = 1.0e7 / 0.006  # the belt's flat face, facts §6.2
+    k_r = 1.0e7 / 0.006  # the belt's flat face, docs/authors_model.md §6.2
     r = rig.plate_sinkage(soil, W, B, L, rubber_stiffness_Pa_per_m=k_r)
     p = W / (B * L)
     assert r.sinkage_m == pytest.approx(cf.static_plate_sinkage(p, B, soil.k_c_N_per_m_n1, soil.k_phi_N_per_m_n2,
@@ -84,7 +84,7 @@ def test_bad_rig_input_names_the_argument(kwargs, argument):
 
 def test_marched_anchors_give_the_steady_slip_kinematics():
     """After the march the shear displacement of the belt point at distance x behind the front
-    edge is j = -i x (reference §3), exactly: the steps are aligned with the points."""
+    edge is j = -i x (docs/terramechanics.md §3), exactly: the steps are aligned with the points."""
     soil, slip = load_soil("sandy_loam_paper"), 0.3
     plate = rig.plate_contact_points(B, L, 11)
     belt, state, centre_x = rig.steady_slip_state(plate, FlatTerrain(soil), 0.004, slip)
@@ -102,7 +102,7 @@ def test_marched_anchors_give_the_steady_slip_kinematics():
 @pytest.mark.parametrize("slip", [0.05, 0.2, 1.0])
 def test_tractive_effort_matches_wong(name, cap, slip):
     """F = A tau_max [1 - K/(i l)(1 - exp(-i l/K))], tau_max = min(mu_s p, c + p tan phi)
-    (reference §4; sandy loams: Mohr-Coulomb branch, heavy clay with c = 69 kPa: mu_s branch).
+    (docs/terramechanics.md §4; sandy loams: Mohr-Coulomb branch, heavy clay with c = 69 kPa: mu_s branch).
     Error: trapezoid rule over l with 201 points, O(1/M^2); measured <= 2.1e-4 (heavy clay,
     K = 6 mm, i = 1, s i/K = 0.5); tolerance 3e-4."""
     soil = load_soil(name)
@@ -133,7 +133,7 @@ def test_tractive_effort_vanishes_at_zero_slip_and_grows_with_slip():
 
 
 def test_slow_slip_is_scaled_by_the_contacts_regularisation():
-    """Below 0.01 m/s of slip speed the contact scales the shear down linearly (facts §6.3)."""
+    """Below 0.01 m/s of slip speed the contact scales the shear down linearly (docs/authors_model.md §6.3)."""
     soil, slip = load_soil("sandy_loam_paper"), 0.005
     slow = rig.traction_at_slip(soil, W, B, L, slip, track_speed_m_per_s=1.0)   # 5 mm/s
     fast = rig.traction_at_slip(soil, W, B, L, slip, track_speed_m_per_s=10.0)  # 50 mm/s
@@ -144,7 +144,7 @@ def test_slow_slip_is_scaled_by_the_contacts_regularisation():
 @pytest.mark.parametrize("name", ["sandy_loam_paper", "heavy_clay_wes", "dry_sand_lll", "snow_us",
                                   "clayey_soil_thailand"])
 def test_motion_resistance_is_bekker_compaction(name):
-    """R_c = b k z0^(n+1)/(n+1) (reference §2, one track). Graded trapezoid integral of the
+    """R_c = b k z0^(n+1)/(n+1) (docs/terramechanics.md §2, one track). Graded trapezoid integral of the
     contact's p(z), 400 samples: measured <= 6.1e-6 (snow, n = 1.6); tolerance 2e-5.
     The sinkage with the shear present equals the static one (shear is horizontal)."""
     soil = load_soil(name)

@@ -20,7 +20,7 @@ def laws(params):
 
 
 def test_stiffness_table_of_fact_sheet(laws):
-    # facts sheet §5 table: K_n, D_n, K_x (tilt)
+    # docs/authors_model.md §5 table: K_n, D_n, K_x (tilt)
     assert laws["road_wheel"].normal_stiffness_N_per_m == pytest.approx(2.512848e5, rel=1e-6)
     assert laws["road_wheel"].tilt_stiffness_N_m_per_rad == pytest.approx(9.046251, rel=1e-6)
     assert laws["idler_1"].normal_stiffness_N_per_m == pytest.approx(5.025695e5, rel=1e-6)
@@ -33,7 +33,7 @@ def test_stiffness_table_of_fact_sheet(laws):
 
 
 def test_friction_law_matches_fact_sheet(params):
-    # the authors' arguments (facts §5: v_e1 = 0.01, v_e2 = 0.1 m/s; the built-in set uses 5x
+    # the authors' arguments (docs/authors_model.md §5: v_e1 = 0.01, v_e2 = 0.1 m/s; the built-in set uses 5x
     # both since issue 15, see test_default_friction_is_the_authors_law_on_a_5x_speed_scale)
     authors = replace(params.roller_contact, friction_v_e1_m_per_s=0.01, friction_v_e2_m_per_s=0.1)
     g = friction_gammas(authors)

@@ -1,4 +1,4 @@
-"""Files are parsed without code execution, and the HTML report escapes every name (issue 7).
+"""Files are parsed without code execution, and the HTML report escapes every name.
 
 * a scan of the package's syntax trees: no pickle/marshal/shelve/yaml imports, no eval, exec,
   compile or __import__ calls, every ``np.load`` with ``allow_pickle=False``;

@@ -108,7 +108,7 @@ def test_rigid_surfaces_as_code(name: str, mu: float) -> None:
 
 
 def test_wong_table_values_converted_from_kn() -> None:
-    """terramechanics_reference.md §7 (Wong Table 2.3), kN and kPa -> N and Pa."""
+    """docs/terramechanics.md §7 (Wong Table 2.3), kN and kPa -> N and Pa."""
     table = {  # name: (n, k_c kN, k_phi kN, c kPa, phi deg)
         "dry_sand_lll": (1.1, 0.99, 1528.43, 1.04, 28.0),
         "sandy_loam_michigan": (0.9, 52.53, 1127.97, 4.83, 20.0),

@@ -66,7 +66,7 @@ def test_step_matches_closed_form(rigid) -> None:
         assert step.height(x, 7.0) == pytest.approx(expected, rel=1e-15, abs=1e-18)
     assert step.height(0.3, 0.0) == pytest.approx(0.0765, rel=1e-15)
     assert step.height(-1.0, 0.0) == 0.0 and step.height(1.0, 0.0) == 0.153
-    # 80 % of the rise within +-0.11 mm of the edge (facts sheet §7)
+    # 80 % of the rise within +-0.11 mm of the edge (docs/authors_model.md §7)
     rise = step.height(0.30011, 0.0) - step.height(0.29989, 0.0)
     assert rise == pytest.approx(0.8 * 0.153, rel=0.01)
 

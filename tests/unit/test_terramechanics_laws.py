@@ -1,7 +1,7 @@
 """Unit tests of bunker_exudyn.physics.laws and .closed_form.
 
 Paper: Febbraro et al., Comput. Electron. Agric. 230 (2025) 109921, Sec. 2.4.
-Closed forms: terramechanics_reference.md sections 1-5 (Bekker 1969, Wong 2001 Ch. 2).
+Closed forms: docs/terramechanics.md §1-§5 (Bekker 1969, Wong 2001 Ch. 2).
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from bunker_exudyn.jit import uncompiled
 from bunker_exudyn.physics import closed_form as cf
 from bunker_exudyn.physics import laws as L
 
-# Paper's sandy loam as the authors' code uses it (facts sheet §6.5), b = 0.15 m.
+# Paper's sandy loam as the authors' code uses it (docs/authors_model.md §6.5), b = 0.15 m.
 K_SANDY = 52530.0 / 0.15 + 1127970.0
 K_R_GROUSER = 1e7 / 0.0185      # Pa/m, grouser points
 K_R_FLAT = 1e7 / 0.006          # Pa/m, flat points
@@ -295,7 +295,7 @@ def test_static_plate_sinkage_inverts_bekker() -> None:
 
 
 def test_compaction_resistance_is_work_of_sinkage() -> None:
-    """R_c = n_tracks b int_0^z0 p dz (reference §2), checked by quadrature of the law."""
+    """R_c = n_tracks b int_0^z0 p dz (docs/terramechanics.md §2), checked by quadrature of the law."""
     weight, b, l_contact = 180.0 * 9.81, 0.15, 0.7
     for n in N_VALUES:
         p = cf.mean_ground_pressure(weight, b, l_contact)

@@ -45,7 +45,7 @@ def _commanded_v(profile, t_s: float) -> float:
 
 
 # ---------------------------------------------------------------------------------------------
-# definitions and defaults (facts sheet §9, §10.1)
+# definitions and defaults (docs/authors_model.md §9, §10.1)
 # ---------------------------------------------------------------------------------------------
 def test_all_cases_registered():
     assert validation.CASE_NAMES == CASES
@@ -78,7 +78,7 @@ def test_fig21_terrain_is_the_papers_step():
     assert terrain.soil.friction_coefficient_mu_s == 0.9 and terrain.soil.is_rigid
 
 
-# facts sheet §9 "Chassis CM at t = 0 (derived)", authors' world (x, y up, z right), 5 decimals
+# docs/authors_model.md §9 "Chassis CM at t = 0 (derived)", authors' world (x, y up, z right), 5 decimals
 @pytest.mark.parametrize("name,cm_authors", [
     ("fig15", (5.42506, 0.29413, 2.58419)),
     ("fig16", (3.96122, 0.29413, 3.70297)),
@@ -106,7 +106,7 @@ def test_fig15_pose_by_hand(params):
     b = -0.162526466768425
     assert pose.x_m == pytest.approx(5.423789574846624 - 0.03407 * math.cos(b), abs=1e-12)
     assert pose.y_m == pytest.approx(-2.5839762253052942 - 0.03407 * math.sin(b), abs=1e-12)
-    # facts §9: forward direction in the authors' world (cos b, 0, -sin b) -> REP 103 (cos b, sin b, 0)
+    # docs/authors_model.md §9: forward direction in the authors' world (cos b, 0, -sin b) -> REP 103 (cos b, sin b, 0)
     assert np.allclose(authors_to_vehicle((math.cos(b), 0.0, -math.sin(b)), 0.0), [math.cos(b), math.sin(b), 0.0])
 
 
@@ -125,7 +125,7 @@ def test_overrides_terrain_duration_elements():
 
 def test_recorded_inputs_override_the_command(recorded_dir):
     study = make_study("fig15", _args(inputs=recorded_dir / "Fig_15_speeds.mat"))
-    assert study.inputs.time_s.size == 2001  # the file, facts sheet §10.1
+    assert study.inputs.time_s.size == 2001  # the file, docs/authors_model.md §10.1
     assert study.duration_s == 39.0  # the paper's StopTime, not the file's end (39.977 s)
     assert "Fig_15_speeds.mat" in study.description
 
@@ -134,7 +134,7 @@ def test_fig16_ramp_reaches_one_rad_per_s_after_13_s():
     profile = make_study("fig16", _args()).inputs
     assert _commanded_omega(profile, 3.19) == 0.0 and _commanded_v(profile, 3.19) == 0.0
     assert _commanded_v(profile, 3.21) == pytest.approx(1.0, rel=1e-9)  # V step with the ramp start
-    # linear ramp 3.2 -> 16.2 s (facts sheet §10.2: about 13 s to the plateau at about 16 s);
+    # linear ramp 3.2 -> 16.2 s (docs/authors_model.md §10.2: about 13 s to the plateau at about 16 s);
     # the 10 ms grid of the commanded profile samples it exactly at these times
     assert _commanded_omega(profile, 9.7) == pytest.approx(0.5, rel=1e-9)
     assert _commanded_omega(profile, 16.2) == pytest.approx(1.0, rel=1e-9)

@@ -249,8 +249,8 @@ def effective_rolling_radius(p: VehicleParameters, layout: TrackLayout) -> float
 
     Under tension the bushing points (polygon vertices) wrap the sprocket on its pitch circle
     rho = R + h/2 (the belt centre line), so consecutive elements are phi = 2 asin(c / (2 rho))
-    apart and the belt advances one chord c per phi: r = c / phi, slightly below rho (facts
-    sheet §10.2: 0.0856 m for N = 80; measured in the straight study: 0.08562 m).
+    apart and the belt advances one chord c per phi: r = c / phi, slightly below rho
+    (docs/authors_model.md §10.2: 0.0856 m for N = 80; measured in the straight study: 0.08562 m).
     """
     rho = p.wheels.sprocket.radius_m + 0.5 * p.belt.thickness_m
     c = layout.chord_m

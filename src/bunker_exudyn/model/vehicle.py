@@ -1,6 +1,6 @@
 """Assembly of the BUNKER PRO on one Exudyn MainSystem (thin adapter over the physics modules).
 
-Topology per track (paper Sec. 2.1, facts sheet §3): sprocket on a spring-loaded arm (S0) pivoting
+Topology per track (paper Sec. 2.1, docs/authors_model.md §3): sprocket on a spring-loaded arm (S0) pivoting
 on the motor axis P1; idler rocker (spring S2) carrying two idlers; support roller on the chassis;
 two road-wheel arms pivoting at C with the scissor spring S1; a bogie on each arm carrying two road
 wheels, with +-3 deg rotational stops; a chain (torsional spring-damper on the sprocket angle
@@ -286,7 +286,7 @@ class VehicleBuilder:
         spring(links["front_arm"], np.array(sp1.point_on_moving_m), links["rear_arm"], np.array(sp1.point_on_other_m), sp1)
         spring(links["idler_rocker"], p2 + rotate2(np.array(sp2.point_on_moving_m) - p2, lay.idler_rocker_angle_rad),
                chassis, np.array(sp2.point_on_other_m), sp2)
-        # bogie rotational stops (facts §3.4)
+        # bogie rotational stops (docs/authors_model.md §3.4)
         for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", fb), ("rear_arm", "rear_bogie", rb)):
             tm.bogie_stops.append(mbs.CreateTorsionalSpringDamper(
                 itemNumbers=[links[arm_name], links[bogie_name]], position=list(plane(pivot)), axis=list(lateral),
@@ -431,7 +431,7 @@ def sprocket_state(mbs, track, rotation: np.ndarray, chassis_omega: np.ndarray) 
 
 
 def make_stop_user_function(limit_rad: float, stiffness: float, damping: float):
-    """Exudyn torsional user function of a rotational stop (facts §3.4).
+    """Exudyn torsional user function of a rotational stop (docs/authors_model.md §3.4).
 
     tau = max(0, K (phi - phi0) + D w) beyond +phi0, min(0, K (phi + phi0) + D w) beyond -phi0,
     0 inside; Exudyn applies -tau to the second body, so the stop pushes back towards the range.

@@ -14,7 +14,7 @@ module only and the grid precomputes its patch coefficients at construction.
 
 World frame: ROS REP 103, z up, x forward (the vehicle's initial heading), y left. Penetration is
 measured vertically (sinkage = surface height - point height) and the normal force acts along the
-element normal, as in the authors' model (facts sheet §7); a steep face such as the edge of
+element normal, as in the authors' model (docs/authors_model.md §7); a steep face such as the edge of
 :class:`StepTerrain` is therefore felt as a large vertical penetration of the points that pass it.
 
 Terrains
@@ -264,7 +264,7 @@ class InclinedPlane(_CompiledSurface, _UniformSoil):
 class StepTerrain(_CompiledSurface, _UniformSoil):
     """Smoothed step z = H 0.5 (tanh(a (x - x_e)) + 1), edge parallel to y (paper Fig. 21).
 
-    The authors' ``Surface_with_step`` elevation (facts sheet §7): the vehicle approaches from -x
+    The authors' ``Surface_with_step`` elevation (docs/authors_model.md §7): the vehicle approaches from -x
     and the default a = 1e4 1/m puts 80 % of the rise within +-0.11 mm of the edge. Penetration is
     measured vertically, so the step face is felt as a large vertical penetration of the points
     passing x_e, as in the authors' model. Unlike their surface rectangle (which falls back to

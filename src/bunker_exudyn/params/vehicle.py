@@ -93,7 +93,7 @@ class Wheel:
     radius_m: float = _pos("m", 2.0)
     width_m: float = _pos("m", 2.0)
     density_kg_per_m3: float = _pos("kg/m^3", 25000.0)
-    contact_length_m: float = _pos("m", 2.0)  # L of the contact-stiffness formula (facts sheet §5)
+    contact_length_m: float = _pos("m", 2.0)  # L of the contact-stiffness formula (docs/authors_model.md §5)
     contact_width_m: float = _pos("m", 2.0)  # lar of the tilt-stiffness formula
 
     @property
@@ -168,7 +168,7 @@ class Drive:
 
     def controller_gains(self) -> tuple[float, float]:
         """(K [N m/rad], D [N m s/rad]) of the sprocket's speed loop: the chain's stiffness and
-        damping for the ideal source (facts §3.5), the speed controller's integral and
+        damping for the ideal source (docs/authors_model.md §3.5), the speed controller's integral and
         proportional gains for the motor option."""
         if self.source == "motor":
             return self.motor_controller_integral_gain_N_m_per_rad, self.motor_controller_proportional_gain_N_m_s_per_rad
@@ -209,7 +209,7 @@ class Belt:
 
 @dataclass(frozen=True, kw_only=True)
 class RollerContact:
-    """Wheel/idler/sprocket-belt contact, paper Sec. 2.3; facts sheet §5."""
+    """Wheel/idler/sprocket-belt contact, paper Sec. 2.3; docs/authors_model.md §5."""
 
     wheel_youngs_modulus_Pa: float = _pos("Pa", _MAX_MODULUS_PA)
     wheel_poisson_ratio: float = field(default=0.0, metadata=_rng(0.0, 0.5))

@@ -3,7 +3,7 @@
 Pure geometry and physics; no Exudyn. All 2-D geometry is in the track plane with coordinates
 (x forward, z up) of the vehicle frame, relative to the track reference point C.
 
-References: the paper, Sec. 2.2 (elements and bushings); facts sheet §4 (authors' code).
+References: the paper, Sec. 2.2 (elements and bushings); docs/authors_model.md §4 (authors' code).
 """
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ class BushingStiffness:
 def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
     """Bushing stiffness from the rubber's E and G and the element section (paper Sec. 2.2).
 
-    Uses the formulas of the authors' code (facts §4.3), which differ from the paper's print:
+    Uses the formulas of the authors' code (docs/authors_model.md §4.3), which differ from the paper's print:
     axial E A/l, shear G A/l, torsion G h b^3/(12 l), in-plane bending E h b^3/(12 l), each
     multiplied by ``belt.bushing_stiffness_factor``; the wrapping bending E b h^3/(12 l) is not
     multiplied. Damping by ``belt.bushing_damping``: ``"authors"`` D = ratio x K (ratio 0.1 s;
@@ -104,7 +104,7 @@ def grouser_layout(belt: Belt, n_elements: int) -> list[GrouserSection]:
     """Place the grousers from the grouser pitch on the unrolled belt, for any element count.
 
     Grouser i (i = 0..count-1) is centred at arc length i x pitch from the start of element 0 and
-    spans +-length/2 (facts §4.4, the authors' ``script_grouser``); a grouser may straddle two or
+    spans +-length/2 (docs/authors_model.md §4.4, the authors' ``script_grouser``); a grouser may straddle two or
     more elements (wrap-around included). Section lengths, centres and face flags follow.
     """
     le = belt.length_m / n_elements

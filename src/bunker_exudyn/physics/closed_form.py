@@ -1,6 +1,6 @@
 """Closed-form Bekker-Wong results used as independent test oracles.
 
-Restated from ``terramechanics_reference.md`` sections 1-5: M. G. Bekker, *Introduction to
+Restated from docs/terramechanics.md §1-§5: M. G. Bekker, *Introduction to
 Terrain-Vehicle Systems* (1969); J. Y. Wong, *Theory of Ground Vehicles* (3rd ed. 2001),
 Ch. 2 (simplified analysis of a track with uniform pressure); Janosi and Hanamoto (1961).
 
@@ -44,7 +44,7 @@ def mean_ground_pressure(weight_N: float, width_m: float, contact_length_m: floa
 
     Notes
     -----
-    terramechanics_reference.md §1 (p = W / (2 b l)).
+    docs/terramechanics.md §1 (p = W / (2 b l)).
     """
     return weight_N / (n_tracks * width_m * contact_length_m)
 
@@ -74,7 +74,7 @@ def static_plate_sinkage(pressure_Pa: float, width_m: float, k_c: float, k_phi: 
     Notes
     -----
     Bekker (1969) pressure-sinkage equation inverted; Wong (2001) Ch. 2;
-    terramechanics_reference.md §1.
+    docs/terramechanics.md §1.
     """
     if pressure_Pa <= 0.0:
         return 0.0
@@ -114,7 +114,7 @@ def compaction_resistance(weight_N: float, width_m: float, contact_length_m: flo
     Notes
     -----
     Bekker (1969); Wong (2001) Ch. 2, motion resistance of a track (uniform pressure);
-    terramechanics_reference.md §2.
+    docs/terramechanics.md §2.
     """
     p = mean_ground_pressure(weight_N, width_m, contact_length_m, n_tracks)
     z0 = static_plate_sinkage(p, width_m, k_c, k_phi, n)
@@ -186,7 +186,7 @@ def tractive_effort_uniform(weight_N: float, width_m: float, contact_length_m: f
     Notes
     -----
     Wong (2001) Ch. 2, tractive effort-slip of a track with uniform pressure (Janosi and
-    Hanamoto 1961); cap: paper Sec. 2.4 (Harnisch et al. 2005); terramechanics_reference.md §4.
+    Hanamoto 1961); cap: paper Sec. 2.4 (Harnisch et al. 2005); docs/terramechanics.md §4.
     """
     area = n_tracks * width_m * contact_length_m
     strength = area * cohesion_Pa + weight_N * tan_phi
@@ -223,7 +223,7 @@ def rankine_passive_force_per_width(height_m: float, specific_weight_N_per_m3: f
     -----
     Rankine passive pressure integrated over h (Wong 2001, Ch. 2, theory of plastic
     equilibrium); the form of the paper's Sec. 2.4 bulldozing forces (code form, h^2);
-    terramechanics_reference.md §5.
+    docs/terramechanics.md §5.
     """
     sin_phi = math.sin(friction_angle_rad)
     n_phi = (1.0 + sin_phi) / (1.0 - sin_phi)
@@ -258,7 +258,7 @@ def bekker_bulldozing_per_width(sinkage_m: float, cohesion_Pa: float,
 
     Notes
     -----
-    Bekker (1969); Wong (2001) Ch. 2; terramechanics_reference.md §5. This is not the
+    Bekker (1969); Wong (2001) Ch. 2; docs/terramechanics.md §5. This is not the
     formula the paper uses (that is the Rankine form, :func:`rankine_passive_force_per_width`).
     """
     z = max(sinkage_m, 0.0)

@@ -1,4 +1,4 @@
-"""Belt element - terrain contact (paper Sec. 2.4; facts sheet §6) and its Exudyn adapter.
+"""Belt element - terrain contact (paper Sec. 2.4; docs/authors_model.md §6) and its Exudyn adapter.
 
 One Exudyn ``RigidBodySpringDamper`` connects a ground marker (marker 0, world frame) with the
 element centre (marker 1). Its user function evaluates, for every transversal part of the
@@ -89,7 +89,7 @@ def element_contact_points(section: GrouserSection, belt: Belt, element_length_m
 
     Positions follow the paper's Sec. 2.4 (O_i,1 at cm1, O_i,2 at cm2 and -h_g), expressed from
     the element centre; rubber stiffness k_r = E/(h/2) for the flat face and E/(h/2 + h_g) at a
-    grouser tip (facts §6.2).
+    grouser tip (docs/authors_model.md §6.2).
     """
     h, b, hg = belt.thickness_m, belt.width_m, belt.grouser_height_m
     le = element_length_m
@@ -267,7 +267,7 @@ def point_tables(points: list[ContactPoint]) -> tuple[np.ndarray, np.ndarray]:
 @compiled
 def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_contact, surface, planes, soils,
                            rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out):
-    """Terrain force and torque on one element (paper Sec. 2.4; facts sheet §6): the one
+    """Terrain force and torque on one element (paper Sec. 2.4; docs/authors_model.md §6): the one
     definition of the element-terrain law, compiled, called by the implicit solve's kernels, the
     Exudyn connectors of the slow reference path, the recorder and the rigs.
 

@@ -1,7 +1,7 @@
 """The motor option of the drive: the speed commands through a speed controller whose torque the
-motors' torque-speed envelope limits (issue 16; Drive.source = "motor").
+motors' torque-speed envelope limits (Drive.source = "motor").
 
-The paper drives each sprocket by an ideal speed source through the chain (facts §3.5): the
+The paper drives each sprocket by an ideal speed source through the chain (docs/authors_model.md §3.5): the
 chain, a torsional spring-damper K (theta_ref - phi) + D (w_ref - w) on the integrated command,
 is a PI speed controller with gains K [N m/rad] and D [N m s/rad] and no torque limit. The
 motor option keeps that law as the robot's speed controller (its real gains are not documented)

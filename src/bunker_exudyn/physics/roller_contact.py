@@ -1,6 +1,6 @@
 """Contact between a rolling body (sprocket, idler, roller, road wheel) and one belt element.
 
-Physics of the paper's Sec. 2.3 (facts sheet §5) as a pure function of the relative kinematics,
+Physics of the paper's Sec. 2.3 (docs/authors_model.md §5) as a pure function of the relative kinematics,
 plus a thin adapter that turns it into an Exudyn ``RigidBodySpringDamper`` user function, so the
 contact forces enter Exudyn's implicit solve (their Jacobian is formed by Exudyn).
 
@@ -16,7 +16,7 @@ Modelling notes
   coincide at the start of each step, so the connector's relative velocity is the velocity of
   the wheel material relative to the element material, and the torques below give each body the
   exact moment of the contact force about its own marker (the paper's pair is not moment
-  balanced, facts §5; ours is, up to the relative displacement within one step, which is
+  balanced, docs/authors_model.md §5; ours is, up to the relative displacement within one step, which is
   included in the force point).
 * The smoothing window s(d_x, d_z) multiplies every term, as in the paper (kappa = 1000 1/m).
 """
@@ -34,7 +34,7 @@ from bunker_exudyn.params.vehicle import Belt, RollerContact, Wheel
 
 @dataclass(frozen=True)
 class RollerContactLaw:
-    """Stiffness and friction data of one rolling body against the belt (facts §5).
+    """Stiffness and friction data of one rolling body against the belt (docs/authors_model.md §5).
 
     Attributes
     ----------
@@ -75,7 +75,7 @@ def effective_contact_modulus(e1_Pa: float, nu1: float, e2_Pa: float, nu2: float
 
 
 def friction_gammas(c: RollerContact) -> tuple[float, float, float, float, float, float]:
-    """Coefficients gamma_1..6 of the friction law of Oestersoetebier et al. (2014), facts §5.
+    """Coefficients gamma_1..6 of the friction law of Oestersoetebier et al. (2014), docs/authors_model.md §5.
 
     Returns (gamma_1 [-], gamma_2 [s/m], gamma_3 [s/m], gamma_4 [-], gamma_5 [s/m],
     gamma_6 [s/m]) from mu_s, mu_k, v_e1, v_e2 and k_v.
@@ -91,7 +91,7 @@ def friction_gammas(c: RollerContact) -> tuple[float, float, float, float, float
 
 def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element_length_m: float,
                        is_sprocket: bool) -> RollerContactLaw:
-    """Contact law of ``wheel`` against the belt (stiffnesses of facts §5 from E*, L and lar)."""
+    """Contact law of ``wheel`` against the belt (stiffnesses of docs/authors_model.md §5 from E*, L and lar)."""
     e_star = effective_contact_modulus(belt.youngs_modulus_Pa, belt.poisson_ratio,
                                        contact.wheel_youngs_modulus_Pa, contact.wheel_poisson_ratio)
     k_n = 0.25 * math.pi * e_star * wheel.contact_length_m
@@ -144,7 +144,7 @@ def smoothing_window(d_x: float, d_z: float, radius_m: float, half_length_m: flo
 
 @compiled
 def roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
-    """Contact force and torque on the WHEEL, in the element frame (paper Sec. 2.3; facts §5).
+    """Contact force and torque on the WHEEL, in the element frame (paper Sec. 2.3; docs/authors_model.md §5).
 
     The one definition of the roller-belt law: compiled, called by the implicit solve's kernel
     (:mod:`bunker_exudyn.model.compiled_forces`) and by the Exudyn connectors of the slow reference

@@ -44,7 +44,7 @@ def point_load_vertical_stress_Pa(radial_m, depth_m: float, load_N, xi: float = 
 
     References
     ----------
-    Boussinesq (1885) for xi = 3; Froehlich (1934); Soehne (1953); reference §8.
+    Boussinesq (1885) for xi = 3; Froehlich (1934); Soehne (1953); docs/terramechanics.md §8.
     """
     r = np.asarray(radial_m, dtype=float)
     return vertical_stress_kernel_Pa(r * r, float(depth_m), np.asarray(load_N, dtype=float), float(xi))

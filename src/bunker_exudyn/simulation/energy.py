@@ -154,7 +154,7 @@ class RigidBodies:
 
 
 def stop_stored_energy(angle_rad: float, limit_rad: float, stiffness_N_m_per_rad: float) -> float:
-    """Elastic energy of a rotational stop (facts §3.4) at ``angle_rad``: 1/2 K (|phi| - phi0)^2
+    """Elastic energy of a rotational stop (docs/authors_model.md §3.4) at ``angle_rad``: 1/2 K (|phi| - phi0)^2
     beyond the limit phi0, 0 inside. [J]"""
     beyond = abs(angle_rad) - limit_rad
     return 0.5 * stiffness_N_m_per_rad * beyond * beyond if beyond > 0.0 else 0.0

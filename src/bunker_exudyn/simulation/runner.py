@@ -20,7 +20,7 @@ from bunker_exudyn.simulation.stopping import StopRequest
 
 
 class ChainReference:
-    """The drive input as the chain connectors' offsets (facts §3.5): rotor angle and speed
+    """The drive input as the chain connectors' offsets (docs/authors_model.md §3.5): rotor angle and speed
     relative to the chassis, divided by the chain ratio, so that the chain torque is
     K (theta_ref - phi) + D (w_ref - w) on the sprocket.
 

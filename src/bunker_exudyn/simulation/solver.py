@@ -12,7 +12,7 @@ from bunker_exudyn.model.vehicle import FORCE_PATHS
 
 @dataclass(frozen=True)
 class SolverSettings:
-    """Implicit generalized-alpha settings (see ../shared/reference/exudyn_notes.md).
+    """Implicit generalized-alpha settings (see docs/performance.md).
 
     Attributes
     ----------
@@ -39,7 +39,7 @@ class SolverSettings:
     """
 
     # 2 ms: the compiled path converges at it with the Stribeck velocities of data/vehicles
-    # (issue 15, docs/performance.md); the solver halves a step whose Newton fails
+    # (docs/performance.md); the solver halves a step whose Newton fails
     step_s: float = 2e-3
     newton_relative_tolerance: float = 1e-4
     newton_absolute_tolerance: float = 1e-6
@@ -48,7 +48,7 @@ class SolverSettings:
     record_interval_s: float = 0.01
     # measured: Newton that has not converged in 8 iterations is cycling (a period-4 limit cycle
     # of the roller friction near its Stribeck peak), not converging slowly; failing after 8
-    # instead of 25 gives bit-identical results at 1.5x less Newton work (bench/README)
+    # instead of 25 gives bit-identical results at 1.5x less Newton work (docs/performance.md)
     max_newton_iterations: int = 8
     # modified Newton with one fresh Jacobian at the start of every step (Exudyn's
     # modifiedNewtonJacUpdatePerStep) instead of one per iteration; measured on a 2 s commanded

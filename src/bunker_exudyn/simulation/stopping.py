@@ -1,4 +1,4 @@
-"""Stopping a run on a signal with everything it computed (issue 18).
+"""Stopping a run on a signal with everything it computed.
 
 A signal that raises inside Exudyn's solver (KeyboardInterrupt in a Python user function) was
 reported as a solver error. :func:`stop_on_signals` instead turns SIGINT and SIGTERM into a

@@ -1,4 +1,4 @@
-"""Animation of a run from its result file (issue 19): a side view that follows the vehicle and a
+"""Animation of a run from its result file: a side view that follows the vehicle and a
 top view of the whole path, the belts' contact points coloured by their ground pressure.
 
 What the result stores and the animation draws (no solve is repeated):
@@ -7,7 +7,7 @@ What the result stores and the animation draws (no solve is repeated):
   (world), coloured by ``track_{side}/point_pressure_Pa`` (a run with element fields, the
   default of studies);
 * the wheels as circles of their radius (vehicle parameters) at ``track_{side}/wheel_position_m``
-  (recorded since issue 19; older files are drawn without wheels);
+  (older files without wheel positions are drawn without wheels);
 * the chassis as a line through its centre of mass ``chassis/position_m`` at its pitch
   (``chassis/rpy_rad``), as long as the belts (not the CAD shape);
 * the terrain's surface height along the side view (a library terrain, by name), else the

@@ -27,7 +27,7 @@ return run of a real track does). It is time-marched with one step = one slot sp
 point that touches down at the front edge keeps its world position there as its anchor. After
 one belt revolution every point in contact entered at the front during the march and has the
 shear displacement j = (world position - anchor) = -i x after travelling x back along the plate
-(paper eq. (5); reference §3) - the kinematics of a steadily slipping track, produced by the
+(paper eq. (5); docs/terramechanics.md §3) - the kinematics of a steadily slipping track, produced by the
 contact code's own anchor mechanism. Because the steps are aligned with the slots, a point
 touches down exactly on the front edge and carries no anchor lag (the vehicle's contact has a
 lag of at most one step, see :mod:`.contact`); the remaining discretisation error is that of
@@ -40,7 +40,7 @@ Compaction resistance. The terrain has no memory of the rut, so under a horizont
 contact's normal forces are vertical and do no work along the travel. The motion resistance is
 therefore taken as the work of the normal pressure per unit travel: the soil in front of the
 plate is pressed from the surface to the plate's sinkage z0 by its front edge,
-R_c = b int_0^z0 p dz (Bekker 1969; Wong 2001 Ch. 2; reference §2), with p(z) evaluated by the
+R_c = b int_0^z0 p dz (Bekker 1969; Wong 2001 Ch. 2; docs/terramechanics.md §2), with p(z) evaluated by the
 same contact law on a probe point at the front edge, integrated over the soil sinkage (the
 rubber's elastic deflection is recovered behind the plate).
 """
@@ -302,7 +302,7 @@ def plate_sinkage(soil: Soil | str, load_N: float, width_m: float, length_m: flo
     The plate (:func:`plate_contact_points`) is lowered into :class:`.terrain.FlatTerrain` at zero
     velocity until the vertical force of :func:`.contact.element_ground_wrench` equals the load
     (:func:`equilibrium_sinkage`). For a rigid plate this is the inverted Bekker relation
-    z0 = (p / (k_c/b + k_phi))^(1/n), p = W / (b l) (paper Sec. 2.4; reference §1).
+    z0 = (p / (k_c/b + k_phi))^(1/n), p = W / (b l) (paper Sec. 2.4; docs/terramechanics.md §1).
 
     Parameters
     ----------
@@ -354,7 +354,7 @@ def compaction_resistance_N(probe: ContactPoint, terrain: FlatTerrain, gc: Groun
     depth below the surface goes from 0 to ``front_depth_m``, integrated over its soil sinkage
     dz (trapezoid rule on a grid graded as u^3 towards the surface, where p ~ dz^n is steep for
     n < 1; relative error ~1e-6 for 400 samples). For a rigid plate dz is the depth and the
-    result is Bekker's R_c = b k z0^(n+1)/(n+1) (Bekker 1969; Wong 2001 Ch. 2; reference §2).
+    result is Bekker's R_c = b k z0^(n+1)/(n+1) (Bekker 1969; Wong 2001 Ch. 2; docs/terramechanics.md §2).
 
     Parameters
     ----------
@@ -396,7 +396,7 @@ def steady_slip_state(points: list[ContactPoint], terrain: FlatTerrain, depth_m:
     relative to the plate (so the positions do not depend on V_t itself), and calls
     :func:`.contact.update_anchors` with the points' world positions and sinkages (the vehicle's
     contact-manager step). After one belt revolution a point in
-    slot k has j = -i k s along x (reference §3: j = i x).
+    slot k has j = -i k s along x (docs/terramechanics.md §3: j = i x).
 
     Parameters
     ----------
@@ -457,7 +457,7 @@ def traction_at_slip(soil: Soil | str, load_N: float, width_m: float, length_m: 
     tractive effort is the longitudinal force of :func:`.contact.element_ground_wrench`, with
     tau = min(mu_s p, c + p tan phi) (1 - exp(-j/K)) per point (paper Sec. 2.4, eq. (5)); for
     uniform pressure its closed form is F = A tau_max [1 - K/(i l) (1 - exp(-i l/K))]
-    (reference §4). The motion resistance is the compaction resistance
+    (docs/terramechanics.md §4). The motion resistance is the compaction resistance
     (:func:`compaction_resistance_N`); drawbar pull = tractive effort - motion resistance.
 
     Parameters

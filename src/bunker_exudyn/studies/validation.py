@@ -1,9 +1,9 @@
 """The paper's five validation experiments (Section 3, Figs. 15-21) as data, and their comparison.
 
-Each :class:`ValidationCase` restates one of the authors' experiment models (facts sheet §9):
+Each :class:`ValidationCase` restates one of the authors' experiment models (docs/authors_model.md §9):
 terrain, duration (their ``StopTime``), initial pose (their IMU/VICON point and yaw, converted from
 their y-up world to REP 103 here) and the command the operator gave (paper Secs. 3.1.1-3.3), timed
-like the recorded files (facts sheet §10.1: the first non-zero sample). The registry turns a case
+like the recorded files (docs/authors_model.md §10.1: the first non-zero sample). The registry turns a case
 into a :class:`~bunker_exudyn.simulation.study.Study` (:func:`case_inputs`, :func:`case_pose`);
 every part can be overridden from the command line.
 
@@ -71,7 +71,7 @@ Command = Union[CommandStep, CommandRamp, SprocketStep]
 
 @dataclass(frozen=True)
 class AuthorsStart:
-    """Initial pose as the authors' experiment model sets it (facts sheet §9).
+    """Initial pose as the authors' experiment model sets it (docs/authors_model.md §9).
 
     Parameters
     ----------
@@ -125,10 +125,10 @@ class ValidationCase:
     paper_tic: dict[str, float] = field(default_factory=dict)
 
 
-#: Fig. 21 sprocket step of the authors' model (facts sheet §3.6; negated there, positive = forward). [rad/s]
+#: Fig. 21 sprocket step of the authors' model (docs/authors_model.md §3.6; negated there, positive = forward). [rad/s]
 FIG21_SPROCKET_SPEED_RAD_PER_S = 5.72846083117084
 
-# Start points and yaws as the facts sheet §9 prints them (sums of the authors' offsets kept);
+# Start points and yaws as the docs/authors_model.md §9 prints them (sums of the authors' offsets kept);
 # command times = first non-zero sample of the recorded files (§10.1), durations = StopTime.
 VALIDATION_CASES: dict[str, ValidationCase] = {case.name: case for case in (
     ValidationCase(
@@ -139,7 +139,7 @@ VALIDATION_CASES: dict[str, ValidationCase] = {case.name: case for case in (
         commands=(CommandStep(t_s=4.617, v_m_per_s=0.5, omega_rad_per_s=1.0),),
         recorded_file="Fig_15_speeds.mat",
         paper_tic={"yaw": 0.004, "vx": 0.039, "vy": 0.046, "linear_velocity": 0.028, "angular_velocity": 0.037}),
-    # the recorded ramp (facts sheet §10.2): V step at 3.2 s, right-left difference growing
+    # the recorded ramp (docs/authors_model.md §10.2): V step at 3.2 s, right-left difference growing
     # linearly to its plateau at about 16 s, i.e. omega 0 -> 1 rad/s in about 13 s
     ValidationCase(
         name="fig16", title="indoor ramp steering (V = 1 m/s step, omega ramp 0 -> 1 rad/s in 13 s)",
@@ -345,7 +345,7 @@ def step_climb_summary(result: Result, terrain) -> dict:
         within 20 % of the step height of its climbed height), the largest contact-point
         penetration along the surface normal [m] (a point that passed through the step face
         would be up to the step height deep) and the largest vertical sinkage [m]. The contact
-        law measures sinkage vertically (facts §7), so a point a fraction of a millimetre into
+        law measures sinkage vertically (docs/authors_model.md §7), so a point a fraction of a millimetre into
         the face's steep tanh transition (slope up to H a / 2 = 765) already has a vertical
         sinkage of centimetres while it is only micrometres inside the surface.
     """

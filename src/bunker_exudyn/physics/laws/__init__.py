@@ -3,7 +3,7 @@
 Restates the laws of Febbraro, Dutto, Bascetta, Ferretti, "Object-oriented modelling of a
 tracked vehicle for agricultural applications", Comput. Electron. Agric. 230 (2025) 109921,
 Section 2.4 ("Track-terrain interaction"), in the form used by the authors' Modelica code
-(model ``contact_terrain_grouser``; see ``bunker_pro_model_facts.md`` sections 6 and 11).
+(model ``contact_terrain_grouser``; docs/authors_model.md §6 and §11).
 
 The laws, by what they describe: :mod:`.pressure` (Bekker pressure-sinkage in series with the
 rubber), :mod:`.shear` (friction cap, Janosi-Hanamoto, slip direction), :mod:`.soil_thrust`

@@ -8,7 +8,7 @@ import math
 from bunker_exudyn.jit import compiled
 
 
-#: Lower clamp of cos(theta) used by the authors' code (facts sheet §6.2) [-].
+#: Lower clamp of cos(theta) used by the authors' code (docs/authors_model.md §6.2) [-].
 COS_THETA_MIN: float = 1e-6
 
 _NEWTON_REL_TOL: float = 1e-13
@@ -67,7 +67,7 @@ def bekker_pressure(soil_sinkage_m: float, width_m: float, k_c: float, k_phi: fl
     Notes
     -----
     Bekker (1969); paper Sec. 2.4 (static part of the soil pressure equation);
-    terramechanics_reference.md §1.
+    docs/terramechanics.md §1.
     """
     if soil_sinkage_m <= 0.0:
         return 0.0
@@ -312,7 +312,7 @@ def series_damping(k_vt_soil: float, k_vr_rubber: float, cos_theta: float,
 
     Exactly, this has one internal state (the split), so ``p`` is not a function of ``s, s'``
     alone. The authors' code solves it as an algebraic loop with 1 ms backward differences
-    for the rates (facts sheet §6.2). Here it is reduced to ``p = p_static(s) + c_eff s'``.
+    for the rates (docs/authors_model.md §6.2). Here it is reduced to ``p = p_static(s) + c_eff s'``.
 
     Derivation (chosen approximation). Write the rubber in terms of its projection on ``s``,
     ``y = dl cos(theta)``: stiffness ``k_r / cos(theta)``, damping ``k_vr / cos(theta)``.
@@ -411,7 +411,7 @@ def series_pressure(total_sinkage_m: float, sinkage_rate_m_per_s: float, k_soil:
 
     Notes
     -----
-    Paper Sec. 2.4, soil and rubber pressure equations; facts sheet §6.2.
+    Paper Sec. 2.4, soil and rubber pressure equations; docs/authors_model.md §6.2.
     """
     if total_sinkage_m <= 0.0:
         return 0.0, 0.0, 0.0

@@ -9,7 +9,7 @@ from bunker_exudyn.jit import compiled
 
 
 #: Slip speed below which the shear stress is scaled down linearly (authors' code,
-#: cos(delta) = v_x / max(0.01, |v|); facts sheet §6.3) [m/s].
+#: cos(delta) = v_x / max(0.01, |v|); docs/authors_model.md §6.3) [m/s].
 SLIP_SPEED_MIN_M_PER_S: float = 0.01
 
 
@@ -94,7 +94,7 @@ def slip_direction(v_x: float, v_z: float,
 
     Notes
     -----
-    Paper Sec. 2.4 (sin/cos of delta); facts sheet §6.3.
+    Paper Sec. 2.4 (sin/cos of delta); docs/authors_model.md §6.3.
     """
     speed = math.sqrt(v_x * v_x + v_z * v_z)
     denominator = speed if speed > v_min else v_min
@@ -104,7 +104,7 @@ def slip_direction(v_x: float, v_z: float,
 @compiled
 def speed_ramp(speed_m_per_s: float, ramp_speed_m_per_s: float = SLIP_SPEED_MIN_M_PER_S
                ) -> float:
-    """Linear ramp ``min(|v| / v_ramp, 1)`` applied to the flat-part bulldozing (code, §6.4).
+    """Linear ramp ``min(|v| / v_ramp, 1)`` applied to the flat-part bulldozing (code, docs/authors_model.md §6.4).
 
     Parameters
     ----------

@@ -9,13 +9,13 @@ from bunker_exudyn.jit import compiled
 from bunker_exudyn.physics.laws.pressure import COS_THETA_MIN
 
 
-#: The "1 mm rule" (paper Sec. 2.4, last paragraph; facts sheet §6.4): bulldozing and grouser
+#: The "1 mm rule" (paper Sec. 2.4, last paragraph; docs/authors_model.md §6.4): bulldozing and grouser
 #: traction forces are zero unless the soil part of the sinkage measured along the face,
 #: dz / cos(theta), exceeds this value. On rigid ground dz is micrometres, so the rule switches
 #: them off there [m].
 RIGID_SINKAGE_THRESHOLD_M: float = 1e-3
 
-#: Gain of the smooth sign switch 0.5 (tanh(1000 v) + 1) of the authors' code (§6.4) [s/m].
+#: Gain of the smooth sign switch 0.5 (tanh(1000 v) + 1) of the authors' code (docs/authors_model.md §6.4) [s/m].
 SWITCH_GAIN_S_PER_M: float = 1000.0
 
 
@@ -81,7 +81,7 @@ def is_soil_deformed(soil_sinkage_m: float, cos_theta: float,
 
     Notes
     -----
-    Paper Sec. 2.4 (forces "set to zero ... when dz/cos(theta) <= 1 mm"); facts sheet §6.4.
+    Paper Sec. 2.4 (forces "set to zero ... when dz/cos(theta) <= 1 mm"); docs/authors_model.md §6.4.
     """
     return face_sinkage(soil_sinkage_m, cos_theta) > threshold_m
 
@@ -104,7 +104,7 @@ def tanh_switch(value: float, gain: float = SWITCH_GAIN_S_PER_M) -> float:
 
     Notes
     -----
-    Paper Sec. 2.4 writes sign(); facts sheet §6.4 gives the tanh form of the code.
+    Paper Sec. 2.4 writes sign(); docs/authors_model.md §6.4 gives the tanh form of the code.
     """
     return 0.5 * (math.tanh(gain * value) + 1.0)
 
@@ -149,7 +149,7 @@ def bulldozing_force_per_length(sinkage_m: float, height_cap_m: float, gamma_s: 
 
     Notes
     -----
-    Paper Sec. 2.4, F_b and F_g (Wong 2001); facts sheet §6.4 and §11.
+    Paper Sec. 2.4, F_b and F_g (Wong 2001); docs/authors_model.md §6.4 and §11.
     """
     h = sinkage_m if sinkage_m < height_cap_m else height_cap_m
     if h <= 0.0:
@@ -201,7 +201,7 @@ def grouser_traction_force(sinkage_m: float, height_cap_m: float, flat_pressure_
 
     Notes
     -----
-    Paper Sec. 2.4, F_t,i (Nicolini et al. 2018); facts sheet §6.4.
+    Paper Sec. 2.4, F_t,i (Nicolini et al. 2018); docs/authors_model.md §6.4.
     """
     h = sinkage_m if sinkage_m < height_cap_m else height_cap_m
     if h <= 0.0:

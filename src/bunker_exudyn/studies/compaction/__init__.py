@@ -36,7 +36,7 @@ Boussinesq (1885); Froehlich, *Druckverteilung im Baugrunde* (1934); Soehne, Gru
 Landtechnik 5 (1953) 49-63; Keller, Defossez, Weisskopf, Arvidsson, Richard, *SoilFlex: a model
 for prediction of soil stresses and soil compaction due to agricultural field traffic*,
 Soil Till. Res. 93 (2007) 391-411; Stettler et al., *Terranimo*, Landtechnik 69 (2014) 132-138
-(stress against soil strength); terramechanics reference §8.
+(stress against soil strength); docs/terramechanics.md §8.
 """
 from __future__ import annotations
 
