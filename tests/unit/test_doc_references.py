@@ -1,4 +1,4 @@
-"""Comments cite the project's own documents: every ``docs/NAME.md §N`` cited in the source and
+"""Comments and the parameter files' sources cite the project's own documents: every ``docs/NAME.md §N`` cited in the source and
 the tests names a page that exists and a section heading of it, and no comment cites a document
 outside the repository."""
 from __future__ import annotations
@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-SOURCES = [p for folder in ("src", "tests", "bench") for p in (ROOT / folder).rglob("*.py")
+SOURCES = [p for folder in ("src", "tests", "bench") for pattern in ("*.py", "*.toml") for p in (ROOT / folder).rglob(pattern)
            if "__pycache__" not in p.parts and p.name != Path(__file__).name]
 CITATION = re.compile(r"docs/(\w+)\.md((?:,? ?(?:and )?§[\d.]*\d)+)")
 
