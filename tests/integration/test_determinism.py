@@ -23,6 +23,9 @@ def test_same_inputs_give_bit_identical_results(tmp_path):
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)  # bitwise, NaN == NaN
     # provenance: the same parameter hash (overrides included), input hash and solver settings
     for key in ("vehicle_parameters_sha256", "inputs_sha256", "solver_settings", "initial_pose", "git_commit", "source_sha256"):
-        assert a.attributes.get(key) == b.attributes.get(key), key
+        assert key in a.attributes and key in b.attributes, key  # recorded, not missing from both
+        assert a.attributes[key] == b.attributes[key], key
+    for key in ("vehicle_parameters_sha256", "inputs_sha256", "source_sha256"):
+        assert len(a.attributes[key]) == 64 and int(a.attributes[key], 16) >= 0, key
     assert json.loads(a.attributes["solver_settings"])["step_s"] == SolverSettings().step_s
     assert json.loads(a.attributes["vehicle_parameter_overrides"]) == {"belt.grouser_height_m": 0.012}

@@ -61,9 +61,11 @@ def test_each_study_writes_its_files(suite, name):
 def test_fig21_climb_numbers_in_summary(suite):
     _, out = suite
     summary = json.loads((out / "fig21" / "summary.json").read_text())
-    for key in ("peak_nose_up_pitch_deg", "ends_on_top", "max_contact_penetration_m"):
-        assert key in summary
     assert summary["ends_on_top"] is False  # 0.05 s: still on the floor, 1 m before the step
+    # standing level on the rigid floor: a pitch of a fraction of a degree, and a penetration of
+    # the grouser tips' rubber only (0.1 mm under the static load; 3 mm would mean a fall-through)
+    assert abs(summary["peak_nose_up_pitch_deg"]) < 1.0
+    assert 0.0 < summary["max_contact_penetration_m"] < 3e-3
 
 
 def test_metrics_written_for_the_references(suite):
@@ -72,8 +74,21 @@ def test_metrics_written_for_the_references(suite):
                           ("fig15", {"yaw", "linear_velocity"})):
         doc = json.loads((out / name / "metrics.json").read_text())
         assert {row["signal"] for row in doc["signals"]} == signals
-        assert all(row["tic"] is not None and 0.0 <= row["tic"] <= 1.0 for row in doc["signals"])
         assert (out / name / "metrics.csv").is_file()
+    tic = {(name, row["signal"]): row["tic"] for name in ("fig15", "fig21")
+           for row in json.loads((out / name / "metrics.json").read_text())["signals"]}
+    # against a zero reference TIC = rms(sim) / (rms(sim) + 0) = 1 exactly, whatever the run did
+    assert tic["fig21", "pitch_rate"] == pytest.approx(1.0, abs=1e-12)
+    # the yaw reference (-9.3 deg at 11 times) against the run's yaw, by the definition of TIC
+    # (Theil 1966): rms(sim - ref) / (rms(sim) + rms(ref)), the run interpolated to the reference
+    # times inside the run's time range
+    with h5py.File(out / "fig15" / "result.h5") as f:
+        t, yaw = f["time_s"][()], np.degrees(f["chassis/rpy_rad"][()][:, 2])
+    t_ref = np.linspace(0.0, 0.05, 11)
+    t_ref = t_ref[(t_ref >= t[0]) & (t_ref <= t[-1])]  # the common time range
+    sim = np.interp(t_ref, t, yaw)
+    expected = np.sqrt(np.mean((sim + 9.3) ** 2)) / (np.sqrt(np.mean(sim ** 2)) + 9.3)
+    assert tic["fig15", "yaw"] == pytest.approx(expected, rel=1e-6)
     # fig15 starts at yaw = -9.312 deg (docs/authors_model.md §9): the reference -9.3 deg agrees well
     yaw = next(r for r in json.loads((out / "fig15" / "metrics.json").read_text())["signals"] if r["signal"] == "yaw")
     assert yaw["good_agreement"] is True and yaw["paper_tic"] == 0.004
