@@ -39,6 +39,8 @@ import math
 import tomllib
 from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
+
+from bunker_exudyn import data
 from bunker_exudyn.schema import InputError
 
 #: Speed below which rolling resistance fades out linearly (regularisation). [m/s]
@@ -298,7 +300,6 @@ def implicit_step(state: PlanarState, h_s: float, belt_right_m_per_s: float, bel
 
 def builtin_reduced_dir() -> Path:
     """Folder of the built-in identified parameter sets (``bunker_exudyn/data/reduced``)."""
-    from bunker_exudyn import data
     return Path(data.__file__).parent / "reduced"
 
 

@@ -16,6 +16,7 @@ from scipy.optimize import brentq
 from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.physics.belt import (
     Circle, ClosedPath, bushing_stiffness, convex_hull_path, equal_chord_polygon)
+from bunker_exudyn.physics.roller_contact import roller_contact_law
 
 WHEEL_NAMES = ("sprocket", "idler_1", "idler_2", "support_roller",
                "road_wheel_1", "road_wheel_2", "road_wheel_3", "road_wheel_4")
@@ -185,7 +186,6 @@ def layout_track(p: VehicleParameters, n_elements: int, pretension_N: float | No
     pretension_N : float or None
         Axial bushing force at the start. [N]
     """
-    from bunker_exudyn.physics.roller_contact import roller_contact_law
 
     if n_elements < 20:
         raise ValueError(f"elements per track must be >= 20 (got {n_elements})")

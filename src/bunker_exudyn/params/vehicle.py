@@ -19,11 +19,13 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, is_dataclass
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
 
 import numpy as np
+
 from bunker_exudyn.schema import InputError, short
 
 SCHEMA_VERSION = 1
@@ -262,7 +264,6 @@ class VehicleParameters:
         """
         if not overrides:
             return self
-        from dataclasses import replace
         new = _apply_overrides(self, overrides)
         _check_consistency(new, f"{self.source_file} (with overrides {sorted(overrides)})")
         merged = {**json.loads(self.overrides_json), **overrides}
@@ -480,7 +481,6 @@ def _parameter_fields(obj: Any) -> dict[str, Any]:
 
 def _apply_overrides(obj: Any, overrides: dict[str, Any]) -> Any:
     """Apply dotted-path overrides to nested frozen dataclasses, validating each value's range."""
-    from dataclasses import replace
     for path, value in overrides.items():
         parts = path.split(".")
         chain = [obj]

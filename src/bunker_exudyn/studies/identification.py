@@ -15,10 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.model.reduced import ReducedParameters
 from bunker_exudyn.simulation.commands import CommandStep
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.model.reduced import ReducedParameters
-from bunker_exudyn.io.results import Result
+from bunker_exudyn.simulation.reduced_stepping import simulate_profile
 from bunker_exudyn.studies.agreement import compare_signals, lowpass, theil_inequality_coefficient
 
 #: (start [s], V [m/s], omega [rad/s]) of the identification manoeuvre, result time.
@@ -109,7 +110,6 @@ def recorded_profile(result: Result) -> SprocketSpeedProfile:
 def run_reduced_on(params: ReducedParameters, full: Result, profile: SprocketSpeedProfile | None = None) -> Result:
     """The reduced model on the input of the full-model run ``full`` (``profile`` if given, else
     :func:`recorded_profile`), from rest at its start, to the run's end."""
-    from bunker_exudyn.simulation.reduced_stepping import simulate_profile
     profile = recorded_profile(full) if profile is None else profile
     return simulate_profile(params, profile, float(full["time_s"][-1]))
 

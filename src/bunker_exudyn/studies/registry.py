@@ -8,19 +8,19 @@ from pathlib import Path
 
 import numpy as np
 
-from bunker_exudyn.simulation.energy import energy_summary
-from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
-from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
-from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.physics.skid_steer import no_slip_kinematics
-from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_study, study_from_options
-from bunker_exudyn.simulation.study import Study
-from bunker_exudyn.studies import plots, validation
-from bunker_exudyn.studies.agreement import ReferenceData
+from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.physics.skid_steer import no_slip_kinematics
+from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
+from bunker_exudyn.simulation.energy import energy_summary
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
+from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_study, study_from_options
+from bunker_exudyn.simulation.study import Study
+from bunker_exudyn.studies import identification, plots, validation
+from bunker_exudyn.studies.agreement import ReferenceData
 
 STUDY_NAMES = MANOEUVRES + ("identification",) + validation.CASE_NAMES
 
@@ -40,8 +40,8 @@ def make_study(name: str, options: RunOptions = RunOptions()) -> Study:
         return study_from_options(name, options, inputs, duration, description, terrain=case.terrain,
                                   params=params, pose=validation.case_pose(case, params, options))
     if name == "identification" and options.inputs is None:
-        from bunker_exudyn.studies.identification import IDENTIFICATION_DURATION_S, identification_profile
-        return study_from_options(name, options, identification_profile(), options.duration or IDENTIFICATION_DURATION_S,
+        duration = options.duration or identification.IDENTIFICATION_DURATION_S
+        return study_from_options(name, options, identification.identification_profile(), duration,
                                   "identification manoeuvre of the reduced model (command steps, "
                                   "studies/identification.py)")
     if name not in STUDY_NAMES:

@@ -23,6 +23,7 @@ from typing import Callable
 import numpy as np
 
 from bunker_exudyn.io.results import Result
+from bunker_exudyn.simulation.solver import SimulationDiverged
 
 #: Built-in paths (names for ``--path``).
 PATH_NAMES = ("lane-change", "figure-eight")
@@ -159,7 +160,6 @@ def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: flo
     ``running: checkpoint at t = ... s``) is written there atomically about every
     ``checkpoint_every_s`` of wall time [s], so a killed run leaves a readable file.
     """
-    from bunker_exudyn.simulation.solver import SimulationDiverged
     limit = max_time_s if max_time_s is not None else 1.5 * path.length_m / controller.speed_m_per_s + 2.0
     s_hint, log = 0.0, []
     wall0, status = time.perf_counter(), "completed"

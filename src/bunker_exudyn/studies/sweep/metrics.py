@@ -12,9 +12,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.energy import energy_summary
+from bunker_exudyn.studies.compaction import compaction_metrics
+from bunker_exudyn.studies.registry import steady_window
 
 if TYPE_CHECKING:  # h5py is imported only where results are read
     from bunker_exudyn.io.results import Result
@@ -83,7 +86,6 @@ class MetricRegistry:
 
 def _steady(result: Result) -> np.ndarray:
     """Mask of the steady window (the last 30 % of the run, as in the run summary); >= 2 samples."""
-    from bunker_exudyn.studies.registry import steady_window
     if len(result["time_s"]) < 2:
         raise MetricUnavailable("fewer than 2 samples")
     mask = steady_window(result)
@@ -137,7 +139,6 @@ def _rolling_radius_m(study: Any, result: Result) -> float:
     summary = _attribute(result, "summary") or {}
     if "model_rolling_radius_m" in summary:
         return float(summary["model_rolling_radius_m"])
-    from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
     layout = layout_track(study.params, study.elements_per_track, study.pretension_N)
     return effective_rolling_radius(study.params, layout)
 
@@ -272,7 +273,6 @@ def sprocket_energy(study: Any, result: Result) -> float:
 
 def compaction(study: Any, result: Result, **options: Any) -> Mapping[str, float]:
     """Soil-compaction metrics of ``bunker_exudyn.studies.compaction.compaction_metrics``. [units of its keys]"""
-    from bunker_exudyn.studies.compaction import compaction_metrics
     return compaction_metrics(result, **options)
 
 

@@ -20,6 +20,7 @@ from typing import Any
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
+from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 from bunker_exudyn.studies.sweep.ledger import LEDGER_NAME, Ledger, json_safe, write_atomic
 from bunker_exudyn.studies.sweep.metrics import Metric, evaluate_metrics
 from bunker_exudyn.studies.sweep.sensitivity import sweep_table, write_report, write_tables
@@ -44,7 +45,6 @@ def build_point_study(base: Mapping[str, Any], values: Mapping[str, Any]) -> Any
     -------
     Study
     """
-    from bunker_exudyn.studies.registry import make_study
     options = {k: v for k, v in base.items() if k in STUDY_OPTIONS}
     options.update({k: v for k, v in values.items() if k in STUDY_OPTIONS})
     study = make_study(base["study"], RunOptions.from_mapping(options))
@@ -111,7 +111,6 @@ def run_point(task: PointTask) -> dict[str, Any]:
         ``status``, ``metrics`` (column -> value), ``metric_notes``, ``wall_time_s`` [s],
         ``result`` (file, relative to the sweep folder), ``host``, ``pid``.
     """
-    from bunker_exudyn.studies.registry import summarise, write_outputs
     t0 = time.perf_counter()
     final = Path(task.out_dir)
     metrics: dict[str, float] = {}

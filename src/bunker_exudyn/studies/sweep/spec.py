@@ -23,6 +23,7 @@ from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load
 from bunker_exudyn.schema import InputError, is_bare_name, one_line, suggestion
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.options import DEFAULT_INDOOR_SOIL, OptionField, RUN_OPTION_FIELDS, is_number
+from bunker_exudyn.studies.registry import STUDY_NAMES
 from bunker_exudyn.studies.sweep.metrics import Metric, MetricRegistry, default_metrics
 from bunker_exudyn.studies.sweep.sampling import Variable, sample_points
 
@@ -246,7 +247,6 @@ def _load_option_file(name: str, value: Any) -> None:
 
 
 def _parse_base(table: Any, ctx: _Context) -> dict[str, Any]:
-    from bunker_exudyn.studies.registry import STUDY_NAMES
     if not isinstance(table, Mapping):
         raise _fail(ctx.file, "base", "must be a table [base] with study = ... and its options")
     _check_keys(table, ("study",) + tuple(STUDY_OPTIONS), ctx.file, "[base] ")
