@@ -104,7 +104,8 @@ def test_wrench_torque_is_the_moment_of_the_force_at_the_contact_point(laws):
 def test_user_function_converts_frames_consistently(laws):
     """The Exudyn adapter sees pair-marker components (x, z, -y) and must return minus the wheel
     wrench in those components (Exudyn applies +f to marker 0 = element, -f to the wheel)."""
-    from bunker_exudyn.physics.roller_contact import make_roller_user_function, to_pair_frame
+    from bunker_exudyn.model.connectors import make_roller_user_function
+    from bunker_exudyn.physics.roller_contact import to_pair_frame
     law = laws["sprocket"]
     d = (0.002, 0.003, law.radius_m - 4e-4)
     v = (0.05, -0.01, 0.002)
@@ -130,7 +131,7 @@ def _reference_user_function(law, displacement, rotation, velocity, angular_velo
 
 @pytest.mark.parametrize("wheel", ["sprocket", "road_wheel", "idler_1", "support_roller"])
 def test_hot_path_user_function_equals_the_reference_composition(laws, wheel):
-    from bunker_exudyn.physics.roller_contact import make_roller_user_function
+    from bunker_exudyn.model.connectors import make_roller_user_function
     law = laws[wheel]
     uf = make_roller_user_function(law)
     rng = np.random.default_rng(7)

@@ -19,15 +19,14 @@ from exudyn.itemInterface import MarkerBodyRigid, ObjectConnectorRigidBodySpring
 from exudyn.utilities import RigidBodyInertia
 
 from bunker_exudyn.model.compiled_forces import CompiledForces
+from bunker_exudyn.model.connectors import make_ground_user_function, make_roller_user_function
 from bunker_exudyn.model.track_geometry import (
-    WHEEL_NAMES, TrackLayout, layout_track, rotate2, wheel_parameters)
-from bunker_exudyn.physics.motor import MotorEnvelope, make_drive_user_function
+    TrackLayout, WHEEL_NAMES, layout_track, rotate2, wheel_parameters)
 from bunker_exudyn.params.vehicle import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
-from bunker_exudyn.physics.element_contact import (
-    TerrainTables, TrackPoints, element_contact_points, make_ground_user_function)
 from bunker_exudyn.physics.belt import bushing_stiffness, grouser_layout
-from bunker_exudyn.physics.roller_contact import (
-    PAIR_MARKER_ROTATION, law_vector, make_roller_user_function, roller_contact_law)
+from bunker_exudyn.physics.element_contact import TerrainTables, TrackPoints, element_contact_points
+from bunker_exudyn.physics.motor import MotorEnvelope, make_drive_user_function
+from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION, law_vector, roller_contact_law
 
 SIDES = ("left", "right")
 #: How the belt forces (bushings, roller-belt and belt-terrain contact) enter the solve: one

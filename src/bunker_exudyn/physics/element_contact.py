@@ -1,8 +1,8 @@
-"""Belt element - terrain contact (paper Sec. 2.4; docs/authors_model.md §6) and its Exudyn adapter.
+"""Belt element - terrain contact (paper Sec. 2.4; docs/authors_model.md §6): the law of one element.
 
-One Exudyn ``RigidBodySpringDamper`` connects a ground marker (marker 0, world frame) with the
-element centre (marker 1). Its user function evaluates, for every transversal part of the
-element, the flat point and (if the element carries a grouser section) the grouser tip:
+:func:`element_terrain_wrench` evaluates, for every transversal part of the element, the flat
+point and (if the element carries a grouser section) the grouser tip (the compiled force object
+calls it; the connector path's user function is in :mod:`bunker_exudyn.model.connectors`):
 
 * total sinkage s = surface height - point height (measured vertically, as in the authors' code),
   split between soil (Bekker) and rubber in series (:func:`laws.series_pressure`);
@@ -35,7 +35,6 @@ from typing import Callable
 import numpy as np
 
 from bunker_exudyn.jit import compiled
-from bunker_exudyn.physics.kinematics import xyz_rotation
 from bunker_exudyn.params.vehicle import Belt, GroundContact
 from bunker_exudyn.physics import laws
 from bunker_exudyn.params.surface import (
@@ -549,41 +548,3 @@ def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.
     new = touching & ~state.in_contact
     state.anchor_m[new] = world_points_m[new]
     state.in_contact[:] = touching
-
-
-@compiled
-def _connector_terrain_wrench(cx, cy, cz, a, b, c, vx, vy, vz, wx, wy, wz, reals, ints, anchors, in_contact,
-                              surface, planes, soils, rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s):
-    """:func:`element_terrain_wrench` from the scalars Exudyn hands a connector user function:
-    centre [m], Tait-Bryan x-y-z angles of the element [rad], velocity [m/s], angular velocity
-    [rad/s] (world)."""
-    rot = xyz_rotation(a, b, c)
-    return element_terrain_wrench(np.array((cx, cy, cz)), rot, np.array((vx, vy, vz)), np.array((wx, wy, wz)),
-                                  reals, ints, anchors, in_contact, surface, planes, soils, rubber_damping_Pa_s_per_m,
-                                  slip_regularisation_m_per_s, np.zeros((0, OUTPUT_COLUMNS)))
-
-
-def make_ground_user_function(points: "TrackPoints", element: int, tables: TerrainTables,
-                              gc: GroundContact) -> Callable:
-    """Exudyn ``springForceTorqueUserFunction`` of element ``element``'s terrain connector
-    (marker 0 = ground, world frame; marker 1 = element centre), on the slow reference path.
-
-    Exudyn applies (-f, -m) of the returned vector to marker 1, so we return minus the wrench on
-    the element. ``displacement`` is the element centre in world coordinates and ``rotation``
-    the element's Tait-Bryan angles because marker 0 is the world origin with identity
-    orientation. The arrays are views into ``points``, which the contact manager updates in
-    place between steps.
-    """
-    reals, ints, anchors, in_contact, planes = points.element_views(element)
-    surface, soils = tables.surface, tables.soils
-    k_vr, v_reg = gc.rubber_damping_Pa_s_per_m, gc.slip_velocity_regularisation_m_per_s
-
-    def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
-                      stiffness, damping, rot_j0, rot_j1, offset):
-        w = _connector_terrain_wrench(displacement[0], displacement[1], displacement[2], rotation[0], rotation[1],
-                                      rotation[2], velocity[0], velocity[1], velocity[2], angular_velocity[0],
-                                      angular_velocity[1], angular_velocity[2], reals, ints, anchors, in_contact,
-                                      surface, planes, soils, k_vr, v_reg)
-        return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
-
-    return user_function

@@ -64,18 +64,6 @@ def ep_rotation(e: np.ndarray, out: np.ndarray) -> None:
 
 
 @compiled
-def ep_local_angular_velocity(e: np.ndarray, e_t: np.ndarray, out: np.ndarray) -> None:
-    """Body-frame angular velocity omega = G_loc(e) e_t of Euler-parameter rates, into ``out`` (3,).
-
-    G_loc = 2 [[-e1, e0, e3, -e2], [-e2, -e3, e0, e1], [-e3, e2, -e1, e0]] (Exudyn's EP2Glocal). [rad/s]
-    """
-    e0, e1, e2, e3 = e[0], e[1], e[2], e[3]
-    out[0] = 2.0 * (-e1 * e_t[0] + e0 * e_t[1] + e3 * e_t[2] - e2 * e_t[3])
-    out[1] = 2.0 * (-e2 * e_t[0] - e3 * e_t[1] + e0 * e_t[2] + e1 * e_t[3])
-    out[2] = 2.0 * (-e3 * e_t[0] + e2 * e_t[1] - e1 * e_t[2] + e0 * e_t[3])
-
-
-@compiled
 def ep_generalized_moment(e: np.ndarray, moment_local: np.ndarray, out: np.ndarray) -> None:
     """Generalized forces on the Euler parameters of a body-frame moment: out (4,) += G_loc^T m.
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -261,42 +260,3 @@ def to_pair_frame(v) -> tuple[float, float, float]:
 def from_pair_frame(v) -> tuple[float, float, float]:
     """Pair-marker (x', y', z') components -> element frame (x, y, z) = (x', -z', y')."""
     return (v[0], -v[2], v[1])
-
-
-@compiled
-def _connector_roller_wrench(ox, oy, oz, ux, uy, uz, ra, rb, vx, vy, vz, wx, wy, wz, law):
-    """:func:`roller_wrench` from what Exudyn hands a pair connector's user function, in
-    pair-marker components (x', y', z') = (x, z, -y) of the element frame: the offset of marker
-    0 from N [m], the displacement of marker 1 [m], the first two relative Tait-Bryan angles
-    [rad], the relative velocity [m/s] and angular velocity [rad/s]; returns minus the wheel
-    wrench in pair-marker components (the force Exudyn applies to marker 0)."""
-    # element frame (x, y, z) = pair frame (x', -z', y')
-    # wheel spin axis -z'' of marker 1 (third column of Rx Ry Rz, negated), element frame
-    ca, sa = math.cos(ra), math.sin(ra)
-    cb, sb = math.cos(rb), math.sin(rb)
-    f_t, f_l, f_n, m_x, m_y, m_z = roller_wrench(ox + ux, -(oz + uz), oy + uy, vx, -vz, vy, wx, -wz, wy,
-                                                 -sb, ca * cb, sa * cb, law)
-    return -f_t, -f_n, f_l, -m_x, -m_z, m_y
-
-
-def make_roller_user_function(law: RollerContactLaw) -> Callable:
-    """Exudyn ``springForceTorqueUserFunction`` for a pair (marker 0 on the element, 1 on the
-    wheel) on the slow reference path.
-
-    Both markers carry :data:`PAIR_MARKER_ROTATION`, so every vector the connector hands over is
-    in pair-marker components (x', y', z') = (x, z, -y) of the element frame. The connector's
-    ``offset[0:3]`` holds the position of marker 0 relative to the element's inner-face centre N
-    (pair-marker components), updated each step by the contact manager; the wheel centre
-    relative to N is ``offset[0:3] + displacement``. Exudyn applies the returned (f, m) to marker
-    0 and (-f, -m) to marker 1, so we return minus the wheel wrench.
-    """
-    vector = law_vector(law)
-
-    def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
-                      stiffness, damping, rot_j0, rot_j1, offset):
-        return list(_connector_roller_wrench(offset[0], offset[1], offset[2], displacement[0], displacement[1],
-                                             displacement[2], rotation[0], rotation[1], velocity[0], velocity[1],
-                                             velocity[2], angular_velocity[0], angular_velocity[1],
-                                             angular_velocity[2], vector))
-
-    return user_function
