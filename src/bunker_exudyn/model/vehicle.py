@@ -22,13 +22,13 @@ from bunker_exudyn.model.compiled_forces import CompiledForces
 from bunker_exudyn.model.connectors import make_ground_user_function, make_roller_user_function
 from bunker_exudyn.model.track_geometry import (
     TrackLayout, WHEEL_NAMES, layout_track, rotate2, wheel_parameters)
-from bunker_exudyn.params.vehicle import VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle
+from bunker_exudyn.params.vehicle import (
+    TRACK_SIDES, VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle)
 from bunker_exudyn.physics.belt import bushing_stiffness, grouser_layout
 from bunker_exudyn.physics.element_contact import TerrainTables, TrackPoints, element_contact_points
 from bunker_exudyn.physics.motor import MotorEnvelope, make_drive_user_function
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION, law_vector, roller_contact_law
 
-SIDES = ("left", "right")
 #: How the belt forces (bushings, roller-belt and belt-terrain contact) enter the solve: one
 #: compiled Exudyn object (the default), or one Exudyn connector per bushing, pair and element
 #: calling the same compiled laws (the slow reference of bench/ and the tests).
@@ -195,9 +195,9 @@ class VehicleBuilder:
         tables = TerrainTables.of(terrain, p.belt.width_m)
         element_points = [element_contact_points(self.sections[i], p.belt, self.le, p.ground_contact.transversal_parts)
                           for i in range(self.n)]
-        track_points, all_points = TrackPoints.shared([element_points for _ in SIDES])
+        track_points, all_points = TrackPoints.shared([element_points for _ in TRACK_SIDES])
         tracks = {}
-        for t, side in enumerate(SIDES):
+        for t, side in enumerate(TRACK_SIDES):
             y_side = half if side == "left" else -half
             tm = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, masses)
             tm.contact_points, tm.points, tm.element_offset = element_points, track_points[t], t * self.n
@@ -392,23 +392,23 @@ class VehicleBuilder:
     def _compiled_forces(self, tracks: dict, all_points: TrackPoints, tables: TerrainTables) -> CompiledForces:
         """The compiled path's object: every bushing, pair and terrain contact of both tracks.
 
-        Object nodes: the elements of the tracks in :data:`SIDES` order (track t, element i at
+        Object nodes: the elements of the tracks in :data:`TRACK_SIDES` order (track t, element i at
         t N + i), then the wheels of each track in :data:`WHEEL_NAMES` order.
         """
         p, le, n = self.p, self.le, self.n
         bush = bushing_stiffness(p.belt, le)
-        nodes = [k for side in SIDES for k in tracks[side].element_nodes]
-        for side in SIDES:
+        nodes = [k for side in TRACK_SIDES for k in tracks[side].element_nodes]
+        for side in TRACK_SIDES:
             tm = tracks[side]
             tm.wheel_object_nodes = len(nodes) + np.arange(len(WHEEL_NAMES))
             nodes += [tm.wheel_nodes[w] for w in WHEEL_NAMES]
-        first = np.arange(len(SIDES) * n)
+        first = np.arange(len(TRACK_SIDES) * n)
         second = (first // n) * n + (first + 1) % n  # the next element of the same track
         m = len(first)
         bushings = (first.astype(np.int64), second.astype(np.int64), np.tile([0.5 * le, 0.0, 0.0], (m, 1)),
                     np.tile([-0.5 * le, 0.0, 0.0], (m, 1)), np.tile(np.array(bush.stiffness), (m, 1)),
                     np.tile(np.array(bush.damping), (m, 1)))
-        laws = np.array([law_vector(tracks[SIDES[0]].wheel_laws[w]) for w in WHEEL_NAMES])
+        laws = np.array([law_vector(tracks[TRACK_SIDES[0]].wheel_laws[w]) for w in WHEEL_NAMES])
         gc = p.ground_contact
         pts = all_points
         terrain_static = (np.arange(m, dtype=np.int64), pts.starts.astype(np.int64), pts.counts.astype(np.int64),
@@ -416,7 +416,7 @@ class VehicleBuilder:
                           tables.soils, float(gc.rubber_damping_Pa_s_per_m),
                           float(gc.slip_velocity_regularisation_m_per_s))
         return CompiledForces(nodes, bushings, laws, 0.5 * p.belt.thickness_m, terrain_static,
-                              pair_capacity=len(SIDES) * len(WHEEL_NAMES) * n)
+                              pair_capacity=len(TRACK_SIDES) * len(WHEEL_NAMES) * n)
 
 
 def sprocket_state(mbs, track, rotation: np.ndarray, chassis_omega: np.ndarray) -> tuple[float, float]:

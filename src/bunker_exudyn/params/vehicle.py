@@ -31,6 +31,14 @@ from bunker_exudyn.schema import InputError, short
 SCHEMA_VERSION = 1
 
 
+#: The two tracks in the order of per-track data: the model's track arrays and the results'
+#: ``track_left``/``track_right`` groups.
+TRACK_SIDES: tuple[str, str] = ("left", "right")
+#: The order of drive data (sprocket speeds, commands, drive torques and work), right first as in
+#: the recorded files (``speed0`` = right) and the paper's input tables.
+DRIVE_SIDES: tuple[str, str] = ("right", "left")
+
+
 class ParameterError(InputError):
     """A parameter file is invalid; the message is one line naming file, key and allowed range."""
 

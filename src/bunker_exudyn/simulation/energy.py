@@ -45,12 +45,13 @@ from dataclasses import dataclass
 import exudyn as exu
 import numpy as np
 
+from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.compiled_forces import (
     EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_BUSHING_STORED, EN_GROUSER_POWER, EN_PAIR_POWER,
     EN_PAIR_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER, EN_TERRAIN_STORED, NODE_COORDINATES)
-from bunker_exudyn.jit import compiled
-from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation
 from bunker_exudyn.model.vehicle import make_stop_user_function, sprocket_state
+from bunker_exudyn.params.vehicle import DRIVE_SIDES
+from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation
 
 OVT = exu.OutputVariableType
 
@@ -241,7 +242,7 @@ class EnergyAccount:
         drive = np.zeros(2)
         rot = np.array(mbs.GetNodeOutput(self.model.chassis_node, OVT.RotationMatrix)).reshape(3, 3)
         omega = np.array(mbs.GetNodeOutput(self.model.chassis_node, OVT.AngularVelocity))
-        for i, side in enumerate(("right", "left")):
+        for i, side in enumerate(DRIVE_SIDES):
             speed, torque = sprocket_state(mbs, self.model.tracks[side], rot, omega)
             drive[i] = speed * torque
         kinetic, gravitational = self.bodies.energies(q, q_t, self.gravity)

@@ -27,11 +27,11 @@ import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
-from bunker_exudyn.model.track_geometry import WHEEL_NAMES, wheel_parameters  # noqa: E402
-from bunker_exudyn.io.results import Result  # noqa: E402
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.model.track_geometry import WHEEL_NAMES, wheel_parameters
+from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.schema import InputError
 
-SIDES = ("left", "right")
 
 
 class AnimationError(InputError):
@@ -62,15 +62,15 @@ def animate(result: Result, out_path: str | Path, params, terrain=None, fps: flo
         raise AnimationError(f"{out}: the animation is written as .gif or .mp4")
     if suffix == ".mp4" and not animation.writers.is_available("ffmpeg"):
         raise AnimationError(f"{out}: MP4 needs ffmpeg on the PATH (not found); write a .gif instead")
-    needed = [f"track_{side}/point_position_m" for side in SIDES] + ["chassis/position_m", "chassis/rpy_rad"]
+    needed = [f"track_{side}/point_position_m" for side in TRACK_SIDES] + ["chassis/position_m", "chassis/rpy_rad"]
     missing = [name for name in needed if name not in result.channels]
     if missing:
         raise AnimationError(f"the result has no channel {missing[0]} (a run recorded without element fields?)")
     t = result["time_s"]
     frames = frame_indices(t, fps, speed, max_frames)
-    points = {side: result[f"track_{side}/point_position_m"] for side in SIDES}
-    pressure = {side: result.channels.get(f"track_{side}/point_pressure_Pa") for side in SIDES}
-    wheels = {side: result.channels.get(f"track_{side}/wheel_position_m") for side in SIDES}
+    points = {side: result[f"track_{side}/point_position_m"] for side in TRACK_SIDES}
+    pressure = {side: result.channels.get(f"track_{side}/point_pressure_Pa") for side in TRACK_SIDES}
+    wheels = {side: result.channels.get(f"track_{side}/wheel_position_m") for side in TRACK_SIDES}
     radii = [wheel_parameters(params, name).radius_m for name in WHEEL_NAMES]
     com, rpy = result["chassis/position_m"], result["chassis/rpy_rad"]
     loaded = np.concatenate([np.ravel(p[frames]) for p in pressure.values() if p is not None] or [np.zeros(1)])
@@ -103,7 +103,7 @@ def animate(result: Result, out_path: str | Path, params, terrain=None, fps: flo
         heading = np.array([np.cos(rpy[i, 2]), np.sin(rpy[i, 2])])
         origin = com[i]
         side_xy, side_c, top_xy, top_c = [], [], [], []
-        for side in SIDES:
+        for side in TRACK_SIDES:
             pts = points[side][i].reshape(-1, 3)
             c = pressure[side][i].reshape(-1) if pressure[side] is not None else np.zeros(len(pts))
             keep = np.all(np.isfinite(pts), axis=1)
@@ -121,7 +121,7 @@ def animate(result: Result, out_path: str | Path, params, terrain=None, fps: flo
         ground = np.array([terrain.height(*(origin[:2] + d * heading)) for d in s]) if terrain is not None else 0 * s
         ground_line.set_data(s, ground)
         if wheels["left"] is not None:
-            centres = np.concatenate([wheels[side][i] for side in SIDES])
+            centres = np.concatenate([wheels[side][i] for side in TRACK_SIDES])
             for circle, centre in zip(circles, centres):
                 circle.center = (float((centre[:2] - origin[:2]) @ heading), float(centre[2]))
         along = np.concatenate(side_xy)[:, 0]
@@ -147,7 +147,7 @@ def export_vtk_series(result: Result, out_dir: str | Path, every: int = 10) -> P
     per belt contact point with its ``pressure_Pa``, per wheel centre and the chassis centre of
     mass, ``part`` 0 / 1 / 2) for every ``every``-th sample, and ``out_dir/series.pvd`` listing
     them with their times (open the .pvd in ParaView). Returns the .pvd path."""
-    if f"track_{SIDES[0]}/point_position_m" not in result.channels:
+    if f"track_{TRACK_SIDES[0]}/point_position_m" not in result.channels:
         raise AnimationError("the result has no channel track_left/point_position_m (a run recorded without element fields?)")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -155,7 +155,7 @@ def export_vtk_series(result: Result, out_dir: str | Path, every: int = 10) -> P
     entries = []
     for frame, i in enumerate(range(0, len(t), max(1, int(every)))):
         xyz, pressure, part = [], [], []
-        for side in SIDES:
+        for side in TRACK_SIDES:
             pts = result[f"track_{side}/point_position_m"][i].reshape(-1, 3)
             p = result.channels.get(f"track_{side}/point_pressure_Pa")
             p = p[i].reshape(-1) if p is not None else np.zeros(len(pts))

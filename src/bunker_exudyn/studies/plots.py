@@ -10,9 +10,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
-from bunker_exudyn.simulation.inputs import integrate_kinematic_trajectory, SprocketSpeedProfile
-from bunker_exudyn.io.results import Result  # noqa: E402
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile, integrate_kinematic_trajectory
 
 #: File formats of the figures (matplotlib backends that need nothing beyond matplotlib).
 FIGURE_FORMATS = ("png", "pdf", "svg")
@@ -161,7 +162,7 @@ def plot_grouser_sinkage(result: Result, out_dir: str | Path, title: str, elemen
     Path or None
         ``fig19.png``, or None if the channels or the element are missing.
     """
-    names = [f"track_{side}/element_grouser_sinkage_m" for side in ("left", "right")]
+    names = [f"track_{side}/element_grouser_sinkage_m" for side in TRACK_SIDES]
     if any(n not in result.channels or result[n].ndim != 2 or result[n].shape[1] <= element_index for n in names):
         return None
     t = result["time_s"]

@@ -27,16 +27,16 @@ from typing import Union
 
 import numpy as np
 
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.params.vehicle import TRACK_SIDES, VehicleParameters, authors_to_vehicle
 from bunker_exudyn.simulation.commands import CommandRamp, CommandStep
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.params.vehicle import VehicleParameters, authors_to_vehicle
-from bunker_exudyn.io.results import Result
-from bunker_exudyn.studies import plots
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.study import constant_speed_profile
+from bunker_exudyn.studies import plots
 from bunker_exudyn.studies.agreement import (
     ReferenceData, ReferenceFileError, compare_signals, load_reference_csv)
-from bunker_exudyn.model.vehicle import Pose
 
 #: The paper's criterion of good agreement (Sec. 3, after eq. 6): TIC below this value. [-]
 GOOD_AGREEMENT_TIC = 0.3
@@ -371,7 +371,7 @@ def _max_normal_penetration(result: Result, terrain) -> float | None:
     """Largest sinkage of any contact point measured along the surface normal, s / sqrt(1 + |grad z|^2)
     (the distance into the tangent plane at the point) [m]; None without point channels."""
     deepest = None
-    for side in ("left", "right"):
+    for side in TRACK_SIDES:
         names = (f"track_{side}/point_total_sinkage_m", f"track_{side}/point_position_m")
         if not all(n in result.channels for n in names):
             continue

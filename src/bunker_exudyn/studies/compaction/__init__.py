@@ -45,8 +45,8 @@ from bunker_exudyn.studies.compaction.assessment import (
     CompactionAssessment, DEFAULT_DEPTHS_M, NEGLIGIBLE_RATIO, RISK_CLASSES, RISK_RATIO_BOUNDS,
     assess_compaction, compaction_metrics, compaction_risk_class, plot_assessment, run_assessment)
 from bunker_exudyn.studies.compaction.field import (
-    CompactionError, ContactField, DEFAULT_CELL_M, Grid, SIDES, SubPatches, bin_contact, contact_field,
-    load_result, result_from_patches, sample_durations_s)
+    CompactionError, ContactField, DEFAULT_CELL_M, Grid, SubPatches, bin_contact, contact_field, load_result,
+    result_from_patches, sample_durations_s)
 from bunker_exudyn.studies.compaction.maps import (
     Footprint, INFLUENCE_DEPTHS, MAX_AUTO_STRIDE, RUT_NOTE, RutProfile, STRESS_RESOLUTION_PER_DEPTH,
     StressMap, TRAVEL_PER_DEPTH, auto_time_stride, cell_load_vertical_stress_Pa, deposit_loads,
@@ -56,7 +56,7 @@ from bunker_exudyn.studies.compaction.maps import (
 __all__ = [
     "CompactionAssessment", "CompactionError", "ContactField", "DEFAULT_CELL_M", "DEFAULT_DEPTHS_M",
     "DEFAULT_XI", "Footprint", "Grid", "INFLUENCE_DEPTHS", "MAX_AUTO_STRIDE", "NEGLIGIBLE_RATIO",
-    "RISK_CLASSES", "RISK_RATIO_BOUNDS", "RUT_NOTE", "RutProfile", "SIDES", "STRESS_RESOLUTION_PER_DEPTH",
+    "RISK_CLASSES", "RISK_RATIO_BOUNDS", "RUT_NOTE", "RutProfile", "STRESS_RESOLUTION_PER_DEPTH",
     "StressMap", "SubPatches", "TRAVEL_PER_DEPTH", "assess_compaction", "auto_time_stride", "bin_contact",
     "cell_load_vertical_stress_Pa", "compaction_metrics", "compaction_risk_class", "contact_field",
     "deposit_loads", "depth_resolution_m", "footprint", "load_result", "max_stress_profile_Pa",

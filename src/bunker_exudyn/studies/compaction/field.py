@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.results import Result
+from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.schema import InputError
 
 
-SIDES = ("left", "right")
 
 DEFAULT_CELL_M = 0.02
 
@@ -362,7 +362,7 @@ def contact_field(result: Result, source: str = "result", strip_width_m: float |
         or they are inconsistent.
     """
     need = ("point_position_m", "point_pressure_Pa", "point_soil_sinkage_m")
-    sides = [s for s in SIDES if all(f"track_{s}/{n}" in result.channels for n in need)]
+    sides = [s for s in TRACK_SIDES if all(f"track_{s}/{n}" in result.channels for n in need)]
     if not sides or "time_s" not in result.channels or "chassis/position_m" not in result.channels:
         raise CompactionError(source, "has no contact-point channels (time_s, chassis/position_m and "
                                       "track_left|right/point_position_m, point_pressure_Pa, point_soil_sinkage_m); "

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
+from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.energy import energy_summary
@@ -205,7 +206,7 @@ def slip_right(study: Any, result: Result) -> float:
 
 def _track_channels(result: Result, name: str) -> list[np.ndarray]:
     """``track_left/NAME`` and ``track_right/NAME`` (both required). [unit of the channel]"""
-    return [_channel(result, f"track_{side}/{name}") for side in ("left", "right")]
+    return [_channel(result, f"track_{side}/{name}") for side in TRACK_SIDES]
 
 
 def peak_ground_pressure(study: Any, result: Result) -> float:
@@ -224,7 +225,7 @@ def mean_ground_pressure(study: Any, result: Result) -> float:
     areas = _attribute(result, "contact_point_area_m2") or {}
     force = np.zeros(np.count_nonzero(mask))
     area = np.zeros_like(force)
-    for side, pressure in zip(("left", "right"), _track_channels(result, "point_pressure_Pa")):
+    for side, pressure in zip(TRACK_SIDES, _track_channels(result, "point_pressure_Pa")):
         p = np.nan_to_num(pressure[mask])  # (samples, elements, points); NaN = no such point
         a = np.ones(p.shape[1:])
         if side in areas:
@@ -267,7 +268,7 @@ def sprocket_energy(study: Any, result: Result) -> float:
     """
     t = _channel(result, "time_s")
     power = sum(_channel(result, f"{side}/sprocket_torque_N_m") * _channel(result, f"{side}/sprocket_speed_rad_per_s")
-                for side in ("left", "right"))
+                for side in TRACK_SIDES)
     return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
 
 
