@@ -45,7 +45,7 @@ def test_grouser_material_is_conserved_for_any_n(params, n):
         assert sum(s.front_face for s in g) == 38 and sum(s.back_face for s in g) == 38
 
 
-@pytest.mark.parametrize("n", [40, 80, 160])
+@pytest.mark.parametrize("n", [40, 80])  # N = 160: tests/model/test_belt_fine.py
 def test_wrapped_belt_closes_with_equal_chords(params, n):
     lay = layout_track(params, n)
     v = lay.belt_vertices

@@ -1,5 +1,5 @@
 """Tracking study pieces: path geometry against closed forms, the pure-pursuit law, and the
-closed loop on the reduced model (fast), including the CLI."""
+closed loop on the reduced model (fast); the CLI run: tests/integration/test_tracking_cli.py."""
 from __future__ import annotations
 
 import json
@@ -66,18 +66,6 @@ def test_closed_loop_on_the_reduced_model_reaches_the_end(name, rms_limit_m):
     assert s["rms_cross_track_error_m"] < rms_limit_m
     assert s["simulated_s"] == pytest.approx(path.length_m / 0.5, rel=0.1)
     assert len(outcome.result["tracking/cross_track_error_m"]) == len(outcome.result["time_s"])
-
-
-def test_tracking_cli_with_the_reduced_model(tmp_path):
-    exe = str(Path(sys.executable).with_name("bunker-exudyn"))
-    done = subprocess.run([exe, "run", "tracking", "--model", "reduced", "--terrain", "linoleum", "--path",
-                           "figure-eight", "--out", str(tmp_path / "t"), "--quiet"], capture_output=True, text=True,
-                          cwd=tmp_path, timeout=300)
-    assert done.returncode == 0, done.stderr
-    summary = json.loads(done.stdout)
-    assert summary["model"] == "reduced" and summary["reached_path_end"]
-    for name in ("result.h5", "summary.json", "tracking.png"):
-        assert (tmp_path / "t" / name).is_file()
 
 
 def test_tracking_run_checkpoints_while_it_drives(tmp_path, monkeypatch):
