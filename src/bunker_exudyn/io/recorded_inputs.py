@@ -340,8 +340,8 @@ def read_mat(path: PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Returns
     -------
-    SprocketSpeedProfile
-        The validated profile [-].
+    tuple of numpy.ndarray
+        Validated time [s], right and left sprocket speed [rad/s].
     """
     path = Path(path)
     label = path.name
@@ -392,8 +392,8 @@ def read_csv(path: PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Returns
     -------
-    SprocketSpeedProfile
-        The validated profile [-].
+    tuple of numpy.ndarray
+        Validated time [s], right and left sprocket speed [rad/s].
     """
     path = Path(path)
     label = path.name

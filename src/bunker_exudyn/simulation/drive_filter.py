@@ -208,24 +208,9 @@ class FilteredSpeeds:
         return self.right.time_constant_s
 
     def speed(self, t_s: ArrayLike) -> tuple[float | np.ndarray, float | np.ndarray]:
-        """Filtered (right, left) sprocket speed.
-
-        Parameters
-        ----------
-        t_s : ArrayLike
-            Query time(s), >= 0 [s].
-
-        Returns
-        -------
-        tuple
-            Right and left speed [rad/s]; floats for a scalar ``t_s``.
-        """
-        t = np.asarray(t_s, dtype=float)
-        scalar = t.ndim == 0
-        return (
-            (float(self.right.speed(t)) if scalar else self.right.speed(t)),
-            (float(self.left.speed(t)) if scalar else self.left.speed(t)),
-        )
+        """Filtered (right, left) sprocket speed at the time(s) ``t_s`` >= 0 [s]: [rad/s], floats
+        for a scalar ``t_s``."""
+        return self._both("speed", t_s)
 
     def state(self, t_s: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """((right, left) speed [rad/s], (right, left) angle [rad]) at the time ``t_s`` [s] (the
@@ -235,24 +220,14 @@ class FilteredSpeeds:
         return (float(w_r), float(w_l)), (float(a_r), float(a_l))
 
     def angle(self, t_s: ArrayLike) -> tuple[float | np.ndarray, float | np.ndarray]:
-        """(right, left) rotor angle = integral of the filtered speed from 0.
+        """(right, left) rotor angle = integral of the filtered speed from 0, at the time(s)
+        ``t_s`` >= 0 [s]: [rad], floats for a scalar ``t_s``."""
+        return self._both("angle", t_s)
 
-        Parameters
-        ----------
-        t_s : ArrayLike
-            Query time(s), >= 0 [s].
-
-        Returns
-        -------
-        tuple
-            Right and left angle [rad]; floats for a scalar ``t_s``.
-        """
+    def _both(self, quantity: str, t_s: ArrayLike) -> tuple[float | np.ndarray, float | np.ndarray]:
         t = np.asarray(t_s, dtype=float)
-        scalar = t.ndim == 0
-        return (
-            (float(self.right.angle(t)) if scalar else self.right.angle(t)),
-            (float(self.left.angle(t)) if scalar else self.left.angle(t)),
-        )
+        right, left = getattr(self.right, quantity)(t), getattr(self.left, quantity)(t)
+        return (float(right), float(left)) if t.ndim == 0 else (right, left)
 
 
 class LiveFilteredSpeeds:
