@@ -11,6 +11,7 @@ from __future__ import annotations
 import difflib
 import math
 import os
+from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 
@@ -92,3 +93,46 @@ def read_utf8(resource: Any, origin: str, what: str, fail: Callable[[str, str | 
         raise fail(origin, None, f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
     except ValueError as exc:  # a NUL byte in the name
         raise fail(origin, None, f"cannot read {what} ({exc})") from None
+
+
+@dataclass(frozen=True)
+class Range:
+    """An allowed interval of a number, the one way every reader states and checks a range.
+
+    ``lo``/``hi`` of None are unbounded; ``lo_open``/``hi_open`` exclude the end; ``unit`` (SI, as
+    in the field's name) is shown after the interval in messages.
+    """
+
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+
+    def contains(self, value: float) -> bool:
+        """``value`` lies in the interval (finite values only)."""
+        if not math.isfinite(as_float(value)):
+            return False
+        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
+            return False
+        return not (self.hi is not None and (value > self.hi or (self.hi_open and value == self.hi)))
+
+    def text(self) -> str:
+        """The interval as written in messages, e.g. ``(0, 100000] kg`` or ``[20, 1000]``."""
+        left = "(-inf" if self.lo is None else ("(" if self.lo_open else "[") + f"{self.lo:g}"
+        right = "inf)" if self.hi is None else f"{self.hi:g}" + (")" if self.hi_open else "]")
+        unit = f" {self.unit}" if self.unit and self.unit != "-" else ""
+        return f"{left}, {right}{unit}"
+
+
+def checked_number(value: Any, allowed: Range, integer: bool = False) -> float | int:
+    """``value`` as a float (an int with ``integer``) inside ``allowed``; ValueError otherwise, with
+    a message that says what is allowed and what was found (the caller adds where)."""
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not isinstance(value, int)):
+        raise ValueError(f"must be {kind} in {allowed.text()}, got {short(value)}")
+    if not math.isfinite(as_float(value)):
+        raise ValueError(f"must be a finite number in {allowed.text()}, got {short(value)}")
+    if not allowed.contains(value):
+        raise ValueError(f"must be in {allowed.text()}, got {short(value)}")
+    return int(value) if integer else float(value)

@@ -63,7 +63,7 @@ def _with(argv, option, value):
 @pytest.mark.parametrize("argv,needle", [
     (_with(PLATE, "--soil", "no_such_soil"), "--soil"),
     (_with(PLATE, "--soil", "missing/soil.toml"), "--soil"),
-    (_with(PLATE, "--load-N", "-900"), "--load-N must be in (0, inf]"),
+    (_with(PLATE, "--load-N", "-900"), "--load-N must be in (0, inf)"),
     (_with(PLATE, "--load-N", "heavy"), "--load-N must be a number"),
     (_with(PLATE, "--width-m", "0"), "--width-m must be in (0, 10]"),
     (_with(PLATE, "--length-m", "inf"), "--length-m"),

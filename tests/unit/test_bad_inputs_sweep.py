@@ -55,7 +55,7 @@ CASES = [
     ("inputs missing", spec(base='study = "rest"\ninputs = "none.csv"'), "[base] inputs", "file not found"),
     ("inputs wrong suffix", spec(base='study = "rest"\ninputs = "speeds.txt"'), "[base] inputs",
      "unsupported file suffix"),
-    ("pretension negative", spec(base='study = "rest"\npretension_N = -1.0'), "[base] pretension_N", "(0, inf]"),
+    ("pretension negative", spec(base='study = "rest"\npretension_N = -1.0'), "[base] pretension_N", "(0, inf)"),
     ("sampling a number", spec(top="sampling = 3\n"), "sampling", "must be a table [sampling]"),
     ("seed negative", spec(tail='[sampling]\nmethod = "latin-hypercube"\nsamples = 4\nseed = -1\n'),
      "[sampling] seed", "integer >= 0"),

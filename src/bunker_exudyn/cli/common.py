@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.schema import InputError, one_line
+from bunker_exudyn.schema import InputError, Range, one_line
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.stopping import stop_on_signals
@@ -38,13 +38,15 @@ SETTLE_CACHE_HELP = ("keep the state reached after settling in DIR and restore i
 
 def positive(name: str, lo: float = 0.0, hi: float = math.inf, integer: bool = False, closed: bool = False):
     """argparse type: a finite number in (lo, hi], or in [lo, hi] with ``closed``."""
+    allowed = Range(lo, hi if math.isfinite(hi) else None, lo_open=not closed)
+
     def parse(text: str):
         try:
             value = int(text) if integer else float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a{'n integer' if integer else ' number'} (got {text!r})")
-        if not ((lo <= value if closed else lo < value) and value <= hi) or not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name} must be in {'[' if closed else '('}{lo:g}, {hi:g}] (got {text})")
+        if not allowed.contains(value):
+            raise argparse.ArgumentTypeError(f"{name} must be in {allowed.text()} (got {text})")
         return value
     return parse
 

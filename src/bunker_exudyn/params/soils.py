@@ -36,11 +36,11 @@ import importlib.resources
 import math
 import os
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from bunker_exudyn.schema import InputError, as_float, did_you_mean, is_bare_name, read_utf8, short
+from bunker_exudyn.schema import InputError, Range, as_float, checked_number, did_you_mean, is_bare_name, read_utf8, short
 
 __all__ = ["Soil", "SoilError", "SCHEMA_VERSION", "load_soil", "list_soils", "soil_from_mapping"]
 
@@ -52,16 +52,16 @@ _TEXT_KEYS: tuple[str, ...] = ("name", "description", "citation")
 #: value key -> (check, description of the allowed range). The upper bounds are far beyond any
 #: soil (the stiffest set, linoleum, has k_phi = 1e10, c = 2.3e6 Pa, n <= 1.6, mu_s <= 0.9): they
 #: catch unit errors and keep k_c / b + k_phi and the pressures finite.
-_NUMERIC_RULES: dict[str, tuple[Callable[[float], bool], str]] = {
-    "k_c_N_per_m_n1": (lambda v: 0.0 <= v <= 1e15, ">= 0 and <= 1e+15"),
-    "k_phi_N_per_m_n2": (lambda v: 0.0 <= v <= 1e15, ">= 0 and <= 1e+15"),
-    "n": (lambda v: 0.0 < v <= 10.0, "> 0 and <= 10"),
-    "cohesion_Pa": (lambda v: 0.0 <= v <= 1e12, ">= 0 and <= 1e+12"),
-    "friction_angle_deg": (lambda v: 0.0 <= v < 90.0, "0 <= value < 90"),
-    "shear_modulus_K_m": (lambda v: 0.0 < v <= 10.0, "> 0 and <= 10"),
-    "friction_coefficient_mu_s": (lambda v: 0.0 <= v <= 10.0, ">= 0 and <= 10"),
-    "damping_k_vt_Pa_s_per_m": (lambda v: 0.0 <= v <= 1e15, ">= 0 and <= 1e+15"),
-    "specific_weight_N_per_m3": (lambda v: 0.0 <= v <= 1e6, ">= 0 and <= 1e+06"),
+_NUMERIC_RULES: dict[str, Range] = {
+    "k_c_N_per_m_n1": Range(0.0, 1e15, unit="N/m^(n+1)"),
+    "k_phi_N_per_m_n2": Range(0.0, 1e15, unit="N/m^(n+2)"),
+    "n": Range(0.0, 10.0, lo_open=True),
+    "cohesion_Pa": Range(0.0, 1e12, unit="Pa"),
+    "friction_angle_deg": Range(0.0, 90.0, hi_open=True, unit="deg"),
+    "shear_modulus_K_m": Range(0.0, 10.0, lo_open=True, unit="m"),
+    "friction_coefficient_mu_s": Range(0.0, 10.0),
+    "damping_k_vt_Pa_s_per_m": Range(0.0, 1e15, unit="Pa s/m"),
+    "specific_weight_N_per_m3": Range(0.0, 1e6, unit="N/m^3"),
 }
 
 #: Explicitly named non-SI keys: key -> (SI key, factor to SI).
@@ -208,14 +208,10 @@ def _check_number(value: Any, key: str, origin: str) -> float:
     float
         The value [unit of the key].
     """
-    check, allowed = _NUMERIC_RULES[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(origin, key, f"must be a number ({allowed}), got {type(value).__name__} "
-                                 f"{short(value)}")
-    number = as_float(value)
-    if not math.isfinite(number) or not check(number):
-        raise _fail(origin, key, f"must be {allowed} and finite, got {short(value)}")
-    return number
+    try:
+        return checked_number(value, _NUMERIC_RULES[key])
+    except ValueError as exc:
+        raise _fail(origin, key, str(exc)) from None
 
 
 def _check_values(values: Mapping[str, Any], origin: str) -> dict[str, Any]:
@@ -238,7 +234,7 @@ def _check_values(values: Mapping[str, Any], origin: str) -> dict[str, Any]:
         if key not in values:
             alternatives = [k for k, (si, _) in SCALED_KEYS.items() if si == key]
             alt = f" (or '{alternatives[0]}')" if alternatives else ""
-            raise _fail(origin, key, f"missing (required{alt}, {_NUMERIC_RULES[key][1]})")
+            raise _fail(origin, key, f"missing (required{alt}, in {_NUMERIC_RULES[key].text()})")
         checked[key] = _check_number(values[key], key, origin)
     rigid = values.get("is_rigid", False)
     if not isinstance(rigid, bool):

@@ -39,7 +39,7 @@ import numpy as np
 
 from bunker_exudyn.params import surface as surf
 from bunker_exudyn.params.soils import Soil
-from bunker_exudyn.schema import InputError, as_float, short
+from bunker_exudyn.schema import InputError, Range, checked_number
 
 
 
@@ -69,14 +69,14 @@ _HERMITE = np.array([[1.0, 0.0, 0.0, 0.0],
                      [2.0, -2.0, 1.0, 1.0]])
 
 #: Numeric key -> (check, allowed range); shared by the classes and the file loader.
-_NUMBER_RULES: dict[str, tuple[Callable[[float], bool], str]] = {
-    "height_m": (lambda v: abs(v) <= MAX_ABS_HEIGHT_M, f"-{MAX_ABS_HEIGHT_M:g} <= value <= {MAX_ABS_HEIGHT_M:g}"),
-    "longitudinal_slope_deg": (lambda v: abs(v) < 90.0, "-90 < value < 90"),
-    "side_slope_deg": (lambda v: abs(v) < 90.0, "-90 < value < 90"),
-    "edge_x_m": (lambda v: True, "finite"),
+_NUMBER_RULES: dict[str, Range] = {
+    "height_m": Range(-MAX_ABS_HEIGHT_M, MAX_ABS_HEIGHT_M, unit="m"),
+    "longitudinal_slope_deg": Range(-90.0, 90.0, lo_open=True, hi_open=True, unit="deg"),
+    "side_slope_deg": Range(-90.0, 90.0, lo_open=True, hi_open=True, unit="deg"),
+    "edge_x_m": Range(unit="m"),
     # bounded so that the largest slope H a / 2 stays far inside the float range
-    "sharpness_per_m": (lambda v: 0.0 < v <= 1e15, "> 0 and <= 1e+15"),
-    "fd_step_m": (lambda v: v > 0.0, "> 0"),
+    "sharpness_per_m": Range(0.0, 1e15, lo_open=True, unit="1/m"),
+    "fd_step_m": Range(0.0, None, lo_open=True, unit="m"),
 }
 
 
@@ -107,13 +107,10 @@ def check_terrain_number(value: Any, key: str, origin: str) -> float:
     float
         The value. [unit of the key]
     """
-    check, allowed = _NUMBER_RULES[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise terrain_error(origin, key, f"must be a number ({allowed}), got {short(value)}")
-    number = as_float(value)
-    if not (math.isfinite(number) and check(number)):
-        raise terrain_error(origin, key, f"must be finite and {allowed}, got {short(value)}")
-    return number
+    try:
+        return checked_number(value, _NUMBER_RULES[key])
+    except ValueError as exc:
+        raise terrain_error(origin, key, str(exc)) from None
 
 
 def _validate_fields(terrain: Any) -> None:

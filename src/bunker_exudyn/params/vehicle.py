@@ -26,7 +26,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from bunker_exudyn.schema import InputError, short
+from bunker_exudyn.schema import InputError, Range, short
 
 SCHEMA_VERSION = 1
 
@@ -45,8 +45,8 @@ class ParameterError(InputError):
 
 def _rng(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
          hi_open: bool = False, unit: str = "") -> dict:
-    """Field metadata: allowed range and unit of a scalar parameter."""
-    return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "unit": unit}
+    """Field metadata: the allowed range (a :class:`~bunker_exudyn.schema.Range`) and unit."""
+    return {"range": Range(lo, hi, lo_open, hi_open, unit), "unit": unit}
 
 
 def _pos(unit: str = "", hi: float | None = None) -> Any:
@@ -428,11 +428,9 @@ def _number(value: Any, typ: Any, meta: Any, file: str, key: str, unit: str) -> 
             raise ParameterError(f"{file}: '{key}' must be an integer (got {short(value)})")
     elif not _finite(value):
         raise ParameterError(f"{file}: '{key}' must be finite (got {short(value)})")
-    lo, hi = meta.get("lo"), meta.get("hi")
-    bad = (lo is not None and (value < lo or (meta.get("lo_open") and value == lo))) or \
-          (hi is not None and (value > hi or (meta.get("hi_open") and value == hi)))
-    if bad:
-        raise ParameterError(f"{file}: '{key}' = {short(value)} is outside the allowed range {_range_text(meta)}")
+    allowed = meta.get("range")
+    if allowed is not None and not allowed.contains(value):
+        raise ParameterError(f"{file}: '{key}' = {short(value)} is outside the allowed range {allowed.text()}")
     return typ(value) if typ in (int, float) else value
 
 
@@ -442,13 +440,6 @@ def _finite(value: int | float) -> bool:
         return math.isfinite(float(value))
     except OverflowError:
         return False
-
-
-def _range_text(meta: Any) -> str:
-    lo, hi, unit = meta.get("lo"), meta.get("hi"), meta.get("unit", "")
-    left = "(-inf" if lo is None else ("(" if meta.get("lo_open") else "[") + f"{lo:g}"
-    right = "inf)" if hi is None else f"{hi:g}" + (")" if meta.get("hi_open") else "]")
-    return f"{left}, {right}" + (f" {unit}" if unit else "")
 
 
 def _check_consistency(p: VehicleParameters, file: str) -> None:
@@ -484,7 +475,7 @@ def _parameter_fields(obj: Any) -> dict[str, Any]:
     source_file, sha256, overrides_json: an override must not fake the provenance)."""
     hints = get_type_hints(type(obj))
     return {f.name: f for f in fields(obj)
-            if "lo" in f.metadata or "choices" in f.metadata or is_dataclass(hints[f.name])}
+            if "range" in f.metadata or "choices" in f.metadata or is_dataclass(hints[f.name])}
 
 
 def _apply_overrides(obj: Any, overrides: dict[str, Any]) -> Any:

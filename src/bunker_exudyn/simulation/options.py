@@ -21,6 +21,7 @@ from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.simulation.commands import MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
+from bunker_exudyn.schema import Range, checked_number
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import (
@@ -30,35 +31,18 @@ from bunker_exudyn.simulation.study import (
 DEFAULT_INDOOR_SOIL = "linoleum"
 
 
-def is_number(value: Any) -> bool:
-    """A finite real number (``bool`` excluded; an integer beyond the float range is not finite)."""
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        return False
-    try:
-        return math.isfinite(value)
-    except OverflowError:
-        return False
-
-
 @dataclass(frozen=True)
 class OptionField:
-    """One option: its kind, allowed range and unit.
-
-    ``kind`` is ``float``, ``int``, ``path`` (a file) or ``terrain`` (a built-in name or a file).
-    The range is ``[lo, hi]``, open at ``lo`` with ``lo_open``. ``unit`` is SI, as in the name.
-    """
+    """One run option: its kind and allowed range (a :class:`~bunker_exudyn.schema.Range`, unit
+    included). ``kind`` is ``float``, ``int``, ``path`` (a file) or ``terrain`` (a built-in name
+    or a file)."""
 
     kind: str
-    lo: float = -math.inf
-    hi: float = math.inf
-    lo_open: bool = False
-    unit: str = ""
+    allowed: Range = Range()
 
     def describe(self) -> str:
-        """The allowed values in words, e.g. ``in (0, 3600]``."""
-        if self.kind in ("path", "terrain"):
-            return "a non-empty string"
-        return f"in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}]"
+        """The allowed values in words, e.g. ``in (0, 3600] s``."""
+        return "a non-empty string" if self.kind in ("path", "terrain") else f"in {self.allowed.text()}"
 
     def check(self, value: Any) -> Any:
         """``value`` as the option's type; ValueError (one line) if it is outside the range."""
@@ -68,32 +52,26 @@ class OptionField:
             if not isinstance(value, str) or not value.strip() or "\0" in value:
                 raise ValueError(f"must be a non-empty string (got {value!r})")
             return value
-        if self.kind == "int" and not (isinstance(value, int) and not isinstance(value, bool)):
-            raise ValueError(f"must be an integer in [{self.lo:g}, {self.hi:g}] (got {value!r})")
-        if not is_number(value):
-            raise ValueError(f"must be a finite number {self.describe()} (got {value!r})")
-        if not ((self.lo < value if self.lo_open else self.lo <= value) and value <= self.hi):
-            raise ValueError(f"must be {'an integer ' if self.kind == 'int' else ''}{self.describe()} (got {value!r})")
-        return int(value) if self.kind == "int" else float(value)
+        return checked_number(value, self.allowed, integer=self.kind == "int")
 
 
 #: The run options of ``bunker-exudyn run`` (and of a sweep's ``[base]``), by field name of
 #: :class:`RunOptions`. The limits: a run lasts at most MAX_RUN_S; N >= 20 elements close the belt
 #: around the wheels; the command limits are those of the recorded-input reader.
 RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
-    "duration": OptionField("float", 0.0, MAX_RUN_S, lo_open=True, unit="s"),
-    "elements": OptionField("int", 20, 1000),
-    "settle_s": OptionField("float", 0.0, 10.0, unit="s"),
-    "step_s": OptionField("float", 1e-5, 0.01, unit="s"),
-    "v_m_per_s": OptionField("float", -MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s"),
-    "omega_rad_per_s": OptionField("float", -MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s"),
-    "sprocket_speed_rad_per_s": OptionField("float", -MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
-                                            MAX_ABS_SPROCKET_SPEED_RAD_PER_S, unit="rad/s"),
-    "x_m": OptionField("float", -1e4, 1e4, unit="m"),
-    "y_m": OptionField("float", -1e4, 1e4, unit="m"),
-    "yaw_deg": OptionField("float", -360.0, 360.0, unit="deg"),
-    "lead_in_s": OptionField("float", 0.0, MAX_RUN_S, unit="s"),
-    "duration_scale": OptionField("float", 0.0, 10.0, lo_open=True),
+    "duration": OptionField("float", Range(0.0, MAX_RUN_S, lo_open=True, unit="s")),
+    "elements": OptionField("int", Range(20, 1000)),
+    "settle_s": OptionField("float", Range(0.0, 10.0, unit="s")),
+    "step_s": OptionField("float", Range(1e-5, 0.01, unit="s")),
+    "v_m_per_s": OptionField("float", Range(-MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s")),
+    "omega_rad_per_s": OptionField("float", Range(-MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s")),
+    "sprocket_speed_rad_per_s": OptionField("float", Range(-MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
+                                                  MAX_ABS_SPROCKET_SPEED_RAD_PER_S, unit="rad/s")),
+    "x_m": OptionField("float", Range(-1e4, 1e4, unit="m")),
+    "y_m": OptionField("float", Range(-1e4, 1e4, unit="m")),
+    "yaw_deg": OptionField("float", Range(-360.0, 360.0, unit="deg")),
+    "lead_in_s": OptionField("float", Range(0.0, MAX_RUN_S, unit="s")),
+    "duration_scale": OptionField("float", Range(0.0, 10.0, lo_open=True)),
     "terrain": OptionField("terrain"),
     "params": OptionField("path"),
     "inputs": OptionField("path"),

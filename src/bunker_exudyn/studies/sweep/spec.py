@@ -20,9 +20,9 @@ from bunker_exudyn.params.soils import Soil, SoilError
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
-from bunker_exudyn.schema import InputError, is_bare_name, one_line, suggestion
+from bunker_exudyn.schema import InputError, Range, is_bare_name, is_number, one_line, suggestion
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.simulation.options import DEFAULT_INDOOR_SOIL, OptionField, RUN_OPTION_FIELDS, is_number
+from bunker_exudyn.simulation.options import DEFAULT_INDOOR_SOIL, OptionField, RUN_OPTION_FIELDS
 from bunker_exudyn.studies.registry import STUDY_NAMES
 from bunker_exudyn.studies.sweep.metrics import Metric, MetricRegistry, default_metrics
 from bunker_exudyn.studies.sweep.sampling import Variable, sample_points
@@ -49,8 +49,8 @@ STUDY_OPTIONS: Mapping[str, OptionField] = {
     **{name: RUN_OPTION_FIELDS[name] for name in (
         "duration", "elements", "settle_s", "step_s", "v_m_per_s", "omega_rad_per_s", "sprocket_speed_rad_per_s",
         "x_m", "y_m", "yaw_deg", "terrain", "params", "inputs")},
-    "max_wall_s": OptionField("float", 0.0, lo_open=True, unit="s"),
-    "pretension_N": OptionField("float", 0.0, lo_open=True, unit="N"),
+    "max_wall_s": OptionField("float", Range(0.0, None, lo_open=True, unit="s")),
+    "pretension_N": OptionField("float", Range(0.0, None, lo_open=True, unit="N")),
 }
 
 _TOP_KEYS = ("schema_version", "description", "metrics", "base", "sampling", "vary", "metric_options")
