@@ -36,10 +36,10 @@ import exudyn as exu
 import numpy as np
 
 from bunker_exudyn.jit import compiled
-from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
 from bunker_exudyn.physics.element_contact import (
-    OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR, OUT_STORED_ENERGY,
-    OUTPUT_COLUMNS, element_terrain_wrench)
+    OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR,
+    OUT_STORED_ENERGY, element_terrain_wrench)
+from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
 from bunker_exudyn.physics.roller_contact import roller_stored_energy, roller_wrench
 
 #: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).

@@ -14,7 +14,8 @@ import numpy as np
 
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.params.vehicle import GroundContact
-from bunker_exudyn.physics.element_contact import OUTPUT_COLUMNS, TerrainTables, TrackPoints, element_terrain_wrench
+from bunker_exudyn.physics.element_contact import (
+    OUTPUT_COLUMNS, TerrainTables, TrackPoints, element_terrain_wrench)
 from bunker_exudyn.physics.kinematics import xyz_rotation
 from bunker_exudyn.physics.roller_contact import RollerContactLaw, law_vector, roller_wrench
 

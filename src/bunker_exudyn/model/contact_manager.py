@@ -26,14 +26,14 @@ relative approach exceeded the margin in one step (5 mm per ms = 5 m/s), far abo
 """
 from __future__ import annotations
 
-import numpy as np
 import exudyn as exu
+import numpy as np
 
-from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.jit import compiled
-from bunker_exudyn.physics.kinematics import ep_rotation
-from bunker_exudyn.physics.element_contact import update_anchors
+from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.params.surface import plane_rows, surface_point
+from bunker_exudyn.physics.element_contact import update_anchors
+from bunker_exudyn.physics.kinematics import ep_rotation
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION
 
 

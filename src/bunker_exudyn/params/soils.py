@@ -40,7 +40,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from bunker_exudyn.schema import InputError, Range, as_float, checked_number, did_you_mean, is_bare_name, read_utf8, short
+
+from bunker_exudyn.schema import (
+    InputError, Range, as_float, checked_number, did_you_mean, is_bare_name, read_utf8, short)
 
 __all__ = ["Soil", "SoilError", "SCHEMA_VERSION", "load_soil", "list_soils", "soil_from_mapping"]
 

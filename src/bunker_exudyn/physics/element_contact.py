@@ -35,10 +35,10 @@ from typing import Callable
 import numpy as np
 
 from bunker_exudyn.jit import compiled
+from bunker_exudyn.params.surface import (
+    NO_PLANES, PLANES, PLANE_COLUMNS, analytic_surface, plane_rows, surface_point)
 from bunker_exudyn.params.vehicle import Belt, GroundContact
 from bunker_exudyn.physics import laws
-from bunker_exudyn.params.surface import (
-    NO_PLANES, PLANE_COLUMNS, PLANES, analytic_surface, plane_rows, surface_point)
 from bunker_exudyn.physics.belt import GrouserSection
 
 

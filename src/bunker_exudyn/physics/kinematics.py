@@ -39,7 +39,7 @@ def rotation_xyz_column_z(angles) -> tuple[float, float, float]:
 # solve by bunker_exudyn.model.compiled_forces; each formula is Exudyn's, checked against its node
 # outputs and connector residuals in tests/unit/test_compiled_forces.py)
 # --------------------------------------------------------------------------------------------
-from bunker_exudyn.jit import compiled  # noqa: E402  (after the plain-math helpers above)
+from bunker_exudyn.jit import compiled
 import numpy as np  # noqa: E402
 
 

@@ -21,7 +21,7 @@ from bunker_exudyn.io.recorded_inputs import (
     CSV_FIELDS, PathLike, RecordedInputError, read_csv, read_mat, source_label, validated_arrays)
 from bunker_exudyn.physics.skid_steer import no_slip_kinematics
 from bunker_exudyn.simulation.commands import (
-    Command, ControllerMap, DEFAULT_CONTROLLER_MAP, TIME_TOLERANCE_S, uniform_grid, commanded_velocity)
+    Command, ControllerMap, DEFAULT_CONTROLLER_MAP, TIME_TOLERANCE_S, commanded_velocity, uniform_grid)
 from bunker_exudyn.simulation.drive_filter import DEFAULT_FILTER_CUTOFF_HZ, FilteredSpeeds
 
 

@@ -13,12 +13,12 @@ import time
 
 import numpy as np
 
-from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP, ControllerMap
+from bunker_exudyn.io.results import Result, provenance
+from bunker_exudyn.model.reduced import PlanarState, ReducedParameters, implicit_step
+from bunker_exudyn.physics.skid_steer import track_slip
+from bunker_exudyn.simulation.commands import ControllerMap, DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.physics.skid_steer import track_slip
-from bunker_exudyn.model.reduced import PlanarState, ReducedParameters, implicit_step
-from bunker_exudyn.io.results import Result, provenance
 from bunker_exudyn.simulation.stepping import ImuNoise, Observation, SteppingSimulation
 
 #: Largest internal step of the reduced model [s] (linearly implicit; the step-size convergence

@@ -23,20 +23,18 @@ from pathlib import Path
 
 import numpy as np
 
-from bunker_exudyn.model.track_geometry import effective_rolling_radius
-from bunker_exudyn.simulation.commands import (
-    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S, ControllerMap)
-from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
-from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
-from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.io.results import Result, source_sha256
-from bunker_exudyn.simulation.settling import SettleCache, plan_settling
-from bunker_exudyn.simulation.runner import Runner, build_model
-from bunker_exudyn.simulation.solver import SimulationDiverged
-from bunker_exudyn.simulation.recorder import chassis_kinematics
+from bunker_exudyn.model.track_geometry import effective_rolling_radius
 from bunker_exudyn.model.vehicle import sprocket_state
-from bunker_exudyn.simulation.options import RunOptions, manoeuvre_study
-from bunker_exudyn.simulation.study import Study, drop_settling, shift_status, rest_inputs
+from bunker_exudyn.physics.skid_steer import track_slip
+from bunker_exudyn.simulation.commands import ControllerMap, DEFAULT_CONTROLLER_MAP
+from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
+from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions, manoeuvre_study
+from bunker_exudyn.simulation.recorder import chassis_kinematics
+from bunker_exudyn.simulation.runner import Runner, build_model
+from bunker_exudyn.simulation.settling import SettleCache, plan_settling
+from bunker_exudyn.simulation.solver import SimulationDiverged
+from bunker_exudyn.simulation.study import Study, drop_settling, rest_inputs, shift_status
 
 
 
@@ -165,6 +163,14 @@ class Observation:
         return float(self.angular_velocity_rad_per_s[2])
 
 
+def _checked(label: str, option: str, value: float) -> float:
+    """A command value inside the range its run option declares (RUN_OPTION_FIELDS)."""
+    try:
+        return RUN_OPTION_FIELDS[option].check(value)
+    except ValueError as exc:
+        raise ValueError(f"step: {label} {exc}") from None
+
+
 def sprocket_command(sprocket_rad_per_s: tuple[float, float] | None = None, v_m_per_s: float | None = None,
                      omega_rad_per_s: float | None = None, controller: ControllerMap = DEFAULT_CONTROLLER_MAP
                      ) -> tuple[float, float, float, float]:
@@ -184,17 +190,10 @@ def sprocket_command(sprocket_rad_per_s: tuple[float, float] | None = None, v_m_
             raise ValueError(f"step: sprocket_rad_per_s must be two numbers (right, left), got "
                              f"{sprocket_rad_per_s!r}") from None
         for name, w in (("right", right), ("left", left)):
-            if not (math.isfinite(w) and abs(w) <= MAX_ABS_SPROCKET_SPEED_RAD_PER_S):
-                raise ValueError(f"step: {name} sprocket speed {w!r} rad/s outside "
-                                 f"[-{MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g}, {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g}]")
+            _checked(f"{name} sprocket speed", "sprocket_speed_rad_per_s", w)
         return right, left, math.nan, math.nan
-    v = 0.0 if v_m_per_s is None else float(v_m_per_s)
-    omega = 0.0 if omega_rad_per_s is None else float(omega_rad_per_s)
-    if not (math.isfinite(v) and abs(v) <= MAX_ABS_V_M_PER_S):
-        raise ValueError(f"step: v_m_per_s {v!r} outside [-{MAX_ABS_V_M_PER_S:g}, {MAX_ABS_V_M_PER_S:g}] m/s")
-    if not (math.isfinite(omega) and abs(omega) <= MAX_ABS_OMEGA_RAD_PER_S):
-        raise ValueError(f"step: omega_rad_per_s {omega!r} outside "
-                         f"[-{MAX_ABS_OMEGA_RAD_PER_S:g}, {MAX_ABS_OMEGA_RAD_PER_S:g}] rad/s")
+    v = _checked("v_m_per_s", "v_m_per_s", 0.0 if v_m_per_s is None else v_m_per_s)
+    omega = _checked("omega_rad_per_s", "omega_rad_per_s", 0.0 if omega_rad_per_s is None else omega_rad_per_s)
     right, left = controller.wheel_speeds(v, omega)
     return float(right), float(left), v, omega
 

@@ -16,16 +16,16 @@ from typing import Callable
 
 import numpy as np
 
-from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP, CommandStep
-from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.io.results import Result, provenance, source_sha256
-from bunker_exudyn.simulation.settling import SettleCache, plan_settling
+from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.params.vehicle import VehicleParameters
+from bunker_exudyn.schema import InputError
+from bunker_exudyn.simulation.commands import CommandStep, DEFAULT_CONTROLLER_MAP
+from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.runner import Runner, build_model
+from bunker_exudyn.simulation.settling import SettleCache, plan_settling
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.stopping import StopRequest
-from bunker_exudyn.model.vehicle import Pose
-from bunker_exudyn.schema import InputError
 
 #: Settling time before the measured part of every run [s]: long enough for the drop of 0.5 mm
 #: and the suspension sag to decay (measured: chassis height within 0.1 mm after 0.3 s).

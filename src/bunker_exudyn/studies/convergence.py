@@ -12,11 +12,11 @@ import json
 from pathlib import Path
 from typing import Callable
 
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
-from bunker_exudyn.params.soils import load_soil
-from bunker_exudyn.params.terrain import FlatTerrain
 
 
 def steady(result, fraction: float = 0.4) -> dict:

@@ -26,10 +26,10 @@ import h5py
 import numpy as np
 
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.studies import validation
-from bunker_exudyn.simulation.options import RunOptions
-from bunker_exudyn.studies.registry import figures_from_attributes, make_study, summarise, write_outputs
 from bunker_exudyn.schema import InputError
+from bunker_exudyn.simulation.options import RunOptions
+from bunker_exudyn.studies import validation
+from bunker_exudyn.studies.registry import figures_from_attributes, make_study, summarise, write_outputs
 
 #: Figures in the order the report shows them; any other PNG of a run directory follows. [-]
 FIGURE_ORDER = ("manoeuvre.png", "fig19.png", "fig21.png", "sprocket_speeds.png", "ground_reaction.png")

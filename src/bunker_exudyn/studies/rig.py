@@ -54,11 +54,11 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq
 
+from bunker_exudyn.params.soils import Soil, load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.params.vehicle import GroundContact, load_vehicle
 from bunker_exudyn.physics.element_contact import (
     ContactPoint, PointOutput, PointState, element_ground_wrench, soil_constants, update_anchors)
-from bunker_exudyn.params.soils import Soil, load_soil
-from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.schema import InputError
 
 __all__ = [
