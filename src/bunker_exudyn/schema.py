@@ -9,8 +9,10 @@ This module sits on the floor of the package: it imports nothing of it.
 from __future__ import annotations
 
 import difflib
+import errno
 import math
 import os
+import stat
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -82,11 +84,49 @@ def is_bare_name(name_or_path: object) -> bool:
     return "/" not in name_or_path and os.sep not in name_or_path and not name_or_path.endswith(".toml")
 
 
+#: Largest text input file (TOML, CSV) a reader accepts [bytes]: the largest built-in one is
+#: 40 KB; a larger file is most likely not what was meant (and a TOML parser's time and memory
+#: grow with it).
+MAX_TEXT_FILE_BYTES: int = 16 * 2 ** 20
+#: Largest binary input file (MAT, NPY) a reader accepts [bytes] (recorded files are 50-70 KB).
+MAX_DATA_FILE_BYTES: int = 256 * 2 ** 20
+#: Largest result file (HDF5) a command reads [bytes] (a 40 s run with element fields: ~100 MB).
+MAX_RESULT_FILE_BYTES: int = 16 * 2 ** 30
+
+
+class InputFileError(OSError):
+    """A path that is no input file (see :func:`check_input_file`); its text is the reason alone."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
+def check_input_file(path: str | os.PathLike, max_bytes: int = MAX_TEXT_FILE_BYTES) -> None:
+    """Refuse, before reading, what is not a regular file (a pipe would block, a device such as
+    /dev/zero never ends) and a file larger than ``max_bytes``: an :class:`InputFileError` (an
+    ``OSError``) whose ``strerror`` says why, so that the caller's "cannot read ... (reason)" message names it. A missing file
+    raises FileNotFoundError as ``os.stat`` does."""
+    info = os.stat(path)
+    if not stat.S_ISREG(info.st_mode):
+        raise InputFileError(errno.EINVAL, "not a regular file (a device, a pipe or a folder)")
+    if info.st_size > max_bytes:
+        raise InputFileError(errno.EFBIG, f"{info.st_size / 2 ** 20:.1f} MiB, more than the {max_bytes / 2 ** 20:.0f} MiB "
+                                   f"an input file of this kind may hold")
+
+
+def read_input(resource: Any, binary: bool = False, max_bytes: int = MAX_TEXT_FILE_BYTES) -> str | bytes:
+    """The content of an input file (a path, checked by :func:`check_input_file` first, or a
+    package resource): UTF-8 text, or bytes with ``binary``."""
+    if isinstance(resource, (str, os.PathLike)):
+        check_input_file(resource, max_bytes)
+    return resource.read_bytes() if binary else resource.read_text(encoding="utf-8")
+
+
 def read_utf8(resource: Any, origin: str, what: str, fail: Callable[[str, str | None, str], InputError]) -> str:
     """Text of a UTF-8 file (a ``Path`` or a package resource); any failure as the one-line error
     ``fail(origin, None, message)`` of the caller's reader."""
     try:
-        return resource.read_text(encoding="utf-8")
+        return read_input(resource)
     except OSError as exc:
         raise fail(origin, None, f"cannot read {what} ({exc.strerror or exc})") from None
     except UnicodeDecodeError as exc:

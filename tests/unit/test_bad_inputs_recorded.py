@@ -154,7 +154,7 @@ CSV_CASES = [
     ("missing file", "nowhere.csv", None, "file not found", "expected header 'time_s,right_rad_per_s"),
     ("unknown suffix", "a.txt", raw(HEADER + GOOD_ROWS), "unsupported file suffix '.txt'", "allowed: '.mat', '.csv'"),
     ("no suffix", "speeds", raw(HEADER + GOOD_ROWS), "unsupported file suffix ''", "allowed: '.mat', '.csv'"),
-    ("folder", "folder.csv", lambda p: p.mkdir(), "file not found", "expected header"),
+    ("folder", "folder.csv", lambda p: p.mkdir(), "not a regular file", "expected header"),
 ]
 
 

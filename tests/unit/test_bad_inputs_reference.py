@@ -86,9 +86,10 @@ def test_bad_reference_signal(tmp_path: Path, case_id: str, content: str, column
 
 
 def test_missing_or_folder_reference(tmp_path: Path) -> None:
-    for path in (tmp_path / "fig15.csv", tmp_path / "dir" / "fig15.csv"):
+    for path, expected in ((tmp_path / "fig15.csv", "file not found"),
+                           (tmp_path / "dir" / "fig15.csv", "not a regular file")):
         if path.parent != tmp_path:
             path.mkdir(parents=True)  # a folder of that name
         with pytest.raises(ReferenceFileError) as info:
             load_reference_csv(path)
-        _check(info.value, "file not found", str(path))
+        _check(info.value, expected, path.name)

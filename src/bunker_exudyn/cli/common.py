@@ -138,7 +138,7 @@ def progress_printer(total_s: float, quiet: bool):
 
 def load_result(option: str, path: Path):
     """A result file given on the command line, or a UsageError naming the option."""
-    if not path.is_file():
+    if not path.exists():
         raise UsageError(f"{option} {path}: file not found")
     try:
         result = Result.from_hdf5(path)

@@ -15,7 +15,7 @@ from typing import Sequence, Union
 import numpy as np
 import scipy.io
 
-from bunker_exudyn.schema import InputError, one_line
+from bunker_exudyn.schema import MAX_DATA_FILE_BYTES, InputError, check_input_file, one_line, read_input
 
 
 def csv_number(cell: str) -> float:
@@ -346,10 +346,10 @@ def read_mat(path: PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     path = Path(path)
     label = path.name
     expected = "expected fields 't', 'speed0', 'speed1' as 1 x N rows"
-    if not path.is_file():
+    if not path.exists():
         raise RecordedInputError(f"{label}: file not found ({path}); {expected}")
     try:
-        raw = path.read_bytes()
+        raw = read_input(path, binary=True, max_bytes=MAX_DATA_FILE_BYTES)
     except OSError as exc:
         raise RecordedInputError(f"{label}: cannot read the file ({exc.strerror or exc}); {expected}") from None
     # scipy's reader indexes C tables with type and class codes taken from the file, so a
@@ -398,9 +398,10 @@ def read_csv(path: PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     path = Path(path)
     label = path.name
     header_text = ",".join(CSV_FIELDS)
-    if not path.is_file():
+    if not path.exists():
         raise RecordedInputError(f"{label}: file not found ({path}); expected header '{header_text}'")
     try:
+        check_input_file(path)
         with path.open(newline="", encoding="utf-8") as stream:
             reader = csv.reader(stream)
             numbered = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]

@@ -18,6 +18,7 @@ import h5py
 import numpy as np
 
 import bunker_exudyn
+from bunker_exudyn.schema import MAX_RESULT_FILE_BYTES, check_input_file
 
 
 #: Unit of a channel from the suffix of its name (the longest suffix that matches), as written
@@ -115,6 +116,7 @@ class Result:
     @classmethod
     def from_hdf5(cls, path: str | Path) -> "Result":
         channels: dict[str, np.ndarray] = {}
+        check_input_file(path, MAX_RESULT_FILE_BYTES)
         with h5py.File(path, "r") as f:
             def visit(name, obj):
                 if isinstance(obj, h5py.Dataset) and not _is_dimension_scale(name, obj):

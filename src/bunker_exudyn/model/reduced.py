@@ -41,7 +41,7 @@ from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 
 from bunker_exudyn import data
-from bunker_exudyn.schema import InputError
+from bunker_exudyn.schema import InputError, read_input
 
 #: Speed below which rolling resistance fades out linearly (regularisation). [m/s]
 ROLLING_RESISTANCE_REGULARISATION_M_PER_S = 0.05
@@ -140,11 +140,13 @@ class ReducedParameters:
         path = Path(path)
         label = path.name
         try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
+            data = tomllib.loads(read_input(path))
         except FileNotFoundError:
             raise ReducedParametersError(f"{label}: file not found ({path})") from None
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise ReducedParametersError(f"{label}: not a readable TOML file ({str(exc).splitlines()[0]})") from None
+        except RecursionError:
+            raise ReducedParametersError(f"{label}: not a readable TOML file (nested too deeply)") from None
         table = data.get("reduced_model")
         if not isinstance(table, dict):
             raise ReducedParametersError(f"{label}: table [reduced_model] missing")

@@ -389,6 +389,8 @@ def _parse_toml(text: str, origin: str) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise _fail(origin, None, f"invalid TOML ({exc})") from None
+    except RecursionError:
+        raise _fail(origin, None, "invalid TOML (nested too deeply)") from None
 
 
 def load_soil(name_or_path: str | os.PathLike[str]) -> Soil:

@@ -64,7 +64,7 @@ from bunker_exudyn.params.soils import (
 from bunker_exudyn.params.terrain import (
     FlatTerrain, GridTerrain, InclinedPlane, StepTerrain, TerrainError, check_axis, check_heights,
     check_soil_index, check_terrain_number, number_fields, terrain_error)
-from bunker_exudyn.schema import as_float, did_you_mean, is_bare_name, read_utf8, short
+from bunker_exudyn.schema import MAX_DATA_FILE_BYTES, as_float, did_you_mean, is_bare_name, read_input, read_utf8, short
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
@@ -164,6 +164,8 @@ def _load_file(resource: Path | Traversable, base: Path | Traversable,
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise terrain_error(origin, None, f"invalid TOML ({exc})") from None
+    except RecursionError:
+        raise terrain_error(origin, None, "invalid TOML (nested too deeply)") from None
     if "type" not in data and any(key in _SOIL_VALUE_KEYS for key in data):  # a soil file
         try:
             return _flat_on(soil_from_mapping(data, origin))
@@ -304,7 +306,7 @@ def _read_array(data: Mapping[str, Any], key: str, origin: str, base: Path | Tra
     resource = base / rel
     try:
         if rel.lower().endswith(".npy"):
-            data_bytes = resource.read_bytes()
+            data_bytes = read_input(resource, binary=True, max_bytes=MAX_DATA_FILE_BYTES)
             try:
                 array = np.load(io.BytesIO(data_bytes), allow_pickle=False)
             except Exception as exc:  # noqa: BLE001 - a corrupt header fails in many ways (TokenError, ...)
@@ -314,7 +316,7 @@ def _read_array(data: Mapping[str, Any], key: str, origin: str, base: Path | Tra
             return array
         with warnings.catch_warnings():  # an empty table is reported below by its shape
             warnings.simplefilter("ignore", UserWarning)
-            return np.loadtxt(io.StringIO(resource.read_text(encoding="utf-8")), delimiter=",",
+            return np.loadtxt(io.StringIO(read_input(resource)), delimiter=",",
                               comments="#", ndmin=2)
     except OSError as exc:
         raise terrain_error(origin, key, f"cannot read '{resource}' ({exc.strerror or exc})") from None

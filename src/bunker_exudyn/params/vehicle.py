@@ -26,7 +26,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from bunker_exudyn.schema import InputError, Range, short
+from bunker_exudyn.schema import InputError, Range, read_input, short
 
 SCHEMA_VERSION = 1
 
@@ -346,13 +346,15 @@ def load_vehicle(path: str | Path | None = None) -> VehicleParameters:
     """Read, validate and return a :class:`VehicleParameters` (raises :class:`ParameterError`)."""
     p = Path(path) if path is not None else default_vehicle_path()
     try:
-        raw_bytes = p.read_bytes()
+        raw_bytes = read_input(p, binary=True)
     except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the name
         raise ParameterError(f"{p}: cannot read parameter file ({getattr(exc, 'strerror', None) or exc})") from None
     try:
         data = tomllib.loads(raw_bytes.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{p}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ParameterError(f"{p}: not valid TOML (nested too deeply)") from None
     version = data.pop("schema_version", None)
     if type(version) is not int or version != SCHEMA_VERSION:
         raise ParameterError(f"{p}: schema_version must be {SCHEMA_VERSION} (got {version!r})")

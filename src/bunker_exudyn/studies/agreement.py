@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from bunker_exudyn.io.recorded_inputs import csv_number
-from bunker_exudyn.schema import InputError
+from bunker_exudyn.schema import InputError, check_input_file
 
 #: Unit suffixes a reference column name may end with (longest match wins, so
 #: ``yaw_rate_rad_per_s`` has the unit ``rad_per_s``, not ``s``).
@@ -277,9 +277,10 @@ def split_unit(column: str) -> tuple[str, str] | None:
 
 def _read_rows(path: Path) -> list[list[str]]:
     """Non-blank CSV rows of ``path`` (cells stripped); ReferenceFileError if unreadable."""
-    if not path.is_file():
+    if not path.exists():
         raise ReferenceFileError(f"{path.name}: file not found ({path})")
     try:
+        check_input_file(path)
         with path.open(newline="", encoding="utf-8") as stream:
             rows = [[cell.strip() for cell in row] for row in csv.reader(stream)]
     except (OSError, UnicodeDecodeError, csv.Error) as exc:

@@ -293,7 +293,7 @@ def result_from_patches(time_s, tracks: dict, path_m=None, yaw_rad=None) -> Resu
 def load_result(path: str | Path) -> Result:
     """Read a result file, or raise :class:`CompactionError` naming the file."""
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise CompactionError(str(path), "no such result file (expected DIR/result.h5 of a run)")
     try:
         return Result.from_hdf5(p)

@@ -345,7 +345,11 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
                     try:
                         in_flight[executor.submit(runner, task)] = index
                     except (BrokenExecutor, RuntimeError) as exc:  # the pool died before this point
-                        stopped.append(f"the executor refused point {index} ({type(exc).__name__}: {one_line(exc)})")
+                        reason = f"{type(exc).__name__}: {one_line(exc)}"
+                        # a broken pool is a worker that died, whichever call finds it first
+                        stopped.append(f"a worker process died (the executor refused point {index}: {reason})"
+                                       if isinstance(exc, BrokenExecutor) else
+                                       f"the executor refused point {index} ({reason})")
                         break
                     ledger.append({"event": "running", "point": index, "time": _now()})
                 if not in_flight:

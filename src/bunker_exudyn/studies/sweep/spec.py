@@ -20,7 +20,7 @@ from bunker_exudyn.params.soils import Soil, SoilError
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
-from bunker_exudyn.schema import InputError, Range, is_bare_name, is_number, one_line, suggestion
+from bunker_exudyn.schema import InputError, Range, is_bare_name, is_number, one_line, read_input, suggestion
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.options import DEFAULT_INDOOR_SOIL, OptionField, RUN_OPTION_FIELDS
 from bunker_exudyn.studies.registry import STUDY_NAMES
@@ -430,12 +430,14 @@ def load_spec(path: str | os.PathLike[str], metrics: MetricRegistry | None = Non
     p = Path(path)
     file = str(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_input(p)
         data = tomllib.loads(text)
     except OSError as exc:
         raise _fail(file, "file", f"cannot read the sweep specification ({exc.strerror})") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise _fail(file, "file", f"not valid TOML ({exc})") from None
+    except RecursionError:
+        raise _fail(file, "file", "not valid TOML (nested too deeply)") from None
     _check_keys(data, _TOP_KEYS, file, "")
     if data.get("schema_version") != SCHEMA_VERSION or isinstance(data.get("schema_version"), bool):
         raise _fail(file, "schema_version", f"must be {SCHEMA_VERSION} (got {data.get('schema_version')!r})")
