@@ -102,7 +102,7 @@ CASES = {
          ["--settle-cache", "file.txt", "is a file"]),
         ("empty --settle-cache", ["run", "rest", "--out", "{missing}", "--settle-cache", ""],
          ["--settle-cache", "non-empty path"]),
-        ("--out cannot be created", ["run", "rest", "--out", "{file.txt}/sub"], ["--out", "cannot create"]),
+        ("--out cannot be created", ["run", "rest", "--out", "{file.txt}/sub"], ["--out", "cannot write there"]),
         ("duration zero", ["run", "rest", "--out", "{missing}", "--duration", "0"], ["--duration", "(0, 3600]"]),
         ("duration nan", ["run", "rest", "--out", "{missing}", "--duration", "nan"], ["--duration", "(0, 3600]"]),
         ("duration text", ["run", "rest", "--out", "{missing}", "--duration", "long"], ["--duration", "a number"]),

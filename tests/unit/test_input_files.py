@@ -79,3 +79,19 @@ def test_deeply_nested_toml_is_a_one_line_error(tmp_path, capsys):
     spec = tmp_path / "s.toml"
     spec.write_text(deep)
     _bad(["sweep", str(spec), "--out", str(tmp_path / "o")], capsys, "s.toml", "nested too deeply")
+
+
+def test_an_output_folder_that_cannot_be_written_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    """/proc cannot take a file even for root: refused up front (exit 2, one line), not after a
+    run computed for nothing; the probe file of a writable folder is removed again."""
+    from bunker_exudyn.simulation.study import Study
+
+    def refuse(*_args, **_kwargs):
+        raise AssertionError("a model was run for an unwritable --out")
+    monkeypatch.setattr(Study, "run", refuse)
+    for argv in (["run", "rest", "--out", "/proc"], ["run", "rest", "--out", "/proc/new/folder"],
+                 ["validate", "--out", "/proc"]):
+        _bad(argv, capsys, "cannot write there")
+    from bunker_exudyn.cli.common import output_folder
+    output_folder("--out", tmp_path / "new" / "folder")
+    assert list(tmp_path.iterdir()) == []  # nothing created, no probe left behind

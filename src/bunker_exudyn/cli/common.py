@@ -6,6 +6,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 from bunker_exudyn.io.results import Result
@@ -81,6 +82,22 @@ def path_arg(name: str):
             raise argparse.ArgumentTypeError(f"{name} must be a non-empty path without NUL bytes (got {text!r})")
         return Path(text)
     return parse
+
+
+def output_folder(option: str, path: Path) -> None:
+    """An output folder option: not an existing file, and writable (the folder, or the nearest
+    existing folder above it, takes a probe file), checked before any model is built so that a
+    run is never computed only to be lost at the first write."""
+    not_a_file(option, path)
+    folder = path
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        handle, probe = tempfile.mkstemp(dir=folder, prefix=".bunker-exudyn-write-probe-")
+        os.close(handle)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
 
 
 def not_a_file(option: str, path: Path) -> None:

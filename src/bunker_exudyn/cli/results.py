@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from bunker_exudyn.cli.common import UsageError, load_result, not_a_file, path_arg, positive
+from bunker_exudyn.cli.common import UsageError, load_result, output_folder, path_arg, positive
 from bunker_exudyn.io.results import export_csv, export_mat
 from bunker_exudyn.studies.animation import AnimationError, animate, export_vtk_series
 from bunker_exudyn.studies.plots import FIGURE_FORMATS, FigureFormat
@@ -37,10 +37,10 @@ def cmd_export(args) -> int:
     """Export a result file; print what was written (and what a CSV cannot hold) as JSON."""
     result = load_result("RESULT", args.result)
     if args.csv is not None:
-        not_a_file("--csv", args.csv)
+        output_folder("--csv", args.csv)
         print(json.dumps(export_csv(result, args.csv), indent=2))
     elif args.vtk is not None:
-        not_a_file("--vtk", args.vtk)
+        output_folder("--vtk", args.vtk)
         try:
             print(json.dumps({"files": [str(export_vtk_series(result, args.vtk, args.every))]}, indent=2))
         except AnimationError as exc:
@@ -79,7 +79,7 @@ def cmd_plot(args) -> int:
     """Write the figures of a result file; print the files written as JSON."""
     result = load_result("RESULT", args.result)
     out = args.out if args.out is not None else args.result.parent
-    not_a_file("--out", out)
+    output_folder("--out", out)
     files = figures_from_attributes(result, out, FigureFormat(args.format, args.dpi))
     print(json.dumps({"figures": [str(f) for f in files]}, indent=2))
     return 0

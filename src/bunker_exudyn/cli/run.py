@@ -8,7 +8,7 @@ import sys
 from dataclasses import replace
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, not_a_file, path_arg, positive, progress_printer,
+    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, output_folder, path_arg, positive, progress_printer,
     run_option, run_options, settle_cache)
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
@@ -79,7 +79,7 @@ def add_parser(sub) -> None:
 
 def cmd_tracking(args) -> int:
     """``run tracking``: pure pursuit along a path with the full or the reduced model."""
-    not_a_file("--out", args.out)
+    output_folder("--out", args.out)
     settle_cache(args)  # checked for both models; the reduced model does not settle
     path = tracking.builtin_path(args.path)
     x0, y0, yaw0 = path.start_pose()
@@ -123,7 +123,7 @@ def command(args) -> int:
     """Run the study of ``args`` (or tracking); exit 0, 1 if it diverged, 130/143 on a signal."""
     if args.study == "tracking":
         return cmd_tracking(args)
-    not_a_file("--out", args.out)
+    output_folder("--out", args.out)
     settle_cache(args)
     _check_command(args)
     if args.terrain is not None:  # name the option (make_study loads it again: cheap)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from bunker_exudyn.cli.common import EXIT_DIVERGED, not_a_file, path_arg, positive
+from bunker_exudyn.cli.common import EXIT_DIVERGED, output_folder, path_arg, positive
 from bunker_exudyn.studies import sweep
 
 
@@ -26,7 +26,7 @@ def add_parser(sub) -> None:
 def command(args) -> int:
     """Run or resume a sweep; exit 0 if every point completed, 1 if a point diverged, failed or is unfinished."""
     spec = sweep.load_spec(args.spec)
-    not_a_file("--out", args.out)
+    output_folder("--out", args.out)
     done = sum(r.get("event") == "finished" for r in sweep.check_resumable(spec, args.out, args.restart))
     show = None if args.quiet else (lambda p: print(sweep.format_progress(p), file=sys.stderr, flush=True))
     with sweep.open_executor(args.workers, args.scheduler) as (executor, slots):

@@ -5,7 +5,7 @@ import json
 import sys
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, not_a_file, path_arg, positive, progress_printer,
+    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, output_folder, path_arg, positive, progress_printer,
     run_option, settle_cache)
 from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.studies.report import run_validation, write_report
@@ -49,7 +49,7 @@ def cmd_validate(args) -> int:
     for name, folder in (("--inputs-dir", args.inputs_dir), ("--reference-dir", args.reference_dir)):
         if folder is not None and not folder.is_dir():
             raise UsageError(f"{name}: {folder} is not a directory")
-    not_a_file("--out", args.out)
+    output_folder("--out", args.out)
     with stop_on_signals() as stop:
         report, summaries = run_validation(
             args.out, duration_scale=args.duration_scale, duration_s=args.duration, elements=args.elements,
