@@ -207,7 +207,7 @@ CASES = {
          ["file.txt", "--out must be a directory"]),
         ("xi nan", ["compaction", "{no_points.h5}", "--out", "{missing}", "--xi", "nan"], ["--xi", "(0, 20]"]),
         ("depth zero", ["compaction", "{no_points.h5}", "--out", "{missing}", "--depths-m", "0.1", "0"],
-         ["--depths-m", "(0, 100]"]),
+         ["--depths-m", "[0.01, 100]"]),
         ("precompression negative", ["compaction", "{no_points.h5}", "--out", "{missing}", "--precompression-kPa", "-5"],
          ["--precompression-kPa", "(0, 100000]"]),
         ("cell too large", ["compaction", "{no_points.h5}", "--out", "{missing}", "--cell-m", "2"], ["--cell-m", "(0, 1]"]),

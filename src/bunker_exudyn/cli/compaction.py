@@ -5,6 +5,7 @@ import json
 
 from bunker_exudyn.cli.common import path_arg, positive
 from bunker_exudyn.studies.compaction import DEFAULT_CELL_M, DEFAULT_DEPTHS_M, DEFAULT_XI, run_assessment
+from bunker_exudyn.studies.compaction.assessment import DEPTH_RANGE
 
 
 def add_parser(sub) -> None:
@@ -15,8 +16,9 @@ def add_parser(sub) -> None:
     c.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
     c.add_argument("--xi", type=positive("--xi", 0.0, 20.0), default=DEFAULT_XI,
                    help=f"concentration factor (3 Boussinesq, 4 hard, 5 normal, 6 soft soil; default {DEFAULT_XI:g})")
-    c.add_argument("--depths-m", nargs="+", type=positive("--depths-m", 0.0, 100.0), default=list(DEFAULT_DEPTHS_M),
-                   help="depths below the contact for the stress maps [m] (default 0.1 0.2 0.3 0.5)")
+    c.add_argument("--depths-m", nargs="+", type=positive("--depths-m", DEPTH_RANGE.lo, DEPTH_RANGE.hi, closed=True),
+                   default=list(DEFAULT_DEPTHS_M),
+                   help="depths below the contact for the stress maps, 0.01 to 100 [m] (default 0.1 0.2 0.3 0.5)")
     c.add_argument("--precompression-kPa", dest="precompression_kPa", type=positive("--precompression-kPa", 0.0, 1e5),
                    default=None, help="soil precompression stress for the risk maps [kPa] (default: no risk map)")
     c.add_argument("--cell-m", type=positive("--cell-m", 0.0, 1.0), default=DEFAULT_CELL_M,

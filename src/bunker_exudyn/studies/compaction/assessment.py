@@ -13,6 +13,7 @@ import numpy as np
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.physics.soil_stress import DEFAULT_XI
+from bunker_exudyn.schema import Range
 from bunker_exudyn.studies.compaction.field import (
     CompactionError, ContactField, DEFAULT_CELL_M, Grid, contact_field, load_result, sample_durations_s)
 from bunker_exudyn.studies.compaction.maps import (
@@ -51,13 +52,20 @@ def compaction_risk_class(stress_ratio) -> np.ndarray:
     return np.digitize(np.asarray(stress_ratio, dtype=float), RISK_RATIO_BOUNDS).astype(int)
 
 
+#: Depths the stress maps may be asked for [m]: the stress grid cell at depth z is z times
+#: STRESS_RESOLUTION_PER_DEPTH (z / 10), so a depth below 1 cm would need cells below 1 mm over the
+#: whole footprint (a depth of 1e-9 m asked for an array beyond the address space); compaction
+#: of agricultural soil is assessed at 0.1-0.5 m.
+DEPTH_RANGE = Range(0.01, 100.0, unit="m")
+
+
 def _check_settings(xi: float, depths_m, cell_m: float, precompression_Pa: float | None,
                     time_stride: int | None) -> tuple[float, ...]:
     if not (math.isfinite(xi) and 0.0 < xi <= 20.0):
         raise CompactionError("xi", f"concentration factor must be in (0, 20] (got {xi:g})")
     depths = tuple(sorted({float(z) for z in depths_m}))
-    if not depths or not all(math.isfinite(z) and 0.0 < z <= 100.0 for z in depths):
-        raise CompactionError("depths_m", f"depths must be in (0, 100] m, at least one (got {list(depths_m)})")
+    if not depths or not all(DEPTH_RANGE.contains(z) for z in depths):
+        raise CompactionError("depths_m", f"depths must be in {DEPTH_RANGE.text()}, at least one (got {list(depths_m)})")
     if not (math.isfinite(cell_m) and 0.0 < cell_m <= 1.0):
         raise CompactionError("cell_m", f"cell size must be in (0, 1] m (got {cell_m:g})")
     if precompression_Pa is not None and not (math.isfinite(precompression_Pa) and precompression_Pa > 0.0):
