@@ -26,7 +26,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from bunker_exudyn.schema import InputError, Range, read_input, short
+from bunker_exudyn.schema import InputError, Range, is_number, read_input, short
 
 SCHEMA_VERSION = 1
 
@@ -428,20 +428,12 @@ def _number(value: Any, typ: Any, meta: Any, file: str, key: str, unit: str) -> 
     if typ is int:
         if not isinstance(value, int):
             raise ParameterError(f"{file}: '{key}' must be an integer (got {short(value)})")
-    elif not _finite(value):
+    elif not is_number(value):
         raise ParameterError(f"{file}: '{key}' must be finite (got {short(value)})")
     allowed = meta.get("range")
     if allowed is not None and not allowed.contains(value):
         raise ParameterError(f"{file}: '{key}' = {short(value)} is outside the allowed range {allowed.text()}")
     return typ(value) if typ in (int, float) else value
-
-
-def _finite(value: int | float) -> bool:
-    """True for a number that is a finite float (an int beyond the float range is not)."""
-    try:
-        return math.isfinite(float(value))
-    except OverflowError:
-        return False
 
 
 def _check_consistency(p: VehicleParameters, file: str) -> None:

@@ -40,10 +40,6 @@ class OptionField:
     kind: str
     allowed: Range = Range()
 
-    def describe(self) -> str:
-        """The allowed values in words, e.g. ``in (0, 3600] s``."""
-        return "a non-empty string" if self.kind in ("path", "terrain") else f"in {self.allowed.text()}"
-
     def check(self, value: Any) -> Any:
         """``value`` as the option's type; ValueError (one line) if it is outside the range."""
         if self.kind in ("path", "terrain"):
