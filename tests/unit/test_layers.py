@@ -1,8 +1,8 @@
 """The package's folders are layers: a module imports only from its own layer or the ones below.
 
 Order (floor first): jit and schema helpers, params and io, physics, model, simulation, studies,
-cli. Checked on every import statement of the source (function-level imports included), so a
-new import that runs up a layer fails here. Also: only the CLI uses argparse.
+interfaces (Gymnasium, FMU, ROS), cli. Checked on every import statement of the source
+(function-level imports included), so a new import that runs up a layer fails here. Also: only the CLI uses argparse.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import bunker_exudyn
 
 PACKAGE = Path(bunker_exudyn.__file__).resolve().parent
 RANK = {"jit": 0, "schema": 0, "data": 0, "params": 1, "io": 1, "physics": 2, "model": 3, "simulation": 4, "studies": 5,
-        "cli": 6, "__main__": 7}
+        "interfaces": 6, "cli": 7, "__main__": 8}
 
 
 def _layer(module: str) -> str | None:

@@ -1,5 +1,6 @@
 """The ``bunker-exudyn`` command: one module per subcommand (``cli/run.py``, ``cli/validation.py``,
-``cli/results.py``, ``cli/identify.py``, ``cli/rig.py``, ``cli/sweep.py``, ``cli/compaction.py``),
+``cli/results.py``, ``cli/identify.py``, ``cli/rig.py``, ``cli/sweep.py``, ``cli/compaction.py``,
+``cli/fmu.py``),
 each with ``add_parser(sub)`` and its command functions; ``cli/common.py`` holds what they share.
 
 Bad input gets one line naming the file, field and allowed range, and exit code 2; a run that
@@ -13,7 +14,7 @@ import sys
 import warnings
 
 import bunker_exudyn
-from bunker_exudyn.cli import compaction, identify, results, rig, run, sweep, validation
+from bunker_exudyn.cli import compaction, fmu, identify, results, rig, run, sweep, validation
 from bunker_exudyn.cli.common import (
     EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, Parser, UsageError, progress_printer, warning_line)
 from bunker_exudyn.schema import InputError, one_line
@@ -21,12 +22,12 @@ from bunker_exudyn.schema import InputError, one_line
 __all__ = ["main", "build_parser", "UsageError", "EXIT_BAD_INPUT", "EXIT_DIVERGED", "EXIT_INTERNAL",
            "progress_printer"]
 
-_SUBCOMMAND_MODULES = (validation, results, identify, rig, sweep, compaction)
+_SUBCOMMAND_MODULES = (validation, results, identify, rig, sweep, compaction, fmu)
 #: Subcommand -> the function that runs it.
 COMMANDS = {"run": run.command, "report": validation.cmd_report, "validate": validation.cmd_validate,
             "rig": rig.command, "sweep": sweep.command, "compaction": compaction.command,
             "identify": identify.command, "plot": results.cmd_plot, "export": results.cmd_export,
-            "animate": results.cmd_animate}
+            "animate": results.cmd_animate, "export-fmu": fmu.command}
 
 
 def build_parser() -> argparse.ArgumentParser:

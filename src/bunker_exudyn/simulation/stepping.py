@@ -20,12 +20,13 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 
 from bunker_exudyn.io.results import Result, source_sha256
 from bunker_exudyn.model.track_geometry import effective_rolling_radius
-from bunker_exudyn.model.vehicle import sprocket_state
+from bunker_exudyn.model.vehicle import VehicleModel, sprocket_state
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.simulation.commands import ControllerMap, DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
@@ -314,11 +315,17 @@ class Simulation(SteppingSimulation):
         Where the settled state is restored from or kept (as for ``Study.run``; the settling
         of a controller-in-the-loop run has zero input too, so it shares the state with the
         studies of the same vehicle, terrain and pose).
+    customise : callable, optional
+        ``customise(mbs, model)`` adds your own Exudyn items (a payload, a sensor, a load) to the
+        assembled vehicle before the solver starts; the system is assembled again after it. The
+        vehicle's nodes, bodies and markers are in ``model`` (:class:`VehicleModel`). A customised
+        system settles itself (the settle cache, which cannot know your items, is not used).
     """
 
     def __init__(self, study: Study, imu_noise: ImuNoise = ImuNoise(),
                  controller: ControllerMap = DEFAULT_CONTROLLER_MAP, max_wall_s: float | None = None,
-                 settle_cache: SettleCache | None = None) -> None:
+                 settle_cache: SettleCache | None = None,
+                 customise: Callable[[Any, VehicleModel], None] | None = None) -> None:
         super().__init__(imu_noise, controller)
         self.study = study
         self.name = study.name
@@ -326,7 +333,12 @@ class Simulation(SteppingSimulation):
         self.drive = LiveFilteredSpeeds(p.drive.speed_filter_cutoff_Hz, "controller in the loop")
         sc, mbs, model = build_model(p, study.terrain, self.drive, study.elements_per_track, study.pose,
                                      study.pretension_N, study.solver.force_path)
+        if customise is not None:
+            customise(mbs, model)
+            mbs.Assemble()
+            settle_cache = None
         self._system = (sc, mbs)
+        self._customise = customise
         self.model = model
         self.rolling_radius_m = effective_rolling_radius(p, model.tracks["left"].layout)
         self._settling = plan_settling(study, mbs, model, settle_cache, source_sha256())
@@ -348,7 +360,8 @@ class Simulation(SteppingSimulation):
                overrides: list[str] | None = None, x_m: float = 0.0, y_m: float = 0.0, yaw_deg: float = 0.0,
                settle_s: float | None = None, step_s: float | None = None, record_element_fields: bool = False,
                imu_noise: ImuNoise = ImuNoise(), max_wall_s: float | None = None,
-               settle_cache: SettleCache | None = None) -> "Simulation":
+               settle_cache: SettleCache | None = None,
+               customise: Callable[[Any, VehicleModel], None] | None = None) -> "Simulation":
         """A simulation set up like ``bunker-exudyn run`` would from the same options.
 
         ``terrain`` is a built-in terrain or soil name or a TOML path (default linoleum),
@@ -360,7 +373,18 @@ class Simulation(SteppingSimulation):
                              x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s, duration=1.0)
         study = replace(manoeuvre_study("rest", options), name="closed-loop", description="controller in the loop",
                         record_element_fields=record_element_fields)
-        return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache)
+        return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)
+
+    @property
+    def exudyn_system(self):
+        """The Exudyn ``MainSystem`` (``mbs``) of the vehicle, for reading any item's output (items
+        are added with ``customise``; adding them later needs a new Simulation)."""
+        return self._system[1]
+
+    @property
+    def exudyn_container(self):
+        """The Exudyn ``SystemContainer`` holding :attr:`exudyn_system` (e.g. for visualisation)."""
+        return self._system[0]
 
     @property
     def time_s(self) -> float:
@@ -417,6 +441,8 @@ class Simulation(SteppingSimulation):
         attributes = study.result_attributes(self.model, stats, status, 0.0, self._settling.description)
         attributes.update({"inputs_source": "controller in the loop (stepping API)", "inputs_sha256": "",
                            "imu_noise": asdict(self.imu_noise), "controller_map": asdict(self.controller)})
+        if self._customise is not None:  # the file says the system is not the built-in vehicle alone
+            attributes["customised_by"] = getattr(self._customise, "__qualname__", repr(self._customise))
         return Result(channels, attributes)
 
     def close(self) -> None:

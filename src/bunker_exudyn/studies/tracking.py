@@ -226,16 +226,7 @@ def write_tracking_outputs(outcome: TrackingOutcome, path: Path2D, out_dir: str 
     (out / "summary.json").write_text(json.dumps(outcome.summary, indent=2))
     r = outcome.result
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
-    a.plot(path.xy_m[:, 0], path.xy_m[:, 1], "k--", lw=1, label="path")
-    xy = r["chassis/position_m"]
-    a.plot(xy[:, 0], xy[:, 1], "C0", label="vehicle")
-    a.plot(xy[0, 0], xy[0, 1], "go", label="start")
-    a.plot(xy[-1, 0], xy[-1, 1], "rs", label="end")
-    a.set_aspect("equal")
-    a.set_xlabel("x [m]")
-    a.set_ylabel("y [m]")
-    a.legend(loc="best")
-    a.grid(True)
+    draw_path_view(a, path, r["chassis/position_m"][:, :2])
     b.plot(r["time_s"], 1e3 * r["tracking/cross_track_error_m"])
     b.set_xlabel("t [s]")
     b.set_ylabel("cross-track error [mm]")
@@ -245,3 +236,28 @@ def write_tracking_outputs(outcome: TrackingOutcome, path: Path2D, out_dir: str 
     fig.tight_layout()
     fig.savefig(out / "tracking.png", dpi=110)
     plt.close(fig)
+
+
+def draw_path_view(ax, path: Path2D, xy_m: np.ndarray, pose: tuple[float, float, float] | None = None,
+                   footprint_m: tuple[float, float] = (1.0, 0.7)) -> None:
+    """Top view on ``ax``: the path, the driven trajectory ``xy_m`` (n, 2) [m] with its start and
+    end, and with ``pose`` (x [m], y [m], yaw [rad]) the vehicle's footprint (length, width [m])
+    there, its nose marked."""
+    ax.plot(path.xy_m[:, 0], path.xy_m[:, 1], "k--", lw=1, label="path")
+    if len(xy_m):
+        ax.plot(xy_m[:, 0], xy_m[:, 1], "C0", label="vehicle")
+        ax.plot(xy_m[0, 0], xy_m[0, 1], "go", label="start")
+        ax.plot(xy_m[-1, 0], xy_m[-1, 1], "rs", label="end")
+    if pose is not None:
+        x, y, yaw = pose
+        half_l, half_w = 0.5 * footprint_m[0], 0.5 * footprint_m[1]
+        corners = np.array([[half_l, half_w], [-half_l, half_w], [-half_l, -half_w], [half_l, -half_w], [half_l, half_w]])
+        c, s = math.cos(yaw), math.sin(yaw)
+        world = corners @ np.array([[c, s], [-s, c]]) + (x, y)
+        ax.plot(world[:, 0], world[:, 1], "C3-", lw=1.5)
+        ax.plot([x, x + half_l * c], [y, y + half_l * s], "C3-", lw=1.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="best")
+    ax.grid(True)

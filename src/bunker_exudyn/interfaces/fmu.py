@@ -1,0 +1,215 @@
+"""FMI 2.0 co-simulation FMU of the reduced or the full model (``bunker-exudyn export-fmu``).
+
+Built with ``pythonfmu`` (``pip install 'bunker-exudyn[fmu]'``): the FMU holds a small Python
+script whose slave class is :class:`BunkerFmuSlave`, and pythonfmu's binary that embeds a Python
+interpreter. So at run time the FMU needs **Python 3 (shared libpython) with this package
+installed** (the same version the FMU was exported from is safest); a master that runs inside
+such a Python (fmpy) works as it is, another master (OpenModelica, Simulink, a C++ or ROS
+co-simulation master) needs that Python on its library path and ``PYTHONPATH`` pointing at the
+environment where bunker-exudyn is installed. Platforms: what pythonfmu ships binaries for
+(Linux x86_64, Windows x86_64).
+
+Interface (names carry their SI units; the descriptions in ``modelDescription.xml`` too):
+
+* parameters: ``terrain`` (string: reduced = an identified parameter set or its TOML path; full =
+  a terrain or soil name or TOML), ``start_x_m``, ``start_y_m``, ``start_yaw_rad``,
+  ``sprocket_command`` (false: the inputs ``v_cmd``/``omega_cmd`` are used; true:
+  ``sprocket_*_cmd``); full model also ``elements`` and ``settle_s``;
+* inputs: ``v_cmd_m_per_s``, ``omega_cmd_rad_per_s``, ``sprocket_right_cmd_rad_per_s``,
+  ``sprocket_left_cmd_rad_per_s``, held over each communication step (zero-order hold, as the
+  stepping API);
+* outputs: :data:`OUTPUTS` (pose, velocities, IMU, sprocket speeds and torques, track slip).
+
+Not supported: rollback (``canGetAndSetFMUstate`` is false, so no step rejection by the master),
+variable communication steps below the solver step of the full model (each step must be a whole
+number of solver steps for the full model's recorded grid; others still run), model exchange.
+The full model settles when the FMU leaves initialisation (seconds to a minute, a settle cache in
+the system's temporary folder makes later instantiations of the same terrain and pose fast).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+from typing import Callable
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+from bunker_exudyn.model.reduced import load_reduced_parameters
+from bunker_exudyn.params.terrain_files import load_terrain
+from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
+from bunker_exudyn.simulation.settling import SettleCache
+from bunker_exudyn.simulation.solver import SimulationDiverged
+from bunker_exudyn.simulation.stepping import Observation, Simulation
+
+MODELS = ("reduced", "full")
+
+
+def _component(field: str, index: int) -> Callable[[Observation], float]:
+    return lambda obs: float(getattr(obs, field)[index])
+
+
+def _slip(index: int) -> Callable[[Observation], float]:
+    # undefined (NaN) while the sprocket stands: 0 for masters that cannot take NaN
+    return lambda obs: float(obs.track_slip[index]) if math.isfinite(obs.track_slip[index]) else 0.0
+
+
+def _xyz(prefix: str, field: str, unit: str, what: str) -> list[tuple[str, str, Callable[[Observation], float]]]:
+    return [(f"{prefix}_{axis}_{unit}", f"{what}, {axis} [{unit.replace('_per_', '/')}]", _component(field, i))
+            for i, axis in enumerate("xyz")]
+
+
+#: FMU outputs: (name, description, value from the Observation).
+OUTPUTS: list[tuple[str, str, Callable[[Observation], float]]] = [
+    *_xyz("position", "position_m", "m", "chassis reference point, world (REP 103)"),
+    ("roll_rad", "roll [rad]", _component("rpy_rad", 0)),
+    ("pitch_rad", "pitch [rad] (nose up is negative, REP 103)", _component("rpy_rad", 1)),
+    ("yaw_rad", "heading [rad]", _component("rpy_rad", 2)),
+    *_xyz("velocity", "velocity_m_per_s", "m_per_s", "velocity, world"),
+    *_xyz("velocity_vehicle", "velocity_vehicle_m_per_s", "m_per_s", "velocity, vehicle frame"),
+    *_xyz("angular_velocity", "angular_velocity_rad_per_s", "rad_per_s", "angular velocity, world"),
+    *_xyz("imu_specific_force", "imu_specific_force_m_per_s2", "m_per_s2", "IMU specific force (+g up at rest)"),
+    *_xyz("imu_angular_rate", "imu_angular_rate_rad_per_s", "rad_per_s", "IMU angular rate"),
+    ("sprocket_speed_right_rad_per_s", "right sprocket speed relative to the chassis [rad/s]",
+     _component("sprocket_speed_rad_per_s", 0)),
+    ("sprocket_speed_left_rad_per_s", "left sprocket speed relative to the chassis [rad/s]",
+     _component("sprocket_speed_rad_per_s", 1)),
+    ("sprocket_torque_right_N_m", "right chain torque [N m]", _component("sprocket_torque_N_m", 0)),
+    ("sprocket_torque_left_N_m", "left chain torque [N m]", _component("sprocket_torque_N_m", 1)),
+    ("track_slip_right", "right track longitudinal slip [-] (0 while the sprocket stands)", _slip(0)),
+    ("track_slip_left", "left track longitudinal slip [-] (0 while the sprocket stands)", _slip(1)),
+]
+INPUTS = (("v_cmd_m_per_s", "commanded forward speed V [m/s]"),
+          ("omega_cmd_rad_per_s", "commanded yaw rate omega [rad/s]"),
+          ("sprocket_right_cmd_rad_per_s", "right sprocket speed command [rad/s] (with sprocket_command)"),
+          ("sprocket_left_cmd_rad_per_s", "left sprocket speed command [rad/s] (with sprocket_command)"))
+
+
+class BunkerFmuSlave(Fmi2Slave):
+    """The stepping API as an FMI 2.0 co-simulation slave (module docstring: the interface).
+
+    The exported script subclasses it and sets ``model_kind`` and ``default_terrain``.
+    """
+
+    author = "bunker-exudyn"
+    description = "AgileX BUNKER PRO tracked robot (bunker-exudyn)"
+    model_kind = "reduced"
+    default_terrain = "linoleum"
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.terrain = self.default_terrain
+        self.start_x_m = self.start_y_m = self.start_yaw_rad = 0.0
+        self.sprocket_command = False
+        self.elements, self.settle_s = 80, 0.0
+        self.sim: Simulation | ReducedSimulation | None = None
+        self._values = {name: 0.0 for name, _, _ in OUTPUTS}
+        self._inputs = {name: 0.0 for name, _ in INPUTS}
+        fixed = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
+        self.register_variable(String("terrain", description="terrain (reduced: identified parameter set)", **fixed))
+        for name, what in (("start_x_m", "start x [m]"), ("start_y_m", "start y [m]"),
+                           ("start_yaw_rad", "start heading [rad]")):
+            self.register_variable(Real(name, description=what, **fixed))
+        self.register_variable(Boolean("sprocket_command", description="inputs are sprocket speeds, not (V, omega)",
+                                       **fixed))
+        if self.model_kind == "full":
+            self.register_variable(Integer("elements", description="elements per track [-]", **fixed))
+            self.register_variable(Real("settle_s", description="settling time before t = 0 [s] (0: default)", **fixed))
+        for name, what in INPUTS:
+            self.register_variable(Real(name, description=what, causality=Fmi2Causality.input,
+                                        getter=self._getter(self._inputs, name), setter=self._setter(name)))
+        for name, what, _ in OUTPUTS:
+            self.register_variable(Real(name, description=what, causality=Fmi2Causality.output,
+                                        getter=self._getter(self._values, name)))
+
+    @staticmethod
+    def _getter(table: dict, name: str) -> Callable[[], float]:
+        return lambda: table[name]
+
+    def _setter(self, name: str) -> Callable[[float], None]:
+        def setter(value: float) -> None:
+            self._inputs[name] = float(value)
+        return setter
+
+    def _make_sim(self) -> Simulation | ReducedSimulation:
+        pose = (float(self.start_x_m), float(self.start_y_m), float(self.start_yaw_rad))
+        if self.model_kind == "reduced":
+            return ReducedSimulation(load_reduced_parameters(self.terrain), pose)
+        cache = SettleCache(Path(tempfile.gettempdir()) / "bunker_exudyn_fmu_settle_cache")
+        return Simulation.create(terrain=self.terrain, elements=int(self.elements), x_m=pose[0], y_m=pose[1],
+                                 yaw_deg=math.degrees(pose[2]), settle_s=float(self.settle_s) or None,
+                                 settle_cache=cache)
+
+    def _publish(self) -> None:
+        obs = self.sim.observe()
+        for name, _, value in OUTPUTS:
+            self._values[name] = value(obs)
+
+    def exit_initialization_mode(self) -> None:
+        self.sim = self._make_sim()
+        self._publish()
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        i = self._inputs
+        try:
+            if self.sprocket_command:
+                self.sim.step(step_size, sprocket_rad_per_s=(i["sprocket_right_cmd_rad_per_s"],
+                                                             i["sprocket_left_cmd_rad_per_s"]))
+            else:
+                self.sim.step(step_size, v_m_per_s=i["v_cmd_m_per_s"], omega_rad_per_s=i["omega_cmd_rad_per_s"])
+        except (SimulationDiverged, ValueError) as exc:
+            self.log(f"bunker-exudyn: {exc}", Fmi2Status.error)
+            return False
+        self._publish()
+        return True
+
+    def terminate(self) -> None:
+        if isinstance(self.sim, Simulation):
+            self.sim.close()
+
+
+def slave_script(model: str, terrain: str) -> str:
+    """The Python script packed into the FMU: a subclass of :class:`BunkerFmuSlave` fixing the model
+    kind and the default terrain."""
+    class_name = "BunkerExudynReduced" if model == "reduced" else "BunkerExudynFull"
+    return textwrap.dedent(f'''\
+        """FMU slave of bunker-exudyn ({model} model); needs Python with bunker-exudyn installed."""
+        from bunker_exudyn.interfaces.fmu import BunkerFmuSlave
+
+
+        class {class_name}(BunkerFmuSlave):
+            model_kind = {model!r}
+            default_terrain = {terrain!r}
+        ''')
+
+
+def export_fmu(model: str, out: str | Path, terrain: str | None = None) -> Path:
+    """Write the FMU of ``model`` (``reduced`` or ``full``) to ``out`` (a ``.fmu`` path) with
+    ``terrain`` as the default of its ``terrain`` parameter (checked now). Returns the path."""
+    from pythonfmu.builder import FmuBuilder
+
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {', '.join(MODELS)} (got {model!r})")
+    out = Path(out)
+    if out.suffix.lower() != ".fmu":
+        raise ValueError(f"{out}: the FMU file name must end in .fmu")
+    terrain = terrain or "linoleum"
+    if model == "reduced":  # a bad name or file fails now, with the reader's one-line error
+        load_reduced_parameters(terrain)
+    else:
+        load_terrain(terrain)
+    stem = f"bunker_exudyn_{model}_fmu"
+    with tempfile.TemporaryDirectory(prefix="bunker_fmu_") as folder:
+        script = Path(folder) / f"{stem}.py"
+        script.write_text(slave_script(model, terrain))
+        sys.modules.pop(stem, None)  # the builder imports the script by name: not a stale one
+        try:
+            built = FmuBuilder.build_FMU(script, dest=out)
+        finally:
+            sys.modules.pop(stem, None)
+            if folder in sys.path:
+                sys.path.remove(folder)
+    return Path(built)
