@@ -98,3 +98,20 @@ def test_fmu_parameters_and_sprocket_commands(reduced_fmu):
     assert run["yaw_rad"][-1] > 0.5  # right faster than left: a left turn
 
 
+
+
+def test_full_model_fmu_runs_a_short_horizon(tmp_path):
+    """0.1 s of driving at V = 0.5 m/s (N = 40, settled 0.4 s): the FMU starts at rest with +g on
+    its IMU (1 %: the settling residual, as tests/integration/test_gym_full.py) and the sprockets
+    follow the command through the robot's speed filter (both forward, equal: straight)."""
+    fmu = export_fmu("full", tmp_path / "bunker_full.fmu")
+    inputs = np.array([(0.0, 0.5), (0.1, 0.5)], dtype=[("time", float), ("v_cmd_m_per_s", float)])
+    run = simulate_fmu(fmu, stop_time=0.1, step_size=0.02, output_interval=0.02, input=inputs,
+                       start_values={"elements": 40, "settle_s": 0.4},
+                       output=["imu_specific_force_z_m_per_s2", "sprocket_speed_right_rad_per_s",
+                               "sprocket_speed_left_rad_per_s", "position_x_m", "yaw_rad"])
+    assert len(run) == 6 and run["time"][-1] == pytest.approx(0.1)
+    assert run["imu_specific_force_z_m_per_s2"][0] == pytest.approx(9.81, rel=0.01)
+    right, left = run["sprocket_speed_right_rad_per_s"], run["sprocket_speed_left_rad_per_s"]
+    assert right[-1] > 1.0 and right[-1] == pytest.approx(left[-1], rel=0.02)
+    assert abs(run["yaw_rad"][-1]) < 1e-3

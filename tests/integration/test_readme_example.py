@@ -19,3 +19,15 @@ def test_readme_stepping_example_runs(tmp_path, monkeypatch, capsys):
     from bunker_exudyn.io.results import Result
     saved = Result.from_hdf5(tmp_path / "results" / "closed_loop" / "result.h5")
     assert saved.completed and abs(saved["time_s"][-1] - 0.3) < 1e-9
+
+
+def test_readme_gymnasium_example_runs(capsys):
+    text = README.read_text(encoding="utf-8")
+    section = text[text.index("## Gymnasium, FMU, ROS 2"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {"__name__": "readme_gym_example"})
+    out = capsys.readouterr().out
+    # the pure pursuit reaches the end of the 8 m lane change, close to the path
+    match = re.search(r"path end reached at t = (\d+\.\d+) s, cross-track error (\d+\.\d) mm", out)
+    assert match, out
+    assert 15.0 < float(match.group(1)) < 20.0 and float(match.group(2)) < 50.0

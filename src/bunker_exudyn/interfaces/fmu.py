@@ -1,13 +1,13 @@
 """FMI 2.0 co-simulation FMU of the reduced or the full model (``bunker-exudyn export-fmu``).
 
 Built with ``pythonfmu`` (``pip install 'bunker-exudyn[fmu]'``): the FMU holds a small Python
-script whose slave class is :class:`BunkerFmuSlave`, and pythonfmu's binary that embeds a Python
-interpreter. So at run time the FMU needs **Python 3 (shared libpython) with this package
-installed** (the same version the FMU was exported from is safest); a master that runs inside
-such a Python (fmpy) works as it is, another master (OpenModelica, Simulink, a C++ or ROS
-co-simulation master) needs that Python on its library path and ``PYTHONPATH`` pointing at the
-environment where bunker-exudyn is installed. Platforms: what pythonfmu ships binaries for
-(Linux x86_64, Windows x86_64).
+script whose slave class subclasses :class:`BunkerFmuSlave`, and pythonfmu's binary, which runs
+it through the Python C API of the process that loads it. So at run time the FMU needs **Python
+with this package installed**: a Python master (fmpy) runs it as it is; a C/C++/ROS master,
+Simulink or OpenModelica must load a shared libpython of such a Python first (docs/controllers.md;
+not tested here). Platforms: what pythonfmu ships binaries for (Linux x86_64, Windows x86_64).
+A pythonfmu FMU cannot be instantiated again in a process after its first instance was freed
+(pythonfmu issue #228): one simulation per process, or keep the instance.
 
 Interface (names carry their SI units; the descriptions in ``modelDescription.xml`` too):
 
@@ -21,9 +21,7 @@ Interface (names carry their SI units; the descriptions in ``modelDescription.xm
 * outputs: :data:`OUTPUTS` (pose, velocities, IMU, sprocket speeds and torques, track slip).
 
 Not supported: rollback (``canGetAndSetFMUstate`` is false, so no step rejection by the master),
-variable communication steps below the solver step of the full model (each step must be a whole
-number of solver steps for the full model's recorded grid; others still run), model exchange.
-The full model settles when the FMU leaves initialisation (seconds to a minute, a settle cache in
+model exchange, changing a parameter after initialisation. The full model settles when the FMU leaves initialisation (seconds to a minute, a settle cache in
 the system's temporary folder makes later instantiations of the same terrain and pose fast).
 """
 from __future__ import annotations
