@@ -18,6 +18,7 @@ from bunker_exudyn.cli import compaction, fmu, identify, results, rig, run, swee
 from bunker_exudyn.cli.common import (
     EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, Parser, UsageError, progress_printer, warning_line)
 from bunker_exudyn.schema import InputError, one_line
+from bunker_exudyn.simulation.stopping import Terminated
 
 __all__ = ["main", "build_parser", "UsageError", "EXIT_BAD_INPUT", "EXIT_DIVERGED", "EXIT_INTERNAL",
            "progress_printer"]
@@ -60,6 +61,9 @@ def _dispatch(argv: list[str], debug: bool) -> int:
             raise
         print(f"error: {one_line(exc) or type(exc).__name__}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except Terminated:  # SIGTERM in work that keeps its results on an exception (a sweep)
+        print("terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -7,7 +7,9 @@ import math
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
+from typing import Callable
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.schema import InputError, Range, one_line
@@ -21,6 +23,9 @@ EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 1
 
 EXIT_INTERNAL = 3
+
+#: The results could not be written where asked; they are where the one-line message says.
+EXIT_WRITE_FAILED = 4
 
 
 class UsageError(InputError):
@@ -161,6 +166,9 @@ def load_result(option: str, path: Path):
         result = Result.from_hdf5(path)
     except (OSError, KeyError, ValueError) as exc:
         raise UsageError(f"{option} {path}: not a readable result file ({one_line(exc)[:120]})") from None
+    invalid = result.first_invalid_channel()
+    if invalid is not None:
+        raise UsageError(f"{option} {path}: not a result file of this toolkit ({invalid})")
     missing = [c for c in ("time_s", "chassis/velocity_vehicle_m_per_s", "chassis/angular_velocity_rad_per_s",
                            "inputs/sprocket_speed_right_rad_per_s", "inputs/sprocket_speed_left_rad_per_s")
                if c not in result.channels]
@@ -182,15 +190,51 @@ def execute(study, args, summarise, write_outputs, print_summary: bool = True) -
                            checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0),
                            settle_cache=settle_cache(args), stop=stop)
     summary = summarise(study, result)
-    write_outputs(study, result, summary, args.out)
+    written = write_or_rescue(lambda folder: write_outputs(study, result, summary, folder), Path(args.out))
     if print_summary:
         print(json.dumps(summary, indent=2))
     for warning in summary.get("warnings", []):
         print(f"warning: {warning}", file=sys.stderr)
     if not result.completed:
         print(f"bunker-exudyn: {result.status}", file=sys.stderr)
+    if written != 0:
+        return written
+    if not result.completed:
         return stop.exit_code if stop.reason is not None else EXIT_DIVERGED
     return 0
+
+
+def rescue_folders(out: Path) -> list[Path]:
+    """Where results go when ``out`` cannot take them: a new folder next to it, then one in the
+    system's temporary folder (both named for the time, so nothing is overwritten)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    return [out.parent / f"{out.name}.rescued-{stamp}-{os.getpid()}",
+            Path(tempfile.gettempdir()) / f"bunker-exudyn-rescued-{out.name}-{stamp}-{os.getpid()}"]
+
+
+def write_or_rescue(write: Callable[[Path], None], out: Path) -> int:
+    """``write(out)``; if that fails with an OSError (read-only or full disk, folder gone), write
+    everything to the first :func:`rescue_folders` folder that takes it and say where in one line.
+    Returns 0, or EXIT_WRITE_FAILED (the results are in the rescue folder, or, when no folder took
+    them, lost, which the line says)."""
+    try:
+        write(out)
+        return 0
+    except OSError as exc:
+        reason = exc.strerror or one_line(exc)
+    tried = []
+    for folder in rescue_folders(out):
+        try:
+            write(folder)
+        except OSError as exc:
+            tried.append(f"{folder} ({exc.strerror or one_line(exc)})")
+            continue
+        print(f"error: cannot write the results to {out} ({reason}); everything computed is in {folder}",
+              file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    print(f"error: cannot write the results to {out} ({reason}) nor to {'; '.join(tried)}: they are lost",
+          file=sys.stderr)
+    return EXIT_WRITE_FAILED
 
 
 def warning_line(message, category, filename, lineno, line=None) -> str:

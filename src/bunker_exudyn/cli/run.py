@@ -9,7 +9,7 @@ from dataclasses import replace
 
 from bunker_exudyn.cli.common import (
     EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, output_folder, path_arg, positive, progress_printer,
-    run_option, run_options, settle_cache)
+    run_option, run_options, settle_cache, write_or_rescue)
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
 from bunker_exudyn.params.terrain import TerrainError
@@ -19,6 +19,7 @@ from bunker_exudyn.simulation.commands import (
     DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S)
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.stepping import Simulation
+from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.studies import tracking
 from bunker_exudyn.studies.registry import STUDY_NAMES, make_study, summarise, write_outputs
 from bunker_exudyn.studies.validation import load_reference
@@ -108,15 +109,20 @@ def cmd_tracking(args) -> int:
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
     args.out.mkdir(parents=True, exist_ok=True)
     limit = args.duration if args.duration is not None else 1.5 * path.length_m / speed + 2.0
-    outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
-                                  progress=progress_printer(limit, args.quiet), checkpoint_path=args.out / "result.h5",
-                                  checkpoint_every_s=args.checkpoint_every_s)
-    tracking.write_tracking_outputs(outcome, path, args.out, title)
+    with stop_on_signals() as stop:
+        outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
+                                      progress=progress_printer(limit, args.quiet),
+                                      checkpoint_path=args.out / "result.h5",
+                                      checkpoint_every_s=args.checkpoint_every_s, stop=stop)
+    written = write_or_rescue(lambda folder: tracking.write_tracking_outputs(outcome, path, folder, title), args.out)
     print(json.dumps(outcome.summary, indent=2))
     if outcome.summary["status"] != "completed":
         print(f"bunker-exudyn: {outcome.summary['status']}", file=sys.stderr)
-        return EXIT_DIVERGED
-    return 0
+    if written != 0:
+        return written
+    if stop.reason is not None:
+        return stop.exit_code
+    return EXIT_DIVERGED if outcome.summary["status"] != "completed" else 0
 
 
 def command(args) -> int:

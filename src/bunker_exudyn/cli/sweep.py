@@ -5,6 +5,7 @@ import json
 import sys
 
 from bunker_exudyn.cli.common import EXIT_DIVERGED, output_folder, path_arg, positive
+from bunker_exudyn.simulation.stopping import raise_on_sigterm
 from bunker_exudyn.studies import sweep
 
 
@@ -29,7 +30,9 @@ def command(args) -> int:
     output_folder("--out", args.out)
     done = sum(r.get("event") == "finished" for r in sweep.check_resumable(spec, args.out, args.restart))
     show = None if args.quiet else (lambda p: print(sweep.format_progress(p), file=sys.stderr, flush=True))
-    with sweep.open_executor(args.workers, args.scheduler) as (executor, slots):
+    # SIGTERM ends the sweep like Ctrl-C: running points recorded as interrupted, tables of the
+    # finished ones written, exit 143; a rerun resumes
+    with raise_on_sigterm(), sweep.open_executor(args.workers, args.scheduler) as (executor, slots):
         if not args.quiet:
             print(f"sweep {args.spec}: {len(spec.points)} points ({spec.method}, {done} already finished), "
                   f"{len(spec.metrics)} metrics, {slots} in flight -> {args.out}", file=sys.stderr)

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import io
 import json
+import os
 import platform
 import subprocess
 from dataclasses import dataclass, field
@@ -94,24 +96,64 @@ class Result:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.channels[name]
 
+    def first_invalid_channel(self) -> str | None:
+        """Why a read file cannot be a result (one line), or None: every channel must hold
+        numbers (a string or object dataset, e.g. a crafted ``time_s``, would fail deep inside a
+        study), and ``time_s`` a finite 1-D series."""
+        for name, data in self.channels.items():
+            if np.asarray(data).dtype.kind not in "biuf":
+                return f"channel {name} holds {np.asarray(data).dtype} values, not numbers"
+        t = self.channels.get("time_s")
+        if t is None:
+            return None
+        t = np.asarray(t)
+        if t.ndim != 1 or not np.all(np.isfinite(t)):
+            return "channel time_s must be a 1-D series of finite times [s]"
+        return None
+
     def window(self, start_s: float, end_s: float | None = None) -> np.ndarray:
         """Boolean mask of the samples with start_s <= t <= end_s."""
         t = self.channels["time_s"]
         return (t >= start_s) & (t <= (t[-1] if end_s is None else end_s))
 
     def to_hdf5(self, path: str | Path) -> Path:
-        """Write all channels and attributes; returns the path."""
+        """Write all channels and attributes; returns the path.
+
+        The HDF5 image is built in memory and then written as plain bytes to ``path.tmp``, which
+        replaces ``path`` atomically: a reader never sees a half-written file, and a write that
+        fails (full disk, read-only file system) raises an OSError, leaves the old file and no
+        ``.tmp``. (Written straight to disk, a full disk left HDF5 in a state that crashed the
+        interpreter at exit.) Costs one compressed copy of the result in memory while writing.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        with h5py.File(tmp, "w") as f:
+        image = io.BytesIO()
+        with h5py.File(image, "w") as f:
             for name, data in self.channels.items():
                 f.create_dataset(name, data=np.asarray(data), compression="gzip", compression_opts=4)
             _describe(f, self.channels)
             for key, value in self.attributes.items():
                 f.attrs[key] = value if isinstance(value, (int, float, str, np.number)) else json.dumps(value)
-        tmp.replace(path)  # atomic: a reader never sees a half-written file
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        try:
+            with open(tmp, "wb") as out:
+                out.write(image.getbuffer())
+                out.flush()
+                os.fsync(out.fileno())
+            tmp.replace(path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)  # a failed write (full disk, signal) leaves the old file, never a .tmp
+            raise
         return path
+
+    def checkpoint(self, path: str | Path) -> str | None:
+        """Write a checkpoint (:meth:`to_hdf5`); a write that fails (full disk, read-only folder)
+        does not raise but returns why (one line), so the run that checkpoints goes on."""
+        try:
+            self.to_hdf5(path)
+        except OSError as exc:
+            return f"checkpoint {path}: cannot write ({exc.strerror or exc})"
+        return None
 
     @classmethod
     def from_hdf5(cls, path: str | Path) -> "Result":

@@ -6,6 +6,11 @@ reported as a solver error. :func:`stop_on_signals` instead turns SIGINT and SIG
 step: the solve stops at the last completed step, the result keeps all samples, and its status
 is ``interrupted at t = ... s`` (SIGINT) or ``terminated at t = ... s`` (SIGTERM). A second
 SIGINT raises KeyboardInterrupt as usual.
+
+Work that is not one solve (a sweep waiting on its workers) uses :func:`raise_on_sigterm`
+instead: SIGTERM raises :class:`Terminated`, a KeyboardInterrupt, so the code that already keeps
+its results on Ctrl-C (the sweep's ledger and tables) keeps them on SIGTERM too, and the CLI
+exits 143.
 """
 from __future__ import annotations
 
@@ -52,3 +57,25 @@ def stop_on_signals() -> Iterator[StopRequest]:
     finally:
         for signum, old in previous.items():
             signal.signal(signum, old)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised as an exception by :func:`raise_on_sigterm` (exit code 143)."""
+
+
+@contextmanager
+def raise_on_sigterm() -> Iterator[None]:
+    """While the block runs, SIGTERM raises :class:`Terminated` in the main thread (the previous
+    handler is restored after it; outside the main thread nothing changes)."""
+    def handler(signum, frame) -> None:
+        raise Terminated("terminated (SIGTERM)")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

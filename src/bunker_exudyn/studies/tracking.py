@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -24,6 +25,8 @@ import numpy as np
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.simulation.solver import SimulationDiverged
+from bunker_exudyn.simulation.stopping import StopRequest
+from bunker_exudyn.simulation.study import CheckpointWarning
 
 #: Built-in paths (names for ``--path``).
 PATH_NAMES = ("lane-change", "figure-eight")
@@ -150,7 +153,8 @@ class TrackingOutcome:
 
 def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: float = 0.02,
                max_time_s: float | None = None, progress: Callable[[float, float], None] | None = None,
-               checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0) -> TrackingOutcome:
+               checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0,
+               stop: StopRequest | None = None) -> TrackingOutcome:
     """Drive ``sim`` (any stepping simulation, starting at the path's start pose) along ``path``.
 
     Stops when the closest path point reaches the end of the path, after ``max_time_s``
@@ -158,7 +162,9 @@ def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: flo
     run up to then is kept). The cross-track error is the distance of the chassis reference point
     from the path, per control period. With ``checkpoint_path``, the run so far (status
     ``running: checkpoint at t = ... s``) is written there atomically about every
-    ``checkpoint_every_s`` of wall time [s], so a killed run leaves a readable file.
+    ``checkpoint_every_s`` of wall time [s], so a killed run leaves a readable file. A ``stop``
+    request (a signal, :func:`~bunker_exudyn.simulation.stopping.stop_on_signals`) ends the run
+    after the current control period with status ``interrupted|terminated at t = ... s``.
     """
     limit = max_time_s if max_time_s is not None else 1.5 * path.length_m / controller.speed_m_per_s + 2.0
     s_hint, log = 0.0, []
@@ -179,10 +185,16 @@ def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: flo
             break
         if progress is not None:
             progress(sim.time_s, time.perf_counter() - wall0)
+        if stop is not None and stop.reason is not None:
+            status = f"{stop.reason} at t = {sim.time_s:.4f} s"
+            break
         if checkpoint_path is not None and time.perf_counter() - last_checkpoint >= checkpoint_every_s:
             partial = sim.result()
             partial.attributes["status"] = f"running: checkpoint at t = {sim.time_s:.4f} s"
-            partial.to_hdf5(checkpoint_path)
+            failure = partial.checkpoint(checkpoint_path)
+            if failure is not None:  # the run goes on; its data stays in memory
+                warnings.warn(f"{failure}; the run goes on without checkpoints", CheckpointWarning, stacklevel=2)
+                checkpoint_path = None
             last_checkpoint = time.perf_counter()
     wall = time.perf_counter() - wall0
     result = sim.result()

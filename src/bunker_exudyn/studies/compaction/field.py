@@ -296,10 +296,14 @@ def load_result(path: str | Path) -> Result:
     if not p.exists():
         raise CompactionError(str(path), "no such result file (expected DIR/result.h5 of a run)")
     try:
-        return Result.from_hdf5(p)
+        result = Result.from_hdf5(p)
     except (OSError, ValueError, KeyError, TypeError) as exc:  # ValueError: e.g. an attribute that is not UTF-8
         reason = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise CompactionError(str(path), f"not an HDF5 result file ({reason})") from None
+    invalid = result.first_invalid_channel()
+    if invalid is not None:
+        raise CompactionError(str(path), f"not a result file of this toolkit ({invalid})")
+    return result
 
 
 def _areas(result: Result, side: str, elements: int, points: int, source: str) -> np.ndarray:

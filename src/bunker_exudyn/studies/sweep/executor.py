@@ -4,7 +4,11 @@
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import multiprocessing
+import os
+import signal
+import sys
 from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any
@@ -27,6 +31,21 @@ class SerialExecutor(Executor):
         except Exception as exc:
             future.set_exception(exc)
         return future
+
+
+#: prctl option: the signal the kernel sends a process when its parent dies (linux/prctl.h).
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Worker initializer: end this worker (SIGTERM) when the sweep process dies, so an orphan
+    never runs on or blocks on its pipe (issue 18, class 6). Linux: the kernel's parent-death
+    signal; elsewhere nothing is set (the pool's own broken-pipe handling remains)."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+    if os.getppid() != parent_pid:  # the parent died before the signal was set
+        os._exit(143)
 
 
 @contextlib.contextmanager
@@ -67,7 +86,8 @@ def open_executor(workers: int | None = 1, scheduler: str | None = None) -> Iter
     if workers == 0:
         yield SerialExecutor(), 1
         return
-    executor = ProcessPoolExecutor(max_workers=workers or 1, mp_context=multiprocessing.get_context("spawn"))
+    executor = ProcessPoolExecutor(max_workers=workers or 1, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=die_with_parent, initargs=(os.getpid(),))
     try:
         yield executor, workers or 1
     except BaseException:

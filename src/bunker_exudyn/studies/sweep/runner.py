@@ -375,10 +375,10 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
                     finished[index] = json.loads(json.dumps(json_safe(record)))
                     reran += 1
                     report(index)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM raised as Terminated (a KeyboardInterrupt)
             for future, index in in_flight.items():
                 future.cancel()
-                ledger.append({"event": "interrupted", "point": index, "reason": "KeyboardInterrupt", "time": _now()})
+                ledger.append({"event": "interrupted", "point": index, "reason": type(exc).__name__, "time": _now()})
             write_tables(sweep_table(spec, finished), out)
             raise
         table = sweep_table(spec, finished)

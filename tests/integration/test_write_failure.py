@@ -1,0 +1,94 @@
+"""A run whose results cannot be written where asked keeps them (issue 18, class 1).
+
+Faults, two ways: a real full disk (a 64 KiB tmpfs, mounted by the test where the machine allows
+it: root in a container that may mount), and an in-process injection of the OSError a read-only
+file system raises, for every file under the target folder. Independent truth: the rescued
+result reopens with the run's full data and status; no ``.tmp`` is left; the exit code is the
+documented write-failure code (4) and stderr names the rescue folder in one line.
+"""
+from __future__ import annotations
+
+import errno
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from bunker_exudyn.cli import main
+from bunker_exudyn.cli.common import EXIT_WRITE_FAILED
+from bunker_exudyn.io.results import Result
+from bunker_exudyn.simulation.study import CheckpointWarning
+
+RUN = ["--duration", "0.05", "--settle-s", "0.05", "--elements", "40", "--quiet"]
+
+
+def _rescued(err: str) -> Path:
+    match = re.search(r"everything computed is in (\S+)\n", err)
+    assert match, err
+    return Path(match.group(1))
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    mount = tmp_path / "tiny"
+    mount.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)], capture_output=True, text=True)
+    if done.returncode != 0:
+        pytest.skip(f"this machine does not let the test mount a small tmpfs ({done.stderr.strip()[:80]}); "
+                    f"the injected read-only fault below covers the same code")
+    yield mount
+    subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+def test_a_full_disk_keeps_the_run_in_the_temporary_folder(tiny_disk, capsys):
+    out = tiny_disk / "run"
+    with pytest.warns(CheckpointWarning, match="the run goes on without checkpoints"):  # the first one failed
+        code = main(["run", "rest", "--out", str(out), "--checkpoint-every-s", "0.001", *RUN])
+    err = capsys.readouterr().err
+    assert code == EXIT_WRITE_FAILED, err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    rescued = _rescued(err)
+    try:
+        assert not rescued.is_relative_to(tiny_disk)  # next to the target was full too: the temporary folder
+        result = Result.from_hdf5(rescued / "result.h5")
+        assert result.completed and result["time_s"][-1] == pytest.approx(0.05, abs=1e-9)
+        assert (rescued / "summary.json").is_file()
+        assert not list(tiny_disk.rglob("*.tmp"))  # the failed writes left no .tmp behind
+    finally:
+        shutil.rmtree(rescued, ignore_errors=True)
+
+
+def _read_only_below(monkeypatch, target: Path) -> None:
+    original = Result.to_hdf5
+
+    def to_hdf5(self, path):
+        if Path(path).resolve().is_relative_to(target.resolve()):
+            raise OSError(errno.EROFS, "Read-only file system", str(path))
+        return original(self, path)
+    monkeypatch.setattr(Result, "to_hdf5", to_hdf5)
+
+
+def test_a_read_only_target_keeps_the_run_next_to_it(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "run"
+    _read_only_below(monkeypatch, out)
+    code = main(["run", "rest", "--out", str(out), *RUN])
+    err = capsys.readouterr().err
+    assert code == EXIT_WRITE_FAILED, err
+    assert "cannot write the results to" in err and "Read-only file system" in err
+    assert len([line for line in err.splitlines() if line.startswith("error:")]) == 1
+    rescued = _rescued(err)
+    assert rescued.parent == tmp_path and rescued.name.startswith("run.rescued-")
+    result = Result.from_hdf5(rescued / "result.h5")
+    assert result.completed and len(result["time_s"]) == 6  # 0 to 0.05 s every 0.01 s
+    assert (rescued / "ground_reaction.png").is_file()  # the plots go with it
+
+
+def test_tracking_keeps_its_run_too(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "track"
+    _read_only_below(monkeypatch, out)
+    code = main(["run", "tracking", "--model", "reduced", "--out", str(out), "--duration", "1", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == EXIT_WRITE_FAILED, err
+    assert "tracking/cross_track_error_m" in Result.from_hdf5(_rescued(err) / "result.h5").channels
