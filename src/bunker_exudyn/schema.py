@@ -92,6 +92,36 @@ MAX_TEXT_FILE_BYTES: int = 16 * 2 ** 20
 MAX_DATA_FILE_BYTES: int = 256 * 2 ** 20
 #: Largest result file (HDF5) a command reads [bytes] (a 40 s run with element fields: ~100 MB).
 MAX_RESULT_FILE_BYTES: int = 16 * 2 ** 30
+#: Memory one terrain grid or compaction map may need before it is refused, estimated from its
+#: size before anything is allocated [GiB]; the environment variable of
+#: MEMORY_BUDGET_VARIABLE sets another budget (for every command and the Python API alike).
+DEFAULT_MEMORY_BUDGET_GB: float = 8.0
+MEMORY_BUDGET_VARIABLE = "BUNKER_EXUDYN_MEMORY_BUDGET_GB"
+
+
+def memory_budget_bytes() -> float:
+    """The memory budget [bytes]: DEFAULT_MEMORY_BUDGET_GB, or the GiB of the environment variable
+    MEMORY_BUDGET_VARIABLE (InputError, one line, when it is not a number in (0, 1e6])."""
+    text = os.environ.get(MEMORY_BUDGET_VARIABLE)
+    if text is None:
+        return DEFAULT_MEMORY_BUDGET_GB * 2.0 ** 30
+    try:
+        value = float(text.strip())
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0.0 < value <= 1e6):
+        raise InputError(f"environment variable {MEMORY_BUDGET_VARIABLE}={short(text)}: must be a number of GiB "
+                         f"in (0, 1e6]")
+    return value * 2.0 ** 30
+
+
+def over_memory_budget(what: str, needed_bytes: float) -> str | None:
+    """None if ``what`` fits the memory budget, else the one-line reason (with how to raise it)."""
+    budget = memory_budget_bytes()
+    if needed_bytes <= budget:
+        return None
+    return (f"{what} would need about {needed_bytes / 2.0 ** 30:.3g} GiB, above the memory budget of "
+            f"{budget / 2.0 ** 30:g} GiB (set {MEMORY_BUDGET_VARIABLE} to raise it)")
 
 
 class InputFileError(OSError):

@@ -39,7 +39,7 @@ import numpy as np
 
 from bunker_exudyn.params import surface as surf
 from bunker_exudyn.params.soils import Soil
-from bunker_exudyn.schema import InputError, Range, checked_number
+from bunker_exudyn.schema import InputError, Range, checked_number, over_memory_budget
 
 
 
@@ -549,6 +549,12 @@ class GridTerrain(_CompiledSurface):
         outside = soils[0] if self.default_soil is None else self.default_soil
         if not isinstance(outside, Soil):
             raise terrain_error(origin, "default_soil", f"must be a Soil, got {type(outside).__name__}")
+        # the bicubic patches: 16 coefficients per cell plus the same again while they are built,
+        # and the node slopes (3 per node): refused before allocating when over the budget
+        cells = (x.size - 1) * (y.size - 1)
+        reason = over_memory_budget(f"a grid of {x.size} x {y.size} nodes", 8.0 * (32 * cells + 4 * x.size * y.size))
+        if reason is not None:
+            raise terrain_error(origin, "heights_m", reason)
         coefficients = hermite_coefficients(x, y, heights)
         if not np.isfinite(coefficients).all():  # guard; the checks above (|height| <= 1e4 m,
             # spacing >= 1e-6 m) should prevent it

@@ -13,7 +13,7 @@ import numpy as np
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.params.vehicle import TRACK_SIDES
-from bunker_exudyn.schema import InputError
+from bunker_exudyn.schema import InputError, over_memory_budget
 
 
 
@@ -68,6 +68,15 @@ class Grid:
     @property
     def shape(self) -> tuple[int, int]:
         return (self.ny, self.nx)
+
+    def check_memory(self, what: str, arrays: int) -> None:
+        """Refuse (CompactionError, one line) a map of ``arrays`` float arrays on this grid that
+        exceeds the memory budget (:func:`~bunker_exudyn.schema.memory_budget_bytes`), before
+        allocating it: the points of a run spread over 2 km ask for 1e10 cells of 2 cm."""
+        reason = over_memory_budget(f"{what} ({self.nx} x {self.ny} cells of {self.cell_m:g} m)",
+                                    8.0 * arrays * self.nx * self.ny)
+        if reason is not None:
+            raise CompactionError("compaction", reason)
 
     @property
     def cell_area_m2(self) -> float:

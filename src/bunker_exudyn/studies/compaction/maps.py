@@ -89,6 +89,7 @@ def footprint(field: ContactField, cell_m: float = DEFAULT_CELL_M, spacing_m: fl
     spacing = 0.5 * cell_m if spacing_m is None else spacing_m
     on = field.loaded
     grid = Grid.covering(field.xy_m[..., 0][on], field.xy_m[..., 1][on], cell_m, margin_m=field.patch_size_m + cell_m)
+    grid.check_memory("the footprint map", arrays=8)  # 4 accumulators, the mean, contact time, results
     peak, p_time, loaded_time, rut = (np.zeros(grid.shape) for _ in range(4))
     dt = sample_durations_s(field.time_s)
     weight = dt if dt.sum() > 0 else np.ones_like(dt)
@@ -251,6 +252,7 @@ def max_vertical_stress_map(field: ContactField, depth_m: float, xi: float = DEF
     on = field.loaded
     grid = Grid.covering(field.xy_m[..., 0][on], field.xy_m[..., 1][on], h,
                          margin_m=pad * h + field.patch_size_m)
+    grid.check_memory(f"the stress map at {depth_m:g} m", arrays=4)  # peak, time of the peak, results
     peak = np.zeros(grid.shape)
     when = np.full(grid.shape, np.nan)
     for k in _evaluated_samples(field, stride):
