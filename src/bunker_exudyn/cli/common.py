@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Callable
 
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.schema import InputError, Range, one_line
+from bunker_exudyn.schema import InputError, Range, one_line, short
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.stopping import stop_on_signals
@@ -80,11 +80,21 @@ def run_options(args: argparse.Namespace) -> RunOptions:
     return RunOptions.from_mapping(vars(args))
 
 
+#: Longest path and path component the file systems take [bytes] (Linux PATH_MAX, NAME_MAX).
+MAX_PATH_BYTES, MAX_NAME_BYTES = 4096, 255
+
+
 def path_arg(name: str):
-    """argparse type: a non-empty path without NUL bytes ('' would silently mean the current folder)."""
+    """argparse type: a non-empty path without NUL bytes ('' would silently mean the current
+    folder) whose length and components the file system can take (a longer one made every
+    later file call fail with 'File name too long')."""
     def parse(text: str) -> Path:
         if not text.strip() or "\0" in text:
-            raise argparse.ArgumentTypeError(f"{name} must be a non-empty path without NUL bytes (got {text!r})")
+            raise argparse.ArgumentTypeError(f"{name} must be a non-empty path without NUL bytes (got {short(text)})")
+        encoded = os.fsencode(text)
+        if len(encoded) > MAX_PATH_BYTES or any(len(part) > MAX_NAME_BYTES for part in encoded.split(b"/")):
+            raise argparse.ArgumentTypeError(f"{name} is too long for a path ({len(encoded)} bytes; at most "
+                                             f"{MAX_PATH_BYTES}, and {MAX_NAME_BYTES} per folder or file name)")
         return Path(text)
     return parse
 

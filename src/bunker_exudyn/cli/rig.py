@@ -6,7 +6,7 @@ import json
 from bunker_exudyn.cli.common import Parser, UsageError, positive
 from bunker_exudyn.params.soils import SoilError, load_soil
 from bunker_exudyn.studies import rig as soil_rig
-from bunker_exudyn.studies.rig import DEFAULT_POINTS, MAX_POINTS
+from bunker_exudyn.studies.rig import DEFAULT_POINTS, MAX_PLATE_SIZE_M, MAX_POINTS, MIN_PLATE_SIZE_M
 
 
 def add_parser(sub) -> None:
@@ -18,8 +18,10 @@ def add_parser(sub) -> None:
     for q in (plate, traction):
         q.add_argument("--soil", required=True, help="soil: a built-in name (data/soils) or a path to a soil TOML")
         q.add_argument("--load-N", dest="load_N", required=True, type=positive("--load-N"), help="vertical load [N]")
-        q.add_argument("--width-m", required=True, type=positive("--width-m", 0.0, 10.0), help="plate width [m]")
-        q.add_argument("--length-m", required=True, type=positive("--length-m", 0.0, 10.0),
+        q.add_argument("--width-m", required=True, type=positive("--width-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
+                       help="plate width [m]")
+        q.add_argument("--length-m", required=True,
+                       type=positive("--length-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
                        help="plate (contact) length [m]")
         q.add_argument("--points", type=positive("--points", 2, MAX_POINTS, integer=True, closed=True),
                        default=DEFAULT_POINTS,

@@ -311,7 +311,7 @@ def load_reduced_parameters(name_or_path: str | Path) -> ReducedParameters:
     text = str(name_or_path)
     if isinstance(name_or_path, str) and "/" not in text and not text.endswith(".toml"):
         path = builtin_reduced_dir() / f"{text}.toml"
-        if not path.is_file():
+        if len(text) > 200 or not path.is_file():  # (a name too long for the file system is no set either)
             names = sorted(q.stem for q in builtin_reduced_dir().glob("*.toml"))
             raise ReducedParametersError(f"reduced model '{text}': no built-in parameter set (available: "
                                          f"{', '.join(names) or 'none'}; or give a TOML from `bunker-exudyn identify`)")

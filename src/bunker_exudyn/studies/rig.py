@@ -154,12 +154,17 @@ def _check(argument: str, value: float, lo: float, hi: float, closed_low: bool =
         raise RigError(argument, f"must be in {bracket}{lo:g}, {hi:g}] (got {value!r})")
 
 
+#: Plate sizes the rigs take [m]: from a grouser tip (1 mm; a subnormal width made the sinkage
+#: solve meet NaN) to 10 m.
+MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M = 1e-3, 10.0
+
+
 def _check_plate(load_N: float, width_m: float, length_m: float, points: int,
                  max_sinkage_m: float, rubber_stiffness_Pa_per_m: float | None) -> None:
     """Validate the inputs shared by both rigs (see :func:`plate_sinkage`)."""
     _check("load_N", load_N, 0.0, math.inf)
-    _check("width_m", width_m, 0.0, math.inf)
-    _check("length_m", length_m, 0.0, math.inf)
+    _check("width_m", width_m, MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed_low=True)
+    _check("length_m", length_m, MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed_low=True)
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or not 2 <= points <= MAX_POINTS:
         raise RigError("points", f"must be an integer in [2, {MAX_POINTS}] (got {points!r})")
     _check("max_sinkage_m", max_sinkage_m, 0.0, MAX_SINKAGE_LIMIT_M)
