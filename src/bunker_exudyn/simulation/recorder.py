@@ -145,6 +145,17 @@ class Recorder:
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.channels.items()}
 
+    def bytes_per_sample(self) -> int:
+        """Estimated memory of one recorded sample [bytes]: about 200 numbers of chassis, IMU,
+        drive, wheel and energy channels and, with element fields, per element a force and five
+        summaries and per contact point four scalars and a position; twice that, as the samples
+        are held in lists and then copied into the final arrays."""
+        numbers = 200
+        if self.record_element_fields:
+            for tm in self.model.tracks.values():
+                numbers += len(tm.element_nodes) * (8 + 7 * int(tm.points.counts.max()))
+        return 2 * 8 * numbers
+
 
 @dataclass
 class RunStatistics:

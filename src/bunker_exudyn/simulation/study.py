@@ -20,7 +20,7 @@ import numpy as np
 from bunker_exudyn.io.results import Result, provenance, source_sha256
 from bunker_exudyn.model.vehicle import Pose
 from bunker_exudyn.params.vehicle import VehicleParameters
-from bunker_exudyn.schema import InputError
+from bunker_exudyn.schema import InputError, over_memory_budget
 from bunker_exudyn.simulation.commands import CommandStep, DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.runner import Runner, build_model
@@ -167,6 +167,13 @@ class Study:
         runner = Runner(mbs, model, drive, self.solver, end_s, shifted_progress, self.record_element_fields,
                         max_wall_s, write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
                         start_s=plan.start_s, stop=stop)
+        # the recorded channels are the memory a long run grows by: refused now, not hours in
+        samples = (end_s - plan.start_s) / self.solver.record_interval_s + 1.0
+        fields_ = " with element fields" if self.record_element_fields else ""
+        too_much = over_memory_budget(f"recording {self.duration_s:g} s{fields_} every "
+                                      f"{self.solver.record_interval_s:g} s", samples * runner.recorder.bytes_per_sample())
+        if too_much is not None:
+            raise StudyError(f"{too_much}; or record less (a shorter run, a longer record interval, no element fields)")
         # every run stops at the capture time, kept or not, and continues from there as a
         # restored run does (a new solve from that state), so a restored run takes the same
         # steps as one that settled
