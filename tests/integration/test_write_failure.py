@@ -92,3 +92,19 @@ def test_tracking_keeps_its_run_too(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert code == EXIT_WRITE_FAILED, err
     assert "tracking/cross_track_error_m" in Result.from_hdf5(_rescued(err) / "result.h5").channels
+
+
+def test_validate_rescues_the_study_whose_folder_fails_and_goes_on(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "suite"
+    _read_only_below(monkeypatch, out / "fig16")
+    code = main(["validate", "--out", str(out), "--duration", "0.02", "--settle-s", "0.02", "--elements", "40",
+                 "--quiet"])
+    err = capsys.readouterr().err
+    assert code == EXIT_WRITE_FAILED, err
+    assert "cannot write fig16" in err
+    rescued = _rescued(err)
+    assert rescued.parent == out and rescued.name.startswith("fig16.rescued-")
+    assert Result.from_hdf5(rescued / "result.h5").completed
+    for name in ("fig15", "fig18", "fig20", "fig21"):  # the others, those after it too, ran and were written
+        assert Result.from_hdf5(out / name / "result.h5").completed
+    assert (out / "report.html").is_file()

@@ -16,7 +16,9 @@ import warnings
 import bunker_exudyn
 from bunker_exudyn.cli import compaction, fmu, identify, results, rig, run, sweep, validation
 from bunker_exudyn.cli.common import (
-    EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, Parser, UsageError, progress_printer, warning_line)
+    EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_WRITE_FAILED, Parser, UsageError, progress_printer,
+    warning_line)
+from bunker_exudyn.io.rescue import ResultsLost
 from bunker_exudyn.schema import InputError, one_line
 from bunker_exudyn.simulation.stopping import Terminated
 
@@ -61,6 +63,9 @@ def _dispatch(argv: list[str], debug: bool) -> int:
             raise
         print(f"error: {one_line(exc) or type(exc).__name__}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except ResultsLost as exc:  # a write failed everywhere (validate); run and tracking say so themselves
+        print(f"error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
     except Terminated:  # SIGTERM in work that keeps its results on an exception (a sweep)
         print("terminated", file=sys.stderr)
         return 143

@@ -7,10 +7,10 @@ import math
 import os
 import sys
 import tempfile
-import time
 from pathlib import Path
 from typing import Callable
 
+from bunker_exudyn.io.rescue import ResultsLost, write_with_rescue
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.schema import InputError, Range, one_line, short
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
@@ -214,36 +214,19 @@ def execute(study, args, summarise, write_outputs, print_summary: bool = True) -
     return 0
 
 
-def rescue_folders(out: Path) -> list[Path]:
-    """Where results go when ``out`` cannot take them: a new folder next to it, then one in the
-    system's temporary folder (both named for the time, so nothing is overwritten)."""
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    return [out.parent / f"{out.name}.rescued-{stamp}-{os.getpid()}",
-            Path(tempfile.gettempdir()) / f"bunker-exudyn-rescued-{out.name}-{stamp}-{os.getpid()}"]
-
-
 def write_or_rescue(write: Callable[[Path], None], out: Path) -> int:
-    """``write(out)``; if that fails with an OSError (read-only or full disk, folder gone), write
-    everything to the first :func:`rescue_folders` folder that takes it and say where in one line.
-    Returns 0, or EXIT_WRITE_FAILED (the results are in the rescue folder, or, when no folder took
-    them, lost, which the line says)."""
+    """``write(out)``, rescued into another folder if ``out`` cannot take it
+    (:func:`~bunker_exudyn.io.rescue.write_with_rescue`); says where in one line. Returns 0, or
+    EXIT_WRITE_FAILED (the results are in the rescue folder, or, when none took them, lost, which
+    the line says)."""
     try:
-        write(out)
-        return 0
-    except OSError as exc:
-        reason = exc.strerror or one_line(exc)
-    tried = []
-    for folder in rescue_folders(out):
-        try:
-            write(folder)
-        except OSError as exc:
-            tried.append(f"{folder} ({exc.strerror or one_line(exc)})")
-            continue
-        print(f"error: cannot write the results to {out} ({reason}); everything computed is in {folder}",
-              file=sys.stderr)
+        folder, failure = write_with_rescue(write, out)
+    except ResultsLost as exc:
+        print(f"error: {one_line(exc)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
-    print(f"error: cannot write the results to {out} ({reason}) nor to {'; '.join(tried)}: they are lost",
-          file=sys.stderr)
+    if failure is None:
+        return 0
+    print(f"error: cannot write the results to {out} ({failure}); everything computed is in {folder}", file=sys.stderr)
     return EXIT_WRITE_FAILED
 
 

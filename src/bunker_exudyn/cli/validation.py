@@ -5,7 +5,7 @@ import json
 import sys
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, output_folder, path_arg, positive, progress_printer,
+    EXIT_DIVERGED, EXIT_WRITE_FAILED, SETTLE_CACHE_HELP, UsageError, output_folder, path_arg, positive, progress_printer,
     run_option, settle_cache)
 from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.studies.report import run_validation, write_report
@@ -58,6 +58,14 @@ def cmd_validate(args) -> int:
             progress_factory=lambda study: progress_printer(study.duration_s, args.quiet),
             log=None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)), stop=stop)
     print(json.dumps({"report": str(report), "studies": summaries}, indent=2))
+    rescued = [s for s in summaries if "written_to" in s]
+    for s in rescued:
+        print(f"error: cannot write {s['study']} to {args.out / s['study']} ({s['write_failure']}); everything "
+              f"computed is in {s['written_to']}", file=sys.stderr)
+    if report.parent != args.out:
+        print(f"error: cannot write the report to {args.out}; it is {report}", file=sys.stderr)
+    if rescued or report.parent != args.out:
+        return EXIT_WRITE_FAILED
     if stop.reason is not None:
         print(f"bunker-exudyn: validation {stop.reason}; the studies not begun were not run", file=sys.stderr)
         return stop.exit_code

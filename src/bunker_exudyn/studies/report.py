@@ -12,6 +12,7 @@ TIC < 0.3 are marked as good agreement, the paper's criterion (Sec. 3, eq. 6).
 from __future__ import annotations
 
 import base64
+import contextlib
 import datetime
 import html
 import json
@@ -25,6 +26,7 @@ from typing import Callable, Iterable
 import h5py
 import numpy as np
 
+from bunker_exudyn.io.rescue import write_with_rescue
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.options import RunOptions
@@ -340,7 +342,9 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
     Returns
     -------
     tuple
-        (report path, list of the run summaries).
+        (report path, list of the run summaries). A study whose folder cannot take its results
+        is written to a rescue folder (:mod:`bunker_exudyn.io.rescue`); its summary then holds
+        ``written_to`` and ``write_failure``, and the report goes where it can.
 
     Raises
     ------
@@ -357,20 +361,28 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
         ref_path = Path(reference_dir) / f"{name}.csv" if reference_dir else None
         reference = (ref_path, validation.load_reference(ref_path)) if ref_path and ref_path.is_file() else None
         plan.append((make_study(name, options), reference))
-    summaries = []
+    summaries, folders = [], []
     for study, reference in plan:
         if log:
             log(f"{study.name}: {study.description} ({study.duration_s:g} s) -> {out / study.name}")
-        (out / study.name).mkdir(parents=True, exist_ok=True)
+        with contextlib.suppress(OSError):  # a folder that cannot be made: the checkpoints say so, the run goes on
+            (out / study.name).mkdir(parents=True, exist_ok=True)
         # checkpointed while it runs, so a killed validation keeps each study's data so far
         result = study.run(progress=progress_factory(study) if progress_factory else None, max_wall_s=max_wall_s,
                            checkpoint_path=out / study.name / "result.h5", checkpoint_every_s=checkpoint_every_s,
                            settle_cache=settle_cache, stop=stop)
         summary = summarise(study, result)
-        write_outputs(study, result, summary, out / study.name, reference)
+        # a study whose folder cannot take its results is written to a rescue folder (io.rescue)
+        folder, failure = write_with_rescue(lambda f: write_outputs(study, result, summary, f, reference),
+                                            out / study.name)
+        if failure is not None:
+            summary.update({"written_to": str(folder), "write_failure": failure})
+            if log:
+                log(f"{study.name}: cannot write to {out / study.name} ({failure}); its results are in {folder}")
+        folders.append(folder)
         summaries.append(summary)
         if stop is not None and stop.reason is not None:  # a signal: the studies not begun are not run
             break
-    report = write_report([out / s["study"] for s in summaries], out / "report.html")
-    return report, summaries
+    report_folder, _ = write_with_rescue(lambda f: write_report(folders, f / "report.html"), out)
+    return report_folder / "report.html", summaries
 
