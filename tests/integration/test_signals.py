@@ -39,28 +39,35 @@ def test_a_signal_stops_the_run_and_keeps_its_result(tmp_path, signum, word, cod
     assert f"{word} at t =" in stderr
 
 
-def _popen(argv, cwd):
-    return subprocess.Popen([sys.executable, "-m", "bunker_exudyn", *argv], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+def _signal_when(argv, cwd, ready, signum=signal.SIGTERM) -> tuple[int, str]:
+    """Run the CLI with ``argv``, send ``signum`` once ``ready(process)`` returns, and return
+    (exit code, stderr after that)."""
+    process = subprocess.Popen([sys.executable, "-m", "bunker_exudyn", *argv], cwd=cwd, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        ready(process)
+        process.send_signal(signum)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    return process.returncode, stderr
+
+
+def _first_progress_line(process) -> None:
+    line = process.stderr.readline()
+    while line and not line.strip().startswith("t ="):
+        line = process.stderr.readline()
+    assert line.strip().startswith("t ="), line
 
 
 def test_sigterm_stops_tracking_and_keeps_its_result(tmp_path):
     """The reduced model tracking a figure-eight at 0.1 m/s (minutes of wall time): SIGTERM after
     the first progress line ends it with its data, status ``terminated at t = ...``, exit 143."""
     out = tmp_path / "track"
-    process = _popen(["run", "tracking", "--model", "reduced", "--path", "figure-eight", "--v-m-per-s", "0.1",
-                      "--out", str(out)], tmp_path)
-    try:
-        line = process.stderr.readline()
-        while line and not line.strip().startswith("t ="):
-            line = process.stderr.readline()
-        assert line.strip().startswith("t ="), line
-        process.send_signal(signal.SIGTERM)
-        _, stderr = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 143, stderr[-800:]
+    code, stderr = _signal_when(["run", "tracking", "--model", "reduced", "--path", "figure-eight", "--v-m-per-s",
+                                 "0.1", "--out", str(out)], tmp_path, _first_progress_line)
+    assert code == 143, stderr[-800:]
     result = Result.from_hdf5(out / "result.h5")
     summary = result.attributes["summary"]
     assert '"status": "terminated at t = ' in summary, summary[:300]
@@ -86,19 +93,16 @@ def test_sigterm_stops_a_sweep_with_its_ledger_and_tables(tmp_path):
     points is written, exit 143; a rerun would resume (tests/unit/test_sweep.py covers resuming)."""
     spec, out = tmp_path / "grid.toml", tmp_path / "sweep"
     spec.write_text(SWEEP)
-    process = _popen(["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"], tmp_path)
     ledger = out / "ledger.jsonl"
-    try:
+
+    def a_point_runs(process) -> None:
         deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline and not (ledger.is_file() and '"running"' in ledger.read_text()):
             time.sleep(0.05)
         assert '"running"' in ledger.read_text()
-        process.send_signal(signal.SIGTERM)
-        _, stderr = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 143, stderr[-800:]
+    code, stderr = _signal_when(["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"], tmp_path,
+                                a_point_runs)
+    assert code == 143, stderr[-800:]
     assert "terminated" in stderr
     assert '"reason": "Terminated"' in ledger.read_text()
     assert (out / "sweep.csv").is_file()
