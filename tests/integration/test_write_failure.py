@@ -108,3 +108,37 @@ def test_validate_rescues_the_study_whose_folder_fails_and_goes_on(tmp_path, mon
     for name in ("fig15", "fig18", "fig20", "fig21"):  # the others, those after it too, ran and were written
         assert Result.from_hdf5(out / name / "result.h5").completed
     assert (out / "report.html").is_file()
+
+
+SWEEP = """
+schema_version = 1
+metrics = ["max_sinkage"]
+[base]
+study = "rest"
+duration = 0.02
+settle_s = 0.02
+elements = 40
+[[vary]]
+path = "chassis.mass_kg"
+values = [150.0, 180.0]
+"""
+
+
+def test_a_sweep_rescues_points_whose_folder_fails(tmp_path, monkeypatch, capsys):
+    spec, out = tmp_path / "grid.toml", tmp_path / "sweep"
+    spec.write_text(SWEEP)
+    _read_only_below(monkeypatch, out / "points")  # the ledger and tables can be written, the points not
+    code = main(["sweep", str(spec), "--out", str(out), "--workers", "0", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == EXIT_WRITE_FAILED, err
+    lines = [line for line in err.splitlines() if line.startswith("error: a point folder")]
+    assert len(lines) == 2, err
+    from bunker_exudyn.studies.sweep import LEDGER_NAME, Ledger
+    finished = [r for r in Ledger(out / LEDGER_NAME).records() if r["event"] == "finished"]
+    try:
+        for record in finished:  # computed, kept and recorded: status, metrics and where the run is
+            assert record["status"] == "completed" and record["metrics"]["max_sinkage_m"] >= 0.0
+            assert Result.from_hdf5(record["result"]).completed
+    finally:
+        for record in finished:
+            shutil.rmtree(record.get("written_to", ""), ignore_errors=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from bunker_exudyn.cli.common import EXIT_DIVERGED, output_folder, path_arg, positive
+from bunker_exudyn.cli.common import EXIT_DIVERGED, EXIT_WRITE_FAILED, output_folder, path_arg, positive
 from bunker_exudyn.simulation.stopping import raise_on_sigterm
 from bunker_exudyn.studies import sweep
 
@@ -38,6 +38,10 @@ def command(args) -> int:
                   f"{len(spec.metrics)} metrics, {slots} in flight -> {args.out}", file=sys.stderr)
         outcome = sweep.run_sweep(spec, args.out, executor, slots, progress=show, restart=args.restart)
     print(json.dumps(outcome.as_dict(), indent=2))
+    for line in outcome.rescued:
+        print(f"error: a point folder could not take its results; {line}", file=sys.stderr)
+    if outcome.rescued:
+        return EXIT_WRITE_FAILED
     if outcome.unfinished:
         print(f"bunker-exudyn: sweep incomplete, {outcome.unfinished} points not finished ({outcome.stopped}); "
               f"rerun the same command to resume", file=sys.stderr)

@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from bunker_exudyn.io.rescue import ResultsLost
 from bunker_exudyn.studies.sweep.spec import SweepError
 
 
@@ -66,12 +67,16 @@ class Ledger:
         """Append one record as one line, durably."""
         line = (json.dumps(json_safe(dict(record)), allow_nan=False) + "\n").encode("utf-8")
         new = not self.path.exists()
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
-            os.write(fd, line)
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            try:
+                os.write(fd, line)
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        except OSError as exc:  # the sweep cannot go on without its record (exit 4, one line)
+            raise ResultsLost(f"sweep ledger {self.path}: cannot write ({exc.strerror or exc}); the points "
+                              f"recorded before are kept, a rerun resumes from them") from exc
         if new:
             _fsync_folder(self.path.parent)
 

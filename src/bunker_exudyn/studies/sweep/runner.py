@@ -17,6 +17,7 @@ from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future
 from pathlib import Path
 from typing import Any
 
+from bunker_exudyn.io.rescue import write_with_rescue
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
@@ -109,12 +110,14 @@ def run_point(task: PointTask) -> dict[str, Any]:
     -------
     dict
         ``status``, ``metrics`` (column -> value), ``metric_notes``, ``wall_time_s`` [s],
-        ``result`` (file, relative to the sweep folder), ``host``, ``pid``.
+        ``result`` (file, relative to the sweep folder), ``host``, ``pid``; and ``written_to``,
+        ``write_failure`` when the point's folder could not take its results (io.rescue).
     """
     t0 = time.perf_counter()
     final = Path(task.out_dir)
     metrics: dict[str, float] = {}
     notes: dict[str, str] = {}
+    rescue: dict[str, str] = {}
     try:
         study = build_point_study(task.base, task.values)
         # The point is written into a partial folder, published when complete. While it runs, the
@@ -131,17 +134,23 @@ def run_point(task: PointTask) -> dict[str, Any]:
                            settle_cache=SettleCache(final.parent.parent / SETTLED_DIR))
         result.attributes["sweep_point"] = json.dumps({"point": task.index, "parameters": dict(task.values)})
         summary = summarise(study, result)
-        write_outputs(study, result, summary, partial)
-        _publish_folder(partial, final)
+        # a point folder that cannot take the results: rescued next to it or in the temporary folder
+        written, failure = write_with_rescue(lambda folder: write_outputs(study, result, summary, folder), partial)
+        if failure is None:
+            _publish_folder(partial, final)
+        else:
+            rescue = {"written_to": str(written), "write_failure": failure}
         status = result.status
         if result.completed:
             metrics, notes = evaluate_metrics(task.metrics, study, result, task.metric_options)
     except Exception as exc:  # recorded, the sweep goes on
         status = f"error: {type(exc).__name__}: {one_line(exc)}"
+    result_file = f"{final.parent.name}/{final.name}/result.h5" if (final / "result.h5").is_file() else None
+    if rescue:
+        result_file = str(Path(rescue["written_to"]) / "result.h5")
     return {"status": status, "metrics": metrics, "metric_notes": notes,
-            "wall_time_s": round(time.perf_counter() - t0, 3),
-            "result": f"{final.parent.name}/{final.name}/result.h5" if (final / "result.h5").is_file() else None,
-            "host": socket.gethostname(), "pid": os.getpid()}
+            "wall_time_s": round(time.perf_counter() - t0, 3), "result": result_file,
+            "host": socket.gethostname(), "pid": os.getpid(), **rescue}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -195,6 +204,9 @@ class SweepOutcome:
     out_dir : str
     files : tuple of str
         Table and plot files written. [-]
+    rescued : tuple of str
+        "point N: folder" of the points whose folder could not take their results, written to
+        a rescue folder instead. [-]
     """
 
     total: int
@@ -206,6 +218,7 @@ class SweepOutcome:
     stopped: str
     out_dir: str
     files: tuple[str, ...]
+    rescued: tuple[str, ...] = ()
 
     @property
     def all_completed(self) -> bool:
@@ -388,4 +401,6 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
     kinds = [_status_kind(r["status"]) for r in finished.values()]
     return SweepOutcome(len(spec.points), kinds.count("completed"), kinds.count("diverged"), kinds.count("error"),
                         len(spec.points) - len(finished), reran, stopped[0] if stopped else "", str(out),
-                        tuple(str(f) for f in files))
+                        tuple(str(f) for f in files),
+                        tuple(f"point {i}: {r['written_to']} ({r.get('write_failure', '')})"
+                              for i, r in sorted(finished.items()) if r.get("written_to")))
