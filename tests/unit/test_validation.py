@@ -374,3 +374,17 @@ def test_figure_format_and_near_constant_limits(tmp_path):
     assert low <= -1e-3 + 1e-15 and high >= 1e-3 - 1e-15
     path = plots.FigureFormat("svg", 72).save(fig, tmp_path, "panel")
     assert path.name == "panel.svg" and path.read_text().lstrip().startswith("<?xml")
+
+
+def test_timeline_options_of_the_paper_are_refused_for_other_studies():
+    """--lead-in-s and --duration-scale shape the paper's timelines only; for another study they
+    were silently ignored (issue 18: a value that cannot work is refused)."""
+    from bunker_exudyn.simulation.options import RunOptions
+    from bunker_exudyn.simulation.study import StudyError
+    from bunker_exudyn.studies.registry import make_study
+    for options in (RunOptions(lead_in_s=3600.0), RunOptions(duration_scale=0.5)):
+        with pytest.raises(StudyError, match="applies to the paper's studies"):
+            make_study("step-steer", options)
+    assert make_study("fig15", RunOptions(duration_scale=0.5, lead_in_s=1.0)).duration_s < 20.0
+    with pytest.raises(StudyError, match="3600"):  # a lead-in that makes the run longer than a run may last
+        make_study("fig15", RunOptions(lead_in_s=3600.0))

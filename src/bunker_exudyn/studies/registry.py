@@ -18,7 +18,7 @@ from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.energy import energy_summary
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_study, study_from_options
-from bunker_exudyn.simulation.study import Study
+from bunker_exudyn.simulation.study import Study, StudyError
 from bunker_exudyn.studies import identification, plots, validation
 from bunker_exudyn.studies.agreement import ReferenceData
 
@@ -46,6 +46,11 @@ def make_study(name: str, options: RunOptions = RunOptions()) -> Study:
                                   "studies/identification.py)")
     if name not in STUDY_NAMES:
         raise ValueError(f"unknown study {name!r}")
+    # options that only shape the paper's timelines are refused, not silently ignored
+    for option, value in (("lead_in_s", options.lead_in_s), ("duration_scale", options.duration_scale)):
+        if value is not None:
+            raise StudyError(f"study {name!r}: {option} (--{option.replace('_', '-')}) applies to the paper's "
+                             f"studies ({', '.join(validation.VALIDATION_CASES)}) only; give a duration instead")
     return manoeuvre_study(name, options)
 
 
