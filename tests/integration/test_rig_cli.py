@@ -65,7 +65,7 @@ def _with(argv, option, value):
     (_with(PLATE, "--soil", "missing/soil.toml"), "--soil"),
     (_with(PLATE, "--load-N", "-900"), "--load-N must be in (0, inf)"),
     (_with(PLATE, "--load-N", "heavy"), "--load-N must be a number"),
-    (_with(PLATE, "--width-m", "0"), "--width-m must be in (0, 10]"),
+    (_with(PLATE, "--width-m", "0"), "--width-m must be in [0.001, 10]"),
     (_with(PLATE, "--length-m", "inf"), "--length-m"),
     (_with(TRACTION, "--slip", "1.5"), "--slip must be in [0, 1]"),
     (_with(TRACTION, "--slip", "-0.1"), "--slip must be in [0, 1]"),
