@@ -106,3 +106,21 @@ def test_sigterm_stops_a_sweep_with_its_ledger_and_tables(tmp_path):
     assert "terminated" in stderr
     assert '"reason": "Terminated"' in ledger.read_text()
     assert (out / "sweep.csv").is_file()
+
+
+def test_sigterm_during_settling_keeps_the_settling_samples(tmp_path):
+    """A signal at another moment: while the vehicle settles (before t = 0). The run stops there
+    with its settling samples (negative times) and says when."""
+    out = tmp_path / "run"
+
+    def settling(process) -> None:
+        line = process.stderr.readline()
+        while line and "settling:" not in line:
+            line = process.stderr.readline()
+        assert "settling:" in line, line
+    code, stderr = _signal_when(["run", "straight", "--duration", "5", "--elements", "40", "--settle-s", "3",
+                                 "--out", str(out)], tmp_path, settling)
+    assert code == 143, stderr[-800:]
+    result = Result.from_hdf5(out / "result.h5")
+    assert result.status.startswith("terminated at t = -"), result.status
+    assert len(result["time_s"]) >= 1 and result["time_s"][-1] < 0.0
