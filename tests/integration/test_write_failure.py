@@ -12,6 +12,7 @@ import errno
 import re
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -142,3 +143,26 @@ def test_a_sweep_rescues_points_whose_folder_fails(tmp_path, monkeypatch, capsys
     finally:
         for record in finished:
             shutil.rmtree(record.get("written_to", ""), ignore_errors=True)
+
+
+def test_a_file_size_limit_everywhere_says_the_results_are_lost(tmp_path):
+    """A full disk everywhere (a 64 KiB file-size limit for the process, RLIMIT_FSIZE): no folder
+    can take the result, and the run says so in one line with exit 4 instead of ending in an
+    internal error; it leaves no .tmp and no empty rescue folders behind."""
+    import resource
+    import signal
+    import sys
+
+    def limit() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write beyond the limit then fails with EFBIG
+        resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
+    name = f"fsz-{tmp_path.name}"
+    done = subprocess.run([sys.executable, "-m", "bunker_exudyn", "run", "rest", "--out", str(tmp_path / name),
+                           "--checkpoint-every-s", "0.001", *RUN], capture_output=True, text=True, preexec_fn=limit,
+                          timeout=300)
+    assert done.returncode == EXIT_WRITE_FAILED, done.stderr[-800:]
+    errors = [line for line in done.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and errors[0].endswith("they are lost") and "File too large" in errors[0], done.stderr
+    assert "Traceback" not in done.stderr
+    assert not list(tmp_path.rglob("*.tmp")) and not list(tmp_path.glob(f"{name}.rescued-*"))
+    assert not list(Path(tempfile.gettempdir()).glob(f"bunker-exudyn-rescued-{name}-*"))

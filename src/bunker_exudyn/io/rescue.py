@@ -7,6 +7,7 @@ system's temporary folder; the caller says where the results went, in one line.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -47,6 +48,7 @@ def write_with_rescue(write: Callable[[Path], object], out: Path) -> tuple[Path,
             write(folder)
         except OSError as exc:
             tried.append(f"{folder} ({_reason(exc)})")
+            shutil.rmtree(folder, ignore_errors=True)  # a new folder of this call: no half-written leftovers
             continue
         return folder, first
     raise ResultsLost(f"cannot write the results to {'; nor to '.join(tried)}: they are lost")
