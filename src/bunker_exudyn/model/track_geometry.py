@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from bunker_exudyn.io.disk_cache import cached
+from bunker_exudyn.io.results import source_sha256
 from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.physics.belt import (
     Circle, ClosedPath, bushing_stiffness, convex_hull_path, equal_chord_polygon)
@@ -164,8 +166,40 @@ def _bracket_root(fun, grid: list[float], what: str) -> float:
     raise ValueError(f"cannot wrap the belt: {what} has no root in [{grid[0]}, {grid[-1]}] rad")
 
 
+def _layout_to_json(layout: TrackLayout) -> dict:
+    return {"arm": layout.sprocket_arm_angle_rad, "centres": {k: v.tolist() for k, v in layout.wheel_centres.items()},
+            "vertices": layout.belt_vertices.tolist(), "chord": layout.chord_m, "pretension": layout.pretension_N,
+            "path": layout.path_length_m, "rocker": layout.idler_rocker_angle_rad,
+            "deflection": dict(layout.contact_deflection_m or {})}
+
+
+def _layout_from_json(entry: dict, n_elements: int) -> TrackLayout:
+    """The cached layout, or ValueError when the entry is not a layout of ``n_elements``."""
+    vertices = np.array(entry["vertices"], dtype=float)
+    centres = {k: np.array(v, dtype=float) for k, v in entry["centres"].items()}
+    numbers = [float(entry[k]) for k in ("arm", "chord", "pretension", "path", "rocker")]
+    if (vertices.shape != (n_elements, 2) or set(centres) != set(WHEEL_NAMES)
+            or any(c.shape != (2,) for c in centres.values())
+            or not (np.isfinite(vertices).all() and all(math.isfinite(x) for x in numbers))):
+        raise ValueError("not a layout of this belt")
+    arm, chord, tension, path, rocker = numbers
+    return TrackLayout(arm, centres, vertices, chord, tension, path, rocker,
+                       {k: float(v) for k, v in entry["deflection"].items()})
+
+
 @functools.lru_cache(maxsize=32)
 def layout_track(p: VehicleParameters, n_elements: int, pretension_N: float | None = None) -> TrackLayout:
+    """:func:`wrap_track`, kept per process and on disk (:mod:`bunker_exudyn.io.disk_cache`: the
+    wrapping takes about 5 s and every new process would repeat it; a kept layout is
+    bit-identical to a computed one, and a change of parameters or code computes it anew)."""
+    # keyed by every parameter value (repr: floats exactly), not the file hash, which a
+    # parameter set changed in Python (dataclasses.replace) keeps
+    key = f"{p!r}|{n_elements}|{pretension_N!r}|{source_sha256()}"
+    return cached("layouts", key, lambda: wrap_track(p, n_elements, pretension_N), _layout_to_json,
+                  lambda entry: _layout_from_json(entry, n_elements))
+
+
+def wrap_track(p: VehicleParameters, n_elements: int, pretension_N: float | None = None) -> TrackLayout:
     """Wrap the belt around the wheels for ``n_elements`` elements, in static equilibrium.
 
     Unknowns: the rotation of the sprocket arm about P1 (the tensioner, spring S0) and of the

@@ -1,0 +1,32 @@
+"""Belt layouts kept on disk (io/disk_cache.py): bit-identical to the computed ones, and a
+changed parameter set is a new key (a layout is never reused for another belt)."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from bunker_exudyn.io.disk_cache import CACHE_VARIABLE
+from bunker_exudyn.model import track_geometry as tg
+
+
+def test_a_kept_layout_is_the_computed_one_and_another_belt_is_another_key(params, tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_VARIABLE, str(tmp_path))
+    tg.layout_track.cache_clear()
+    try:
+        computed = tg.layout_track(params, 20)  # an empty cache: computed by wrap_track, and kept
+        tg.layout_track.cache_clear()
+        kept = tg.layout_track(params, 20)  # from disk
+        np.testing.assert_array_equal(kept.belt_vertices, computed.belt_vertices)
+        for name, centre in computed.wheel_centres.items():
+            np.testing.assert_array_equal(kept.wheel_centres[name], centre)
+        for field in ("sprocket_arm_angle_rad", "chord_m", "pretension_N", "path_length_m", "idler_rocker_angle_rad",
+                      "contact_deflection_m"):
+            assert getattr(kept, field) == getattr(computed, field), field
+        assert kept is not computed
+        thicker = dataclasses.replace(params, belt=dataclasses.replace(params.belt, thickness_m=params.belt.thickness_m * 1.1))
+        assert thicker.sha256 == params.sha256  # a change in Python keeps the file hash: the key must not use it
+        assert tg.layout_track(thicker, 20).chord_m != kept.chord_m
+        assert len(list((tmp_path / "layouts").glob("*.json"))) == 2
+    finally:
+        tg.layout_track.cache_clear()
