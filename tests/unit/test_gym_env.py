@@ -132,3 +132,11 @@ def test_reset_options_and_bad_arguments():
         BunkerEnv("reduced", control_period_s=0.0)
     with pytest.raises(RuntimeError, match="reset"):
         BunkerEnv("reduced").step(np.zeros(2))
+    for bad in ({"start_pose": (1.0, 2.0)}, {"start_pose": (0.0, float("nan"), 0.0)}, {"start_pose": "origin"},
+                {"terrain": 3}, {"imu_noise": 0.1}, {"path": 7}):
+        with pytest.raises(ValueError, match="BunkerEnv"):
+            env.reset(options=bad)
+    with pytest.raises(ValueError, match="path must be"):
+        BunkerEnv("reduced", path=np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="BunkerEnv: terrain"):
+        BunkerEnv("reduced", terrain=1.5)

@@ -145,6 +145,10 @@ class BunkerEnv(gymnasium.Env):
         for name, value in (("control_period_s", control_period_s), ("max_cross_track_error_m", max_cross_track_error_m)):
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"BunkerEnv: {name} must be a finite number > 0 (got {value!r})")
+        if terrain is not None and not isinstance(terrain, (str, Path)):
+            raise ValueError(f"BunkerEnv: terrain must be a name or a file path (got {type(terrain).__name__})")
+        if not isinstance(imu_noise, ImuNoise) or (reward is not None and not callable(reward)):
+            raise ValueError("BunkerEnv: imu_noise must be an ImuNoise and reward a callable")
         self.model, self.terrain, self.action_type = model, terrain, action_type
         self.control_period_s, self.ground_truth = float(control_period_s), ground_truth
         self.reward_fn = reward if reward is not None else TrackingReward()
@@ -171,7 +175,11 @@ class BunkerEnv(gymnasium.Env):
     # -- episode ------------------------------------------------------------------------------
     @staticmethod
     def _path(path: str | Path2D) -> Path2D:
-        return builtin_path(path) if isinstance(path, str) else path
+        if isinstance(path, str):
+            return builtin_path(path)
+        if not isinstance(path, Path2D):
+            raise ValueError(f"BunkerEnv: path must be a built-in path name or a Path2D (got {type(path).__name__})")
+        return path
 
     @property
     def max_episode_s(self) -> float:
@@ -199,12 +207,22 @@ class BunkerEnv(gymnasium.Env):
             raise ValueError(f"BunkerEnv.reset: unknown option {unknown[0]!r} (allowed: terrain, path, start_pose, "
                              f"imu_noise)")
         if "terrain" in options:
+            if not isinstance(options["terrain"], (str, Path)):
+                raise ValueError("BunkerEnv.reset: option terrain must be a name or a file path")
             self.terrain = options["terrain"]
         if "path" in options:
             self.path = self._path(options["path"])
         if "imu_noise" in options:
+            if not isinstance(options["imu_noise"], ImuNoise):
+                raise ValueError("BunkerEnv.reset: option imu_noise must be an ImuNoise")
             self.imu_noise = options["imu_noise"]
-        pose = tuple(float(v) for v in options.get("start_pose", self.path.start_pose()))
+        try:
+            pose = tuple(float(v) for v in options.get("start_pose", self.path.start_pose()))
+        except (TypeError, ValueError):
+            pose = ()
+        if len(pose) != 3 or not all(math.isfinite(v) for v in pose):
+            raise ValueError(f"BunkerEnv.reset: start_pose must be three finite numbers (x [m], y [m], yaw [rad]), "
+                             f"got {options.get('start_pose')!r:.80}")
         noise = replace(self.imu_noise, seed=int(self.np_random.integers(2 ** 31 - 1)))
         self._close_sim()
         self.sim = self._make_sim(pose, noise)
