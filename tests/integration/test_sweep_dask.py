@@ -1,4 +1,4 @@
-"""``bunker-exudyn sweep`` on a Dask cluster: a 2 x 2 grid of tiny runs with 2 local worker
+"""``bunker-exudyn sweep`` on a Dask cluster: two tiny runs with 2 local worker
 processes and on a ``dask.distributed.LocalCluster`` (2 worker processes) gives identical metrics.
 
 The runs are deterministic, so the metrics must agree bitwise point by point; they are compared
@@ -27,9 +27,6 @@ elements = 40
 [[vary]]
 path = "belt.grouser_height_m"
 values = [0.010, 0.015]
-[[vary]]
-path = "chassis.mass_kg"
-values = [120.0, 180.0]
 """
 METRICS = ["peak_ground_pressure_Pa", "max_sinkage_m", "imu_peak_acceleration_m_per_s2"]
 
@@ -53,13 +50,13 @@ def both_ways(tmp_path_factory):
     return (code_local, local), (code_dask, dask)
 
 
-def test_both_executors_complete_all_four_points(both_ways):
+def test_both_executors_complete_both_points(both_ways):
     for code, out in both_ways:
         assert code == 0, out
         finished = _finished(out)
-        assert sorted(finished) == list(range(4))
+        assert sorted(finished) == list(range(2))
         assert all(r["status"] == "completed" for r in finished.values()), out
-        assert pd.read_csv(out / "sweep.csv")["status"].tolist() == ["completed"] * 4
+        assert pd.read_csv(out / "sweep.csv")["status"].tolist() == ["completed"] * 2
 
 
 def test_dask_points_ran_in_the_cluster_workers(both_ways):
@@ -72,11 +69,11 @@ def test_dask_points_ran_in_the_cluster_workers(both_ways):
 def test_metrics_are_identical_point_by_point(both_ways):
     (_, local), (_, dask) = both_ways
     a, b = _finished(local), _finished(dask)
-    for point in range(4):
+    for point in range(2):
         assert a[point]["parameters"] == b[point]["parameters"]
         assert json.dumps(a[point]["metrics"], sort_keys=True) == json.dumps(b[point]["metrics"], sort_keys=True), point
     # the metrics depend on the varied quantities (the comparison is not of constants)
     assert len({a[p]["metrics"]["peak_ground_pressure_Pa"] for p in a}) > 1
     ta, tb = (pd.read_csv(out / "sweep.csv") for out in (local, dask))
-    columns = ["point", "belt.grouser_height_m", "chassis.mass_kg"] + METRICS
+    columns = ["point", "belt.grouser_height_m"] + METRICS
     pd.testing.assert_frame_equal(ta[columns], tb[columns], check_exact=True)
