@@ -10,7 +10,7 @@ from bunker_exudyn.io.disk_cache import CACHE_VARIABLE
 from bunker_exudyn.model import track_geometry as tg
 
 
-def test_a_kept_layout_is_the_computed_one_and_another_belt_is_another_key(params, tmp_path, monkeypatch):
+def test_a_kept_layout_is_the_computed_one(params, tmp_path, monkeypatch):
     monkeypatch.setenv(CACHE_VARIABLE, str(tmp_path))
     tg.layout_track.cache_clear()
     try:
@@ -24,9 +24,22 @@ def test_a_kept_layout_is_the_computed_one_and_another_belt_is_another_key(param
                       "contact_deflection_m"):
             assert getattr(kept, field) == getattr(computed, field), field
         assert kept is not computed
-        thicker = dataclasses.replace(params, belt=dataclasses.replace(params.belt, thickness_m=params.belt.thickness_m * 1.1))
-        assert thicker.sha256 == params.sha256  # a change in Python keeps the file hash: the key must not use it
-        assert tg.layout_track(thicker, 20).chord_m != kept.chord_m
-        assert len(list((tmp_path / "layouts").glob("*.json"))) == 2
+        assert len(list((tmp_path / "layouts").glob("*.json"))) == 1
     finally:
         tg.layout_track.cache_clear()
+
+
+def test_another_belt_is_another_key(params, monkeypatch):
+    """The key holds every parameter value: a belt changed in Python (which keeps the file hash)
+    gets its own entry (checked on the keys, without computing the two layouts)."""
+    keys = []
+    monkeypatch.setattr(tg, "cached", lambda kind, key, *rest: keys.append(key))
+    thicker = dataclasses.replace(params, belt=dataclasses.replace(params.belt, thickness_m=params.belt.thickness_m * 1.1))
+    assert thicker.sha256 == params.sha256  # a change in Python keeps the file hash: the key must not use it
+    tg.layout_track.cache_clear()
+    try:
+        for p, n, pretension in ((params, 20, None), (thicker, 20, None), (params, 21, None), (params, 20, 500.0)):
+            tg.layout_track(p, n, pretension)
+    finally:
+        tg.layout_track.cache_clear()
+    assert len(set(keys)) == 4
