@@ -18,7 +18,8 @@ def add_parser(sub) -> None:
     for q in (plate, traction):
         q.add_argument("--soil", required=True, help="soil: a built-in name (data/soils) or a path to a soil TOML")
         q.add_argument("--load-N", dest="load_N", required=True, type=positive("--load-N"), help="vertical load [N]")
-        q.add_argument("--width-m", required=True, type=positive("--width-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
+        q.add_argument("--width-m", required=True,
+                       type=positive("--width-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
                        help="plate width [m]")
         q.add_argument("--length-m", required=True,
                        type=positive("--length-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),

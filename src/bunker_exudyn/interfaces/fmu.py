@@ -21,8 +21,9 @@ Interface (names carry their SI units; the descriptions in ``modelDescription.xm
 * outputs: :data:`OUTPUTS` (pose, velocities, IMU, sprocket speeds and torques, track slip).
 
 Not supported: rollback (``canGetAndSetFMUstate`` is false, so no step rejection by the master),
-model exchange, changing a parameter after initialisation. The full model settles when the FMU leaves initialisation (seconds to a minute, a settle cache in
-the system's temporary folder makes later instantiations of the same terrain and pose fast).
+model exchange, changing a parameter after initialisation. The full model settles when the FMU
+leaves initialisation (seconds to a minute; a settle cache in the system's temporary folder makes
+later instantiations of the same terrain and pose fast).
 """
 from __future__ import annotations
 

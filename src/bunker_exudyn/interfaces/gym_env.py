@@ -142,7 +142,8 @@ class BunkerEnv(gymnasium.Env):
             raise ValueError(f"BunkerEnv: action_type must be one of {', '.join(ACTION_TYPES)} (got {action_type!r})")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"BunkerEnv: render_mode must be 'rgb_array' or None (got {render_mode!r})")
-        for name, value in (("control_period_s", control_period_s), ("max_cross_track_error_m", max_cross_track_error_m)):
+        for name, value in (("control_period_s", control_period_s),
+                            ("max_cross_track_error_m", max_cross_track_error_m)):
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"BunkerEnv: {name} must be a finite number > 0 (got {value!r})")
         if terrain is not None and not isinstance(terrain, (str, Path)):
@@ -286,7 +287,8 @@ class BunkerEnv(gymnasium.Env):
         canvas = FigureCanvasAgg(fig)
         ax = fig.add_subplot(1, 1, 1)
         draw_path_view(ax, self.path, np.array(self._trajectory), pose=(*obs.position_m[:2], obs.yaw_rad))
-        ax.set_title(f"{self.model} model  t = {obs.time_s:5.2f} s  e = {1e3 * self._info['cross_track_error_m']:.0f} mm")
+        error_mm = 1e3 * self._info["cross_track_error_m"]
+        ax.set_title(f"{self.model} model  t = {obs.time_s:5.2f} s  e = {error_mm:.0f} mm")
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
