@@ -84,6 +84,15 @@ def is_bare_name(name_or_path: object) -> bool:
     return "/" not in name_or_path and os.sep not in name_or_path and not name_or_path.endswith(".toml")
 
 
+def is_file(resource: Any) -> bool:
+    """``resource.is_file()`` (a Path or a package resource), False where the name cannot be a
+    file at all (too long for the file system, a NUL byte) instead of an OSError or ValueError."""
+    try:
+        return bool(resource.is_file())
+    except (OSError, ValueError):
+        return False
+
+
 #: Largest text input file (TOML, CSV) a reader accepts [bytes]: the largest built-in one is
 #: 40 KB; a larger file is most likely not what was meant (and a TOML parser's time and memory
 #: grow with it).

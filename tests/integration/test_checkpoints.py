@@ -10,19 +10,9 @@ import pytest
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.studies import sweep
+from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
-TINY = """
-schema_version = 1
-metrics = ["max_sinkage"]
-[base]
-study = "rest"
-duration = 0.02
-settle_s = 0.02
-elements = 40
-[[vary]]
-path = "belt.grouser_height_m"
-values = [0.012]
-"""
+TINY = tiny_rest_sweep("belt.grouser_height_m", [0.012])
 
 
 @pytest.fixture

@@ -11,6 +11,7 @@ import time
 import pytest
 
 from bunker_exudyn.io.results import Result
+from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 
 @pytest.mark.parametrize("signum, word, code", [(signal.SIGINT, "interrupted", 130), (signal.SIGTERM, "terminated", 143)])
@@ -74,18 +75,7 @@ def test_sigterm_stops_tracking_and_keeps_its_result(tmp_path):
     assert result["time_s"][-1] > 0.0  # the samples up to the signal are kept
 
 
-SWEEP = """
-schema_version = 1
-metrics = ["max_sinkage"]
-[base]
-study = "rest"
-duration = 0.02
-settle_s = 0.02
-elements = 40
-[[vary]]
-path = "chassis.mass_kg"
-values = [120.0, 150.0, 180.0]
-"""
+SWEEP = tiny_rest_sweep("chassis.mass_kg", [120.0, 150.0, 180.0])
 
 
 def test_sigterm_stops_a_sweep_with_its_ledger_and_tables(tmp_path):

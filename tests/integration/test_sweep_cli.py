@@ -10,19 +10,10 @@ import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.studies.sweep import LEDGER_NAME, Ledger
+from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
-TINY = """
-schema_version = 1
-metrics = ["peak_ground_pressure", "max_sinkage", "imu_peak_acceleration", "steady_yaw_rate"]
-[base]
-study = "rest"
-duration = 0.02
-settle_s = 0.02
-elements = 40
-[[vary]]
-path = "belt.grouser_height_m"
-values = [0.010, 0.015]
-"""
+METRICS = ("peak_ground_pressure", "max_sinkage", "imu_peak_acceleration", "steady_yaw_rate")
+TINY = tiny_rest_sweep("belt.grouser_height_m", [0.010, 0.015], METRICS)
 
 
 @pytest.fixture(scope="module")
@@ -63,8 +54,7 @@ def test_points_with_one_vehicle_share_one_settling(tiny_sweep, tmp_path):
     assert len(list((out / "settled").glob("*.npz"))) == 2
     # a sweep over the manoeuvre settles once: the second point restores the first one's state
     spec = tmp_path / "manoeuvre.toml"
-    spec.write_text(TINY.replace('study = "rest"', 'study = "step-steer"').replace(
-        'path = "belt.grouser_height_m"\nvalues = [0.010, 0.015]', 'path = "v_m_per_s"\nvalues = [0.3, 0.5]'))
+    spec.write_text(tiny_rest_sweep("v_m_per_s", [0.3, 0.5], METRICS, study="step-steer"))
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "0", "--quiet"]) == 0
     kept = list((tmp_path / "o" / "settled").glob("*.npz"))
     assert len(kept) == 1

@@ -13,21 +13,12 @@ import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.studies.sweep import LEDGER_NAME, Ledger
+from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 distributed = pytest.importorskip("dask.distributed")
 
-GRID = """
-schema_version = 1
-metrics = ["peak_ground_pressure", "max_sinkage", "imu_peak_acceleration"]
-[base]
-study = "rest"
-duration = 0.02
-settle_s = 0.02
-elements = 40
-[[vary]]
-path = "belt.grouser_height_m"
-values = [0.010, 0.015]
-"""
+GRID = tiny_rest_sweep("belt.grouser_height_m", [0.010, 0.015],
+                       ("peak_ground_pressure", "max_sinkage", "imu_peak_acceleration"))
 METRICS = ["peak_ground_pressure_Pa", "max_sinkage_m", "imu_peak_acceleration_m_per_s2"]
 
 

@@ -19,8 +19,8 @@ import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.cli.common import EXIT_WRITE_FAILED
-from bunker_exudyn.io.results import Result
-from bunker_exudyn.simulation.study import CheckpointWarning
+from bunker_exudyn.io.results import CheckpointWarning, Result
+from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 RUN = ["--duration", "0.05", "--settle-s", "0.05", "--elements", "40", "--quiet"]
 
@@ -111,18 +111,7 @@ def test_validate_rescues_the_study_whose_folder_fails_and_goes_on(tmp_path, mon
     assert (out / "report.html").is_file()
 
 
-SWEEP = """
-schema_version = 1
-metrics = ["max_sinkage"]
-[base]
-study = "rest"
-duration = 0.02
-settle_s = 0.02
-elements = 40
-[[vary]]
-path = "chassis.mass_kg"
-values = [150.0, 180.0]
-"""
+SWEEP = tiny_rest_sweep("chassis.mass_kg", [150.0, 180.0])
 
 
 def test_a_sweep_rescues_points_whose_folder_fails(tmp_path, monkeypatch, capsys):

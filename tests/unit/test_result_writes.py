@@ -23,7 +23,10 @@ def test_a_failed_write_keeps_the_old_file_and_leaves_no_tmp(tmp_path):
 def test_checkpoint_reports_a_failed_write_instead_of_raising(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    failure = Result({"time_s": np.arange(3.0)}, {}).checkpoint(blocker / "sub" / "result.h5")
+    import pytest
+    from bunker_exudyn.io.results import CheckpointWarning
+    with pytest.warns(CheckpointWarning, match="the run goes on without checkpoints"):  # said once, in one line
+        failure = Result({"time_s": np.arange(3.0)}, {}).checkpoint(blocker / "sub" / "result.h5")
     assert failure is not None and failure.startswith(f"checkpoint {blocker / 'sub' / 'result.h5'}: cannot write")
     assert Result({"time_s": np.arange(3.0)}, {}).checkpoint(tmp_path / "ok.h5") is None
 

@@ -23,14 +23,13 @@ def command(args) -> int:
     """Write the FMU; print where and what it needs at run time."""
     if importlib.util.find_spec("pythonfmu") is None:
         raise UsageError("export-fmu needs pythonfmu: pip install 'bunker-exudyn[fmu]'")
-    if args.out.suffix.lower() != ".fmu":
-        raise UsageError(f"--out {args.out}: the FMU file name must end in .fmu")
-    if args.out.is_dir():
-        raise UsageError(f"--out {args.out}: is a directory; give the .fmu file to write")
     output_folder("--out", args.out.parent)
-    from bunker_exudyn.interfaces.fmu import export_fmu  # pythonfmu is an optional extra: imported when used
+    # pythonfmu is an optional extra: imported when used
+    from bunker_exudyn.interfaces.fmu import FmuExportError, export_fmu
     try:
         path = export_fmu(args.model, args.out, args.terrain)
+    except FmuExportError as exc:
+        raise UsageError(f"--out {exc}") from None
     except InputError as exc:
         raise UsageError(f"--terrain {exc}") from None
     print(f"wrote {path} ({args.model} model, FMI 2.0 co-simulation; runs where Python has bunker-exudyn installed)")

@@ -108,7 +108,7 @@ def cmd_tracking(args) -> int:
         sim = Simulation(study, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args))
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
     args.out.mkdir(parents=True, exist_ok=True)
-    limit = args.duration if args.duration is not None else 1.5 * path.length_m / speed + 2.0
+    limit = args.duration if args.duration is not None else tracking.default_time_limit_s(path, speed)
     with stop_on_signals() as stop:
         outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
                                       progress=progress_printer(limit, args.quiet),

@@ -5,3 +5,6 @@
 'bunker-exudyn[gym]'``); ``fmu`` exports either model as an FMI 2.0 co-simulation FMU
 (``pip install 'bunker-exudyn[fmu]'``).
 """
+
+#: The two models every interface offers: the planar reduced model and the full multibody model.
+MODELS = ("reduced", "full")

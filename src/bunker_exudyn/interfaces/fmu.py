@@ -37,14 +37,15 @@ from typing import Callable
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
+from bunker_exudyn.interfaces import MODELS
 from bunker_exudyn.model.reduced import load_reduced_parameters
 from bunker_exudyn.params.terrain_files import load_terrain
+from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stepping import Observation, Simulation
 
-MODELS = ("reduced", "full")
 
 
 def _component(field: str, index: int) -> Callable[[Observation], float]:
@@ -185,16 +186,24 @@ def slave_script(model: str, terrain: str) -> str:
         ''')
 
 
+class FmuExportError(InputError):
+    """The model or the FMU file asked for cannot be exported (one line)."""
+
+
 def export_fmu(model: str, out: str | Path, terrain: str | None = None) -> Path:
     """Write the FMU of ``model`` (``reduced`` or ``full``) to ``out`` (a ``.fmu`` path) with
-    ``terrain`` as the default of its ``terrain`` parameter (checked now). Returns the path."""
+    ``terrain`` as the default of its ``terrain`` parameter (checked now). Returns the path.
+    Raises :class:`FmuExportError` for the model or the file, the terrain reader's InputError for
+    the terrain."""
     from pythonfmu.builder import FmuBuilder
 
     if model not in MODELS:
-        raise ValueError(f"model must be one of {', '.join(MODELS)} (got {model!r})")
+        raise FmuExportError(f"model must be one of {', '.join(MODELS)} (got {model!r})")
     out = Path(out)
     if out.suffix.lower() != ".fmu":
-        raise ValueError(f"{out}: the FMU file name must end in .fmu")
+        raise FmuExportError(f"{out}: the FMU file name must end in .fmu")
+    if out.is_dir():
+        raise FmuExportError(f"{out}: is a directory; give the .fmu file to write")
     terrain = terrain or "linoleum"
     if model == "reduced":  # a bad name or file fails now, with the reader's one-line error
         load_reduced_parameters(terrain)

@@ -46,17 +46,17 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from bunker_exudyn.interfaces import MODELS
 from bunker_exudyn.model.reduced import load_reduced_parameters
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stepping import ImuNoise, Observation, Simulation
-from bunker_exudyn.studies.tracking import Path2D, PurePursuit, builtin_path, draw_path_view
+from bunker_exudyn.studies.tracking import Path2D, PurePursuit, builtin_path, default_time_limit_s, draw_path_view
 
 #: Registered environment ids.
 REDUCED_ID, FULL_ID = "BunkerExudyn/Reduced-v0", "BunkerExudyn/Full-v0"
-MODELS = ("reduced", "full")
 ACTION_TYPES = ("twist", "sprocket")
 
 #: Observation keys always present, and those added by ``ground_truth=True`` (with their sizes).
@@ -118,7 +118,8 @@ class BunkerEnv(gymnasium.Env):
     imu_noise : ImuNoise
         IMU error model; its seed is replaced by one drawn from the reset seed.
     max_episode_s : float, optional
-        Truncation time. [s] Default: 1.5 x the path time at 0.5 m/s + 2 s (as the tracking study).
+        Truncation time. [s] Default: the tracking study's limit at the pure pursuit's speed
+        (:func:`~bunker_exudyn.studies.tracking.default_time_limit_s`, 0.5 m/s).
     max_cross_track_error_m : float
         Termination when the vehicle is this far from the path. [m]
     render_mode : "rgb_array" or None
@@ -187,7 +188,7 @@ class BunkerEnv(gymnasium.Env):
         """Truncation time of an episode. [s]"""
         if self._max_episode_s is not None:
             return float(self._max_episode_s)
-        return 1.5 * self.path.length_m / 0.5 + 2.0
+        return default_time_limit_s(self.path, PurePursuit().speed_m_per_s)
 
     def _make_sim(self, pose: tuple[float, float, float], noise: ImuNoise) -> Simulation | ReducedSimulation:
         if self.model == "reduced":

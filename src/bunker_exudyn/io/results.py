@@ -13,6 +13,7 @@ import json
 import os
 import platform
 import subprocess
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -76,6 +77,10 @@ def _axis_labels(name: str, shape: tuple[int, ...]) -> list[str]:
 DIMENSION_MEANINGS = {"xyz": "x, y, z", "rpy": "roll, pitch, yaw", "side": "right, left",
                       "element": "belt element (index)", "point": "contact point of the element (index)",
                       "wheel": "sprocket, idler 1, idler 2, support roller, road wheels 1-4"}
+
+
+class CheckpointWarning(UserWarning):
+    """A checkpoint could not be written; the run goes on and keeps its data in memory."""
 
 
 @dataclass
@@ -147,12 +152,15 @@ class Result:
         return path
 
     def checkpoint(self, path: str | Path) -> str | None:
-        """Write a checkpoint (:meth:`to_hdf5`); a write that fails (full disk, read-only folder)
-        does not raise but returns why (one line), so the run that checkpoints goes on."""
+        """Write a checkpoint (:meth:`to_hdf5`). A write that fails (full disk, read-only folder)
+        does not raise: it warns (:class:`CheckpointWarning`, one line) and returns why, so the
+        run that checkpoints goes on (without further checkpoints); None after a good write."""
         try:
             self.to_hdf5(path)
         except OSError as exc:
-            return f"checkpoint {path}: cannot write ({exc.strerror or exc})"
+            failure = f"checkpoint {path}: cannot write ({exc.strerror or exc})"
+            warnings.warn(f"{failure}; the run goes on without checkpoints", CheckpointWarning, stacklevel=2)
+            return failure
         return None
 
     @classmethod

@@ -41,7 +41,7 @@ from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 
 from bunker_exudyn import data
-from bunker_exudyn.schema import InputError, read_input
+from bunker_exudyn.schema import InputError, is_bare_name, is_file, read_input
 
 #: Speed below which rolling resistance fades out linearly (regularisation). [m/s]
 ROLLING_RESISTANCE_REGULARISATION_M_PER_S = 0.05
@@ -309,9 +309,9 @@ def load_reduced_parameters(name_or_path: str | Path) -> ReducedParameters:
     """A built-in parameter set by terrain name (``"linoleum"``, ``"sandy_loam_paper"``: the
     coefficients identified in this repository, see their ``source``) or a TOML file."""
     text = str(name_or_path)
-    if isinstance(name_or_path, str) and "/" not in text and not text.endswith(".toml"):
+    if is_bare_name(name_or_path):
         path = builtin_reduced_dir() / f"{text}.toml"
-        if len(text) > 200 or not path.is_file():  # (a name too long for the file system is no set either)
+        if not is_file(path):
             names = sorted(q.stem for q in builtin_reduced_dir().glob("*.toml"))
             raise ReducedParametersError(f"reduced model '{text}': no built-in parameter set (available: "
                                          f"{', '.join(names) or 'none'}; or give a TOML from `bunker-exudyn identify`)")

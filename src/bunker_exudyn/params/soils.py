@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from bunker_exudyn.schema import (
-    InputError, Range, as_float, checked_number, did_you_mean, is_bare_name, read_utf8, short)
+    InputError, Range, as_float, checked_number, did_you_mean, is_bare_name, is_file, read_utf8, short)
 
 __all__ = ["Soil", "SoilError", "SCHEMA_VERSION", "load_soil", "list_soils", "soil_from_mapping"]
 
@@ -415,11 +415,7 @@ def load_soil(name_or_path: str | os.PathLike[str]) -> Soil:
     if is_bare_name(name_or_path):
         resource = _package_soil_dir() / f"{name_or_path}.toml"
         origin = str(resource)
-        try:
-            found = resource.is_file()
-        except (OSError, ValueError):  # a name that cannot be a file (too long, NUL byte)
-            found = False
-        if not found:
+        if not is_file(resource):
             available = list_soils()
             close = difflib.get_close_matches(str(name_or_path), available, n=1)
             hint = f"; did you mean '{close[0]}'?" if close else ""

@@ -64,7 +64,8 @@ from bunker_exudyn.params.soils import (
 from bunker_exudyn.params.terrain import (
     FlatTerrain, GridTerrain, InclinedPlane, StepTerrain, TerrainError, check_axis, check_heights,
     check_soil_index, check_terrain_number, number_fields, terrain_error)
-from bunker_exudyn.schema import MAX_DATA_FILE_BYTES, as_float, did_you_mean, is_bare_name, read_input, read_utf8, short
+from bunker_exudyn.schema import (
+    MAX_DATA_FILE_BYTES, as_float, did_you_mean, is_bare_name, is_file, read_input, read_utf8, short)
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
@@ -88,14 +89,6 @@ _AXIS_KEYS: tuple[str, ...] = ("start", "step", "count")
 
 _TYPE_KEYS: dict[str, tuple[str, ...]] = {
     **{kind: number_fields(cls) for kind, cls in _SIMPLE_TYPES.items()}, "grid": _GRID_KEYS}
-
-
-def _is_file(resource: Any) -> bool:
-    """``resource.is_file()``, False where the name cannot be a file (too long, NUL byte)."""
-    try:
-        return resource.is_file()
-    except (OSError, ValueError):
-        return False
 
 
 def _package_terrain_dir() -> Any:
@@ -139,7 +132,7 @@ def load_terrain(spec: str | os.PathLike[str], default_soil: Soil | None = None)
         return _load_file(path, path.parent, default_soil)
     name = str(spec)
     resource = _package_terrain_dir() / f"{name}.toml"
-    if _is_file(resource):
+    if is_file(resource):
         return _load_file(resource, _package_terrain_dir(), default_soil)
     if name in list_soils():
         return _flat_on(load_soil(name))

@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import re
 import time
-import warnings
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Callable
@@ -35,10 +34,6 @@ DEFAULT_SETTLE_S = 0.5
 #: constant k_vt / k_tangent (about 0.23 s for the paper's sandy loam; measured sinking rate
 #: 2-5 mm/s at 0.5 s), so about 4.5 time constants.
 DEFAULT_SETTLE_DEFORMABLE_S = 1.0
-
-
-class CheckpointWarning(UserWarning):
-    """A checkpoint could not be written; the run goes on and keeps its data in memory."""
 
 
 def default_settle_s(terrain, pose: Pose = Pose()) -> float:
@@ -153,7 +148,7 @@ class Study:
         checkpoint_failure: list[str] = []
 
         def write_checkpoint(channels: dict, stats, t: float) -> None:
-            if checkpoint_failure:  # one failed write stops the checkpoints, never the run
+            if checkpoint_failure:  # one failed write (warned) stops the checkpoints, never the run
                 return
             partial = drop_settling(channels, self.settle_s, keep_settling=True)
             status = f"running: checkpoint at t = {t - self.settle_s:.4f} s"
@@ -161,7 +156,6 @@ class Study:
                                                              plan.description)).checkpoint(checkpoint_path)
             if failure is not None:
                 checkpoint_failure.append(failure)
-                warnings.warn(f"{failure}; the run goes on without checkpoints", CheckpointWarning, stacklevel=2)
 
         end_s = self.settle_s + self.duration_s
         runner = Runner(mbs, model, drive, self.solver, end_s, shifted_progress, self.record_element_fields,

@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import math
 import time
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -26,7 +25,6 @@ import numpy as np
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stopping import StopRequest
-from bunker_exudyn.simulation.study import CheckpointWarning
 
 #: Built-in paths (names for ``--path``).
 PATH_NAMES = ("lane-change", "figure-eight")
@@ -143,6 +141,12 @@ class PurePursuit:
         return self.speed_m_per_s, omega
 
 
+def default_time_limit_s(path: Path2D, speed_m_per_s: float) -> float:
+    """Time allowed to follow ``path`` at ``speed_m_per_s``: 1.5 x the path time + 2 s (the slack
+    of a tracking controller's speed loss and start-up). [s]"""
+    return 1.5 * path.length_m / speed_m_per_s + 2.0
+
+
 @dataclass
 class TrackingOutcome:
     """Result of :func:`track_path`: the run, the per-sample tracking error and the summary."""
@@ -166,7 +170,7 @@ def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: flo
     request (a signal, :func:`~bunker_exudyn.simulation.stopping.stop_on_signals`) ends the run
     after the current control period with status ``interrupted|terminated at t = ... s``.
     """
-    limit = max_time_s if max_time_s is not None else 1.5 * path.length_m / controller.speed_m_per_s + 2.0
+    limit = max_time_s if max_time_s is not None else default_time_limit_s(path, controller.speed_m_per_s)
     s_hint, log = 0.0, []
     wall0, status = time.perf_counter(), "completed"
     last_checkpoint = wall0
@@ -191,9 +195,7 @@ def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: flo
         if checkpoint_path is not None and time.perf_counter() - last_checkpoint >= checkpoint_every_s:
             partial = sim.result()
             partial.attributes["status"] = f"running: checkpoint at t = {sim.time_s:.4f} s"
-            failure = partial.checkpoint(checkpoint_path)
-            if failure is not None:  # the run goes on; its data stays in memory
-                warnings.warn(f"{failure}; the run goes on without checkpoints", CheckpointWarning, stacklevel=2)
+            if partial.checkpoint(checkpoint_path) is not None:  # warned; the run goes on, its data in memory
                 checkpoint_path = None
             last_checkpoint = time.perf_counter()
     wall = time.perf_counter() - wall0
@@ -263,7 +265,8 @@ def draw_path_view(ax, path: Path2D, xy_m: np.ndarray, pose: tuple[float, float,
     if pose is not None:
         x, y, yaw = pose
         half_l, half_w = 0.5 * footprint_m[0], 0.5 * footprint_m[1]
-        corners = np.array([[half_l, half_w], [-half_l, half_w], [-half_l, -half_w], [half_l, -half_w], [half_l, half_w]])
+        corners = np.array([[half_l, half_w], [-half_l, half_w], [-half_l, -half_w], [half_l, -half_w],
+                            [half_l, half_w]])
         c, s = math.cos(yaw), math.sin(yaw)
         world = corners @ np.array([[c, s], [-s, c]]) + (x, y)
         ax.plot(world[:, 0], world[:, 1], "C3-", lw=1.5)
