@@ -136,7 +136,8 @@ def test_stop_energy_is_the_potential_of_the_stop_torque(params):
 def test_energy_summary_of_a_closed_form_run():
     """A run at constant speed 0.5 m/s (heading 30 deg) with constant drive powers (60 W right,
     40 W left) and constant loss rates: energy per metre = P / V, cost of transport = P / (W V),
-    shares = the rates' shares, residual fraction as constructed. Exact up to rounding."""
+    shares = the rates' shares, residual fraction as constructed; the sprockets turn at 6 and
+    4 rad/s: mean torque = drive work / rotation = P / omega. Exact up to rounding."""
     t = np.linspace(0.0, 4.0, 401)
     speed, weight = 0.5, 1765.8
     heading = np.radians(30.0)
@@ -145,7 +146,8 @@ def test_energy_summary_of_a_closed_form_run():
                                                                  (len(t), 1)),
                 "energy/drive_work_J": np.column_stack([60.0 * t, 40.0 * t]),
                 "energy/drive_power_W": np.tile([60.0, 40.0], (len(t), 1)),
-                "energy/balance_residual_J": 2.0 * t}
+                "energy/balance_residual_J": 2.0 * t,
+                "right/sprocket_speed_rad_per_s": np.full_like(t, 6.0), "left/sprocket_speed_rad_per_s": np.full_like(t, 4.0)}
     for name, rate in rates.items():
         channels[f"energy/dissipated_{name}_J"] = rate * t
     mask = t >= 1.0
@@ -155,5 +157,8 @@ def test_energy_summary_of_a_closed_form_run():
     assert out["cost_of_transport"] == pytest.approx(100.0 / (weight * speed), rel=1e-12)
     assert out["mean_drive_power_W"] == pytest.approx([60.0, 40.0], rel=1e-12)
     assert out["peak_drive_power_W"] == pytest.approx([60.0, 40.0], rel=1e-12)
+    assert out["mean_drive_torque_N_m"] == pytest.approx([10.0, 10.0], rel=1e-12)
     assert out["dissipation_share"]["belt_bushings"] == pytest.approx(40.0 / 98.0, rel=1e-12)
     assert out["balance_residual_fraction"] == pytest.approx(0.02, rel=1e-12)
+    channels["left/sprocket_speed_rad_per_s"] = np.zeros_like(t)  # a sprocket held still: no mean torque
+    assert np.isnan(energy_summary(channels, mask, weight)["mean_drive_torque_N_m"][1])

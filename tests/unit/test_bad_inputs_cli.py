@@ -161,6 +161,8 @@ CASES = {
         ("reference unknown unit", ["run", "rest", "--out", "{missing}", "--reference", "{unknown_ref.csv}"],
          ["unknown_ref.csv", "'speed_kmh'", "allowed: _s, _m"]),
         ("step zero", ["run", "rest", "--out", "{missing}", "--step-s", "0"], ["--step-s", "[1e-05, 0.01]"]),
+        ("Newton tolerance of one", ["run", "rest", "--out", "{missing}", "--newton-tolerance", "1"],
+         ["--newton-tolerance", "[1e-10, 0.01]"]),
         ("settle negative", ["run", "rest", "--out", "{missing}", "--settle-s", "-1"], ["--settle-s", "10]"]),
         ("max wall zero", ["run", "rest", "--out", "{missing}", "--max-wall-s", "0"], ["--max-wall-s", "(0, inf)"]),
         ("x nan", ["run", "rest", "--out", "{missing}", "--x-m", "nan"], ["--x-m", "[-10000, 10000]"]),

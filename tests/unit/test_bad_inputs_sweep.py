@@ -47,6 +47,8 @@ CASES = [
     ("sprocket speed absurd", spec(base='study = "straight"\nsprocket_speed_rad_per_s = 600.0'),
      "[base] sprocket_speed_rad_per_s", "[-60, 60]"),
     ("x out of range", spec(base='study = "rest"\nx_m = 1e9'), "[base] x_m", "[-10000, 10000]"),
+    ("Newton tolerance zero", spec(base='study = "rest"\nnewton_tolerance = 0.0'), "[base] newton_tolerance",
+     "[1e-10, 0.01]"),
     ("400-digit integer", spec(base=f'study = "rest"\nduration = {BIG}'), "[base] duration", "finite number"),
     ("terrain unknown", spec(base='study = "rest"\nterrain = "nosuch"'), "[base] terrain",
      "nosuch: unknown terrain or soil"),

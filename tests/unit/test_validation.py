@@ -388,3 +388,13 @@ def test_timeline_options_of_the_paper_are_refused_for_other_studies():
     assert make_study("fig15", RunOptions(duration_scale=0.5, lead_in_s=1.0)).duration_s < 20.0
     with pytest.raises(StudyError, match="3600"):  # a lead-in that makes the run longer than a run may last
         make_study("fig15", RunOptions(lead_in_s=3600.0))
+
+
+def test_the_step_and_the_newton_tolerance_reach_the_solver():
+    """--step-s and --newton-tolerance (a sweep's step_s, newton_tolerance) set the study's
+    solver; unset, the defaults stay (docs/energy.md: 1e-5 for drive power to 3 %)."""
+    from bunker_exudyn.simulation.solver import SolverSettings
+    assert make_study("straight", RunOptions()).solver == SolverSettings()
+    solver = make_study("fig15", RunOptions(step_s=1e-3, newton_tolerance=1e-5)).solver
+    assert (solver.step_s, solver.newton_relative_tolerance) == (1e-3, 1e-5)
+    assert make_study("straight", RunOptions(newton_tolerance=1e-6)).solver.step_s == SolverSettings().step_s

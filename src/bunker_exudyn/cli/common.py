@@ -193,7 +193,8 @@ def execute(study, args, summarise, write_outputs, print_summary: bool = True) -
     if not args.quiet:
         print(f"{study.name}: {study.description}", file=sys.stderr)
         print(f"  elements per track {study.elements_per_track}, settling {study.settle_s:g} s, "
-              f"duration {study.duration_s:g} s, step {study.solver.step_s:g} s", file=sys.stderr)
+              f"duration {study.duration_s:g} s, step {study.solver.step_s:g} s, "
+              f"Newton tolerance {study.solver.newton_relative_tolerance:g}", file=sys.stderr)
     with stop_on_signals() as stop:
         result = study.run(progress=progress_printer(study.duration_s, args.quiet), max_wall_s=args.max_wall_s,
                            checkpoint_path=Path(args.out) / "result.h5",

@@ -70,6 +70,9 @@ def add_parser(sub) -> None:
                    help="override one parameter by its dotted path, e.g. --set belt.grouser_height_m=0.01 (repeatable)")
     r.add_argument("--step-s", type=run_option("--step-s", "step_s"), default=None,
                    help="solver time step, 1e-5 to 0.01 [s]")
+    r.add_argument("--newton-tolerance", type=run_option("--newton-tolerance", "newton_tolerance"), default=None,
+                   help="Newton relative tolerance, 1e-10 to 0.01 (default 1e-4; 1e-5 makes the drive torque and "
+                        "power independent of the step to 3 %%, at 25-45 %% more CPU: docs/energy.md)")
     r.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
     r.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,
                    help="stop (status diverged) after this much wall time [s]")

@@ -322,9 +322,13 @@ def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
     Keys: ``drive_work_J`` (both sides), ``distance_m`` (path length of the chassis),
     ``energy_per_metre_J_per_m``, ``cost_of_transport`` (drive work / (weight x distance), the
     motion-resistance coefficient of a steady run) [-], ``mean_drive_power_W`` and
-    ``peak_drive_power_W`` ([right, left]), ``dissipation_share`` (each mechanism's share of
-    the dissipation in the window) and ``balance_residual_fraction`` (residual change / drive
-    work). Raises KeyError without the energy channels, ValueError with fewer than 2 samples.
+    ``peak_drive_power_W`` ([right, left]), ``mean_drive_torque_N_m`` ([right, left]: the
+    drive work over the sprocket's rotation relative to the chassis, the torque that did the
+    work; a mean of the 10 ms torque samples aliases the element-passing oscillation, about 2 %
+    at h = 2 ms, docs/energy.md; nan for a sprocket that hardly turned), ``dissipation_share``
+    (each mechanism's share of the dissipation in the window) and ``balance_residual_fraction``
+    (residual change / drive work). Raises KeyError without the energy channels, ValueError with
+    fewer than 2 samples.
     """
     t = np.asarray(channels["time_s"])[mask]
     if len(t) < 2:
@@ -338,11 +342,16 @@ def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
             for name in MECHANISMS}
     total_lost = sum(lost.values())
     residual = np.asarray(channels["energy/balance_residual_J"])[mask]
+    omega = np.column_stack([np.asarray(channels[f"{side}/sprocket_speed_rad_per_s"])[mask] for side in ("right", "left")])
+    rotation = np.sum(0.5 * (omega[1:] + omega[:-1]) * np.diff(t)[:, None], axis=0)
+    side_work = work[-1] - work[0]
+    torque = [float(w / a) if abs(a) > 1e-3 else float("nan") for w, a in zip(side_work, rotation)]
     out = {"drive_work_J": drive, "distance_m": distance,
            "energy_per_metre_J_per_m": drive / distance if distance > 1e-6 else float("nan"),
            "cost_of_transport": drive / (weight_N * distance) if distance > 1e-6 else float("nan"),
            "mean_drive_power_W": ((work[-1] - work[0]) / (t[-1] - t[0])).tolist(),
            "peak_drive_power_W": np.max(np.abs(power), axis=0).tolist(),
+           "mean_drive_torque_N_m": torque,
            "dissipation_share": {name: (value / total_lost if total_lost > 0 else float("nan"))
                                  for name, value in lost.items()},
            "balance_residual_fraction": float((residual[-1] - residual[0]) / drive) if drive != 0 else float("nan")}

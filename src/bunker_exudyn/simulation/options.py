@@ -60,6 +60,7 @@ RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
     "elements": OptionField("int", Range(20, 1000)),
     "settle_s": OptionField("float", Range(0.0, 10.0, unit="s")),
     "step_s": OptionField("float", Range(1e-5, 0.01, unit="s")),
+    "newton_tolerance": OptionField("float", Range(1e-10, 1e-2)),
     "v_m_per_s": OptionField("float", Range(-MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s")),
     "omega_rad_per_s": OptionField("float", Range(-MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s")),
     "sprocket_speed_rad_per_s": OptionField("float", Range(-MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
@@ -103,6 +104,9 @@ class RunOptions:
         Belt elements per track. [-]
     settle_s, step_s : float or None
         Settling time and solver step. [s]
+    newton_tolerance : float or None
+        Newton relative tolerance (default 1e-4; 1e-5 for drive torque and power to 3 %,
+        docs/energy.md). [-]
     sprocket_speed_rad_per_s : float or None
         ``straight``: both sprockets (default 10). [rad/s]
     v_m_per_s, omega_rad_per_s : float or None
@@ -132,6 +136,7 @@ class RunOptions:
     elements: int = 80
     settle_s: float | None = None
     step_s: float | None = None
+    newton_tolerance: float | None = None
     sprocket_speed_rad_per_s: float | None = None
     v_m_per_s: float | None = None
     omega_rad_per_s: float | None = None
@@ -179,8 +184,9 @@ class RunOptions:
         return load_vehicle(self.params).replace_values(parse_overrides(list(self.overrides)))
 
     def solver(self) -> SolverSettings:
-        """Solver settings: the defaults, with ``step_s`` if given."""
-        return SolverSettings() if self.step_s is None else SolverSettings(step_s=self.step_s)
+        """Solver settings: the defaults, with ``step_s`` and ``newton_tolerance`` if given."""
+        given = {"step_s": self.step_s, "newton_relative_tolerance": self.newton_tolerance}
+        return SolverSettings(**{k: v for k, v in given.items() if v is not None})
 
     def memory(self) -> MemorySettings:
         """How the run keeps the ground's memory: the defaults with the given options."""

@@ -232,6 +232,7 @@ OVERVIEW_COLUMNS = (("status", "status"), ("wall_time_s", "wall [s]"), ("simulat
                     ("peak_nose_up_pitch_deg", "peak nose-up pitch [deg]"), ("final_pitch_deg", "final pitch [deg]"),
                     ("ends_on_top", "ends on top"), ("max_contact_penetration_m", "max penetration along the surface normal [m]"),
                     ("energy.mean_drive_power_W", "mean drive power right, left [W]"),
+                    ("energy.mean_drive_torque_N_m", "mean drive torque right, left [N m]"),
                     ("energy.cost_of_transport", "cost of transport [-]"),
                     ("energy.balance_residual_fraction", "energy balance residual / drive work [-]"))
 
