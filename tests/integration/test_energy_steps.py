@@ -1,0 +1,32 @@
+"""Issue 16: the drive torque and power do not depend on the solver step once Newton has converged
+(straight driving on linoleum; a file of its own, so that the two runs go to another test worker
+than the energy account's)."""
+from __future__ import annotations
+
+import numpy as np
+
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
+from bunker_exudyn.simulation.energy import energy_summary
+from bunker_exudyn.simulation.solver import SolverSettings
+from bunker_exudyn.simulation.study import Study, straight_inputs
+
+
+def test_drive_power_and_torque_do_not_depend_on_the_step(params):
+    """Issue 16: with Newton converged (relative tolerance 1e-6), h = 1 and 2 ms give the same
+    mean drive power and torque to 3 % (straight at 10 rad/s, 0.3 s of settling and 0.8 s of
+    driving, window t >= 0.5 s; measured 1.4 %, 2.0 % for t >= 0.6 s). The torque is the drive
+    work over the sprocket's rotation. At the default tolerance 1e-4 the Newton error of the 2 ms
+    step adds 7-9 % (docs/energy.md), which this check would catch."""
+    summaries = []
+    for step_s in (1e-3, 2e-3):
+        study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.8, start_s=0.0),
+                      duration_s=0.8, settle_s=0.3, record_element_fields=False,
+                      solver=SolverSettings(step_s=step_s, newton_relative_tolerance=1e-6))
+        r = study.run()
+        assert r.completed, r.status
+        summaries.append(energy_summary(r.channels, r["time_s"] >= 0.5, r.attributes["total_mass_kg"] * 9.81))
+    one, two = summaries
+    for key in ("mean_drive_power_W", "mean_drive_torque_N_m"):
+        np.testing.assert_allclose(two[key], one[key], rtol=0.03, err_msg=key)
+    assert 5.0 < one["mean_drive_torque_N_m"][0] < 20.0  # tens of N m at most, as above
