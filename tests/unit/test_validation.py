@@ -392,7 +392,7 @@ def test_timeline_options_of_the_paper_are_refused_for_other_studies():
 
 def test_the_step_and_the_newton_tolerance_reach_the_solver():
     """--step-s and --newton-tolerance (a sweep's step_s, newton_tolerance) set the study's
-    solver; unset, the defaults stay (docs/energy.md: 1e-5 for drive power to 3 %)."""
+    solver; unset, the defaults stay (docs/energy.md: 1e-6 for energy numbers independent of the step)."""
     from bunker_exudyn.simulation.solver import SolverSettings
     assert make_study("straight", RunOptions()).solver == SolverSettings()
     solver = make_study("fig15", RunOptions(step_s=1e-3, newton_tolerance=1e-5)).solver

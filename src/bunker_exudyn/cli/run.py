@@ -71,8 +71,8 @@ def add_parser(sub) -> None:
     r.add_argument("--step-s", type=run_option("--step-s", "step_s"), default=None,
                    help="solver time step, 1e-5 to 0.01 [s]")
     r.add_argument("--newton-tolerance", type=run_option("--newton-tolerance", "newton_tolerance"), default=None,
-                   help="Newton relative tolerance, 1e-10 to 0.01 (default 1e-4; 1e-5 makes the drive torque and "
-                        "power independent of the step to 3 %%, at 25-45 %% more CPU: docs/energy.md)")
+                   help="Newton relative tolerance, 1e-10 to 0.01 (default 1e-4; 1e-6 makes the drive torque and "
+                        "power independent of the step to 1.5 %%, at 40-75 %% more CPU: docs/energy.md)")
     r.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
     r.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,
                    help="stop (status diverged) after this much wall time [s]")

@@ -105,8 +105,8 @@ class RunOptions:
     settle_s, step_s : float or None
         Settling time and solver step. [s]
     newton_tolerance : float or None
-        Newton relative tolerance (default 1e-4; 1e-5 for drive torque and power to 3 %,
-        docs/energy.md). [-]
+        Newton relative tolerance (default 1e-4; 1e-6 for drive torque and power that do not
+        depend on the step, docs/energy.md). [-]
     sprocket_speed_rad_per_s : float or None
         ``straight``: both sprockets (default 10). [rad/s]
     v_m_per_s, omega_rad_per_s : float or None

@@ -41,6 +41,9 @@ class SolverSettings:
     # 2 ms: the compiled path converges at it with the Stribeck velocities of data/vehicles
     # (docs/performance.md); the solver halves a step whose Newton fails
     step_s: float = 2e-3
+    # 1e-4: the motion is converged (fig15 at 1e-5: yaw rate +0.06 %, 43 % more CPU); the drive
+    # power is not (straight driving: 7.7 % more at h = 2 ms than at 1 ms; 1.3 % at 1e-6, which
+    # energy studies should use: docs/energy.md)
     newton_relative_tolerance: float = 1e-4
     newton_absolute_tolerance: float = 1e-6
     spectral_radius: float = 0.8
