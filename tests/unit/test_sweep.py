@@ -544,3 +544,18 @@ def test_open_executor_without_dask_is_a_one_line_error(monkeypatch):
     with pytest.raises(sweep.SweepError, match=r"pip install 'dask\[distributed\]'"):
         with sweep.open_executor(1, "tcp://127.0.0.1:8786"):
             pass
+
+
+def test_energy_metrics_at_a_loose_newton_tolerance_are_flagged():
+    """Energy metrics at the default tolerance (1e-4) carry Newton's error (docs/energy.md): the
+    sweep says so in one line, counting the points; at 1e-6 (base or point) or without energy
+    metrics it says nothing."""
+    from bunker_exudyn.studies.sweep import energy_accuracy_warning
+    points = [{"belt.grouser_height_m": 0.01}, {"belt.grouser_height_m": 0.02, "newton_tolerance": 1e-6}]
+    line = energy_accuracy_warning(["steady_yaw_rate", "cost_of_transport"], {"study": "straight"}, points)
+    assert line.startswith("warning: 1 of 2 points compute cost_of_transport") and "newton_tolerance = 1e-06" in line
+    assert "\n" not in line
+    assert energy_accuracy_warning(["cost_of_transport"], {"newton_tolerance": 1e-6}, points) is None
+    assert energy_accuracy_warning(["steady_yaw_rate"], {}, points) is None
+    both = energy_accuracy_warning(["mean_drive_power", "sprocket_energy"], {"newton_tolerance": 1e-5}, points[:1])
+    assert "1 of 1 points compute mean_drive_power, sprocket_energy" in both

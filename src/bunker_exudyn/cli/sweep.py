@@ -36,6 +36,9 @@ def command(args) -> int:
         if not args.quiet:
             print(f"sweep {args.spec}: {len(spec.points)} points ({spec.method}, {done} already finished), "
                   f"{len(spec.metrics)} metrics, {slots} in flight -> {args.out}", file=sys.stderr)
+            warning = sweep.energy_accuracy_warning([m.name for m in spec.metrics], spec.base, spec.points)
+            if warning:
+                print(warning, file=sys.stderr)
         outcome = sweep.run_sweep(spec, args.out, executor, slots, progress=show, restart=args.restart)
     print(json.dumps(outcome.as_dict(), indent=2))
     for line in outcome.rescued:

@@ -100,9 +100,9 @@ from __future__ import annotations
 from bunker_exudyn.studies.sweep.executor import SerialExecutor, open_executor
 from bunker_exudyn.studies.sweep.ledger import LEDGER_NAME, Ledger, json_safe, write_atomic
 from bunker_exudyn.studies.sweep.metrics import (
-    Metric, MetricRegistry, MetricUnavailable, compaction, cost_of_transport, default_metrics,
-    energy_per_metre, evaluate_metrics, imu_peak_acceleration, max_sinkage, mean_drive_power,
-    mean_ground_pressure, peak_drive_power, peak_ground_pressure, slip_left, slip_right, sprocket_energy,
+    ENERGY_METRICS, ENERGY_NEWTON_TOLERANCE, Metric, MetricRegistry, MetricUnavailable, compaction,
+    cost_of_transport, default_metrics, energy_accuracy_warning, energy_per_metre, evaluate_metrics,
+    imu_peak_acceleration, max_sinkage, mean_drive_power, mean_ground_pressure, peak_drive_power, peak_ground_pressure, slip_left, slip_right, sprocket_energy,
     steady_forward_speed, steady_yaw_rate, turning_radius)
 from bunker_exudyn.studies.sweep.runner import (
     CHECKPOINT_EVERY_S, POINTS_DIR, PointTask, SETTLED_DIR, SweepOutcome, SweepProgress, build_point_study,
@@ -115,11 +115,13 @@ from bunker_exudyn.studies.sweep.spec import (
     apply_vehicle_overrides, check_option, load_spec, vehicle_parameter_paths)
 
 __all__ = [
-    "CHECKPOINT_EVERY_S", "LEDGER_NAME", "Ledger", "MAX_POINTS", "METHODS", "Metric", "MetricRegistry",
+    "CHECKPOINT_EVERY_S", "ENERGY_METRICS", "ENERGY_NEWTON_TOLERANCE", "LEDGER_NAME", "Ledger", "MAX_POINTS",
+    "METHODS", "Metric", "MetricRegistry",
     "MetricUnavailable", "POINTS_DIR", "PointTask", "SCALES", "SCHEMA_VERSION", "SETTLED_DIR",
     "SerialExecutor", "SweepError", "SweepOutcome", "SweepProgress", "SweepSpec", "Variable",
     "apply_soil_overrides", "apply_vehicle_overrides", "build_point_study", "check_option",
-    "check_resumable", "compaction", "cost_of_transport", "default_metrics", "energy_per_metre",
+    "check_resumable", "compaction", "cost_of_transport", "default_metrics", "energy_accuracy_warning",
+    "energy_per_metre",
     "evaluate_metrics", "format_progress", "imu_peak_acceleration", "json_safe", "load_spec", "max_sinkage",
     "mean_drive_power", "mean_ground_pressure", "metric_columns", "open_executor", "peak_drive_power",
     "peak_ground_pressure", "run_point", "run_sweep", "sample_points", "sensitivity_table", "slip_left",

@@ -17,6 +17,7 @@ from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.energy import energy_summary
+from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.studies.compaction import GroundMemory, compaction_metrics
 from bunker_exudyn.studies.registry import steady_window
 
@@ -299,6 +300,32 @@ def _compaction_metric() -> Metric | None:
     accepts_any = any(p.kind is p.VAR_KEYWORD for p in inspect.signature(compaction_metrics).parameters.values())
     return Metric("compaction", "", compaction, "soil compaction assessment (dict of values)",
                   None if accepts_any else names)
+
+
+#: The metrics of the drive's energy: at the default Newton tolerance their steady values carry
+#: Newton's error (straight driving: 7.7 % more drive power at h = 2 ms than at 1 ms; docs/energy.md).
+ENERGY_METRICS = frozenset({"sprocket_energy", "energy_per_metre", "cost_of_transport", "mean_drive_power",
+                            "peak_drive_power"})
+
+#: The Newton tolerance at which the energy metrics do not depend on the step (1.5 %, docs/energy.md). [-]
+ENERGY_NEWTON_TOLERANCE = 1e-6
+
+
+def energy_accuracy_warning(metric_names: Sequence[str], base: Mapping[str, Any],
+                            points: Sequence[Mapping[str, Any]]) -> str | None:
+    """One line if energy metrics are asked for while some point runs with a looser Newton
+    tolerance than :data:`ENERGY_NEWTON_TOLERANCE` (a point's ``newton_tolerance``, else the
+    base's, else the solver's default); None otherwise."""
+    asked = sorted(ENERGY_METRICS.intersection(metric_names))
+    if not asked:
+        return None
+    default = base.get("newton_tolerance", SolverSettings().newton_relative_tolerance)
+    loose = sum(point.get("newton_tolerance", default) > ENERGY_NEWTON_TOLERANCE for point in points)
+    if not loose:
+        return None
+    return (f"warning: {loose} of {len(points)} points compute {', '.join(asked)} at a Newton tolerance above "
+            f"{ENERGY_NEWTON_TOLERANCE:g}; their drive power depends on the step by up to about 8 % there: set "
+            f"newton_tolerance = {ENERGY_NEWTON_TOLERANCE:g} in [base] (docs/energy.md)")
 
 
 def default_metrics() -> MetricRegistry:
