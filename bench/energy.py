@@ -18,7 +18,6 @@ import dataclasses
 import sys
 import time
 
-
 from bunker_exudyn.simulation.energy import MECHANISMS, energy_summary
 from bunker_exudyn.params.vehicle import load_vehicle, parse_overrides
 from bunker_exudyn.simulation.solver import SolverSettings
