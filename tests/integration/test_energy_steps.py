@@ -25,8 +25,10 @@ def test_drive_power_and_torque_do_not_depend_on_the_step(params):
                       solver=SolverSettings(step_s=step_s, newton_relative_tolerance=1e-6))
         r = study.run()
         assert r.completed, r.status
-        summaries.append(energy_summary(r.channels, r["time_s"] >= 0.5, r.attributes["total_mass_kg"] * 9.81))
+        summaries.append(energy_summary(r.channels, r["time_s"] >= 0.5, r.attributes["total_mass_kg"]
+                                        * params.environment.gravity_m_per_s2))
     one, two = summaries
     for key in ("mean_drive_power_W", "mean_drive_torque_N_m"):
         np.testing.assert_allclose(two[key], one[key], rtol=0.03, err_msg=key)
-    assert 5.0 < one["mean_drive_torque_N_m"][0] < 20.0  # tens of N m at most, as above
+    # about 11 N m per side (docs/energy.md), not the hundreds issue 16 found
+    assert 5.0 < one["mean_drive_torque_N_m"][0] < 20.0

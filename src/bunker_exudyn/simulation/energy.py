@@ -349,7 +349,7 @@ def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
     out = {"drive_work_J": drive, "distance_m": distance,
            "energy_per_metre_J_per_m": drive / distance if distance > 1e-6 else float("nan"),
            "cost_of_transport": drive / (weight_N * distance) if distance > 1e-6 else float("nan"),
-           "mean_drive_power_W": ((work[-1] - work[0]) / (t[-1] - t[0])).tolist(),
+           "mean_drive_power_W": (side_work / (t[-1] - t[0])).tolist(),
            "peak_drive_power_W": np.max(np.abs(power), axis=0).tolist(),
            "mean_drive_torque_N_m": torque,
            "dissipation_share": {name: (value / total_lost if total_lost > 0 else float("nan"))

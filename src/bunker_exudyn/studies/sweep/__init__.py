@@ -17,8 +17,8 @@ Specification (``schema_version = 1``)
 
     [base]                     # the study and its overrides, names as in `bunker-exudyn run`
     study = "step-steer"       # rest | straight | step-steer | pivot-turn
-    duration = 3.0             # [s]; also: elements, settle_s, step_s, newton_tolerance, terrain, params, inputs,
-    terrain = "sandy_loam_paper"  #   v_m_per_s, omega_rad_per_s, sprocket_speed_rad_per_s,
+    duration = 3.0             # [s]; also: elements, settle_s, step_s, newton_tolerance, terrain,
+    terrain = "sandy_loam_paper"  #   params, inputs, v_m_per_s, omega_rad_per_s, sprocket_speed_rad_per_s,
                                #   x_m, y_m, yaw_deg, max_wall_s (per point), and the Study field
                                #   pretension_N (belt pretension) [N]
 
@@ -102,8 +102,9 @@ from bunker_exudyn.studies.sweep.ledger import LEDGER_NAME, Ledger, json_safe, w
 from bunker_exudyn.studies.sweep.metrics import (
     ENERGY_METRICS, ENERGY_NEWTON_TOLERANCE, Metric, MetricRegistry, MetricUnavailable, compaction,
     cost_of_transport, default_metrics, energy_accuracy_warning, energy_per_metre, evaluate_metrics,
-    imu_peak_acceleration, max_sinkage, mean_drive_power, mean_ground_pressure, peak_drive_power, peak_ground_pressure, slip_left, slip_right, sprocket_energy,
-    steady_forward_speed, steady_yaw_rate, turning_radius)
+    imu_peak_acceleration, max_sinkage, mean_drive_power, mean_ground_pressure, peak_drive_power,
+    peak_ground_pressure, slip_left, slip_right, sprocket_energy, steady_forward_speed, steady_yaw_rate,
+    turning_radius)
 from bunker_exudyn.studies.sweep.runner import (
     CHECKPOINT_EVERY_S, POINTS_DIR, PointTask, SETTLED_DIR, SweepOutcome, SweepProgress, build_point_study,
     check_resumable, format_progress, run_point, run_sweep)

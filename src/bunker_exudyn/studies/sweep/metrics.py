@@ -17,7 +17,7 @@ from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.energy import energy_summary
-from bunker_exudyn.simulation.solver import SolverSettings
+from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies.compaction import GroundMemory, compaction_metrics
 from bunker_exudyn.studies.registry import steady_window
 
@@ -314,13 +314,13 @@ ENERGY_NEWTON_TOLERANCE = 1e-6
 def energy_accuracy_warning(metric_names: Sequence[str], base: Mapping[str, Any],
                             points: Sequence[Mapping[str, Any]]) -> str | None:
     """One line if energy metrics are asked for while some point runs with a looser Newton
-    tolerance than :data:`ENERGY_NEWTON_TOLERANCE` (a point's ``newton_tolerance``, else the
-    base's, else the solver's default); None otherwise."""
+    tolerance than :data:`ENERGY_NEWTON_TOLERANCE` (each point's solver settings as its study gets
+    them, :meth:`RunOptions.solver` of the base with the point's options); None otherwise."""
     asked = sorted(ENERGY_METRICS.intersection(metric_names))
     if not asked:
         return None
-    default = base.get("newton_tolerance", SolverSettings().newton_relative_tolerance)
-    loose = sum(point.get("newton_tolerance", default) > ENERGY_NEWTON_TOLERANCE for point in points)
+    loose = sum(RunOptions.from_mapping({**base, **point}).solver().newton_relative_tolerance > ENERGY_NEWTON_TOLERANCE
+                for point in points)
     if not loose:
         return None
     return (f"warning: {loose} of {len(points)} points compute {', '.join(asked)} at a Newton tolerance above "
