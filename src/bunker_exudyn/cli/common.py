@@ -63,11 +63,13 @@ def run_option(flag: str, name: str):
     spec = RUN_OPTION_FIELDS[name]
 
     def parse(text: str):
-        try:
-            value = int(text) if spec.kind == "int" else float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{flag} must be a{'n integer' if spec.kind == 'int' else ' number'} (got {text!r})")
+        value = text  # a path, terrain or choice is checked as given
+        if spec.kind in ("int", "float"):
+            try:
+                value = int(text) if spec.kind == "int" else float(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(
+                    f"{flag} must be a{'n integer' if spec.kind == 'int' else ' number'} (got {text!r})")
         try:
             return spec.check(value)
         except ValueError as exc:

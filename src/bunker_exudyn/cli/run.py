@@ -13,6 +13,7 @@ from bunker_exudyn.cli.common import (
     run_option, run_options, settle_cache, write_or_rescue)
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.schema import InputError
@@ -66,6 +67,10 @@ def add_parser(sub) -> None:
     r.add_argument("--yaw-deg", type=run_option("--yaw-deg", "yaw_deg"), default=None,
                    help="initial heading [deg] (default 0; fig*: the paper's)")
     r.add_argument("--params", type=path_arg("--params"), default=None, help="vehicle parameter TOML (default: built-in)")
+    r.add_argument("--profile", type=run_option("--profile", "profile"), default=DEFAULT_PROFILE,
+                   help=f"model profile, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}: the paper's "
+                        f"model; physical: hysteretic rubber belt, cylinder wheel contact, pitch-line drive, "
+                        f"bearing drag, docs/modelling.md); --set applies on top of it")
     r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override one parameter by its dotted path, e.g. --set belt.grouser_height_m=0.01 (repeatable)")
     r.add_argument("--step-s", type=run_option("--step-s", "step_s"), default=None,

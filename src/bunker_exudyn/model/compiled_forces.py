@@ -36,11 +36,13 @@ import exudyn as exu
 import numpy as np
 
 from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.belt import hysteresis_anchor
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR,
     OUT_STORED_ENERGY, element_terrain_wrench)
 from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
-from bunker_exudyn.physics.roller_contact import roller_stored_energy, roller_wrench
+from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy, wheel_belt_wrench
+from bunker_exudyn.physics.roller_contact import LAW_KIND
 
 #: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).
 NODE_COORDINATES = 7
@@ -167,14 +169,17 @@ def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
     marker 0's frame (paper Sec. 2.2; u, u' of :func:`bushing_deformation`); marker 0 receives
     +f, marker 1 -f."""
     local0, local1, stiffness, damping = bushings[2], bushings[3], bushings[4], bushings[5]
+    hyst, anchor = bushings[6], bushings[7]
     ux, uy, uz, ax, ay, az, dux, duy, duz, dax, day, daz = bushing_deformation(k0, k1, pos, rot, vel, omega,
                                                                              bushings, item)
-    fx, fy, fz = from_frame(rot, k0, stiffness[item, 0] * ux + damping[item, 0] * dux,
-                            stiffness[item, 1] * uy + damping[item, 1] * duy,
-                            stiffness[item, 2] * uz + damping[item, 2] * duz)
-    tx, ty, tz = from_frame(rot, k0, stiffness[item, 3] * ax + damping[item, 3] * dax,
-                            stiffness[item, 4] * ay + damping[item, 4] * day,
-                            stiffness[item, 5] * az + damping[item, 5] * daz)
+    # the hysteresis branch H (u - u_r) of the hysteretic law (physics.belt.hysteresis_stiffness);
+    # H = 0 for the viscous laws
+    fx, fy, fz = from_frame(rot, k0, stiffness[item, 0] * ux + damping[item, 0] * dux + hyst[item, 0] * (ux - anchor[item, 0]),
+                            stiffness[item, 1] * uy + damping[item, 1] * duy + hyst[item, 1] * (uy - anchor[item, 1]),
+                            stiffness[item, 2] * uz + damping[item, 2] * duz + hyst[item, 2] * (uz - anchor[item, 2]))
+    tx, ty, tz = from_frame(rot, k0, stiffness[item, 3] * ax + damping[item, 3] * dax + hyst[item, 3] * (ax - anchor[item, 3]),
+                            stiffness[item, 4] * ay + damping[item, 4] * day + hyst[item, 4] * (ay - anchor[item, 4]),
+                            stiffness[item, 5] * az + damping[item, 5] * daz + hyst[item, 5] * (az - anchor[item, 5]))
     for c in range(NODE_COORDINATES):
         q_out[0, c] = 0.0
         q_out[1, c] = 0.0
@@ -217,15 +222,19 @@ def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
     anchors, law_rows, laws = pairs[3], pairs[4], pairs[5]
     dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z = pair_kinematics(ke, kw, pos, rot, vel, omega,
                                                                                pairs, item)
-    f_t, f_l, f_n, m_x, m_y, m_z = roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z,
-                                                 laws[law_rows[item]])
+    law = laws[law_rows[item]]
+    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law)
     fx, fy, fz = from_frame(rot, ke, f_t, f_l, f_n)
     tx, ty, tz = from_frame(rot, ke, m_x, m_y, m_z)
     for c in range(NODE_COORDINATES):
         q_out[0, c] = 0.0
         q_out[1, c] = 0.0
-    add_wrench(rot, ep, ke, anchors[item, 0], anchors[item, 1], anchors[item, 2], -fx, -fy, -fz, -tx, -ty, -tz,
-               q_out, 0)
+    # the element's force point: the anchor (the authors' law), or the wheel centre as it is now
+    # (the cylinder law derives from a potential of the centre's position in element axes)
+    px, py, pz = anchors[item, 0], anchors[item, 1], anchors[item, 2]
+    if law[LAW_KIND] == 1.0:
+        px, py, pz = dx, dy, dz + pairs[6]
+    add_wrench(rot, ep, ke, px, py, pz, -fx, -fy, -fz, -tx, -ty, -tz, q_out, 0)
     add_wrench(rot, ep, kw, 0.0, 0.0, 0.0, fx, fy, fz, tx, ty, tz, q_out, 1)
 
 
@@ -300,6 +309,22 @@ def belt_forces(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
                     out[base + c] += q_item[a, c]
 
 
+@compiled
+def belt_hysteresis_anchors(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, reset):
+    """Move the anchors u_r of the bushings' hysteresis branches (``bushings[7]``) by the
+    reversal rule :func:`~bunker_exudyn.physics.belt.hysteresis_anchor` at the state (q, q_t),
+    or to the current deformation where ``reset`` (a relaxed branch, e.g. the belt as it is
+    built); terms without hysteresis are left alone. Called between steps, so that within a step
+    the branch is a linear spring and its Jacobian exact."""
+    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    hyst, anchor = bushings[6], bushings[7]
+    for item in range(bushings[0].shape[0]):
+        u = bushing_deformation(bushings[0][item], bushings[1][item], pos, rot, vel, omega, bushings, item)
+        for c in range(6):
+            if hyst[item, c] > 0.0:
+                anchor[item, c] = u[c] if reset else hysteresis_anchor(u[c], u[6 + c], anchor[item, c])
+
+
 #: Entries of :func:`belt_energy`'s output: power of the forces on the bodies [W] and stored
 #: elastic energy [J] of the bushings, the roller-belt contacts and the terrain contacts (power
 #: by mechanism: normal, shear, bulldozing, grouser traction).
@@ -315,7 +340,8 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     The power of an interaction is its generalized forces times the coordinate rates,
     Q . q_t, i.e. exactly the work rate of the forces the solve uses (for the terrain contact the
     split by mechanism of :func:`element_terrain_wrench`, whose sum is the same number). Stored
-    energies: bushings 1/2 sum K u^2 (the deformation of the law), roller contacts
+    energies: bushings 1/2 sum K u^2 + 1/2 sum H (u - u_r)^2 (the deformation of the law and its
+    hysteresis branch, lost when the branch re-anchors), roller contacts
     :func:`~bunker_exudyn.physics.roller_contact.roller_stored_energy`, terrain contacts
     :func:`~bunker_exudyn.physics.laws.series_stored_energy_per_area`. [W], [J]
     """
@@ -326,7 +352,7 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     nodes = np.empty(2, dtype=np.int64)
     no_output = np.zeros((0, OUTPUT_COLUMNS))
     counts = _counts(bushings, pairs, terrain)
-    stiffness = bushings[4]
+    stiffness, hyst, anchor = bushings[4], bushings[6], bushings[7]
     laws = pairs[5]
     (_, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, point_memory,
      planes, surface, soils, rubber_damping, slip_regularisation) = terrain
@@ -344,14 +370,15 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
                 stored = 0.0
                 for c in range(6):
                     stored += 0.5 * stiffness[item, c] * u[c] * u[c]
+                    stored += 0.5 * hyst[item, c] * (u[c] - anchor[item, c]) ** 2
                 out[EN_BUSHING_POWER] += power
                 out[EN_BUSHING_STORED] += stored
             else:
                 dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, axis_x, axis_y, axis_z = pair_kinematics(
                     nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
                 out[EN_PAIR_POWER] += power
-                out[EN_PAIR_STORED] += roller_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z,
-                                                            laws[pairs[4][item]])
+                out[EN_PAIR_STORED] += wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z,
+                                                                laws[pairs[4][item]])
     for item in range(counts[2]):
         e = active[item]
         k = element_node[e]
@@ -417,10 +444,10 @@ def bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map):
 def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, b_map, block):
     """The bushing's Jacobian columns that are exact in closed form, into ``block`` [row node,
     row coordinate, column node, column coordinate]: every velocity column, f_v B^T D B, and
-    the position columns -f_q dQ/dx = +-f_q B^T [K_t A0^T; 0] (the law is linear in the
-    positions: u = A0^T (x1 + ... - x0 - ...)). The Euler-parameter columns of f_q dQ/dq are
+    the position columns -f_q dQ/dx = +-f_q B^T [(K_t + H_t) A0^T; 0] (the law is linear in the
+    positions: u = A0^T (x1 + ... - x0 - ...); H the hysteresis branch). The Euler-parameter columns of f_q dQ/dq are
     left to finite differences."""
-    stiffness, damping = bushings[4], bushings[5]
+    stiffness, damping, hyst = bushings[4], bushings[5], bushings[6]
     bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map)
     for rb in range(2):
         for r in range(NODE_COORDINATES):
@@ -436,7 +463,7 @@ def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, 
             for c in range(3):
                 value = 0.0
                 for k in range(3):
-                    value += b_map[k, row] * stiffness[item, k] * rot[k0, c, k]
+                    value += b_map[k, row] * (stiffness[item, k] + hyst[item, k]) * rot[k0, c, k]
                 block[rb, r, 0, c] -= factor_q * value
                 block[rb, r, 1, c] += factor_q * value
 
@@ -589,6 +616,21 @@ class CompiledForces:
         belt_forces(q, q_t, self.index, self.reference, *self._states, self.bushings, self.pairs, self.terrain,
                     self._force)
         return self._force
+
+    @property
+    def hysteretic(self) -> bool:
+        """True if any bushing term has a hysteresis branch (its anchors are state of the run)."""
+        return bool(np.any(self.bushings[6] > 0.0))
+
+    @property
+    def hysteresis_anchors(self) -> np.ndarray:
+        """The anchors u_r of the bushings' hysteresis branches (n_bushings, 6), in place."""
+        return self.bushings[7]
+
+    def update_hysteresis(self, q: np.ndarray, q_t: np.ndarray, reset: bool = False) -> None:
+        """:func:`belt_hysteresis_anchors` at (q, q_t) (between steps; ``reset``: relax every branch)."""
+        if self.hysteretic:
+            belt_hysteresis_anchors(q, q_t, self.index, self.reference, *self._states, self.bushings, bool(reset))
 
     def energy(self, q: np.ndarray, q_t: np.ndarray) -> np.ndarray:
         """:func:`belt_energy` at system coordinates (q, q_t): entries ``EN_*``. [W], [J]"""

@@ -28,6 +28,8 @@ relative approach exceeded the margin in one step (5 mm per ms = 5 m/s), far abo
 """
 from __future__ import annotations
 
+import math
+
 import exudyn as exu
 import numpy as np
 
@@ -37,6 +39,12 @@ from bunker_exudyn.params.surface import plane_rows, surface_point
 from bunker_exudyn.physics.element_contact import update_anchors
 from bunker_exudyn.physics.kinematics import ep_rotation
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION
+
+
+#: Deepest penetration of a wheel into the belt's inner rubber the pair rule allows for when it
+#: switches the cylinder law's pairs on: 4 mm, about four times the static overlap under a road
+#: wheel (0.6-1 mm). [m]
+CYLINDER_REACH_M = 4e-3
 
 
 def rotation_from_euler_parameters(ep: np.ndarray) -> np.ndarray:
@@ -110,7 +118,7 @@ def _node_pose(q, index, reference, k, pos, rot):
 
 @compiled
 def track_contact_state(q, element_index, element_reference, wheel_index, wheel_reference, radii, face_offset_m,
-                        half_length_m, gap_margin_m, x_margin_m, point_element, point_local, surface, planes,
+                        half_length_m, gap_margin_m, x_margins_m, point_element, point_local, surface, planes,
                         pos, rot, wheel_pos, wheel_rot, d, want, world, heights):
     """Contact candidates of one track at the state ``q`` (compiled; the rules of
     :class:`ContactManager`): every wheel centre relative to every element's inner-face centre
@@ -130,7 +138,7 @@ def track_contact_state(q, element_index, element_reference, wheel_index, wheel_
             for c in range(3):
                 d[k, i, c] = rot[i, 0, c] * rx + rot[i, 1, c] * ry + rot[i, 2, c] * rz
             want[k, i] = (d[k, i, 2] > 0.0 and d[k, i, 2] < radii[k] + gap_margin_m
-                          and abs(d[k, i, 0]) < half_length_m + x_margin_m and abs(d[k, i, 1]) < 0.1)
+                          and abs(d[k, i, 0]) < half_length_m + x_margins_m[k] and abs(d[k, i, 1]) < 0.1)
     for j in range(point_element.shape[0]):
         e = point_element[j]
         for c in range(3):
@@ -166,7 +174,12 @@ class ContactManager:
         self.x_margin_m = x_margin_m
         self.ground_margin_m = ground_margin_m
         self.pair_rotation = np.array(PAIR_MARKER_ROTATION)
-        self.radii = np.array([model.tracks["left"].wheel_laws[w].radius_m for w in WHEEL_NAMES])
+        laws = [model.tracks["left"].wheel_laws[w] for w in WHEEL_NAMES]
+        self.radii = np.array([law.radius_m for law in laws])
+        # along the belt: the cylinder law touches an element wherever its overlap reaches the
+        # face, up to the chord of CYLINDER_REACH_M of penetration beyond the element's end
+        self.x_margins = np.array([x_margin_m + (math.sqrt(law.radius_m ** 2 - (law.radius_m - CYLINDER_REACH_M) ** 2)
+                                                 if law.kind == 1 else 0.0) for law in laws])
         self.pair_active = {s: np.zeros((len(WHEEL_NAMES), len(t.element_nodes)), dtype=bool)
                             for s, t in model.tracks.items()}
         self.ground_active = {s: np.zeros(len(t.element_nodes), dtype=bool) for s, t in model.tracks.items()}
@@ -200,7 +213,7 @@ class ContactManager:
         """Run the compiled contact kernel for one track; its arrays (updated in place)."""
         a = self._tracks[side]
         track_contact_state(q, *a["elements"], *a["wheels"], self.radii, self.model.inner_face_offset_m,
-                            0.5 * tm.element_length_m, self.gap_margin_m, self.x_margin_m, tm.points.element,
+                            0.5 * tm.element_length_m, self.gap_margin_m, self.x_margins, tm.points.element,
                             tm.points.local_m, self.surface, tm.points.planes, a["pos"], a["rot"], a["wheel_pos"],
                             a["wheel_rot"], a["d"], a["want"], a["world"], a["heights"])
         return a
@@ -224,6 +237,8 @@ class ContactManager:
         if self.compiled is not None:
             self.compiled.set_pairs(*(np.concatenate(column) for column in zip(*pairs)))
             self.compiled.set_terrain_elements(np.concatenate(ground))
+            # the belt's hysteresis branches re-anchor where the step just taken reversed
+            self.compiled.update_hysteresis(q, np.asarray(mbs.systemData.GetODE2Coordinates_t()))
 
     def _update_pairs(self, mbs, tm, d: np.ndarray, want: np.ndarray, active_now: np.ndarray) -> tuple[np.ndarray, ...]:
         """Switch and re-place the roller-belt pairs of one track (``d``, ``want`` from

@@ -81,6 +81,8 @@ class TrackModel:
     points: TrackPoints | None = None
     sprocket_chain: int = -1
     bogie_stops: list = field(default_factory=list)  # rotational stops (front, rear)
+    # bearing drag of each wheel with a drag torque: (connector, drag torque [N m]), by wheel name
+    bearings: dict = field(default_factory=dict)
     # compiled path: index of element 0 among all elements (= its node in the compiled object)
     # and the compiled object's node of each wheel (WHEEL_NAMES order)
     element_offset: int = 0
@@ -144,6 +146,11 @@ class VehicleBuilder:
                  pretension_N: float | None = None, force_path: str = "compiled") -> None:
         if force_path not in FORCE_PATHS:
             raise ValueError(f"force_path must be one of {FORCE_PATHS}, got {force_path!r}")
+        if force_path == "connectors" and (params.belt.bushing_damping == "hysteretic"
+                                           or params.roller_contact.contact_model != "authors"
+                                           or params.roller_contact.sprocket_drive != "authors"):
+            raise ValueError("the connectors force path has the authors' belt and roller laws only; the hysteretic "
+                             "belt and the cylinder contact need force_path='compiled'")
         self.p = params
         self.force_path = force_path
         self.n = elements_per_track
@@ -285,6 +292,10 @@ class VehicleBuilder:
             tm.wheel_nodes[name] = mbs.GetObject(b)["nodeNumber"]
             revolute(carriers[name], b, centres[name])
             tm.wheel_laws[name] = roller_contact_law(w, p.belt, p.roller_contact, self.le, name == "sprocket")
+            if w.bearing_drag_torque_N_m > 0.0:  # its torque is set before every step (simulation.runner)
+                tm.bearings[name] = (mbs.CreateTorsionalSpringDamper(
+                    itemNumbers=[carriers[name], b], position=list(plane(centres[name])), axis=list(lateral),
+                    stiffness=0.0, damping=0.0, unlimitedRotations=True, show=False), w.bearing_drag_torque_N_m)
         # springs S0 (arm-chassis), S1 (front arm - rear arm), S2 (rocker-chassis)
         sp0, sp1, sp2 = s.sprocket_arm_spring, s.road_arm_spring, s.idler_rocker_spring
         spring(links["sprocket_arm"], p1 + rotate2(np.array(sp0.point_on_moving_m) - p1, arm),
@@ -412,9 +423,12 @@ class VehicleBuilder:
         first = np.arange(len(TRACK_SIDES) * n)
         second = (first // n) * n + (first + 1) % n  # the next element of the same track
         m = len(first)
+        # the last two: the hysteresis branches' stiffness and their anchors (state, relaxed at the
+        # built belt by the contact manager)
         bushings = (first.astype(np.int64), second.astype(np.int64), np.tile([0.5 * le, 0.0, 0.0], (m, 1)),
                     np.tile([-0.5 * le, 0.0, 0.0], (m, 1)), np.tile(np.array(bush.stiffness), (m, 1)),
-                    np.tile(np.array(bush.damping), (m, 1)))
+                    np.tile(np.array(bush.damping), (m, 1)), np.tile(np.array(bush.hysteresis), (m, 1)),
+                    np.zeros((m, 6)))
         laws = np.array([law_vector(tracks[TRACK_SIDES[0]].wheel_laws[w]) for w in WHEEL_NAMES])
         gc = p.ground_contact
         pts = all_points

@@ -26,6 +26,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 import numpy as np
 
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE, ProfileError, load_profile
 from bunker_exudyn.schema import InputError, Range, is_number, read_input, short
 
 SCHEMA_VERSION = 1
@@ -73,8 +74,17 @@ _MAX_STIFFNESS_N_PER_M = 1.0e10
 _MAX_DAMPING_N_S_PER_M = 1.0e8
 _MAX_MODULUS_PA = 1.0e12
 _MAX_DAMPING_RATIO_S = 10.0
-#: Damping laws of the belt bushings (Belt.bushing_damping).
-BUSHING_DAMPING_MODELS = ("authors", "loss_factor")
+#: Damping laws of the belt bushings (Belt.bushing_damping): the authors' viscous D = ratio x K,
+#: the viscous equivalent of a loss factor at one frequency, or rate-independent hysteresis
+#: (:func:`bunker_exudyn.physics.belt.hysteresis_stiffness`).
+BUSHING_DAMPING_MODELS = ("authors", "loss_factor", "hysteretic")
+#: Roller-belt contact laws (RollerContact.contact_model): the authors' point law under the wheel
+#: centre with the tanh window, or the wheel's cylinder against each element's flat face
+#: (:mod:`bunker_exudyn.physics.cylinder_contact`).
+ROLLER_CONTACT_MODELS = ("authors", "cylinder")
+#: How the sprocket grips the belt (RollerContact.sprocket_drive): the authors' viscous no-slip law
+#: on the inner face, or friction in proportion to the normal force at the belt's pitch line.
+SPROCKET_DRIVES = ("authors", "pitch_friction")
 #: Drive sources of the sprockets (Drive.source).
 DRIVE_SOURCES = ("speed", "motor")
 
@@ -105,6 +115,9 @@ class Wheel:
     density_kg_per_m3: float = _pos("kg/m^3", 25000.0)
     contact_length_m: float = _pos("m", 2.0)  # L of the contact-stiffness formula (docs/authors_model.md §5)
     contact_width_m: float = _pos("m", 2.0)  # lar of the tilt-stiffness formula
+    # drag of the wheel's bearings and seals against its carrier (a constant torque opposing the
+    # spin, bunker_exudyn.model.bearings); 0 = frictionless bearings (the authors' model)
+    bearing_drag_torque_N_m: float = _nonneg("N m", 100.0)
 
     @property
     def mass_kg(self) -> float:
@@ -231,6 +244,19 @@ class RollerContact:
     friction_v_e1_m_per_s: float = _pos("m/s", 100.0)
     friction_v_e2_m_per_s: float = _pos("m/s", 100.0)
     friction_k_v_s_per_m: float = _nonneg("s/m", 100.0)
+    # "authors": the paper's law at the wheel centre, windowed over the element (Sec. 2.3);
+    # "cylinder": the wheel's cylinder against each element's flat face, a line load over the
+    # elements it touches (bunker_exudyn.physics.cylinder_contact)
+    contact_model: str = field(metadata={"choices": ROLLER_CONTACT_MODELS})
+    # indentation hysteresis of the cylinder law: the rate of indentation below which the
+    # loading/unloading switch is smoothed (tanh) [m/s]
+    hysteresis_rate_m_per_s: float = _pos("m/s", 10.0)
+    # "authors": viscous no-slip grip D_t on the inner face; "pitch_friction": friction
+    # mu x normal force at the belt's pitch line (docs/modelling.md)
+    sprocket_drive: str = field(metadata={"choices": SPROCKET_DRIVES})
+    sprocket_friction_mu: float = _nonneg("-", 10.0)
+    # slip speed at the pitch line over which the drive's friction rises to mu (tanh) [m/s]
+    sprocket_friction_slip_m_per_s: float = _pos("m/s", 10.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -257,11 +283,22 @@ class VehicleParameters:
     source_file: str = ""
     sha256: str = ""
     overrides_json: str = "{}"  # dotted-path overrides applied to the file (sorted JSON)
+    profile: str = DEFAULT_PROFILE  # the model profile applied (bunker_exudyn.params.profiles)
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> "VehicleParameters":
         """Load and validate a vehicle parameter file (default: the built-in BUNKER PRO set)."""
         return load_vehicle(path)
+
+    def with_profile(self, name: str) -> "VehicleParameters":
+        """Return a copy with the model profile ``name`` applied (its overrides, as
+        :meth:`replace_values`; one of :data:`~bunker_exudyn.params.profiles.MODEL_PROFILES`).
+        Apply it before user overrides, so that those win; a profile is applied once."""
+        profile = load_profile(name)
+        if self.profile != DEFAULT_PROFILE and name != self.profile:
+            raise ProfileError(f"{self.source_file}: profile {self.profile!r} is applied already, cannot apply "
+                               f"{name!r} on top")
+        return replace(self.replace_values(profile.overrides), profile=name)
 
     def replace_values(self, overrides: dict[str, Any]) -> "VehicleParameters":
         """Return a copy with dotted-path overrides applied, e.g. {"belt.thickness_m": 0.01}.
@@ -362,7 +399,7 @@ def load_vehicle(path: str | Path | None = None) -> VehicleParameters:
     if not isinstance(name, str):
         raise ParameterError(f"{p}: name must be a string")
     data.pop("description", None)
-    values = _build(VehicleParameters, data, str(p), "", skip={"name", "source_file", "sha256", "overrides_json"})
+    values = _build(VehicleParameters, data, str(p), "", skip={"name", "source_file", "sha256", "overrides_json", "profile"})
     params = VehicleParameters(**values, name=name, source_file=str(p),
                                sha256=hashlib.sha256(raw_bytes).hexdigest())
     _check_consistency(params, str(p))

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bunker_exudyn.jit import compiled
 from bunker_exudyn.params.vehicle import Belt
 
 
@@ -21,14 +22,54 @@ from bunker_exudyn.params.vehicle import Belt
 # ----------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class BushingStiffness:
-    """Diagonal bushing stiffness and damping in the element frame (x along, y lateral, z normal).
+    """Diagonal bushing stiffness, damping and hysteresis in the element frame (x along, y
+    lateral, z normal).
 
-    Attributes are 6-vectors (3 translations [N/m], 3 rotations [N m/rad]) and damping
-    [N s/m, N m s/rad].
+    Attributes are 6-vectors (3 translations [N/m], 3 rotations [N m/rad]), damping [N s/m,
+    N m s/rad] and the stiffness of the hysteresis branch (:func:`hysteresis_stiffness`; 0 for
+    the viscous laws) [N/m, N m/rad].
     """
 
     stiffness: tuple[float, ...]
     damping: tuple[float, ...]
+    hysteresis: tuple[float, ...] = (0.0,) * 6
+
+
+def hysteresis_stiffness(stiffness: float, loss_factor: float) -> float:
+    """Stiffness H of the rate-independent hysteresis branch of a spring K with loss factor eta.
+
+    The branch carries H (u - u_r), where u_r is the deformation at the last reversal of the
+    motion (:func:`hysteresis_anchor`): while the deformation moves away from u_r the branch
+    stores H (u - u_r)^2 / 2, which is lost at the next reversal. A cycle 0 -> u_1 -> 0 then
+    loses H u_1^2, and a harmonic cycle of amplitude A (two reversals, 2A apart) 4 H A^2. Equal
+    to the pi eta K A^2 of a material of loss factor eta: H = pi eta K / 4. The loss depends on
+    the amplitude only, not on the rate (Reid's rate-independent damping, T. J. Reid, J. Acoust.
+    Soc. Am. 28 (1956) 1040, with the branch restarted at each reversal so that a mean
+    deformation does not dissipate). A belt of bending stiffness EI wrapped at speed V around a
+    wheel of radius R bends every section 0 -> 1/R -> 0, so it loses (pi/4) eta EI V / R^2 per
+    wheel: per unit length, independent of the element count.
+
+    Parameters
+    ----------
+    stiffness : float
+        K of the spring. [N/m] or [N m/rad]
+    loss_factor : float
+        eta of the material. [-]
+
+    Returns
+    -------
+    float
+        H = pi eta K / 4. [N/m] or [N m/rad]
+    """
+    return 0.25 * math.pi * loss_factor * stiffness
+
+
+@compiled
+def hysteresis_anchor(deformation: float, rate: float, anchor: float) -> float:
+    """The reversal rule of the hysteresis branch (:func:`hysteresis_stiffness`): the branch's
+    anchor u_r after a step that ends at deformation u with rate u' [unit/s]: u where the motion
+    has turned back towards the anchor ((u - u_r) u' < 0), else unchanged. [unit of u]"""
+    return deformation if (deformation - anchor) * rate < 0.0 else anchor
 
 
 def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
@@ -40,8 +81,9 @@ def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
     multiplied. Damping by ``belt.bushing_damping``: ``"authors"`` D = ratio x K (ratio 0.1 s;
     0.01 s for the wrapping bending), as in the authors' code; ``"loss_factor"`` D = eta K /
     (2 pi f_ref), the viscous damping that dissipates per cycle what a rubber of loss factor eta
-    does at the frequency f_ref (hysteretic damping; exact at f_ref only: at frequency f it
-    damps f / f_ref times as much per cycle).
+    does at the frequency f_ref (exact at f_ref only: at frequency f it damps f / f_ref times as
+    much per cycle); ``"hysteretic"`` no viscous damping and a rate-independent hysteresis
+    branch of loss factor eta on every term (:func:`hysteresis_stiffness`).
 
     Parameters
     ----------
@@ -59,6 +101,9 @@ def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
     wrap_bending = e * b * h ** 3 / (12.0 * l)  # about the lateral axis: no factor (authors' code)
     inplane_bending = e * h * b ** 3 / (12.0 * l) * k  # about the belt normal
     stiff = (axial, shear, shear, torsion, wrap_bending, inplane_bending)
+    if belt.bushing_damping == "hysteretic":
+        return BushingStiffness(stiff, (0.0,) * 6,
+                                tuple(hysteresis_stiffness(k_c, belt.bushing_loss_factor) for k_c in stiff))
     if belt.bushing_damping == "loss_factor":
         r = rb = belt.bushing_loss_factor / (2.0 * math.pi * belt.bushing_loss_reference_frequency_Hz)
     else:

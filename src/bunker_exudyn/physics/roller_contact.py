@@ -53,6 +53,22 @@ class RollerContactLaw:
         D_t of the no-slip sprocket law; 0 selects the friction law. [N s/m]
     friction_gammas : tuple
         gamma_1..gamma_6 of the Oestersoetebier friction law. [-, s/m, s/m, -, s/m, s/m]
+    kind : int
+        0 the authors' point law (:func:`roller_wrench`), 1 the cylinder against the face
+        (:mod:`bunker_exudyn.physics.cylinder_contact`).
+    winkler_N_per_m2 : float
+        Cylinder law: modulus k_w of the inner rubber as a Winkler layer (line load per overlap
+        depth). [N/m^2]
+    hysteresis : float
+        Cylinder law: beta = pi eta / 4 of the indentation hysteresis. [-]
+    hysteresis_rate_m_per_s : float
+        Cylinder law: the indentation rate that smooths the loading/unloading switch. [m/s]
+    drive_mu : float
+        The sprocket's friction drive at the pitch line: mu_d (0: not this drive). [-]
+    drive_slip_m_per_s : float
+        Its regularisation: slip at the pitch line over which the friction rises to mu_d. [m/s]
+    pitch_offset_m : float
+        Distance from the inner face to the belt's pitch line (the element's centre line). [m]
     """
 
     radius_m: float
@@ -66,6 +82,13 @@ class RollerContactLaw:
     tilt_damping_N_m_s_per_rad: float
     tangential_damping_N_s_per_m: float
     friction_gammas: tuple[float, float, float, float, float, float]
+    kind: int = 0
+    winkler_N_per_m2: float = 0.0
+    hysteresis: float = 0.0
+    hysteresis_rate_m_per_s: float = 1.0
+    drive_mu: float = 0.0
+    drive_slip_m_per_s: float = 1.0
+    pitch_offset_m: float = 0.0
 
 
 def effective_contact_modulus(e1_Pa: float, nu1: float, e2_Pa: float, nu2: float) -> float:
@@ -90,9 +113,16 @@ def friction_gammas(c: RollerContact) -> tuple[float, float, float, float, float
 
 def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element_length_m: float,
                        is_sprocket: bool) -> RollerContactLaw:
-    """Contact law of ``wheel`` against the belt (stiffnesses of docs/authors_model.md §5 from E*, L and lar)."""
+    """Contact law of ``wheel`` against the belt (stiffnesses of docs/authors_model.md §5 from E*, L
+    and lar). With ``contact.contact_model = "cylinder"`` the law of
+    :mod:`~bunker_exudyn.physics.cylinder_contact`: the inner rubber as a Winkler layer k_w =
+    E_r lar / (h / 2) with the rubber's loss factor (``belt.bushing_loss_factor``) as its
+    hysteresis; with ``contact.sprocket_drive = "pitch_friction"`` the sprocket drives by friction
+    at the pitch line instead of the viscous grip."""
     e_star = effective_contact_modulus(belt.youngs_modulus_Pa, belt.poisson_ratio,
                                        contact.wheel_youngs_modulus_Pa, contact.wheel_poisson_ratio)
+    cylinder = contact.contact_model == "cylinder"
+    pitch_drive = is_sprocket and contact.sprocket_drive == "pitch_friction"
     k_n = 0.25 * math.pi * e_star * wheel.contact_length_m
     d_n = k_n * contact.normal_damping_ratio_s
     arm2 = (0.5 * wheel.contact_width_m - 0.25 * wheel.contact_length_m) ** 2
@@ -106,15 +136,24 @@ def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element
         lateral_damping_N_s_per_m=d_n,
         tilt_stiffness_N_m_per_rad=k_n * arm2,
         tilt_damping_N_m_s_per_rad=d_n * arm2,
-        tangential_damping_N_s_per_m=contact.sprocket_tangential_damping_N_s_per_m if is_sprocket else 0.0,
+        tangential_damping_N_s_per_m=(contact.sprocket_tangential_damping_N_s_per_m
+                                      if is_sprocket and not pitch_drive else 0.0),
         friction_gammas=friction_gammas(contact),
+        kind=1 if cylinder else 0,
+        winkler_N_per_m2=belt.youngs_modulus_Pa * wheel.contact_width_m / (0.5 * belt.thickness_m) if cylinder else 0.0,
+        hysteresis=0.25 * math.pi * belt.bushing_loss_factor if cylinder else 0.0,
+        hysteresis_rate_m_per_s=contact.hysteresis_rate_m_per_s,
+        drive_mu=contact.sprocket_friction_mu if pitch_drive else 0.0,
+        drive_slip_m_per_s=contact.sprocket_friction_slip_m_per_s,
+        pitch_offset_m=0.5 * belt.thickness_m,
     )
 
 
 #: Entries of the float vector a compiled roller law reads (:func:`law_vector`).
 (LAW_RADIUS, LAW_HALF_LENGTH, LAW_KAPPA, LAW_K_N, LAW_D_N, LAW_K_L, LAW_D_L, LAW_K_TILT, LAW_D_TILT, LAW_D_T,
- LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6) = range(16)
-LAW_SIZE = 16
+ LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6, LAW_KIND, LAW_WINKLER, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE,
+ LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_PITCH_OFFSET) = range(23)
+LAW_SIZE = 23
 
 
 def law_vector(law: RollerContactLaw) -> np.ndarray:
@@ -122,7 +161,9 @@ def law_vector(law: RollerContactLaw) -> np.ndarray:
     return np.array([law.radius_m, law.half_element_length_m, law.kappa_per_m, law.normal_stiffness_N_per_m,
                      law.normal_damping_N_s_per_m, law.lateral_stiffness_N_per_m, law.lateral_damping_N_s_per_m,
                      law.tilt_stiffness_N_m_per_rad, law.tilt_damping_N_m_s_per_rad,
-                     law.tangential_damping_N_s_per_m, *law.friction_gammas], dtype=float)
+                     law.tangential_damping_N_s_per_m, *law.friction_gammas, law.kind, law.winkler_N_per_m2,
+                     law.hysteresis, law.hysteresis_rate_m_per_s, law.drive_mu, law.drive_slip_m_per_s,
+                     law.pitch_offset_m], dtype=float)
 
 
 @compiled
@@ -180,8 +221,13 @@ def roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     vcy = vy + wx * dz
     f_n = -(law[LAW_K_N] * (dz - law[LAW_RADIUS]) + law[LAW_D_N] * vz)
     f_n = s * f_n if f_n > 0.0 else 0.0
+    depth = dz  # of the tangential force below the centre
     if law[LAW_D_T] > 0.0:  # the sprocket: viscous no-slip law
         f_t = -s * law[LAW_D_T] * vcx
+    elif law[LAW_DRIVE_MU] > 0.0:  # the sprocket: friction drive at the pitch line, h/2 below the face
+        depth = dz + law[LAW_PITCH_OFFSET]
+        slip = vx - wy * depth + wz * dy
+        f_t = -law[LAW_DRIVE_MU] * math.tanh(slip / law[LAW_DRIVE_SLIP]) * f_n
     else:
         mu = friction_coefficient(vcx, law[LAW_G1], law[LAW_G2], law[LAW_G3], law[LAW_G4], law[LAW_G5], law[LAW_G6])
         f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
@@ -191,7 +237,7 @@ def roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     t_z = -s * (law[LAW_K_TILT] * math.atan2(-ax, ay) + law[LAW_D_TILT] * wz)
     # moment of the force at C about the wheel centre: (C - centre) x F
     m_x = -dy * f_n + dz * f_l + t_x
-    m_y = -dz * f_t
+    m_y = -depth * f_t
     m_z = dy * f_t + t_z
     return f_t, f_l, f_n, m_x, m_y, m_z
 

@@ -18,7 +18,8 @@ term is:
 * **dissipation of a mechanism X**: -integral of P_X - (E_X(t) - E_X(t0)), P_X the power of X's
   forces on the bodies and E_X its stored elastic energy, for the belt bushings, the roller-belt
   contacts, the terrain contacts (split into normal: soil and rubber damping; shear and
-  friction; bulldozing; grouser traction) and the bogie stops; the suspension spring-dampers
+  friction; bulldozing; grouser traction) and the bogie stops; the wheel bearings' drag torques
+  (:class:`~bunker_exudyn.simulation.runner.WheelBearings`) by their power; the suspension spring-dampers
   by their damping power d L'^2 directly (their law is linear). Energy released when the contact
   manager re-places a contact's anchors between steps is booked to that contact's dissipation.
   Approximations, each booked where it stays: the terrain shear (Janosi-Hanamoto on the shear
@@ -57,7 +58,7 @@ OVT = exu.OutputVariableType
 
 #: Mechanisms of ``energy/dissipated_<mechanism>_J``, in the order of the account's arrays.
 MECHANISMS = ("belt_bushings", "roller_belt", "terrain_normal", "terrain_shear", "bulldozing", "grouser_traction",
-              "bogie_stops", "suspension_dampers")
+              "bogie_stops", "suspension_dampers", "wheel_bearings")
 #: (power entry, stored-energy entry or -1) of :func:`~bunker_exudyn.model.compiled_forces.belt_energy`
 #: for the belt mechanisms (the first six of :data:`MECHANISMS`); the terrain's stored energy
 #: belongs to its normal contact.
@@ -195,6 +196,7 @@ class EnergyAccount:
         self.stop_law = make_stop_user_function(self.stop_limit, self.stop_stiffness,
                                                 s.bogie_stop_damping_N_m_s_per_rad)
         self.stops = stops
+        self.bearings = [entry for tm in model.tracks.values() for entry in tm.bearings.values()]
         self.springs = [o for o in range(mbs.systemData.NumberOfObjects())
                         if mbs.GetObject(o)["objectType"] == "ConnectorSpringDamper"]
         self.spring_data = [(mbs.GetObject(o)["stiffness"], mbs.GetObject(o)["damping"],
@@ -219,6 +221,15 @@ class EnergyAccount:
             power[m] = belt[p_entry]
             stored[m] = belt[e_entry] if e_entry >= 0 else 0.0
 
+    def _bearing_power(self) -> float:
+        """Power of the wheel bearings' drag torques on the bodies (<= 0), at the torques set for
+        the coming step. [W]"""
+        power = 0.0
+        for connector, _drag in self.bearings:
+            torque = float(self.mbs.GetObjectParameter(connector, "torque"))
+            power -= torque * float(self.mbs.GetObjectOutput(connector, OVT.AngularVelocityLocal))
+        return power
+
     def _terms(self) -> _Terms:
         mbs, sd = self.mbs, self.mbs.systemData
         q, q_t = sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t()
@@ -232,6 +243,7 @@ class EnergyAccount:
             torque = self.stop_law(mbs, 0.0, stop, angle, rate, 0.0, 0.0, 0.0) if active else 0.0
             power[stops] -= torque * rate  # Exudyn applies +tau to body 0 and -tau to body 1
             stored[stops] += stop_stored_energy(angle, self.stop_limit, self.stop_stiffness) if active else 0.0
+        power[MECHANISMS.index("wheel_bearings")] = self._bearing_power()
         dampers = MECHANISMS.index("suspension_dampers")
         for spring, (k, d, length0) in zip(self.springs, self.spring_data):
             length = float(mbs.GetObjectOutput(spring, OVT.Distance))
@@ -280,6 +292,7 @@ class EnergyAccount:
         end = self.end
         start = _Terms(end.power.copy(), end.stored.copy(), end.drive_power, end.kinetic, end.gravitational)
         self._belt_terms(start.power, start.stored)
+        start.power[MECHANISMS.index("wheel_bearings")] = self._bearing_power()  # the torques set for the step
         if self.initial is self.end:  # the account opens with the contacts as the first step sees them
             self.initial = self.end = start
         else:

@@ -18,6 +18,7 @@ from typing import Any, Mapping
 
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.physics.soil_memory import MemorySettings
@@ -35,14 +36,20 @@ DEFAULT_INDOOR_SOIL = "linoleum"
 @dataclass(frozen=True)
 class OptionField:
     """One run option: its kind and allowed range (a :class:`~bunker_exudyn.schema.Range`, unit
-    included). ``kind`` is ``float``, ``int``, ``path`` (a file) or ``terrain`` (a built-in name
-    or a file)."""
+    included). ``kind`` is ``float``, ``int``, ``path`` (a file), ``terrain`` (a built-in name
+    or a file) or ``choice`` (one of ``choices``)."""
 
     kind: str
     allowed: Range = Range()
+    choices: tuple[str, ...] = ()
 
     def check(self, value: Any) -> Any:
         """``value`` as the option's type; ValueError (one line) if it is outside the range."""
+        if self.kind == "choice":
+            if not isinstance(value, str) or value not in self.choices:
+                shown = value if isinstance(value, str) and len(value) <= 40 else type(value).__name__
+                raise ValueError(f"must be one of {', '.join(self.choices)} (got {shown!r})")
+            return value
         if self.kind in ("path", "terrain"):
             if isinstance(value, os.PathLike):
                 value = os.fspath(value)
@@ -77,6 +84,7 @@ RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
     "memory_cell_m": OptionField("float", Range(0.002, 0.5, unit="m")),
     "memory_extent_m": OptionField("float", Range(0.5, 2000.0, unit="m")),
     "pass_gap_s": OptionField("float", Range(0.0, 3600.0, unit="s")),
+    "profile": OptionField("choice", choices=MODEL_PROFILES),
 }
 
 
@@ -92,6 +100,10 @@ class RunOptions:
     ----------
     params : str or None
         Vehicle parameter TOML (default: the built-in BUNKER PRO).
+    profile : str
+        Model profile (:data:`~bunker_exudyn.params.profiles.MODEL_PROFILES`): ``authors`` (the
+        paper's model, the default) or ``physical`` (docs/modelling.md), applied to the vehicle
+        parameters before the overrides.
     overrides : tuple of str
         ``PATH=VALUE`` parameter overrides, as ``--set``.
     terrain : str or None
@@ -129,6 +141,7 @@ class RunOptions:
     """
 
     params: str | None = None
+    profile: str = DEFAULT_PROFILE
     overrides: tuple[str, ...] = ()
     terrain: str | None = None
     inputs: str | None = None
@@ -180,8 +193,9 @@ class RunOptions:
         return cls(**chosen)
 
     def vehicle(self) -> VehicleParameters:
-        """The vehicle parameters: the file (or the built-in set) with the overrides applied."""
-        return load_vehicle(self.params).replace_values(parse_overrides(list(self.overrides)))
+        """The vehicle parameters: the file (or the built-in set) with the profile, then the
+        overrides applied."""
+        return load_vehicle(self.params).with_profile(self.profile).replace_values(parse_overrides(list(self.overrides)))
 
     def solver(self) -> SolverSettings:
         """Solver settings: the defaults, with ``step_s`` and ``newton_tolerance`` if given."""

@@ -86,6 +86,33 @@ class BogieStops:
                 self.active[i] = want
 
 
+#: Spin speed of a wheel relative to its carrier over which its bearing drag rises to the full
+#: torque (tanh): small against the wheels' spin while driving (10-25 rad/s at 0.86 m/s). [rad/s]
+BEARING_DRAG_SPEED_RAD_PER_S = 0.5
+
+
+def bearing_drag_torque(drag_N_m: float, speed_rad_per_s: float) -> float:
+    """Drag torque of a wheel's bearings and seals at the relative spin speed: T0 tanh(w / w_e),
+    the SKF seal moment (a constant torque against the spin), smoothed at standstill. Exudyn
+    applies +T to the carrier and -T to the wheel. [N m]"""
+    return drag_N_m * math.tanh(speed_rad_per_s / BEARING_DRAG_SPEED_RAD_PER_S)
+
+
+class WheelBearings:
+    """Sets the drag torque of every wheel bearing (``TrackModel.bearings``) from the wheel's
+    spin at the start of each step, :func:`bearing_drag_torque`. Explicit in time: the torque
+    changes with the spin by at most T0 / w_e (0.06 N m s/rad), against the wheels' inertia
+    (1e-4 kg m^2 for a road wheel, whose spin follows the belt through friction)."""
+
+    def __init__(self, model: VehicleModel) -> None:
+        self.bearings = [entry for tm in model.tracks.values() for entry in tm.bearings.values()]
+
+    def update(self, mbs) -> None:
+        for connector, drag in self.bearings:
+            speed = float(mbs.GetObjectOutput(connector, OVT.AngularVelocityLocal))
+            mbs.SetObjectParameter(connector, "torque", bearing_drag_torque(drag, speed))
+
+
 def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int = 80, pose: Pose = Pose(),
                 pretension_N: float | None = None, force_path: str = "compiled", soil_memory=None):
     """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``
@@ -96,6 +123,10 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
     builder = VehicleBuilder(params, elements_per_track, pretension_N, force_path)
     model = builder.build(mbs, terrain, pose, soil_memory)
     mbs.Assemble()
+    if model.compiled_forces is not None:  # the hysteretic belt starts relaxed in its built shape
+        model.compiled_forces.bind(mbs)
+        sd = mbs.systemData
+        model.compiled_forces.update_hysteresis(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), reset=True)
     ChainReference(model, drive).apply(mbs, 0.0)
     return sc, mbs, model
 
@@ -129,6 +160,7 @@ class Runner:
         self.chain = ChainReference(model, drive)
         self.chain.apply(mbs, start_s)
         self.stops = BogieStops(model)
+        self.bearings = WheelBearings(model)
         # the energy books (compiled path: its kernels evaluate the belt's terms)
         compiled = model.compiled_forces is not None
         self.energy = EnergyAccount(model, mbs, self.stops) if compiled and settings.energy_account else None
@@ -201,6 +233,7 @@ class Runner:
             self.failure.append(str(exc))
             return False
         self.stops.update(mbs_)
+        self.bearings.update(mbs_)
         if self.energy is not None:
             self.energy.start_of_step()  # the contacts as the coming step sees them
         self.chain.apply(mbs_, t_step_end, it.currentStepSize)  # after the sample, which reads the torque of its own time

@@ -26,7 +26,7 @@ import json
 import os
 import warnings
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import exudyn as exu
@@ -62,6 +62,9 @@ class SettledState:
         Data coordinates (object-internal states). [-]
     anchor_m, in_contact : dict of ndarray, by side
         Shear anchors (n_points, 3) [m] and contact flags of all terrain points of each track.
+    bushing_anchors : ndarray (n_bushings, 6)
+        Anchors of the belt bushings' hysteresis branches (the hysteretic belt law; zeros
+        otherwise). [m, rad]
     """
 
     time_s: float
@@ -72,6 +75,7 @@ class SettledState:
     data: np.ndarray
     anchor_m: dict
     in_contact: dict
+    bushing_anchors: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
 
     @classmethod
     def capture(cls, mbs, model, time_s: float) -> "SettledState":
@@ -82,7 +86,8 @@ class SettledState:
                    np.array(sd.GetODE2Coordinates_tt()), np.array(sd.GetAECoordinates()),
                    np.array(sd.GetDataCoordinates()),
                    {s: tm.points.state.anchor_m.copy() for s, tm in model.tracks.items()},
-                   {s: tm.points.state.in_contact.copy() for s, tm in model.tracks.items()})
+                   {s: tm.points.state.in_contact.copy() for s, tm in model.tracks.items()},
+                   _bushing_anchors(model).copy())
 
     def problem(self, mbs, model, capture_s: float) -> str | None:
         """Why this state cannot be restored into ``mbs`` / ``model`` at ``capture_s`` [s], or None:
@@ -99,7 +104,10 @@ class SettledState:
                 return f"its contact-point tables of the {side} track have the wrong shape"
             if self.in_contact[side].dtype != np.bool_:
                 return f"its contact flags of the {side} track are not booleans"
-        arrays = (self.ode2, self.ode2_t, self.ode2_tt, self.ae, self.data, *self.anchor_m.values())
+        if np.shape(self.bushing_anchors) != _bushing_anchors(model).shape:
+            return "its belt hysteresis anchors have the wrong shape"
+        arrays = (self.ode2, self.ode2_t, self.ode2_tt, self.ae, self.data, *self.anchor_m.values(),
+                  self.bushing_anchors)
         if not all(np.issubdtype(np.asarray(a).dtype, np.floating) and np.all(np.isfinite(a)) for a in arrays):
             return "it holds values that are not finite numbers"
         if not (np.isfinite(self.time_s) and abs(self.time_s - capture_s) <= 1e-9):
@@ -126,12 +134,14 @@ class SettledState:
         for side, tm in model.tracks.items():
             tm.points.state.anchor_m[:] = self.anchor_m[side]
             tm.points.state.in_contact[:] = self.in_contact[side]
+        _bushing_anchors(model)[:] = self.bushing_anchors
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the state to ``path`` (.npz, no pickle), atomically."""
         path = Path(path)
         arrays = {"time_s": np.array(self.time_s), "ode2": self.ode2, "ode2_t": self.ode2_t,
-                  "ode2_tt": self.ode2_tt, "ae": self.ae, "data": self.data}
+                  "ode2_tt": self.ode2_tt, "ae": self.ae, "data": self.data,
+                  "bushing_anchors": np.asarray(self.bushing_anchors)}
         for side in self.anchor_m:
             arrays[f"anchor_m/{side}"] = self.anchor_m[side]
             arrays[f"in_contact/{side}"] = self.in_contact[side]
@@ -146,7 +156,14 @@ class SettledState:
         with np.load(path, allow_pickle=False) as z:
             sides = [k.split("/", 1)[1] for k in z.files if k.startswith("anchor_m/")]
             return cls(float(z["time_s"]), z["ode2"], z["ode2_t"], z["ode2_tt"], z["ae"], z["data"],
-                       {s: z[f"anchor_m/{s}"] for s in sides}, {s: z[f"in_contact/{s}"] for s in sides})
+                       {s: z[f"anchor_m/{s}"] for s in sides}, {s: z[f"in_contact/{s}"] for s in sides},
+                       z["bushing_anchors"])
+
+
+def _bushing_anchors(model) -> np.ndarray:
+    """The run's belt hysteresis anchors (n_bushings, 6), in place; (0, 6) on the connectors path."""
+    compiled = model.compiled_forces
+    return compiled.hysteresis_anchors if compiled is not None else np.zeros((0, 6))
 
 
 def terrain_fingerprint(terrain) -> str | None:

@@ -1,0 +1,192 @@
+"""A wheel's cylinder against one belt element's flat inner face: the contact law of the
+``physical`` profile (``roller_contact.contact_model = "cylinder"``).
+
+The authors' law (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`, paper Sec. 2.3)
+loads the one element under the wheel centre and blends it over +-1 mm with a tanh window, so
+a road wheel's load jumps from element to element at V / l_e. Here the wheel touches every
+element its cylinder overlaps, each over the part of its flat face the cylinder enters:
+
+* **Normal load**: the inner rubber as a Winkler layer of modulus k_w = E_r w / (h / 2) (the
+  rubber's compliance of the authors' terrain law, facts sheet §6.2, over the contact width w),
+  loaded by the overlap g(x) = sqrt(R^2 - (x - d_x)^2) - d_z of the circle with the face. The
+  elastic line load k_w g(x) derives from the potential U = int 1/2 k_w g^2 dx, so the wheel
+  receives F = -dU/dd (radial pressure: no torque on the wheel) and the element the opposite
+  force at the wheel centre. The integral runs over the element's face only: for two aligned
+  elements the two parts add to the load of the whole overlap wherever the hinge lies, so the
+  load flows smoothly from element to element.
+* **Indentation hysteresis**: the rubber's loss factor eta as a loading/unloading asymmetry of
+  the line load, q = k_w g (1 + beta tanh(g' / c)), beta = pi eta / 4 (the rate-independent
+  law of :func:`bunker_exudyn.physics.belt.hysteresis_stiffness`: every point of the layer that
+  a wheel passes runs the cycle 0 -> g_max -> 0 and loses beta k_w g_max^2 per unit length).
+  Rolling therefore costs F_r = (pi/4) eta k_w g_max^2 per wheel (tested).
+* **Tangential**: friction mu(v) times the element's normal load at the load's centroid
+  (the authors' Stribeck law), or for the sprocket with ``sprocket_drive = "pitch_friction"``
+  a drive by friction mu_d tanh(v_p / v_e) N at the belt's pitch line (the element's
+  centre line), where the belt's hinge line runs and a tooth would push.
+* **Lateral guidance and tilt**: the authors' springs (Sec. 2.3), shared between the elements
+  in proportion to the part of the contact length each holds.
+
+Element frame: x along the belt, y lateral, z the normal towards the wheel; all inputs and
+outputs as in :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.roller_contact import (
+    LAW_D_L, LAW_D_T, LAW_D_TILT, LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6,
+    LAW_HALF_LENGTH, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE, LAW_K_L, LAW_K_TILT, LAW_KAPPA, LAW_KIND, LAW_PITCH_OFFSET,
+    LAW_RADIUS, LAW_WINKLER, friction_coefficient, roller_stored_energy, roller_wrench)
+
+#: Gauss-Legendre nodes and weights on [-1, 1] (6 points: the overlap is nearly a parabola in x,
+#: integrated to ~1e-10 relative; exact for polynomials of degree 11).
+_GAUSS_X = np.array([-0.9324695142031521, -0.6612093864662645, -0.2386191860831969, 0.2386191860831969,
+                     0.6612093864662645, 0.9324695142031521])
+_GAUSS_W = np.array([0.1713244923791704, 0.3607615730481386, 0.4679139345726910, 0.4679139345726910,
+                     0.3607615730481386, 0.1713244923791704])
+
+
+@compiled
+def overlap_interval(dx: float, dz: float, radius_m: float, half_length_m: float) -> tuple[float, float, float]:
+    """Where the circle of radius R centred at (d_x, d_z) enters the face z = 0, |x| <= l/2.
+
+    Returns (x_1, x_2, a): the overlap's ends on the face (x_2 <= x_1: no contact) [m] and the
+    half chord a = sqrt(R^2 - d_z^2) of the whole overlap (0 if the circle does not reach the
+    face plane) [m].
+    """
+    if dz <= 0.0 or dz >= radius_m:
+        return 0.0, 0.0, 0.0
+    a = math.sqrt(radius_m * radius_m - dz * dz)
+    return max(-half_length_m, dx - a), min(half_length_m, dx + a), a
+
+
+@compiled
+def cylinder_line_load(dx, dz, vx, vz, law):
+    """The normal line load of the cylinder on one element's face, integrated.
+
+    Parameters
+    ----------
+    dx, dz : float
+        Wheel centre relative to the face centre N, along the belt and along the normal. [m]
+    vx, vz : float
+        Rates of d_x and d_z (the wheel centre against the element). [m/s]
+    law : ndarray
+        :func:`~bunker_exudyn.physics.roller_contact.law_vector` of the wheel.
+
+    Returns
+    -------
+    tuple
+        (F_x, F_z, x_c, U, L): the force on the wheel along the belt and the normal [N], the
+        centroid of the line load on the face [m], the elastic energy int 1/2 k_w g^2 dx [J] and
+        the length of the face in contact [m]. All zero without contact.
+    """
+    radius, k_w = law[LAW_RADIUS], law[LAW_WINKLER]
+    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH])
+    if x2 <= x1:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    beta, rate_scale = law[LAW_HYSTERESIS], law[LAW_HYSTERESIS_RATE]
+    mid, half = 0.5 * (x1 + x2), 0.5 * (x2 - x1)
+    f_x = f_z = moment = energy = 0.0
+    for i in range(_GAUSS_X.shape[0]):
+        x = mid + half * _GAUSS_X[i]
+        u = x - dx
+        root = math.sqrt(max(radius * radius - u * u, 1e-30))
+        g = root - dz
+        if g <= 0.0:
+            continue
+        slope = u / root  # tan phi: dg/dd_x
+        q = k_w * g
+        if beta > 0.0:  # loading (g' > 0) carries more than unloading
+            q *= 1.0 + beta * math.tanh((slope * vx - vz) / rate_scale)
+        w = _GAUSS_W[i] * half
+        f_z += w * q
+        f_x -= w * q * slope
+        moment += w * q * x
+        energy += w * 0.5 * k_w * g * g
+    centroid = moment / f_z if f_z > 0.0 else mid
+    return f_x, f_z, centroid, energy, x2 - x1 if a > 0.0 else 0.0
+
+
+@compiled
+def contact_share(dx, dz, law) -> float:
+    """The share of the wheel's lateral guidance and tilt springs this element takes: the part
+    of the overlap's chord 2a on its face, times the authors' normal window in d_z (paper Sec.
+    2.3), so that the shares of the elements under a wheel add to the window. [-]"""
+    radius = law[LAW_RADIUS]
+    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH])
+    if x2 <= x1 or a <= 0.0:
+        return 0.0
+    return 0.5 * (math.tanh(-law[LAW_KAPPA] * (dz - radius)) + 1.0) * (x2 - x1) / (2.0 * a)
+
+
+@compiled
+def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
+    """Contact force and torque on the WHEEL, element frame (see the module docstring).
+
+    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`. The element
+    receives the opposite force at the wheel centre and the opposite torque.
+
+    Returns
+    -------
+    tuple
+        (F_x, F_y, F_z, M_x, M_y, M_z): force on the wheel [N] and torque on the wheel about its
+        centre [N m] (of the tangential and lateral forces at the contact and the tilt springs;
+        the normal load acts through the centre).
+    """
+    f_x, f_n, x_c, _energy, _length = cylinder_line_load(dx, dz, vx, vz, law)
+    if f_n <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    share = contact_share(dx, dz, law)
+    # the contact point C on the face: (x_c, -d_y, -d_z) from the centre in the element's y, z
+    vcx = vx - wy * dz + wz * dy
+    vcy = vy + wx * dz
+    depth = dz
+    if law[LAW_DRIVE_MU] > 0.0:  # the sprocket's drive at the pitch line, h/2 below the face
+        depth = dz + law[LAW_PITCH_OFFSET]
+        slip = vx - wy * depth + wz * dy
+        f_t = -law[LAW_DRIVE_MU] * math.tanh(slip / law[LAW_DRIVE_SLIP]) * f_n
+    elif law[LAW_D_T] > 0.0:  # the authors' viscous grip (sprocket), on the face
+        f_t = -law[LAW_D_T] * vcx * share
+    else:
+        mu = friction_coefficient(vcx, law[LAW_G1], law[LAW_G2], law[LAW_G3], law[LAW_G4], law[LAW_G5], law[LAW_G6])
+        f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
+    f_l = -share * (law[LAW_K_L] * dy + law[LAW_D_L] * vcy)
+    t_x = -share * (law[LAW_K_TILT] * math.atan2(az, ay) + law[LAW_D_TILT] * wx)
+    t_z = -share * (law[LAW_K_TILT] * math.atan2(-ax, ay) + law[LAW_D_TILT] * wz)
+    ox = x_c - dx  # C - centre along the belt
+    # (C - centre) x (f_t, f_l, 0) with C - centre = (ox, -d_y, -depth), plus the tilt torques
+    m_x = depth * f_l + t_x
+    m_y = -depth * f_t
+    m_z = ox * f_l + dy * f_t + t_z
+    return f_t + f_x, f_l, f_n, m_x, m_y, m_z
+
+
+@compiled
+def cylinder_stored_energy(dx, dy, dz, ax, ay, az, law):
+    """Elastic energy of :func:`cylinder_wrench`: the Winkler layer's int 1/2 k_w g^2 dx plus the
+    shared lateral and tilt springs, 1/2 s (K_l d_y^2 + K_tilt (alpha_x^2 + alpha_z^2)). [J]"""
+    _fx, _fz, _xc, energy, _length = cylinder_line_load(dx, dz, 0.0, 0.0, law)
+    share = contact_share(dx, dz, law)
+    tilt_x, tilt_z = math.atan2(az, ay), math.atan2(-ax, ay)
+    return energy + 0.5 * share * (law[LAW_K_L] * dy * dy + law[LAW_K_TILT] * (tilt_x * tilt_x + tilt_z * tilt_z))
+
+
+@compiled
+def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
+    """The wheel-belt law the wheel's law vector names (``LAW_KIND``): the authors' point law
+    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`) or :func:`cylinder_wrench`;
+    force [N] and torque [N m] on the wheel, element frame."""
+    if law[LAW_KIND] == 1.0:
+        return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
+    return roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
+
+
+@compiled
+def wheel_belt_stored_energy(dx, dy, dz, ax, ay, az, law):
+    """Elastic energy of :func:`wheel_belt_wrench`'s law at the relative position. [J]"""
+    if law[LAW_KIND] == 1.0:
+        return cylinder_stored_energy(dx, dy, dz, ax, ay, az, law)
+    return roller_stored_energy(dx, dy, dz, ax, ay, az, law)
