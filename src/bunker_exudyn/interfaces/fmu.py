@@ -39,6 +39,7 @@ from pythonfmu.enums import Fmi2Status
 
 from bunker_exudyn.interfaces import MODELS
 from bunker_exudyn.model.reduced import load_reduced_parameters
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, check_profile_name
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
@@ -98,10 +99,12 @@ class BunkerFmuSlave(Fmi2Slave):
     description = "AgileX BUNKER PRO tracked robot (bunker-exudyn)"
     model_kind = "reduced"
     default_terrain = "linoleum"
+    default_profile = DEFAULT_PROFILE
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.terrain = self.default_terrain
+        self.profile = self.default_profile
         self.start_x_m = self.start_y_m = self.start_yaw_rad = 0.0
         self.sprocket_command = False
         self.elements, self.settle_s = 80, 0.0
@@ -117,6 +120,8 @@ class BunkerFmuSlave(Fmi2Slave):
                                        **fixed))
         if self.model_kind == "full":
             self.register_variable(Integer("elements", description="elements per track [-]", **fixed))
+            self.register_variable(String("profile", description=f"model profile ({', '.join(MODEL_PROFILES)})",
+                                          **fixed))
             self.register_variable(Real("settle_s", description="settling time before t = 0 [s] (0: default)", **fixed))
         for name, what in INPUTS:
             self.register_variable(Real(name, description=what, causality=Fmi2Causality.input,
@@ -139,7 +144,8 @@ class BunkerFmuSlave(Fmi2Slave):
         if self.model_kind == "reduced":
             return ReducedSimulation(load_reduced_parameters(self.terrain), pose)
         cache = SettleCache(Path(tempfile.gettempdir()) / "bunker_exudyn_fmu_settle_cache")
-        return Simulation.create(terrain=self.terrain, elements=int(self.elements), x_m=pose[0], y_m=pose[1],
+        return Simulation.create(terrain=self.terrain, elements=int(self.elements), profile=str(self.profile),
+                                 x_m=pose[0], y_m=pose[1],
                                  yaw_deg=math.degrees(pose[2]), settle_s=float(self.settle_s) or None,
                                  settle_cache=cache)
 
@@ -171,9 +177,9 @@ class BunkerFmuSlave(Fmi2Slave):
             self.sim.close()
 
 
-def slave_script(model: str, terrain: str) -> str:
+def slave_script(model: str, terrain: str, profile: str = DEFAULT_PROFILE) -> str:
     """The Python script packed into the FMU: a subclass of :class:`BunkerFmuSlave` fixing the model
-    kind and the default terrain."""
+    kind, the default terrain and (full model) the default model profile."""
     class_name = "BunkerExudynReduced" if model == "reduced" else "BunkerExudynFull"
     return textwrap.dedent(f'''\
         """FMU slave of bunker-exudyn ({model} model); needs Python with bunker-exudyn installed."""
@@ -183,6 +189,7 @@ def slave_script(model: str, terrain: str) -> str:
         class {class_name}(BunkerFmuSlave):
             model_kind = {model!r}
             default_terrain = {terrain!r}
+            default_profile = {profile!r}
         ''')
 
 
@@ -190,9 +197,10 @@ class FmuExportError(InputError):
     """The model or the FMU file asked for cannot be exported (one line)."""
 
 
-def export_fmu(model: str, out: str | Path, terrain: str | None = None) -> Path:
+def export_fmu(model: str, out: str | Path, terrain: str | None = None, profile: str = DEFAULT_PROFILE) -> Path:
     """Write the FMU of ``model`` (``reduced`` or ``full``) to ``out`` (a ``.fmu`` path) with
-    ``terrain`` as the default of its ``terrain`` parameter (checked now). Returns the path.
+    ``terrain`` as the default of its ``terrain`` parameter and ``profile`` (full model only) as
+    the default of its ``profile`` parameter (both checked now). Returns the path.
     Raises :class:`FmuExportError` for the model or the file, the terrain reader's InputError for
     the terrain."""
     from pythonfmu.builder import FmuBuilder
@@ -205,6 +213,10 @@ def export_fmu(model: str, out: str | Path, terrain: str | None = None) -> Path:
     if out.is_dir():
         raise FmuExportError(f"{out}: is a directory; give the .fmu file to write")
     terrain = terrain or "linoleum"
+    check_profile_name(profile)
+    if model == "reduced" and profile != DEFAULT_PROFILE:
+        raise FmuExportError(f"--profile {profile} applies to the full model only (the reduced model is identified "
+                             f"from {DEFAULT_PROFILE}-profile runs)")
     if model == "reduced":  # a bad name or file fails now, with the reader's one-line error
         load_reduced_parameters(terrain)
     else:
@@ -212,7 +224,7 @@ def export_fmu(model: str, out: str | Path, terrain: str | None = None) -> Path:
     stem = f"bunker_exudyn_{model}_fmu"
     with tempfile.TemporaryDirectory(prefix="bunker_fmu_") as folder:
         script = Path(folder) / f"{stem}.py"
-        script.write_text(slave_script(model, terrain))
+        script.write_text(slave_script(model, terrain, profile))
         sys.modules.pop(stem, None)  # the builder imports the script by name: not a stale one
         try:
             built = FmuBuilder.build_FMU(script, dest=out)

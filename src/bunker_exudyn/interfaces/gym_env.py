@@ -48,6 +48,7 @@ from gymnasium import spaces
 
 from bunker_exudyn.interfaces import MODELS
 from bunker_exudyn.model.reduced import load_reduced_parameters
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.settling import SettleCache
@@ -126,6 +127,9 @@ class BunkerEnv(gymnasium.Env):
     elements, settle_s, step_s, settle_cache :
         Full model only: elements per track, settling time [s], solver step [s] and the folder of
         settled states (default: a temporary folder removed by :meth:`close`).
+    profile : str
+        Full model only: the model profile, ``authors`` (default) or ``physical``
+        (docs/modelling.md).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -136,7 +140,7 @@ class BunkerEnv(gymnasium.Env):
                  imu_noise: ImuNoise = ImuNoise(), max_episode_s: float | None = None,
                  max_cross_track_error_m: float = 1.0, render_mode: str | None = None, elements: int = 80,
                  settle_s: float | None = None, step_s: float | None = None,
-                 settle_cache: str | Path | None = None) -> None:
+                 settle_cache: str | Path | None = None, profile: str = DEFAULT_PROFILE) -> None:
         if model not in MODELS:
             raise ValueError(f"BunkerEnv: model must be one of {', '.join(MODELS)} (got {model!r})")
         if action_type not in ACTION_TYPES:
@@ -157,7 +161,14 @@ class BunkerEnv(gymnasium.Env):
         self.imu_noise, self.render_mode = imu_noise, render_mode
         self.max_cross_track_error_m = float(max_cross_track_error_m)
         self._max_episode_s = max_episode_s
-        self._full_options = {"elements": elements, "settle_s": settle_s, "step_s": step_s}
+        if model == "reduced" and profile != DEFAULT_PROFILE:
+            raise ValueError(f"BunkerEnv: profile applies to the full model only (the reduced model is identified "
+                             f"from authors-profile runs; got profile={profile!r} with model='reduced')")
+        try:
+            RUN_OPTION_FIELDS["profile"].check(profile)
+        except ValueError as exc:
+            raise ValueError(f"BunkerEnv: profile {exc}") from None
+        self._full_options = {"elements": elements, "settle_s": settle_s, "step_s": step_s, "profile": profile}
         self._own_cache = settle_cache is None
         self._cache_dir = Path(tempfile.mkdtemp(prefix="bunker_gym_")) if settle_cache is None else Path(settle_cache)
         self.path = self._path(path)
@@ -194,7 +205,7 @@ class BunkerEnv(gymnasium.Env):
         if self.model == "reduced":
             return ReducedSimulation(load_reduced_parameters(self.terrain or "linoleum"), pose, imu_noise=noise)
         o = self._full_options
-        return Simulation.create(terrain=self.terrain, elements=o["elements"], x_m=pose[0], y_m=pose[1],
+        return Simulation.create(terrain=self.terrain, elements=o["elements"], profile=o["profile"], x_m=pose[0], y_m=pose[1],
                                  yaw_deg=math.degrees(pose[2]), settle_s=o["settle_s"], step_s=o["step_s"],
                                  imu_noise=noise, settle_cache=SettleCache(self._cache_dir))
 

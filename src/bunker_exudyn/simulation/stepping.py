@@ -30,6 +30,7 @@ from bunker_exudyn.model.vehicle import VehicleModel, sprocket_state
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.simulation.commands import ControllerMap, DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions, manoeuvre_study
 from bunker_exudyn.simulation.recorder import chassis_kinematics
 from bunker_exudyn.simulation.runner import Runner, build_model
@@ -360,7 +361,7 @@ class Simulation(SteppingSimulation):
 
     @classmethod
     def create(cls, terrain: str | None = None, params: str | None = None, elements: int = 80,
-               overrides: list[str] | None = None, x_m: float = 0.0, y_m: float = 0.0, yaw_deg: float = 0.0,
+               profile: str = DEFAULT_PROFILE, overrides: list[str] | None = None, x_m: float = 0.0, y_m: float = 0.0, yaw_deg: float = 0.0,
                settle_s: float | None = None, step_s: float | None = None, record_element_fields: bool = False,
                imu_noise: ImuNoise = ImuNoise(), max_wall_s: float | None = None,
                settle_cache: SettleCache | None = None,
@@ -368,11 +369,13 @@ class Simulation(SteppingSimulation):
         """A simulation set up like ``bunker-exudyn run`` would from the same options.
 
         ``terrain`` is a built-in terrain or soil name or a TOML path (default linoleum),
-        ``params`` a vehicle TOML (default built-in), ``overrides`` ``PATH=VALUE`` strings like
-        ``--set``. Per-element ground fields are not recorded unless asked (they dominate the
+        ``params`` a vehicle TOML (default built-in), ``profile`` the model profile
+        (``authors`` or ``physical``, as ``--profile``), ``overrides`` ``PATH=VALUE`` strings like
+        ``--set`` (applied on top of the profile). Per-element ground fields are not recorded unless asked (they dominate the
         result size and the Python cost of sampling).
         """
-        options = RunOptions(terrain=terrain, params=params, elements=elements, overrides=tuple(overrides or ()),
+        options = RunOptions(terrain=terrain, params=params, elements=elements,
+                             profile=RUN_OPTION_FIELDS["profile"].check(profile), overrides=tuple(overrides or ()),
                              x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s, duration=1.0)
         study = replace(manoeuvre_study("rest", options), name="closed-loop", description="controller in the loop",
                         record_element_fields=record_element_fields)

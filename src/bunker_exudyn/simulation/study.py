@@ -210,6 +210,7 @@ class Study:
             "settle_s": self.settle_s,
             "duration_s": self.duration_s,
             "elements_per_track": self.elements_per_track,
+            "model_profile": self.params.profile,  # bunker_exudyn.params.profiles
             "vehicle_parameters_file": self.params.source_file,
             "vehicle_parameters_sha256": self.params.sha256,
             "vehicle_parameter_overrides": self.params.overrides_json,

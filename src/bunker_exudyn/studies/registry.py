@@ -10,6 +10,7 @@ import numpy as np
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import load_vehicle
@@ -75,7 +76,7 @@ def _steady_summary(study: Study, result: Result) -> dict:
     gauge = study.params.chassis.track_gauge_m
     out = {"study": study.name, "status": result.status, "wall_time_s": round(float(result.attributes["wall_time_s"]), 2),
            "simulated_s": float(result["time_s"][-1]) if len(result["time_s"]) else -study.settle_s,
-           "elements_per_track": study.elements_per_track, "belt_pretension_N": round(layout.pretension_N, 1),
+           "model_profile": study.params.profile, "elements_per_track": study.elements_per_track, "belt_pretension_N": round(layout.pretension_N, 1),
            "model_rolling_radius_m": round(r_model, 6)}
     if len(result["time_s"]) < 2 or result["time_s"][-1] <= 0.0:
         return out  # stopped before the measured part began
@@ -186,10 +187,12 @@ def make_figures(result: Result, out_dir: str | Path, name: str, description: st
 
 def params_of(result: Result):
     """The vehicle parameters a result was run with: its parameter file (the built-in set if the
-    file is gone) with its recorded overrides."""
+    file is gone) with its model profile (``authors`` for results older than the profiles) and its
+    recorded overrides (which include the profile's)."""
     a = result.attributes
     params_file = a.get("vehicle_parameters_file")
     params = load_vehicle(params_file if params_file and Path(str(params_file)).is_file() else None)
+    params = params.with_profile(str(a.get("model_profile", DEFAULT_PROFILE)))
     overrides = json.loads(a["vehicle_parameter_overrides"]) if a.get("vehicle_parameter_overrides") else {}
     return params.replace_values(overrides)
 

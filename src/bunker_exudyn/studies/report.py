@@ -47,7 +47,7 @@ FIGURE_CAPTIONS = {
     "fig21": "Step climb: side view of the path over the step, pitch rate, pitch and longitudinal acceleration "
              "in the IMU frame (paper Fig. 21).",
 }
-SETUP_KEYS = ("study", "description", "terrain", "soil", "inputs_source", "duration_s", "settle_s",
+SETUP_KEYS = ("study", "description", "model_profile", "terrain", "soil", "inputs_source", "duration_s", "settle_s",
               "elements_per_track", "initial_pose", "solver_settings", "belt_pretension_N", "total_mass_kg")
 PROVENANCE_KEYS = ("bunker_exudyn_version", "git_commit", "git_dirty", "source_sha256", "exudyn_version", "numpy_version", "python_version",
                    "vehicle_parameters_file", "vehicle_parameters_sha256", "inputs_sha256")

@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, get_type_hints
 
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.params.soils import Soil, SoilError
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
@@ -49,7 +50,7 @@ STUDY_OPTIONS: Mapping[str, OptionField] = {
     **{name: RUN_OPTION_FIELDS[name] for name in (
         "duration", "elements", "settle_s", "step_s", "newton_tolerance", "v_m_per_s", "omega_rad_per_s",
         "sprocket_speed_rad_per_s",
-        "x_m", "y_m", "yaw_deg", "terrain", "params", "inputs")},
+        "x_m", "y_m", "yaw_deg", "terrain", "params", "inputs", "profile")},
     "max_wall_s": OptionField("float", Range(0.0, None, lo_open=True, unit="s")),
     "pretension_N": OptionField("float", Range(0.0, None, lo_open=True, unit="N")),
 }
@@ -264,7 +265,7 @@ def _parse_base(table: Any, ctx: _Context) -> dict[str, Any]:
                 _load_option_file(name, base[name])
         except (ValueError, ParameterError, SoilError, TerrainError, InputError) as exc:
             raise _fail(ctx.file, f"[base] {name}", one_line(exc)) from None
-    ctx.params = load_vehicle(base.get("params"))
+    ctx.params = load_vehicle(base.get("params")).with_profile(base.get("profile", DEFAULT_PROFILE))
     ctx.terrain = load_terrain(base.get("terrain") or DEFAULT_INDOOR_SOIL)
     ctx.parameter_paths = vehicle_parameter_paths(ctx.params)
     return base
