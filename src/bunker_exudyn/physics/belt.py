@@ -72,6 +72,32 @@ def hysteresis_anchor(deformation: float, rate: float, anchor: float) -> float:
     return deformation if (deformation - anchor) * rate < 0.0 else anchor
 
 
+#: Index of the wrapping bending (about the element's lateral axis) among the six bushing terms.
+WRAP_BENDING = 4
+
+
+def element_modal_masses(belt: Belt, element_length_m: float) -> tuple[float, ...]:
+    """Reduced mass (translations) or reduced inertia (rotations) of the relative motion of two
+    neighbouring belt elements on their bushing, per term (x, y, z, about x, y, z): half the
+    element's mass m_e = m_belt l / L_belt or half its box inertia, m_e (b^2 + h^2) / 12, m_e
+    (l^2 + h^2) / 12, m_e (l^2 + b^2) / 12. The grousers' mass is left out (ASSUMPTION: it raises
+    the masses, and the damping of :func:`modal_loss_damping` with their root, by at most
+    sqrt(1 + m_g / m_e)). [kg], [kg m^2]"""
+    h, b, l = belt.thickness_m, belt.width_m, element_length_m
+    half = 0.5 * belt.mass_kg * l / belt.length_m
+    return (half, half, half, half * (b * b + h * h) / 12.0, half * (l * l + h * h) / 12.0,
+            half * (l * l + b * b) / 12.0)
+
+
+def modal_loss_damping(stiffness: float, modal_mass: float, loss_factor: float) -> float:
+    """Viscous damping that gives the mode of a spring K on a modal mass m the loss of a material
+    of loss factor eta: the damping ratio zeta = eta / 2 at resonance (Nashif, Jones & Henderson,
+    Vibration Damping, Wiley 1985, Sec. 3), D = 2 zeta sqrt(K m) = eta sqrt(K m): the bushing
+    terms' own element vibration (0.26-6.5 kHz at 80 elements), not the motion the track's path
+    imposes. [N s/m] or [N m s/rad]"""
+    return loss_factor * math.sqrt(stiffness * modal_mass)
+
+
 def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
     """Bushing stiffness from the rubber's E and G and the element section (paper Sec. 2.2).
 
@@ -82,8 +108,11 @@ def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
     0.01 s for the wrapping bending), as in the authors' code; ``"loss_factor"`` D = eta K /
     (2 pi f_ref), the viscous damping that dissipates per cycle what a rubber of loss factor eta
     does at the frequency f_ref (exact at f_ref only: at frequency f it damps f / f_ref times as
-    much per cycle); ``"hysteretic"`` no viscous damping and a rate-independent hysteresis
-    branch of loss factor eta on every term (:func:`hysteresis_stiffness`).
+    much per cycle); ``"hysteretic"`` a rate-independent hysteresis branch of loss factor eta
+    on the wrapping bending (:func:`hysteresis_stiffness`: the bending the track's path imposes)
+    and on every term the viscous damping that gives the element's own mode on it the rubber's
+    loss (:func:`modal_loss_damping`; not proportional to K: D = eta sqrt(K m), which on the
+    wrapping bending takes 0.2 % of the hysteresis loss at 80 elements, falling as l_e).
 
     Parameters
     ----------
@@ -102,8 +131,10 @@ def bushing_stiffness(belt: Belt, element_length_m: float) -> BushingStiffness:
     inplane_bending = e * h * b ** 3 / (12.0 * l) * k  # about the belt normal
     stiff = (axial, shear, shear, torsion, wrap_bending, inplane_bending)
     if belt.bushing_damping == "hysteretic":
-        return BushingStiffness(stiff, (0.0,) * 6,
-                                tuple(hysteresis_stiffness(k_c, belt.bushing_loss_factor) for k_c in stiff))
+        eta = belt.bushing_loss_factor
+        damp = tuple(modal_loss_damping(stiff[c], mass, eta) for c, mass in enumerate(element_modal_masses(belt, l)))
+        hyst = tuple(hysteresis_stiffness(stiff[c], eta) if c == WRAP_BENDING else 0.0 for c in range(6))
+        return BushingStiffness(stiff, damp, hyst)
     if belt.bushing_damping == "loss_factor":
         r = rb = belt.bushing_loss_factor / (2.0 * math.pi * belt.bushing_loss_reference_frequency_Hz)
     else:

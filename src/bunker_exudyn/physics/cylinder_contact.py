@@ -7,7 +7,7 @@ a road wheel's load jumps from element to element at V / l_e. Here the wheel tou
 element its cylinder overlaps, each over the part of its flat face the cylinder enters:
 
 * **Normal load**: the inner rubber as a Winkler layer of modulus k_w = E_r w / (h / 2) (the
-  rubber's compliance of the authors' terrain law, facts sheet §6.2, over the contact width w),
+  rubber's compliance of the authors' terrain law, docs/authors_model.md §6.2, over the contact width w),
   loaded by the overlap g(x) = sqrt(R^2 - (x - d_x)^2) - d_z of the circle with the face. The
   elastic line load k_w g(x) derives from the potential U = int 1/2 k_w g^2 dx, so the wheel
   receives F = -dU/dd (radial pressure: no torque on the wheel) and the element the opposite
@@ -41,8 +41,8 @@ from bunker_exudyn.physics.roller_contact import (
     LAW_HALF_LENGTH, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE, LAW_K_L, LAW_K_TILT, LAW_KAPPA, LAW_KIND, LAW_PITCH_OFFSET,
     LAW_RADIUS, LAW_WINKLER, friction_coefficient, roller_stored_energy, roller_wrench)
 
-#: Gauss-Legendre nodes and weights on [-1, 1] (6 points: the overlap is nearly a parabola in x,
-#: integrated to ~1e-10 relative; exact for polynomials of degree 11).
+#: Gauss-Legendre nodes and weights on [-1, 1] (6 points per half of the overlap: it is nearly a
+#: parabola in x, integrated to ~1e-10 relative; exact for polynomials of degree 11).
 _GAUSS_X = np.array([-0.9324695142031521, -0.6612093864662645, -0.2386191860831969, 0.2386191860831969,
                      0.6612093864662645, 0.9324695142031521])
 _GAUSS_W = np.array([0.1713244923791704, 0.3607615730481386, 0.4679139345726910, 0.4679139345726910,
@@ -88,25 +88,32 @@ def cylinder_line_load(dx, dz, vx, vz, law):
     if x2 <= x1:
         return 0.0, 0.0, 0.0, 0.0, 0.0
     beta, rate_scale = law[LAW_HYSTERESIS], law[LAW_HYSTERESIS_RATE]
-    mid, half = 0.5 * (x1 + x2), 0.5 * (x2 - x1)
     f_x = f_z = moment = energy = 0.0
-    for i in range(_GAUSS_X.shape[0]):
-        x = mid + half * _GAUSS_X[i]
-        u = x - dx
-        root = math.sqrt(max(radius * radius - u * u, 1e-30))
-        g = root - dz
-        if g <= 0.0:
+    # two Gauss rules, split at the overlap's deepest point x = d_x: in rolling the indentation
+    # rate, and with it the hysteresis factor, changes sign there (one rule across that step
+    # overestimated the rolling resistance by 4 %)
+    for part in range(2):
+        lo, hi = (x1, min(x2, dx)) if part == 0 else (max(x1, dx), x2)
+        if hi <= lo:
             continue
-        slope = u / root  # tan phi: dg/dd_x
-        q = k_w * g
-        if beta > 0.0:  # loading (g' > 0) carries more than unloading
-            q *= 1.0 + beta * math.tanh((slope * vx - vz) / rate_scale)
-        w = _GAUSS_W[i] * half
-        f_z += w * q
-        f_x -= w * q * slope
-        moment += w * q * x
-        energy += w * 0.5 * k_w * g * g
-    centroid = moment / f_z if f_z > 0.0 else mid
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        for i in range(_GAUSS_X.shape[0]):
+            x = mid + half * _GAUSS_X[i]
+            u = x - dx
+            root = math.sqrt(max(radius * radius - u * u, 1e-30))
+            g = root - dz
+            if g <= 0.0:
+                continue
+            slope = u / root  # tan phi: dg/dd_x
+            q = k_w * g
+            if beta > 0.0:  # loading (g' > 0) carries more than unloading
+                q *= 1.0 + beta * math.tanh((slope * vx - vz) / rate_scale)
+            w = _GAUSS_W[i] * half
+            f_z += w * q
+            f_x -= w * q * slope
+            moment += w * q * x
+            energy += w * 0.5 * k_w * g * g
+    centroid = moment / f_z if f_z > 0.0 else 0.5 * (x1 + x2)
     return f_x, f_z, centroid, energy, x2 - x1 if a > 0.0 else 0.0
 
 
