@@ -30,7 +30,7 @@ from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, TerrainTables, element_contact_points, element_terrain_wrench, point_tables)
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.physics.belt import grouser_layout
-from bunker_exudyn.physics.roller_contact import law_vector, roller_contact_law, roller_wrench
+from bunker_exudyn.physics.roller_contact import LAW_KIND, law_vector, roller_contact_law, roller_wrench
 from bunker_exudyn.model.vehicle import Pose
 from perturbed_state import perturbed_state  # tests/perturbed_state.py
 
@@ -172,8 +172,45 @@ def test_object_jacobian_equals_central_differences_of_its_forces(systems):
     1000): measured worst 1.5e-5 (bushings), 1.4e-3 (a terrain column of 12 N/m beside
     1e9 N/m bushing entries) relative."""
     built, q, q_t = systems
-    sc, mbs, model = built["compiled"]
+    _check_jacobian(*built["compiled"][1:], q, q_t)
+
+
+@pytest.fixture(scope="module")
+def physical_system():
+    """The vehicle of the physical profile (hysteretic belt, cylinder contact, pitch-line drive)
+    on the linoleum floor, 0.5 mm deep, compiled path, one perturbed state; the bending
+    branches anchored 1 mrad from the state (as after a reversal)."""
+    params = load_vehicle().with_profile("physical")
+    drive = rest_inputs(1.0).filtered(params.drive.speed_filter_cutoff_Hz)
+    sc, mbs, model = build_model(params, load_terrain("linoleum"), drive, ELEMENTS, Pose(ground_clearance_m=-5e-4))
+    q, q_t = perturbed_state(mbs, np.random.default_rng(12))
+    return sc, mbs, model, q, q_t
+
+
+def test_physical_profile_jacobian_equals_central_differences(physical_system):
+    """The same check on the physical profile's laws (tolerances as above): the cylinder law's
+    line load and hysteresis, the friction drive and the bushings' hysteresis branch."""
+    sc, mbs, model, q, q_t = physical_system
+    cf = model.compiled_forces
+    assert cf.hysteretic
+
+    def move_anchors():
+        cf.hysteresis_anchors[:, 4] += np.random.default_rng(4).normal(0.0, 1e-3, len(cf.hysteresis_anchors))
+
+    # whole-matrix tolerance 2e-6: the sprocket's friction drive rises over 1 cm/s of slip
+    # (dF/dv ~ 1e5 N s/m at the drive's load); the kernel's forward difference of it is off by
+    # 1.3e-6 of the largest entry (measured), the per-column criterion is unchanged
+    _check_jacobian(mbs, model, q, q_t, after_contacts=move_anchors, whole_tolerance=2e-6)
+    laws = cf.pairs[5]
+    assert (laws[:, LAW_KIND] == 1.0).all()
+
+
+def _check_jacobian(mbs, model, q, q_t, after_contacts=None, whole_tolerance: float = 1e-6) -> None:
+    """The check of :func:`test_object_jacobian_equals_central_differences_of_its_forces` on one
+    system and state (``after_contacts``: called once the contacts are set)."""
     _residual(mbs, model, q, q_t)  # sets the contacts
+    if after_contacts is not None:
+        after_contacts()
     # the shear law has a kink at zero shear displacement (tau ~ |j|), where the manager has
     # just put the anchors of new contact points: move every anchor 10 um away from it (as
     # after some slip), so that central and forward differences have the same limit
@@ -206,7 +243,7 @@ def test_object_jacobian_equals_central_differences_of_its_forces(systems):
                 vector[i] = keep
                 column -= factor * (plus - minus) / (2 * h)
             want[:, 7 * k + c] = column
-    assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max()
+    assert np.abs(got - want).max() <= whole_tolerance * np.abs(want).max()
     floor = 1e-7 * np.abs(want).max()
     excess = np.abs(got - want).max(axis=0) - (1e-4 * np.abs(want).max(axis=0) + floor)
     assert excess.max() <= 0.0, excess.max()
