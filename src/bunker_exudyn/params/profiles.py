@@ -11,7 +11,7 @@ what it changed. User overrides apply on top of the profile.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -40,12 +40,17 @@ class ModelProfile:
         Dotted parameter path -> value (as ``--set`` gives them).
     sources : dict
         Dotted parameter path -> where the value comes from.
+    solver : dict
+        Solver settings the profile's laws need (``[solver]``, fields of
+        :class:`~bunker_exudyn.simulation.solver.SolverSettings`); run options given explicitly
+        win.
     """
 
     name: str
     description: str
     overrides: dict[str, Any]
     sources: dict[str, str]
+    solver: dict[str, Any] = field(default_factory=dict)
 
 
 def profile_path(name: str) -> Path:
@@ -79,5 +84,9 @@ def load_profile(name: str) -> ModelProfile:
                 and leaf["source"].strip()):
             raise ProfileError(f"{path}: overrides.{key!r} must be {{ value = ..., source = \"...\" }}")
         overrides[key], sources[key] = leaf["value"], leaf["source"]
+    solver = data.get("solver", {})
+    if not isinstance(solver, dict) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                               for v in solver.values()):
+        raise ProfileError(f"{path}: [solver] must be a table of numbers")
     return ModelProfile(name=name, description=str(data.get("description", "")), overrides=overrides,
-                        sources=sources)
+                        sources=sources, solver=dict(solver))

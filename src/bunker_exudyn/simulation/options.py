@@ -18,7 +18,7 @@ from typing import Any, Mapping
 
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.vehicle import Pose
-from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, load_profile
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.physics.soil_memory import MemorySettings
@@ -198,9 +198,11 @@ class RunOptions:
         return load_vehicle(self.params).with_profile(self.profile).replace_values(parse_overrides(list(self.overrides)))
 
     def solver(self) -> SolverSettings:
-        """Solver settings: the defaults, with ``step_s`` and ``newton_tolerance`` if given."""
+        """Solver settings: the defaults, with the profile's (``[solver]`` of its file) and
+        ``step_s`` and ``newton_tolerance`` if given."""
         given = {"step_s": self.step_s, "newton_relative_tolerance": self.newton_tolerance}
-        return SolverSettings(**{k: v for k, v in given.items() if v is not None})
+        return SolverSettings(**{**load_profile(self.profile).solver,
+                                 **{k: v for k, v in given.items() if v is not None}})
 
     def memory(self) -> MemorySettings:
         """How the run keeps the ground's memory: the defaults with the given options."""
