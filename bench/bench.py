@@ -17,7 +17,9 @@ Paths (``--paths``):
   settling;
 * ``compiled-old-options``: the compiled path with the connectors' model and solver options,
   which isolates the gain of the path from that of the options (and must give the connectors'
-  answers: same laws, same steps).
+  answers: same laws, same steps);
+* ``physical``: the compiled path with the ``physical`` model profile (its laws and its solver
+  setting; ``--paths compiled physical`` puts its cost beside the authors' profile).
 
 For each case it prints the settling phase and the steady part separately, the number of steps,
 Newton iterations and Jacobian evaluations per step, the share of time in Jacobian,
@@ -73,7 +75,7 @@ CASES = {
 }
 #: The model options of the reference path (before issue 15): roller friction Stribeck speeds.
 OLD_FRICTION = {"roller_contact.friction_v_e1_m_per_s": 0.01, "roller_contact.friction_v_e2_m_per_s": 0.1}
-PATHS = ("compiled", "connectors", "compiled-old-options")
+PATHS = ("compiled", "connectors", "compiled-old-options", "physical")
 
 
 def path_setup(path: str):
@@ -83,6 +85,9 @@ def path_setup(path: str):
     params = load_vehicle()
     if path == "compiled":
         return params, SolverSettings()
+    if path == "physical":  # the physical model profile (issue 29) on the compiled path
+        from bunker_exudyn.params.profiles import load_profile
+        return params.with_profile("physical"), SolverSettings(**load_profile("physical").solver)
     old = SolverSettings(step_s=1e-3, newton_contractivity=0.5, numerical_connector_jacobian=True,
                          step_recovery_steps=10, settling_jacobian_reuse_after_s=0.0,
                          force_path="connectors" if path == "connectors" else "compiled")

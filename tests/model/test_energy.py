@@ -29,16 +29,17 @@ from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.physics.roller_contact import (
     law_vector, roller_contact_law, roller_stored_energy, roller_wrench)
 from bunker_exudyn.model.vehicle import Pose, make_stop_user_function
+from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy, wheel_belt_wrench
 from perturbed_state import perturbed_state  # tests/perturbed_state.py
 
 OVT = exu.OutputVariableType
 
 
-@pytest.fixture(scope="module")
-def system():
+@pytest.fixture(scope="module", params=["authors", "physical"])
+def system(request):
     """The vehicle on the floor (compiled path), 0.5 mm deep, at a perturbed state with random
-    velocities, contacts set by the manager."""
-    params = load_vehicle()
+    velocities, contacts set by the manager; both model profiles."""
+    params = load_vehicle().with_profile(request.param)
     drive = rest_inputs(1.0).filtered(params.drive.speed_filter_cutoff_Hz)
     sc, mbs, model = build_model(params, load_terrain("linoleum"), drive, 40, Pose(ground_clearance_m=-5e-4))
     q, q_t = perturbed_state(mbs, np.random.default_rng(4))
@@ -120,6 +121,30 @@ def test_roller_normal_energy_is_the_potential_of_the_static_normal_force(params
                 assert -slope == pytest.approx(f_n, rel=1e-6)
 
 
+def test_cylinder_energy_is_the_potential_of_its_static_load(params):
+    """The cylinder law of the physical profile: -dU/d(d_z) and -dU/d(d_x) of its stored energy
+    equal its static normal and along-belt forces on the wheel (central differences, 1e-6
+    relative), for an overlap inside the face and one across its end (where the face's part of
+    the overlap changes with d_x)."""
+    physical = params.with_profile("physical")
+    le = physical.belt.length_m / 80
+    for wheel in ("sprocket", "road_wheel"):
+        law = roller_contact_law(getattr(physical.wheels, wheel), physical.belt, physical.roller_contact, le,
+                                 wheel == "sprocket")
+        vector = law_vector(law)
+        for dx in (0.0, 0.3 * le, 0.5 * le):
+            for delta in (1e-4, 1e-3):
+                dz, step = law.radius_m - delta, 1e-4 * delta
+                f = wheel_belt_wrench(dx, 0.0, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, vector)
+                for axis, index in ((2, 2), (0, 0)):
+                    plus, minus = [dx, 0.0, dz], [dx, 0.0, dz]
+                    plus[axis] += step
+                    minus[axis] -= step
+                    slope = (wheel_belt_stored_energy(*plus, 0.0, 1.0, 0.0, vector)
+                             - wheel_belt_stored_energy(*minus, 0.0, 1.0, 0.0, vector)) / (2.0 * step)
+                    assert -slope == pytest.approx(f[index], rel=1e-6, abs=1e-9 * abs(f[2]))
+
+
 def test_stop_energy_is_the_potential_of_the_stop_torque(params):
     """d E / d phi = the stop's static torque on both sides of the range (central differences,
     exact for the quadratic energy up to rounding: 1e-6 relative)."""
@@ -141,7 +166,7 @@ def test_energy_summary_of_a_closed_form_run():
     t = np.linspace(0.0, 4.0, 401)
     speed, weight = 0.5, 1765.8
     heading = np.radians(30.0)
-    rates = dict(zip(MECHANISMS, (40.0, 30.0, 5.0, 15.0, 0.0, 0.0, 0.0, 8.0)))
+    rates = dict(zip(MECHANISMS, (40.0, 30.0, 5.0, 15.0, 0.0, 0.0, 0.0, 6.0, 2.0)))
     channels = {"time_s": t, "chassis/velocity_m_per_s": np.tile([speed * np.cos(heading), speed * np.sin(heading), 0.0],
                                                                  (len(t), 1)),
                 "energy/drive_work_J": np.column_stack([60.0 * t, 40.0 * t]),

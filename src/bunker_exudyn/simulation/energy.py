@@ -351,8 +351,10 @@ def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
     speed = np.linalg.norm(np.asarray(channels["chassis/velocity_m_per_s"])[mask, :2], axis=1)
     distance = float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))
     drive = float(work[-1].sum() - work[0].sum())
+    # a result written before a mechanism was accounted has no channel for it (wheel_bearings
+    # came with the model profiles): nothing was dissipated there
     lost = {name: float(channels[f"energy/dissipated_{name}_J"][mask][-1] - channels[f"energy/dissipated_{name}_J"][mask][0])
-            for name in MECHANISMS}
+            for name in MECHANISMS if f"energy/dissipated_{name}_J" in channels}
     total_lost = sum(lost.values())
     residual = np.asarray(channels["energy/balance_residual_J"])[mask]
     omega = np.column_stack([np.asarray(channels[f"{side}/sprocket_speed_rad_per_s"])[mask] for side in ("right", "left")])

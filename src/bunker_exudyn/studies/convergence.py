@@ -1,10 +1,13 @@
-"""Convergence studies: time step (halving) and belt element count (N = 40/80/160).
+"""Convergence studies: time step (halving) and belt element count.
 
 Run ``python bench/convergence.py --out DIR`` (:func:`run_convergence`); writes
 ``convergence.json`` and prints a table. Each case is a commanded step steer (V = 0.5 m/s, omega = 1 rad/s from t = 0 after
-settling) on linoleum; steady values are means over the last 40 % of the run. The first case is
-the default (N = 80, the default step h), then h/2, h/4, N = 40 and N = 160; changes are against
-the first.
+settling) on linoleum or straight driving at 10 rad/s; steady values are means over the last
+40 % of the run, with the drive power and the power each mechanism takes over the same window
+(the energy account). The default set: N = 80 at the default step h, then h/2, h/4, N = 40 and
+N = 160 (authors' profile); ``--set elements`` (issue 29): N = 76, 114 and 152 (multiples of the
+38 grousers) for both profiles plus 80 and 160 for the authors'. Changes are against the first
+case of the same profile and manoeuvre.
 """
 from __future__ import annotations
 
@@ -14,61 +17,107 @@ from typing import Callable
 
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE, load_profile
 from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.simulation.energy import MECHANISMS
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
 
 
 def steady(result, fraction: float = 0.4) -> dict:
+    """Means over the last ``fraction`` of the run: speed [m/s], yaw rate [rad/s], drive power of
+    both sprockets [W], the power each mechanism dissipates [W] and the energy balance's
+    residual as a fraction of the drive work [-] (the last three if the run kept the account)."""
     t = result["time_s"]
     m = t >= t[-1] - fraction * (t[-1] - t[0])
-    return {"status": result.status, "wall_s": round(float(result.attributes["wall_time_s"]), 1),
-            "speed_m_per_s": float(result["chassis/velocity_vehicle_m_per_s"][m, 0].mean()),
-            "yaw_rate_rad_per_s": float(result["chassis/angular_velocity_rad_per_s"][m, 2].mean())}
-
-
-def run_case(manoeuvre: str, n: int, step_s: float, duration_s: float) -> dict:
-    p = load_vehicle()
-    inputs = (straight_inputs(10.0, duration_s, start_s=0.0) if manoeuvre == "straight"
-              else step_steer_inputs(0.5, 1.0, duration_s, start_s=0.0))
-    study = Study(manoeuvre, p, FlatTerrain(load_soil("linoleum")), inputs, duration_s, n,
-                  SolverSettings(step_s=step_s), settle_s=0.4, record_element_fields=False)
-    out = steady(study.run())
-    out.update({"manoeuvre": manoeuvre, "elements": n, "step_s": step_s, "duration_s": duration_s})
+    out = {"status": result.status, "wall_s": round(float(result.attributes["wall_time_s"]), 1),
+           "cpu_s": round(float(result.attributes["cpu_time_s"]), 1),
+           "speed_m_per_s": float(result["chassis/velocity_vehicle_m_per_s"][m, 0].mean()),
+           "yaw_rate_rad_per_s": float(result["chassis/angular_velocity_rad_per_s"][m, 2].mean())}
+    if "energy/drive_work_J" in result.channels and m.sum() >= 2:
+        span = float(t[m][-1] - t[m][0])
+        work = result["energy/drive_work_J"][m]
+        drive = float(work[-1].sum() - work[0].sum())
+        out["drive_power_W"] = drive / span
+        out["dissipated_W"] = {name: float(result[f"energy/dissipated_{name}_J"][m][-1]
+                                           - result[f"energy/dissipated_{name}_J"][m][0]) / span
+                               for name in MECHANISMS}
+        residual = result["energy/balance_residual_J"][m]
+        out["balance_residual_fraction"] = float(residual[-1] - residual[0]) / drive if drive else float("nan")
     return out
 
 
+def run_case(manoeuvre: str, n: int, step_s: float | None, duration_s: float, profile: str = DEFAULT_PROFILE) -> dict:
+    """One case: ``manoeuvre`` (``step-steer`` or ``straight``) on linoleum with ``n`` elements
+    per track, step ``step_s`` [s] (None: the profile's default) for ``duration_s`` [s] after
+    0.4 s of settling, model profile ``profile``; :func:`steady` of it."""
+    p = load_vehicle().with_profile(profile)
+    inputs = (straight_inputs(10.0, duration_s, start_s=0.0) if manoeuvre == "straight"
+              else step_steer_inputs(0.5, 1.0, duration_s, start_s=0.0))
+    solver = SolverSettings(**load_profile(profile).solver)
+    if step_s is not None:
+        solver = SolverSettings(**{**load_profile(profile).solver, "step_s": step_s})
+    study = Study(manoeuvre, p, FlatTerrain(load_soil("linoleum")), inputs, duration_s, n,
+                  solver, settle_s=0.4, record_element_fields=False)
+    out = steady(study.run())
+    out.update({"manoeuvre": manoeuvre, "profile": profile, "elements": n, "step_s": solver.step_s,
+                "duration_s": duration_s})
+    return out
+
+
+#: The case sets of :func:`run_convergence`: (manoeuvre, elements, step [s] or None, profile).
+CASE_SETS = {
+    "default": [("step-steer", 80, None, "authors"), ("step-steer", 80, 1e-3, "authors"),
+                ("step-steer", 80, 5e-4, "authors"), ("step-steer", 40, None, "authors"),
+                ("step-steer", 160, None, "authors")],
+    "elements": [(m, n, None, prof) for m in ("step-steer", "straight") for prof in ("physical", "authors")
+                 for n in ((76, 114, 152) if prof == "physical" else (76, 80, 114, 152, 160))],
+}
+
+
 def run_convergence(out_dir: str | Path, duration_s: float = 2.5,
-                    log: Callable[[str], None] | None = print) -> list[dict]:
-    """Run the five cases for ``duration_s`` [s] each; write ``out_dir/convergence.json`` after
-    every case (an interrupted study keeps what it finished); return the rows with the changes
-    against the first case [%]."""
+                    log: Callable[[str], None] | None = print, case_set: str = "default") -> list[dict]:
+    """Run the cases of ``CASE_SETS[case_set]`` for ``duration_s`` [s] each; write
+    ``out_dir/convergence.json`` after every case (an interrupted study keeps what it finished);
+    return the rows with the changes against the first case of the same manoeuvre and profile
+    [%]."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    h = SolverSettings().step_s
-    cases = [("step-steer", 80, h), ("step-steer", 80, h / 2), ("step-steer", 80, h / 4), ("step-steer", 40, h),
-             ("step-steer", 160, h)]
     rows = []
-    for manoeuvre, n, step in cases:
-        row = run_case(manoeuvre, n, step, duration_s)
+    for manoeuvre, n, step, profile in CASE_SETS[case_set]:
+        row = run_case(manoeuvre, n, step, duration_s, profile)
         rows.append(row)
         if log:
             log(json.dumps(row))
-        (out / "convergence.json").write_text(json.dumps(rows, indent=2))
-    ref = rows[0]
-    for r in rows[1:]:
-        for k in ("speed_m_per_s", "yaw_rate_rad_per_s"):
-            r[f"{k}_change_vs_first_pct"] = 100.0 * (r[k] - ref[k]) / ref[k]
-    (out / "convergence.json").write_text(json.dumps(rows, indent=2))
+        _write_json(out / "convergence.json", rows)
+    for r in rows:
+        ref = next(x for x in rows if (x["manoeuvre"], x["profile"]) == (r["manoeuvre"], r["profile"]))
+        if r is ref:
+            continue
+        for k in ("speed_m_per_s", "yaw_rate_rad_per_s", "drive_power_W"):
+            if k in r and ref.get(k):
+                r[f"{k}_change_vs_first_pct"] = 100.0 * (r[k] - ref[k]) / ref[k]
+    _write_json(out / "convergence.json", rows)
     return rows
+
+
+def _write_json(path: Path, rows: list[dict]) -> None:
+    """Write ``rows`` atomically (a temporary file beside it, then renamed over it)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(rows, indent=2))
+    tmp.replace(path)
 
 
 def format_table(rows: list[dict]) -> str:
     """The rows of :func:`run_convergence` as a text table."""
-    lines = [f"{'case':<12} {'N':>4} {'h [s]':>7} {'V [m/s]':>9} {'yaw [rad/s]':>11} {'dV %':>7} {'dyaw %':>7} "
-             f"{'wall s':>7}"]
+    lines = [f"{'case':<12} {'profile':<9} {'N':>4} {'h [s]':>7} {'V [m/s]':>9} {'yaw [rad/s]':>11} {'dV %':>7} "
+             f"{'dyaw %':>7} {'P [W]':>7} {'dP %':>6} {'bush W':>7} {'roll W':>7} {'shear W':>7} {'cpu s':>7}"]
     for r in rows:
-        lines.append(f"{r['manoeuvre']:<12} {r['elements']:>4} {r['step_s']:>7.0e} {r['speed_m_per_s']:>9.4f} "
-                     f"{r['yaw_rate_rad_per_s']:>11.4f} {r.get('speed_m_per_s_change_vs_first_pct', 0):>7.2f} "
-                     f"{r.get('yaw_rate_rad_per_s_change_vs_first_pct', 0):>7.2f} {r['wall_s']:>7.0f}")
+        lost = r.get("dissipated_W", {})
+        lines.append(f"{r['manoeuvre']:<12} {r.get('profile', DEFAULT_PROFILE):<9} {r['elements']:>4} {r['step_s']:>7.0e} "
+                     f"{r['speed_m_per_s']:>9.4f} {r['yaw_rate_rad_per_s']:>11.4f} "
+                     f"{r.get('speed_m_per_s_change_vs_first_pct', 0):>7.2f} "
+                     f"{r.get('yaw_rate_rad_per_s_change_vs_first_pct', 0):>7.2f} {r.get('drive_power_W', 0):>7.1f} "
+                     f"{r.get('drive_power_W_change_vs_first_pct', 0):>6.2f} {lost.get('belt_bushings', 0):>7.1f} "
+                     f"{lost.get('roller_belt', 0):>7.1f} {lost.get('terrain_shear', 0):>7.1f} {r.get('cpu_s', 0):>7.0f}")
     return "\n".join(lines)
