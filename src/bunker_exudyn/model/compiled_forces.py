@@ -43,6 +43,7 @@ from bunker_exudyn.physics.element_contact import (
 from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy, wheel_belt_wrench
 from bunker_exudyn.physics.roller_contact import LAW_KIND
+from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 
 #: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).
 NODE_COORDINATES = 7
@@ -327,10 +328,14 @@ def belt_hysteresis_anchors(q, q_t, index, reference, pos, rot, vel, omega, ep, 
 
 #: Entries of :func:`belt_energy`'s output: power of the forces on the bodies [W] and stored
 #: elastic energy [J] of the bushings, the roller-belt contacts and the terrain contacts (power
-#: by mechanism: normal, shear, bulldozing, grouser traction).
+#: by mechanism: normal, shear, bulldozing, grouser traction); then the sprockets' part of the
+#: roller-belt entries (the engagement of the drive, already counted in EN_PAIR_*).
 (EN_BUSHING_POWER, EN_BUSHING_STORED, EN_PAIR_POWER, EN_PAIR_STORED, EN_TERRAIN_NORMAL_POWER,
- EN_TERRAIN_SHEAR_POWER, EN_BULLDOZING_POWER, EN_GROUSER_POWER, EN_TERRAIN_STORED) = range(9)
-ENERGY_ENTRIES = 9
+ EN_TERRAIN_SHEAR_POWER, EN_BULLDOZING_POWER, EN_GROUSER_POWER, EN_TERRAIN_STORED, EN_SPROCKET_POWER,
+ EN_SPROCKET_STORED) = range(11)
+ENERGY_ENTRIES = 11
+#: Law row of the sprocket in the pairs' law table (rows in the order of WHEEL_NAMES).
+SPROCKET_LAW_ROW = WHEEL_NAMES.index("sprocket")
 
 
 @compiled
@@ -376,9 +381,12 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
             else:
                 dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, axis_x, axis_y, axis_z = pair_kinematics(
                     nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
+                stored = wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z, laws[pairs[4][item]])
                 out[EN_PAIR_POWER] += power
-                out[EN_PAIR_STORED] += wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z,
-                                                                laws[pairs[4][item]])
+                out[EN_PAIR_STORED] += stored
+                if pairs[4][item] == SPROCKET_LAW_ROW:
+                    out[EN_SPROCKET_POWER] += power
+                    out[EN_SPROCKET_STORED] += stored
     for item in range(counts[2]):
         e = active[item]
         k = element_node[e]

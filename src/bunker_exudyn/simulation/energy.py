@@ -49,7 +49,8 @@ import numpy as np
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.compiled_forces import (
     EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_BUSHING_STORED, EN_GROUSER_POWER, EN_PAIR_POWER,
-    EN_PAIR_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER, EN_TERRAIN_STORED, NODE_COORDINATES)
+    EN_PAIR_STORED, EN_SPROCKET_POWER, EN_SPROCKET_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER,
+    EN_TERRAIN_STORED, NODE_COORDINATES)
 from bunker_exudyn.model.vehicle import make_stop_user_function, sprocket_state
 from bunker_exudyn.params.vehicle import DRIVE_SIDES
 from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation
@@ -171,6 +172,10 @@ class _Terms:
     drive_power: np.ndarray  # (2,) right, left
     kinetic: float
     gravitational: float
+    # the sprockets' part of the roller-belt power [W] and stored energy [J] (the drive's
+    # engagement; a sub-account of roller_belt, not a mechanism of its own)
+    sprocket_power: float = 0.0
+    sprocket_stored: float = 0.0
 
 
 class EnergyAccount:
@@ -209,17 +214,20 @@ class EnergyAccount:
         self.start: _Terms | None = None
         self.end: _Terms | None = None
         self.dissipated_J = np.zeros(n)
+        self.sprocket_dissipated_J = 0.0  # the part of roller_belt the sprockets' engagement takes
         self.drive_work_J = np.zeros(2)
         self._needs_start = False
 
     # -- evaluation --------------------------------------------------------------------------
-    def _belt_terms(self, power: np.ndarray, stored: np.ndarray) -> None:
-        """The compiled object's mechanisms into ``power`` and ``stored``."""
+    def _belt_terms(self, power: np.ndarray, stored: np.ndarray) -> tuple[float, float]:
+        """The compiled object's mechanisms into ``power`` and ``stored``; returns the sprockets'
+        part of the roller-belt power [W] and stored energy [J]."""
         sd = self.mbs.systemData
         belt = self.forces.energy(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
         for m, (p_entry, e_entry) in enumerate(_BELT_ENTRIES):
             power[m] = belt[p_entry]
             stored[m] = belt[e_entry] if e_entry >= 0 else 0.0
+        return float(belt[EN_SPROCKET_POWER]), float(belt[EN_SPROCKET_STORED])
 
     def _bearing_power(self) -> float:
         """Power of the wheel bearings' drag torques on the bodies (<= 0), at the torques set for
@@ -235,7 +243,7 @@ class EnergyAccount:
         q, q_t = sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t()
         n = len(MECHANISMS)
         power, stored = np.zeros(n), np.zeros(n + 1)
-        self._belt_terms(power, stored)
+        sprocket_power, sprocket_stored = self._belt_terms(power, stored)
         stops = MECHANISMS.index("bogie_stops")
         for stop, active in zip(self.stops.stops, self.stops.active):
             angle = float(mbs.GetObjectOutput(stop, OVT.Rotation))
@@ -258,7 +266,7 @@ class EnergyAccount:
             speed, torque = sprocket_state(mbs, self.model.tracks[side], rot, omega)
             drive[i] = speed * torque
         kinetic, gravitational = self.bodies.energies(q, q_t, self.gravity)
-        return _Terms(power, stored, drive, kinetic, gravitational)
+        return _Terms(power, stored, drive, kinetic, gravitational, sprocket_power, sprocket_stored)
 
     # -- the books ---------------------------------------------------------------------------
     def end_of_step(self, t_s: float) -> None:
@@ -277,6 +285,8 @@ class EnergyAccount:
             booked = -work - stored_change
             booked[damper] = work[damper]  # damping power, booked directly
             self.dissipated_J += booked
+            self.sprocket_dissipated_J += (-0.5 * (start.sprocket_power + end.sprocket_power) * dt
+                                           - (end.sprocket_stored - start.sprocket_stored))
             self.drive_work_J += 0.5 * (start.drive_power + end.drive_power) * dt
         self.time_s, self.end = t_s, end
         self.start = end
@@ -291,12 +301,13 @@ class EnergyAccount:
         # only the contacts changed: re-evaluate the compiled object's terms, keep the others
         end = self.end
         start = _Terms(end.power.copy(), end.stored.copy(), end.drive_power, end.kinetic, end.gravitational)
-        self._belt_terms(start.power, start.stored)
+        start.sprocket_power, start.sprocket_stored = self._belt_terms(start.power, start.stored)
         start.power[MECHANISMS.index("wheel_bearings")] = self._bearing_power()  # the torques set for the step
         if self.initial is self.end:  # the account opens with the contacts as the first step sees them
             self.initial = self.end = start
         else:
             self.dissipated_J += self.end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
+            self.sprocket_dissipated_J += self.end.sprocket_stored - start.sprocket_stored
         self.start = start
 
     # -- results -----------------------------------------------------------------------------
@@ -324,6 +335,7 @@ class EnergyAccount:
         }
         for m, name in enumerate(MECHANISMS):
             out[f"energy/dissipated_{name}_J"] = float(self.dissipated_J[m])
+        out["energy/dissipated_sprocket_engagement_J"] = self.sprocket_dissipated_J
         out["energy/balance_residual_J"] = self.balance_residual_J
         return out
 
