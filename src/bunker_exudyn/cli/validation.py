@@ -7,6 +7,7 @@ import sys
 from bunker_exudyn.cli.common import (
     EXIT_DIVERGED, EXIT_WRITE_FAILED, SETTLE_CACHE_HELP, UsageError, output_folder, path_arg, positive, progress_printer,
     run_option, settle_cache)
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.studies.report import run_validation, write_report
 
@@ -28,6 +29,9 @@ def add_parser(sub) -> None:
     v.add_argument("--lead-in-s", type=run_option("--lead-in-s", "lead_in_s"), default=None,
                    help="standstill before the first command [s] (default: the paper's, 3-4.6 s)")
     v.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
+    v.add_argument("--profile", type=run_option("--profile", "profile"), default=DEFAULT_PROFILE,
+                   help=f"model profile of every study, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}; "
+                        f"docs/modelling.md)")
     v.add_argument("--inputs-dir", type=path_arg("--inputs-dir"), default=None,
                    help="folder of the recorded Fig_NN_speeds.mat: studies whose file is there use it")
     v.add_argument("--reference-dir", type=path_arg("--reference-dir"), default=None, help="folder of reference CSVs named fig15.csv ...")
@@ -53,7 +57,7 @@ def cmd_validate(args) -> int:
     with stop_on_signals() as stop:
         report, summaries = run_validation(
             args.out, duration_scale=args.duration_scale, duration_s=args.duration, elements=args.elements,
-            lead_in_s=args.lead_in_s, settle_s=args.settle_s, inputs_dir=args.inputs_dir,
+            lead_in_s=args.lead_in_s, settle_s=args.settle_s, profile=args.profile, inputs_dir=args.inputs_dir,
             reference_dir=args.reference_dir, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args),
             progress_factory=lambda study: progress_printer(study.duration_s, args.quiet),
             log=None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)), stop=stop)

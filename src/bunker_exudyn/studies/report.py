@@ -28,6 +28,7 @@ import numpy as np
 
 from bunker_exudyn.io.rescue import write_with_rescue
 from bunker_exudyn.io.results import Result
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies import validation
@@ -306,7 +307,8 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
                    inputs_dir: str | Path | None = None, reference_dir: str | Path | None = None,
                    max_wall_s: float | None = None,
                    progress_factory: Callable | None = None, log: Callable[[str], None] | None = None,
-                   checkpoint_every_s: float = 30.0, settle_cache=None, stop=None) -> tuple[Path, list[dict]]:
+                   checkpoint_every_s: float = 30.0, settle_cache=None, stop=None,
+                   profile: str = DEFAULT_PROFILE) -> tuple[Path, list[dict]]:
     """Run the paper's five validation studies into ``out_dir/<name>`` and write ``out_dir/report.html``.
 
     All studies and reference files are built and checked before the first run starts.
@@ -335,6 +337,8 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
         Where settled states are kept and restored (see ``Study.run``). [-]
     stop : bunker_exudyn.simulation.stopping.StopRequest, optional
         A signal stops the running study with its data and the suite after it. [-]
+    profile : str
+        Model profile of every study (``authors``, the paper's model, or ``physical``). [-]
     progress_factory : callable, optional
         ``progress_factory(study)`` returns the progress callback of that study's run. [-]
     log : callable, optional
@@ -357,7 +361,7 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
     for name, case in validation.VALIDATION_CASES.items():
         recorded = Path(inputs_dir) / case.recorded_file if inputs_dir and case.recorded_file else None
         options = RunOptions(elements=elements, duration_scale=duration_scale, duration=duration_s,
-                             lead_in_s=lead_in_s, settle_s=settle_s,
+                             lead_in_s=lead_in_s, settle_s=settle_s, profile=profile,
                              inputs=str(recorded) if recorded and recorded.is_file() else None)
         ref_path = Path(reference_dir) / f"{name}.csv" if reference_dir else None
         reference = (ref_path, validation.load_reference(ref_path)) if ref_path and ref_path.is_file() else None
