@@ -37,9 +37,8 @@ import numpy as np
 
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.physics.roller_contact import (
-    LAW_D_L, LAW_D_T, LAW_D_TILT, LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6,
-    LAW_HALF_LENGTH, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE, LAW_K_L, LAW_K_TILT, LAW_KAPPA, LAW_KIND, LAW_PITCH_OFFSET,
-    LAW_RADIUS, LAW_WINKLER, friction_coefficient, roller_stored_energy, roller_wrench)
+    LAW_HALF_LENGTH, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE, LAW_K_L, LAW_K_TILT, LAW_KAPPA, LAW_KIND, LAW_RADIUS,
+    LAW_WINKLER, contact_tangential, roller_stored_energy, roller_wrench)
 
 #: Gauss-Legendre nodes and weights on [-1, 1] (6 points per half of the overlap: it is nearly a
 #: parabola in x, integrated to ~1e-10 relative; exact for polynomials of degree 11).
@@ -150,19 +149,7 @@ def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     # the contact point C on the face: (x_c, -d_y, -d_z) from the centre in the element's y, z
     vcx = vx - wy * dz + wz * dy
     vcy = vy + wx * dz
-    depth = dz
-    if law[LAW_DRIVE_MU] > 0.0:  # the sprocket's drive at the pitch line, h/2 below the face
-        depth = dz + law[LAW_PITCH_OFFSET]
-        slip = vx - wy * depth + wz * dy
-        f_t = -law[LAW_DRIVE_MU] * math.tanh(slip / law[LAW_DRIVE_SLIP]) * f_n
-    elif law[LAW_D_T] > 0.0:  # the authors' viscous grip (sprocket), on the face
-        f_t = -law[LAW_D_T] * vcx * share
-    else:
-        mu = friction_coefficient(vcx, law[LAW_G1], law[LAW_G2], law[LAW_G3], law[LAW_G4], law[LAW_G5], law[LAW_G6])
-        f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
-    f_l = -share * (law[LAW_K_L] * dy + law[LAW_D_L] * vcy)
-    t_x = -share * (law[LAW_K_TILT] * math.atan2(az, ay) + law[LAW_D_TILT] * wx)
-    t_z = -share * (law[LAW_K_TILT] * math.atan2(-ax, ay) + law[LAW_D_TILT] * wz)
+    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, share, law)
     ox = x_c - dx  # C - centre along the belt
     # (C - centre) x (f_t, f_l, 0) with C - centre = (ox, -d_y, -depth), plus the tilt torques
     m_x = depth * f_l + t_x

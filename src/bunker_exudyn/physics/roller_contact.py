@@ -182,6 +182,38 @@ def smoothing_window(d_x: float, d_z: float, radius_m: float, half_length_m: flo
         math.tanh(-kappa_per_m * (abs(d_x) - half_length_m)) + 1.0)
 
 
+@compiled(inline=True)
+def contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, s, law):
+    """The tangential force, lateral guidance and tilt torques of a wheel on an element, shared
+    by the authors' point law (:func:`roller_wrench`) and the cylinder law
+    (:func:`~bunker_exudyn.physics.cylinder_contact.cylinder_wrench`).
+
+    ``vcx``, ``vcy``: slip of the wheel surface at the contact on the face [m/s]; ``f_n``: the
+    normal load [N]; ``s``: the share of the springs this element takes [-]. The tangential
+    force is the sprocket's viscous no-slip grip D_t (on the face, paper Sec. 2.3), its friction
+    drive at the pitch line (mu_d tanh(v_p / v_e) f_n, h/2 beyond the face) or the Stribeck
+    friction mu(v) f_n of the other wheels; the lateral spring K_l, D_l and the tilt springs on
+    the misalignment of the spin axis about the element x (tilt) and z (yaw) are shared by s.
+
+    Returns (F_t, F_l [N], T_x, T_z [N m], depth [m]): ``depth`` is the distance of the
+    tangential force below the wheel centre (d_z, or d_z + h/2 for the pitch-line drive).
+    """
+    depth = dz  # of the tangential force below the centre
+    if law[LAW_D_T] > 0.0:  # the sprocket: viscous no-slip law
+        f_t = -s * law[LAW_D_T] * vcx
+    elif law[LAW_DRIVE_MU] > 0.0:  # the sprocket: friction drive at the pitch line, h/2 below the face
+        depth = dz + law[LAW_PITCH_OFFSET]
+        slip = vx - wy * depth + wz * dy
+        f_t = -law[LAW_DRIVE_MU] * math.tanh(slip / law[LAW_DRIVE_SLIP]) * f_n
+    else:
+        mu = friction_coefficient(vcx, law[LAW_G1], law[LAW_G2], law[LAW_G3], law[LAW_G4], law[LAW_G5], law[LAW_G6])
+        f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
+    f_l = -s * (law[LAW_K_L] * dy + law[LAW_D_L] * vcy)
+    t_x = -s * (law[LAW_K_TILT] * math.atan2(az, ay) + law[LAW_D_TILT] * wx)
+    t_z = -s * (law[LAW_K_TILT] * math.atan2(-ax, ay) + law[LAW_D_TILT] * wz)
+    return f_t, f_l, t_x, t_z, depth
+
+
 @compiled
 def roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     """Contact force and torque on the WHEEL, in the element frame (paper Sec. 2.3; docs/authors_model.md §5).
@@ -221,20 +253,7 @@ def roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     vcy = vy + wx * dz
     f_n = -(law[LAW_K_N] * (dz - law[LAW_RADIUS]) + law[LAW_D_N] * vz)
     f_n = s * f_n if f_n > 0.0 else 0.0
-    depth = dz  # of the tangential force below the centre
-    if law[LAW_D_T] > 0.0:  # the sprocket: viscous no-slip law
-        f_t = -s * law[LAW_D_T] * vcx
-    elif law[LAW_DRIVE_MU] > 0.0:  # the sprocket: friction drive at the pitch line, h/2 below the face
-        depth = dz + law[LAW_PITCH_OFFSET]
-        slip = vx - wy * depth + wz * dy
-        f_t = -law[LAW_DRIVE_MU] * math.tanh(slip / law[LAW_DRIVE_SLIP]) * f_n
-    else:
-        mu = friction_coefficient(vcx, law[LAW_G1], law[LAW_G2], law[LAW_G3], law[LAW_G4], law[LAW_G5], law[LAW_G6])
-        f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
-    f_l = -s * (law[LAW_K_L] * dy + law[LAW_D_L] * vcy)
-    # misalignment of the spin axis: about the element x (tilt) and z (yaw)
-    t_x = -s * (law[LAW_K_TILT] * math.atan2(az, ay) + law[LAW_D_TILT] * wx)
-    t_z = -s * (law[LAW_K_TILT] * math.atan2(-ax, ay) + law[LAW_D_TILT] * wz)
+    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, s, law)
     # moment of the force at C about the wheel centre: (C - centre) x F
     m_x = -dy * f_n + dz * f_l + t_x
     m_y = -depth * f_t
