@@ -10,6 +10,7 @@
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -291,3 +292,63 @@ def test_sprocket_torque_is_tangential_force_times_pitch_radius(physical):
     f_t, torque = f[0], f[4]
     assert abs(f_t) > 0.1 * f[2]  # the drive is engaged (friction, near mu N)
     assert -torque / f_t == pytest.approx(pitch, rel=0.01)
+
+
+# ------------------------------------------------------------------------------------------
+# the profile wherever a run is made
+# ------------------------------------------------------------------------------------------
+def test_run_options_apply_the_profile_and_its_solver_setting():
+    from bunker_exudyn.simulation.options import RunOptions
+    from bunker_exudyn.simulation.solver import SolverSettings
+    assert RunOptions().solver() == SolverSettings()
+    physical = RunOptions(profile="physical", step_s=1e-3)
+    assert physical.vehicle().profile == "physical"
+    assert physical.solver().spectral_radius == 0.5 and physical.solver().step_s == 1e-3
+    user = RunOptions(profile="physical", overrides=("belt.bushing_loss_factor=0.2",)).vehicle()
+    assert user.belt.bushing_loss_factor == 0.2 and user.belt.bushing_damping == "hysteretic"
+
+
+def test_a_result_gives_back_the_parameters_of_its_profile():
+    """params_of(result) rebuilds what the run used from its attributes (profile + overrides);
+    a result written before the profiles (no model_profile) is the authors'. Every value
+    equal; the parameter hash chains the calls that made the set, so it may differ."""
+    from bunker_exudyn.io.results import Result
+    from bunker_exudyn.studies.registry import params_of
+    run = load_vehicle().with_profile("physical").replace_values({"belt.grouser_height_m": 0.01})
+    attrs = {"model_profile": "physical", "vehicle_parameter_overrides": run.overrides_json}
+    again = params_of(Result({"time_s": np.zeros(1)}, attrs))
+    assert dataclasses.replace(again, sha256=run.sha256) == run
+    old = params_of(Result({"time_s": np.zeros(1)}, {"vehicle_parameter_overrides": "{}"}))
+    assert old == load_vehicle()
+
+
+def test_sweeps_take_the_profile_in_base_and_as_a_variable(tmp_path):
+    from bunker_exudyn.studies import sweep
+    from bunker_exudyn.studies.sweep.runner import build_point_study
+    text = ('schema_version = 1\nmetrics = ["steady_yaw_rate"]\n[base]\nstudy = "straight"\nduration = 0.5\n'
+            'profile = "physical"\n[sampling]\nmethod = "grid"\n[[vary]]\npath = "belt.bushing_loss_factor"\n'
+            'values = [0.05, 0.2]\n')
+    spec = sweep.load_spec(_write(tmp_path / "a.toml", text))
+    study = build_point_study(spec.base, spec.points[1])
+    assert study.params.profile == "physical" and study.params.belt.bushing_loss_factor == 0.2
+    assert study.solver.spectral_radius == 0.5
+    varied = text.replace('profile = "physical"\n', "").replace(
+        'path = "belt.bushing_loss_factor"\nvalues = [0.05, 0.2]', 'path = "profile"\nvalues = ["authors", "physical"]')
+    spec = sweep.load_spec(_write(tmp_path / "b.toml", varied))
+    assert [build_point_study(spec.base, p).params.profile for p in spec.points] == ["authors", "physical"]
+    with pytest.raises(sweep.SweepError, match="profile.*one of authors, physical"):
+        sweep.load_spec(_write(tmp_path / "c.toml", text.replace('profile = "physical"', 'profile = "fysical"')))
+
+
+def _write(path, text: str):
+    path.write_text(text)
+    return path
+
+
+def test_interfaces_refuse_a_bad_profile_in_one_line():
+    from bunker_exudyn.simulation.stepping import Simulation
+    with pytest.raises(ValueError, match="one of authors, physical"):
+        Simulation.create(profile="fysical")
+    gym_env = pytest.importorskip("bunker_exudyn.interfaces.gym_env")
+    with pytest.raises(ValueError, match="full model only"):
+        gym_env.BunkerEnv(model="reduced", profile="physical")
