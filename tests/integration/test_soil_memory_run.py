@@ -157,6 +157,7 @@ def test_cli_refuses_bad_memory_options_with_one_line(tmp_path, capsys) -> None:
         err = capsys.readouterr().err.strip()
         assert code == 2, (argv, err)
         assert len(err.splitlines()) == 1 and err.startswith("error:"), err
+        assert "must be a number" not in err, err  # the path option once had a number parser
 
 
 def test_a_python_terrain_keeps_its_ruts_on_its_own_surface(params) -> None:

@@ -407,3 +407,14 @@ def test_numbers_in_files_are_numbers(tmp_path) -> None:
         'soil = "sandy_loam_paper"\n')
     with pytest.raises(TerrainError, match="bool, not real numbers"):
         load_terrain(tmp_path / "grid.toml")
+
+
+def test_terrain_state_takes_a_result_path(tmp_path):
+    """``--terrain-state RESULT.h5`` (docs/soil_memory.md) is a path option: the parser keeps
+    the file name (it once ran it through a number parser and refused every value)."""
+    state = tmp_path / "day1" / "result.h5"
+    state.parent.mkdir()
+    state.write_bytes(b"x")
+    args = cli.build_parser().parse_args(["run", "straight", "--out", str(tmp_path / "o"), "--terrain-state",
+                                          str(state)])
+    assert args.terrain_state == str(state)
