@@ -26,8 +26,7 @@ from bunker_exudyn.simulation.runner import build_model
 from bunker_exudyn.simulation.study import rest_inputs
 from bunker_exudyn.physics import laws
 from bunker_exudyn.params.terrain_files import load_terrain
-from bunker_exudyn.physics.roller_contact import (
-    law_vector, roller_contact_law, roller_stored_energy, roller_wrench)
+from bunker_exudyn.physics.roller_contact import law_vector, roller_contact_law
 from bunker_exudyn.model.vehicle import Pose, make_stop_user_function
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy, wheel_belt_wrench
 from perturbed_state import perturbed_state  # tests/perturbed_state.py
@@ -103,46 +102,32 @@ def test_terrain_stored_energy_is_the_potential_of_the_static_pressure(k_soil, n
         assert slope == pytest.approx(laws.series_sinkage_split(s, k_soil, n, k_rubber, 1.0)[2], rel=1e-6)
 
 
-def test_roller_normal_energy_is_the_potential_of_the_static_normal_force(params):
-    """-dE/d(d_z) equals the static normal force of :func:`roller_wrench` (aligned wheel, no
-    lateral offset, no motion) across the smoothing window in d_z and d_x: central differences,
-    1e-6 relative (the 8-point quadrature is exact to ~1e-12 there)."""
-    le = params.belt.length_m / 80
+@pytest.mark.parametrize("profile, axes, deltas, step_factor", [
+    ("authors", (2,), (1e-5, 1e-4, 1e-3, 3e-3), 1e-3), ("physical", (2, 0), (1e-4, 1e-3), 1e-4)])
+def test_wheel_energy_is_the_potential_of_its_static_load(params, profile, axes, deltas, step_factor):
+    """-dE/d(d_z) equals the static normal force of the wheel law (aligned wheel, no lateral
+    offset, no motion), and for the physical profile's cylinder law also -dE/d(d_x) its
+    along-belt force (a potential of the centre's position; the authors' window is not), across
+    the authors' smoothing window in d_z and d_x, and with the cylinder across the face's end
+    (where the face's part of the overlap changes with d_x). Central differences, 1e-6 relative
+    (the quadratures are exact to ~1e-10 there)."""
+    vehicle = params.with_profile(profile)
+    le = vehicle.belt.length_m / 80
     for wheel in ("sprocket", "road_wheel"):
-        law = roller_contact_law(getattr(params.wheels, wheel), params.belt, params.roller_contact, le,
+        law = roller_contact_law(getattr(vehicle.wheels, wheel), vehicle.belt, vehicle.roller_contact, le,
                                  wheel == "sprocket")
         vector = law_vector(law)
         for dx in (0.0, 0.3 * le, 0.5 * le):
-            for delta in (1e-5, 1e-4, 1e-3, 3e-3):
-                dz, step = law.radius_m - delta, 1e-3 * delta
-                slope = (roller_stored_energy(dx, 0.0, dz + step, 0.0, 1.0, 0.0, vector)
-                         - roller_stored_energy(dx, 0.0, dz - step, 0.0, 1.0, 0.0, vector)) / (2.0 * step)
-                f_n = roller_wrench(dx, 0.0, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, vector)[2]
-                assert -slope == pytest.approx(f_n, rel=1e-6)
-
-
-def test_cylinder_energy_is_the_potential_of_its_static_load(params):
-    """The cylinder law of the physical profile: -dU/d(d_z) and -dU/d(d_x) of its stored energy
-    equal its static normal and along-belt forces on the wheel (central differences, 1e-6
-    relative), for an overlap inside the face and one across its end (where the face's part of
-    the overlap changes with d_x)."""
-    physical = params.with_profile("physical")
-    le = physical.belt.length_m / 80
-    for wheel in ("sprocket", "road_wheel"):
-        law = roller_contact_law(getattr(physical.wheels, wheel), physical.belt, physical.roller_contact, le,
-                                 wheel == "sprocket")
-        vector = law_vector(law)
-        for dx in (0.0, 0.3 * le, 0.5 * le):
-            for delta in (1e-4, 1e-3):
-                dz, step = law.radius_m - delta, 1e-4 * delta
+            for delta in deltas:
+                dz, step = law.radius_m - delta, step_factor * delta
                 f = wheel_belt_wrench(dx, 0.0, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, vector)
-                for axis, index in ((2, 2), (0, 0)):
+                for axis in axes:
                     plus, minus = [dx, 0.0, dz], [dx, 0.0, dz]
                     plus[axis] += step
                     minus[axis] -= step
                     slope = (wheel_belt_stored_energy(*plus, 0.0, 1.0, 0.0, vector)
                              - wheel_belt_stored_energy(*minus, 0.0, 1.0, 0.0, vector)) / (2.0 * step)
-                    assert -slope == pytest.approx(f[index], rel=1e-6, abs=1e-9 * abs(f[2]))
+                    assert -slope == pytest.approx(f[axis], rel=1e-6, abs=1e-9 * abs(f[2]))
 
 
 def test_stop_energy_is_the_potential_of_the_stop_torque(params):
