@@ -19,7 +19,7 @@ from bunker_exudyn.cli.common import (
     EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_WRITE_FAILED, Parser, UsageError, progress_printer,
     warning_line)
 from bunker_exudyn.io.rescue import ResultsLost
-from bunker_exudyn.schema import InputError, one_line
+from bunker_exudyn.schema import InputError, memory_budget_bytes, one_line
 from bunker_exudyn.simulation.stopping import Terminated
 
 __all__ = ["main", "build_parser", "UsageError", "EXIT_BAD_INPUT", "EXIT_DIVERGED", "EXIT_INTERNAL",
@@ -57,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
 def _dispatch(argv: list[str], debug: bool) -> int:
     try:
         args = build_parser().parse_args(argv)
+        memory_budget_bytes()  # a bad BUNKER_EXUDYN_MEMORY_BUDGET_GB is bad input, before anything runs
         return COMMANDS[args.command](args)
     except InputError as exc:  # every reader's bad-input error (bunker_exudyn.schema), UsageError included
         if debug:

@@ -36,6 +36,7 @@ and ``status``; the raw :class:`Observation` of the last step is ``env.unwrapped
 from __future__ import annotations
 
 import math
+import numbers
 import shutil
 import tempfile
 from dataclasses import dataclass, replace
@@ -160,6 +161,10 @@ class BunkerEnv(gymnasium.Env):
         self.reward_fn = reward if reward is not None else TrackingReward()
         self.imu_noise, self.render_mode = imu_noise, render_mode
         self.max_cross_track_error_m = float(max_cross_track_error_m)
+        if max_episode_s is not None and (isinstance(max_episode_s, bool) or not isinstance(max_episode_s, numbers.Real)
+                                          or not (math.isfinite(max_episode_s) and max_episode_s > 0.0)):
+            raise ValueError(f"BunkerEnv: max_episode_s must be None or a finite number of seconds > 0 "
+                             f"(got {max_episode_s!r:.40})")
         self._max_episode_s = max_episode_s
         if model == "reduced" and profile != DEFAULT_PROFILE:
             raise ValueError(f"BunkerEnv: profile applies to the full model only (the reduced model is identified "
@@ -219,26 +224,36 @@ class BunkerEnv(gymnasium.Env):
         if unknown:
             raise ValueError(f"BunkerEnv.reset: unknown option {unknown[0]!r} (allowed: terrain, path, start_pose, "
                              f"imu_noise)")
+        # the options take effect only once the new episode is built: a reset that fails (a bad
+        # terrain, path or pose) leaves the environment as it was
+        terrain, path, imu_noise = self.terrain, self.path, self.imu_noise
         if "terrain" in options:
             if not isinstance(options["terrain"], (str, Path)):
                 raise ValueError("BunkerEnv.reset: option terrain must be a name or a file path")
-            self.terrain = options["terrain"]
+            terrain = options["terrain"]
         if "path" in options:
-            self.path = self._path(options["path"])
+            path = self._path(options["path"])
         if "imu_noise" in options:
             if not isinstance(options["imu_noise"], ImuNoise):
                 raise ValueError("BunkerEnv.reset: option imu_noise must be an ImuNoise")
-            self.imu_noise = options["imu_noise"]
+            imu_noise = options["imu_noise"]
         try:
-            pose = tuple(float(v) for v in options.get("start_pose", self.path.start_pose()))
+            pose = tuple(float(v) for v in options.get("start_pose", path.start_pose()))
         except (TypeError, ValueError):
             pose = ()
         if len(pose) != 3 or not all(math.isfinite(v) for v in pose):
             raise ValueError(f"BunkerEnv.reset: start_pose must be three finite numbers (x [m], y [m], yaw [rad]), "
                              f"got {options.get('start_pose')!r:.80}")
-        noise = replace(self.imu_noise, seed=int(self.np_random.integers(2 ** 31 - 1)))
+        noise = replace(imu_noise, seed=int(self.np_random.integers(2 ** 31 - 1)))
+        previous = self.terrain
+        self.terrain = terrain
+        try:
+            sim = self._make_sim(pose, noise)
+        except Exception:
+            self.terrain = previous
+            raise
         self._close_sim()
-        self.sim = self._make_sim(pose, noise)
+        self.sim, self.path, self.imu_noise = sim, path, imu_noise
         observation = self.sim.observe()
         self.last_observation = observation
         self._info = self._tracking_info(observation, 0.0, "running")

@@ -18,6 +18,7 @@ first-order speed filter, as recorded inputs do in the studies. Time 0 is the en
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
@@ -39,6 +40,11 @@ from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.study import (
     Study, drop_settling, ground_memory, rest_inputs, shift_status, terrain_maps)
 
+#: Shortest hold of a command :meth:`SteppingSimulation.step` takes: the simulation time is kept
+#: to 1 ps, and a hold shorter than that rounds to no step at all, which the solver took as a
+#: failure that stopped the simulation for good (1 us: a thousandth of the shortest solver step
+#: worth taking). [s]
+MIN_STEP_S = 1e-6
 
 
 # ------------------------------------------------------------------------------------------
@@ -279,9 +285,9 @@ class SteppingSimulation:
         """
         if self.diverged is not None:
             raise SimulationDiverged(self.time_s, f"already stopped: {self.diverged}")
-        if isinstance(duration_s, bool) or not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s)
-                                                and 0.0 < duration_s <= 3600.0):
-            raise ValueError(f"step: duration_s must be in (0, 3600] s (got {duration_s!r})")
+        if isinstance(duration_s, bool) or not (isinstance(duration_s, numbers.Real) and math.isfinite(duration_s)
+                                                and MIN_STEP_S <= duration_s <= 3600.0):
+            raise ValueError(f"step: duration_s must be in [{MIN_STEP_S:g}, 3600] s (got {duration_s!r:.40})")
         right, left, v, omega = sprocket_command(sprocket_rad_per_s, v_m_per_s, omega_rad_per_s, self.controller)
         t0 = self.time_s
         self.commands.add(t0, right, left, v, omega)
