@@ -48,3 +48,23 @@ def test_gym_refuses_a_bad_episode_limit_and_a_failed_reset_changes_nothing():
     observation, _info = env.reset(seed=1)  # the environment is as it was
     assert np.isfinite(observation["imu_angular_rate_rad_per_s"]).all()
     env.close()
+
+
+def test_values_and_files_nested_too_deeply_are_bad_input(tmp_path, capsys):
+    """An array nested thousands deep (tomllib recurses) is one line and exit 2, never an
+    internal error: in --set, a sweep specification and a reduced-parameter file."""
+    deep = "[" * 3000 + "]" * 3000
+    code = main(["run", "straight", "--duration", "0.01", "--out", str(tmp_path / "o"), "--quiet",
+                 "--set", f"belt.width_m={deep}"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "nested too deeply" in err, err
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f"schema_version = 1\nx = {deep}\n")
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "s")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "nested too deeply" in err, err
+    from bunker_exudyn.model.reduced import ReducedParametersError
+    reduced = tmp_path / "reduced.toml"
+    reduced.write_text(f"x = {deep}\n")
+    with pytest.raises(ReducedParametersError, match="nested too deeply"):
+        load_reduced_parameters(str(reduced))

@@ -147,6 +147,8 @@ class ReducedParameters:
             raise ReducedParametersError(f"{label}: not a readable TOML file ({str(exc).splitlines()[0]})") from None
         except RecursionError:
             raise ReducedParametersError(f"{label}: not a readable TOML file (nested too deeply)") from None
+        except RecursionError:
+            raise ReducedParametersError(f"{label}: not a readable TOML file (nested too deeply)") from None
         table = data.get("reduced_model")
         if not isinstance(table, dict):
             raise ReducedParametersError(f"{label}: table [reduced_model] missing")

@@ -71,8 +71,8 @@ def load_profile(name: str) -> ModelProfile:
     path = profile_path(check_profile_name(name))
     try:
         data = tomllib.loads(read_input(path, binary=True).decode("utf-8"))
-    except (OSError, ValueError) as exc:
-        raise ProfileError(f"{path}: cannot read the profile ({exc})") from None
+    except (OSError, ValueError, RecursionError) as exc:
+        raise ProfileError(f"{path}: cannot read the profile ({type(exc).__name__})") from None
     if data.get("schema_version") != SCHEMA_VERSION or data.get("name") != name:
         raise ProfileError(f"{path}: schema_version must be {SCHEMA_VERSION} and name {name!r}")
     table = data.get("overrides", {})

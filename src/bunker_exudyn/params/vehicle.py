@@ -335,6 +335,9 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
             raise ParameterError(f"--set {shown!r}: the value must be a number, true/false, an array or a quoted string")
         except ValueError:  # e.g. an integer of more digits than Python converts (4300)
             raise ParameterError(f"--set {shown!r}: the value is not a number Python can read (too many digits?)")
+        except RecursionError:  # arrays nested thousands deep: no parameter is
+            raise ParameterError(f"--set {shown!r}: the value is nested too deeply (a parameter is a number, a "
+                                 f"string or a flat array)")
     return out
 
 

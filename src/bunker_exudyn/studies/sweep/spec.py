@@ -440,6 +440,8 @@ def load_spec(path: str | os.PathLike[str], metrics: MetricRegistry | None = Non
         raise _fail(file, "file", f"not valid TOML ({exc})") from None
     except RecursionError:
         raise _fail(file, "file", "not valid TOML (nested too deeply)") from None
+    except RecursionError:
+        raise _fail(file, "file", "not valid TOML (nested too deeply)") from None
     _check_keys(data, _TOP_KEYS, file, "")
     if data.get("schema_version") != SCHEMA_VERSION or isinstance(data.get("schema_version"), bool):
         raise _fail(file, "schema_version", f"must be {SCHEMA_VERSION} (got {data.get('schema_version')!r})")
