@@ -96,3 +96,4 @@ def test_loss_factor_damping_is_eta_k_over_omega(params):
     ratio = belt.bushing_loss_factor / (2.0 * math.pi * belt.bushing_loss_reference_frequency_Hz)
     assert rubber.stiffness == authors.stiffness
     assert rubber.damping == pytest.approx([ratio * k for k in rubber.stiffness])
+

@@ -296,10 +296,20 @@ def convex_hull_path(circles: list[Circle]) -> ClosedPath:
                 continue
             b = _tangent_normal_angle(circles[current], cj)
             delta = (b - beta) % two_pi
-            if delta > two_pi - 1e-9:
+            # a turn of a hair under a full circle is no turn (rounding) only for a circle ahead
+            # along the current tangent: one behind on the same line (wheels of equal bottom, as
+            # the sprocket and road wheels at some element counts) would send the wrap back and
+            # forth between the two
+            ahead = ((cj.centre[0] - circles[current].centre[0]) * -math.sin(beta)
+                     + (cj.centre[1] - circles[current].centre[1]) * math.cos(beta)) > 0.0
+            if delta > two_pi - 1e-9 and ahead:
                 delta = 0.0
             dist = math.dist(circles[current].centre, cj.centre)
-            if best is None or delta < best_delta - 1e-9 or (abs(delta - best_delta) <= 1e-9 and dist > best_dist):
+            # ties (circles on one tangent line) go to the farthest, except that the start
+            # circle, when tied, closes the loop (else the wrap passes it and never closes)
+            tie = best is not None and abs(delta - best_delta) <= 1e-9
+            if (best is None or delta < best_delta - 1e-9
+                    or (tie and best != start and (j == start or dist > best_dist))):
                 best, best_delta, best_dist = j, delta, dist
         ci, cj = circles[current], circles[best]
         c_i = np.asarray(ci.centre, float)
@@ -318,9 +328,14 @@ def convex_hull_path(circles: list[Circle]) -> ClosedPath:
     return ClosedPath(pieces)
 
 
-def _secant(fun, x0: float, x1: float, tol: float, max_iter: int = 50) -> float:
-    """Secant iteration for a smooth, nearly linear scalar equation fun(x) = 0."""
+def _secant(fun, x0: float, x1: float, tol: float, max_iter: int = 50, residual_tol: float = 1e-12) -> float:
+    """Secant iteration for a smooth, nearly linear scalar equation fun(x) = 0: stops when a step
+    is below ``tol``. Where rounding keeps the steps above ``tol`` (the iterates jitter by a few
+    ulps around the root, which happened for some element counts), the best iterate is taken
+    if its residual is below ``residual_tol`` (both uses solve for lengths in metres: 1 pm),
+    else RuntimeError."""
     f0, f1 = fun(x0), fun(x1)
+    best, best_f = (x1, f1) if abs(f1) <= abs(f0) else (x0, f0)
     for _ in range(max_iter):
         if f1 == f0:
             return x1
@@ -329,6 +344,10 @@ def _secant(fun, x0: float, x1: float, tol: float, max_iter: int = 50) -> float:
         f1 = fun(x1)
         if abs(x1 - x0) < tol:
             return x1
+        if abs(f1) < abs(best_f):
+            best, best_f = x1, f1
+    if abs(best_f) <= residual_tol:
+        return best
     raise RuntimeError("secant iteration did not converge")
 
 
