@@ -4,13 +4,14 @@ One ``ObjectGenericODE2`` over every belt-element and wheel node carries
 
 * the belt bushings between consecutive elements (Exudyn's ``RigidBodySpringDamper`` law:
   f = K u + D u', u = relative displacement and Tait-Bryan angles in the first marker's frame,
-  paper Sec. 2.2; :func:`connector_kinematics`),
+  paper Sec. 2.2; :func:`~bunker_exudyn.model.belt_interactions.bushing_deformation`),
 * the roller-belt contacts of the active (wheel, element) pairs (:func:`track.roller_contact.roller_wrench`,
   paper Sec. 2.3), with the kinematics of the pair connectors of the reference path,
 * the belt-terrain contacts of the active elements (:func:`terramechanics.contact.element_terrain_wrench`,
   paper Sec. 2.4),
 
-so that the forces and their Jacobian enter Exudyn's implicit solve from two compiled calls: a
+so that the forces and their Jacobian enter Exudyn's implicit solve from two compiled calls (the
+interactions one at a time: :mod:`bunker_exudyn.model.belt_interactions`): a
 force vector and a sparse Jacobian (triplets). The laws are the same compiled functions the
 Exudyn connectors of the reference path call (``SolverSettings(force_path="connectors")``); the
 active pairs, marker anchors and shear anchors come from the same contact manager, once per step,
@@ -36,17 +37,15 @@ import exudyn as exu
 import numpy as np
 
 from bunker_exudyn.jit import compiled
+from bunker_exudyn.model.belt_interactions import (
+    NODE_COORDINATES, all_states, bushing_deformation, interaction, interaction_counts, node_state, pair_kinematics)
+from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.physics.belt import hysteresis_anchor
+from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR,
     OUT_STORED_ENERGY, element_terrain_wrench)
-from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
-from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy, wheel_belt_wrench
-from bunker_exudyn.physics.roller_contact import LAW_KIND
-from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 
-#: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).
-NODE_COORDINATES = 7
 #: Forward-difference steps of the Jacobian for positions [m], Euler parameters [-] and their
 #: rates [m/s, 1/s]: small against the contact laws' length scales (the 1 mm smoothing width,
 #: the 0.2 mm shear modulus of the rigid floor), large against the round-off of world
@@ -62,248 +61,18 @@ FD_STEP = 1e-9
 COMBINED_STEP = 1e-10
 
 
-# ------------------------------------------------------------------------------------------
-# node states (scalar code throughout: a small numpy array allocated per law evaluation cost
-# more than the law itself, measured 1.8 us against 0.2 us per evaluation)
-# ------------------------------------------------------------------------------------------
-@compiled
-def node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep):
-    """State of node ``k`` from the system coordinates: position [m], rotation, velocity [m/s],
-    world angular velocity A G_loc(e) e_t [rad/s] (the connectors' definition) and Euler
-    parameters, written to row k of the state arrays."""
-    i = index[k]
-    for c in range(3):
-        pos[k, c] = reference[k, c] + q[i + c]
-        vel[k, c] = q_t[i + c]
-    for c in range(4):
-        ep[k, c] = reference[k, 3 + c] + q[i + 3 + c]
-    ep_rotation(ep[k], rot[k])
-    e0, e1, e2, e3 = ep[k, 0], ep[k, 1], ep[k, 2], ep[k, 3]
-    wx, wy, wz = ep_local_angular_velocity(e0, e1, e2, e3, q_t[i + 3], q_t[i + 4], q_t[i + 5], q_t[i + 6])
-    r = rot[k]
-    for c in range(3):
-        omega[k, c] = r[c, 0] * wx + r[c, 1] * wy + r[c, 2] * wz
-
-
-@compiled
-def add_wrench(rot, ep, k, lx, ly, lz, fx, fy, fz, tx, ty, tz, out, row):
-    """Add the generalized forces of a force F at the body point (lx, ly, lz) [m] and a torque T
-    (both world) [N, N m] on node ``k`` to row ``row`` of ``out`` (7 coordinates):
-    Q_x += F, Q_e += G_loc(e)^T (l x A^T F + A^T T)."""
-    out[row, 0] += fx
-    out[row, 1] += fy
-    out[row, 2] += fz
-    flx = rot[k, 0, 0] * fx + rot[k, 1, 0] * fy + rot[k, 2, 0] * fz
-    fly = rot[k, 0, 1] * fx + rot[k, 1, 1] * fy + rot[k, 2, 1] * fz
-    flz = rot[k, 0, 2] * fx + rot[k, 1, 2] * fy + rot[k, 2, 2] * fz
-    mx = ly * flz - lz * fly + rot[k, 0, 0] * tx + rot[k, 1, 0] * ty + rot[k, 2, 0] * tz
-    my = lz * flx - lx * flz + rot[k, 0, 1] * tx + rot[k, 1, 1] * ty + rot[k, 2, 1] * tz
-    mz = lx * fly - ly * flx + rot[k, 0, 2] * tx + rot[k, 1, 2] * ty + rot[k, 2, 2] * tz
-    e0, e1, e2, e3 = ep[k, 0], ep[k, 1], ep[k, 2], ep[k, 3]
-    out[row, 3] += 2.0 * (-e1 * mx - e2 * my - e3 * mz)
-    out[row, 4] += 2.0 * (e0 * mx - e3 * my + e2 * mz)
-    out[row, 5] += 2.0 * (e3 * mx + e0 * my - e1 * mz)
-    out[row, 6] += 2.0 * (-e2 * mx + e1 * my + e0 * mz)
-
-
-@compiled
-def marker_motion(pos, rot, vel, omega, k, lx, ly, lz):
-    """World position [m] and velocity [m/s] of the body point (lx, ly, lz) of node ``k``."""
-    mx = rot[k, 0, 0] * lx + rot[k, 0, 1] * ly + rot[k, 0, 2] * lz
-    my = rot[k, 1, 0] * lx + rot[k, 1, 1] * ly + rot[k, 1, 2] * lz
-    mz = rot[k, 2, 0] * lx + rot[k, 2, 1] * ly + rot[k, 2, 2] * lz
-    wx, wy, wz = omega[k, 0], omega[k, 1], omega[k, 2]
-    return (pos[k, 0] + mx, pos[k, 1] + my, pos[k, 2] + mz,
-            vel[k, 0] + wy * mz - wz * my, vel[k, 1] + wz * mx - wx * mz, vel[k, 2] + wx * my - wy * mx)
-
-
-@compiled
-def to_frame(rot, k, x, y, z):
-    """Components A_k^T (x, y, z) of a world vector in the frame of node ``k``."""
-    return (rot[k, 0, 0] * x + rot[k, 1, 0] * y + rot[k, 2, 0] * z,
-            rot[k, 0, 1] * x + rot[k, 1, 1] * y + rot[k, 2, 1] * z,
-            rot[k, 0, 2] * x + rot[k, 1, 2] * y + rot[k, 2, 2] * z)
-
-
-@compiled
-def from_frame(rot, k, x, y, z):
-    """World components A_k (x, y, z) of a vector given in the frame of node ``k``."""
-    return (rot[k, 0, 0] * x + rot[k, 0, 1] * y + rot[k, 0, 2] * z,
-            rot[k, 1, 0] * x + rot[k, 1, 1] * y + rot[k, 1, 2] * z,
-            rot[k, 2, 0] * x + rot[k, 2, 1] * y + rot[k, 2, 2] * z)
-
-
-@compiled
-def relative_xyz_angles(rot, k0, k1):
-    """Tait-Bryan angles of A_k0^T A_k1 (Exudyn's RotationMatrix2RotXYZ). [rad]"""
-    def entry(i: int, j: int) -> float:
-        return rot[k0, 0, i] * rot[k1, 0, j] + rot[k0, 1, i] * rot[k1, 1, j] + rot[k0, 2, i] * rot[k1, 2, j]
-    return xyz_angles(entry(0, 0), entry(0, 1), entry(0, 2), entry(1, 0), entry(1, 1), entry(1, 2), entry(2, 2))
-
-
-# ------------------------------------------------------------------------------------------
-# interactions: each writes the generalized forces of its node(s) into rows 0, 1 of ``q_out``
-# ------------------------------------------------------------------------------------------
-@compiled(inline=True)
-def bushing_deformation(k0, k1, pos, rot, vel, omega, bushings, item):
-    """Deformation and its rate of bushing ``item`` between nodes k0 and k1 (markers at its
-    local points, marker frames = body frames), in marker 0's frame (Exudyn's
-    RigidBodySpringDamper kinematics): u = (relative displacement [m], Tait-Bryan angles of
-    A0^T A1 [rad]) and u' = (relative velocity [m/s], relative angular velocity [rad/s]),
-    returned as (u_0..u_5, u'_0..u'_5)."""
-    local0, local1 = bushings[2], bushings[3]
-    x0, y0, z0, vx0, vy0, vz0 = marker_motion(pos, rot, vel, omega, k0, local0[item, 0], local0[item, 1],
-                                              local0[item, 2])
-    x1, y1, z1, vx1, vy1, vz1 = marker_motion(pos, rot, vel, omega, k1, local1[item, 0], local1[item, 1],
-                                              local1[item, 2])
-    ux, uy, uz = to_frame(rot, k0, x1 - x0, y1 - y0, z1 - z0)
-    dux, duy, duz = to_frame(rot, k0, vx1 - vx0, vy1 - vy0, vz1 - vz0)
-    dax, day, daz = to_frame(rot, k0, omega[k1, 0] - omega[k0, 0], omega[k1, 1] - omega[k0, 1],
-                             omega[k1, 2] - omega[k0, 2])
-    ax, ay, az = relative_xyz_angles(rot, k0, k1)
-    return ux, uy, uz, ax, ay, az, dux, duy, duz, dax, day, daz
-
-
-@compiled(inline=True)
-def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
-    """Belt bushing ``item`` between nodes k0 and k1: the connector's law f = K u + D u' in
-    marker 0's frame (paper Sec. 2.2; u, u' of :func:`bushing_deformation`); marker 0 receives
-    +f, marker 1 -f."""
-    local0, local1, stiffness, damping = bushings[2], bushings[3], bushings[4], bushings[5]
-    hyst, anchor = bushings[6], bushings[7]
-    ux, uy, uz, ax, ay, az, dux, duy, duz, dax, day, daz = bushing_deformation(k0, k1, pos, rot, vel, omega,
-                                                                             bushings, item)
-    # the hysteresis branch H (u - u_r) of the hysteretic law (physics.belt.hysteresis_stiffness);
-    # H = 0 for the viscous laws
-    fx, fy, fz = from_frame(rot, k0, stiffness[item, 0] * ux + damping[item, 0] * dux + hyst[item, 0] * (ux - anchor[item, 0]),
-                            stiffness[item, 1] * uy + damping[item, 1] * duy + hyst[item, 1] * (uy - anchor[item, 1]),
-                            stiffness[item, 2] * uz + damping[item, 2] * duz + hyst[item, 2] * (uz - anchor[item, 2]))
-    tx, ty, tz = from_frame(rot, k0, stiffness[item, 3] * ax + damping[item, 3] * dax + hyst[item, 3] * (ax - anchor[item, 3]),
-                            stiffness[item, 4] * ay + damping[item, 4] * day + hyst[item, 4] * (ay - anchor[item, 4]),
-                            stiffness[item, 5] * az + damping[item, 5] * daz + hyst[item, 5] * (az - anchor[item, 5]))
-    for c in range(NODE_COORDINATES):
-        q_out[0, c] = 0.0
-        q_out[1, c] = 0.0
-    add_wrench(rot, ep, k0, local0[item, 0], local0[item, 1], local0[item, 2], fx, fy, fz, tx, ty, tz, q_out, 0)
-    add_wrench(rot, ep, k1, local1[item, 0], local1[item, 1], local1[item, 2], -fx, -fy, -fz, -tx, -ty, -tz,
-               q_out, 1)
-
-
-@compiled(inline=True)
-def pair_kinematics(ke, kw, pos, rot, vel, omega, pairs, item):
-    """Relative kinematics of roller-belt contact ``item`` (wheel node ``kw`` on element node
-    ``ke``), the arguments of :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`.
-
-    The kinematics are those of the reference path's pair connector, resolved in the element
-    frame: marker 0 on the element at the element-fixed anchor point (where the wheel centre was
-    at the start of the step), marker 1 at the wheel centre. The wheel centre relative to the
-    inner-face centre N (the face offset along the normal) is anchor - N + A_e^T (p_w - p_0);
-    the relative velocity is that of the wheel centre against the element material at marker
-    0; the spin axis is the wheel's y axis in element axes (what the connector derives from the
-    relative angles). Returns (d_x, d_y, d_z [m], v_x, v_y, v_z [m/s], w_x, w_y, w_z [rad/s],
-    a_x, a_y, a_z [-]).
-    """
-    anchors, face_offset = pairs[3], pairs[6]
-    lx, ly, lz = anchors[item, 0], anchors[item, 1], anchors[item, 2]
-    x0, y0, z0, vx0, vy0, vz0 = marker_motion(pos, rot, vel, omega, ke, lx, ly, lz)
-    ux, uy, uz = to_frame(rot, ke, pos[kw, 0] - x0, pos[kw, 1] - y0, pos[kw, 2] - z0)
-    vx, vy, vz = to_frame(rot, ke, vel[kw, 0] - vx0, vel[kw, 1] - vy0, vel[kw, 2] - vz0)
-    wx, wy, wz = to_frame(rot, ke, omega[kw, 0] - omega[ke, 0], omega[kw, 1] - omega[ke, 1],
-                          omega[kw, 2] - omega[ke, 2])
-    axis_x, axis_y, axis_z = to_frame(rot, ke, rot[kw, 0, 1], rot[kw, 1, 1], rot[kw, 2, 1])
-    return lx + ux, ly + uy, lz - face_offset + uz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z
-
-
-@compiled(inline=True)
-def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
-    """Roller-belt contact ``item``: wheel node ``kw`` on element node ``ke`` (paper Sec. 2.3),
-    the law :func:`~bunker_exudyn.physics.roller_contact.roller_wrench` at the kinematics of
-    :func:`pair_kinematics`, the force applied at the element's anchor point. Row 0: element,
-    row 1: wheel."""
-    anchors, law_rows, laws = pairs[3], pairs[4], pairs[5]
-    dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z = pair_kinematics(ke, kw, pos, rot, vel, omega,
-                                                                               pairs, item)
-    law = laws[law_rows[item]]
-    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law)
-    fx, fy, fz = from_frame(rot, ke, f_t, f_l, f_n)
-    tx, ty, tz = from_frame(rot, ke, m_x, m_y, m_z)
-    for c in range(NODE_COORDINATES):
-        q_out[0, c] = 0.0
-        q_out[1, c] = 0.0
-    # the element's force point: the anchor (the authors' law), or the wheel centre as it is now
-    # (the cylinder law derives from a potential of the centre's position in element axes)
-    px, py, pz = anchors[item, 0], anchors[item, 1], anchors[item, 2]
-    if law[LAW_KIND] == 1.0:
-        px, py, pz = dx, dy, dz + pairs[6]
-    add_wrench(rot, ep, ke, px, py, pz, -fx, -fy, -fz, -tx, -ty, -tz, q_out, 0)
-    add_wrench(rot, ep, kw, 0.0, 0.0, 0.0, fx, fy, fz, tx, ty, tz, q_out, 1)
-
-
-@compiled(inline=True)
-def terrain_forces(k, pos, rot, vel, omega, ep, reals, ints, anchors, in_contact, point_memory, surface, planes, soils,
-                   rubber_damping, slip_regularisation, no_output, q_out):
-    """Terrain contact of element node ``k`` (paper Sec. 2.4): the element law's wrench about the
-    centre, as generalized forces in row 0 of ``q_out``."""
-    w = element_terrain_wrench(pos[k], rot[k], vel[k], omega[k], reals, ints, anchors, in_contact, point_memory,
-                               surface, planes, soils, rubber_damping, slip_regularisation, no_output)
-    for c in range(NODE_COORDINATES):
-        q_out[0, c] = 0.0
-    add_wrench(rot, ep, k, 0.0, 0.0, 0.0, w[0], w[1], w[2], w[3], w[4], w[5], q_out, 0)
-
-
-# ------------------------------------------------------------------------------------------
-# the object's force vector and Jacobian
-# ------------------------------------------------------------------------------------------
-@compiled(inline=True)
-def _interaction(kind, item, nodes_out, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output,
-                 q_out) -> int:
-    """Evaluate interaction ``item`` of ``kind`` (0 bushing, 1 pair, 2 terrain element) into
-    ``q_out``; its node indices into ``nodes_out``; returns the number of nodes (1 or 2)."""
-    if kind == 0:
-        k0, k1 = bushings[0][item], bushings[1][item]
-        bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out)
-        nodes_out[0], nodes_out[1] = k0, k1
-        return 2
-    if kind == 1:
-        ke, kw = pairs[1][item], pairs[2][item]
-        pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out)
-        nodes_out[0], nodes_out[1] = ke, kw
-        return 2
-    (count, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, point_memory,
-     planes, surface, soils, rubber_damping, slip_regularisation) = terrain
-    e = active[item]
-    k = element_node[e]
-    s, n = point_start[e], point_count[e]
-    terrain_forces(k, pos, rot, vel, omega, ep, reals[s:s + n], ints[s:s + n], point_anchors[s:s + n],
-                   point_contact[s:s + n], point_memory[s:s + n], surface, planes[s:s + n], soils, rubber_damping, slip_regularisation,
-                   no_output, q_out)
-    nodes_out[0] = k
-    return 1
-
-
-@compiled
-def _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep):
-    for k in range(index.shape[0]):
-        node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
-
-
-@compiled
-def _counts(bushings, pairs, terrain):
-    return bushings[0].shape[0], pairs[0][0], terrain[0][0]
-
-
 @compiled
 def belt_forces(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pairs, terrain, out):
     """Generalized forces (n_nodes * 7,) of all interactions at the system state (q, q_t) [N, N m]."""
-    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
     out[:] = 0.0
     q_item = np.empty((2, NODE_COORDINATES))
     nodes = np.empty(2, dtype=np.int64)
     no_output = np.zeros((0, OUTPUT_COLUMNS))
-    counts = _counts(bushings, pairs, terrain)
+    counts = interaction_counts(bushings, pairs, terrain)
     for kind in range(3):
         for item in range(counts[kind]):
-            n = _interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, q_item)
+            n = interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, q_item)
             for a in range(n):
                 base = NODE_COORDINATES * nodes[a]
                 for c in range(NODE_COORDINATES):
@@ -317,7 +86,7 @@ def belt_hysteresis_anchors(q, q_t, index, reference, pos, rot, vel, omega, ep, 
     or to the current deformation where ``reset`` (a relaxed branch, e.g. the belt as it is
     built); terms without hysteresis are left alone. Called between steps, so that within a step
     the branch is a linear spring and its Jacobian exact."""
-    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
     hyst, anchor = bushings[6], bushings[7]
     for item in range(bushings[0].shape[0]):
         u = bushing_deformation(bushings[0][item], bushings[1][item], pos, rot, vel, omega, bushings, item)
@@ -350,13 +119,13 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     :func:`~bunker_exudyn.physics.roller_contact.roller_stored_energy`, terrain contacts
     :func:`~bunker_exudyn.physics.laws.series_stored_energy_per_area`. [W], [J]
     """
-    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
     for c in range(ENERGY_ENTRIES):
         out[c] = 0.0
     q_item = np.empty((2, NODE_COORDINATES))
     nodes = np.empty(2, dtype=np.int64)
     no_output = np.zeros((0, OUTPUT_COLUMNS))
-    counts = _counts(bushings, pairs, terrain)
+    counts = interaction_counts(bushings, pairs, terrain)
     stiffness, hyst, anchor = bushings[4], bushings[6], bushings[7]
     laws = pairs[5]
     (_, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, point_memory,
@@ -364,7 +133,7 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     points = np.zeros((point_count.max(), OUTPUT_COLUMNS))
     for kind in range(2):
         for item in range(counts[kind]):
-            n = _interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, q_item)
+            n = interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, q_item)
             power = 0.0
             for a in range(n):
                 i = index[nodes[a]]
@@ -488,7 +257,7 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
     Euler-parameter columns by forward differences (step :data:`FD_STEP`); contacts: every
     column by one forward difference along (f_q, f_v) (step :data:`COMBINED_STEP`).
     """
-    _all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
     base_q = np.empty((2, NODE_COORDINATES))
     step_q = np.empty((2, NODE_COORDINATES))
     block = np.empty((2, NODE_COORDINATES, 2, NODE_COORDINATES))  # [row node, row coord, col node, col coord]
@@ -504,10 +273,10 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
     else:
         step_c, step_c_t, weight_c = 0.0, COMBINED_STEP, factor_v / COMBINED_STEP
     written = 0
-    counts = _counts(bushings, pairs, terrain)
+    counts = interaction_counts(bushings, pairs, terrain)
     for kind in range(3):
         for item in range(counts[kind]):
-            n = _interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, base_q)
+            n = interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, base_q)
             if kind == 0:
                 bushing_analytic_block(nodes[0], nodes[1], rot, ep, bushings, item, factor_q, factor_v, b_map, block)
             for a in range(n):
@@ -523,7 +292,7 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
                         q_t[i + c] = keep_t + step_c_t
                         weight = weight_c
                     node_state(q, q_t, index, reference, k, pos, rot, vel, omega, ep)
-                    _interaction(kind, item, scratch, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output,
+                    interaction(kind, item, scratch, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output,
                                  step_q)
                     q[i + c], q_t[i + c] = keep, keep_t
                     for b in range(n):
