@@ -19,7 +19,9 @@ Paths (``--paths``):
   which isolates the gain of the path from that of the options (and must give the connectors'
   answers: same laws, same steps);
 * ``physical``: the compiled path with the ``physical`` model profile (its laws and its solver
-  setting; ``--paths compiled physical`` puts its cost beside the authors' profile).
+  setting; ``--paths compiled physical`` puts its cost beside the authors' profile);
+* ``anderson``: the defaults with Anderson acceleration (memory 3) of the modified Newton
+  iteration (``SolverSettings.newton_acceleration_memory``, issue 30).
 
 For each case it prints the settling phase and the steady part separately, the number of steps,
 Newton iterations and Jacobian evaluations per step, the share of time in Jacobian,
@@ -75,7 +77,7 @@ CASES = {
 }
 #: The model options of the reference path (before issue 15): roller friction Stribeck speeds.
 OLD_FRICTION = {"roller_contact.friction_v_e1_m_per_s": 0.01, "roller_contact.friction_v_e2_m_per_s": 0.1}
-PATHS = ("compiled", "connectors", "compiled-old-options", "physical")
+PATHS = ("compiled", "connectors", "compiled-old-options", "physical", "anderson")
 
 
 def path_setup(path: str):
@@ -85,6 +87,8 @@ def path_setup(path: str):
     params = load_vehicle()
     if path == "compiled":
         return params, SolverSettings()
+    if path == "anderson":  # the defaults with Anderson acceleration of the Newton iteration (issue 30)
+        return params, SolverSettings(newton_acceleration_memory=3)
     if path == "physical":  # the physical model profile (issue 29) on the compiled path
         from bunker_exudyn.params.profiles import load_profile
         return params.with_profile("physical"), SolverSettings(**load_profile("physical").solver)

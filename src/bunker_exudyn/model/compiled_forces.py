@@ -247,7 +247,7 @@ def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, 
 
 @compiled
 def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pairs, terrain, factor_q,
-                  factor_v, triplets) -> int:
+                  factor_v, kinds, triplets) -> int:
     """Jacobian of the object's left-hand side, -(factor_q dQ/dq + factor_v dQ/dq_t), as
     (row, column, value) triplets in object coordinates (zeros left out, duplicates summed by
     Exudyn); returns the number of triplets written. ``q`` and ``q_t`` are perturbed in place
@@ -255,7 +255,9 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
 
     Bushings: position and velocity columns in closed form (:func:`bushing_analytic_block`),
     Euler-parameter columns by forward differences (step :data:`FD_STEP`); contacts: every
-    column by one forward difference along (f_q, f_v) (step :data:`COMBINED_STEP`).
+    column by one forward difference along (f_q, f_v) (step :data:`COMBINED_STEP`). ``kinds``
+    (3,) selects the interaction kinds taken (bushings, pairs, terrain; all for the solver, one
+    at a time for the Newton diagnostic).
     """
     all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
     base_q = np.empty((2, NODE_COORDINATES))
@@ -275,6 +277,8 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
     written = 0
     counts = interaction_counts(bushings, pairs, terrain)
     for kind in range(3):
+        if not kinds[kind]:
+            continue
         for item in range(counts[kind]):
             n = interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, base_q)
             if kind == 0:
@@ -415,10 +419,13 @@ class CompiledForces:
         belt_energy(q, q_t, self.index, self.reference, *self._states, self.bushings, self.pairs, self.terrain, out)
         return out
 
-    def jacobian_triplets(self, q: np.ndarray, q_t: np.ndarray, factor_q: float, factor_v: float) -> np.ndarray:
-        """Triplets (n, 3) of -(factor_q dQ/dq + factor_v dQ/dq_t) in object coordinates."""
+    def jacobian_triplets(self, q: np.ndarray, q_t: np.ndarray, factor_q: float, factor_v: float,
+                          kinds: tuple[bool, bool, bool] = (True, True, True)) -> np.ndarray:
+        """Triplets (n, 3) of -(factor_q dQ/dq + factor_v dQ/dq_t) in object coordinates, of the
+        interaction ``kinds`` (bushings, pairs, terrain) asked for."""
         n = belt_jacobian(np.array(q), np.array(q_t), self.index, self.reference, *self._states, self.bushings,
-                          self.pairs, self.terrain, float(factor_q), float(factor_v), self._triplets)
+                          self.pairs, self.terrain, float(factor_q), float(factor_v), np.array(kinds, dtype=np.bool_),
+                          self._triplets)
         return self._triplets[:n]
 
     def _force_function(self, mbs, t, item_number, q, q_t):

@@ -14,6 +14,7 @@ from bunker_exudyn.model.vehicle import Pose, VehicleBuilder, VehicleModel
 from bunker_exudyn.physics.motor import MotorEnvelope, anti_windup_offset
 from bunker_exudyn.simulation.drive_filter import FilteredSpeeds
 from bunker_exudyn.simulation.energy import EnergyAccount
+from bunker_exudyn.simulation.newton import AndersonAcceleration
 from bunker_exudyn.simulation.recorder import OVT, Recorder, RunStatistics
 from bunker_exudyn.simulation.solver import SolverSettings, configure, state_time, stop_reason
 from bunker_exudyn.simulation.stopping import StopRequest
@@ -179,10 +180,18 @@ class Runner:
         self._next_record = math.ceil(start_s / settings.record_interval_s - 1e-9) * settings.record_interval_s
         self.ok = True
         self._finished = False
+        self.acceleration = None
         try:
             self.solver.InitializeSolver(mbs, self.sim)
+            self._accelerate()
         except Exception as exc:
             self._fail(exc)
+
+    def _accelerate(self) -> None:
+        """Install the Anderson acceleration of the Newton iteration the settings ask for."""
+        if self.settings.newton_acceleration_memory > 0:
+            self.acceleration = AndersonAcceleration(self.solver, self.mbs, self.sim,
+                                                     self.settings.newton_acceleration_memory)
 
     @property
     def time_s(self) -> float:
@@ -266,6 +275,7 @@ class Runner:
                 self.sim.timeIntegration.newton.useModifiedNewton = True
             self.chain.apply(mbs, t)
             self.solver.InitializeSolver(mbs, self.sim)
+            self._accelerate()
         except Exception as exc:
             self._fail(exc)
 

@@ -81,6 +81,9 @@ class SolverSettings:
     # the energy account of every run (bunker_exudyn.simulation.energy; compiled path): two evaluations of
     # the belt kernels per step, measured ~3 % of the run time; off for the last bit of speed
     energy_account: bool = True
+    # Anderson acceleration of the modified Newton iteration over the last this many increments
+    # (bunker_exudyn.simulation.newton.AndersonAcceleration); 0 leaves Exudyn's iteration alone
+    newton_acceleration_memory: int = 0
 
     def __post_init__(self) -> None:
         if self.force_path not in FORCE_PATHS:
@@ -92,10 +95,11 @@ class SolverSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise ValueError(f"SolverSettings.{name} must be a number in [{lo:g}, {hi:g}], got {value!r}")
-        for name in ("max_newton_iterations", "step_recovery_steps"):
+        for name, lo, hi in (("max_newton_iterations", 1, 1000), ("step_recovery_steps", 1, 1000),
+                             ("newton_acceleration_memory", 0, 20)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 1000:
-                raise ValueError(f"SolverSettings.{name} must be an integer in [1, 1000], got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+                raise ValueError(f"SolverSettings.{name} must be an integer in [{lo}, {hi}], got {value!r}")
 
 
 class SimulationDiverged(RuntimeError):
