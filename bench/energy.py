@@ -7,7 +7,7 @@ work, the balance residual as a fraction of it (the issue-16 criterion: at most 
 steady cost of transport (drive power / (weight x speed), the motion-resistance coefficient;
 at most 0.10 for the straight run on linoleum) and each mechanism's share of the dissipation.
 ``--set PATH=VALUE`` changes a vehicle parameter (e.g. ``belt.bushing_damping="loss_factor"``),
-``--step-s``, ``--tolerance`` and ``--anderson`` the solver. ``--step-check --seconds 1.5`` (about 4 min) runs the
+``--step-s``, ``--tolerance``, ``--absolute-tolerance`` and ``--anderson`` the solver. ``--step-check --seconds 1.5`` (about 4 min) runs the
 three cases at h = 1 and 2 ms and prints how much their mean drive power and torque differ (the
 issue-16 criterion: at most 3 %). Numbers of record: docs/energy.md.
 """
@@ -83,6 +83,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
     ap.add_argument("--step-s", type=float, default=SolverSettings().step_s)
     ap.add_argument("--tolerance", type=float, default=SolverSettings().newton_relative_tolerance)
+    ap.add_argument("--absolute-tolerance", type=float, default=SolverSettings().newton_absolute_tolerance,
+                    help="Newton absolute tolerance on the residual's L2 norm (with --tolerance 1e-10: an absolute criterion)")
     ap.add_argument("--anderson", type=int, default=SolverSettings().newton_acceleration_memory,
                     help="Anderson acceleration memory of the Newton iteration (0: off; issue 30)")
     ap.add_argument("--step-check", action="store_true",
@@ -90,9 +92,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     params = load_vehicle().replace_values(parse_overrides(args.set))
     solver = dataclasses.replace(SolverSettings(), step_s=args.step_s, newton_relative_tolerance=args.tolerance,
+                                 newton_absolute_tolerance=args.absolute_tolerance,
                                  newton_acceleration_memory=args.anderson)
-    print(f"# h = {solver.step_s} s, Newton tolerance {solver.newton_relative_tolerance:g}, Anderson memory "
-          f"{solver.newton_acceleration_memory}, overrides {args.set}")
+    print(f"# h = {solver.step_s} s, Newton tolerance {solver.newton_relative_tolerance:g} relative, "
+          f"{solver.newton_absolute_tolerance:g} absolute, Anderson memory {solver.newton_acceleration_memory}, "
+          f"overrides {args.set}")
     if args.step_check:
         step_check(args.seconds, params, solver, args.cases)
         return 0

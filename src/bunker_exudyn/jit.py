@@ -4,8 +4,17 @@ arrays, and compiled by numba where it is defined.
 ``@compiled`` returns numba's dispatcher: Python code calls it like the function it decorates
 (the arguments are converted on each call, about 0.2-2 us), compiled code calls it directly,
 and ``.py_func`` is the uncompiled definition (the tests compare the two). Compiled functions
-are cached on disk next to their module (numba ``cache=True``), so a process compiles a function
-only the first time it is ever used with those argument types.
+are cached on disk (numba ``cache=True``), so a process compiles a function only the first time
+that code is ever used with those argument types.
+
+The cache is kept per version of the package's source: in
+``$BUNKER_EXUDYN_CACHE_DIR/numba/<source hash>`` (default ``~/.cache/bunker-exudyn``;
+:func:`numba_cache_directory`). Numba checks a cached kernel only against the file that defines
+it, so a kernel that inlines a law from another module (the belt kernels inline the contact
+laws) would otherwise keep the old law after that module changed (found in issue 30: a changed
+force point did not reach the cached force kernel). With the source hash in the path any change
+of the package compiles afresh (about 40 s once). ``NUMBA_CACHE_DIR`` set by the user wins; with
+``BUNKER_EXUDYN_CACHE_DIR`` set empty numba keeps its own cache next to the modules.
 
 ``error_model="numpy"``: a division by zero gives inf/NaN as in numpy instead of raising; the
 laws guard their divisions, so this only removes the exception checks from the compiled code.
@@ -14,12 +23,73 @@ laws guard their divisions, so this only removes the exception checks from the c
 from __future__ import annotations
 
 import functools
+import hashlib
+import os
+from pathlib import Path
 from typing import Callable, TypeVar
 
+import numba
 import numpy as np
 from numba import njit
 
 F = TypeVar("F", bound=Callable)
+
+#: The package folder (its ``.py`` files identify the code, :func:`tree_sha256`).
+PACKAGE_ROOT = Path(__file__).resolve().parent
+
+
+def tree_sha256(folder: Path) -> str:
+    """SHA-256 over every ``.py`` file below ``folder`` (sub-packages included), by
+    folder-relative POSIX path and content, in sorted path order. Data files do not count."""
+    digest = hashlib.sha256()
+    for path in sorted(folder.rglob("*.py"), key=lambda p: p.relative_to(folder).as_posix()):
+        if "__pycache__" in path.parts:
+            continue
+        digest.update(f"{path.relative_to(folder).as_posix()}\0".encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+#: Environment variable of the toolkit's cache folder (empty: no cache).
+CACHE_VARIABLE = "BUNKER_EXUDYN_CACHE_DIR"
+
+
+def cache_folder(environ=None) -> Path | None:
+    """The toolkit's cache folder (created when first written), or None when the cache is off:
+    ``$BUNKER_EXUDYN_CACHE_DIR``, else ``$XDG_CACHE_HOME/bunker-exudyn``, else
+    ``~/.cache/bunker-exudyn``."""
+    environ = os.environ if environ is None else environ
+    chosen = environ.get(CACHE_VARIABLE)
+    if chosen is not None:
+        return Path(chosen) if chosen.strip() else None
+    base = environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "bunker-exudyn"
+
+
+def numba_cache_directory(environ=None, root: Path = PACKAGE_ROOT) -> Path | None:
+    """Where the compiled kernels of this version of the source are kept: ``numba/<first 16
+    hex digits of the source hash>`` in the :func:`cache_folder`; None where numba's own choice
+    stands (``NUMBA_CACHE_DIR`` given, or the cache off)."""
+    environ = os.environ if environ is None else environ
+    folder = cache_folder(environ)
+    if environ.get("NUMBA_CACHE_DIR") or folder is None:
+        return None
+    return folder / "numba" / tree_sha256(root)[:16]
+
+
+def _keep_kernels_per_source_version() -> None:
+    """Point numba's cache at :func:`numba_cache_directory` (left alone if that cannot be made)."""
+    directory = numba_cache_directory()
+    if directory is None:
+        return
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return
+    numba.config.CACHE_DIR = str(directory)
+
+
+_keep_kernels_per_source_version()
 
 
 def compiled(fn: F | None = None, *, inline: bool = False):

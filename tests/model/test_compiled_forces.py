@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
 
+from bunker_exudyn.model.belt_interactions import all_states, interaction
 from bunker_exudyn.model.compiled_forces import belt_forces
 from bunker_exudyn.model.contact_manager import ContactManager
 from bunker_exudyn.jit import uncompiled
@@ -275,3 +276,56 @@ def test_contact_kernel_equals_the_numpy_rules(systems):
         np.testing.assert_allclose(got["world"], world, rtol=0, atol=1e-15)
         np.testing.assert_allclose(got["heights"], model.terrain.heights(world[:, 0], world[:, 1]), rtol=0, atol=1e-15)
         assert want.sum() > 5
+
+
+# ------------------------------------------------------------------------------------------
+# where the authors' pair law acts on the element (RollerContact.force_point)
+# ------------------------------------------------------------------------------------------
+def _pair_moments(mbs, model, q, q_t, shift_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per active pair, with the anchors set at (q, q_t) and the wheels then moved by
+    ``shift_m`` along world x (as within a step): the total moment about the world origin of
+    the forces and torques the pair applies to its element and its wheel [N m], and the wheel
+    centre's offset from the element's anchor, world axes [m]. A torque is read back from the
+    Euler-parameter forces Q_e = G(e)^T m_local (G G^T = 4 I for unit e)."""
+    _residual(mbs, model, q, q_t)  # the contact manager sets the pairs and their anchors
+    cf = model.compiled_forces
+    q = q.copy()
+    for k in cf.nodes[len(cf.nodes) - sum(len(tm.wheel_object_nodes) for tm in model.tracks.values()):]:
+        q[mbs.GetNodeODE2Index(int(k))] += shift_m
+    all_states(q, q_t, cf.index, cf.reference, *cf._states)
+    pos, rot, vel, omega, ep = cf._states
+    moments, offsets = [], []
+    nodes, q_item = np.zeros(2, dtype=np.int64), np.zeros((2, 7))
+    for item in range(int(cf.pairs[0][0])):
+        interaction(1, item, nodes, pos, rot, vel, omega, ep, cf.bushings, cf.pairs, cf.terrain,
+                    np.zeros((0, OUTPUT_COLUMNS)), q_item)
+        total = np.zeros(3)
+        for a, k in enumerate(nodes):
+            e = ep[k]
+            g = 2.0 * np.array([[-e[1], e[0], e[3], -e[2]], [-e[2], -e[3], e[0], e[1]], [-e[3], e[2], -e[1], e[0]]])
+            torque = rot[k] @ (0.25 * g @ q_item[a, 3:])
+            total += np.cross(pos[k], q_item[a, :3]) + torque
+        moments.append(total)
+        ke, kw = nodes
+        offsets.append(pos[kw] - (pos[ke] + rot[ke] @ cf.pairs[3][item]))
+    return np.array(moments), np.array(offsets)
+
+
+def test_pair_force_under_the_wheel_centre_balances_the_moments(systems):
+    """With ``force_point = "wheel_centre"`` each pair applies -F to its element under the wheel
+    centre and +F at the wheel centre: the pair's forces and torques have no resultant moment
+    (angular momentum is conserved; 1e-9 N m: rounding of forces ~1e3 N on levers ~1 m, measured
+    1e-11). With the step's anchor (the default, bit-identical to before issue 30) the moment
+    left is that of the force on the lever from the anchor to the wheel centre, u x F, once the
+    wheel has moved over the element since the anchor was set (here 1 mm, as in a step at
+    0.5 m/s)."""
+    built, q, q_t = systems
+    params = load_vehicle().replace_values({"roller_contact.force_point": "wheel_centre"})
+    drive = rest_inputs(1.0).filtered(params.drive.speed_filter_cutoff_Hz)
+    sc, mbs, model = build_model(params, load_terrain("linoleum"), drive, ELEMENTS, Pose(ground_clearance_m=-5e-4))
+    centred, _ = _pair_moments(mbs, model, q.copy(), q_t.copy(), 1e-3)
+    anchored, offsets = _pair_moments(*built["compiled"][1:], q.copy(), q_t.copy(), 1e-3)
+    assert len(centred) > 20 and len(centred) == len(anchored)
+    assert np.abs(offsets[:, 0]).min() > 0.9e-3  # the wheels moved 1 mm off their anchors
+    assert np.abs(centred).max() <= 1e-9, np.abs(centred).max()  # rounding of ~1e3 N x 1 m
+    assert np.abs(anchored).max() > 1e-3

@@ -42,3 +42,30 @@ def test_a_damaged_entry_or_an_unwritable_folder_only_costs_the_computation(tmp_
     assert cache_folder() is None
     cached("k", "key", compute, list, list)
     assert len(calls) == 4
+
+
+def test_compiled_kernels_are_kept_per_version_of_the_whole_source(tmp_path):
+    """Numba checks a cached kernel only against the file that defines it, so a kernel that
+    inlines a law of another module kept the old law after that module changed (issue 30). The
+    kernels are therefore kept in a folder named by the hash of the whole package source: a
+    change in any module gives another folder. NUMBA_CACHE_DIR of the user wins, and an empty
+    BUNKER_EXUDYN_CACHE_DIR leaves numba its own cache."""
+    import numba
+
+    from bunker_exudyn.jit import PACKAGE_ROOT, numba_cache_directory
+    tree = tmp_path / "package"
+    (tree / "physics").mkdir(parents=True)
+    (tree / "physics" / "law.py").write_text("def law(x):\n    return x\n")
+    (tree / "kernel.py").write_text("def kernel(x):\n    return x\n")
+    environ = {CACHE_VARIABLE: str(tmp_path / "cache")}
+    first = numba_cache_directory(environ, tree)
+    assert first.parent == tmp_path / "cache" / "numba"
+    (tree / "physics" / "law.py").write_text("def law(x):\n    return 2 * x\n")  # only the callee changes
+    second = numba_cache_directory(environ, tree)
+    assert second != first and second.parent == first.parent
+    assert numba_cache_directory({**environ, "NUMBA_CACHE_DIR": "/elsewhere"}, tree) is None
+    assert numba_cache_directory({CACHE_VARIABLE: ""}, tree) is None
+    # this process compiles into the folder of its own source
+    want = numba_cache_directory()
+    assert want is None or numba.config.CACHE_DIR == str(want)
+    assert numba_cache_directory(environ, PACKAGE_ROOT).name == numba_cache_directory(environ).name

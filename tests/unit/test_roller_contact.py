@@ -146,3 +146,19 @@ def test_hot_path_user_function_equals_the_reference_composition(laws, wheel):
         got = uf(None, 0.0, 0, disp, rot, vel, om, None, None, None, None, offset)
         ref = _reference_user_function(law, disp, rot, vel, om, offset)
         assert np.allclose(got, ref, rtol=1e-12, atol=1e-9)
+
+
+def test_force_point_is_in_the_law_vector_and_the_connector_path_refuses_the_wheel_centre(params):
+    """``roller_contact.force_point`` reaches the compiled law (LAW_FORCE_AT_CENTRE: 0 for the
+    step's anchor, the default, 1 for the wheel centre); the slow connector path, whose pair
+    connector applies the force at its marker, refuses the wheel centre in one line instead of
+    silently applying it at the anchor."""
+    from bunker_exudyn.model.vehicle import VehicleBuilder
+    from bunker_exudyn.physics.roller_contact import LAW_FORCE_AT_CENTRE, law_vector, roller_contact_law
+    centred = params.replace_values({"roller_contact.force_point": "wheel_centre"})
+    wheel = params.wheels.road_wheel
+    for p, want in ((params, 0.0), (centred, 1.0)):
+        law = roller_contact_law(wheel, p.belt, p.roller_contact, 0.0278, is_sprocket=False)
+        assert law_vector(law)[LAW_FORCE_AT_CENTRE] == want
+    with pytest.raises(ValueError, match="force under the wheel centre need force_path='compiled'"):
+        VehicleBuilder(centred, force_path="connectors")

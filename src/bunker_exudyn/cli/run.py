@@ -79,6 +79,10 @@ def add_parser(sub) -> None:
     r.add_argument("--newton-tolerance", type=run_option("--newton-tolerance", "newton_tolerance"), default=None,
                    help="Newton relative tolerance, 1e-10 to 0.01 (default 1e-4; 1e-6 makes the drive torque and "
                         "power independent of the step to 1.5 %%, at 40-75 %% more CPU: docs/energy.md)")
+    r.add_argument("--newton-acceleration", type=run_option("--newton-acceleration", "newton_acceleration"),
+                   default=None, metavar="M",
+                   help="Anderson acceleration of the Newton iteration over the last M increments, 0 to 20 "
+                        "(default 0: off; 3 takes 11-16 %% less CPU for the same answers: docs/performance.md)")
     r.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
     r.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,
                    help="stop (status diverged) after this much wall time [s]")

@@ -17,22 +17,11 @@ import hashlib
 import json
 import os
 import tempfile
-from pathlib import Path
 from typing import Any, Callable, TypeVar
 
+from bunker_exudyn.jit import CACHE_VARIABLE, cache_folder  # noqa: F401  (the one definition; re-exported)
+
 T = TypeVar("T")
-
-#: Environment variable of the cache folder (empty: no cache).
-CACHE_VARIABLE = "BUNKER_EXUDYN_CACHE_DIR"
-
-
-def cache_folder() -> Path | None:
-    """The cache folder (created when first written), or None when the cache is off."""
-    chosen = os.environ.get(CACHE_VARIABLE)
-    if chosen is not None:
-        return Path(chosen) if chosen.strip() else None
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "bunker-exudyn"
 
 
 def cached(kind: str, key_text: str, compute: Callable[[], T], encode: Callable[[T], Any],

@@ -7,7 +7,6 @@ manoeuvre, wall time, status). No pickle.
 from __future__ import annotations
 
 import functools
-import hashlib
 import io
 import json
 import os
@@ -22,6 +21,7 @@ import numpy as np
 
 import bunker_exudyn
 from bunker_exudyn.schema import MAX_RESULT_FILE_BYTES, check_input_file
+from bunker_exudyn.jit import tree_sha256
 
 
 #: Unit of a channel from the suffix of its name (the longest suffix that matches), as written
@@ -308,18 +308,6 @@ def git_state() -> tuple[str, bool | None]:
 def git_commit() -> str:
     """Commit of the running source tree, or 'unknown' (see :func:`git_state`)."""
     return git_state()[0]
-
-
-def tree_sha256(folder: Path) -> str:
-    """SHA-256 over every ``.py`` file below ``folder`` (sub-packages included), by
-    folder-relative POSIX path and content, in sorted path order. Data files do not count."""
-    digest = hashlib.sha256()
-    for path in sorted(folder.rglob("*.py"), key=lambda p: p.relative_to(folder).as_posix()):
-        if "__pycache__" in path.parts:
-            continue
-        digest.update(f"{path.relative_to(folder).as_posix()}\0".encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
 
 
 @functools.lru_cache(maxsize=1)

@@ -14,7 +14,7 @@ from bunker_exudyn.jit import compiled
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_wrench
 from bunker_exudyn.physics.element_contact import element_terrain_wrench
 from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
-from bunker_exudyn.physics.roller_contact import LAW_KIND
+from bunker_exudyn.physics.roller_contact import LAW_FORCE_AT_CENTRE, LAW_KIND
 
 #: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).
 NODE_COORDINATES = 7
@@ -188,10 +188,12 @@ def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
     for c in range(NODE_COORDINATES):
         q_out[0, c] = 0.0
         q_out[1, c] = 0.0
-    # the element's force point: the anchor (the authors' law), or the wheel centre as it is now
-    # (the cylinder law derives from a potential of the centre's position in element axes)
+    # the element's force point: the step's anchor (the authors' law as the pair connector applies
+    # it, force_point "step_anchor"), or the wheel centre as it is now (force_point
+    # "wheel_centre", the authors' code; the cylinder law always: it derives from a potential of
+    # the centre's position in element axes)
     px, py, pz = anchors[item, 0], anchors[item, 1], anchors[item, 2]
-    if law[LAW_KIND] == 1.0:
+    if law[LAW_KIND] == 1.0 or law[LAW_FORCE_AT_CENTRE] == 1.0:
         px, py, pz = dx, dy, dz + pairs[6]
     add_wrench(rot, ep, ke, px, py, pz, -fx, -fy, -fz, -tx, -ty, -tz, q_out, 0)
     add_wrench(rot, ep, kw, 0.0, 0.0, 0.0, fx, fy, fz, tx, ty, tz, q_out, 1)

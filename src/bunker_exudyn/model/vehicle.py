@@ -148,9 +148,11 @@ class VehicleBuilder:
             raise ValueError(f"force_path must be one of {FORCE_PATHS}, got {force_path!r}")
         if force_path == "connectors" and (params.belt.bushing_damping == "hysteretic"
                                            or params.roller_contact.contact_model != "authors"
-                                           or params.roller_contact.sprocket_drive != "authors"):
+                                           or params.roller_contact.sprocket_drive != "authors"
+                                           or params.roller_contact.force_point != "step_anchor"):
             raise ValueError("the connectors force path has the authors' belt and roller laws only; the hysteretic "
-                             "belt and the cylinder contact need force_path='compiled'")
+                             "belt, the cylinder contact and the force under the wheel centre need "
+                             "force_path='compiled'")
         self.p = params
         self.force_path = force_path
         self.n = elements_per_track

@@ -85,6 +85,12 @@ ROLLER_CONTACT_MODELS = ("authors", "cylinder")
 #: How the sprocket grips the belt (RollerContact.sprocket_drive): the authors' viscous no-slip law
 #: on the inner face, or friction in proportion to the normal force at the belt's pitch line.
 SPROCKET_DRIVES = ("authors", "pitch_friction")
+#: Where the authors' point law applies its force on the element (RollerContact.force_point): at
+#: the anchor the contact manager sets where the wheel centre was at the start of each step (the
+#: pair connector's marker: a contact point that lags the wheel within a step), or under the
+#: wheel centre as it is (the authors' code: the torque d_x x F of the current offset d_x;
+#: docs/authors_model.md §5).
+ROLLER_FORCE_POINTS = ("step_anchor", "wheel_centre")
 #: Drive sources of the sprockets (Drive.source).
 DRIVE_SOURCES = ("speed", "motor")
 
@@ -248,6 +254,9 @@ class RollerContact:
     # "cylinder": the wheel's cylinder against each element's flat face, a line load over the
     # elements it touches (bunker_exudyn.physics.cylinder_contact)
     contact_model: str = field(metadata={"choices": ROLLER_CONTACT_MODELS})
+    # the authors' law's force point on the element (ROLLER_FORCE_POINTS; the cylinder law always
+    # acts under the wheel centre as it is)
+    force_point: str = field(metadata={"choices": ROLLER_FORCE_POINTS})
     # indentation hysteresis of the cylinder law: the rate of indentation below which the
     # loading/unloading switch is smoothed (tanh) [m/s]
     hysteresis_rate_m_per_s: float = _pos("m/s", 10.0)

@@ -69,6 +69,9 @@ class RollerContactLaw:
         Its regularisation: slip at the pitch line over which the friction rises to mu_d. [m/s]
     pitch_offset_m : float
         Distance from the inner face to the belt's pitch line (the element's centre line). [m]
+    force_at_centre : bool
+        The authors' law applies its force on the element under the wheel centre as it is
+        (True) or at the step's anchor (False; ``RollerContact.force_point``).
     """
 
     radius_m: float
@@ -89,6 +92,7 @@ class RollerContactLaw:
     drive_mu: float = 0.0
     drive_slip_m_per_s: float = 1.0
     pitch_offset_m: float = 0.0
+    force_at_centre: bool = False
 
 
 def effective_contact_modulus(e1_Pa: float, nu1: float, e2_Pa: float, nu2: float) -> float:
@@ -146,14 +150,15 @@ def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element
         drive_mu=contact.sprocket_friction_mu if pitch_drive else 0.0,
         drive_slip_m_per_s=contact.sprocket_friction_slip_m_per_s,
         pitch_offset_m=0.5 * belt.thickness_m,
+        force_at_centre=contact.force_point == "wheel_centre",
     )
 
 
 #: Entries of the float vector a compiled roller law reads (:func:`law_vector`).
 (LAW_RADIUS, LAW_HALF_LENGTH, LAW_KAPPA, LAW_K_N, LAW_D_N, LAW_K_L, LAW_D_L, LAW_K_TILT, LAW_D_TILT, LAW_D_T,
  LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6, LAW_KIND, LAW_WINKLER, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE,
- LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_PITCH_OFFSET) = range(23)
-LAW_SIZE = 23
+ LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_PITCH_OFFSET, LAW_FORCE_AT_CENTRE) = range(24)
+LAW_SIZE = 24
 
 
 def law_vector(law: RollerContactLaw) -> np.ndarray:
@@ -163,7 +168,7 @@ def law_vector(law: RollerContactLaw) -> np.ndarray:
                      law.tilt_stiffness_N_m_per_rad, law.tilt_damping_N_m_s_per_rad,
                      law.tangential_damping_N_s_per_m, *law.friction_gammas, law.kind, law.winkler_N_per_m2,
                      law.hysteresis, law.hysteresis_rate_m_per_s, law.drive_mu, law.drive_slip_m_per_s,
-                     law.pitch_offset_m], dtype=float)
+                     law.pitch_offset_m, float(law.force_at_centre)], dtype=float)
 
 
 @compiled

@@ -68,6 +68,7 @@ RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
     "settle_s": OptionField("float", Range(0.0, 10.0, unit="s")),
     "step_s": OptionField("float", Range(1e-5, 0.01, unit="s")),
     "newton_tolerance": OptionField("float", Range(1e-10, 1e-2)),
+    "newton_acceleration": OptionField("int", Range(0, 20)),
     "v_m_per_s": OptionField("float", Range(-MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s")),
     "omega_rad_per_s": OptionField("float", Range(-MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s")),
     "sprocket_speed_rad_per_s": OptionField("float", Range(-MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
@@ -119,6 +120,9 @@ class RunOptions:
     newton_tolerance : float or None
         Newton relative tolerance (default 1e-4; 1e-6 for drive torque and power that do not
         depend on the step, docs/energy.md). [-]
+    newton_acceleration : int or None
+        Anderson acceleration of the Newton iteration over this many increments (default 0:
+        off; 3 takes 11-16 % less CPU for the same answers, docs/performance.md). [-]
     sprocket_speed_rad_per_s : float or None
         ``straight``: both sprockets (default 10). [rad/s]
     v_m_per_s, omega_rad_per_s : float or None
@@ -150,6 +154,7 @@ class RunOptions:
     settle_s: float | None = None
     step_s: float | None = None
     newton_tolerance: float | None = None
+    newton_acceleration: int | None = None
     sprocket_speed_rad_per_s: float | None = None
     v_m_per_s: float | None = None
     omega_rad_per_s: float | None = None
@@ -199,8 +204,9 @@ class RunOptions:
 
     def solver(self) -> SolverSettings:
         """Solver settings: the defaults, with the profile's (``[solver]`` of its file) and
-        ``step_s`` and ``newton_tolerance`` if given."""
-        given = {"step_s": self.step_s, "newton_relative_tolerance": self.newton_tolerance}
+        ``step_s``, ``newton_tolerance`` and ``newton_acceleration`` if given."""
+        given = {"step_s": self.step_s, "newton_relative_tolerance": self.newton_tolerance,
+                 "newton_acceleration_memory": self.newton_acceleration}
         return SolverSettings(**{**load_profile(self.profile).solver,
                                  **{k: v for k, v in given.items() if v is not None}})
 

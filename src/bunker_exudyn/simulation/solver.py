@@ -89,7 +89,7 @@ class SolverSettings:
         if self.force_path not in FORCE_PATHS:
             raise ValueError(f"SolverSettings.force_path must be one of {FORCE_PATHS}, got {self.force_path!r}")
         for name, lo, hi in (("step_s", 1e-5, 0.01), ("record_interval_s", 1e-4, 1.0),
-                             ("newton_relative_tolerance", 1e-14, 0.1), ("newton_absolute_tolerance", 0.0, 1.0),
+                             ("newton_relative_tolerance", 1e-14, 0.1), ("newton_absolute_tolerance", 0.0, 1e3),
                              ("spectral_radius", 0.0, 1.0), ("newton_contractivity", 0.0, 1.0),
                              ("settling_jacobian_reuse_after_s", 0.0, 100.0)):
             value = getattr(self, name)

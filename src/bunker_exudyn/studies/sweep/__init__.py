@@ -17,7 +17,7 @@ Specification (``schema_version = 1``)
 
     [base]                     # the study and its overrides, names as in `bunker-exudyn run`
     study = "step-steer"       # rest | straight | step-steer | pivot-turn
-    duration = 3.0             # [s]; also: elements, settle_s, step_s, newton_tolerance, terrain,
+    duration = 3.0             # [s]; also: elements, settle_s, step_s, newton_tolerance, newton_acceleration, terrain,
     terrain = "sandy_loam_paper"  #   params, inputs, v_m_per_s, omega_rad_per_s, sprocket_speed_rad_per_s,
                                #   x_m, y_m, yaw_deg, max_wall_s (per point), and the Study field
                                #   pretension_N (belt pretension) [N]
