@@ -1,0 +1,39 @@
+"""Issue 30: with the roller-belt force under the wheel centre (``roller_contact.force_point =
+"wheel_centre"``, the authors' code) the energy books close and the drive power does not depend
+on the step at the default solver settings; with the force at the step's anchor (the default)
+the books keep the contact's lag (docs/energy.md, "The residual is the contact's lag")."""
+from __future__ import annotations
+
+import numpy as np
+
+from bunker_exudyn.params.soils import load_soil
+from bunker_exudyn.params.terrain import FlatTerrain
+from bunker_exudyn.simulation.energy import energy_summary
+from bunker_exudyn.simulation.solver import SolverSettings
+from bunker_exudyn.simulation.study import Study, straight_inputs
+
+
+def _straight(params, step_s: float):
+    """0.3 s of settling and 0.8 s of straight driving at 10 rad/s on linoleum at the default
+    Newton tolerance: (energy summary over t >= 0.5 s, balance residual / drive work at the end)."""
+    study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.8, start_s=0.0),
+                  duration_s=0.8, settle_s=0.3, record_element_fields=False, solver=SolverSettings(step_s=step_s))
+    r = study.run()
+    assert r.completed, r.status
+    work = r["energy/drive_work_J"].sum(axis=1)
+    summary = energy_summary(r.channels, r["time_s"] >= 0.5, r.attributes["total_mass_kg"]
+                             * params.environment.gravity_m_per_s2)
+    return summary, float(r["energy/balance_residual_J"][-1] / work[-1])
+
+
+def test_force_under_the_wheel_centre_closes_the_books_at_the_default_step(params):
+    """Force under the wheel centre, tolerance 1e-4: h = 1 and 2 ms give the same mean drive power
+    to 3 % (issue 30's criterion; bench/energy.py measured 0.7 % over 1.5 s) and the balance
+    residual at 2 ms is within 1.5 % of the drive work (over 4 s: -0.81 %); at the step's anchor
+    the same run leaves a residual at least twice as large (over 4 s: +4.09 %, the lag's work)."""
+    centred = params.replace_values({"roller_contact.force_point": "wheel_centre"})
+    (one, _), (two, residual) = _straight(centred, 1e-3), _straight(centred, 2e-3)
+    np.testing.assert_allclose(two["mean_drive_power_W"], one["mean_drive_power_W"], rtol=0.03)
+    assert abs(residual) <= 0.015, residual
+    _, anchored = _straight(params, 2e-3)
+    assert abs(anchored) >= 2.0 * abs(residual), (anchored, residual)
