@@ -43,3 +43,39 @@ def test_another_belt_is_another_key(params, monkeypatch):
     finally:
         tg.layout_track.cache_clear()
     assert len(set(keys)) == 4
+
+
+def test_a_kept_layout_that_cannot_be_this_belt_is_computed_and_replaced(params, tmp_path, monkeypatch):
+    """Issue 34, class 3: an entry that passes as JSON but is not a layout this belt can have is
+    not used: the belt moved off its wheels (chords still equal), a chord that does not match the
+    vertices, a boolean where the arm angle belongs, the wheels of another track. Each is
+    computed anew (the wrapping called once) and the entry replaced by the good one."""
+    import json
+    monkeypatch.setenv(CACHE_VARIABLE, str(tmp_path))
+    tg.layout_track.cache_clear()
+    try:
+        computed = tg.layout_track(params, 20)
+        (entry,) = (tmp_path / "layouts").glob("*.json")
+        good = json.loads(entry.read_text())
+        value = good["value"]
+        plants = {
+            "belt off its wheels": {**value, "vertices": [[x + 1.0, z] for x, z in value["vertices"]]},
+            "chord of another belt": {**value, "chord": value["chord"] * 1.5},
+            "boolean arm angle": {**value, "arm": True},
+            "wheels of another track": {**value, "centres": {"sprocket": [0.0, 0.0]}},
+        }
+        wraps = []  # the wrapping itself is tested elsewhere: count it, return the computed layout
+        monkeypatch.setattr(tg, "wrap_track", lambda *args: wraps.append(args) or computed)
+        for name, planted in plants.items():
+            entry.write_text(json.dumps({**good, "value": planted}))
+            tg.layout_track.cache_clear()
+            kept = tg.layout_track(params, 20)
+            assert len(wraps) == 1, name
+            wraps.clear()
+            np.testing.assert_array_equal(kept.belt_vertices, computed.belt_vertices, err_msg=name)
+            assert json.loads(entry.read_text()) == good, name  # replaced by the good entry
+        tg.layout_track.cache_clear()
+        tg.layout_track(params, 20)  # the good entry is used again
+        assert wraps == []
+    finally:
+        tg.layout_track.cache_clear()

@@ -173,18 +173,48 @@ def _layout_to_json(layout: TrackLayout) -> dict:
             "deflection": dict(layout.contact_deflection_m or {})}
 
 
+def _json_numbers(value, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` (decoded JSON) as a float array of ``shape``; ValueError unless every entry is
+    a finite JSON number (a boolean is not a number here)."""
+    array = np.array(value, dtype=object)
+    if array.shape != shape or not all(type(x) in (int, float) and math.isfinite(x) for x in array.flat):
+        raise ValueError(f"not {shape} finite numbers")
+    return array.astype(float)
+
+
+def _winding_contains(polygon: np.ndarray, point: np.ndarray) -> bool:
+    """True if ``point`` (x, z) lies inside the closed ``polygon`` (N, 2) (winding number)."""
+    winding = 0
+    for a, b in zip(polygon, np.roll(polygon, -1, axis=0)):
+        cross = (b[0] - a[0]) * (point[1] - a[1]) - (point[0] - a[0]) * (b[1] - a[1])
+        if a[1] <= point[1] < b[1] and cross > 0.0:
+            winding += 1
+        elif b[1] <= point[1] < a[1] and cross < 0.0:
+            winding -= 1
+    return winding != 0
+
+
 def _layout_from_json(entry: dict, n_elements: int) -> TrackLayout:
-    """The cached layout, or ValueError when the entry is not a layout of ``n_elements``."""
-    vertices = np.array(entry["vertices"], dtype=float)
-    centres = {k: np.array(v, dtype=float) for k, v in entry["centres"].items()}
-    numbers = [float(entry[k]) for k in ("arm", "chord", "pretension", "path", "rocker")]
-    if (vertices.shape != (n_elements, 2) or set(centres) != set(WHEEL_NAMES)
-            or any(c.shape != (2,) for c in centres.values())
-            or not (np.isfinite(vertices).all() and all(math.isfinite(x) for x in numbers))):
-        raise ValueError("not a layout of this belt")
-    arm, chord, tension, path, rocker = numbers
-    return TrackLayout(arm, centres, vertices, chord, tension, path, rocker,
-                       {k: float(v) for k, v in entry["deflection"].items()})
+    """The cached layout, or ValueError when the entry is not a layout of ``n_elements`` that
+    could have been wrapped: every field of its type, finite, the chords equal (to 1e-8: the
+    wrapping closes to 1 pm), the belt's path about N chords long, the contact deflections
+    within 1 cm, and every wheel inside the belt."""
+    if not isinstance(entry, dict) or not isinstance(entry.get("centres"), dict) \
+            or not isinstance(entry.get("deflection"), dict):
+        raise ValueError("not a layout entry")
+    vertices = _json_numbers(entry["vertices"], (n_elements, 2))
+    if set(entry["centres"]) != set(WHEEL_NAMES):
+        raise ValueError("not the wheels of this track")
+    centres = {k: _json_numbers(v, (2,)) for k, v in entry["centres"].items()}
+    arm, chord, tension, path, rocker = (float(_json_numbers(entry[k], ())) for k in
+                                         ("arm", "chord", "pretension", "path", "rocker"))
+    deflection = {k: float(_json_numbers(v, ())) for k, v in entry["deflection"].items()}
+    chords = np.linalg.norm(np.roll(vertices, -1, axis=0) - vertices, axis=1)
+    if (chord <= 0.0 or np.abs(chords / chord - 1.0).max() > 1e-8 or not 0.9 < n_elements * chord / path < 1.1
+            or not set(deflection) <= set(WHEEL_NAMES) or not all(abs(d) <= 0.01 for d in deflection.values())
+            or not all(_winding_contains(vertices, c) for c in centres.values())):
+        raise ValueError("not a layout this belt can have")
+    return TrackLayout(arm, centres, vertices, chord, tension, path, rocker, deflection)
 
 
 @functools.lru_cache(maxsize=32)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import io
 import json
 import os
 import warnings
@@ -32,10 +33,14 @@ from pathlib import Path
 import exudyn as exu
 import numpy as np
 
+from bunker_exudyn.io.disk_cache import read_regular_file
+
 #: Bumped when the saved fields or their meaning change (part of the key).
 STATE_FORMAT_VERSION = 1
 #: Time before the end of settling at which the state is taken. [s]
 CAPTURE_LEAD_S = 0.01
+#: Largest settled-state file read [bytes] (80 elements: about 0.2 MB; 1000: about 3 MB).
+MAX_STATE_BYTES = 256 * 1024 * 1024
 
 _CONFIG = exu.ConfigurationType
 
@@ -152,8 +157,10 @@ class SettledState:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> "SettledState":
-        """Read a state written by :meth:`save` (raises OSError/ValueError/KeyError if unreadable)."""
-        with np.load(path, allow_pickle=False) as z:
+        """Read a state written by :meth:`save` (raises OSError/ValueError/KeyError if unreadable;
+        only from a regular file of at most :data:`MAX_STATE_BYTES`, see
+        :func:`~bunker_exudyn.io.disk_cache.read_regular_file`)."""
+        with np.load(io.BytesIO(read_regular_file(path, MAX_STATE_BYTES)), allow_pickle=False) as z:
             sides = [k.split("/", 1)[1] for k in z.files if k.startswith("anchor_m/")]
             return cls(float(z["time_s"]), z["ode2"], z["ode2_t"], z["ode2_tt"], z["ae"], z["data"],
                        {s: z[f"anchor_m/{s}"] for s in sides}, {s: z[f"in_contact/{s}"] for s in sides},
