@@ -20,6 +20,7 @@ import pytest
 from bunker_exudyn.cli import main
 from bunker_exudyn.cli.common import EXIT_WRITE_FAILED
 from bunker_exudyn.io.results import CheckpointWarning, Result
+from bunker_exudyn.io.safe_files import TEMP_MARK
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 RUN = ["--duration", "0.05", "--settle-s", "0.05", "--elements", "40", "--quiet"]
@@ -56,7 +57,7 @@ def test_a_full_disk_keeps_the_run_in_the_temporary_folder(tiny_disk, capsys):
         result = Result.from_hdf5(rescued / "result.h5")
         assert result.completed and result["time_s"][-1] == pytest.approx(0.05, abs=1e-9)
         assert (rescued / "summary.json").is_file()
-        assert not list(tiny_disk.rglob("*.tmp"))  # the failed writes left no .tmp behind
+        assert not list(tiny_disk.rglob("*.tmp")) and not list(tiny_disk.rglob(f"*{TEMP_MARK}*"))  # no temporary left
     finally:
         shutil.rmtree(rescued, ignore_errors=True)
 
@@ -153,5 +154,6 @@ def test_a_file_size_limit_everywhere_says_the_results_are_lost(tmp_path):
     errors = [line for line in done.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and errors[0].endswith("they are lost") and "File too large" in errors[0], done.stderr
     assert "Traceback" not in done.stderr
-    assert not list(tmp_path.rglob("*.tmp")) and not list(tmp_path.glob(f"{name}.rescued-*"))
+    assert not list(tmp_path.rglob("*.tmp")) and not list(tmp_path.rglob(f"*{TEMP_MARK}*"))
+    assert not list(tmp_path.glob(f"{name}.rescued-*"))
     assert not list(Path(tempfile.gettempdir()).glob(f"bunker-exudyn-rescued-{name}-*"))

@@ -10,6 +10,7 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
+from bunker_exudyn.io.safe_files import remove_stale_temporaries
 from bunker_exudyn.io.rescue import ResultsLost, write_with_rescue
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.schema import InputError, Range, one_line, short
@@ -115,6 +116,8 @@ def output_folder(option: str, path: Path) -> None:
         os.unlink(probe)
     except OSError as exc:
         raise UsageError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
+    if path.is_dir():  # what an earlier command killed mid-write left (io.safe_files)
+        remove_stale_temporaries(path)
 
 
 def not_a_file(option: str, path: Path) -> None:

@@ -12,6 +12,7 @@ from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies import identification as ident
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
+from bunker_exudyn.io.safe_files import write_text_atomic
 
 
 def add_parser(sub) -> None:
@@ -65,6 +66,6 @@ def command(args) -> int:
               "least_squares": {"cost": outcome.cost, "evaluations": outcome.evaluations, "wall_s": outcome.wall_s},
               "validation": ident.validate_reduced_model(outcome.params, validation_runs)}
     if args.validate:
-        args.out.with_suffix(".validation.json").write_text(json.dumps(report, indent=2))
+        write_text_atomic(args.out.with_suffix(".validation.json"), json.dumps(report, indent=2))
     print(json.dumps(report, indent=2))
     return 0

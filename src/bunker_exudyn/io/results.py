@@ -9,7 +9,6 @@ from __future__ import annotations
 import functools
 import io
 import json
-import os
 import platform
 import subprocess
 import warnings
@@ -22,6 +21,7 @@ import numpy as np
 import bunker_exudyn
 from bunker_exudyn.schema import MAX_RESULT_FILE_BYTES, check_input_file
 from bunker_exudyn.jit import tree_sha256
+from bunker_exudyn.io.safe_files import write_bytes_atomic, write_text_atomic
 
 
 #: Unit of a channel from the suffix of its name (the longest suffix that matches), as written
@@ -139,16 +139,9 @@ class Result:
             _describe(f, self.channels)
             for key, value in self.attributes.items():
                 f.attrs[key] = value if isinstance(value, (int, float, str, np.number)) else json.dumps(value)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        try:
-            with open(tmp, "wb") as out:
-                out.write(image.getbuffer())
-                out.flush()
-                os.fsync(out.fileno())
-            tmp.replace(path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)  # a failed write (full disk, signal) leaves the old file, never a .tmp
-            raise
+        # io.safe_files: a failed write (full disk, signal) leaves the old file and no temporary;
+        # a symlink planted at the path is replaced, not written through
+        write_bytes_atomic(path, image.getbuffer())
         return path
 
     def checkpoint(self, path: str | Path) -> str | None:
@@ -211,7 +204,7 @@ def export_csv(result: "Result", out_dir: str | Path) -> dict[str, list[str]]:
             path = out / (name.replace("/", "__") + ".csv")
             frame = pd.DataFrame(data, columns=[f"element_{k}" for k in range(data.shape[1])])
             frame.insert(0, "time_s", t)
-            frame.to_csv(path, index=False)
+            write_text_atomic(path, frame.to_csv(index=False))
             files.append(str(path))
         elif data.ndim == 2:
             labels = _axis_labels(name, data.shape)
@@ -220,9 +213,9 @@ def export_csv(result: "Result", out_dir: str | Path) -> dict[str, list[str]]:
         else:
             skipped.append(name)
     path = out / "timeseries.csv"
-    pd.DataFrame(columns).to_csv(path, index=False)
-    (out / "attributes.json").write_text(json.dumps({k: (v if isinstance(v, (str, int, float)) else str(v))
-                                                     for k, v in result.attributes.items()}, indent=1))
+    write_text_atomic(path, pd.DataFrame(columns).to_csv(index=False))
+    write_text_atomic(out / "attributes.json", json.dumps({k: (v if isinstance(v, (str, int, float)) else str(v))
+                                                           for k, v in result.attributes.items()}, indent=1))
     return {"files": [str(path), *files, str(out / "attributes.json")], "not_exported": skipped}
 
 

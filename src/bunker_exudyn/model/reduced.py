@@ -42,6 +42,7 @@ from pathlib import Path
 
 from bunker_exudyn import data
 from bunker_exudyn.schema import InputError, is_bare_name, is_file, read_input
+from bunker_exudyn.io.safe_files import write_text_atomic
 
 #: Speed below which rolling resistance fades out linearly (regularisation). [m/s]
 ROLLING_RESISTANCE_REGULARISATION_M_PER_S = 0.05
@@ -131,7 +132,7 @@ class ReducedParameters:
             lines.append(f"{f.name} = {_toml_value(value)}")
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        write_text_atomic(path, "\n".join(lines) + "\n")
         return path
 
     @classmethod

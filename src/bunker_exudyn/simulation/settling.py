@@ -34,6 +34,7 @@ import exudyn as exu
 import numpy as np
 
 from bunker_exudyn.io.disk_cache import read_regular_file
+from bunker_exudyn.io.safe_files import write_bytes_atomic
 
 #: Bumped when the saved fields or their meaning change (part of the key).
 STATE_FORMAT_VERSION = 1
@@ -150,10 +151,9 @@ class SettledState:
         for side in self.anchor_m:
             arrays[f"anchor_m/{side}"] = self.anchor_m[side]
             arrays[f"in_contact/{side}"] = self.in_contact[side]
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        with open(tmp, "wb") as f:
-            np.savez(f, **arrays)
-        os.replace(tmp, path)
+        image = io.BytesIO()
+        np.savez(image, **arrays)
+        write_bytes_atomic(path, image.getvalue())
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> "SettledState":
@@ -242,7 +242,10 @@ class SettleCache:
         read-only or full folder only disables keeping: the run goes on)."""
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
-            state.save(self.path(key))
+            path = self.path(key)
+            if path.exists() and not path.is_dir() and not path.is_file():
+                path.unlink()  # a FIFO or device node in the cache's own folder: not an entry, removed
+            state.save(path)
         except OSError as exc:
             return f"{self.path(key)} not written ({type(exc).__name__}: {' '.join(str(exc).split())})"
         return None

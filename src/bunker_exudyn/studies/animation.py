@@ -31,6 +31,7 @@ from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES, wheel_parameters
 from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.schema import InputError
+from bunker_exudyn.io.safe_files import write_text_atomic
 
 
 
@@ -167,11 +168,11 @@ def export_vtk_series(result: Result, out_dir: str | Path, every: int = 10) -> P
         xyz.append(result["chassis/position_m"][i][None, :]), pressure.append(np.zeros(1)), part.append(np.full(1, 2.0))
         xyz, pressure, part = np.concatenate(xyz), np.concatenate(pressure), np.concatenate(part)
         name = f"frame_{frame:04d}.vtp"
-        (out / name).write_text(_polydata(xyz, {"pressure_Pa": pressure, "part": part}))
+        write_text_atomic(out / name, _polydata(xyz, {"pressure_Pa": pressure, "part": part}))
         entries.append(f'    <DataSet timestep="{t[i]:.6f}" part="0" file="{name}"/>')
     pvd = out / "series.pvd"
-    pvd.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
-                   + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
+    write_text_atomic(pvd, '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+                      + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
     return pvd
 
 

@@ -22,6 +22,7 @@ from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.energy import MECHANISMS
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
+from bunker_exudyn.io.safe_files import write_text_atomic
 
 
 def steady(result, fraction: float = 0.4) -> dict:
@@ -102,10 +103,8 @@ def run_convergence(out_dir: str | Path, duration_s: float = 2.5,
 
 
 def _write_json(path: Path, rows: list[dict]) -> None:
-    """Write ``rows`` atomically (a temporary file beside it, then renamed over it)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(rows, indent=2))
-    tmp.replace(path)
+    """Write ``rows`` atomically (:func:`bunker_exudyn.io.safe_files.write_text_atomic`)."""
+    write_text_atomic(path, json.dumps(rows, indent=2))
 
 
 def format_table(rows: list[dict]) -> str:

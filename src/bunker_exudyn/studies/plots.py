@@ -14,6 +14,7 @@ from bunker_exudyn.io.results import Result
 from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile, integrate_kinematic_trajectory
+from bunker_exudyn.io.safe_files import save_figure
 
 #: File formats of the figures (matplotlib backends that need nothing beyond matplotlib).
 FIGURE_FORMATS = ("png", "pdf", "svg")
@@ -36,7 +37,7 @@ class FigureFormat:
     def save(self, fig, out_dir: str | Path, stem: str) -> Path:
         """Write ``fig`` as ``out_dir/stem.<format>``, close it, return the path."""
         path = Path(out_dir) / f"{stem}.{self.format}"
-        fig.savefig(path, dpi=self.dpi)
+        save_figure(fig, path, dpi=self.dpi)
         plt.close(fig)
         return path
 

@@ -22,6 +22,7 @@ from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_s
 from bunker_exudyn.simulation.study import Study, StudyError
 from bunker_exudyn.studies import identification, plots, validation
 from bunker_exudyn.studies.agreement import ReferenceData
+from bunker_exudyn.io.safe_files import write_text_atomic
 
 STUDY_NAMES = MANOEUVRES + ("identification",) + validation.CASE_NAMES
 
@@ -152,7 +153,7 @@ def write_outputs(study: Study, result: Result, summary: dict, out_dir: str | Pa
     out.mkdir(parents=True, exist_ok=True)
     result.attributes["summary"] = json.dumps(summary)
     result.to_hdf5(out / "result.h5")
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2))
     case = validation.VALIDATION_CASES.get(study.name)
     if reference is not None:
         rows = validation.compare_with_reference(result, reference[1], case.paper_tic if case else None)

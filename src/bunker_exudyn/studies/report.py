@@ -33,6 +33,7 @@ from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies import validation
 from bunker_exudyn.studies.registry import figures_from_attributes, make_study, summarise, write_outputs
+from bunker_exudyn.io.safe_files import write_text_atomic
 
 #: Figures in the order the report shows them; any other PNG of a run directory follows. [-]
 FIGURE_ORDER = ("manoeuvre.png", "fig19.png", "fig21.png", "sprocket_speeds.png", "ground_reaction.png")
@@ -295,7 +296,7 @@ def write_report(directories: Iterable[str | Path], out: str | Path) -> Path:
         path = Path(out)
         path.parent.mkdir(parents=True, exist_ok=True)
         # errors="replace": an attribute h5py decoded with surrogate escapes (bytes that are not UTF-8)
-        path.write_text(render_report(records), encoding="utf-8", errors="replace")
+        write_text_atomic(path, render_report(records))  # undecodable bytes replaced
     return path
 
 

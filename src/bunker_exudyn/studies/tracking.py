@@ -25,6 +25,7 @@ import numpy as np
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stopping import StopRequest
+from bunker_exudyn.io.safe_files import save_figure, write_text_atomic
 
 #: Built-in paths (names for ``--path``).
 PATH_NAMES = ("lane-change", "figure-eight")
@@ -237,7 +238,7 @@ def write_tracking_outputs(outcome: TrackingOutcome, path: Path2D, out_dir: str 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     outcome.result.to_hdf5(out / "result.h5")
-    (out / "summary.json").write_text(json.dumps(outcome.summary, indent=2))
+    write_text_atomic(out / "summary.json", json.dumps(outcome.summary, indent=2))
     r = outcome.result
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
     draw_path_view(a, path, r["chassis/position_m"][:, :2])
@@ -248,7 +249,7 @@ def write_tracking_outputs(outcome: TrackingOutcome, path: Path2D, out_dir: str 
     s = outcome.summary
     fig.suptitle(f"{title}\nRMS {1e3 * s['rms_cross_track_error_m']:.1f} mm, max {1e3 * s['max_cross_track_error_m']:.1f} mm")
     fig.tight_layout()
-    fig.savefig(out / "tracking.png", dpi=110)
+    save_figure(fig, out / "tracking.png", dpi=110)
     plt.close(fig)
 
 

@@ -18,6 +18,7 @@ x forward, y left, z up; angles about those axes (pitch positive = nose down).
 from __future__ import annotations
 
 import csv
+import io
 import hashlib
 import json
 import math
@@ -27,6 +28,7 @@ from typing import Union
 
 import numpy as np
 
+from bunker_exudyn.io.safe_files import write_text_atomic
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.vehicle import Pose
 from bunker_exudyn.params.vehicle import TRACK_SIDES, VehicleParameters, authors_to_vehicle
@@ -591,10 +593,11 @@ def write_metrics(rows: list[dict], reference_path: str | Path, out_dir: str | P
     doc = {"reference_file": str(ref), "reference_sha256": hashlib.sha256(ref.read_bytes()).hexdigest(),
            "criterion": f"TIC < {GOOD_AGREEMENT_TIC:g} = good agreement (paper Sec. 3, eq. 6)", "signals": rows}
     json_path = out / "metrics.json"
-    json_path.write_text(json.dumps(doc, indent=2, allow_nan=False))
+    write_text_atomic(json_path, json.dumps(doc, indent=2, allow_nan=False))
     csv_path = out / "metrics.csv"
-    with csv_path.open("w", newline="", encoding="utf-8") as stream:
-        writer = csv.DictWriter(stream, fieldnames=METRIC_COLUMNS)
-        writer.writeheader()
-        writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in METRIC_COLUMNS} for row in rows)
+    stream = io.StringIO(newline="")
+    writer = csv.DictWriter(stream, fieldnames=METRIC_COLUMNS)
+    writer.writeheader()
+    writer.writerows({k: ("" if row.get(k) is None else row.get(k)) for k in METRIC_COLUMNS} for row in rows)
+    write_text_atomic(csv_path, stream.getvalue())
     return json_path, csv_path

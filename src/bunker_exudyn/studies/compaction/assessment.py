@@ -5,6 +5,7 @@ JSON summary.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,7 @@ from bunker_exudyn.studies.compaction.maps import (
     Footprint, RUT_NOTE, RutProfile, StressMap, depth_resolution_m, footprint, max_stress_profile_Pa,
     max_vertical_stress_map, rut_profile)
 from bunker_exudyn.studies.compaction.memory import MEMORY_RUT_NOTE, GroundMemory
+from bunker_exudyn.io.safe_files import save_figure, write_text_atomic
 
 
 DEFAULT_DEPTHS_M = (0.1, 0.2, 0.3, 0.5)
@@ -237,11 +239,11 @@ def compaction_metrics(result: Result, xi: float = DEFAULT_XI, depths_m=DEFAULT_
 
 
 def _write_csv(path: Path, rows: list[dict]) -> Path:
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    return path
+    stream = io.StringIO(newline="")
+    w = csv.DictWriter(stream, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    return write_text_atomic(path, stream.getvalue())
 
 
 def _map_panel(fig, ax, grid: Grid, values: np.ndarray, label: str, title: str, path_m=None, **kw):
@@ -281,7 +283,7 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
     fig.suptitle(f"footprint on a {fp.grid.cell_m * 100:g} cm grid")
     fig.tight_layout()
     files.append(out_dir / "footprint.png")
-    fig.savefig(files[-1], dpi=110)
+    save_figure(fig, files[-1], dpi=110)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -298,7 +300,7 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
     ax.legend()
     fig.tight_layout()
     files.append(out_dir / "rut_profile.png")
-    fig.savefig(files[-1], dpi=110)
+    save_figure(fig, files[-1], dpi=110)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 6))
@@ -317,7 +319,7 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
     ax.legend(fontsize=8)
     fig.tight_layout()
     files.append(out_dir / "stress_depth.png")
-    fig.savefig(files[-1], dpi=110)
+    save_figure(fig, files[-1], dpi=110)
     plt.close(fig)
 
     if a.ground is not None:
@@ -329,7 +331,7 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
                       "passes over each node", path)
         fig.tight_layout()
         files.append(out_dir / "ground_memory.png")
-        fig.savefig(files[-1], dpi=110)
+        save_figure(fig, files[-1], dpi=110)
         plt.close(fig)
 
     n = len(a.stress)
@@ -353,7 +355,7 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
                      f"blank: < {NEGLIGIBLE_RATIO:g}" if pc else f"xi = {a.xi:g}")
         fig.tight_layout()
         files.append(out_dir / name)
-        fig.savefig(files[-1], dpi=110)
+        save_figure(fig, files[-1], dpi=110)
         plt.close(fig)
     return files
 

@@ -13,6 +13,7 @@ from typing import Any
 
 from bunker_exudyn.io.rescue import ResultsLost
 from bunker_exudyn.studies.sweep.spec import SweepError
+from bunker_exudyn.io.safe_files import write_text_atomic
 
 
 LEDGER_NAME = "ledger.jsonl"
@@ -91,6 +92,5 @@ def _fsync_folder(folder: Path) -> None:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    """Write ``text`` to ``path`` (:func:`bunker_exudyn.io.safe_files.write_text_atomic`)."""
+    write_text_atomic(path, text)

@@ -17,6 +17,7 @@ from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future
 from pathlib import Path
 from typing import Any
 
+from bunker_exudyn.io.safe_files import check_target
 from bunker_exudyn.io.rescue import write_with_rescue
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.options import RunOptions
@@ -240,7 +241,15 @@ def _folder_lock(out: Path) -> Iterator[None]:
     except ImportError:  # not POSIX: no lock
         yield
         return
-    with open(out / ".lock", "w") as handle:
+    # opened, never truncated or followed: a symlink planted as the lock is refused (ELOOP)
+    lock = out / ".lock"
+    check_target(lock)
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        descriptor = os.open(lock, flags, 0o644)
+    except OSError as exc:
+        raise SweepError(f"{lock}: cannot open the sweep's lock ({exc.strerror or exc})") from None
+    with os.fdopen(descriptor, "r+") as handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

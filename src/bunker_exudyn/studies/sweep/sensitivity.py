@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ import numpy as np
 
 from bunker_exudyn.studies.sweep.ledger import write_atomic
 from bunker_exudyn.studies.sweep.spec import STUDY_OPTIONS, SweepSpec
+from bunker_exudyn.io.safe_files import save_figure
 
 
 def sweep_table(spec: SweepSpec, finished: Mapping[int, Mapping[str, Any]]) -> Any:
@@ -102,9 +102,7 @@ def write_report(spec: SweepSpec, table: Any, out: Path) -> list[Path]:
 
 
 def _save_figure(fig: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}.png")
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=110)
 
 
 def _plot_scatter(table: Any, parameters: Sequence[str], metrics: Sequence[str], path: Path) -> None:

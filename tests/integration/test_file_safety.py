@@ -1,0 +1,96 @@
+"""Issue 34, classes 1 and 2: a command creates the files it writes itself.
+
+For each command below, the files it writes are found by running it once (not from a hand
+list). In a fresh folder every one of those names is then planted as a symlink to a file
+outside the folder, and the command is run again. Independent truth: the files outside keep
+their bytes, every written name is a regular file of the command's, no temporary is left; a
+FIFO planted in a written name neither hangs the command nor is written through.
+"""
+from __future__ import annotations
+
+import os
+import threading
+from pathlib import Path
+
+import pytest
+
+from bunker_exudyn.cli import main
+from bunker_exudyn.io.safe_files import TEMP_MARK, UnsafeTarget, atomic_target, remove_stale_temporaries
+
+RUN = ["run", "step-steer", "--model", "reduced", "--duration", "0.4", "--quiet"]
+
+
+def _files(folder: Path) -> list[Path]:
+    return sorted(p.relative_to(folder) for p in folder.rglob("*") if p.is_file() or p.is_symlink())
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory):
+    """The run command once, and the files of it and of the commands on its result."""
+    base = tmp_path_factory.mktemp("first")
+    assert main([*RUN, "--out", str(base / "run")]) == 0
+    result = base / "run" / "result.h5"
+    assert main(["export", str(result), "--csv", str(base / "csv")]) == 0
+    assert main(["plot", str(result), "--out", str(base / "plots")]) == 0
+    return base
+
+
+def _commands(folder: Path, result: Path) -> dict[str, list[str]]:
+    return {"run": [*RUN, "--out", str(folder / "run")],
+            "csv": ["export", str(result), "--csv", str(folder / "csv")],
+            "plots": ["plot", str(result), "--out", str(folder / "plots")]}
+
+
+@pytest.mark.parametrize("command", ["run", "csv", "plots"])
+def test_symlinks_planted_at_every_written_name_are_replaced_not_followed(first_run, tmp_path, command):
+    written = _files(first_run / command)
+    assert written and not [p for p in written if TEMP_MARK in p.name]
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    target = tmp_path / "target" / command
+    for k, name in enumerate(written):
+        victim = outside / f"victim_{k}"
+        victim.write_bytes(b"outside the folder")
+        (target / name).parent.mkdir(parents=True, exist_ok=True)
+        (target / name).symlink_to(victim)
+    argv = _commands(tmp_path / "target", first_run / "run" / "result.h5")[command]
+    assert main(argv) == 0
+    for victim in outside.iterdir():
+        assert victim.read_bytes() == b"outside the folder", victim
+    for name in written:
+        assert (target / name).is_file() and not (target / name).is_symlink(), name
+    assert not [p for p in _files(target) if TEMP_MARK in p.name]
+
+
+def test_a_fifo_at_a_written_name_is_refused_without_hanging(tmp_path):
+    """A FIFO where a file is to be written: not opened (a writer would block until a reader
+    comes), refused in one line; atomic_target never leaves its temporary."""
+    fifo = tmp_path / "summary.json"
+    os.mkfifo(fifo)
+    outcome = []
+
+    def write():
+        try:
+            with atomic_target(fifo) as temporary:
+                temporary.write_text("{}")
+        except UnsafeTarget as exc:
+            outcome.append(str(exc))
+
+    worker = threading.Thread(target=write, daemon=True)
+    worker.start()
+    worker.join(timeout=20.0)
+    assert len(outcome) == 1 and "not a regular file" in outcome[0] and "\n" not in outcome[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json"]
+
+
+def test_stale_temporaries_of_killed_writers_are_swept(tmp_path):
+    """A temporary older than an hour (a killed writer's) is removed; a fresh one (a writer at
+    work) and other files stay."""
+    old = tmp_path / f".result.h5{TEMP_MARK}0123"
+    fresh = tmp_path / f".plot.png{TEMP_MARK}4567"
+    other = tmp_path / "result.h5"
+    for p in (old, fresh, other):
+        p.write_text("x")
+    os.utime(old, (0, 0))
+    assert remove_stale_temporaries(tmp_path) == [old]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([fresh.name, other.name])
