@@ -19,7 +19,7 @@ import h5py
 import numpy as np
 
 import bunker_exudyn
-from bunker_exudyn.schema import MAX_RESULT_FILE_BYTES, check_input_file
+from bunker_exudyn.schema import MAX_RESULT_FILE_BYTES, InputError, check_input_file, memory_budget_bytes
 from bunker_exudyn.jit import tree_sha256
 from bunker_exudyn.io.safe_files import write_bytes_atomic, write_text_atomic
 
@@ -114,6 +114,11 @@ class Result:
         t = np.asarray(t)
         if t.ndim != 1 or not np.all(np.isfinite(t)):
             return "channel time_s must be a 1-D series of finite times [s]"
+        if np.any(np.diff(t) < 0.0):
+            return "channel time_s runs backwards"
+        for name, data in self.channels.items():
+            if name.split("/", 1)[0] in TIME_SERIES_GROUPS and np.ndim(data) >= 1 and np.shape(data)[0] != len(t):
+                return f"channel {name} has {np.shape(data)[0]} rows, time_s {len(t)}"
         return None
 
     def window(self, start_s: float, end_s: float | None = None) -> np.ndarray:
@@ -158,15 +163,75 @@ class Result:
 
     @classmethod
     def from_hdf5(cls, path: str | Path) -> "Result":
+        """Read a result file, its layout checked before any data (:func:`check_result_layout`;
+        ResultFileError, one line, for a file that is not one this toolkit wrote)."""
         channels: dict[str, np.ndarray] = {}
         check_input_file(path, MAX_RESULT_FILE_BYTES)
         with h5py.File(path, "r") as f:
+            check_result_layout(f, path)
+
             def visit(name, obj):
                 if isinstance(obj, h5py.Dataset) and not _is_dimension_scale(name, obj):
                     channels[name] = obj[()]
             f.visititems(visit)
             attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
         return cls(channels, attrs)
+
+
+#: Top-level groups whose channels are time series (one row per sample of ``time_s``).
+TIME_SERIES_GROUPS = frozenset({"chassis", "energy", "ground", "imu", "inputs", "left", "right", "track_left",
+                                "track_right"})
+#: Attributes a reader takes as numbers, and those it parses as JSON.
+NUMBER_ATTRIBUTES = ("total_mass_kg", "duration_s", "settle_s", "elements_per_track", "belt_pretension_N", "steps",
+                     "newton_iterations", "jacobian_evaluations", "wall_time_s", "cpu_time_s")
+JSON_ATTRIBUTES = ("summary", "solver_settings", "initial_pose", "settling_effort", "solver_time_split_s",
+                   "contact_point_area_m2", "soil_memory")
+
+
+class ResultFileError(InputError):
+    """A result file whose layout or attributes this toolkit did not write (one line)."""
+
+
+def check_result_layout(f: "h5py.File", path: str | Path) -> None:
+    """Check an open result file before any data is read: no dataset with external or virtual
+    storage (a reader could block on a FIFO or follow a reference to itself), numbers or strings
+    only (no object or reference types), the declared size of all datasets within the memory
+    budget (a small file can declare a huge chunked dataset), the numeric and JSON attributes of
+    their types. ResultFileError names the first offence."""
+    budget = memory_budget_bytes()
+    total = 0
+    problems: list[str] = []
+
+    def visit(name, obj):
+        nonlocal total
+        if problems or not isinstance(obj, h5py.Dataset):
+            return
+        if obj.is_virtual:
+            problems.append(f"dataset {name} is virtual")
+        elif obj.external:
+            problems.append(f"dataset {name} has external storage")
+        elif obj.dtype.kind not in "biufS" or h5py.check_dtype(vlen=obj.dtype) is not None:
+            problems.append(f"dataset {name} holds {obj.dtype} values")
+        else:
+            total += int(obj.size) * obj.dtype.itemsize
+            if total > budget:
+                problems.append(f"its datasets declare more than the memory budget of {budget / 2 ** 30:g} GiB")
+
+    f.visititems(visit)
+    for key in NUMBER_ATTRIBUTES:
+        if not problems and key in f.attrs:
+            value = f.attrs[key]
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+                problems.append(f"attribute {key} is not a number")
+    for key in JSON_ATTRIBUTES:
+        if not problems and key in f.attrs:
+            value = f.attrs[key]
+            try:
+                json.loads(value.decode() if isinstance(value, bytes) else str(value))
+            except (ValueError, UnicodeDecodeError):
+                problems.append(f"attribute {key} is not JSON")
+    if problems:
+        raise ResultFileError(f"{path}: not a result file of this toolkit ({problems[0]})")
 
 
 def _column_names(name: str, width: int, label: str) -> list[str]:
