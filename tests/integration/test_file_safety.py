@@ -9,13 +9,13 @@ FIFO planted in a written name neither hangs the command nor is written through.
 from __future__ import annotations
 
 import os
-import threading
 from pathlib import Path
 
 import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.io.safe_files import TEMP_MARK, UnsafeTarget, atomic_target, remove_stale_temporaries
+from deadline import outcome_within  # tests/deadline.py
 
 RUN = ["run", "step-steer", "--model", "reduced", "--duration", "0.4", "--quiet"]
 
@@ -67,18 +67,11 @@ def test_a_fifo_at_a_written_name_is_refused_without_hanging(tmp_path):
     comes), refused in one line; atomic_target never leaves its temporary."""
     fifo = tmp_path / "summary.json"
     os.mkfifo(fifo)
-    outcome = []
-
     def write():
-        try:
-            with atomic_target(fifo) as temporary:
-                temporary.write_text("{}")
-        except UnsafeTarget as exc:
-            outcome.append(str(exc))
+        with atomic_target(fifo) as temporary:
+            temporary.write_text("{}")
 
-    worker = threading.Thread(target=write, daemon=True)
-    worker.start()
-    worker.join(timeout=20.0)
+    outcome = [str(x) for x in outcome_within(write, catch=(UnsafeTarget,))]
     assert len(outcome) == 1 and "not a regular file" in outcome[0] and "\n" not in outcome[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json"]
 

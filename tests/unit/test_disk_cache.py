@@ -6,11 +6,11 @@ from __future__ import annotations
 import json
 
 import os
-import threading
 
 import pytest
 
 from bunker_exudyn.io.disk_cache import CACHE_VARIABLE, MAX_ENTRY_BYTES, cache_folder, cached
+from deadline import outcome_within  # tests/deadline.py
 
 
 def _counting():
@@ -134,11 +134,7 @@ def test_an_entry_that_is_no_regular_file_neither_hangs_nor_exhausts_memory(tmp_
             entry.symlink_to(other)
         else:
             entry.write_text(json.dumps({"schema": 1, "key": "key", "value": [0.5] * (MAX_ENTRY_BYTES // 4)}))
-        got = []
-        worker = threading.Thread(target=lambda: got.append(cached("k", "key", lambda: [3.0], list, _strict)),
-                                  daemon=True)
-        worker.start()
-        worker.join(timeout=20.0)
+        got = outcome_within(lambda: cached("k", "key", lambda: [3.0], list, _strict))
         assert got == [[3.0]], plant
         assert entry.is_file() and not entry.is_symlink(), plant
         assert json.loads(entry.read_text())["value"] == [3.0], plant

@@ -4,7 +4,6 @@ no memory exhaustion, no crash)."""
 from __future__ import annotations
 
 import os
-import threading
 
 import h5py
 import numpy as np
@@ -12,6 +11,7 @@ import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.io.results import Result, ResultFileError
+from deadline import outcome_within  # tests/deadline.py
 
 
 def _good(path, n=5):
@@ -55,18 +55,7 @@ HOSTILE = ["virtual self-reference", "external FIFO", "huge declared chunks", "o
 @pytest.mark.parametrize("kind", HOSTILE)
 def test_a_hostile_layout_is_refused_before_any_data_is_read(tmp_path, kind):
     path = _hostile(tmp_path, kind)
-    outcome = []
-
-    def read():
-        try:
-            Result.from_hdf5(path)
-            outcome.append("read")
-        except ResultFileError as exc:
-            outcome.append(str(exc))
-
-    worker = threading.Thread(target=read, daemon=True)
-    worker.start()
-    worker.join(timeout=20.0)
+    outcome = [str(x) for x in outcome_within(lambda: (Result.from_hdf5(path), "read")[1], catch=(ResultFileError,))]
     assert len(outcome) == 1 and outcome[0] != "read", kind
     assert "not a result file of this toolkit" in outcome[0] and "\n" not in outcome[0]
 

@@ -84,7 +84,8 @@ def test_a_settled_state_that_is_no_regular_file_counts_as_absent(tmp_path):
     """Issue 34, class 3: a FIFO in a state's place is not waited on, a symlink (here to a good
     state) is not followed; both count as absent, and a put replaces them by a regular file."""
     import os
-    import threading
+
+    from deadline import outcome_within  # tests/deadline.py
     rng = np.random.default_rng(1)
     state = SettledState(0.49, rng.normal(size=4), rng.normal(size=4), rng.normal(size=4), rng.normal(size=1),
                          rng.normal(size=1), {}, {})
@@ -95,10 +96,6 @@ def test_a_settled_state_that_is_no_regular_file_counts_as_absent(tmp_path):
         if path.exists() or path.is_symlink():
             path.unlink()
         os.mkfifo(path) if plant == "fifo" else path.symlink_to(cache.path("good"))
-        got = []
-        worker = threading.Thread(target=lambda: got.append(cache.get("k")), daemon=True)
-        worker.start()
-        worker.join(timeout=20.0)
-        assert got == [None], plant
+        assert outcome_within(lambda: cache.get("k")) == [None], plant
         cache.put("k", state)
         assert path.is_file() and not path.is_symlink() and cache.get("k") is not None, plant
