@@ -24,24 +24,32 @@ def _files(folder: Path) -> list[Path]:
     return sorted(p.relative_to(folder) for p in folder.rglob("*") if p.is_file() or p.is_symlink())
 
 
+def _commands(folder: Path, result: Path) -> dict[str, list[str]]:
+    """Every command that writes files, its output under ``folder / <name>``."""
+    r = str(result)
+    return {"run": [*RUN, "--out", str(folder / "run")],
+            "csv": ["export", r, "--csv", str(folder / "csv")],
+            "mat": ["export", r, "--mat", str(folder / "mat" / "result.mat")],
+            "vtk": ["export", r, "--vtk", str(folder / "vtk"), "--every", "20"],
+            "plots": ["plot", r, "--out", str(folder / "plots")],
+            "compaction": ["compaction", r, "--out", str(folder / "compaction")],
+            "report": ["report", str(result.parent), "--out", str(folder / "report" / "report.html")],
+            "animate": ["animate", r, "--out", str(folder / "animate" / "run.gif"), "--max-frames", "4"]}
+
+
+COMMANDS = ["run", "csv", "mat", "vtk", "plots", "compaction", "report", "animate"]
+
+
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
-    """The run command once, and the files of it and of the commands on its result."""
+    """Every command once (the run first; the others on its result): the files each writes."""
     base = tmp_path_factory.mktemp("first")
-    assert main([*RUN, "--out", str(base / "run")]) == 0
-    result = base / "run" / "result.h5"
-    assert main(["export", str(result), "--csv", str(base / "csv")]) == 0
-    assert main(["plot", str(result), "--out", str(base / "plots")]) == 0
+    for name, argv in _commands(base, base / "run" / "result.h5").items():
+        assert main(argv) == 0, name
     return base
 
 
-def _commands(folder: Path, result: Path) -> dict[str, list[str]]:
-    return {"run": [*RUN, "--out", str(folder / "run")],
-            "csv": ["export", str(result), "--csv", str(folder / "csv")],
-            "plots": ["plot", str(result), "--out", str(folder / "plots")]}
-
-
-@pytest.mark.parametrize("command", ["run", "csv", "plots"])
+@pytest.mark.parametrize("command", COMMANDS)
 def test_symlinks_planted_at_every_written_name_are_replaced_not_followed(first_run, tmp_path, command):
     written = _files(first_run / command)
     assert written and not [p for p in written if TEMP_MARK in p.name]
@@ -67,6 +75,7 @@ def test_a_fifo_at_a_written_name_is_refused_without_hanging(tmp_path):
     comes), refused in one line; atomic_target never leaves its temporary."""
     fifo = tmp_path / "summary.json"
     os.mkfifo(fifo)
+
     def write():
         with atomic_target(fifo) as temporary:
             temporary.write_text("{}")

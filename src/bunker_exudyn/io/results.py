@@ -293,8 +293,9 @@ def export_mat(result: "Result", path: str | Path) -> Path:
     data = {name.replace("/", "__"): np.asarray(values) for name, values in result.channels.items()}
     data["units"] = {name.replace("/", "__"): channel_units(name) or "" for name in result.channels}
     data["attributes"] = {k: str(v) for k, v in result.attributes.items()}
-    savemat(path, data, long_field_names=True, do_compression=True)
-    return path
+    image = io.BytesIO()
+    savemat(image, data, long_field_names=True, do_compression=True)
+    return write_bytes_atomic(path, image.getvalue())
 
 
 def _describe(f: h5py.File, channels: dict) -> None:

@@ -2,7 +2,7 @@
 toolkit is written through :func:`atomic_target` (or its two shorthands).
 
 The content goes to a private temporary file in the target's folder, created exclusively under an
-unpredictable name (``.<name>.bunker-tmp-*``), so nothing planted in the folder is written through;
+unpredictable name (``.<name>.bunker-tmp-<random><suffix>``), so nothing planted in the folder is written through;
 that file is then renamed over the target in one step. So:
 
 * a reader (or a kill -9) sees the old file or the new one, never half a file;
@@ -51,7 +51,8 @@ def _new_private_file(path: Path) -> Path:
     """A new empty file beside ``path`` under an unpredictable name, created exclusively (never
     an existing file or a link), with the permissions the umask gives a new file."""
     for _ in range(100):
-        candidate = path.parent / f".{path.name}{TEMP_MARK}{secrets.token_hex(8)}"
+        # ends in the target's suffix: writers that choose the format by the name (Pillow) see it
+        candidate = path.parent / f".{path.name}{TEMP_MARK}{secrets.token_hex(8)}{path.suffix}"
         try:
             os.close(os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o666))
         except FileExistsError:

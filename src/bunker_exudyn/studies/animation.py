@@ -31,7 +31,7 @@ from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES, wheel_parameters
 from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.schema import InputError
-from bunker_exudyn.io.safe_files import write_text_atomic
+from bunker_exudyn.io.safe_files import atomic_target, write_text_atomic
 
 
 
@@ -138,7 +138,8 @@ def animate(result: Result, out_path: str | Path, params, terrain=None, fps: flo
     movie = animation.FuncAnimation(fig, draw, frames=len(frames), blit=False)
     out.parent.mkdir(parents=True, exist_ok=True)
     writer = animation.PillowWriter(fps=fps) if suffix == ".gif" else animation.FFMpegWriter(fps=fps)
-    movie.save(out, writer=writer, dpi=80)
+    with atomic_target(out) as temporary:  # the writers take the format from the writer, not the name
+        movie.save(str(temporary), writer=writer, dpi=80)
     plt.close(fig)
     return out
 
