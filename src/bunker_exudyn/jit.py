@@ -14,7 +14,7 @@ it, so a kernel that inlines a law from another module (the belt kernels inline 
 laws) would otherwise keep the old law after that module changed (found in issue 30: a changed
 force point did not reach the cached force kernel). With the source hash in the path any change
 of the package compiles afresh (about 40 s once). ``NUMBA_CACHE_DIR`` set by the user wins; with
-``BUNKER_EXUDYN_CACHE_DIR`` set empty numba keeps its own cache next to the modules.
+``BUNKER_EXUDYN_CACHE_DIR`` set empty (the other caches off) the kernels stay in the default place.
 
 ``error_model="numpy"``: a division by zero gives inf/NaN as in numpy instead of raising; the
 laws guard their divisions, so this only removes the exception checks from the compiled code.
@@ -68,12 +68,13 @@ def cache_folder(environ=None) -> Path | None:
 
 def numba_cache_directory(environ=None, root: Path = PACKAGE_ROOT) -> Path | None:
     """Where the compiled kernels of this version of the source are kept: ``numba/<first 16
-    hex digits of the source hash>`` in the :func:`cache_folder`; None where numba's own choice
-    stands (``NUMBA_CACHE_DIR`` given, or the cache off)."""
+    hex digits of the source hash>`` in the :func:`cache_folder` (with the toolkit's cache off,
+    in its default place: a kernel kept per source version cannot be stale, and numba's own
+    place next to the modules can); None where the user's ``NUMBA_CACHE_DIR`` stands."""
     environ = os.environ if environ is None else environ
-    folder = cache_folder(environ)
-    if environ.get("NUMBA_CACHE_DIR") or folder is None:
+    if environ.get("NUMBA_CACHE_DIR"):
         return None
+    folder = cache_folder(environ) or cache_folder({k: v for k, v in environ.items() if k != CACHE_VARIABLE})
     return folder / "numba" / tree_sha256(root)[:16]
 
 

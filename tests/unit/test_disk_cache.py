@@ -53,8 +53,8 @@ def test_compiled_kernels_are_kept_per_version_of_the_whole_source(tmp_path):
     """Numba checks a cached kernel only against the file that defines it, so a kernel that
     inlines a law of another module kept the old law after that module changed (issue 30). The
     kernels are therefore kept in a folder named by the hash of the whole package source: a
-    change in any module gives another folder. NUMBA_CACHE_DIR of the user wins, and an empty
-    BUNKER_EXUDYN_CACHE_DIR leaves numba its own cache."""
+    change in any module gives another folder. NUMBA_CACHE_DIR of the user wins; with the other
+    caches off (BUNKER_EXUDYN_CACHE_DIR empty) the kernels stay in the default place."""
     import numba
 
     from bunker_exudyn.jit import PACKAGE_ROOT, numba_cache_directory
@@ -69,7 +69,8 @@ def test_compiled_kernels_are_kept_per_version_of_the_whole_source(tmp_path):
     second = numba_cache_directory(environ, tree)
     assert second != first and second.parent == first.parent
     assert numba_cache_directory({**environ, "NUMBA_CACHE_DIR": "/elsewhere"}, tree) is None
-    assert numba_cache_directory({CACHE_VARIABLE: ""}, tree) is None
+    off = numba_cache_directory({CACHE_VARIABLE: "", "XDG_CACHE_HOME": str(tmp_path / "xdg")}, tree)
+    assert off == tmp_path / "xdg" / "bunker-exudyn" / "numba" / second.name  # never numba's stale-prone default
     # this process compiles into the folder of its own source
     want = numba_cache_directory()
     assert want is None or numba.config.CACHE_DIR == str(want)

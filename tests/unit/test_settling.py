@@ -99,3 +99,26 @@ def test_a_settled_state_that_is_no_regular_file_counts_as_absent(tmp_path):
         assert outcome_within(lambda: cache.get("k")) == [None], plant
         cache.put("k", state)
         assert path.is_file() and not path.is_symlink() and cache.get("k") is not None, plant
+
+
+def test_a_signal_before_the_solver_runs_stops_at_once():
+    """Issue 34, class 6: SIGTERM while the model is built (the belt wrapping takes seconds)
+    raises Terminated at once (exit 143 from the CLI) instead of waiting for a first step; once
+    a Runner holds the request (``running``), the signal only sets it and the solve stops at its
+    next step with what it computed."""
+    import os
+    import signal
+
+    from bunker_exudyn.simulation.stopping import Terminated, stop_on_signals
+    with stop_on_signals() as stop:
+        with pytest.raises(Terminated):
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # the handler runs between bytecodes of this loop at the latest
+                pass
+        assert stop.reason == "terminated" and stop.exit_code == 143
+    with stop_on_signals() as stop:
+        stop.running = True
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):
+            pass
+        assert stop.reason == "terminated"

@@ -155,6 +155,8 @@ class Runner:
                  checkpoint_every_s: float = 30.0, start_s: float = 0.0, stop: StopRequest | None = None) -> None:
         self.mbs, self.model, self.settings = mbs, model, settings
         self.stop, self.stopped = stop, None  # a signal's stop request, and the reason it stopped the run
+        if stop is not None:
+            stop.running = True  # from here a signal stops the solve at its next step
         self.progress, self.max_wall_s = progress, max_wall_s
         self.checkpoint, self.checkpoint_every_s = checkpoint, checkpoint_every_s
         self.manager = ContactManager(model)

@@ -5,7 +5,9 @@ reported as a solver error. :func:`stop_on_signals` instead turns SIGINT and SIG
 :class:`StopRequest` that the running :class:`~bunker_exudyn.simulation.runner.Runner` reads before every
 step: the solve stops at the last completed step, the result keeps all samples, and its status
 is ``interrupted at t = ... s`` (SIGINT) or ``terminated at t = ... s`` (SIGTERM). A second
-SIGINT raises KeyboardInterrupt as usual.
+SIGINT raises KeyboardInterrupt as usual. Before a Runner holds the request (building the model,
+wrapping the belt: seconds in which nothing is computed that a result could keep) the signal
+stops the command at once: it raises :class:`Terminated` (SIGTERM) or KeyboardInterrupt (SIGINT).
 
 Work that is not one solve (a sweep waiting on its workers) uses :func:`raise_on_sigterm`
 instead: SIGTERM raises :class:`Terminated`, a KeyboardInterrupt, so the code that already keeps
@@ -23,11 +25,14 @@ SIGNAL_STOPS = {signal.SIGINT: ("interrupted", 130), signal.SIGTERM: ("terminate
 
 
 class StopRequest:
-    """Set by a signal handler; a run stops at its next step once ``reason`` is set."""
+    """Set by a signal handler; a run stops at its next step once ``reason`` is set.
+    ``running`` is set by the Runner that reads the request: until then a signal raises instead
+    (there is no step to stop at)."""
 
     def __init__(self) -> None:
         self.reason: str | None = None
         self.exit_code: int = 0
+        self.running = False
 
     def request(self, reason: str, exit_code: int) -> None:
         if self.reason is None:
@@ -43,6 +48,9 @@ def stop_on_signals() -> Iterator[StopRequest]:
 
     def handler(signum, frame) -> None:
         reason, code = SIGNAL_STOPS[signum]
+        if not stop.running:  # no solve to stop at a step yet (building, wrapping the belt)
+            stop.request(reason, code)
+            raise Terminated("terminated (SIGTERM)") if signum == signal.SIGTERM else KeyboardInterrupt
         if stop.reason is not None and signum == signal.SIGINT:
             raise KeyboardInterrupt  # a second Ctrl-C: stop at once
         stop.request(reason, code)

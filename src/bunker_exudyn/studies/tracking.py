@@ -172,6 +172,8 @@ def track_path(sim, path: Path2D, controller: PurePursuit, control_period_s: flo
     after the current control period with status ``interrupted|terminated at t = ... s``.
     """
     limit = max_time_s if max_time_s is not None else default_time_limit_s(path, controller.speed_m_per_s)
+    if stop is not None:
+        stop.running = True  # from here a signal ends the run after its control period
     s_hint, log = 0.0, []
     wall0, status = time.perf_counter(), "completed"
     last_checkpoint = wall0
