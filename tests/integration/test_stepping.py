@@ -125,6 +125,25 @@ def test_a_stopped_run_raises_and_keeps_its_data(params, terrain, tmp_path):
     assert Result.from_hdf5(sim.save(tmp_path / "stopped.h5")).status == result.status
 
 
+def test_a_run_that_diverges_at_its_first_step_saves_what_there_is(params, terrain, tmp_path):
+    """Issue 34, class 5: a run that diverges at t = 0 (here a 1e18 N load on the chassis, no
+    settling) still saves: a result file with its status and the samples there are."""
+    from exudyn.itemInterface import LoadForceVector, MarkerNodePosition
+
+    def blow_up(mbs, model):
+        marker = mbs.AddMarker(MarkerNodePosition(nodeNumber=model.chassis_node))
+        mbs.AddLoad(LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 1e18]))
+
+    sim = Simulation(Study("closed-loop", params, terrain, straight_inputs(0.0, 0.1), duration_s=0.1,
+                           elements_per_track=N, settle_s=0.0, record_element_fields=False), customise=blow_up)
+    with pytest.raises(SimulationDiverged):
+        sim.step(0.01, v_m_per_s=0.0)
+    assert sim.time_s < 1e-3
+    saved = Result.from_hdf5(sim.save(tmp_path / "diverged.h5"))
+    assert saved.status.startswith("diverged at t = 0.0"), saved.status
+    assert "time_s" in saved.channels
+
+
 def test_bad_step_arguments_raise_value_errors(params, terrain):
     sim = Simulation(Study("closed-loop", params, terrain, straight_inputs(0.0, 0.1), duration_s=0.1,
                            elements_per_track=N, settle_s=0.0, record_element_fields=False))
