@@ -1,5 +1,5 @@
 """A perturbed state of an assembled vehicle, built without solving: the state the kernel tests
-(tests/unit/test_compiled_forces.py, tests/unit/test_energy.py) evaluate the forces at."""
+(tests/model/test_compiled_forces.py, tests/model/test_energy.py) evaluate the forces at."""
 from __future__ import annotations
 
 import exudyn as exu

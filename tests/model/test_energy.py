@@ -8,7 +8,7 @@
 * the energy summary of a closed-form run (constant power at constant speed).
 
 States: the vehicle (N = 40) 0.5 mm into the floor, nodes perturbed, as in
-tests/unit/test_compiled_forces.py.
+tests/model/test_compiled_forces.py.
 """
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
-"""Soil compaction assessment (src/bunker_exudyn/studies/compaction.py) against closed forms and conservation laws.
+"""Soil compaction assessment (src/bunker_exudyn/studies/compaction/) against closed forms and conservation laws.
 
 Oracles implemented here, independently of the module: Boussinesq's point-load solution and the
 Newmark (1935) / Steinbrenner corner formula for a uniformly loaded rectangle (xi = 3), itself
 checked against a direct double integral. The contact fields are synthetic
-(:func:`compaction.result_from_patches`), no Exudyn run.
+(:func:`~bunker_exudyn.studies.compaction.field.result_from_patches`), no Exudyn run.
 """
 from __future__ import annotations
 

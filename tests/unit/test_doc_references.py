@@ -37,3 +37,66 @@ def test_no_comment_cites_a_document_outside_the_repository():
     found = [f"{p.relative_to(ROOT)}: {word}" for p in SOURCES for word in outside
              if word in p.read_text(encoding="utf-8")]
     assert not found, found
+
+
+#: Where code is named: the package and its tests, benchmarks, docs and README.
+CODE_NAMING = [p for p in (*SOURCES, *(ROOT / "docs").glob("*.md"), ROOT / "README.md") if p.suffix in (".py", ".md", ".toml")]
+FILE_REFERENCE = re.compile(r"(?<![\w/.-])((?:[a-z_0-9]+/)+[a-z_0-9]+\.py)\b")
+DOTTED_REFERENCE = re.compile(r"\bbunker_exudyn(?:\.[A-Za-z_]\w*)+")
+ROLE_REFERENCE = re.compile(r":(?:func|mod|class|data|meth|attr|exc):`~?([A-Za-z_][\w.]*)`")
+
+
+def _resolves(dotted: str) -> bool:
+    """True if ``dotted`` names a module, or an attribute (a dataclass field too) of one."""
+    import dataclasses
+    import importlib
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for name in parts[i:]:
+            fields = {f.name for f in dataclasses.fields(obj)} if dataclasses.is_dataclass(obj) else set()
+            if name in fields:
+                return name == parts[-1]
+            if not hasattr(obj, name):
+                return False
+            obj = getattr(obj, name)
+        return True
+    return False
+
+
+def _module_contexts(path: Path) -> list[str]:
+    """Prefixes a Sphinx role in ``path`` may be relative to: none, the package, and the file's
+    own module and its parents (for a file of the package)."""
+    contexts = ["", "bunker_exudyn."]
+    relative = path.relative_to(ROOT)
+    if relative.parts[0] == "src":
+        parts = list(relative.with_suffix("").parts[1:])
+        if parts[-1] == "__init__":
+            parts.pop()
+        contexts += [".".join(parts[:i]) + "." for i in range(len(parts), 0, -1)]
+    return contexts
+
+
+def test_code_named_in_the_source_and_the_docs_exists():
+    """Issue 32: docstrings, comments and pages named modules that no longer existed. Every file
+    path of the repository (``model/compiled_forces.py``, ``tests/unit/x.py``), every dotted
+    ``bunker_exudyn.*`` name and every Sphinx role (``:func:`...```, relative to its module)
+    must name what is there."""
+    stale = []
+    for path in CODE_NAMING:
+        text = path.read_text(encoding="utf-8")
+        for m in FILE_REFERENCE.finditer(text):
+            ref = m.group(1)
+            if not any((base / ref).exists() for base in (ROOT, ROOT / "src", ROOT / "src" / "bunker_exudyn", ROOT / "tests")):
+                stale.append(f"{path.relative_to(ROOT)}: {ref}")
+        for m in DOTTED_REFERENCE.finditer(text):
+            if not _resolves(m.group(0)):
+                stale.append(f"{path.relative_to(ROOT)}: {m.group(0)}")
+        if path.suffix == ".py":
+            for m in ROLE_REFERENCE.finditer(text):
+                if "." in m.group(1) and not any(_resolves(c + m.group(1)) for c in _module_contexts(path)):
+                    stale.append(f"{path.relative_to(ROOT)}: role {m.group(1)}")
+    assert not stale, stale

@@ -1,6 +1,6 @@
 """Soil test rigs on the vehicle's contact code against the Bekker-Wong closed forms (paper Sec. 2.4).
 
-The oracles are :mod:`terramechanics.closed_form` (uniform pressure under a rigid plate/track,
+The oracles are :mod:`bunker_exudyn.physics.closed_form` (uniform pressure under a rigid plate/track,
 docs/terramechanics.md §1-4). The rigs compute everything with ``contact.element_ground_wrench``.
 """
 from __future__ import annotations

@@ -5,9 +5,9 @@ One ``ObjectGenericODE2`` over every belt-element and wheel node carries
 * the belt bushings between consecutive elements (Exudyn's ``RigidBodySpringDamper`` law:
   f = K u + D u', u = relative displacement and Tait-Bryan angles in the first marker's frame,
   paper Sec. 2.2; :func:`~bunker_exudyn.model.belt_interactions.bushing_deformation`),
-* the roller-belt contacts of the active (wheel, element) pairs (:func:`track.roller_contact.roller_wrench`,
+* the roller-belt contacts of the active (wheel, element) pairs (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`,
   paper Sec. 2.3), with the kinematics of the pair connectors of the reference path,
-* the belt-terrain contacts of the active elements (:func:`terramechanics.contact.element_terrain_wrench`,
+* the belt-terrain contacts of the active elements (:func:`~bunker_exudyn.physics.element_contact.element_terrain_wrench`,
   paper Sec. 2.4),
 
 so that the forces and their Jacobian enter Exudyn's implicit solve from two compiled calls (the
@@ -20,7 +20,7 @@ so pair changes only change index arrays, never Exudyn objects.
 Generalized forces. A force F (world) at the body-fixed point b of an Euler-parameter node and a
 torque T (world) give Q_x = F and Q_e = G_loc(e)^T (b x A^T F + A^T T), the virtual work of the
 body-frame moment on omega_loc = G_loc(e) e_t (Exudyn's marker Jacobians for unit e; measured
-equal to the connectors' residual to 1e-16 relative, tests/unit/test_compiled_forces.py).
+equal to the connectors' residual to 1e-16 relative, tests/model/test_compiled_forces.py).
 
 Jacobian. Exudyn asks for the Jacobian of the object's left-hand side, -(f_q dQ/dq + f_v dQ/dq_t)
 with its factors f_q, f_v. Each interaction depends on one or two nodes; its 7 x 7 or 14 x 14

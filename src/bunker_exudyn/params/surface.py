@@ -18,7 +18,7 @@ Kinds
               :func:`plane_rows`. Within a step the surface under a point is then its tangent
               plane at the point's position at the start of the step: the error is
               0.5 |z''| d^2 for a point that moved d since (0.5 mm per ms at 0.5 m/s), measured in
-              tests/unit/test_terrain_surface.py.
+              tests/unit/test_terrain.py.
 
 A ``Surface`` is ``(kind, params, x_m, y_m, inv_dx, inv_dy, coefficients, cell_soil, memory,
 max_sinkage_m)``: kind (int), params (8 floats), the grid axes and inverse cell widths (1-element

@@ -122,7 +122,7 @@ class Wheel:
     contact_length_m: float = _pos("m", 2.0)  # L of the contact-stiffness formula (docs/authors_model.md §5)
     contact_width_m: float = _pos("m", 2.0)  # lar of the tilt-stiffness formula
     # drag of the wheel's bearings and seals against its carrier (a constant torque opposing the
-    # spin, bunker_exudyn.model.bearings); 0 = frictionless bearings (the authors' model)
+    # spin, bunker_exudyn.simulation.runner.WheelBearings); 0 = frictionless bearings (the authors' model)
     bearing_drag_torque_N_m: float = _nonneg("N m", 100.0)
 
     @property

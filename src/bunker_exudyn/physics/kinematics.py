@@ -37,7 +37,7 @@ def rotation_xyz_column_z(angles) -> tuple[float, float, float]:
 # --------------------------------------------------------------------------------------------
 # Rigid-body kinematics of Exudyn's Euler-parameter nodes, compiled (used inside the implicit
 # solve by bunker_exudyn.model.compiled_forces; each formula is Exudyn's, checked against its node
-# outputs and connector residuals in tests/unit/test_compiled_forces.py)
+# outputs and connector residuals in tests/model/test_compiled_forces.py)
 # --------------------------------------------------------------------------------------------
 from bunker_exudyn.jit import compiled
 import numpy as np  # noqa: E402

@@ -130,7 +130,7 @@ def remember_contacts(surface, planes, soils, world, rot, point_element, reals, 
     Parameters
     ----------
     surface : tuple
-        The run's :data:`~bunker_exudyn.params.surface.Surface` with memory (its z_u grid is
+        The run's compiled surface tuple (:func:`bunker_exudyn.params.surface.with_memory`) with memory (its z_u grid is
         updated in place); ``planes``, ``soils``: as for the contact law.
     world : ndarray (n_points, 3)
         World positions of the points. [m]

@@ -155,7 +155,7 @@ class FilteredSpeeds:
     dw/dt = (w_ref - w) 2 pi f_c with w(0) = w_ref(0) and angle(0) = 0, solved in closed form
     for the piecewise-linear reference of a :class:`SprocketSpeedProfile` (exact up to
     rounding; no time stepping). Build it with :meth:`from_profile` or
-    :meth:`SprocketSpeedProfile.filtered`.
+    :meth:`~bunker_exudyn.simulation.inputs.SprocketSpeedProfile.filtered`.
 
     Parameters
     ----------

@@ -142,7 +142,7 @@ class Runner:
 
     ``checkpoint(channels, stats, t)`` is called about every ``checkpoint_every_s`` of wall time
     with the channels recorded so far, so that a run killed mid-way keeps its data up to the
-    last checkpoint (see :meth:`Study.run`). ``horizon_s`` is the latest time ``advance`` will
+    last checkpoint (see :meth:`~bunker_exudyn.simulation.study.Study.run`). ``horizon_s`` is the latest time ``advance`` will
     be asked for (it sets Exudyn's step bookkeeping; the step size stays ``settings.step_s``).
     ``start_s`` is the time of the system's initial state (later than 0 when it was restored
     from a settled state, see :mod:`bunker_exudyn.simulation.settling`). [s]

@@ -157,7 +157,7 @@ def state_time(t_step_end_s: float, step_size_s: float) -> float:
 
     Exudyn calls the pre-step function with the END time of the step it is about to compute,
     while the system still holds the state at the step's start (checked in
-    tests/unit/test_state_time.py); samples taken there belong to ``t - h``.
+    tests/model/test_state_time.py); samples taken there belong to ``t - h``.
     """
     return t_step_end_s - step_size_s
 

@@ -182,7 +182,7 @@ def _series_split_soft(s: float, k_soil: float, n: float, k_rubber_Pa_per_m: flo
                        a: float) -> tuple[float, float, float]:
     """:func:`series_sinkage_split` for s > 0, k_soil > 0 and a finite rubber, given
     ``a = k_soil cos(theta) / k_r > 0``: (dz [m], dl [m], p [Pa]). Scalar math only: the
-    compiled terrain law compiles this function itself (terramechanics/contact_compiled.py)."""
+    compiled terrain law compiles this function itself (physics/element_contact.py)."""
     if n == 1.0:
         dz = s / (1.0 + a)
         p = k_soil * dz

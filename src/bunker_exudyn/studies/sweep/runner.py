@@ -39,7 +39,7 @@ def build_point_study(base: Mapping[str, Any], values: Mapping[str, Any]) -> Any
     Parameters
     ----------
     base : Mapping
-        ``study`` and base options (:attr:`SweepSpec.base`). [units of the options]
+        ``study`` and base options (:attr:`~bunker_exudyn.studies.sweep.spec.SweepSpec.base`). [units of the options]
     values : Mapping
         Path -> value of the point. [units of the quantities]
 
@@ -68,7 +68,7 @@ class PointTask:
     index : int
         Point number. [-]
     base : Mapping
-        :attr:`SweepSpec.base`. [units of the options]
+        :attr:`~bunker_exudyn.studies.sweep.spec.SweepSpec.base`. [units of the options]
     values : Mapping
         Path -> value of the point. [units of the quantities]
     metrics : tuple of Metric
