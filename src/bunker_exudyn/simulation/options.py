@@ -25,7 +25,7 @@ from bunker_exudyn.physics.soil_memory import MemorySettings
 from bunker_exudyn.schema import Range, checked_number
 from bunker_exudyn.simulation.commands import MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.simulation.solver import SolverSettings
+from bunker_exudyn.simulation.solver import SOLVER_RANGES, SolverSettings
 from bunker_exudyn.simulation.study import (
     MAX_RUN_S, Study, StudyError, default_settle_s, rest_inputs, step_steer_inputs, straight_inputs)
 
@@ -66,9 +66,9 @@ RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
     "duration": OptionField("float", Range(0.0, MAX_RUN_S, lo_open=True, unit="s")),
     "elements": OptionField("int", Range(20, 1000)),
     "settle_s": OptionField("float", Range(0.0, 10.0, unit="s")),
-    "step_s": OptionField("float", Range(1e-5, 0.01, unit="s")),
-    "newton_tolerance": OptionField("float", Range(1e-10, 1e-2)),
-    "newton_acceleration": OptionField("int", Range(0, 20)),
+    "step_s": OptionField("float", SOLVER_RANGES["step_s"]),
+    "newton_tolerance": OptionField("float", SOLVER_RANGES["newton_relative_tolerance"]),
+    "newton_acceleration": OptionField("int", SOLVER_RANGES["newton_acceleration_memory"]),
     "v_m_per_s": OptionField("float", Range(-MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s")),
     "omega_rad_per_s": OptionField("float", Range(-MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s")),
     "sprocket_speed_rad_per_s": OptionField("float", Range(-MAX_ABS_SPROCKET_SPEED_RAD_PER_S,

@@ -8,6 +8,24 @@ import exudyn as exu
 import numpy as np
 
 from bunker_exudyn.model.vehicle import FORCE_PATHS
+from bunker_exudyn.schema import Range
+
+#: The allowed values of the settings a user sets, declared once: SolverSettings checks them and
+#: the run options (simulation/options.py: CLI, sweeps, the stepping API) take their ranges from here.
+SOLVER_RANGES: dict[str, Range] = {
+    "step_s": Range(1e-5, 0.01, unit="s"),
+    "record_interval_s": Range(1e-4, 1.0, unit="s"),
+    "newton_relative_tolerance": Range(1e-10, 1e-2),
+    "newton_absolute_tolerance": Range(0.0, 1e3),
+    "spectral_radius": Range(0.0, 1.0),
+    "newton_contractivity": Range(0.0, 1.0),
+    "settling_jacobian_reuse_after_s": Range(0.0, 100.0, unit="s"),
+    "max_newton_iterations": Range(1, 1000),
+    "step_recovery_steps": Range(1, 1000),
+    "newton_acceleration_memory": Range(0, 20),
+}
+#: Which of SOLVER_RANGES are integers.
+INTEGER_SETTINGS = ("max_newton_iterations", "step_recovery_steps", "newton_acceleration_memory")
 
 
 @dataclass(frozen=True)
@@ -88,18 +106,13 @@ class SolverSettings:
     def __post_init__(self) -> None:
         if self.force_path not in FORCE_PATHS:
             raise ValueError(f"SolverSettings.force_path must be one of {FORCE_PATHS}, got {self.force_path!r}")
-        for name, lo, hi in (("step_s", 1e-5, 0.01), ("record_interval_s", 1e-4, 1.0),
-                             ("newton_relative_tolerance", 1e-14, 0.1), ("newton_absolute_tolerance", 0.0, 1e3),
-                             ("spectral_radius", 0.0, 1.0), ("newton_contractivity", 0.0, 1.0),
-                             ("settling_jacobian_reuse_after_s", 0.0, 100.0)):
+        for name, allowed in SOLVER_RANGES.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
-                raise ValueError(f"SolverSettings.{name} must be a number in [{lo:g}, {hi:g}], got {value!r}")
-        for name, lo, hi in (("max_newton_iterations", 1, 1000), ("step_recovery_steps", 1, 1000),
-                             ("newton_acceleration_memory", 0, 20)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise ValueError(f"SolverSettings.{name} must be an integer in [{lo}, {hi}], got {value!r}")
+            integer = name in INTEGER_SETTINGS
+            kinds = (int,) if integer else (int, float)
+            if isinstance(value, bool) or not isinstance(value, kinds) or not allowed.contains(value):
+                what = "an integer" if integer else "a number"
+                raise ValueError(f"SolverSettings.{name} must be {what} in {allowed.text()}, got {value!r}")
 
 
 class SimulationDiverged(RuntimeError):
