@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies import rig
+from bunker_exudyn.studies import rig, rig_memory
 
 PLATE = ["rig", "plate-sinkage", "--soil", "sandy_loam_paper", "--load-N", "900", "--width-m", "0.15",
          "--length-m", "0.6"]
@@ -91,7 +91,7 @@ def test_plate_cycle_and_passes_on_a_soil_with_memory(capsys):
     code, out, _ = _run(["rig", "plate-sinkage", *soil, "--length-m", "0.5", "--load-N", "2000", "--points", "21",
                          "--then-N", "600", "2000"], capsys)
     assert code == 0
-    expected = rig.plate_cycle("sandy_loam_paper_plastic", (2000.0, 600.0, 2000.0), 0.15, 0.5, points=21).as_dict()
+    expected = rig_memory.plate_cycle("sandy_loam_paper_plastic", (2000.0, 600.0, 2000.0), 0.15, 0.5, points=21).as_dict()
     assert json.loads(out) == json.loads(json.dumps(expected))
     code, out, _ = _run(["rig", "passes", *soil, "--length-m", "0.3", "--load-N", "800", "--travel-m", "0.2",
                          "--step-m", "0.01"], capsys)

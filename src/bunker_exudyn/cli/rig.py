@@ -6,6 +6,7 @@ import json
 from bunker_exudyn.cli.common import Parser, UsageError, positive
 from bunker_exudyn.params.soils import SoilError, load_soil
 from bunker_exudyn.studies import rig as soil_rig
+from bunker_exudyn.studies import rig_memory
 from bunker_exudyn.studies.rig import DEFAULT_POINTS, MAX_PLATE_SIZE_M, MAX_POINTS, MIN_PLATE_SIZE_M
 
 
@@ -53,12 +54,12 @@ def command(args) -> int:
         raise UsageError(f"--soil {exc}") from None
     try:
         if args.rig == "plate-sinkage" and args.then_N:
-            result = soil_rig.plate_cycle(soil, (args.load_N, *args.then_N), args.width_m, args.length_m,
+            result = rig_memory.plate_cycle(soil, (args.load_N, *args.then_N), args.width_m, args.length_m,
                                           points=args.points)
         elif args.rig == "plate-sinkage":
             result = soil_rig.plate_sinkage(soil, args.load_N, args.width_m, args.length_m, points=args.points)
         elif args.rig == "passes":
-            result = soil_rig.track_passes(soil, args.load_N, args.width_m, args.length_m, passes=args.passes,
+            result = rig_memory.track_passes(soil, args.load_N, args.width_m, args.length_m, passes=args.passes,
                                            travel_m=args.travel_m, ramp_angle_deg=args.ramp_angle_deg,
                                            step_m=args.step_m)
         else:

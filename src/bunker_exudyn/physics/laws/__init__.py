@@ -8,8 +8,7 @@ Section 2.4 ("Track-terrain interaction"), in the form used by the authors' Mode
 The laws, by what they describe: :mod:`.pressure` (Bekker pressure-sinkage in series with the
 rubber), :mod:`.shear` (friction cap, Janosi-Hanamoto, slip direction), :mod:`.soil_thrust`
 (bulldozing, grouser traction, the 1 mm rule); the soil with memory (Wong's repetitive-loading
-response, unloading and reloading along a line of slope k_u = k_0 + A_u z_u) is in :mod:`.pressure`
-too. This package gathers them. Two flavours of every law:
+response, unloading and reloading along a line of slope k_u = k_0 + A_u z_u) is in :mod:`.memory`. This package gathers them. Two flavours of every law:
 
 * scalar functions (``bekker_pressure``, ``series_sinkage_split``, ...) take and return floats
   and use :mod:`math` only. They are compiled by numba (:func:`bunker_exudyn.jit.compiled`) and
@@ -34,10 +33,12 @@ from __future__ import annotations
 import numpy as np
 
 from bunker_exudyn.jit import vectorised
+from bunker_exudyn.physics.laws.memory import (
+    memory_soil_pressure, memory_stored_energy_per_area, permanent_sinkage, series_pressure_with_memory,
+    series_split_with_memory, unloading_stiffness)
 from bunker_exudyn.physics.laws.pressure import (
-    COS_THETA_MIN, bekker_modulus, bekker_pressure, memory_soil_pressure, memory_stored_energy_per_area,
-    permanent_sinkage, series_damping, series_pressure, series_pressure_with_memory, series_sinkage_split,
-    series_split_with_memory, series_stiffness, series_stored_energy_per_area, unloading_stiffness)
+    COS_THETA_MIN, bekker_modulus, bekker_pressure, series_damping, series_pressure, series_sinkage_split,
+    series_stiffness, series_stored_energy_per_area)
 from bunker_exudyn.physics.laws.shear import (
     SLIP_SPEED_MIN_M_PER_S, janosi_shear_stress, shear_strength_cap, slip_direction, speed_ramp)
 from bunker_exudyn.physics.laws.soil_thrust import (
