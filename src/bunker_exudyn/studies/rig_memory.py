@@ -17,32 +17,11 @@ from bunker_exudyn.physics import laws
 from bunker_exudyn.physics.element_contact import (
     ContactPoint, TerrainTables, element_ground_wrench, point_tables, soil_constants)
 from bunker_exudyn.physics.soil_memory import SoilMemory
+from bunker_exudyn.studies.rig import (
+    DEFAULT_MAX_SINKAGE_M, _NO_ROTATION, RigError, _check, _check_plate, _empty_output, _free_state, _soil_and_contact,
+    equilibrium_sinkage, plate_contact_points)
 
 __all__ = ["PlateCycle", "TrackPasses", "plate_cycle", "track_passes"]
-
-#: Contact points along the plate length (both edges included) by default [-].
-DEFAULT_POINTS: int = 201
-#: Largest number of points accepted (the cost grows as points^2 in the march) [-].
-MAX_POINTS: int = 5000
-#: Deepest plate sinkage a rig accepts; a load that sinks the plate deeper is refused
-#: (the Bekker fits are for sinkages of the order of the plate width) [m].
-DEFAULT_MAX_SINKAGE_M: float = 0.3
-#: Track speed relative to the plate; the slip speed is i V_t, and below the contact's
-#: regularisation speed (0.01 m/s) the shear is scaled down, as in the vehicle [m/s].
-DEFAULT_TRACK_SPEED_M_PER_S: float = 1.0
-_IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
-_NO_ROTATION = (0.0, 0.0, 0.0)
-#: Largest accepted ``max_sinkage_m`` [m].
-MAX_SINKAGE_LIMIT_M: float = 1.0
-#: Height of the return slot above the plate face: out of contact at any accepted sinkage [m].
-_RETURN_SLOT_LIFT_M: float = 2.0 * MAX_SINKAGE_LIMIT_M
-#: Samples of the compaction-work integral (graded towards the surface) [-].
-_COMPACTION_SAMPLES: int = 400
-#: Decades between the upper and lower end of the sinkage bracket (log-space solve) [-].
-_SINKAGE_BRACKET_DECADES: float = 300.0
-from bunker_exudyn.studies.rig import (
-    RigError, _check, _check_plate, _empty_output, _free_state, _soil_and_contact, equilibrium_sinkage,
-    plate_contact_points)
 
 
 #: Node spacing of the rigs' memory grid [m] (the plates are uniform, so it only sets how
