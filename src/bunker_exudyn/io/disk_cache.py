@@ -62,8 +62,6 @@ def read_entry(path: Path, key_text: str, max_bytes: int = MAX_ENTRY_BYTES) -> A
     that is not UTF-8 JSON (NaN and infinities refused), an entry of another schema or made for
     another key."""
     data = read_regular_file(path, max_bytes)
-    if len(data) > max_bytes:
-        raise ValueError(f"{path}: larger than {max_bytes} bytes")
     entry = json.loads(data.decode("utf-8"), parse_constant=_no_constant)
     if not isinstance(entry, dict) or entry.get("schema") != ENTRY_SCHEMA or entry.get("key") != key_text:
         raise ValueError(f"{path}: not the entry of this key")

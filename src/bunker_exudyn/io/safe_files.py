@@ -19,6 +19,7 @@ import contextlib
 import os
 import secrets
 import stat
+import time
 from pathlib import Path
 from typing import Iterator
 
@@ -106,7 +107,6 @@ def remove_stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
     """Remove the temporary files of this module in ``folder`` (not below it) that no process is
     writing any more: those not modified for an hour. Returns what was removed; errors are
     ignored (a folder that cannot be listed, a file another process removed)."""
-    import time
     removed = []
     with contextlib.suppress(OSError):
         for entry in os.scandir(folder):

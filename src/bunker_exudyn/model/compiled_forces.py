@@ -59,6 +59,8 @@ FD_STEP = 1e-9
 #: velocity switches (tanh(1000 v) of bulldozing and grouser traction); the round-off floor is
 #: then eps |x| / 1e-10, ~2e-6 relative at |x| ~ 1 m (measured in the Jacobian test).
 COMBINED_STEP = 1e-10
+#: Every interaction kind (bushings, pairs, terrain): the solver's Jacobian, made once.
+_ALL_KINDS = np.ones(3, dtype=np.bool_)
 
 
 @compiled
@@ -424,7 +426,7 @@ class CompiledForces:
         """Triplets (n, 3) of -(factor_q dQ/dq + factor_v dQ/dq_t) in object coordinates, of the
         interaction ``kinds`` (bushings, pairs, terrain) asked for."""
         n = belt_jacobian(np.array(q), np.array(q_t), self.index, self.reference, *self._states, self.bushings,
-                          self.pairs, self.terrain, float(factor_q), float(factor_v), np.array(kinds, dtype=np.bool_),
+                          self.pairs, self.terrain, float(factor_q), float(factor_v), _ALL_KINDS if kinds == (True, True, True) else np.array(kinds, dtype=np.bool_),
                           self._triplets)
         return self._triplets[:n]
 
