@@ -182,7 +182,8 @@ def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
     dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z = pair_kinematics(ke, kw, pos, rot, vel, omega,
                                                                                pairs, item)
     law = laws[law_rows[item]]
-    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law)
+    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law,
+                                                     pairs[7][item, 0], pairs[7][item, 1])
     fx, fy, fz = from_frame(rot, ke, f_t, f_l, f_n)
     tx, ty, tz = from_frame(rot, ke, m_x, m_y, m_z)
     for c in range(NODE_COORDINATES):

@@ -152,7 +152,8 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
             else:
                 dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, axis_x, axis_y, axis_z = pair_kinematics(
                     nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
-                stored = wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z, laws[pairs[4][item]])
+                stored = wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z, laws[pairs[4][item]],
+                                                  pairs[7][item, 0], pairs[7][item, 1])
                 out[EN_PAIR_POWER] += power
                 out[EN_PAIR_STORED] += stored
                 if pairs[4][item] == SPROCKET_LAW_ROW:
@@ -354,7 +355,9 @@ class CompiledForces:
         cap = self.pair_capacity
         self._pair_arrays = (np.zeros(1, dtype=np.int64), np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64),
                              np.zeros((cap, 3)), np.zeros(cap, dtype=np.int64))
-        self.pairs = (*self._pair_arrays, self.pair_laws, float(self.face_offset_m))
+        self._flat_anchor_x = None  # the bushings' anchors along x before set_element_chords [m]
+        self._pair_shape = np.zeros((cap, 2))  # the belt's inner surface at each pair: curvature [1/m], sag [m]
+        self.pairs = (*self._pair_arrays, self.pair_laws, float(self.face_offset_m), self._pair_shape)
         element_node, point_start, point_count = self.terrain_static[:3]
         self._terrain_count = np.zeros(1, dtype=np.int64)
         self._terrain_active = np.zeros(len(element_node), dtype=np.int64)
@@ -380,13 +383,27 @@ class CompiledForces:
         self.reference = np.ascontiguousarray(reference[self.index[:, None] + np.arange(NODE_COORDINATES)])
 
     # -- per-step tables -------------------------------------------------------------------
-    def set_pairs(self, elements: np.ndarray, wheels: np.ndarray, anchors: np.ndarray, law_rows: np.ndarray) -> None:
+    def set_pairs(self, elements: np.ndarray, wheels: np.ndarray, anchors: np.ndarray, law_rows: np.ndarray,
+                  shape: np.ndarray) -> None:
         """Active pairs: object node indices of element and wheel, marker anchor on the element
-        (element frame) [m], law row."""
+        (element frame) [m], law row, the belt's inner surface there (n, 2): curvature [1/m] and sag [m] (the
+        cylinder law's; :func:`~bunker_exudyn.physics.cylinder_contact.face_shape`)."""
         count, e, w, a, rows = self._pair_arrays
         n = len(elements)
         count[0] = n
         e[:n], w[:n], a[:n], rows[:n] = elements, wheels, anchors, law_rows
+        self._pair_shape[:n] = shape
+
+    def set_element_chords(self, elements: np.ndarray, shortening_m: np.ndarray, previous: np.ndarray) -> None:
+        """Shorten the hinge chord of each element in ``elements`` (indices into the element
+        tables; ``previous``: the element before each, of the same track) by ``shortening_m``
+        [m]: its front and rear bushing anchors move inwards by half of it each
+        (:func:`~bunker_exudyn.physics.belt.chord_shortening`; 0: the element's own length)."""
+        if self._flat_anchor_x is None:
+            self._flat_anchor_x = (self.bushings[2][:, 0].copy(), self.bushings[3][:, 0].copy())
+        front, rear = self._flat_anchor_x
+        self.bushings[2][elements, 0] = front[elements] - 0.5 * shortening_m  # bushing e: e's front
+        self.bushings[3][previous, 0] = rear[previous] + 0.5 * shortening_m  # bushing e-1: e's rear
 
     def set_terrain_elements(self, active: np.ndarray) -> None:
         """Active terrain elements (indices into the element tables)."""

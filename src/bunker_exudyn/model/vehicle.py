@@ -149,10 +149,11 @@ class VehicleBuilder:
         if force_path == "connectors" and (params.belt.bushing_damping == "hysteretic"
                                            or params.roller_contact.contact_model != "authors"
                                            or params.roller_contact.sprocket_drive != "authors"
-                                           or params.roller_contact.force_point != "step_anchor"):
+                                           or params.roller_contact.force_point != "step_anchor"
+                                           or params.belt.wrap_geometry != "polygon"):
             raise ValueError("the connectors force path has the authors' belt and roller laws only; the hysteretic "
-                             "belt, the cylinder contact and the force under the wheel centre need "
-                             "force_path='compiled'")
+                             "belt, the cylinder contact, the force under the wheel centre and the continuous "
+                             "wrap geometry need force_path='compiled'")
         self.p = params
         self.force_path = force_path
         self.n = elements_per_track

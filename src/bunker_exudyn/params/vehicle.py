@@ -78,6 +78,11 @@ _MAX_DAMPING_RATIO_S = 10.0
 #: the viscous equivalent of a loss factor at one frequency, or rate-independent hysteresis
 #: (:func:`bunker_exudyn.physics.belt.hysteresis_stiffness`).
 BUSHING_DAMPING_MODELS = ("authors", "loss_factor", "hysteretic")
+#: The belt's geometry where it wraps a wheel: "polygon" (the rigid elements' flat faces and
+#: hinge chords, the authors' model) or "continuous" (the continuous belt the elements stand for:
+#: contact surfaces on the offset curves of the pitch line, chords as long as the arc between
+#: hinges; physics.cylinder_contact.surface_shape, model.contact_manager).
+WRAP_GEOMETRIES = ("polygon", "continuous")
 #: Roller-belt contact laws (RollerContact.contact_model): the authors' point law under the wheel
 #: centre with the tanh window, or the wheel's cylinder against each element's flat face
 #: (:mod:`bunker_exudyn.physics.cylinder_contact`).
@@ -225,6 +230,8 @@ class Belt:
     bushing_loss_factor: float = _nonneg("-", 2.0)
     bushing_loss_reference_frequency_Hz: float = _pos("Hz", 1.0e4)
     element_inertia_scale: float = _pos("-", 1.0e3)
+    # the wrapped belt's contact surfaces and length (WRAP_GEOMETRIES)
+    wrap_geometry: str = field(default="polygon", metadata={"choices": WRAP_GEOMETRIES})
 
     @property
     def length_m(self) -> float:

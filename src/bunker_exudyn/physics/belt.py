@@ -89,6 +89,19 @@ def element_modal_masses(belt: Belt, element_length_m: float) -> tuple[float, ..
             half * (l * l + b * b) / 12.0)
 
 
+def chord_shortening(mean_bend_rad, element_length_m: float):
+    """How much shorter than the arc it stands for an element's hinge chord is: a continuous belt
+    bent at the pitch-line curvature kappa_p = theta / l (theta the mean bend at the element's two
+    hinges) holds the length l between two hinges along the arc, whose chord is (2 / kappa_p)
+    sin(kappa_p l / 2) = l (1 - theta^2 / 24 + ...). A rigid element keeps its hinges l apart, so
+    a polygon belt wrapped on a wheel is longer than the belt by l theta^2 / 24 per element
+    (0.14 mm per element on the sprocket at 76 elements, ~3 mm around the track), which the
+    tensioner takes up: tension and load split then depend on the element count. [m] (floats or
+    arrays, bends [rad])"""
+    theta = np.asarray(mean_bend_rad)
+    return element_length_m * theta * theta / 24.0
+
+
 def modal_loss_damping(stiffness: float, modal_mass: float, loss_factor: float) -> float:
     """Viscous damping that gives the mode of a spring K on a modal mass m the loss of a material
     of loss factor eta: the damping ratio zeta = eta / 2 at resonance (Nashif, Jones & Henderson,

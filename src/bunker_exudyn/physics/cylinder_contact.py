@@ -1,4 +1,4 @@
-"""A wheel's cylinder against one belt element's flat inner face: the contact law of the
+"""A wheel's cylinder against one belt element's inner face: the contact law of the
 ``physical`` profile (``roller_contact.contact_model = "cylinder"``).
 
 The authors' law (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`, paper Sec. 2.3)
@@ -25,6 +25,12 @@ element its cylinder overlaps, each over the part of its flat face the cylinder 
   centre line), where the belt's hinge line runs and a tooth would push.
 * **Lateral guidance and tilt**: the authors' springs (Sec. 2.3), shared between the elements
   in proportion to the part of the contact length each holds.
+* **Which surface** (``belt.wrap_geometry``): the element's flat face (``polygon``), or the
+  continuous belt's inner surface the element stands for (``continuous``), rebuilt from the
+  bends at its two hinges (:func:`surface_shape`, :func:`surface_height`): on a wrapped wheel
+  the flat face is a chord that cuts into the wheel by l^2 / (8 r_p), the continuous surface is
+  the wheel's circle. The same module puts the terrain points on the outer surface
+  (:func:`shift_points_to_surface`).
 
 Element frame: x along the belt, y lateral, z the normal towards the wheel; all inputs and
 outputs as in :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`.
@@ -48,22 +54,75 @@ _GAUSS_W = np.array([0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
                      0.3607615730481386, 0.1713244923791704])
 
 
+#: Largest surface curvature the law takes, as a fraction of the wheel's 1/R: a surface bent as
+#: tightly as the wheel would touch it everywhere at once and the overlap's ends would stop being
+#: roots of g. The inner surface of a belt wrapped on the wheel has kappa_i = 1/R to O(l^2 / R^2)
+#: (:func:`surface_shape`); the clamp leaves at most 0.5 % of the flat face's l^2 / (8 R) (6 um on
+#: the sprocket at 80 elements). [-]
+MAX_CURVATURE_FRACTION = 0.995
+
+
 @compiled
-def overlap_interval(dx: float, dz: float, radius_m: float, half_length_m: float) -> tuple[float, float, float]:
-    """Where the circle of radius R centred at (d_x, d_z) enters the face z = 0, |x| <= l/2.
+def surface_height(x_m, curvature_per_m, sag_m):
+    """Height of the continuous belt's surface over the element's flat face at x along it,
+    towards the inner side: kappa_s x^2 / 2 - s (:func:`surface_shape`; negative: outwards, away
+    from the wrap's centre). [m]"""
+    return 0.5 * curvature_per_m * x_m * x_m - sag_m
+
+
+@compiled
+def face_overlap(u, dx, dz, radius_m, curvature_per_m, sag_m):
+    """Overlap g of the circle (radius R, centre (d_x, d_z)) with the belt's inner surface at
+    u = x - d_x from the centre, the surface bent by kappa and sunk by s in the middle
+    (:func:`surface_shape`, :func:`surface_height`): z_f(x) = kappa x^2 / 2 - s, g = sqrt(R^2 - u^2) - d_z + z_f(x); and
+    its slope dg/du. [m], [-]"""
+    root = math.sqrt(max(radius_m * radius_m - u * u, 1e-30))
+    x = u + dx
+    return root - dz + surface_height(x, curvature_per_m, sag_m), -u / root + curvature_per_m * x
+
+
+@compiled
+def overlap_interval(dx, dz, radius_m, half_length_m, curvature_per_m, sag_m):
+    """Where the circle of radius R centred at (d_x, d_z) overlaps the face |x| <= l/2, the face
+    bent by kappa and sunk by s (:func:`face_overlap`; kappa = s = 0: flat).
 
     Returns (x_1, x_2, a): the overlap's ends on the face (x_2 <= x_1: no contact) [m] and the
-    half chord a = sqrt(R^2 - d_z^2) of the whole overlap (0 if the circle does not reach the
-    face plane) [m].
+    half length a of the whole overlap (its chord for a flat face; 0 without contact) [m].
+    The ends are the roots of g: exact for a flat face, else from the parabolic approximation
+    of the circle refined by two Newton steps on g (1e-12 m).
     """
-    if dz <= 0.0 or dz >= radius_m:
+    kappa = min(curvature_per_m, MAX_CURVATURE_FRACTION / radius_m)
+    if kappa == 0.0 and sag_m == 0.0:
+        if dz <= 0.0 or dz >= radius_m:
+            return 0.0, 0.0, 0.0
+        a = math.sqrt(radius_m * radius_m - dz * dz)
+        return max(-half_length_m, dx - a), min(half_length_m, dx + a), a
+    # g(u) ~ A u^2 + B u + C with A < 0 (kappa < 1/R)
+    qa = 0.5 * (kappa - 1.0 / radius_m)
+    qb = kappa * dx
+    qc = radius_m - dz + 0.5 * kappa * dx * dx - sag_m
+    disc = qb * qb - 4.0 * qa * qc
+    if disc <= 0.0:
         return 0.0, 0.0, 0.0
-    a = math.sqrt(radius_m * radius_m - dz * dz)
-    return max(-half_length_m, dx - a), min(half_length_m, dx + a), a
+    lo = (-qb + math.sqrt(disc)) / (2.0 * qa)
+    hi = (-qb - math.sqrt(disc)) / (2.0 * qa)
+    limit = 0.999999 * radius_m
+    ends = np.empty(2)
+    for k in range(2):
+        u = lo if k == 0 else hi
+        for _ in range(2):
+            u = min(max(u, -limit), limit)
+            g, slope = face_overlap(u, dx, dz, radius_m, kappa, sag_m)
+            if slope != 0.0:
+                u -= g / slope
+        ends[k] = min(max(u, -limit), limit)
+    if ends[1] <= ends[0]:
+        return 0.0, 0.0, 0.0
+    return max(-half_length_m, dx + ends[0]), min(half_length_m, dx + ends[1]), 0.5 * (ends[1] - ends[0])
 
 
 @compiled
-def cylinder_line_load(dx, dz, vx, vz, law):
+def cylinder_line_load(dx, dz, vx, vz, law, curvature_per_m, sag_m):
     """The normal line load of the cylinder on one element's face, integrated.
 
     Parameters
@@ -74,6 +133,10 @@ def cylinder_line_load(dx, dz, vx, vz, law):
         Rates of d_x and d_z (the wheel centre against the element). [m/s]
     law : ndarray
         :func:`~bunker_exudyn.physics.roller_contact.law_vector` of the wheel.
+    curvature_per_m, sag_m : float
+        The belt's inner surface at this element, from the bends at its two hinges
+        (:func:`surface_shape`; both 0: the flat face): its curvature [1/m] and its depth below
+        the face plane in the middle [m].
 
     Returns
     -------
@@ -83,7 +146,8 @@ def cylinder_line_load(dx, dz, vx, vz, law):
         the length of the face in contact [m]. All zero without contact.
     """
     radius, k_w = law[LAW_RADIUS], law[LAW_WINKLER]
-    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH])
+    kappa = min(curvature_per_m, MAX_CURVATURE_FRACTION / radius)
+    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], kappa, sag_m)
     if x2 <= x1:
         return 0.0, 0.0, 0.0, 0.0, 0.0
     beta, rate_scale = law[LAW_HYSTERESIS], law[LAW_HYSTERESIS_RATE]
@@ -100,10 +164,10 @@ def cylinder_line_load(dx, dz, vx, vz, law):
             x = mid + half * _GAUSS_X[i]
             u = x - dx
             root = math.sqrt(max(radius * radius - u * u, 1e-30))
-            g = root - dz
+            g = root - dz + surface_height(x, kappa, sag_m)
             if g <= 0.0:
                 continue
-            slope = u / root  # tan phi: dg/dd_x
+            slope = u / root  # dg/dd_x (the face's bend depends on x only)
             q = k_w * g
             if beta > 0.0:  # loading (g' > 0) carries more than unloading
                 q *= 1.0 + beta * math.tanh((slope * vx - vz) / rate_scale)
@@ -117,23 +181,24 @@ def cylinder_line_load(dx, dz, vx, vz, law):
 
 
 @compiled
-def contact_share(dx, dz, law) -> float:
+def contact_share(dx, dz, law, curvature_per_m, sag_m) -> float:
     """The share of the wheel's lateral guidance and tilt springs this element takes: the part
     of the overlap's chord 2a on its face, times the authors' normal window in d_z (paper Sec.
     2.3), so that the shares of the elements under a wheel add to the window. [-]"""
     radius = law[LAW_RADIUS]
-    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH])
+    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], curvature_per_m, sag_m)
     if x2 <= x1 or a <= 0.0:
         return 0.0
     return 0.5 * (math.tanh(-law[LAW_KAPPA] * (dz - radius)) + 1.0) * (x2 - x1) / (2.0 * a)
 
 
 @compiled
-def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
+def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvature_per_m, sag_m):
     """Contact force and torque on the WHEEL, element frame (see the module docstring).
 
-    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`. The element
-    receives the opposite force at the wheel centre and the opposite torque.
+    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`, plus the inner
+    surface's curvature [1/m] and sag [m] (:func:`cylinder_line_load`). The element receives the opposite force at
+    the wheel centre and the opposite torque.
 
     Returns
     -------
@@ -142,10 +207,10 @@ def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
         centre [N m] (of the tangential and lateral forces at the contact and the tilt springs;
         the normal load acts through the centre).
     """
-    f_x, f_n, x_c, _energy, _length = cylinder_line_load(dx, dz, vx, vz, law)
+    f_x, f_n, x_c, _energy, _length = cylinder_line_load(dx, dz, vx, vz, law, curvature_per_m, sag_m)
     if f_n <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    share = contact_share(dx, dz, law)
+    share = contact_share(dx, dz, law, curvature_per_m, sag_m)
     # the contact point C on the face: (x_c, -d_y, -d_z) from the centre in the element's y, z
     vcx = vx - wy * dz + wz * dy
     vcy = vy + wx * dz
@@ -159,28 +224,62 @@ def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
 
 
 @compiled
-def cylinder_stored_energy(dx, dy, dz, ax, ay, az, law):
+def cylinder_stored_energy(dx, dy, dz, ax, ay, az, law, curvature_per_m, sag_m):
     """Elastic energy of :func:`cylinder_wrench`: the Winkler layer's int 1/2 k_w g^2 dx plus the
     shared lateral and tilt springs, 1/2 s (K_l d_y^2 + K_tilt (alpha_x^2 + alpha_z^2)). [J]"""
-    _fx, _fz, _xc, energy, _length = cylinder_line_load(dx, dz, 0.0, 0.0, law)
-    share = contact_share(dx, dz, law)
+    _fx, _fz, _xc, energy, _length = cylinder_line_load(dx, dz, 0.0, 0.0, law, curvature_per_m, sag_m)
+    share = contact_share(dx, dz, law, curvature_per_m, sag_m)
     tilt_x, tilt_z = math.atan2(az, ay), math.atan2(-ax, ay)
     return energy + 0.5 * share * (law[LAW_K_L] * dy * dy + law[LAW_K_TILT] * (tilt_x * tilt_x + tilt_z * tilt_z))
 
 
 @compiled
-def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
+def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvature_per_m, sag_m):
     """The wheel-belt law the wheel's law vector names (``LAW_KIND``): the authors' point law
-    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`) or :func:`cylinder_wrench`;
-    force [N] and torque [N m] on the wheel, element frame."""
+    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`, which ignores the inner
+    surface's curvature [1/m] and sag [m]) or :func:`cylinder_wrench`; force [N] and torque [N m] on the wheel,
+    element frame."""
     if law[LAW_KIND] == 1.0:
-        return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
+        return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvature_per_m, sag_m)
     return roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
 
 
 @compiled
-def wheel_belt_stored_energy(dx, dy, dz, ax, ay, az, law):
+def wheel_belt_stored_energy(dx, dy, dz, ax, ay, az, law, curvature_per_m, sag_m):
     """Elastic energy of :func:`wheel_belt_wrench`'s law at the relative position. [J]"""
     if law[LAW_KIND] == 1.0:
-        return cylinder_stored_energy(dx, dy, dz, ax, ay, az, law)
+        return cylinder_stored_energy(dx, dy, dz, ax, ay, az, law, curvature_per_m, sag_m)
     return roller_stored_energy(dx, dy, dz, ax, ay, az, law)
+
+
+def surface_shape(bend_before_rad, bend_after_rad, element_length_m: float, offset_m: float):
+    """The continuous belt's surface at an element, ``offset_m`` from the hinge line towards the
+    inner side (+h/2: the inner surface the wheels touch; -h/2: the outer one on the ground), as
+    (kappa_s, s) for :func:`surface_height`.
+
+    A continuous belt of thickness h wraps a wheel with its pitch line (where the rigid
+    elements' hinges lie) at r_p = R + h/2 and its inner surface on the wheel, at R. The rigid
+    element's flat faces are chords: the inner one cuts into the wheel by l^2 / (8 r_p) in the
+    middle (1.1 mm on the sprocket at 80 elements, against the 0.1-0.3 mm the load indents), the
+    outer one stands that much inside the wrapped belt's outer surface. Both change with the
+    element length, and with them the load split between the wrapped wheels and the road
+    wheels, and the turning. The surface the continuous belt has there: the pitch line's
+    curvature kappa_p = (theta_1 + theta_2) / (2 l) from the bends theta at the element's two
+    hinges (positive towards the inner side), the surface's kappa_s = kappa_p / (1 - kappa_p
+    offset) (the offset curve), and its depth below the flat face in the middle, s = kappa_p
+    l^2 / 8 (the sagitta of the hinge chord). For a uniform wrap this is the wheel's circle
+    (inner) or the wrap's outer circle to second order in l / R; on a straight run (no bends)
+    it is the flat face. Floats or arrays (bends [rad]); returns ([1/m], [m]).
+    """
+    kappa_p = 0.5 * (np.asarray(bend_before_rad) + np.asarray(bend_after_rad)) / element_length_m
+    kappa_s = kappa_p / np.maximum(1.0 - kappa_p * offset_m, 0.5)
+    return kappa_s, kappa_p * element_length_m ** 2 / 8.0
+
+
+@compiled
+def shift_points_to_surface(point_element, x_m, base_z_m, curvature_per_m, sag_m, z_out):
+    """The contact points' normal coordinate on the continuous outer surface: z = z_0 +
+    :func:`surface_height` of their element's outer surface at their x. [m]"""
+    for j in range(point_element.shape[0]):
+        e = point_element[j]
+        z_out[j] = base_z_m[j] + surface_height(x_m[j], curvature_per_m[e], sag_m[e])
