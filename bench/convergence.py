@@ -14,10 +14,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration-s", type=float, default=2.5, help="simulated time of each case [s]")
     ap.add_argument("--set", choices=sorted(CASE_SETS), default="default",
                     help="default: time step and N = 40/80/160 (authors); elements: N = 76/114/152 for both "
-                         "profiles plus 80/160 (authors), step steer and straight driving (issue 29; hours)")
+                         "profiles plus 80/160 (authors), step steer and straight driving (issue 29; hours); physical: "
+                         "its physical-profile cases (about 40 min)")
+    ap.add_argument("--manoeuvre", choices=("step-steer", "straight"), default=None,
+                    help="run the set's cases of this manoeuvre only (e.g. two processes, one per manoeuvre)")
     args = ap.parse_args(argv)
     print(format_table(run_convergence(args.out, args.duration_s, log=lambda line: print(line, flush=True),
-                                       case_set=args.set)))
+                                       case_set=args.set, manoeuvre=args.manoeuvre)))
     return 0
 
 

@@ -190,7 +190,9 @@ def physical_system():
 
 def test_physical_profile_jacobian_equals_central_differences(physical_system):
     """The same check on the physical profile's laws (tolerances as above): the cylinder law's
-    line load and hysteresis, the friction drive and the bushings' hysteresis branch."""
+    line load on the flat face and on the wrapped wheels' continuous surface, its hysteresis, the
+    friction drive, the bushings' hysteresis branch and their chord shortening (the torque's
+    u_x column is analytic)."""
     sc, mbs, model, q, q_t = physical_system
     cf = model.compiled_forces
     assert cf.hysteretic
@@ -204,6 +206,53 @@ def test_physical_profile_jacobian_equals_central_differences(physical_system):
     _check_jacobian(mbs, model, q, q_t, after_contacts=move_anchors, whole_tolerance=2e-6)
     laws = cf.pairs[5]
     assert (laws[:, LAW_KIND] == 1.0).all()
+    assert (cf.bushings[8] == model.tracks["left"].element_length_m).all()  # the chords' shortening is on
+
+
+def test_bushing_energy_is_the_potential_of_its_forces_with_the_chord_shortening(physical_system):
+    """The bushings of the continuous wrap geometry (axial rest length shortened by l theta^2 /
+    24 at the bend theta, with the torque that goes with it) at the built belt, moved along
+    random directions in the track plane (x, z and rotations about y: there the angle-based
+    law is a potential, its Tait-Bryan angle being the one rotation), at rest (no damping): the
+    change of their stored energy is minus the work of their generalized forces,
+    E(q + h v) - E(q - h v) = -2 h Q(q) . v within 1e-4 of the change (central differences;
+    measured 2e-6 to 4e-5; the hysteresis branches are part of both). The shortening carries
+    about 97 % of the change along these directions, so a missing or wrong torque would show."""
+    from bunker_exudyn.model.compiled_forces import EN_BUSHING_STORED
+    sc, mbs, model, _q, q_t = physical_system
+    cf = model.compiled_forces
+    assert (cf.bushings[8] > 0.0).all()
+    rest = np.zeros_like(q_t)
+    q = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial)).copy()
+
+    def bushing_forces(qq):
+        all_states(qq, rest, cf.index, cf.reference, *cf._states)
+        pos, rot, vel, omega, ep = cf._states
+        out, nodes, q_item = np.zeros(len(qq)), np.zeros(2, dtype=np.int64), np.zeros((2, 7))
+        for item in range(len(cf.bushings[0])):
+            interaction(0, item, nodes, pos, rot, vel, omega, ep, cf.bushings, cf.pairs, cf.terrain,
+                        np.zeros((0, 1)), q_item)
+            for a in range(2):
+                out[cf.index[nodes[a]]:cf.index[nodes[a]] + 7] += q_item[a]
+        return out
+
+    def planar_direction(rng):
+        v = np.zeros(len(q))
+        all_states(q, rest, cf.index, cf.reference, *cf._states)
+        for k, e in zip(cf.index, cf._states[4]):
+            v[k], v[k + 2] = rng.normal(0.0, 1.0, 2)
+            half = np.array([0.0, 0.5 * rng.normal(0.0, 1.0), 0.0])  # a rotation about world y
+            v[k + 3] = -half @ e[1:]
+            v[k + 4:k + 7] = e[0] * half + np.cross(half, e[1:])
+        return v * 1e-3 / np.linalg.norm(v)
+
+    rng = np.random.default_rng(29)
+    h = 1e-6
+    for _ in range(3):
+        v = planar_direction(rng)
+        change = cf.energy(q + h * v, rest)[EN_BUSHING_STORED] - cf.energy(q - h * v, rest)[EN_BUSHING_STORED]
+        work = -2.0 * h * bushing_forces(q) @ v
+        assert change == pytest.approx(work, rel=1e-4), (change, work)
 
 
 def _check_jacobian(mbs, model, q, q_t, after_contacts=None, whole_tolerance: float = 1e-6) -> None:

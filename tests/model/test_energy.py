@@ -26,9 +26,9 @@ from bunker_exudyn.simulation.runner import build_model
 from bunker_exudyn.simulation.study import rest_inputs
 from bunker_exudyn.physics import laws
 from bunker_exudyn.params.terrain_files import load_terrain
-from bunker_exudyn.physics.roller_contact import law_vector, roller_contact_law
+from bunker_exudyn.physics.roller_contact import LAW_SURFACE_SAG, law_vector, roller_contact_law
 from bunker_exudyn.model.vehicle import Pose, make_stop_user_function
-from bunker_exudyn.physics.cylinder_contact import surface_shape, wheel_belt_stored_energy, wheel_belt_wrench
+from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy, wheel_belt_wrench
 from perturbed_state import perturbed_state  # tests/perturbed_state.py
 
 OVT = exu.OutputVariableType
@@ -110,7 +110,7 @@ def test_wheel_energy_is_the_potential_of_its_static_load(params, profile, axes,
     along-belt force (a potential of the centre's position; the authors' window is not), across
     the authors' smoothing window in d_z and d_x, and with the cylinder across the face's end
     (where the face's part of the overlap changes with d_x), on the flat face and, for the
-    cylinder, on a continuous inner surface wrapped on the wheel (``surface_shape``). Central
+    cylinder, on the continuous inner surface of a belt wrapped on the wheel (``wrapped=True``). Central
     differences, 1e-6 relative (the quadratures are exact to ~1e-10 there)."""
     vehicle = params.with_profile(profile)
     le = vehicle.belt.length_m / 80
@@ -118,20 +118,19 @@ def test_wheel_energy_is_the_potential_of_its_static_load(params, profile, axes,
         law = roller_contact_law(getattr(vehicle.wheels, wheel), vehicle.belt, vehicle.roller_contact, le,
                                  wheel == "sprocket")
         vector = law_vector(law)
-        pitch = law.radius_m + 0.5 * vehicle.belt.thickness_m
-        bend = 2.0 * np.arcsin(0.5 * le / pitch)
-        wrapped = tuple(float(v) for v in surface_shape(bend, bend, le, 0.5 * vehicle.belt.thickness_m))
-        shapes = ((0.0, 0.0), wrapped) if profile == "physical" else ((0.0, 0.0),)
-        for dx, shape in [(dx, shape) for dx in (0.0, 0.3 * le, 0.5 * le) for shape in shapes]:
+        wrapped = law_vector(roller_contact_law(getattr(vehicle.wheels, wheel), vehicle.belt, vehicle.roller_contact,
+                                                le, wheel == "sprocket", wrapped=True))
+        vectors = (vector, wrapped) if profile == "physical" else (vector,)
+        for dx, vector in [(dx, v) for dx in (0.0, 0.3 * le, 0.5 * le) for v in vectors]:
             for delta in deltas:
-                dz, step = law.radius_m - delta - shape[1], step_factor * delta
-                f = wheel_belt_wrench(dx, 0.0, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, vector, *shape)
+                dz, step = law.radius_m - delta - vector[LAW_SURFACE_SAG], step_factor * delta
+                f = wheel_belt_wrench(dx, 0.0, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, vector)
                 for axis in axes:
                     plus, minus = [dx, 0.0, dz], [dx, 0.0, dz]
                     plus[axis] += step
                     minus[axis] -= step
-                    slope = (wheel_belt_stored_energy(*plus, 0.0, 1.0, 0.0, vector, *shape)
-                             - wheel_belt_stored_energy(*minus, 0.0, 1.0, 0.0, vector, *shape)) / (2.0 * step)
+                    slope = (wheel_belt_stored_energy(*plus, 0.0, 1.0, 0.0, vector)
+                             - wheel_belt_stored_energy(*minus, 0.0, 1.0, 0.0, vector)) / (2.0 * step)
                     assert -slope == pytest.approx(f[axis], rel=1e-6, abs=1e-9 * abs(f[2]))
 
 

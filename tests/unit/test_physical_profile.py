@@ -21,9 +21,10 @@ from bunker_exudyn.params.profiles import MODEL_PROFILES, ProfileError, load_pro
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.physics.belt import (
     WRAP_BENDING, bushing_stiffness, chord_shortening, element_modal_masses, hysteresis_anchor, hysteresis_stiffness)
-from bunker_exudyn.physics.cylinder_contact import (
-    cylinder_line_load, cylinder_wrench, face_overlap, surface_height, surface_shape, wheel_belt_wrench)
-from bunker_exudyn.physics.roller_contact import LAW_HALF_LENGTH, LAW_HYSTERESIS_RATE, law_vector, roller_contact_law
+from bunker_exudyn.physics.belt import surface_height, surface_shape, wrapped_surface
+from bunker_exudyn.physics.cylinder_contact import cylinder_line_load, cylinder_wrench, face_overlap, wheel_belt_wrench
+from bunker_exudyn.physics.roller_contact import (
+    LAW_HALF_LENGTH, LAW_HYSTERESIS_RATE, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG, law_vector, roller_contact_law)
 
 WHEELS = ("sprocket", "idler_1", "idler_2", "support_roller", "road_wheel")
 
@@ -179,7 +180,7 @@ def test_static_load_is_the_winkler_layer_over_the_overlap(physical, wheel):
     law[LAW_HALF_LENGTH] = 0.05
     radius, k_w = law[0], _winkler(physical, wheel)
     for depth in (1e-5, 2e-4, 1e-3):
-        f_x, f_z, x_c, energy, length = cylinder_line_load(0.0, radius - depth, 0.0, 0.0, law, 0.0, 0.0)
+        f_x, f_z, x_c, energy, length = cylinder_line_load(0.0, radius - depth, 0.0, 0.0, law)
         assert f_z == pytest.approx(k_w * _segment_area(radius, radius - depth), rel=1e-6)
         assert abs(f_x) < 1e-9 * f_z and abs(x_c) < 1e-12
         assert length == pytest.approx(2.0 * math.sqrt(radius ** 2 - (radius - depth) ** 2), rel=1e-12)
@@ -200,9 +201,9 @@ def test_rolling_resistance_is_the_hysteresis_closed_form(physical, wheel):
     law[LAW_HALF_LENGTH] = 0.05
     radius, k_w, eta = law[0], _winkler(physical, wheel), physical.belt.bushing_loss_factor
     g, speed = 8e-4, 0.86
-    f_x, *_ = cylinder_line_load(0.0, radius - g, speed, 0.0, law, 0.0, 0.0)  # the centre moves along +x over the face
+    f_x, *_ = cylinder_line_load(0.0, radius - g, speed, 0.0, law)  # the centre moves along +x over the face
     assert -f_x == pytest.approx(0.25 * math.pi * eta * k_w * g ** 2, rel=0.05)
-    f_x0, *_ = cylinder_line_load(0.0, radius - g, 0.0, 0.0, law, 0.0, 0.0)
+    f_x0, *_ = cylinder_line_load(0.0, radius - g, 0.0, 0.0, law)
     assert abs(f_x0) < 1e-9  # no resistance at rest
 
 
@@ -224,7 +225,7 @@ def _load_over_a_polygon(law: np.ndarray, length: float, kink_rad: float, depth:
             c = j * kink_rad
             normal, tangent = np.array([math.sin(c), math.cos(c)]), np.array([math.cos(c), -math.sin(c)])
             d = wheel - rho * math.cos(0.5 * kink_rad) * normal
-            f = wheel_belt_wrench(d @ tangent, 0.0, d @ normal, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, law, 0.0, 0.0)
+            f = wheel_belt_wrench(d @ tangent, 0.0, d @ normal, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, law)
             total += (f[0] * tangent + f[2] * normal) @ wheel / np.linalg.norm(wheel)
         out[i] = total
     return out
@@ -264,32 +265,34 @@ def test_cylinder_law_compiled_equals_its_python_definition(physical):
             v = tuple(rng.normal(0, 0.05, 3) * rng.choice([0.0, 0.1, 1.0, 10.0]))
             w = tuple(rng.normal(0, 1.0, 3))
             axis = tuple(np.array([0.0, 1.0, 0.0]) + rng.normal(0, 0.02, 3))
-            shape = (0.0, 0.0) if rng.uniform() < 0.5 else (rng.uniform(-5.0, 1.0 / law[0]), rng.uniform(-1e-4, 1.2e-3))
-            got = np.array(cylinder_wrench(*d, *v, *w, *axis, law, *shape))
-            want = np.array(python_law(*d, *v, *w, *axis, law, *shape))
+            law[LAW_SURFACE_CURVATURE], law[LAW_SURFACE_SAG] = (
+                (0.0, 0.0) if rng.uniform() < 0.5 else (rng.uniform(-5.0, 1.0 / law[0]), rng.uniform(-1e-4, 1.2e-3)))
+            got = np.array(cylinder_wrench(*d, *v, *w, *axis, law))
+            want = np.array(python_law(*d, *v, *w, *axis, law))
             assert np.abs(got - want).max() <= 1e-12 * max(1.0, np.abs(want).max())
             touching += abs(want[2]) > 0
     assert touching > 1000
 
 
 def _wrapped_element(radius: float, thickness: float, length: float) -> tuple[float, float, float]:
-    """An element of a belt wrapped uniformly on a wheel of radius R, its hinges on the pitch
-    circle R + h/2: (bend at each hinge [rad], the wheel centre's height over the flat inner
-    face d_z [m], the pitch radius [m])."""
+    """An element of a belt wrapped uniformly on a wheel of radius R with the continuous
+    geometry: its hinges on the pitch circle r_p = R + h/2, each element's arc between them as
+    long as the element, l (its chord shortened, ``chord_shortening``): (bend at each hinge
+    theta = l / r_p [rad], the wheel centre's height over the flat inner face d_z = r_p cos(theta
+    / 2) - h/2 [m], r_p [m])."""
     pitch = radius + 0.5 * thickness
-    bend = 2.0 * math.asin(0.5 * length / pitch)
+    bend = length / pitch
     return bend, pitch * math.cos(0.5 * bend) - 0.5 * thickness, pitch
 
 
 @pytest.mark.parametrize("elements", [76, 152])
 def test_the_continuous_surfaces_of_a_wrapped_belt_lie_on_its_circles(physical, elements):
-    """A belt wrapped uniformly around each wheel, hinges on the pitch circle. The rigid
-    element's flat inner face cuts into the wheel by l^2 / (8 r_p) in the middle (1.1-1.9 mm at
-    76 elements, 0.3-0.5 mm at 152) and its flat outer face stands as far inside the wrap's outer
-    circle r_p + h/2. The surfaces of ``surface_shape`` lie on those circles along the whole
-    element within 2 % of the flat faces' error (measured 0.3-1.6 % at 76 elements, the largest
-    on the small road wheel, and 0.08-0.4 % at 152: the parabola against the circle, O(l^4 /
-    R^3)); a straight run (no bends) keeps the flat faces."""
+    """A belt wrapped uniformly around each wheel (``_wrapped_element``). The rigid element's
+    flat inner face cuts into the wheel by about l^2 / (8 r_p) in the middle (1.2-2.7 mm at 76
+    elements, 0.3-0.7 mm at 152) and its flat outer face stands as far inside the wrap's outer
+    circle r_p + h/2. The surfaces of ``surface_shape`` and ``surface_height`` (circular arcs)
+    lie on those circles along the whole element, within 1e-6 of the flat faces' error (they are
+    the circles; the rest is rounding); a straight run (no bends) keeps the flat faces."""
     h = physical.belt.thickness_m
     le = physical.belt.length_m / elements
     for wheel in ("sprocket", "idler_1", "idler_2", "support_roller", "road_wheel"):
@@ -301,10 +304,10 @@ def test_the_continuous_surfaces_of_a_wrapped_belt_lie_on_its_circles(physical, 
         centre_z_outer = pitch * math.cos(0.5 * bend) + 0.5 * h  # the wrap's centre over the flat outer face
         for x in np.linspace(-0.5 * le, 0.5 * le, 11):
             g, _slope = face_overlap(x, 0.0, dz, radius, float(inner[0]), float(inner[1]))
-            assert abs(g) < 0.02 * flat_error, (wheel, x, g, flat_error)
+            assert abs(g) < 1e-6 * flat_error, (wheel, x, g, flat_error)
             z_out = surface_height(x, float(outer[0]), float(outer[1]))  # over the flat outer face, inwards
             distance = math.hypot(x, centre_z_outer - z_out)
-            assert abs(distance - (pitch + 0.5 * h)) < 0.02 * flat_error, (wheel, x, distance)
+            assert abs(distance - (pitch + 0.5 * h)) < 1e-6 * flat_error, (wheel, x, distance)
         assert face_overlap(0.0, 0.0, dz, radius, 0.0, 0.0)[0] == pytest.approx(flat_error, rel=1e-9)
     straight = surface_shape(0.0, 0.0, le, 0.5 * h)
     assert straight[0] == 0.0 and straight[1] == 0.0
@@ -330,22 +333,33 @@ def test_shortened_chords_wrap_the_belt_length_the_arc_holds(physical, elements)
 
 
 def test_a_wheel_on_the_continuous_inner_surface_takes_the_whole_wrap(physical):
-    """A wheel pressed 0.15 mm into a belt element wrapped on it: on the continuous inner
-    surface the overlap covers the whole face and the load is k_w g l within 1 % (the surface is
-    the wheel's circle to 0.3 % of the flat face's 1.1 mm error: 3 um against g); on the flat
-    face only its middle carries, with more than three times the load (the chord cuts in)."""
+    """A wheel pressed 0.15 mm into a belt element wrapped on it (the wheel law's surface of the
+    continuous wrap geometry, ``wrapped_surface``): the overlap covers the whole face and the
+    load is k_w g l within 0.5 % (the surface is the wheel's circle but for the clamp of its
+    curvature, MAX_CURVATURE_FRACTION: 1.2 um at the face's ends against g); on the flat face only
+    its middle carries, with more than three times the load (the chord cuts in). Only wheels the belt wraps get the surface, and only
+    with the continuous geometry."""
+    h = physical.belt.thickness_m
     for wheel in ("sprocket", "idler_1"):
-        law = _law(physical, wheel)
-        radius, k_w = law[0], _winkler(physical, wheel)
-        le = 2.0 * law[LAW_HALF_LENGTH]
-        bend, dz, _pitch = _wrapped_element(radius, physical.belt.thickness_m, le)
+        flat_law = _law(physical, wheel)
+        radius, k_w = flat_law[0], _winkler(physical, wheel)
+        le = 2.0 * flat_law[LAW_HALF_LENGTH]
+        w = getattr(physical.wheels, wheel)
+        law = law_vector(roller_contact_law(w, physical.belt, physical.roller_contact, le, wheel == "sprocket",
+                                            wrapped=True))
+        assert (law[LAW_SURFACE_CURVATURE], law[LAW_SURFACE_SAG]) == wrapped_surface(radius, h, le)
+        assert flat_law[LAW_SURFACE_CURVATURE] == 0.0 and flat_law[LAW_SURFACE_SAG] == 0.0  # not wrapped
+        _bend, dz, _pitch = _wrapped_element(radius, h, le)
         g = 1.5e-4
-        kappa, sag = surface_shape(bend, bend, le, 0.5 * physical.belt.thickness_m)
-        bent = cylinder_line_load(0.0, dz - g, 0.0, 0.0, law, float(kappa), float(sag))
-        flat = cylinder_line_load(0.0, dz - g, 0.0, 0.0, law, 0.0, 0.0)
+        bent = cylinder_line_load(0.0, dz - g, 0.0, 0.0, law)
+        flat = cylinder_line_load(0.0, dz - g, 0.0, 0.0, flat_law)
         assert bent[4] == pytest.approx(le, rel=1e-9)
-        assert bent[1] == pytest.approx(k_w * g * le, rel=0.01)
+        assert bent[1] == pytest.approx(k_w * g * le, rel=0.005)
         assert flat[1] > 3.0 * bent[1]
+    polygon = dataclasses.replace(physical, belt=dataclasses.replace(physical.belt, wrap_geometry="polygon"))
+    law = law_vector(roller_contact_law(physical.wheels.sprocket, polygon.belt, polygon.roller_contact, 0.03, True,
+                                        wrapped=True))
+    assert law[LAW_SURFACE_CURVATURE] == 0.0 and law[LAW_SURFACE_SAG] == 0.0
 
 
 # ------------------------------------------------------------------------------------------
@@ -366,8 +380,7 @@ def test_sprocket_torque_is_tangential_force_times_pitch_radius(physical):
     # wheel centre against the element: d = (0, 0, R - g); the sprocket spins about the element's
     # lateral axis; the element (belt) moves 2 cm/s slower than the pitch line
     belt_speed = omega * pitch - 0.02
-    f = wheel_belt_wrench(0.0, 0.0, radius - depth, -belt_speed, 0.0, 0.0, 0.0, -omega, 0.0, 0.0, 1.0, 0.0, law,
-                          0.0, 0.0)
+    f = wheel_belt_wrench(0.0, 0.0, radius - depth, -belt_speed, 0.0, 0.0, 0.0, -omega, 0.0, 0.0, 1.0, 0.0, law)
     f_t, torque = f[0], f[4]
     assert abs(f_t) > 0.1 * f[2]  # the drive is engaged (friction, near mu N)
     assert -torque / f_t == pytest.approx(pitch, rel=0.01)

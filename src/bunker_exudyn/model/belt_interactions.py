@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.belt import chord_shortening, chord_shortening_slope
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_wrench
 from bunker_exudyn.physics.element_contact import element_terrain_wrench
 from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
@@ -128,16 +129,21 @@ def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
     marker 0's frame (paper Sec. 2.2; u, u' of :func:`bushing_deformation`); marker 0 receives
     +f, marker 1 -f."""
     local0, local1, stiffness, damping = bushings[2], bushings[3], bushings[4], bushings[5]
-    hyst, anchor = bushings[6], bushings[7]
+    hyst, anchor, chord_length = bushings[6], bushings[7], bushings[8][item]
     ux, uy, uz, ax, ay, az, dux, duy, duz, dax, day, daz = bushing_deformation(k0, k1, pos, rot, vel, omega,
                                                                              bushings, item)
+    # the continuous wrap geometry: the axial spring's rest length shortened by the chord's
+    # shortfall at the bend a_y (physics.belt.chord_shortening; chord_length 0: the polygon),
+    # from the potential 1/2 K_a (u_x + delta(a_y))^2, whose a_y-derivative is the extra torque
+    axial = stiffness[item, 0] * (ux + chord_shortening(ay, chord_length))
     # the hysteresis branch H (u - u_r) of the hysteretic law (physics.belt.hysteresis_stiffness);
     # H = 0 for the viscous laws
-    fx, fy, fz = from_frame(rot, k0, stiffness[item, 0] * ux + damping[item, 0] * dux + hyst[item, 0] * (ux - anchor[item, 0]),
+    fx, fy, fz = from_frame(rot, k0, axial + damping[item, 0] * dux + hyst[item, 0] * (ux - anchor[item, 0]),
                             stiffness[item, 1] * uy + damping[item, 1] * duy + hyst[item, 1] * (uy - anchor[item, 1]),
                             stiffness[item, 2] * uz + damping[item, 2] * duz + hyst[item, 2] * (uz - anchor[item, 2]))
     tx, ty, tz = from_frame(rot, k0, stiffness[item, 3] * ax + damping[item, 3] * dax + hyst[item, 3] * (ax - anchor[item, 3]),
-                            stiffness[item, 4] * ay + damping[item, 4] * day + hyst[item, 4] * (ay - anchor[item, 4]),
+                            stiffness[item, 4] * ay + damping[item, 4] * day + hyst[item, 4] * (ay - anchor[item, 4])
+                            + axial * chord_shortening_slope(ay, chord_length),
                             stiffness[item, 5] * az + damping[item, 5] * daz + hyst[item, 5] * (az - anchor[item, 5]))
     for c in range(NODE_COORDINATES):
         q_out[0, c] = 0.0
@@ -182,8 +188,7 @@ def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
     dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z = pair_kinematics(ke, kw, pos, rot, vel, omega,
                                                                                pairs, item)
     law = laws[law_rows[item]]
-    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law,
-                                                     pairs[7][item, 0], pairs[7][item, 1])
+    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law)
     fx, fy, fz = from_frame(rot, ke, f_t, f_l, f_n)
     tx, ty, tz = from_frame(rot, ke, m_x, m_y, m_z)
     for c in range(NODE_COORDINATES):

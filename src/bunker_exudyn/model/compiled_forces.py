@@ -38,9 +38,10 @@ import numpy as np
 
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.belt_interactions import (
-    NODE_COORDINATES, all_states, bushing_deformation, interaction, interaction_counts, node_state, pair_kinematics)
+    NODE_COORDINATES, all_states, bushing_deformation, interaction, interaction_counts, node_state, pair_kinematics,
+    relative_xyz_angles)
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
-from bunker_exudyn.physics.belt import hysteresis_anchor
+from bunker_exudyn.physics.belt import WRAP_BENDING, chord_shortening, chord_shortening_slope, hysteresis_anchor
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR,
@@ -147,13 +148,14 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
                 for c in range(6):
                     stored += 0.5 * stiffness[item, c] * u[c] * u[c]
                     stored += 0.5 * hyst[item, c] * (u[c] - anchor[item, c]) ** 2
+                shortfall = chord_shortening(u[WRAP_BENDING], bushings[8][item])  # 0 for the polygon
+                stored += stiffness[item, 0] * (u[0] * shortfall + 0.5 * shortfall * shortfall)
                 out[EN_BUSHING_POWER] += power
                 out[EN_BUSHING_STORED] += stored
             else:
                 dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, axis_x, axis_y, axis_z = pair_kinematics(
                     nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
-                stored = wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z, laws[pairs[4][item]],
-                                                  pairs[7][item, 0], pairs[7][item, 1])
+                stored = wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z, laws[pairs[4][item]])
                 out[EN_PAIR_POWER] += power
                 out[EN_PAIR_STORED] += stored
                 if pairs[4][item] == SPROCKET_LAW_ROW:
@@ -229,6 +231,10 @@ def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, 
     left to finite differences."""
     stiffness, damping, hyst = bushings[4], bushings[5], bushings[6]
     bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map)
+    coupling = 0.0  # d(wrap torque) / d u_x of the continuous wrap geometry [N m/m]
+    if bushings[8][item] > 0.0:
+        bend = relative_xyz_angles(rot, k0, k1)[WRAP_BENDING - 3]
+        coupling = stiffness[item, 0] * chord_shortening_slope(bend, bushings[8][item])
     for rb in range(2):
         for r in range(NODE_COORDINATES):
             row = NODE_COORDINATES * rb + r
@@ -239,11 +245,13 @@ def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, 
                     for k in range(6):
                         value += b_map[k, row] * damping[item, k] * b_map[k, col]
                     block[rb, r, ca, c] = factor_v * value
-            # position columns: d f / d x1 = [K_t A0^T; 0] = -d f / d x0
+            # position columns: d f / d x1 = [K_t A0^T; 0] = -d f / d x0, and the continuous wrap
+            # geometry's torque K_a (u_x + delta) delta' about the wrap axis, linear in u_x
             for c in range(3):
                 value = 0.0
                 for k in range(3):
                     value += b_map[k, row] * (stiffness[item, k] + hyst[item, k]) * rot[k0, c, k]
+                value += b_map[WRAP_BENDING, row] * coupling * rot[k0, c, 0]
                 block[rb, r, 0, c] -= factor_q * value
                 block[rb, r, 1, c] += factor_q * value
 
@@ -355,9 +363,7 @@ class CompiledForces:
         cap = self.pair_capacity
         self._pair_arrays = (np.zeros(1, dtype=np.int64), np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64),
                              np.zeros((cap, 3)), np.zeros(cap, dtype=np.int64))
-        self._flat_anchor_x = None  # the bushings' anchors along x before set_element_chords [m]
-        self._pair_shape = np.zeros((cap, 2))  # the belt's inner surface at each pair: curvature [1/m], sag [m]
-        self.pairs = (*self._pair_arrays, self.pair_laws, float(self.face_offset_m), self._pair_shape)
+        self.pairs = (*self._pair_arrays, self.pair_laws, float(self.face_offset_m))
         element_node, point_start, point_count = self.terrain_static[:3]
         self._terrain_count = np.zeros(1, dtype=np.int64)
         self._terrain_active = np.zeros(len(element_node), dtype=np.int64)
@@ -383,27 +389,13 @@ class CompiledForces:
         self.reference = np.ascontiguousarray(reference[self.index[:, None] + np.arange(NODE_COORDINATES)])
 
     # -- per-step tables -------------------------------------------------------------------
-    def set_pairs(self, elements: np.ndarray, wheels: np.ndarray, anchors: np.ndarray, law_rows: np.ndarray,
-                  shape: np.ndarray) -> None:
+    def set_pairs(self, elements: np.ndarray, wheels: np.ndarray, anchors: np.ndarray, law_rows: np.ndarray) -> None:
         """Active pairs: object node indices of element and wheel, marker anchor on the element
-        (element frame) [m], law row, the belt's inner surface there (n, 2): curvature [1/m] and sag [m] (the
-        cylinder law's; :func:`~bunker_exudyn.physics.cylinder_contact.face_shape`)."""
+        (element frame) [m], law row."""
         count, e, w, a, rows = self._pair_arrays
         n = len(elements)
         count[0] = n
         e[:n], w[:n], a[:n], rows[:n] = elements, wheels, anchors, law_rows
-        self._pair_shape[:n] = shape
-
-    def set_element_chords(self, elements: np.ndarray, shortening_m: np.ndarray, previous: np.ndarray) -> None:
-        """Shorten the hinge chord of each element in ``elements`` (indices into the element
-        tables; ``previous``: the element before each, of the same track) by ``shortening_m``
-        [m]: its front and rear bushing anchors move inwards by half of it each
-        (:func:`~bunker_exudyn.physics.belt.chord_shortening`; 0: the element's own length)."""
-        if self._flat_anchor_x is None:
-            self._flat_anchor_x = (self.bushings[2][:, 0].copy(), self.bushings[3][:, 0].copy())
-        front, rear = self._flat_anchor_x
-        self.bushings[2][elements, 0] = front[elements] - 0.5 * shortening_m  # bushing e: e's front
-        self.bushings[3][previous, 0] = rear[previous] + 0.5 * shortening_m  # bushing e-1: e's rear
 
     def set_terrain_elements(self, active: np.ndarray) -> None:
         """Active terrain elements (indices into the element tables)."""

@@ -36,10 +36,8 @@ import numpy as np
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.params.surface import plane_rows, surface_point
-from bunker_exudyn.physics.belt import chord_shortening
 from bunker_exudyn.physics.element_contact import update_anchors
 from bunker_exudyn.physics.kinematics import ep_rotation
-from bunker_exudyn.physics.cylinder_contact import shift_points_to_surface, surface_shape
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION
 
 
@@ -178,11 +176,6 @@ class ContactManager:
         self.pair_rotation = np.array(PAIR_MARKER_ROTATION)
         laws = [model.tracks["left"].wheel_laws[w] for w in WHEEL_NAMES]
         self.radii = np.array([law.radius_m for law in laws])
-        self.cylinder = any(law.kind == 1 for law in laws)
-        # the continuous belt where it wraps (belt.wrap_geometry): the points' normal coordinates
-        # on the flat outer face
-        self.continuous = model.params.belt.wrap_geometry == "continuous"
-        self._flat_point_z = {s: t.points.local_m[:, 2].copy() for s, t in model.tracks.items()}
         # along the belt: the cylinder law touches an element wherever its overlap reaches the
         # face, up to the chord of CYLINDER_REACH_M of penetration beyond the element's end
         self.x_margins = np.array([x_margin_m + (math.sqrt(law.radius_m ** 2 - (law.radius_m - CYLINDER_REACH_M) ** 2)
@@ -232,15 +225,11 @@ class ContactManager:
         ground = []
         for side, tm in self.model.tracks.items():
             a = self._state(q, side, tm)
-            inner = np.zeros((len(tm.element_nodes), 2))
-            if self.continuous:
-                inner = self._follow_surfaces(side, tm, a["rot"])
-                a = self._state(q, side, tm)  # the points where the outer surface now puts them
             if self.soil_row is not None:  # a Python terrain: tangent planes at the step's start
                 world = a["world"]
                 tm.points.planes[:] = plane_rows(self.model.terrain, world[:, 0], world[:, 1], self.soil_row)
                 a = self._state(q, side, tm)  # heights on the refreshed planes
-            pairs.append(self._update_pairs(mbs, tm, a["d"], a["want"], self.pair_active[side], inner))
+            pairs.append(self._update_pairs(mbs, tm, a["d"], a["want"], self.pair_active[side]))
             ground.append(self._update_ground(mbs, side, tm, a["world"], a["heights"]))
         if self.model.soil_memory is not None:  # the ground at the chosen times, once both tracks wrote
             self.model.soil_memory.snapshot_if_due(mbs.systemData.GetTime(), self.surface,
@@ -251,18 +240,16 @@ class ContactManager:
             # the belt's hysteresis branches re-anchor where the step just taken reversed
             self.compiled.update_hysteresis(q, np.asarray(mbs.systemData.GetODE2Coordinates_t()))
 
-    def _update_pairs(self, mbs, tm, d: np.ndarray, want: np.ndarray, active_now: np.ndarray,
-                      inner: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _update_pairs(self, mbs, tm, d: np.ndarray, want: np.ndarray, active_now: np.ndarray) -> tuple[np.ndarray, ...]:
         """Switch and re-place the roller-belt pairs of one track (``d``, ``want`` from
         :func:`track_contact_state`); on the compiled path, return the active pairs' (element
-        node, wheel node, marker anchor, law row, the belt's inner surface at the element:
-        curvature [1/m] and sag [m], ``inner`` (n, 2)) for the object."""
+        node, wheel node, marker anchor, law row) for the object."""
         h2 = self.model.inner_face_offset_m
         if self.compiled is not None:
             active_now[:] = want
             k, i = np.nonzero(want)
             anchors = d[k, i] + np.array([0.0, 0.0, h2])  # element-frame marker position, as the connector's
-            return tm.element_offset + i, tm.wheel_object_nodes[k], anchors, k, inner[i]
+            return tm.element_offset + i, tm.wheel_object_nodes[k], anchors, k
         for k, i in zip(*np.nonzero(want | active_now)):
             con, mk = int(tm.pair_connectors[k, i]), int(tm.pair_markers[k, i])
             if want[k, i]:
@@ -276,35 +263,6 @@ class ContactManager:
                 mbs.SetObjectParameter(con, "activeConnector", False)
         active_now[:] = want
         return ()
-
-    def _follow_surfaces(self, side: str, tm, rot: np.ndarray) -> np.ndarray:
-        """The continuous belt's surfaces of one track from its element rotations ``rot`` (n, 3,
-        3) (:func:`~bunker_exudyn.physics.cylinder_contact.surface_shape` of the bends at each
-        element's two hinges): moves the terrain points onto the outer surface (their element
-        coordinates, in the track's and in the compiled tables), shortens each element's hinge
-        chord to the chord of its arc (compiled path) and returns the inner surface,
-        (n, 2): curvature [1/m] and sag [m], for the cylinder law. Set between steps and held
-        within a step, as the pairs are."""
-        ex, ey = rot[:, :, 0], rot[:, :, 1]
-        ex_next = np.roll(ex, -1, axis=0)
-        # the bend at the hinge i -> i+1 about element i's lateral axis, positive towards its inner
-        # side (+z): a next element turned towards +z has e_x,i x e_x,i+1 along -e_y,i
-        bend = -np.arctan2(np.einsum("ij,ij->i", np.cross(ex, ex_next), ey), np.einsum("ij,ij->i", ex, ex_next))
-        h2, length = self.model.inner_face_offset_m, tm.element_length_m
-        points = tm.points
-        curvature, sag = surface_shape(np.roll(bend, 1), bend, length, -h2)
-        shift_points_to_surface(points.element, points.local_m[:, 0], self._flat_point_z[side], curvature, sag,
-                                points.local_m[:, 2])
-        points.reals[:, 2] = points.local_m[:, 2]
-        joint = self.model.all_points
-        if joint is not None and joint is not points:
-            first = joint.starts[tm.element_offset]
-            joint.reals[first:first + len(points.element), 2] = points.local_m[:, 2]
-        if self.compiled is not None:  # each hinge chord as long as the arc it stands for
-            elements = tm.element_offset + np.arange(len(bend))
-            self.compiled.set_element_chords(elements, chord_shortening(0.5 * (np.roll(bend, 1) + bend), length),
-                                             np.roll(elements, 1))
-        return np.column_stack(surface_shape(np.roll(bend, 1), bend, length, h2))
 
     def _update_ground(self, mbs, side: str, tm, world: np.ndarray, heights: np.ndarray) -> np.ndarray:
         """Shear anchors of all points of one track, and its terrain contacts switched on where

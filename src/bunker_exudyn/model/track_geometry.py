@@ -92,6 +92,21 @@ def wheel_parameters(p: VehicleParameters, name: str):
     return getattr(p.wheels, "road_wheel" if name.startswith("road_wheel") else name)
 
 
+def wrapped_wheels(p: VehicleParameters, centres: dict[str, np.ndarray], n_elements: int) -> set[str]:
+    """The wheels the belt wraps: those whose arc of the belt centre line (the convex hull of the
+    wheel circles offset by h/2) is longer than one element."""
+    h2 = 0.5 * p.belt.thickness_m
+    le = p.belt.length_m / n_elements
+    base = {k: Circle(tuple(c), wheel_parameters(p, k).radius_m + h2) for k, c in centres.items()}
+    wrapped = set()
+    for piece in convex_hull_path(list(base.values())).pieces:
+        if hasattr(piece, "sweep") and piece.length > le:
+            for k, c in base.items():
+                if np.allclose(piece.centre, c.centre) and abs(piece.radius - c.radius) < 1e-12:
+                    wrapped.add(k)
+    return wrapped
+
+
 def belt_path(p: VehicleParameters, centres: dict[str, np.ndarray], n_elements: int,
               penetration_m: dict[str, float] | None = None) -> ClosedPath:
     """Belt centre line: convex hull of the wheel circles offset by half the belt thickness.
@@ -105,13 +120,7 @@ def belt_path(p: VehicleParameters, centres: dict[str, np.ndarray], n_elements: 
     h2 = 0.5 * p.belt.thickness_m
     le = p.belt.length_m / n_elements
     base = {k: Circle(tuple(c), wheel_parameters(p, k).radius_m + h2) for k, c in centres.items()}
-    first = convex_hull_path(list(base.values()))
-    wrapped = set()
-    for piece in first.pieces:
-        if hasattr(piece, "sweep") and piece.length > le:
-            for k, c in base.items():
-                if np.allclose(piece.centre, c.centre) and abs(piece.radius - c.radius) < 1e-12:
-                    wrapped.add(k)
+    wrapped = wrapped_wheels(p, centres, n_elements)
     circles = [Circle(c.centre, math.sqrt((c.radius - penetration_m.get(k, 0.0)) ** 2 + 0.25 * le ** 2)
                       if k in wrapped else c.radius) for k, c in base.items()]
     return convex_hull_path(circles)

@@ -21,7 +21,7 @@ from exudyn.utilities import RigidBodyInertia
 from bunker_exudyn.model.compiled_forces import CompiledForces
 from bunker_exudyn.model.connectors import make_ground_user_function, make_roller_user_function
 from bunker_exudyn.model.track_geometry import (
-    TrackLayout, WHEEL_NAMES, layout_track, rotate2, wheel_parameters)
+    TrackLayout, WHEEL_NAMES, layout_track, rotate2, wheel_parameters, wrapped_wheels)
 from bunker_exudyn.params.vehicle import (
     TRACK_SIDES, VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle)
 from bunker_exudyn.physics.belt import bushing_stiffness, grouser_layout
@@ -261,6 +261,7 @@ class VehicleBuilder:
                                    damping=sp.damping_N_s_per_m, show=False)
 
         centres = lay.wheel_centres
+        wrapped = wrapped_wheels(p, centres, self.n)  # where the cylinder law may see a wrapped belt
         arm = lay.sprocket_arm_angle_rad
         p1 = np.array(s.sprocket_arm_pivot_m)
         p2 = np.array(s.idler_rocker_pivot_m)
@@ -294,7 +295,8 @@ class VehicleBuilder:
             tm.wheel_bodies[name] = b
             tm.wheel_nodes[name] = mbs.GetObject(b)["nodeNumber"]
             revolute(carriers[name], b, centres[name])
-            tm.wheel_laws[name] = roller_contact_law(w, p.belt, p.roller_contact, self.le, name == "sprocket")
+            tm.wheel_laws[name] = roller_contact_law(w, p.belt, p.roller_contact, self.le, name == "sprocket",
+                                                     wrapped=name in wrapped)
             if w.bearing_drag_torque_N_m > 0.0:  # its torque is set before every step (simulation.runner)
                 tm.bearings[name] = (mbs.CreateTorsionalSpringDamper(
                     itemNumbers=[carriers[name], b], position=list(plane(centres[name])), axis=list(lateral),
@@ -426,12 +428,14 @@ class VehicleBuilder:
         first = np.arange(len(TRACK_SIDES) * n)
         second = (first // n) * n + (first + 1) % n  # the next element of the same track
         m = len(first)
-        # the last two: the hysteresis branches' stiffness and their anchors (state, relaxed at the
-        # built belt by the contact manager)
+        # then the hysteresis branches' stiffness and their anchors (state, relaxed at the built
+        # belt by the contact manager); last, the element length of the chord's shortening
+        # (physics.belt.chord_shortening) with the continuous wrap geometry, 0 for the polygon
+        chord = le if p.belt.wrap_geometry == "continuous" else 0.0
         bushings = (first.astype(np.int64), second.astype(np.int64), np.tile([0.5 * le, 0.0, 0.0], (m, 1)),
                     np.tile([-0.5 * le, 0.0, 0.0], (m, 1)), np.tile(np.array(bush.stiffness), (m, 1)),
                     np.tile(np.array(bush.damping), (m, 1)), np.tile(np.array(bush.hysteresis), (m, 1)),
-                    np.zeros((m, 6)))
+                    np.zeros((m, 6)), np.full(m, chord))
         laws = np.array([law_vector(tracks[TRACK_SIDES[0]].wheel_laws[w]) for w in WHEEL_NAMES])
         gc = p.ground_contact
         pts = all_points

@@ -89,17 +89,72 @@ def element_modal_masses(belt: Belt, element_length_m: float) -> tuple[float, ..
             half * (l * l + b * b) / 12.0)
 
 
-def chord_shortening(mean_bend_rad, element_length_m: float):
-    """How much shorter than the arc it stands for an element's hinge chord is: a continuous belt
-    bent at the pitch-line curvature kappa_p = theta / l (theta the mean bend at the element's two
-    hinges) holds the length l between two hinges along the arc, whose chord is (2 / kappa_p)
-    sin(kappa_p l / 2) = l (1 - theta^2 / 24 + ...). A rigid element keeps its hinges l apart, so
-    a polygon belt wrapped on a wheel is longer than the belt by l theta^2 / 24 per element
-    (0.14 mm per element on the sprocket at 76 elements, ~3 mm around the track), which the
-    tensioner takes up: tension and load split then depend on the element count. [m] (floats or
-    arrays, bends [rad])"""
-    theta = np.asarray(mean_bend_rad)
-    return element_length_m * theta * theta / 24.0
+def surface_shape(bend_before_rad, bend_after_rad, element_length_m: float, offset_m: float):
+    """The continuous belt's surface at an element, ``offset_m`` from the hinge line towards the
+    inner side (+h/2: the inner surface the wheels touch; -h/2: the outer one on the ground), as
+    (kappa_s, s) for :func:`surface_height`.
+
+    A continuous belt of thickness h wraps a wheel with its pitch line (where the rigid
+    elements' hinges lie) at r_p = R + h/2 and its inner surface on the wheel, at R. The rigid
+    element's flat faces are chords: the inner one cuts into the wheel by l^2 / (8 r_p) in the
+    middle (1.1 mm on the sprocket at 80 elements, against the 0.1-0.3 mm the load indents), the
+    outer one stands that much inside the wrapped belt's outer surface. Both change with the
+    element length, and with them the load split between the wrapped wheels and the road
+    wheels, and the turning. The surface the continuous belt has there: the pitch line's
+    curvature kappa_p = (theta_1 + theta_2) / (2 l) from the bends theta at the element's two
+    hinges (positive towards the inner side), the surface's kappa_s = kappa_p / (1 - kappa_p
+    offset) (the offset curve), and its depth below the flat face in the middle, s = (1 -
+    cos(theta / 2)) / kappa_p ~ kappa_p l^2 / 8 (the sagitta of the hinge chord,
+    theta = (theta_1 + theta_2) / 2). With :func:`surface_height`'s circular arc this is, for a
+    uniform wrap, the wheel's circle (inner) or the wrap's outer circle; on a straight run (no
+    bends) it is the flat face. Floats or arrays (bends [rad]); returns ([1/m], [m]).
+    """
+    theta = 0.5 * (np.asarray(bend_before_rad) + np.asarray(bend_after_rad))
+    kappa_p = theta / element_length_m
+    kappa_s = kappa_p / np.maximum(1.0 - kappa_p * offset_m, 0.5)
+    # the hinge chord's sagitta (1 - cos(theta / 2)) / kappa_p, written stably for small theta
+    sag = np.where(theta != 0.0, 2.0 * np.sin(0.25 * theta) ** 2 / np.where(theta != 0.0, kappa_p, 1.0), 0.0)
+    return kappa_s, sag
+
+
+def wrapped_surface(radius_m: float, thickness_m: float, element_length_m: float) -> tuple[float, float]:
+    """The inner surface (kappa_i [1/m], s [m]) of :func:`surface_shape` of an element wrapped on
+    a wheel of radius R: the bends of a belt whose pitch line lies on the circle R + h/2 with
+    every hinge chord shortened to its arc (:func:`chord_shortening`), theta = l / (R + h/2)."""
+    bend = element_length_m / (radius_m + 0.5 * thickness_m)
+    curvature, sag = surface_shape(bend, bend, element_length_m, 0.5 * thickness_m)
+    return float(curvature), float(sag)
+
+
+@compiled
+def surface_height(x_m, curvature_per_m, sag_m):
+    """Height of the continuous belt's surface over the element's flat face at x along it,
+    towards the inner side: the circular arc of curvature kappa_s through the point s below the
+    face's middle, (1 - sqrt(1 - kappa_s^2 x^2)) / kappa_s - s = kappa_s x^2 / (1 + sqrt(1 -
+    kappa_s^2 x^2)) - s (:func:`surface_shape`; negative: outwards, away from the wrap's
+    centre; |kappa_s x| < 1 on an element). [m]"""
+    k2x2 = min(curvature_per_m * curvature_per_m * x_m * x_m, 1.0)
+    return curvature_per_m * x_m * x_m / (1.0 + math.sqrt(1.0 - k2x2)) - sag_m
+
+
+@compiled
+def chord_shortening(bend_rad, element_length_m):
+    """How much shorter than the arc it stands for a hinge chord is: a continuous belt bent by
+    theta over an element's length l (pitch-line curvature theta / l) holds l between two
+    hinges along the arc, whose chord is (2 l / theta) sin(theta / 2) = l (1 - theta^2 / 24 +
+    O(theta^4)). A rigid element keeps its hinges l apart, so a polygon belt wrapped on a wheel
+    is longer than the belt by l theta^2 / 24 per element (0.14 mm per element on the sprocket at
+    76 elements, ~3 mm around the track), which the tensioner takes up: tension and load split
+    then depend on the element count. ``belt.wrap_geometry = "continuous"`` shortens each
+    bushing's axial rest length by this, at the bend the bushing makes (a potential of its
+    deformation: model.belt_interactions.bushing_forces). [m]"""
+    return element_length_m * bend_rad * bend_rad / 24.0
+
+
+@compiled
+def chord_shortening_slope(bend_rad, element_length_m):
+    """d :func:`chord_shortening` / d theta = l theta / 12. [m/rad]"""
+    return element_length_m * bend_rad / 12.0
 
 
 def modal_loss_damping(stiffness: float, modal_mass: float, loss_factor: float) -> float:

@@ -25,12 +25,12 @@ element its cylinder overlaps, each over the part of its flat face the cylinder 
   centre line), where the belt's hinge line runs and a tooth would push.
 * **Lateral guidance and tilt**: the authors' springs (Sec. 2.3), shared between the elements
   in proportion to the part of the contact length each holds.
-* **Which surface** (``belt.wrap_geometry``): the element's flat face (``polygon``), or the
-  continuous belt's inner surface the element stands for (``continuous``), rebuilt from the
-  bends at its two hinges (:func:`surface_shape`, :func:`surface_height`): on a wrapped wheel
-  the flat face is a chord that cuts into the wheel by l^2 / (8 r_p), the continuous surface is
-  the wheel's circle. The same module puts the terrain points on the outer surface
-  (:func:`shift_points_to_surface`).
+* **Which surface** (``belt.wrap_geometry``): the element's flat face (``polygon``), or, on a
+  wheel the belt wraps, the continuous belt's inner surface the element stands for
+  (``continuous``; :func:`~bunker_exudyn.physics.belt.wrapped_surface`, a constant of the
+  wheel's law, so the law stays a potential of the centre's position): on a wrapped wheel the
+  flat face is a chord that cuts into the wheel by l^2 / (8 r_p), the continuous surface is the
+  wheel's circle.
 
 Element frame: x along the belt, y lateral, z the normal towards the wheel; all inputs and
 outputs as in :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`.
@@ -42,9 +42,10 @@ import math
 import numpy as np
 
 from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.belt import surface_height
 from bunker_exudyn.physics.roller_contact import (
     LAW_HALF_LENGTH, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE, LAW_K_L, LAW_K_TILT, LAW_KAPPA, LAW_KIND, LAW_RADIUS,
-    LAW_WINKLER, contact_tangential, roller_stored_energy, roller_wrench)
+    LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG, LAW_WINKLER, contact_tangential, roller_stored_energy, roller_wrench)
 
 #: Gauss-Legendre nodes and weights on [-1, 1] (6 points per half of the overlap: it is nearly a
 #: parabola in x, integrated to ~1e-10 relative; exact for polynomials of degree 11).
@@ -56,29 +57,23 @@ _GAUSS_W = np.array([0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
 
 #: Largest surface curvature the law takes, as a fraction of the wheel's 1/R: a surface bent as
 #: tightly as the wheel would touch it everywhere at once and the overlap's ends would stop being
-#: roots of g. The inner surface of a belt wrapped on the wheel has kappa_i = 1/R to O(l^2 / R^2)
-#: (:func:`surface_shape`); the clamp leaves at most 0.5 % of the flat face's l^2 / (8 R) (6 um on
-#: the sprocket at 80 elements). [-]
-MAX_CURVATURE_FRACTION = 0.995
-
-
-@compiled
-def surface_height(x_m, curvature_per_m, sag_m):
-    """Height of the continuous belt's surface over the element's flat face at x along it,
-    towards the inner side: kappa_s x^2 / 2 - s (:func:`surface_shape`; negative: outwards, away
-    from the wrap's centre). [m]"""
-    return 0.5 * curvature_per_m * x_m * x_m - sag_m
+#: roots of g. The inner surface of a belt wrapped on the wheel has kappa_i = 1/R
+#: (:func:`~bunker_exudyn.physics.belt.wrapped_surface`); the clamp leaves 0.1 % of the flat
+#: face's l^2 / (8 R) at the face's ends (1.2 um on the sprocket at 80 elements, 0.5 % of the
+#: 0.15 mm the wrap indents it, measured in the tests). [-]
+MAX_CURVATURE_FRACTION = 0.999
 
 
 @compiled
 def face_overlap(u, dx, dz, radius_m, curvature_per_m, sag_m):
     """Overlap g of the circle (radius R, centre (d_x, d_z)) with the belt's inner surface at
     u = x - d_x from the centre, the surface bent by kappa and sunk by s in the middle
-    (:func:`surface_shape`, :func:`surface_height`): z_f(x) = kappa x^2 / 2 - s, g = sqrt(R^2 - u^2) - d_z + z_f(x); and
-    its slope dg/du. [m], [-]"""
+    (:func:`~bunker_exudyn.physics.belt.surface_height`: z_f(x), a circular arc), g = sqrt(R^2 -
+    u^2) - d_z + z_f(x); and its slope dg/du. [m], [-]"""
     root = math.sqrt(max(radius_m * radius_m - u * u, 1e-30))
     x = u + dx
-    return root - dz + surface_height(x, curvature_per_m, sag_m), -u / root + curvature_per_m * x
+    k2x2 = min(curvature_per_m * curvature_per_m * x * x, 0.999999)
+    return root - dz + surface_height(x, curvature_per_m, sag_m), -u / root + curvature_per_m * x / math.sqrt(1.0 - k2x2)
 
 
 @compiled
@@ -122,7 +117,7 @@ def overlap_interval(dx, dz, radius_m, half_length_m, curvature_per_m, sag_m):
 
 
 @compiled
-def cylinder_line_load(dx, dz, vx, vz, law, curvature_per_m, sag_m):
+def cylinder_line_load(dx, dz, vx, vz, law):
     """The normal line load of the cylinder on one element's face, integrated.
 
     Parameters
@@ -133,10 +128,6 @@ def cylinder_line_load(dx, dz, vx, vz, law, curvature_per_m, sag_m):
         Rates of d_x and d_z (the wheel centre against the element). [m/s]
     law : ndarray
         :func:`~bunker_exudyn.physics.roller_contact.law_vector` of the wheel.
-    curvature_per_m, sag_m : float
-        The belt's inner surface at this element, from the bends at its two hinges
-        (:func:`surface_shape`; both 0: the flat face): its curvature [1/m] and its depth below
-        the face plane in the middle [m].
 
     Returns
     -------
@@ -146,7 +137,8 @@ def cylinder_line_load(dx, dz, vx, vz, law, curvature_per_m, sag_m):
         the length of the face in contact [m]. All zero without contact.
     """
     radius, k_w = law[LAW_RADIUS], law[LAW_WINKLER]
-    kappa = min(curvature_per_m, MAX_CURVATURE_FRACTION / radius)
+    kappa = min(law[LAW_SURFACE_CURVATURE], MAX_CURVATURE_FRACTION / radius)
+    sag_m = law[LAW_SURFACE_SAG]
     x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], kappa, sag_m)
     if x2 <= x1:
         return 0.0, 0.0, 0.0, 0.0, 0.0
@@ -181,23 +173,23 @@ def cylinder_line_load(dx, dz, vx, vz, law, curvature_per_m, sag_m):
 
 
 @compiled
-def contact_share(dx, dz, law, curvature_per_m, sag_m) -> float:
+def contact_share(dx, dz, law) -> float:
     """The share of the wheel's lateral guidance and tilt springs this element takes: the part
     of the overlap's chord 2a on its face, times the authors' normal window in d_z (paper Sec.
     2.3), so that the shares of the elements under a wheel add to the window. [-]"""
     radius = law[LAW_RADIUS]
-    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], curvature_per_m, sag_m)
+    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], law[LAW_SURFACE_CURVATURE],
+                                 law[LAW_SURFACE_SAG])
     if x2 <= x1 or a <= 0.0:
         return 0.0
     return 0.5 * (math.tanh(-law[LAW_KAPPA] * (dz - radius)) + 1.0) * (x2 - x1) / (2.0 * a)
 
 
 @compiled
-def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvature_per_m, sag_m):
+def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     """Contact force and torque on the WHEEL, element frame (see the module docstring).
 
-    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`, plus the inner
-    surface's curvature [1/m] and sag [m] (:func:`cylinder_line_load`). The element receives the opposite force at
+    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`. The element receives the opposite force at
     the wheel centre and the opposite torque.
 
     Returns
@@ -207,10 +199,10 @@ def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvatu
         centre [N m] (of the tangential and lateral forces at the contact and the tilt springs;
         the normal load acts through the centre).
     """
-    f_x, f_n, x_c, _energy, _length = cylinder_line_load(dx, dz, vx, vz, law, curvature_per_m, sag_m)
+    f_x, f_n, x_c, _energy, _length = cylinder_line_load(dx, dz, vx, vz, law)
     if f_n <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    share = contact_share(dx, dz, law, curvature_per_m, sag_m)
+    share = contact_share(dx, dz, law)
     # the contact point C on the face: (x_c, -d_y, -d_z) from the centre in the element's y, z
     vcx = vx - wy * dz + wz * dy
     vcy = vy + wx * dz
@@ -224,62 +216,28 @@ def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvatu
 
 
 @compiled
-def cylinder_stored_energy(dx, dy, dz, ax, ay, az, law, curvature_per_m, sag_m):
+def cylinder_stored_energy(dx, dy, dz, ax, ay, az, law):
     """Elastic energy of :func:`cylinder_wrench`: the Winkler layer's int 1/2 k_w g^2 dx plus the
     shared lateral and tilt springs, 1/2 s (K_l d_y^2 + K_tilt (alpha_x^2 + alpha_z^2)). [J]"""
-    _fx, _fz, _xc, energy, _length = cylinder_line_load(dx, dz, 0.0, 0.0, law, curvature_per_m, sag_m)
-    share = contact_share(dx, dz, law, curvature_per_m, sag_m)
+    _fx, _fz, _xc, energy, _length = cylinder_line_load(dx, dz, 0.0, 0.0, law)
+    share = contact_share(dx, dz, law)
     tilt_x, tilt_z = math.atan2(az, ay), math.atan2(-ax, ay)
     return energy + 0.5 * share * (law[LAW_K_L] * dy * dy + law[LAW_K_TILT] * (tilt_x * tilt_x + tilt_z * tilt_z))
 
 
 @compiled
-def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvature_per_m, sag_m):
+def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     """The wheel-belt law the wheel's law vector names (``LAW_KIND``): the authors' point law
-    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`, which ignores the inner
-    surface's curvature [1/m] and sag [m]) or :func:`cylinder_wrench`; force [N] and torque [N m] on the wheel,
+    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`) or :func:`cylinder_wrench`; force [N] and torque [N m] on the wheel,
     element frame."""
     if law[LAW_KIND] == 1.0:
-        return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, curvature_per_m, sag_m)
+        return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
     return roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
 
 
 @compiled
-def wheel_belt_stored_energy(dx, dy, dz, ax, ay, az, law, curvature_per_m, sag_m):
+def wheel_belt_stored_energy(dx, dy, dz, ax, ay, az, law):
     """Elastic energy of :func:`wheel_belt_wrench`'s law at the relative position. [J]"""
     if law[LAW_KIND] == 1.0:
-        return cylinder_stored_energy(dx, dy, dz, ax, ay, az, law, curvature_per_m, sag_m)
+        return cylinder_stored_energy(dx, dy, dz, ax, ay, az, law)
     return roller_stored_energy(dx, dy, dz, ax, ay, az, law)
-
-
-def surface_shape(bend_before_rad, bend_after_rad, element_length_m: float, offset_m: float):
-    """The continuous belt's surface at an element, ``offset_m`` from the hinge line towards the
-    inner side (+h/2: the inner surface the wheels touch; -h/2: the outer one on the ground), as
-    (kappa_s, s) for :func:`surface_height`.
-
-    A continuous belt of thickness h wraps a wheel with its pitch line (where the rigid
-    elements' hinges lie) at r_p = R + h/2 and its inner surface on the wheel, at R. The rigid
-    element's flat faces are chords: the inner one cuts into the wheel by l^2 / (8 r_p) in the
-    middle (1.1 mm on the sprocket at 80 elements, against the 0.1-0.3 mm the load indents), the
-    outer one stands that much inside the wrapped belt's outer surface. Both change with the
-    element length, and with them the load split between the wrapped wheels and the road
-    wheels, and the turning. The surface the continuous belt has there: the pitch line's
-    curvature kappa_p = (theta_1 + theta_2) / (2 l) from the bends theta at the element's two
-    hinges (positive towards the inner side), the surface's kappa_s = kappa_p / (1 - kappa_p
-    offset) (the offset curve), and its depth below the flat face in the middle, s = kappa_p
-    l^2 / 8 (the sagitta of the hinge chord). For a uniform wrap this is the wheel's circle
-    (inner) or the wrap's outer circle to second order in l / R; on a straight run (no bends)
-    it is the flat face. Floats or arrays (bends [rad]); returns ([1/m], [m]).
-    """
-    kappa_p = 0.5 * (np.asarray(bend_before_rad) + np.asarray(bend_after_rad)) / element_length_m
-    kappa_s = kappa_p / np.maximum(1.0 - kappa_p * offset_m, 0.5)
-    return kappa_s, kappa_p * element_length_m ** 2 / 8.0
-
-
-@compiled
-def shift_points_to_surface(point_element, x_m, base_z_m, curvature_per_m, sag_m, z_out):
-    """The contact points' normal coordinate on the continuous outer surface: z = z_0 +
-    :func:`surface_height` of their element's outer surface at their x. [m]"""
-    for j in range(point_element.shape[0]):
-        e = point_element[j]
-        z_out[j] = base_z_m[j] + surface_height(x_m[j], curvature_per_m[e], sag_m[e])

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bunker_exudyn.jit import compiled
+from bunker_exudyn.physics.belt import wrapped_surface
 from bunker_exudyn.params.vehicle import Belt, RollerContact, Wheel
 
 
@@ -72,6 +73,10 @@ class RollerContactLaw:
     force_at_centre : bool
         The authors' law applies its force on the element under the wheel centre as it is
         (True) or at the step's anchor (False; ``RollerContact.force_point``).
+    surface_curvature_per_m, surface_sag_m : float
+        The cylinder law's belt surface on this wheel (``belt.wrap_geometry = "continuous"`` on
+        a wheel the belt wraps): the continuous inner surface of a wrapped element,
+        :func:`~bunker_exudyn.physics.belt.wrapped_surface` (both 0: the element's flat face). [1/m], [m]
     """
 
     radius_m: float
@@ -93,6 +98,8 @@ class RollerContactLaw:
     drive_slip_m_per_s: float = 1.0
     pitch_offset_m: float = 0.0
     force_at_centre: bool = False
+    surface_curvature_per_m: float = 0.0
+    surface_sag_m: float = 0.0
 
 
 def effective_contact_modulus(e1_Pa: float, nu1: float, e2_Pa: float, nu2: float) -> float:
@@ -116,16 +123,21 @@ def friction_gammas(c: RollerContact) -> tuple[float, float, float, float, float
 
 
 def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element_length_m: float,
-                       is_sprocket: bool) -> RollerContactLaw:
+                       is_sprocket: bool, wrapped: bool = False) -> RollerContactLaw:
     """Contact law of ``wheel`` against the belt (stiffnesses of docs/authors_model.md §5 from E*, L
     and lar). With ``contact.contact_model = "cylinder"`` the law of
     :mod:`~bunker_exudyn.physics.cylinder_contact`: the inner rubber as a Winkler layer k_w =
     E_r lar / (h / 2) with the rubber's loss factor (``belt.bushing_loss_factor``) as its
     hysteresis; with ``contact.sprocket_drive = "pitch_friction"`` the sprocket drives by friction
-    at the pitch line instead of the viscous grip."""
+    at the pitch line instead of the viscous grip. ``wrapped``: the belt wraps this wheel (its
+    arc is longer than an element, :func:`~bunker_exudyn.model.track_geometry.wrapped_wheels`);
+    with ``belt.wrap_geometry = "continuous"`` the cylinder law then loads the continuous inner
+    surface of a wrapped belt instead of the flat face."""
     e_star = effective_contact_modulus(belt.youngs_modulus_Pa, belt.poisson_ratio,
                                        contact.wheel_youngs_modulus_Pa, contact.wheel_poisson_ratio)
     cylinder = contact.contact_model == "cylinder"
+    surface = (wrapped_surface(wheel.radius_m, belt.thickness_m, element_length_m)
+               if cylinder and wrapped and belt.wrap_geometry == "continuous" else (0.0, 0.0))
     pitch_drive = is_sprocket and contact.sprocket_drive == "pitch_friction"
     k_n = 0.25 * math.pi * e_star * wheel.contact_length_m
     d_n = k_n * contact.normal_damping_ratio_s
@@ -151,14 +163,16 @@ def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element
         drive_slip_m_per_s=contact.sprocket_friction_slip_m_per_s,
         pitch_offset_m=0.5 * belt.thickness_m,
         force_at_centre=contact.force_point == "wheel_centre",
+        surface_curvature_per_m=surface[0],
+        surface_sag_m=surface[1],
     )
 
 
 #: Entries of the float vector a compiled roller law reads (:func:`law_vector`).
 (LAW_RADIUS, LAW_HALF_LENGTH, LAW_KAPPA, LAW_K_N, LAW_D_N, LAW_K_L, LAW_D_L, LAW_K_TILT, LAW_D_TILT, LAW_D_T,
  LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6, LAW_KIND, LAW_WINKLER, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE,
- LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_PITCH_OFFSET, LAW_FORCE_AT_CENTRE) = range(24)
-LAW_SIZE = 24
+ LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_PITCH_OFFSET, LAW_FORCE_AT_CENTRE, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG) = range(26)
+LAW_SIZE = 26
 
 
 def law_vector(law: RollerContactLaw) -> np.ndarray:
@@ -168,7 +182,8 @@ def law_vector(law: RollerContactLaw) -> np.ndarray:
                      law.tilt_stiffness_N_m_per_rad, law.tilt_damping_N_m_s_per_rad,
                      law.tangential_damping_N_s_per_m, *law.friction_gammas, law.kind, law.winkler_N_per_m2,
                      law.hysteresis, law.hysteresis_rate_m_per_s, law.drive_mu, law.drive_slip_m_per_s,
-                     law.pitch_offset_m, float(law.force_at_centre)], dtype=float)
+                     law.pitch_offset_m, float(law.force_at_centre), law.surface_curvature_per_m,
+                     law.surface_sag_m], dtype=float)
 
 
 @compiled

@@ -6,7 +6,8 @@ settling) on linoleum or straight driving at 10 rad/s; steady values are means o
 40 % of the run, with the drive power and the power each mechanism takes over the same window
 (the energy account). The default set: N = 80 at the default step h, then h/2, h/4, N = 40 and
 N = 160 (authors' profile); ``--set elements`` (issue 29): N = 76, 114 and 152 (multiples of the
-38 grousers) for both profiles plus 80 and 160 for the authors'. Changes are against the first
+38 grousers) for both profiles plus 80 and 160 for the authors'; ``--set physical``: the
+physical profile's part of it. Changes are against the first
 case of the same profile and manoeuvre.
 """
 from __future__ import annotations
@@ -73,20 +74,25 @@ CASE_SETS = {
                 ("step-steer", 160, None, "authors")],
     "elements": [(m, n, None, prof) for m in ("step-steer", "straight") for prof in ("physical", "authors")
                  for n in ((76, 114, 152) if prof == "physical" else (76, 80, 114, 152, 160))],
+    "physical": [(m, n, None, "physical") for m in ("step-steer", "straight") for n in (76, 114, 152)],
 }
 
 
 def run_convergence(out_dir: str | Path, duration_s: float = 2.5,
-                    log: Callable[[str], None] | None = print, case_set: str = "default") -> list[dict]:
-    """Run the cases of ``CASE_SETS[case_set]`` for ``duration_s`` [s] each; write
+                    log: Callable[[str], None] | None = print, case_set: str = "default",
+                    manoeuvre: str | None = None) -> list[dict]:
+    """Run the cases of ``CASE_SETS[case_set]`` (of one ``manoeuvre`` only, if given) for
+    ``duration_s`` [s] each; write
     ``out_dir/convergence.json`` after every case (an interrupted study keeps what it finished);
     return the rows with the changes against the first case of the same manoeuvre and profile
     [%]."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for manoeuvre, n, step, profile in CASE_SETS[case_set]:
-        row = run_case(manoeuvre, n, step, duration_s, profile)
+    for case, n, step, profile in CASE_SETS[case_set]:
+        if manoeuvre is not None and case != manoeuvre:
+            continue
+        row = run_case(case, n, step, duration_s, profile)
         rows.append(row)
         if log:
             log(json.dumps(row))
