@@ -370,20 +370,27 @@ def test_sprocket_torque_is_tangential_force_times_pitch_radius(physical):
     belt (the drive slips by 2 cm/s at the pitch line): the torque on the sprocket about its
     centre equals the tangential force on it times the pitch radius R + h/2 (the belt's hinge
     line, 0.0856 m), within 1 % (the issue's bound; the force acts 0.1 mm inside the pitch line,
-    0.12 %). The authors' viscous grip acts at the inner face R = 0.080 m instead."""
-    law = _law(physical, "sprocket")
-    radius = law[0]
-    pitch = radius + 0.5 * physical.belt.thickness_m
-    assert pitch == pytest.approx(0.0856, abs=1e-3)
-    depth = 1e-4
-    omega = 10.0
-    # wheel centre against the element: d = (0, 0, R - g); the sprocket spins about the element's
-    # lateral axis; the element (belt) moves 2 cm/s slower than the pitch line
-    belt_speed = omega * pitch - 0.02
-    f = wheel_belt_wrench(0.0, 0.0, radius - depth, -belt_speed, 0.0, 0.0, 0.0, -omega, 0.0, 0.0, 1.0, 0.0, law)
-    f_t, torque = f[0], f[4]
-    assert abs(f_t) > 0.1 * f[2]  # the drive is engaged (friction, near mu N)
-    assert -torque / f_t == pytest.approx(pitch, rel=0.01)
+    0.12 %), on the flat face and on the continuous surface of the wrapped belt (whose pitch
+    line is the pitch circle, not the hinge chord 1.1 mm inside it). The authors' viscous grip
+    acts at the inner face R = 0.080 m instead."""
+    flat = _law(physical, "sprocket")
+    le = 2.0 * flat[LAW_HALF_LENGTH]
+    wrapped = law_vector(roller_contact_law(physical.wheels.sprocket, physical.belt, physical.roller_contact, le,
+                                            True, wrapped=True))
+    for law in (flat, wrapped):
+        radius = law[0]
+        pitch = radius + 0.5 * physical.belt.thickness_m
+        assert pitch == pytest.approx(0.0856, abs=1e-3)
+        depth = 1e-4
+        omega = 10.0
+        # wheel centre against the element: d = (0, 0, R - s - g); the sprocket spins about the
+        # element's lateral axis; the element (belt) moves 2 cm/s slower than the pitch line
+        belt_speed = omega * pitch - 0.02
+        f = wheel_belt_wrench(0.0, 0.0, radius - law[LAW_SURFACE_SAG] - depth, -belt_speed, 0.0, 0.0, 0.0, -omega,
+                              0.0, 0.0, 1.0, 0.0, law)
+        f_t, torque = f[0], f[4]
+        assert abs(f_t) > 0.1 * f[2]  # the drive is engaged (friction, near mu N)
+        assert -torque / f_t == pytest.approx(pitch, rel=0.01)
 
 
 # ------------------------------------------------------------------------------------------

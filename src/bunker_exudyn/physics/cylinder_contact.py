@@ -203,10 +203,14 @@ def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     if f_n <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     share = contact_share(dx, dz, law)
-    # the contact point C on the face: (x_c, -d_y, -d_z) from the centre in the element's y, z
-    vcx = vx - wy * dz + wz * dy
-    vcy = vy + wx * dz
-    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, share, law)
+    # the contact point C on the belt's inner surface: (x_c, -d_y, -d_c) from the centre in the
+    # element's y, z, d_c = d_z + s (the continuous surface of a wrapped wheel lies s below the
+    # face's middle; 0 on the flat face), so that the friction drive acts at the continuous
+    # belt's pitch line, r_p from the centre, where the belt moves at omega r_p
+    dc = dz + law[LAW_SURFACE_SAG]
+    vcx = vx - wy * dc + wz * dy
+    vcy = vy + wx * dc
+    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dc, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, share, law)
     ox = x_c - dx  # C - centre along the belt
     # (C - centre) x (f_t, f_l, 0) with C - centre = (ox, -d_y, -depth), plus the tilt torques
     m_x = depth * f_l + t_x
