@@ -24,7 +24,7 @@ from bunker_exudyn.physics.belt import (
 from bunker_exudyn.physics.belt import surface_height, surface_shape, wrapped_surface
 from bunker_exudyn.physics.cylinder_contact import cylinder_line_load, cylinder_wrench, face_overlap, wheel_belt_wrench
 from bunker_exudyn.physics.roller_contact import (
-    LAW_HALF_LENGTH, LAW_HYSTERESIS_RATE, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG, law_vector, roller_contact_law)
+    LAW_HALF_LENGTH, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG, law_vector, roller_contact_law)
 
 WHEELS = ("sprocket", "idler_1", "idler_2", "support_roller", "road_wheel")
 

@@ -160,5 +160,8 @@ def test_force_point_is_in_the_law_vector_and_the_connector_path_refuses_the_whe
     for p, want in ((params, 0.0), (centred, 1.0)):
         law = roller_contact_law(wheel, p.belt, p.roller_contact, 0.0278, is_sprocket=False)
         assert law_vector(law)[LAW_FORCE_AT_CENTRE] == want
-    with pytest.raises(ValueError, match="force under the wheel centre need force_path='compiled'"):
+    with pytest.raises(ValueError, match="force under the wheel centre.* need force_path='compiled'"):
         VehicleBuilder(centred, force_path="connectors")
+    continuous = params.replace_values({"belt.wrap_geometry": "continuous"})  # compiled only as well
+    with pytest.raises(ValueError, match="continuous wrap geometry need force_path='compiled'"):
+        VehicleBuilder(continuous, force_path="connectors")

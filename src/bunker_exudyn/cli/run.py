@@ -69,9 +69,9 @@ def add_parser(sub) -> None:
     r.add_argument("--params", type=path_arg("--params"), default=None, help="vehicle parameter TOML (default: built-in)")
     r.add_argument("--profile", type=run_option("--profile", "profile"), default=DEFAULT_PROFILE,
                    help=f"model profile, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}: the paper's "
-                        f"model; physical: hysteretic rubber belt, cylinder wheel contact, pitch-line drive, "
-                        f"bearing drag; experimental, use --elements 114 or more: docs/modelling.md); --set "
-                        f"applies on top of it")
+                        f"model; physical: hysteretic rubber belt, cylinder wheel contact on the continuous "
+                        f"belt, pitch-line drive, bearing drag; --elements 114 or more for turning to 1 %%: "
+                        f"docs/modelling.md); --set applies on top of it")
     r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override one parameter by its dotted path, e.g. --set belt.grouser_height_m=0.01 (repeatable)")
     r.add_argument("--step-s", type=run_option("--step-s", "step_s"), default=None,

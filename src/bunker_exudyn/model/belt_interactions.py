@@ -8,8 +8,6 @@ bushing, a roller-belt pair, an element's terrain contact) its kinematics and ge
 """
 from __future__ import annotations
 
-import numpy as np
-
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.physics.belt import chord_shortening, chord_shortening_slope
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_wrench
