@@ -80,8 +80,8 @@ _MAX_DAMPING_RATIO_S = 10.0
 BUSHING_DAMPING_MODELS = ("authors", "loss_factor", "hysteretic")
 #: The belt's geometry where it wraps a wheel: "polygon" (the rigid elements' flat faces and
 #: hinge chords, the authors' model) or "continuous" (the continuous belt the elements stand for:
-#: contact surfaces on the offset curves of the pitch line, chords as long as the arc between
-#: hinges; physics.cylinder_contact.surface_shape, model.contact_manager).
+#: on the wheels it wraps the inner surface is the wheel's circle, and every hinge chord is as long
+#: as the arc between the hinges; physics.belt.wrapped_surface, physics.belt.chord_shortening).
 WRAP_GEOMETRIES = ("polygon", "continuous")
 #: Roller-belt contact laws (RollerContact.contact_model): the authors' point law under the wheel
 #: centre with the tanh window, or the wheel's cylinder against each element's flat face

@@ -138,6 +138,14 @@ def surface_height(x_m, curvature_per_m, sag_m):
 
 
 @compiled
+def surface_slope(x_m, curvature_per_m):
+    """d :func:`surface_height` / dx = kappa_s x / sqrt(1 - kappa_s^2 x^2) (capped just below
+    |kappa_s x| = 1). [-]"""
+    k2x2 = min(curvature_per_m * curvature_per_m * x_m * x_m, 0.999999)
+    return curvature_per_m * x_m / math.sqrt(1.0 - k2x2)
+
+
+@compiled
 def chord_shortening(bend_rad, element_length_m):
     """How much shorter than the arc it stands for a hinge chord is: a continuous belt bent by
     theta over an element's length l (pitch-line curvature theta / l) holds l between two

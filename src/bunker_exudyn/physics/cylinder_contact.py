@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from bunker_exudyn.jit import compiled
-from bunker_exudyn.physics.belt import surface_height
+from bunker_exudyn.physics.belt import surface_height, surface_slope
 from bunker_exudyn.physics.roller_contact import (
     LAW_HALF_LENGTH, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE, LAW_K_L, LAW_K_TILT, LAW_KAPPA, LAW_KIND, LAW_RADIUS,
     LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG, LAW_WINKLER, contact_tangential, roller_stored_energy, roller_wrench)
@@ -65,6 +65,13 @@ MAX_CURVATURE_FRACTION = 0.999
 
 
 @compiled
+def law_surface(law) -> tuple[float, float]:
+    """The belt surface a wheel's law loads: its curvature, clamped to MAX_CURVATURE_FRACTION /
+    R, [1/m] and its sag [m] (both 0: the element's flat face)."""
+    return min(law[LAW_SURFACE_CURVATURE], MAX_CURVATURE_FRACTION / law[LAW_RADIUS]), law[LAW_SURFACE_SAG]
+
+
+@compiled
 def face_overlap(u, dx, dz, radius_m, curvature_per_m, sag_m):
     """Overlap g of the circle (radius R, centre (d_x, d_z)) with the belt's inner surface at
     u = x - d_x from the centre, the surface bent by kappa and sunk by s in the middle
@@ -72,21 +79,22 @@ def face_overlap(u, dx, dz, radius_m, curvature_per_m, sag_m):
     u^2) - d_z + z_f(x); and its slope dg/du. [m], [-]"""
     root = math.sqrt(max(radius_m * radius_m - u * u, 1e-30))
     x = u + dx
-    k2x2 = min(curvature_per_m * curvature_per_m * x * x, 0.999999)
-    return root - dz + surface_height(x, curvature_per_m, sag_m), -u / root + curvature_per_m * x / math.sqrt(1.0 - k2x2)
+    return root - dz + surface_height(x, curvature_per_m, sag_m), -u / root + surface_slope(x, curvature_per_m)
 
 
 @compiled
 def overlap_interval(dx, dz, radius_m, half_length_m, curvature_per_m, sag_m):
     """Where the circle of radius R centred at (d_x, d_z) overlaps the face |x| <= l/2, the face
-    bent by kappa and sunk by s (:func:`face_overlap`; kappa = s = 0: flat).
+    bent by kappa (clamped, :func:`law_surface`) and sunk by s (:func:`face_overlap`; kappa = s
+    = 0: flat).
 
     Returns (x_1, x_2, a): the overlap's ends on the face (x_2 <= x_1: no contact) [m] and the
     half length a of the whole overlap (its chord for a flat face; 0 without contact) [m].
     The ends are the roots of g: exact for a flat face, else from the parabolic approximation
-    of the circle refined by two Newton steps on g (1e-12 m).
+    of the circle refined by two Newton steps on g (only the ends that fall on the face matter:
+    the rest is clipped to it).
     """
-    kappa = min(curvature_per_m, MAX_CURVATURE_FRACTION / radius_m)
+    kappa = curvature_per_m
     if kappa == 0.0 and sag_m == 0.0:
         if dz <= 0.0 or dz >= radius_m:
             return 0.0, 0.0, 0.0
@@ -102,18 +110,22 @@ def overlap_interval(dx, dz, radius_m, half_length_m, curvature_per_m, sag_m):
     lo = (-qb + math.sqrt(disc)) / (2.0 * qa)
     hi = (-qb - math.sqrt(disc)) / (2.0 * qa)
     limit = 0.999999 * radius_m
-    ends = np.empty(2)
-    for k in range(2):
-        u = lo if k == 0 else hi
-        for _ in range(2):
-            u = min(max(u, -limit), limit)
-            g, slope = face_overlap(u, dx, dz, radius_m, kappa, sag_m)
-            if slope != 0.0:
-                u -= g / slope
-        ends[k] = min(max(u, -limit), limit)
-    if ends[1] <= ends[0]:
+    first, last = _refined_root(lo, dx, dz, radius_m, kappa, sag_m, limit), _refined_root(
+        hi, dx, dz, radius_m, kappa, sag_m, limit)
+    if last <= first:
         return 0.0, 0.0, 0.0
-    return max(-half_length_m, dx + ends[0]), min(half_length_m, dx + ends[1]), 0.5 * (ends[1] - ends[0])
+    return max(-half_length_m, dx + first), min(half_length_m, dx + last), 0.5 * (last - first)
+
+
+@compiled
+def _refined_root(u, dx, dz, radius_m, curvature_per_m, sag_m, limit):
+    """Two Newton steps on g (:func:`face_overlap`) from ``u``, kept within +-``limit``. [m]"""
+    for _ in range(2):
+        u = min(max(u, -limit), limit)
+        g, slope = face_overlap(u, dx, dz, radius_m, curvature_per_m, sag_m)
+        if slope != 0.0:
+            u -= g / slope
+    return min(max(u, -limit), limit)
 
 
 @compiled
@@ -137,8 +149,7 @@ def cylinder_line_load(dx, dz, vx, vz, law):
         the length of the face in contact [m]. All zero without contact.
     """
     radius, k_w = law[LAW_RADIUS], law[LAW_WINKLER]
-    kappa = min(law[LAW_SURFACE_CURVATURE], MAX_CURVATURE_FRACTION / radius)
-    sag_m = law[LAW_SURFACE_SAG]
+    kappa, sag_m = law_surface(law)
     x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], kappa, sag_m)
     if x2 <= x1:
         return 0.0, 0.0, 0.0, 0.0, 0.0
@@ -178,8 +189,7 @@ def contact_share(dx, dz, law) -> float:
     of the overlap's chord 2a on its face, times the authors' normal window in d_z (paper Sec.
     2.3), so that the shares of the elements under a wheel add to the window. [-]"""
     radius = law[LAW_RADIUS]
-    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], law[LAW_SURFACE_CURVATURE],
-                                 law[LAW_SURFACE_SAG])
+    x1, x2, a = overlap_interval(dx, dz, radius, law[LAW_HALF_LENGTH], *law_surface(law))
     if x2 <= x1 or a <= 0.0:
         return 0.0
     return 0.5 * (math.tanh(-law[LAW_KAPPA] * (dz - radius)) + 1.0) * (x2 - x1) / (2.0 * a)
@@ -189,8 +199,8 @@ def contact_share(dx, dz, law) -> float:
 def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     """Contact force and torque on the WHEEL, element frame (see the module docstring).
 
-    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`. The element receives the opposite force at
-    the wheel centre and the opposite torque.
+    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`. The element
+    receives the opposite force at the wheel centre and the opposite torque.
 
     Returns
     -------
@@ -232,8 +242,8 @@ def cylinder_stored_energy(dx, dy, dz, ax, ay, az, law):
 @compiled
 def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     """The wheel-belt law the wheel's law vector names (``LAW_KIND``): the authors' point law
-    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`) or :func:`cylinder_wrench`; force [N] and torque [N m] on the wheel,
-    element frame."""
+    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`) or :func:`cylinder_wrench`;
+    force [N] and torque [N m] on the wheel, element frame."""
     if law[LAW_KIND] == 1.0:
         return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
     return roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
