@@ -28,7 +28,7 @@ from bunker_exudyn.simulation.runner import build_model
 from bunker_exudyn.simulation.study import rest_inputs
 from bunker_exudyn.params import surface as surf
 from bunker_exudyn.physics.element_contact import (
-    OUTPUT_COLUMNS, TerrainTables, element_contact_points, element_terrain_wrench, point_tables)
+    OUTPUT_COLUMNS, TerrainTables, element_contact_points, element_terrain_wrench, ground_law, point_tables)
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.physics.belt import grouser_layout
 from bunker_exudyn.physics.roller_contact import LAW_KIND, law_vector, roller_contact_law, roller_wrench
@@ -75,7 +75,7 @@ def test_compiled_terrain_law_equals_its_python_definition(name):
                 vel[2], omega[:] = 0.0, 0.0  # the zero-sinkage-rate branch
             out_c, out_p = np.zeros((n, OUTPUT_COLUMNS)), np.zeros((n, OUTPUT_COLUMNS))
             args = (reals, ints, anchors, in_contact, np.full(n, -1.0), tables.surface, surf.NO_PLANES, tables.soils,
-                    gc.rubber_damping_Pa_s_per_m, gc.slip_velocity_regularisation_m_per_s)
+                    ground_law(gc))
             got = element_terrain_wrench(centre, rot, vel, omega, *args, out_c)
             want = python_law(centre, rot, vel, omega, *args, out_p)
             assert _close(got, want, 1e-12) <= 1e-12

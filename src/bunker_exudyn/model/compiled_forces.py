@@ -132,7 +132,7 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     stiffness, hyst, anchor = bushings[4], bushings[6], bushings[7]
     laws = pairs[5]
     (_, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, point_memory,
-     planes, surface, soils, rubber_damping, slip_regularisation) = terrain
+     planes, surface, soils, ground_law) = terrain
     points = np.zeros((point_count.max(), OUTPUT_COLUMNS))
     for kind in range(2):
         for item in range(counts[kind]):
@@ -168,7 +168,7 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
         element_terrain_wrench(pos[k], rot[k], vel[k], omega[k], reals[s:s + m], ints[s:s + m],
                                point_anchors[s:s + m], point_contact[s:s + m], point_memory[s:s + m], surface,
                                planes[s:s + m], soils,
-                               rubber_damping, slip_regularisation, points[:m])
+                               ground_law, points[:m])
         for j in range(m):
             out[EN_TERRAIN_NORMAL_POWER] += points[j, OUT_POWER_NORMAL]
             out[EN_TERRAIN_SHEAR_POWER] += points[j, OUT_POWER_SHEAR]

@@ -13,7 +13,6 @@ from typing import Callable
 import numpy as np
 
 from bunker_exudyn.jit import compiled
-from bunker_exudyn.params.vehicle import GroundContact
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, TerrainTables, TrackPoints, element_terrain_wrench)
 from bunker_exudyn.physics.kinematics import xyz_rotation
@@ -61,22 +60,21 @@ def make_roller_user_function(law: RollerContactLaw) -> Callable:
 
 @compiled
 def connector_terrain_wrench(cx, cy, cz, a, b, c, vx, vy, vz, wx, wy, wz, reals, ints, anchors, in_contact,
-                              point_memory, surface, planes, soils, rubber_damping_Pa_s_per_m,
-                              slip_regularisation_m_per_s):
+                              point_memory, surface, planes, soils, law):
     """:func:`element_terrain_wrench` from the scalars Exudyn hands a connector user function:
     centre [m], Tait-Bryan x-y-z angles of the element [rad], velocity [m/s], angular velocity
     [rad/s] (world)."""
     rot = xyz_rotation(a, b, c)
     return element_terrain_wrench(np.array((cx, cy, cz)), rot, np.array((vx, vy, vz)), np.array((wx, wy, wz)),
                                   reals, ints, anchors, in_contact, point_memory, surface, planes, soils,
-                                  rubber_damping_Pa_s_per_m,
-                                  slip_regularisation_m_per_s, np.zeros((0, OUTPUT_COLUMNS)))
+                                  law, np.zeros((0, OUTPUT_COLUMNS)))
 
 
 def make_ground_user_function(points: "TrackPoints", element: int, tables: TerrainTables,
-                              gc: GroundContact) -> Callable:
+                              law: np.ndarray) -> Callable:
     """Exudyn ``springForceTorqueUserFunction`` of element ``element``'s terrain connector
-    (marker 0 = ground, world frame; marker 1 = element centre), on the slow reference path.
+    (marker 0 = ground, world frame; marker 1 = element centre), on the slow reference path;
+    ``law`` the belt's ground-law vector (:func:`~bunker_exudyn.physics.element_contact.belt_ground_law`).
 
     Exudyn applies (-f, -m) of the returned vector to marker 1, so we return minus the wrench on
     the element. ``displacement`` is the element centre in world coordinates and ``rotation``
@@ -86,14 +84,13 @@ def make_ground_user_function(points: "TrackPoints", element: int, tables: Terra
     """
     reals, ints, anchors, in_contact, point_memory, planes = points.element_views(element)
     surface, soils = tables.surface, tables.soils
-    k_vr, v_reg = gc.rubber_damping_Pa_s_per_m, gc.slip_velocity_regularisation_m_per_s
 
     def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
                       stiffness, damping, rot_j0, rot_j1, offset):
         w = connector_terrain_wrench(displacement[0], displacement[1], displacement[2], rotation[0], rotation[1],
                                       rotation[2], velocity[0], velocity[1], velocity[2], angular_velocity[0],
                                       angular_velocity[1], angular_velocity[2], reals, ints, anchors, in_contact,
-                                      point_memory, surface, planes, soils, k_vr, v_reg)
+                                      point_memory, surface, planes, soils, law)
         return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
 
     return user_function

@@ -36,7 +36,7 @@ import numpy as np
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.params.surface import plane_rows, surface_point
-from bunker_exudyn.physics.element_contact import update_anchors
+from bunker_exudyn.physics.element_contact import point_plastic_displacement, update_anchors
 from bunker_exudyn.physics.kinematics import ep_rotation
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION
 
@@ -279,7 +279,12 @@ class ContactManager:
             memory.remember(self.surface, points.planes, self.model.terrain_tables.soils, world, a["rot"],
                             points.element, points.reals, points.state, mbs.systemData.GetTime(), heights)
         sink = heights - world[:, 2]
-        update_anchors(points.state, world, sink)
+        gc = self.model.params.ground_contact
+        plastic = None
+        if gc.shear_direction == "displacement":  # elastic-plastic shear: anchors slide
+            plastic = point_plastic_displacement(self.surface, points.planes, self.model.terrain_tables.soils, world,
+                                                 gc.plastic_shear_fraction)
+        update_anchors(points.state, world, sink, plastic)
         want = np.maximum.reduceat(sink > -self.ground_margin_m, points.starts)
         g_active = self.ground_active[side]
         if self.compiled is None:

@@ -25,7 +25,7 @@ from bunker_exudyn.model.track_geometry import (
 from bunker_exudyn.params.vehicle import (
     TRACK_SIDES, VehicleParameters, authors_inertia_to_vehicle, authors_to_vehicle)
 from bunker_exudyn.physics.belt import bushing_stiffness, grouser_layout
-from bunker_exudyn.physics.element_contact import TerrainTables, TrackPoints, element_contact_points
+from bunker_exudyn.physics.element_contact import TerrainTables, TrackPoints, belt_ground_law, element_contact_points
 from bunker_exudyn.physics.soil_memory import SoilMemory
 from bunker_exudyn.physics.motor import MotorEnvelope, make_drive_user_function
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION, law_vector, roller_contact_law
@@ -407,7 +407,7 @@ class VehicleBuilder:
         # terrain contact: one connector per element
         for i in range(n):
             cm = mbs.AddMarker(MarkerBodyRigid(bodyNumber=tm.element_bodies[i], localPosition=[0, 0, 0]))
-            uf = make_ground_user_function(tm.points, i, tables, p.ground_contact)
+            uf = make_ground_user_function(tm.points, i, tables, belt_ground_law(p.ground_contact, p.belt))
             tm.ground_connectors.append(mbs.AddObject(ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[ground_marker, cm], springForceTorqueUserFunction=uf, activeConnector=False,
                 visualization=_HIDDEN)))
@@ -442,8 +442,7 @@ class VehicleBuilder:
         terrain_static = (np.arange(m, dtype=np.int64), pts.starts.astype(np.int64), pts.counts.astype(np.int64),
                           pts.reals, pts.ints, pts.state.anchor_m, pts.state.in_contact, pts.state.max_sinkage_m,
                           pts.planes, tables.surface,
-                          tables.soils, float(gc.rubber_damping_Pa_s_per_m),
-                          float(gc.slip_velocity_regularisation_m_per_s))
+                          tables.soils, belt_ground_law(gc, p.belt))
         return CompiledForces(nodes, bushings, laws, 0.5 * p.belt.thickness_m, terrain_static,
                               pair_capacity=len(TRACK_SIDES) * len(WHEEL_NAMES) * n)
 

@@ -96,6 +96,23 @@ SPROCKET_DRIVES = ("authors", "pitch_friction")
 #: wheel centre as it is (the authors' code: the torque d_x x F of the current offset d_x;
 #: docs/authors_model.md §5).
 ROLLER_FORCE_POINTS = ("step_anchor", "wheel_centre")
+#: Direction of the belt-terrain normal force (GroundContact.normal_direction): along the element's
+#: normal with the sinkage measured vertically (the authors' code: no potential on a tilted
+#: element), or the penetration and the force both along the surface's normal (a potential of the
+#: element's position; physics.element_contact).
+NORMAL_DIRECTIONS = ("element", "surface")
+#: Grouser traction (GroundContact.grouser_traction): passive earth and surcharge on every sunk
+#: grouser face on top of the shear under the belt (the authors' model), or the soil sheared on the
+#: plane through the grouser tips plus on the two side planes of the soil held between the grousers
+#: (Bekker 1956; Wong 2008 Sec. 2.4), bounded by the Mohr-Coulomb capacity of those areas.
+GROUSER_TRACTIONS = ("faces", "tip_plane")
+#: Direction of the soil's shear stress (GroundContact.shear_direction): the slip velocity, scaled
+#: down below the regularisation speed (the authors' code: viscous at low slip), or the shear
+#: displacement j itself, with an anchor that slides once the shear is mobilised (elastic-plastic).
+SHEAR_DIRECTIONS = ("slip_velocity", "displacement")
+#: How the face forces (bulldozing, grouser) come on with the soil sinkage (GroundContact.face_onset):
+#: a step at the 1 mm rule (the authors' model) or a smooth ramp over the same millimetre.
+FACE_ONSETS = ("step", "ramp")
 #: Drive sources of the sprockets (Drive.source).
 DRIVE_SOURCES = ("speed", "motor")
 
@@ -283,6 +300,18 @@ class GroundContact:
     rubber_damping_Pa_s_per_m: float = _nonneg("Pa s/m", 1.0e12)
     shear_reset_rate_per_s: float = _pos("1/s", 1.0e6)
     slip_velocity_regularisation_m_per_s: float = _pos("m/s", 10.0)
+    # the law's variants (authors' model first; the physical profile takes the second)
+    normal_direction: str = field(default="element", metadata={"choices": NORMAL_DIRECTIONS})
+    grouser_traction: str = field(default="faces", metadata={"choices": GROUSER_TRACTIONS})
+    shear_direction: str = field(default="slip_velocity", metadata={"choices": SHEAR_DIRECTIONS})
+    face_onset: str = field(default="step", metadata={"choices": FACE_ONSETS})
+    # tip-plane traction: lateral earth pressure on the side planes over the belt's pressure [-]
+    side_earth_pressure_ratio: float = field(default=0.5, metadata=_rng(0.0, 2.0, unit="-"))
+    # displacement-directed shear: fraction of the shear strength at which the anchor slides [-]
+    plastic_shear_fraction: float = field(default=0.99, metadata=_rng(0.0, 1.0, lo_open=True, hi_open=True,
+                                                                       unit="-"))
+    # the soil damping k_vt the law uses [Pa s/m]; negative: the soil file's
+    soil_damping_Pa_s_per_m: float = field(default=-1.0, metadata=_rng(-1.0, 1.0e9, unit="Pa s/m"))
 
 
 @dataclass(frozen=True, kw_only=True)

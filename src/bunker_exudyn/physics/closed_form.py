@@ -19,6 +19,7 @@ __all__ = [
     "tractive_effort_uniform",
     "rankine_passive_force_per_width",
     "bekker_bulldozing_per_width",
+    "grouser_track_thrust",
 ]
 
 
@@ -263,3 +264,43 @@ def bekker_bulldozing_per_width(sinkage_m: float, cohesion_Pa: float,
     """
     z = max(sinkage_m, 0.0)
     return 0.67 * cohesion_Pa * z * K_pc + 0.5 * specific_weight_N_per_m3 * z * z * K_pgamma
+
+
+def grouser_track_thrust(weight_N: float, width_m: float, contact_length_m: float, grouser_height_m: float,
+                         slip: float, cohesion_Pa: float, tan_phi: float, K_m: float) -> float:
+    """Thrust of one track with grousers, the soil sheared on the grouser-tip plane and on the two
+    side planes of the soil held between the grousers, uniform pressure, Janosi mobilisation.
+
+    ``F = b l [c (1 + 2 h / b) + p tan(phi) (1 + 0.64 (h / b) arccot(h / b))] f(i)`` with
+    ``p = W / (b l)`` and ``f(i) = 1 - K / (i l) (1 - exp(-i l / K))`` (the contact-length mean of
+    Janosi's factor, as :func:`tractive_effort_uniform`).
+
+    Parameters
+    ----------
+    weight_N : float
+        Normal load on the track W [N].
+    width_m, contact_length_m : float
+        Track width b and contact length l [m].
+    grouser_height_m : float
+        Grouser height h (sunk in full) [m].
+    slip : float
+        Slip i, 0 .. 1 [-].
+    cohesion_Pa, tan_phi, K_m : float
+        c [Pa], tan(phi) [-], K [m].
+
+    Returns
+    -------
+    float
+        Thrust [N].
+
+    Notes
+    -----
+    The grouser factors are Bekker's (1956, Theory of Land Locomotion), as commonly restated
+    (Wong, Theory of Ground Vehicles, Ch. 2); check them against the book before tightening a
+    tolerance on them.
+    """
+    b, l, h = width_m, contact_length_m, grouser_height_m
+    p = weight_N / (b * l)
+    side = 0.64 * (h / b) * (0.5 * math.pi - math.atan(h / b))
+    per_area = cohesion_Pa * (1.0 + 2.0 * h / b) + p * tan_phi * (1.0 + side)
+    return b * l * per_area * _janosi_mean_factor(slip, l, K_m)

@@ -105,6 +105,37 @@ PT_IS_GROUSER, PT_PART, PT_EDGE, PT_FACE_FRONT, PT_FACE_BACK = range(5)
 (OUT_TOTAL_SINKAGE, OUT_SOIL_SINKAGE, OUT_RUBBER_DEFLECTION, OUT_PRESSURE, OUT_SHEAR, OUT_POWER_NORMAL,
  OUT_POWER_SHEAR, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_STORED_ENERGY) = range(10)
 OUTPUT_COLUMNS = 10
+#: Entries of the ground-law vector (:func:`ground_law`): the rubber damping k_vr [Pa s/m], the
+#: slip-speed regularisation [m/s], the law's variants as flags (1.0: the physical variant of
+#: ``GroundContact.normal_direction``, ``grouser_traction``, ``shear_direction``), the ramp of the
+#: face onset (0: the 1 mm step) [m], the side planes' earth pressure ratio K_s [-], the side length
+#: per unit grouser length (grouser pitch / grouser length) [-] and the soil damping k_vt the law
+#: uses (negative: each soil's own) [Pa s/m].
+(GL_RUBBER_DAMPING, GL_SLIP_REGULARISATION, GL_NORMAL_ALONG_SURFACE, GL_TIP_PLANE, GL_SHEAR_FROM_DISPLACEMENT,
+ GL_FACE_RAMP_M, GL_SIDE_EARTH_RATIO, GL_SIDE_LENGTH_RATIO, GL_SOIL_DAMPING) = range(9)
+GROUND_LAW_SIZE = 9
+
+
+def ground_law(gc: GroundContact, grouser_pitch_m: float = 0.0, grouser_length_m: float = 1.0) -> np.ndarray:
+    """The ground-law vector (entries ``GL_*``) of the contact numbers ``gc`` for a belt whose
+    grousers are ``grouser_length_m`` long at a pitch of ``grouser_pitch_m`` [m] (0: no side planes,
+    e.g. a rig's plate)."""
+    law = np.zeros(GROUND_LAW_SIZE)
+    law[GL_RUBBER_DAMPING] = gc.rubber_damping_Pa_s_per_m
+    law[GL_SLIP_REGULARISATION] = gc.slip_velocity_regularisation_m_per_s
+    law[GL_NORMAL_ALONG_SURFACE] = float(gc.normal_direction == "surface")
+    law[GL_TIP_PLANE] = float(gc.grouser_traction == "tip_plane")
+    law[GL_SHEAR_FROM_DISPLACEMENT] = float(gc.shear_direction == "displacement")
+    law[GL_FACE_RAMP_M] = laws.RIGID_SINKAGE_THRESHOLD_M if gc.face_onset == "ramp" else 0.0
+    law[GL_SIDE_EARTH_RATIO] = gc.side_earth_pressure_ratio
+    law[GL_SIDE_LENGTH_RATIO] = grouser_pitch_m / grouser_length_m
+    law[GL_SOIL_DAMPING] = gc.soil_damping_Pa_s_per_m
+    return law
+
+
+def belt_ground_law(gc: GroundContact, belt) -> np.ndarray:
+    """:func:`ground_law` of the belt ``belt`` (its grouser pitch and length)."""
+    return ground_law(gc, belt.grouser_pitch_m, belt.grouser_length_m)
 
 
 @compiled
@@ -115,7 +146,7 @@ def soil_remembers(sc) -> bool:
 
 @compiled
 def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_contact, point_memory, surface, planes,
-                           soils, rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out):
+                           soils, law, out):
     """Terrain force and torque on one element (paper Sec. 2.4; docs/authors_model.md §6): the one
     definition of the element-terrain law, compiled, called by the implicit solve's kernels, the
     Exudyn connectors of the slow reference path, the recorder and the rigs.
@@ -124,11 +155,22 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
     grouser tip of each transversal part, in the order of :func:`element_contact_points`):
 
     * total sinkage s = surface height - point height (vertical, as in the authors' code), split
-      between soil (Bekker) and rubber in series with the damping of :func:`laws.series_pressure`;
+      between soil (Bekker) and rubber in series with the damping of :func:`laws.series_pressure`,
+      the force along the element's normal; or (``GL_NORMAL_ALONG_SURFACE``) the penetration
+      s / sqrt(1 + |grad z|^2) and the force both along the surface's normal, the rubber
+      compressed along it too: the elastic force is then minus the gradient of the point's stored
+      energy on every planar surface (on a curved one the penetration is the closest-point
+      distance to first order: the term s grad(1 / sqrt(1 + |grad z|^2)) is left out);
     * shear tau = min(mu_s p, c + p tan phi) (1 - exp(-|j|/K)) against the slip direction, with
-      j the displacement of the point since contact began, on the element's x and y axes;
+      j the displacement of the point since contact began, on the element's x and y axes; or
+      (``GL_SHEAR_FROM_DISPLACEMENT``) against j itself, an elastic-plastic spring whose anchor
+      the contact manager slides (:func:`update_anchors`);
     * bulldozing on the lateral edges and grouser traction on the grouser faces where the soil
-      sinkage along the face exceeds 1 mm, applied half the face sinkage towards the surface.
+      sinkage along the face exceeds 1 mm (or with a smooth onset over that millimetre,
+      ``GL_FACE_RAMP_M``), applied half the face sinkage towards the surface. With
+      ``GL_TIP_PLANE`` the grouser faces carry no force: the soil held between the grousers is
+      sheared on the tip plane (the tips' own shear) and on the two side planes at the belt's edges
+      (:func:`laws.side_shear_force`).
 
     Parameters
     ----------
@@ -149,8 +191,8 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         tangent planes (read by the PLANES kind only).
     soils : ndarray
         :func:`soil_table` of the soil rows the surface returns.
-    rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s : float
-        k_vr [Pa s/m] and the slip speed below which the shear is scaled down [m/s].
+    law : ndarray (GROUND_LAW_SIZE,)
+        :func:`ground_law`: k_vr, the slip regularisation and the law's variants.
     out : ndarray (n, OUTPUT_COLUMNS) or (0, OUTPUT_COLUMNS)
         Filled with the per-point quantities (columns ``OUT_*``) when it has n rows.
 
@@ -165,14 +207,17 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
     ez0, ez1, ez2 = rot[0, 2], rot[1, 2], rot[2, 2]
     cos_t = ez2 if ez2 > laws.COS_THETA_MIN else laws.COS_THETA_MIN
     record = out.shape[0] > 0
+    rubber_damping, slip_regularisation = law[GL_RUBBER_DAMPING], law[GL_SLIP_REGULARISATION]
+    along_surface, tip_plane = law[GL_NORMAL_ALONG_SURFACE] == 1.0, law[GL_TIP_PLANE] == 1.0
+    from_displacement, face_ramp = law[GL_SHEAR_FROM_DISPLACEMENT] == 1.0, law[GL_FACE_RAMP_M]
     fx = fy = fz = mx = my = mz = 0.0
     # pressure of the latest flat point and its part: a part's flat point precedes its grouser
     # tip (element_contact_points), whose traction takes it as surcharge
-    flat_part, flat_pressure = -1, 0.0
+    flat_part, flat_pressure, flat_area = -1, 0.0, 0.0
     for k in range(reals.shape[0]):
         is_grouser, part = ints[k, PT_IS_GROUSER], ints[k, PT_PART]
         if is_grouser == 0:
-            flat_part, flat_pressure = part, 0.0
+            flat_part, flat_pressure, flat_area = part, 0.0, reals[k, PT_AREA]
         lx, ly, lz = reals[k, PT_X], reals[k, PT_Y], reals[k, PT_Z]
         r0 = ex0 * lx + ey0 * ly + ez0 * lz
         r1 = ex1 * lx + ey1 * ly + ez1 * lz
@@ -198,13 +243,20 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         vpy = vel[1] + (omega[2] * r0 - omega[0] * r2)
         vpz = vel[2] + (omega[0] * r1 - omega[1] * r0)
         s_rate = gx * vpx + gy * vpy - vpz
+        # the direction of the penetration's force: the element's normal, or the surface's
+        nx, ny, nz, cos_law = ez0, ez1, ez2, cos_t
+        if along_surface:
+            inv_norm = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+            nx, ny, nz, cos_law = -gx * inv_norm, -gy * inv_norm, inv_norm, 1.0
+            s, s_rate = s * inv_norm, s_rate * inv_norm
+        k_vt = sc[SOIL_K_VT] if law[GL_SOIL_DAMPING] < 0.0 else law[GL_SOIL_DAMPING]
         if remembers:
             p, dz, dl = laws.series_pressure_with_memory(
-                s, s_rate, z_u, sc[SOIL_K], sc[SOIL_N], sc[SOIL_K_VT], reals[k, PT_K_RUBBER], rubber_damping_Pa_s_per_m,
-                cos_t, sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])
+                s, s_rate, z_u, sc[SOIL_K], sc[SOIL_N], k_vt, reals[k, PT_K_RUBBER], rubber_damping,
+                cos_law, sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])
         else:
-            p, dz, dl = laws.series_pressure(s, s_rate, sc[SOIL_K], sc[SOIL_N], sc[SOIL_K_VT], reals[k, PT_K_RUBBER],
-                                             rubber_damping_Pa_s_per_m, cos_t)
+            p, dz, dl = laws.series_pressure(s, s_rate, sc[SOIL_K], sc[SOIL_N], k_vt, reals[k, PT_K_RUBBER],
+                                             rubber_damping, cos_law)
         if is_grouser == 0:
             flat_pressure = p
         # slip velocity in the element's x and y (lateral) directions
@@ -216,40 +268,59 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
             jy = jw0 * ey0 + jw1 * ey1 + jw2 * ey2
             j = math.hypot(jx, jy)
         else:
-            jx = j = 0.0
-        tau_max = laws.shear_strength_cap(p, sc[SOIL_MU_S], sc[SOIL_COHESION], sc[SOIL_TAN_PHI])
-        tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
-        cd, sd = laws.slip_direction(vx, vy, slip_regularisation_m_per_s)
-        area = reals[k, PT_AREA]
-        f_n, f_x, f_y = p * area, -tau * cd * area, -tau * sd * area
-        # element frame -> world: normal along +ez, shear along ex / ey
-        fpx = f_n * ez0 + f_x * ex0 + f_y * ey0
-        fpy = f_n * ez1 + f_x * ex1 + f_y * ey1
-        fpz = f_n * ez2 + f_x * ex2 + f_y * ey2
-        # bulldozing (edges) and grouser traction (faces): the 1 mm rule
+            jx = jy = j = 0.0
         # bulldozing and grouser faces work below the current (deformed) surface: depth dz - z_p
         h_face = laws.face_sinkage(dz - z_p, cos_t)
+        if face_ramp > 0.0:  # the face forces' onset: the 1 mm rule's step or its smooth ramp
+            onset = laws.face_onset_weight(h_face, face_ramp)
+        else:
+            onset = 1.0 if laws.is_soil_deformed(dz - z_p, cos_t) else 0.0
+        tau_max = laws.shear_strength_cap(p, sc[SOIL_MU_S], sc[SOIL_COHESION], sc[SOIL_TAN_PHI])
+        if tip_plane and onset > 0.0 and p > 0.0:  # sunk: the soil shears in itself (Mohr-Coulomb), not the rubber
+            tau_max += onset * (sc[SOIL_COHESION] + p * sc[SOIL_TAN_PHI] - tau_max)
+        tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
+        if from_displacement:
+            cd, sd = laws.displacement_direction(jx, jy)
+        else:
+            cd, sd = laws.slip_direction(vx, vy, slip_regularisation)
+        area = reals[k, PT_AREA]
+        f_n, f_x, f_y = p * area, -tau * cd * area, -tau * sd * area
+        # element frame -> world: normal along n (the element's +ez or the surface's), shear along ex / ey
+        fpx = f_n * nx + f_x * ex0 + f_y * ey0
+        fpy = f_n * ny + f_x * ex1 + f_y * ey1
+        fpz = f_n * nz + f_x * ex2 + f_y * ey2
+        # bulldozing (edges) and grouser traction (faces), from the onset above
         extra_x = extra_y = 0.0  # grouser traction along ex, bulldozing along ey [N]
-        if laws.is_soil_deformed(dz - z_p, cos_t):
+        if onset > 0.0:
             n_phi, gamma_s, cohesion = sc[SOIL_N_PHI], sc[SOIL_GAMMA], sc[SOIL_COHESION]
             cap = reals[k, PT_HEIGHT_CAP]
             edge = ints[k, PT_EDGE]
             if edge != 0:
                 fb = laws.bulldozing_force_per_length(h_face, cap, gamma_s, cohesion, n_phi) * reals[k, PT_EDGE_LENGTH]
-                ramp = laws.speed_ramp(vy) if is_grouser == 0 else 1.0
+                ramp = (laws.speed_ramp(vy) if is_grouser == 0 else 1.0) * onset
                 if edge == 1 or edge == 2:
                     extra_y -= fb * laws.tanh_switch(vy) * ramp
                 if edge == -1 or edge == 2:
                     extra_y += fb * laws.tanh_switch(-vy) * ramp
+                if tip_plane and is_grouser == 1:  # the held soil's side plane(s) at the belt's edge
+                    # vertical stress in the held soil: the part's mean pressure on the tip plane
+                    surcharge = p
+                    if flat_part == part:
+                        surcharge = (flat_pressure * flat_area + p * area) / (flat_area + area)
+                    fs = laws.side_shear_force(h_face, cap, surcharge, cohesion, sc[SOIL_TAN_PHI],
+                                               law[GL_SIDE_EARTH_RATIO],
+                                               law[GL_SIDE_LENGTH_RATIO] * reals[k, PT_EDGE_LENGTH], j,
+                                               sc[SOIL_K_SHEAR])
+                    extra_x -= fs * cd * onset * (2.0 if edge == 2 else 1.0)
             front, back = ints[k, PT_FACE_FRONT], ints[k, PT_FACE_BACK]
-            if is_grouser == 1 and (front == 1 or back == 1):
+            if not tip_plane and is_grouser == 1 and (front == 1 or back == 1):
                 surcharge = abs(flat_pressure) if flat_part == part else 0.0
                 ft = laws.grouser_traction_force(h_face, cap, surcharge, gamma_s, cohesion, n_phi,
                                                  reals[k, PT_STRIP_WIDTH], jx, sc[SOIL_K_SHEAR])
                 if front == 1:
-                    extra_x -= ft * laws.tanh_switch(vx)
+                    extra_x -= ft * laws.tanh_switch(vx) * onset
                 if back == 1:
-                    extra_x += ft * laws.tanh_switch(-vx)
+                    extra_x += ft * laws.tanh_switch(-vx) * onset
             fpx += extra_x * ex0 + extra_y * ey0
             fpy += extra_x * ex1 + extra_y * ey1
             fpz += extra_x * ex2 + extra_y * ey2
@@ -272,7 +343,7 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
             uz = vel[2] + (omega[0] * l1 - omega[1] * l0)
             u_x = ux * ex0 + uy * ex1 + uz * ex2
             u_y = ux * ey0 + uy * ey1 + uz * ey2
-            out[k, OUT_POWER_NORMAL] = f_n * (ux * ez0 + uy * ez1 + uz * ez2)
+            out[k, OUT_POWER_NORMAL] = f_n * (ux * nx + uy * ny + uz * nz)
             out[k, OUT_POWER_SHEAR] = f_x * u_x + f_y * u_y
             out[k, OUT_POWER_BULLDOZING] = extra_y * u_y
             out[k, OUT_POWER_GROUSER] = extra_x * u_x
@@ -331,7 +402,8 @@ def _terrain_tables_cached(terrain, bekker_width_m: float) -> TerrainTables:
 
 def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], terrain,
                           gc: GroundContact, state: PointState, out: PointOutput | None,
-                          bekker_width_m: float, memory: "SoilMemory | None" = None) -> tuple[float, ...]:
+                          bekker_width_m: float, memory: "SoilMemory | None" = None,
+                          law: np.ndarray | None = None) -> tuple[float, ...]:
     """:func:`element_terrain_wrench` for one element given as Python data (rigs, tests).
 
     Parameters
@@ -354,6 +426,8 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
     memory : SoilMemory or None
         The ground's memory (:mod:`bunker_exudyn.physics.soil_memory`) for a soil with
         unloading parameters; None: the soil is elastic.
+    law : ndarray or None
+        The :func:`ground_law` vector; None: ``ground_law(gc)`` (no grouser side planes).
 
     Returns
     -------
@@ -374,8 +448,8 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
         np.asarray(state.max_sinkage_m, dtype=float)
     w = element_terrain_wrench(c, r, np.asarray(vel, dtype=float), np.asarray(omega, dtype=float), reals, ints,
                                np.asarray(state.anchor_m, dtype=float), np.asarray(state.in_contact, dtype=bool),
-                               point_memory, tables.surface, planes, tables.soils, gc.rubber_damping_Pa_s_per_m,
-                               gc.slip_velocity_regularisation_m_per_s, table)
+                               point_memory, tables.surface, planes, tables.soils,
+                               ground_law(gc) if law is None else law, table)
     if out is not None:
         for column, target in enumerate((out.total_sinkage_m, out.soil_sinkage_m, out.rubber_deflection_m,
                                          out.pressure_Pa, out.shear_stress_Pa)):
@@ -385,7 +459,7 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
 
 @compiled
 def track_terrain_fields(pos, rot, vel, omega, starts, counts, reals, ints, anchors, in_contact, point_memory, surface,
-                         planes, soils, rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out_points, out_wrench):
+                         planes, soils, law, out_points, out_wrench):
     """:func:`element_terrain_wrench` of every element of a track (states (n, ...) world), with
     the per-point quantities into ``out_points`` (points, OUTPUT_COLUMNS) and the wrenches
     (F, M about the centre, world) into ``out_wrench`` (n, 6). [N], [N m]"""
@@ -393,7 +467,7 @@ def track_terrain_fields(pos, rot, vel, omega, starts, counts, reals, ints, anch
         s, c = starts[i], counts[i]
         w = element_terrain_wrench(pos[i], rot[i], vel[i], omega[i], reals[s:s + c], ints[s:s + c], anchors[s:s + c],
                                    in_contact[s:s + c], point_memory[s:s + c], surface, planes[s:s + c], soils,
-                                   rubber_damping_Pa_s_per_m, slip_regularisation_m_per_s, out_points[s:s + c])
+                                   law, out_points[s:s + c])
         for j in range(6):
             out_wrench[i, j] = w[j]
 
@@ -425,14 +499,38 @@ def contact_summary(points: "TrackPoints", out: np.ndarray) -> tuple[np.ndarray,
             np.where(grouser_count > 0, grouser_sinkage, np.nan))
 
 
-def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray) -> None:
+def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray,
+                   plastic_displacement_m: np.ndarray | None = None) -> None:
     """Set the shear anchor of points that touched down, clear those that lost contact.
 
     Called once per time step: a point in contact (sinkage > 0) that was not keeps its current
     world position as anchor (j = 0 there); a point out of contact is cleared, which resets its
-    shear displacement to zero (the paper's fast reset with kappa_j).
+    shear displacement to zero (the paper's fast reset with kappa_j). With
+    ``plastic_displacement_m`` (per point, :func:`point_plastic_displacement`) the shear is
+    elastic-plastic: the anchor of a point in contact that is further than that from it slides
+    towards it, to that distance (the soil shears through; ``GroundContact.shear_direction =
+    "displacement"``).
     """
     touching = sinkage_m > 0.0
     new = touching & ~state.in_contact
     state.anchor_m[new] = world_points_m[new]
+    if plastic_displacement_m is not None:
+        held = touching & ~new
+        offset = world_points_m - state.anchor_m
+        distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
+        slide = held & (distance > plastic_displacement_m)
+        if slide.any():
+            keep = (plastic_displacement_m[slide] / distance[slide])[:, None]
+            state.anchor_m[slide] = world_points_m[slide] - offset[slide] * keep
     state.in_contact[:] = touching
+
+
+@compiled
+def point_plastic_displacement(surface, planes, soils, world_points_m, mobilised_fraction):
+    """The shear displacement at which each point's soil shears through
+    (:func:`laws.plastic_shear_displacement` of the K of the soil under it). [m]"""
+    out = np.empty(world_points_m.shape[0])
+    for k in range(world_points_m.shape[0]):
+        soil = surface_point(surface, planes, k, world_points_m[k, 0], world_points_m[k, 1])[3]
+        out[k] = laws.plastic_shear_displacement(soils[soil][SOIL_K_SHEAR], mobilised_fraction)
+    return out

@@ -13,7 +13,7 @@ from bunker_exudyn.model.contact_manager import RigidNodeReader
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.model.vehicle import VehicleModel, sprocket_state
 from bunker_exudyn.physics.element_contact import (
-    OUTPUT_COLUMNS, OUT_PRESSURE, OUT_SHEAR, OUT_SOIL_SINKAGE, OUT_TOTAL_SINKAGE, contact_summary,
+    OUTPUT_COLUMNS, OUT_PRESSURE, OUT_SHEAR, OUT_SOIL_SINKAGE, OUT_TOTAL_SINKAGE, belt_ground_law, contact_summary,
     track_terrain_fields)
 from bunker_exudyn.simulation.drive_filter import FilteredSpeeds
 from bunker_exudyn.simulation.energy import EnergyAccount
@@ -125,8 +125,7 @@ class Recorder:
         track_terrain_fields(pos, rot, vel, omega, points.starts, points.counts, points.reals, points.ints,
                              points.state.anchor_m, points.state.in_contact, points.state.max_sinkage_m,
                              tables.surface, points.planes,
-                             tables.soils, gc.rubber_damping_Pa_s_per_m,
-                             gc.slip_velocity_regularisation_m_per_s, out, wrench)
+                             tables.soils, belt_ground_law(gc, self.model.params.belt), out, wrench)
         n, slot = len(pos), np.arange(len(points.element)) - points.starts[points.element]
         n_pts = int(points.counts.max())
 

@@ -120,3 +120,44 @@ def speed_ramp(speed_m_per_s: float, ramp_speed_m_per_s: float = SLIP_SPEED_MIN_
     """
     r = abs(speed_m_per_s) / ramp_speed_m_per_s
     return r if r < 1.0 else 1.0
+
+
+@compiled
+def displacement_direction(j_x_m: float, j_y_m: float) -> tuple[float, float]:
+    """Unit direction ``(j_x, j_y) / |j|`` of the shear displacement (zero at ``j = 0``).
+
+    With it the shear stress ``-tau(|j|) j / |j|`` is the force of an elastic-plastic shear spring:
+    smooth through j = 0 (``tau`` grows as ``tau_max |j| / K`` there) and independent of the slip
+    speed, so the ground holds a parked vehicle without creep where the shear strength suffices
+    (issue 31; the anchor that makes j plastic: :func:`plastic_shear_displacement`).
+
+    Parameters
+    ----------
+    j_x_m, j_y_m : float
+        Shear displacement along the element x and y axes [m].
+
+    Returns
+    -------
+    tuple of float
+        (cos(delta), sin(delta)) [-].
+    """
+    j = math.sqrt(j_x_m * j_x_m + j_y_m * j_y_m)
+    if j <= 0.0:
+        return 0.0, 0.0
+    return j_x_m / j, j_y_m / j
+
+
+@compiled
+def plastic_shear_displacement(K_m: float, mobilised_fraction: float) -> float:
+    """Shear displacement at which Janosi's law mobilises ``mobilised_fraction`` of the shear
+    strength, ``j_p = -K ln(1 - fraction)`` (4.6 K at 0.99). Beyond it the soil is taken as
+    sheared through: the anchor of the shear displacement slides so that ``|j| = j_p``. [m]
+
+    Parameters
+    ----------
+    K_m : float
+        Shear deformation modulus K > 0 [m].
+    mobilised_fraction : float
+        tau / tau_max at which the anchor slides, in (0, 1) [-].
+    """
+    return -K_m * math.log1p(-mobilised_fraction)

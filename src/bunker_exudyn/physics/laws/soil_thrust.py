@@ -210,3 +210,64 @@ def grouser_traction_force(sinkage_m: float, height_cap_m: float, flat_pressure_
     per_width = (0.5 * gamma_s * h_gamma * N_phi + abs(flat_pressure_Pa) * h * N_phi
                  + 2.0 * cohesion * h * math.sqrt(N_phi))
     return -per_width * width_m * math.expm1(-abs(shear_displacement_x_m) / K_m)
+
+
+@compiled
+def face_onset_weight(face_sinkage_m: float, ramp_m: float) -> float:
+    """Smooth onset of the face forces with the soil sinkage along the face, replacing the step of
+    the 1 mm rule (:func:`is_soil_deformed`): ``3 t^2 - 2 t^3`` with ``t = h / ramp`` clipped to
+    [0, 1], so the forces and their slope are continuous (issue 31). On rigid ground the soil
+    sinkage is micrometres, so the faces stay off there as with the rule. [-]
+
+    Parameters
+    ----------
+    face_sinkage_m : float
+        Soil sinkage along the face, dz / cos(theta) [m].
+    ramp_m : float
+        Sinkage of full force, > 0 (the rule's 1 mm) [m].
+    """
+    if face_sinkage_m <= 0.0:
+        return 0.0
+    t = face_sinkage_m / ramp_m
+    if t >= 1.0:
+        return 1.0
+    return t * t * (3.0 - 2.0 * t)
+
+
+@compiled
+def side_shear_force(sinkage_m: float, height_cap_m: float, pressure_Pa: float, cohesion: float,
+                     tan_phi: float, earth_pressure_ratio: float, side_length_m: float,
+                     shear_displacement_m: float, K_m: float) -> float:
+    """Shear force on one side plane of the soil held between two grousers (tip-plane traction).
+
+    ``F_s = (c + K_s p tan(phi)) h l_s (1 - exp(-|j| / K))`` with ``h = min(sinkage, cap)``: the
+    vertical plane at the belt's edge, from the grouser tips up over the sunk grouser height, along
+    the side length ``l_s``, sheared with the Mohr-Coulomb strength under the lateral earth
+    pressure ``K_s p``. With ``K_s = 0.5`` and ``c = 0`` this is Bekker's grouser factor
+    ``1 + 0.64 (h/b) arccot(h/b)`` for ``h << b`` (Bekker 1956, Theory of Land Locomotion; Wong,
+    Theory of Ground Vehicles, Sec. 2.4), with cohesion its ``c (1 + 2 h / b)``. [N]
+
+    Parameters
+    ----------
+    sinkage_m : float
+        Soil sinkage of the grouser tip along the face [m].
+    height_cap_m : float
+        Grouser height [m].
+    pressure_Pa : float
+        Normal pressure of the belt over the held soil [Pa].
+    cohesion, tan_phi : float
+        c [Pa] and tan(phi) [-] of the soil.
+    earth_pressure_ratio : float
+        K_s, lateral over vertical stress in the held soil [-].
+    side_length_m : float
+        Length of the side plane the point stands for [m].
+    shear_displacement_m : float
+        Shear displacement j of the point (sign ignored) [m].
+    K_m : float
+        Shear deformation modulus [m].
+    """
+    h = sinkage_m if sinkage_m < height_cap_m else height_cap_m
+    if h <= 0.0 or pressure_Pa < 0.0:
+        return 0.0
+    strength = cohesion + earth_pressure_ratio * pressure_Pa * tan_phi
+    return -strength * h * side_length_m * math.expm1(-abs(shear_displacement_m) / K_m)
