@@ -328,25 +328,36 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         fy += fpy
         fz += fpz
         l0, l1, l2 = r0 + 0.5 * h_face * ez0, r1 + 0.5 * h_face * ez1, r2 + 0.5 * h_face * ez2
-        mx += l1 * fpz - l2 * fpy
-        my += l2 * fpx - l0 * fpz
-        mz += l0 * fpy - l1 * fpx
+        # the contact's own forces act at the point (a0 = r) in the surface-normal law, so that the
+        # normal force is the gradient of the point's energy; the authors' law applies them at l too
+        a0, a1, a2 = (r0, r1, r2) if along_surface else (l0, l1, l2)
+        if along_surface:
+            wx, wy, wz = extra_x * ex0 + extra_y * ey0, extra_x * ex1 + extra_y * ey1, extra_x * ex2 + extra_y * ey2
+            bx, by, bz = fpx - wx, fpy - wy, fpz - wz
+            mx += r1 * bz - r2 * by + l1 * wz - l2 * wy
+            my += r2 * bx - r0 * bz + l2 * wx - l0 * wz
+            mz += r0 * by - r1 * bx + l0 * wy - l1 * wx
+        else:
+            mx += l1 * fpz - l2 * fpy
+            my += l2 * fpx - l0 * fpz
+            mz += l0 * fpy - l1 * fpx
         if record:
             out[k, OUT_TOTAL_SINKAGE] = s
             out[k, OUT_SOIL_SINKAGE] = dz
             out[k, OUT_RUBBER_DEFLECTION] = dl
             out[k, OUT_PRESSURE] = p
             out[k, OUT_SHEAR] = tau
-            # velocity of the point of application l: v + omega x l
+            # velocities of the points of application a (normal, shear) and l (faces): v + omega x a
+            ux = vel[0] + (omega[1] * a2 - omega[2] * a1)
+            uy = vel[1] + (omega[2] * a0 - omega[0] * a2)
+            uz = vel[2] + (omega[0] * a1 - omega[1] * a0)
+            out[k, OUT_POWER_NORMAL] = f_n * (ux * nx + uy * ny + uz * nz)
+            out[k, OUT_POWER_SHEAR] = f_x * (ux * ex0 + uy * ex1 + uz * ex2) + f_y * (ux * ey0 + uy * ey1 + uz * ey2)
             ux = vel[0] + (omega[1] * l2 - omega[2] * l1)
             uy = vel[1] + (omega[2] * l0 - omega[0] * l2)
             uz = vel[2] + (omega[0] * l1 - omega[1] * l0)
-            u_x = ux * ex0 + uy * ex1 + uz * ex2
-            u_y = ux * ey0 + uy * ey1 + uz * ey2
-            out[k, OUT_POWER_NORMAL] = f_n * (ux * nx + uy * ny + uz * nz)
-            out[k, OUT_POWER_SHEAR] = f_x * u_x + f_y * u_y
-            out[k, OUT_POWER_BULLDOZING] = extra_y * u_y
-            out[k, OUT_POWER_GROUSER] = extra_x * u_x
+            out[k, OUT_POWER_BULLDOZING] = extra_y * (ux * ey0 + uy * ey1 + uz * ey2)
+            out[k, OUT_POWER_GROUSER] = extra_x * (ux * ex0 + uy * ex1 + uz * ex2)
             if remembers:
                 out[k, OUT_STORED_ENERGY] = area * laws.memory_stored_energy_per_area(
                     dz, dl, sc[SOIL_K], sc[SOIL_N], z_u, sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])

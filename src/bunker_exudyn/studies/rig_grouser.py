@@ -16,7 +16,6 @@ puts the rig about 1 % above the closed form at 100 % slip on K = 1-2.5 cm soils
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
