@@ -125,3 +125,18 @@ def test_a_drop_onto_the_ground_conserves_energy(params, terrain):
     for m in MECHANISMS:
         assert channels[f"energy/dissipated_{m}_J"].min() >= -0.005 * released, m
     assert channels["energy/dissipated_suspension_dampers_J"][-1] > 0.1 * released
+
+
+@pytest.mark.parametrize("soil", ["linoleum", "sandy_loam_paper"])
+def test_the_physical_ground_law_never_generates_energy(params, soil):
+    """With the physical profile the terrain's normal force is the gradient of its stored energy
+    (issue 31; docs/terramechanics.md §9): the cumulative terrain-normal dissipation never
+    decreases beyond the account's quadrature, 1e-3 J per sample (measured on the sandy loam over
+    2 s: at most 1.4e-5 J; the authors' law: 0.6 J)."""
+    study = Study("straight", params.with_profile("physical"), FlatTerrain(load_soil(soil)),
+                  straight_inputs(10.0, 0.4, start_s=0.0), duration_s=0.4, settle_s=0.3, record_element_fields=False)
+    r = study.run()
+    assert r.completed, r.status
+    lost = r["energy/dissipated_terrain_normal_J"]
+    assert np.diff(lost).min() >= -1e-3
+    assert lost[-1] > lost[0]
