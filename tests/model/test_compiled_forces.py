@@ -74,7 +74,7 @@ def test_compiled_terrain_law_equals_its_python_definition(name):
             if rng.random() < 0.1:
                 vel[2], omega[:] = 0.0, 0.0  # the zero-sinkage-rate branch
             out_c, out_p = np.zeros((n, OUTPUT_COLUMNS)), np.zeros((n, OUTPUT_COLUMNS))
-            args = (reals, ints, anchors, in_contact, np.full(n, -1.0), tables.surface, surf.NO_PLANES, tables.soils,
+            args = (reals, ints, anchors, in_contact, np.full(n, -1.0), np.zeros(n), tables.surface, surf.NO_PLANES, tables.soils,
                     ground_law(gc))
             got = element_terrain_wrench(centre, rot, vel, omega, *args, out_c)
             want = python_law(centre, rot, vel, omega, *args, out_p)

@@ -6,9 +6,8 @@
 * grouser traction on the tip plane plus side shear: the thrust of a belt run at 100 % slip stays
   below the Mohr-Coulomb strength of the shear areas and matches Bekker's closed form, on two soils
   (the authors' face law exceeds the strength);
-* the shear as an elastic-plastic spring of its displacement (an option, not yet the profile's): a
-  plate loaded down a 10 deg slope holds (no creep), where the slip-velocity law creeps at
-  millimetres per second;
+* the shear as an elastic-plastic soil (Janosi hardening, stiff unloading): a plate loaded down a
+  10 deg slope holds (no creep), where the slip-velocity law creeps at millimetres per second;
 * the face forces' onset: continuous in the sinkage (the 1 mm rule is a step);
 * bulldozing on a soil with cohesion against Rankine's passive force.
 """
@@ -26,8 +25,9 @@ from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.physics import closed_form, laws
 from bunker_exudyn.physics.belt import grouser_layout
 from bunker_exudyn.physics.contact_points import ContactPoint, PointState
+from bunker_exudyn.params.surface import NO_PLANES
 from bunker_exudyn.physics.element_contact import (
-    belt_ground_law, element_contact_points, element_ground_wrench, update_anchors)
+    TerrainTables, element_contact_points, element_ground_wrench, plastic_shear_return, update_anchors)
 from bunker_exudyn.physics.kinematics import xyz_rotation
 from bunker_exudyn.studies.rig import plate_contact_points
 from bunker_exudyn.studies.rig_grouser import grouser_thrust
@@ -123,39 +123,58 @@ def _slope_creep(gc, soil_name: str, load_N: float = 400.0, slope_deg: float = 1
     depth = brentq(lambda d: wrench(0.0, d, 0.0)[:3] @ normal - load_N * math.cos(alpha), 1e-6, 0.2, xtol=1e-14)
     u, speeds = 0.0, []
     world = lambda: along * u - normal * depth + local @ rot.T  # noqa: E731
+    state.plastic_slip_m = np.zeros(len(points))
     update_anchors(state, world(), np.ones(len(points)))
-    plastic = np.full(len(points), laws.plastic_shear_displacement(load_soil(soil_name).shear_modulus_K_m,
-                                                                   gc.plastic_shear_fraction))
+    tables = TerrainTables.of(terrain, 0.15)
     for _ in range(int(round(seconds / dt))):
         def balance(v: float) -> float:  # uphill shear minus the downhill weight, at u + v dt
             return wrench(u + v * dt, depth, v)[:3] @ along - load_N * math.sin(alpha)
         v = 0.0 if balance(0.0) >= 0.0 else brentq(balance, -20.0, 0.0, xtol=1e-12)
         u += v * dt
         speeds.append(v)
-        update_anchors(state, world(), np.ones(len(points)),
-                       plastic if gc.shear_direction == "displacement" else None)
+        if gc.shear_direction == "displacement":  # the contact manager's return map
+            plastic_shear_return(tables.surface, NO_PLANES, tables.soils, world(), rot[None], np.zeros(len(points),
+                                 dtype=np.int64), state.in_contact.copy(), state.anchor_m, state.plastic_slip_m,
+                                 gc.shear_unloading_ratio)
+        update_anchors(state, world(), np.ones(len(points)))
     return float(np.mean(speeds[-int(round(1.0 / dt)):]))
 
 
 @pytest.mark.parametrize("soil", ["sandy_loam_paper", "linoleum"])
 def test_a_plate_parked_on_a_10_deg_slope_holds_with_the_elastic_plastic_shear(soil, authors, physical):
-    # the option, not yet the profile's (physical.toml says why)
-    elastic_plastic = physical.replace_values({"ground_contact.shear_direction": "displacement"})
-    held = _slope_creep(elastic_plastic.ground_contact, soil)
+    held = _slope_creep(physical.ground_contact, soil)
     assert abs(held) < 1e-4  # the issue's bound: 0.1 mm/s after 5 s
     creep = _slope_creep(authors.ground_contact, soil)
     # slip-velocity direction: shear ~ v / 1 cm/s at low slip, the block creeps at mm/s
     assert creep < -1e-3
 
 
-def test_the_anchor_slides_to_the_plastic_displacement():
-    state = PointState(np.zeros((3, 3)), np.array([True, True, False]))
-    world = np.array([[0.2, 0.0, 0.0], [0.0, 0.01, 0.0], [0.5, 0.5, 0.0]])
-    update_anchors(state, world, np.ones(3), np.full(3, 0.05))
-    np.testing.assert_allclose(state.anchor_m[0], [0.15, 0.0, 0.0])  # slid to 5 cm behind the point
-    np.testing.assert_allclose(state.anchor_m[1], [0.0, 0.0, 0.0])  # within the elastic range: held
-    np.testing.assert_allclose(state.anchor_m[2], world[2])  # new contact: anchored where it touched down
-    assert laws.plastic_shear_displacement(0.025, 0.99) == pytest.approx(0.025 * math.log(100.0))
+def test_elastic_plastic_shear_follows_janosi_then_unloads_stiffly():
+    """The hardening law: first loading is Janosi's curve; the return map keeps the force and moves
+    the excess into plastic slip; unloading runs down the elastic line R tau_max / K; a reversal
+    yields at the hardened strength; the stored elastic displacement stays below K / R."""
+    K, R = 0.025, 10.0
+    g = laws.hardening_shear_mobilisation
+    for e in (1e-4, 0.01, 0.05):
+        assert g(e, 0.0, K, R) == pytest.approx(1.0 - math.exp(-e / K), rel=1e-12)
+    e, kappa = laws.plastic_return(0.05, 0.0, K, R)
+    assert g(e, kappa, K, R) == pytest.approx(g(0.05, 0.0, K, R), rel=1e-12)  # no jump at the update
+    assert e <= K / R and kappa == pytest.approx(0.05 - e)
+    assert g(0.5 * e, kappa, K, R) == pytest.approx(0.5 * g(e, kappa, K, R))  # elastic unloading
+    assert laws.plastic_return(0.5 * e, kappa, K, R) == (0.5 * e, kappa)  # nothing flows on the line
+    # loading on from the return follows Janosi's curve in the accumulated slip
+    assert g(e + 0.01, kappa, K, R) == pytest.approx(1.0 - math.exp(-(0.06) / K), rel=1e-9)
+    # the anchor moves along j by the plastic part; a new contact starts with no plastic slip
+    state = PointState(np.zeros((2, 3)), np.array([True, False]), plastic_slip_m=np.array([0.0, 0.3]))
+    world = np.array([[0.05, 0.0, -0.01], [0.5, 0.5, 0.0]])
+    tables = TerrainTables.of(FlatTerrain(load_soil("sandy_loam_paper")), 0.15)
+    plastic_shear_return(tables.surface, NO_PLANES, tables.soils, world, np.eye(3)[None], np.zeros(2, dtype=np.int64),
+                         np.array([True, False]), state.anchor_m, state.plastic_slip_m, R)
+    np.testing.assert_allclose(state.anchor_m[0], [0.05 - e, 0.0, 0.0], atol=1e-15)  # the normal offset kept
+    assert state.plastic_slip_m[0] == pytest.approx(kappa)
+    update_anchors(state, world, np.ones(2))
+    np.testing.assert_allclose(state.anchor_m[1], world[1])
+    assert state.plastic_slip_m[1] == 0.0
 
 
 def test_face_forces_come_on_smoothly_with_the_ramp(authors, physical):

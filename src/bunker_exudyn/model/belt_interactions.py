@@ -204,11 +204,12 @@ def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
 
 
 @compiled(inline=True)
-def terrain_forces(k, pos, rot, vel, omega, ep, reals, ints, anchors, in_contact, point_memory, surface, planes, soils,
+def terrain_forces(k, pos, rot, vel, omega, ep, reals, ints, anchors, in_contact, point_memory, plastic_slip, surface,
+                   planes, soils,
                    ground_law, no_output, q_out):
     """Terrain contact of element node ``k`` (paper Sec. 2.4): the element law's wrench about the
     centre, as generalized forces in row 0 of ``q_out``."""
-    w = element_terrain_wrench(pos[k], rot[k], vel[k], omega[k], reals, ints, anchors, in_contact, point_memory,
+    w = element_terrain_wrench(pos[k], rot[k], vel[k], omega[k], reals, ints, anchors, in_contact, point_memory, plastic_slip,
                                surface, planes, soils, ground_law, no_output)
     for c in range(NODE_COORDINATES):
         q_out[0, c] = 0.0
@@ -234,12 +235,14 @@ def interaction(kind, item, nodes_out, pos, rot, vel, omega, ep, bushings, pairs
         nodes_out[0], nodes_out[1] = ke, kw
         return 2
     (count, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, point_memory,
+     point_plastic,
      planes, surface, soils, ground_law) = terrain
     e = active[item]
     k = element_node[e]
     s, n = point_start[e], point_count[e]
     terrain_forces(k, pos, rot, vel, omega, ep, reals[s:s + n], ints[s:s + n], point_anchors[s:s + n],
-                   point_contact[s:s + n], point_memory[s:s + n], surface, planes[s:s + n], soils, ground_law,
+                   point_contact[s:s + n], point_memory[s:s + n], point_plastic[s:s + n], surface, planes[s:s + n], soils,
+                   ground_law,
                    no_output, q_out)
     nodes_out[0] = k
     return 1

@@ -132,6 +132,7 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     stiffness, hyst, anchor = bushings[4], bushings[6], bushings[7]
     laws = pairs[5]
     (_, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, point_memory,
+     point_plastic,
      planes, surface, soils, ground_law) = terrain
     points = np.zeros((point_count.max(), OUTPUT_COLUMNS))
     for kind in range(2):
@@ -166,7 +167,8 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
         k = element_node[e]
         s, m = point_start[e], point_count[e]
         element_terrain_wrench(pos[k], rot[k], vel[k], omega[k], reals[s:s + m], ints[s:s + m],
-                               point_anchors[s:s + m], point_contact[s:s + m], point_memory[s:s + m], surface,
+                               point_anchors[s:s + m], point_contact[s:s + m], point_memory[s:s + m],
+                               point_plastic[s:s + m], surface,
                                planes[s:s + m], soils,
                                ground_law, points[:m])
         for j in range(m):

@@ -60,13 +60,13 @@ def make_roller_user_function(law: RollerContactLaw) -> Callable:
 
 @compiled
 def connector_terrain_wrench(cx, cy, cz, a, b, c, vx, vy, vz, wx, wy, wz, reals, ints, anchors, in_contact,
-                              point_memory, surface, planes, soils, law):
+                              point_memory, plastic_slip, surface, planes, soils, law):
     """:func:`element_terrain_wrench` from the scalars Exudyn hands a connector user function:
     centre [m], Tait-Bryan x-y-z angles of the element [rad], velocity [m/s], angular velocity
     [rad/s] (world)."""
     rot = xyz_rotation(a, b, c)
     return element_terrain_wrench(np.array((cx, cy, cz)), rot, np.array((vx, vy, vz)), np.array((wx, wy, wz)),
-                                  reals, ints, anchors, in_contact, point_memory, surface, planes, soils,
+                                  reals, ints, anchors, in_contact, point_memory, plastic_slip, surface, planes, soils,
                                   law, np.zeros((0, OUTPUT_COLUMNS)))
 
 
@@ -82,7 +82,7 @@ def make_ground_user_function(points: "TrackPoints", element: int, tables: Terra
     orientation. The arrays are views into ``points``, which the contact manager updates in
     place between steps.
     """
-    reals, ints, anchors, in_contact, point_memory, planes = points.element_views(element)
+    reals, ints, anchors, in_contact, point_memory, plastic_slip, planes = points.element_views(element)
     surface, soils = tables.surface, tables.soils
 
     def user_function(mbs, t, item_index, displacement, rotation, velocity, angular_velocity,
@@ -90,7 +90,7 @@ def make_ground_user_function(points: "TrackPoints", element: int, tables: Terra
         w = connector_terrain_wrench(displacement[0], displacement[1], displacement[2], rotation[0], rotation[1],
                                       rotation[2], velocity[0], velocity[1], velocity[2], angular_velocity[0],
                                       angular_velocity[1], angular_velocity[2], reals, ints, anchors, in_contact,
-                                      point_memory, surface, planes, soils, law)
+                                      point_memory, plastic_slip, surface, planes, soils, law)
         return [-w[0], -w[1], -w[2], -w[3], -w[4], -w[5]]
 
     return user_function

@@ -36,7 +36,7 @@ import numpy as np
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.params.surface import plane_rows, surface_point
-from bunker_exudyn.physics.element_contact import point_plastic_displacement, update_anchors
+from bunker_exudyn.physics.element_contact import plastic_shear_return, update_anchors
 from bunker_exudyn.physics.kinematics import ep_rotation
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION
 
@@ -274,17 +274,17 @@ class ContactManager:
             raise NonFiniteTerrain(f"terrain {getattr(self.model.terrain, 'name', '?')!r} has no finite height under "
                                    f"the {side} track at x = {world[k, 0]:.4f} m, y = {world[k, 1]:.4f} m")
         memory = self.model.soil_memory
+        a = self._tracks[side]  # the track's element rotations of this step (ContactManager._state)
         if memory is not None:  # the ground remembers the step just taken; heights: the deformed surface
-            a = self._tracks[side]
             memory.remember(self.surface, points.planes, self.model.terrain_tables.soils, world, a["rot"],
                             points.element, points.reals, points.state, mbs.systemData.GetTime(), heights)
         sink = heights - world[:, 2]
         gc = self.model.params.ground_contact
-        plastic = None
-        if gc.shear_direction == "displacement":  # elastic-plastic shear: anchors slide
-            plastic = point_plastic_displacement(self.surface, points.planes, self.model.terrain_tables.soils, world,
-                                                 gc.plastic_shear_fraction)
-        update_anchors(points.state, world, sink, plastic)
+        if gc.shear_direction == "displacement":  # elastic-plastic shear: the plastic part flows
+            plastic_shear_return(self.surface, points.planes, self.model.terrain_tables.soils, world, a["rot"],
+                                 points.element, (sink > 0.0) & points.state.in_contact, points.state.anchor_m,
+                                 points.state.plastic_slip_m, gc.shear_unloading_ratio)
+        update_anchors(points.state, world, sink)
         want = np.maximum.reduceat(sink > -self.ground_margin_m, points.starts)
         g_active = self.ground_active[side]
         if self.compiled is None:

@@ -441,6 +441,7 @@ class VehicleBuilder:
         pts = all_points
         terrain_static = (np.arange(m, dtype=np.int64), pts.starts.astype(np.int64), pts.counts.astype(np.int64),
                           pts.reals, pts.ints, pts.state.anchor_m, pts.state.in_contact, pts.state.max_sinkage_m,
+                          pts.state.plastic_slip_m,
                           pts.planes, tables.surface,
                           tables.soils, belt_ground_law(gc, p.belt))
         return CompiledForces(nodes, bushings, laws, 0.5 * p.belt.thickness_m, terrain_static,

@@ -107,8 +107,8 @@ NORMAL_DIRECTIONS = ("element", "surface")
 #: (Bekker 1956; Wong 2008 Sec. 2.4), bounded by the Mohr-Coulomb capacity of those areas.
 GROUSER_TRACTIONS = ("faces", "tip_plane")
 #: Direction of the soil's shear stress (GroundContact.shear_direction): the slip velocity, scaled
-#: down below the regularisation speed (the authors' code: viscous at low slip), or the shear
-#: displacement j itself, with an anchor that slides once the shear is mobilised (elastic-plastic).
+#: down below the regularisation speed (the authors' code: viscous at low slip), or the elastic
+#: shear displacement, an elastic-plastic soil with Janosi hardening and stiff unloading.
 SHEAR_DIRECTIONS = ("slip_velocity", "displacement")
 #: How the face forces (bulldozing, grouser) come on with the soil sinkage (GroundContact.face_onset):
 #: a step at the 1 mm rule (the authors' model) or a smooth ramp over the same millimetre.
@@ -307,9 +307,9 @@ class GroundContact:
     face_onset: str = field(default="step", metadata={"choices": FACE_ONSETS})
     # tip-plane traction: lateral earth pressure on the side planes over the belt's pressure [-]
     side_earth_pressure_ratio: float = field(default=0.5, metadata=_rng(0.0, 2.0, unit="-"))
-    # displacement-directed shear: fraction of the shear strength at which the anchor slides [-]
-    plastic_shear_fraction: float = field(default=0.99, metadata=_rng(0.0, 1.0, lo_open=True, hi_open=True,
-                                                                       unit="-"))
+    # displacement-directed shear: the soil's unloading shear stiffness over Janosi's initial slope
+    # tau_max / K (laws.hardening_shear_mobilisation) [-]
+    shear_unloading_ratio: float = field(default=10.0, metadata=_rng(1.0, 1.0e4, unit="-"))
     # the soil damping k_vt the law uses [Pa s/m]; negative: the soil file's
     soil_damping_Pa_s_per_m: float = field(default=-1.0, metadata=_rng(-1.0, 1.0e9, unit="Pa s/m"))
 

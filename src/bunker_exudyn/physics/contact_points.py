@@ -108,11 +108,17 @@ class PointState:
         contact, carried with the point since its contact began (as its anchor is), so that the
         law sees the point's own state and not the grid's interpolation of it; -1 (or None for
         all points) where the law reads the ground's grid (:mod:`bunker_exudyn.physics.soil_memory`). [m]
+    plastic_slip_m : ndarray (n_points,) or None
+        With the elastic-plastic shear (``GroundContact.shear_direction = "displacement"``): the
+        plastic shear slip kappa each point accumulated since its contact began; its anchor is then
+        the origin of the elastic shear displacement (:func:`~bunker_exudyn.physics.laws.plastic_return`).
+        None: zero for all points. [m]
     """
 
     anchor_m: np.ndarray
     in_contact: np.ndarray
     max_sinkage_m: np.ndarray | None = None
+    plastic_slip_m: np.ndarray | None = None
 
 
 class TrackPoints:
@@ -143,11 +149,13 @@ class TrackPoints:
         n = len(self.element)
         # anchors, contact flags and tangent planes (of a terrain without a compiled surface,
         # refreshed once per step); views into shared arrays when ``buffers`` are given
-        anchor, in_contact, planes, max_sinkage = buffers if buffers is not None else (
-            np.zeros((n, 3)), np.zeros(n, dtype=bool), np.zeros((n, PLANE_COLUMNS)), np.full(n, -1.0))
-        self.state = PointState(anchor_m=anchor, in_contact=in_contact, max_sinkage_m=max_sinkage)
+        anchor, in_contact, planes, max_sinkage, plastic = buffers if buffers is not None else (
+            np.zeros((n, 3)), np.zeros(n, dtype=bool), np.zeros((n, PLANE_COLUMNS)), np.full(n, -1.0), np.zeros(n))
+        self.state = PointState(anchor_m=anchor, in_contact=in_contact, max_sinkage_m=max_sinkage,
+                                plastic_slip_m=plastic)
         self.states = [PointState(anchor_m=self.state.anchor_m[s:s + c], in_contact=self.state.in_contact[s:s + c],
-                                  max_sinkage_m=self.state.max_sinkage_m[s:s + c])
+                                  max_sinkage_m=self.state.max_sinkage_m[s:s + c],
+                                  plastic_slip_m=self.state.plastic_slip_m[s:s + c])
                        for s, c in zip(self.starts, counts)]
         self.reals, self.ints = point_tables([p for pts in contact_points for p in pts])
         self.planes = planes
@@ -162,17 +170,18 @@ class TrackPoints:
         for track in tracks:
             n = sum(len(pts) for pts in track)
             views = (joint.state.anchor_m[start:start + n], joint.state.in_contact[start:start + n],
-                     joint.planes[start:start + n], joint.state.max_sinkage_m[start:start + n])
+                     joint.planes[start:start + n], joint.state.max_sinkage_m[start:start + n],
+                     joint.state.plastic_slip_m[start:start + n])
             parts.append(cls(track, views))
             start += n
         return parts, joint
 
     def element_views(self, element: int) -> tuple[np.ndarray, ...]:
-        """Element ``element``'s rows of (reals, ints, anchors, contact flags, point memory, planes):
-        views into the track's arrays, so in-place updates of the track reach them."""
+        """Element ``element``'s rows of (reals, ints, anchors, contact flags, point memory, plastic
+        slip, planes): views into the track's arrays, so in-place updates of the track reach them."""
         s, c = self.starts[element], self.counts[element]
         return (self.reals[s:s + c], self.ints[s:s + c], self.state.anchor_m[s:s + c], self.state.in_contact[s:s + c],
-                self.state.max_sinkage_m[s:s + c], self.planes[s:s + c])
+                self.state.max_sinkage_m[s:s + c], self.state.plastic_slip_m[s:s + c], self.planes[s:s + c])
 
     def world(self, position_m: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """World positions (n_points, 3) of the points for element centres ``position_m``

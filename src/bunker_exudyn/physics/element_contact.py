@@ -109,11 +109,11 @@ OUTPUT_COLUMNS = 10
 #: slip-speed regularisation [m/s], the law's variants as flags (1.0: the physical variant of
 #: ``GroundContact.normal_direction``, ``grouser_traction``, ``shear_direction``), the ramp of the
 #: face onset (0: the 1 mm step) [m], the side planes' earth pressure ratio K_s [-], the side length
-#: per unit grouser length (grouser pitch / grouser length) [-] and the soil damping k_vt the law
-#: uses (negative: each soil's own) [Pa s/m].
+#: per unit grouser length (grouser pitch / grouser length) [-], the soil damping k_vt the law
+#: uses (negative: each soil's own) [Pa s/m] and the shear's unloading stiffness ratio R [-].
 (GL_RUBBER_DAMPING, GL_SLIP_REGULARISATION, GL_NORMAL_ALONG_SURFACE, GL_TIP_PLANE, GL_SHEAR_FROM_DISPLACEMENT,
- GL_FACE_RAMP_M, GL_SIDE_EARTH_RATIO, GL_SIDE_LENGTH_RATIO, GL_SOIL_DAMPING) = range(9)
-GROUND_LAW_SIZE = 9
+ GL_FACE_RAMP_M, GL_SIDE_EARTH_RATIO, GL_SIDE_LENGTH_RATIO, GL_SOIL_DAMPING, GL_SHEAR_UNLOADING_RATIO) = range(10)
+GROUND_LAW_SIZE = 10
 
 
 def ground_law(gc: GroundContact, grouser_pitch_m: float = 0.0, grouser_length_m: float = 1.0) -> np.ndarray:
@@ -130,6 +130,7 @@ def ground_law(gc: GroundContact, grouser_pitch_m: float = 0.0, grouser_length_m
     law[GL_SIDE_EARTH_RATIO] = gc.side_earth_pressure_ratio
     law[GL_SIDE_LENGTH_RATIO] = grouser_pitch_m / grouser_length_m
     law[GL_SOIL_DAMPING] = gc.soil_damping_Pa_s_per_m
+    law[GL_SHEAR_UNLOADING_RATIO] = gc.shear_unloading_ratio
     return law
 
 
@@ -145,8 +146,8 @@ def soil_remembers(sc) -> bool:
 
 
 @compiled
-def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_contact, point_memory, surface, planes,
-                           soils, law, out):
+def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_contact, point_memory, plastic_slip,
+                           surface, planes, soils, law, out):
     """Terrain force and torque on one element (paper Sec. 2.4; docs/authors_model.md §6): the one
     definition of the element-terrain law, compiled, called by the implicit solve's kernels, the
     Exudyn connectors of the slow reference path, the recorder and the rigs.
@@ -163,8 +164,11 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
       distance to first order: the term s grad(1 / sqrt(1 + |grad z|^2)) is left out);
     * shear tau = min(mu_s p, c + p tan phi) (1 - exp(-|j|/K)) against the slip direction, with
       j the displacement of the point since contact began, on the element's x and y axes; or
-      (``GL_SHEAR_FROM_DISPLACEMENT``) against j itself, an elastic-plastic spring whose anchor
-      the contact manager slides (:func:`update_anchors`);
+      (``GL_SHEAR_FROM_DISPLACEMENT``) an elastic-plastic soil: j is the elastic displacement from
+      the point's plastic origin (its anchor), tau = tau_max g(|j|, kappa) against j with Janosi
+      hardening in the plastic slip kappa and stiff unloading
+      (:func:`laws.hardening_shear_mobilisation`; the contact manager's return map between steps,
+      :func:`plastic_shear_return`);
     * bulldozing on the lateral edges and grouser traction on the grouser faces where the soil
       sinkage along the face exceeds 1 mm (or with a smooth onset over that millimetre,
       ``GL_FACE_RAMP_M``), applied half the face sinkage towards the surface. With
@@ -186,6 +190,9 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
     point_memory : ndarray (n,)
         z_u of each point in contact on a soil with memory (:class:`PointState`
         ``max_sinkage_m``), -1: read the surface's memory grid. [m]
+    plastic_slip : ndarray (n,)
+        kappa of each point (:class:`PointState` ``plastic_slip_m``), read with
+        ``GL_SHEAR_FROM_DISPLACEMENT`` only. [m]
     surface : tuple
         The terrain's :data:`~.surface.Surface`; ``planes`` the element's rows of the per-point
         tangent planes (read by the PLANES kind only).
@@ -278,10 +285,16 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         tau_max = laws.shear_strength_cap(p, sc[SOIL_MU_S], sc[SOIL_COHESION], sc[SOIL_TAN_PHI])
         if tip_plane and onset > 0.0 and p > 0.0:  # sunk: the soil shears in itself (Mohr-Coulomb), not the rubber
             tau_max += onset * (sc[SOIL_COHESION] + p * sc[SOIL_TAN_PHI] - tau_max)
-        tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
-        if from_displacement:
+        if from_displacement:  # elastic-plastic: Janosi hardening in kappa, stiff unloading
+            mobilised = 0.0
+            if in_contact[k]:
+                mobilised = laws.hardening_shear_mobilisation(j, plastic_slip[k], sc[SOIL_K_SHEAR],
+                                                              law[GL_SHEAR_UNLOADING_RATIO])
+            tau = tau_max * mobilised
             cd, sd = laws.displacement_direction(jx, jy)
         else:
+            tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
+            mobilised = -math.expm1(-j / sc[SOIL_K_SHEAR])
             cd, sd = laws.slip_direction(vx, vy, slip_regularisation)
         area = reals[k, PT_AREA]
         f_n, f_x, f_y = p * area, -tau * cd * area, -tau * sd * area
@@ -309,8 +322,7 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
                         surcharge = (flat_pressure * flat_area + p * area) / (flat_area + area)
                     fs = laws.side_shear_force(h_face, cap, surcharge, cohesion, sc[SOIL_TAN_PHI],
                                                law[GL_SIDE_EARTH_RATIO],
-                                               law[GL_SIDE_LENGTH_RATIO] * reals[k, PT_EDGE_LENGTH], j,
-                                               sc[SOIL_K_SHEAR])
+                                               law[GL_SIDE_LENGTH_RATIO] * reals[k, PT_EDGE_LENGTH], mobilised)
                     extra_x -= fs * cd * onset * (2.0 if edge == 2 else 1.0)
             front, back = ints[k, PT_FACE_FRONT], ints[k, PT_FACE_BACK]
             if not tip_plane and is_grouser == 1 and (front == 1 or back == 1):
@@ -457,9 +469,10 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
     table = np.zeros((len(points) if out is not None else 0, OUTPUT_COLUMNS))
     point_memory = np.full(len(points), -1.0) if state.max_sinkage_m is None else \
         np.asarray(state.max_sinkage_m, dtype=float)
+    plastic = np.zeros(len(points)) if state.plastic_slip_m is None else np.asarray(state.plastic_slip_m, dtype=float)
     w = element_terrain_wrench(c, r, np.asarray(vel, dtype=float), np.asarray(omega, dtype=float), reals, ints,
                                np.asarray(state.anchor_m, dtype=float), np.asarray(state.in_contact, dtype=bool),
-                               point_memory, tables.surface, planes, tables.soils,
+                               point_memory, plastic, tables.surface, planes, tables.soils,
                                ground_law(gc) if law is None else law, table)
     if out is not None:
         for column, target in enumerate((out.total_sinkage_m, out.soil_sinkage_m, out.rubber_deflection_m,
@@ -469,15 +482,16 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
 
 
 @compiled
-def track_terrain_fields(pos, rot, vel, omega, starts, counts, reals, ints, anchors, in_contact, point_memory, surface,
-                         planes, soils, law, out_points, out_wrench):
+def track_terrain_fields(pos, rot, vel, omega, starts, counts, reals, ints, anchors, in_contact, point_memory,
+                         plastic_slip, surface, planes, soils, law, out_points, out_wrench):
     """:func:`element_terrain_wrench` of every element of a track (states (n, ...) world), with
     the per-point quantities into ``out_points`` (points, OUTPUT_COLUMNS) and the wrenches
     (F, M about the centre, world) into ``out_wrench`` (n, 6). [N], [N m]"""
     for i in range(pos.shape[0]):
         s, c = starts[i], counts[i]
         w = element_terrain_wrench(pos[i], rot[i], vel[i], omega[i], reals[s:s + c], ints[s:s + c], anchors[s:s + c],
-                                   in_contact[s:s + c], point_memory[s:s + c], surface, planes[s:s + c], soils,
+                                   in_contact[s:s + c], point_memory[s:s + c], plastic_slip[s:s + c], surface,
+                                   planes[s:s + c], soils,
                                    law, out_points[s:s + c])
         for j in range(6):
             out_wrench[i, j] = w[j]
@@ -510,38 +524,59 @@ def contact_summary(points: "TrackPoints", out: np.ndarray) -> tuple[np.ndarray,
             np.where(grouser_count > 0, grouser_sinkage, np.nan))
 
 
-def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray,
-                   plastic_displacement_m: np.ndarray | None = None) -> None:
+def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray) -> None:
     """Set the shear anchor of points that touched down, clear those that lost contact.
 
     Called once per time step: a point in contact (sinkage > 0) that was not keeps its current
-    world position as anchor (j = 0 there); a point out of contact is cleared, which resets its
-    shear displacement to zero (the paper's fast reset with kappa_j). With
-    ``plastic_displacement_m`` (per point, :func:`point_plastic_displacement`) the shear is
-    elastic-plastic: the anchor of a point in contact that is further than that from it slides
-    towards it, to that distance (the soil shears through; ``GroundContact.shear_direction =
-    "displacement"``).
+    world position as anchor (j = 0 there, and no plastic slip yet); a point out of contact is
+    cleared, which resets its shear displacement to zero (the paper's fast reset with kappa_j).
+    With the elastic-plastic shear the contact manager calls :func:`plastic_shear_return` first.
     """
     touching = sinkage_m > 0.0
     new = touching & ~state.in_contact
     state.anchor_m[new] = world_points_m[new]
-    if plastic_displacement_m is not None:
-        held = touching & ~new
-        offset = world_points_m - state.anchor_m
-        distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-        slide = held & (distance > plastic_displacement_m)
-        if slide.any():
-            keep = (plastic_displacement_m[slide] / distance[slide])[:, None]
-            state.anchor_m[slide] = world_points_m[slide] - offset[slide] * keep
+    if state.plastic_slip_m is not None:
+        state.plastic_slip_m[new] = 0.0
     state.in_contact[:] = touching
 
 
 @compiled
-def point_plastic_displacement(surface, planes, soils, world_points_m, mobilised_fraction):
-    """The shear displacement at which each point's soil shears through
-    (:func:`laws.plastic_shear_displacement` of the K of the soil under it). [m]"""
-    out = np.empty(world_points_m.shape[0])
+def plastic_shear_return(surface, planes, soils, world_points_m, rotation, element, held, anchors, plastic_slip,
+                         unloading_ratio) -> None:
+    """Return map of the elastic-plastic shear (``GroundContact.shear_direction = "displacement"``)
+    at the end of a step, in place: for every point ``held`` in contact, the elastic displacement j
+    (from its anchor, on its element's x and y axes, as the law takes it) and its plastic slip kappa
+    go through :func:`laws.plastic_return`; the anchor moves along j so that the elastic part is left
+    (its normal offset is kept), and kappa grows by the part that flowed. The force does not jump.
+
+    Parameters
+    ----------
+    world_points_m : ndarray (n, 3)
+        The points' world positions now. [m]
+    rotation : ndarray (n_elements, 3, 3)
+        Element rotations (element -> world); ``element`` (n,) each point's element. [-]
+    held : ndarray (n,) of bool
+        Points in contact at the step's start and still touching.
+    anchors, plastic_slip : ndarray
+        :class:`PointState` ``anchor_m`` (n, 3) [m] and ``plastic_slip_m`` (n,) [m], updated.
+    unloading_ratio : float
+        R of :func:`laws.hardening_shear_mobilisation`. [-]
+    """
     for k in range(world_points_m.shape[0]):
+        if not held[k]:
+            continue
+        r = rotation[element[k]]
+        d0, d1, d2 = (world_points_m[k, 0] - anchors[k, 0], world_points_m[k, 1] - anchors[k, 1],
+                      world_points_m[k, 2] - anchors[k, 2])
+        jx = d0 * r[0, 0] + d1 * r[1, 0] + d2 * r[2, 0]
+        jy = d0 * r[0, 1] + d1 * r[1, 1] + d2 * r[2, 1]
+        e = math.hypot(jx, jy)
+        if e <= 0.0:
+            continue
         soil = surface_point(surface, planes, k, world_points_m[k, 0], world_points_m[k, 1])[3]
-        out[k] = laws.plastic_shear_displacement(soils[soil][SOIL_K_SHEAR], mobilised_fraction)
-    return out
+        elastic, kappa = laws.plastic_return(e, plastic_slip[k], soils[soil][SOIL_K_SHEAR], unloading_ratio)
+        if elastic < e:
+            flow = 1.0 - elastic / e
+            for c in range(3):
+                anchors[k, c] += flow * (jx * r[c, 0] + jy * r[c, 1])
+            plastic_slip[k] = kappa

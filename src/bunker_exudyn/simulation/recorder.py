@@ -124,6 +124,7 @@ class Recorder:
         wrench = np.zeros((len(pos), 6))
         track_terrain_fields(pos, rot, vel, omega, points.starts, points.counts, points.reals, points.ints,
                              points.state.anchor_m, points.state.in_contact, points.state.max_sinkage_m,
+                             points.state.plastic_slip_m,
                              tables.surface, points.planes,
                              tables.soils, belt_ground_law(gc, self.model.params.belt), out, wrench)
         n, slot = len(pos), np.arange(len(points.element)) - points.starts[points.element]

@@ -40,7 +40,7 @@ from bunker_exudyn.physics.laws.pressure import (
     COS_THETA_MIN, bekker_modulus, bekker_pressure, series_damping, series_pressure, series_sinkage_split,
     series_stiffness, series_stored_energy_per_area)
 from bunker_exudyn.physics.laws.shear import (
-    SLIP_SPEED_MIN_M_PER_S, displacement_direction, janosi_shear_stress, plastic_shear_displacement,
+    SLIP_SPEED_MIN_M_PER_S, displacement_direction, hardening_shear_mobilisation, janosi_shear_stress, plastic_return,
     shear_strength_cap, slip_direction, speed_ramp)
 from bunker_exudyn.physics.laws.soil_thrust import (
     RIGID_SINKAGE_THRESHOLD_M, SWITCH_GAIN_S_PER_M, bulldozing_force_per_length, face_onset_weight, face_sinkage,
@@ -49,7 +49,7 @@ from bunker_exudyn.physics.laws.soil_thrust import (
 __all__ = [
     "COS_THETA_MIN", "RIGID_SINKAGE_THRESHOLD_M", "SLIP_SPEED_MIN_M_PER_S", "SWITCH_GAIN_S_PER_M",
     "bekker_modulus", "bekker_pressure", "bulldozing_force_per_length", "displacement_direction",
-    "face_onset_weight", "face_sinkage", "plastic_shear_displacement", "side_shear_force",
+    "face_onset_weight", "face_sinkage", "hardening_shear_mobilisation", "plastic_return", "side_shear_force",
     "grouser_traction_force", "is_soil_deformed", "janosi_shear_stress", "memory_soil_pressure",
     "memory_stored_energy_per_area", "passive_earth_factor", "permanent_sinkage", "series_pressure_with_memory",
     "series_split_with_memory", "unloading_stiffness", "memory_soil_pressure_array", "series_damping", "series_pressure", "series_sinkage_split", "series_stiffness",

@@ -127,9 +127,9 @@ def displacement_direction(j_x_m: float, j_y_m: float) -> tuple[float, float]:
     """Unit direction ``(j_x, j_y) / |j|`` of the shear displacement (zero at ``j = 0``).
 
     With it the shear stress ``-tau(|j|) j / |j|`` is the force of an elastic-plastic shear spring:
-    smooth through j = 0 (``tau`` grows as ``tau_max |j| / K`` there) and independent of the slip
+    smooth through j = 0 (``tau`` grows linearly in ``|j|`` there) and independent of the slip
     speed, so the ground holds a parked vehicle without creep where the shear strength suffices
-    (issue 31; the anchor that makes j plastic: :func:`plastic_shear_displacement`).
+    (issue 31; its magnitude with stiff unloading: :func:`hardening_shear_mobilisation`).
 
     Parameters
     ----------
@@ -148,16 +148,50 @@ def displacement_direction(j_x_m: float, j_y_m: float) -> tuple[float, float]:
 
 
 @compiled
-def plastic_shear_displacement(K_m: float, mobilised_fraction: float) -> float:
-    """Shear displacement at which Janosi's law mobilises ``mobilised_fraction`` of the shear
-    strength, ``j_p = -K ln(1 - fraction)`` (4.6 K at 0.99). Beyond it the soil is taken as
-    sheared through: the anchor of the shear displacement slides so that ``|j| = j_p``. [m]
+def hardening_shear_mobilisation(elastic_m: float, plastic_slip_m: float, K_m: float,
+                                 unloading_ratio: float) -> float:
+    """Mobilised fraction ``tau / tau_max`` of an elastic-plastic soil shear with Janosi hardening:
+    ``g = min(R e / K, 1 - exp(-(kappa + e) / K))``.
+
+    ``e`` is the elastic shear displacement (from the point's plastic origin, its anchor), ``kappa``
+    the plastic slip accumulated since the contact began (both carried between steps and updated by
+    :func:`plastic_return`), ``R`` the ratio of the unloading stiffness to Janosi's initial slope
+    tau_max / K. On first loading (kappa = 0) this is Janosi's curve exactly (``1 - exp(-u) <= R u``
+    for R >= 1); loading on continues along it in the accumulated slip; unloading and reversal follow
+    the stiff elastic line ``R e / K`` up to the hardened strength. The stored energy is that of the
+    elastic part only (about tau^2 / (2 k_e) per area), so the ground does not give the work of
+    shearing back, and a point at rest holds any shear below its strength (no creep). [-]
 
     Parameters
     ----------
+    elastic_m : float
+        |e|, the elastic shear displacement [m].
+    plastic_slip_m : float
+        kappa >= 0 [m].
     K_m : float
-        Shear deformation modulus K > 0 [m].
-    mobilised_fraction : float
-        tau / tau_max at which the anchor slides, in (0, 1) [-].
+        Janosi's shear deformation modulus, > 0 [m].
+    unloading_ratio : float
+        R >= 1 [-].
     """
-    return -K_m * math.log1p(-mobilised_fraction)
+    elastic = unloading_ratio * elastic_m / K_m
+    janosi = -math.expm1(-(plastic_slip_m + elastic_m) / K_m)
+    return elastic if elastic < janosi else janosi
+
+
+@compiled
+def plastic_return(elastic_m: float, plastic_slip_m: float, K_m: float,
+                   unloading_ratio: float) -> tuple[float, float]:
+    """Return map of :func:`hardening_shear_mobilisation` at the end of a step: where the shear is
+    on the Janosi branch, the part of ``e`` beyond the elastic line becomes plastic slip.
+
+    Returns
+    -------
+    tuple of float
+        (new elastic displacement e' [m], new plastic slip kappa' [m]), with the same mobilisation
+        (``g(e', kappa') = g(e, kappa)``), so the force does not jump at the update.
+    """
+    g = hardening_shear_mobilisation(elastic_m, plastic_slip_m, K_m, unloading_ratio)
+    elastic = g * K_m / unloading_ratio
+    if elastic >= elastic_m:  # on the elastic line: nothing flows
+        return elastic_m, plastic_slip_m
+    return elastic, plastic_slip_m + elastic_m - elastic

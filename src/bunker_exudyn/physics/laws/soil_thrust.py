@@ -237,10 +237,11 @@ def face_onset_weight(face_sinkage_m: float, ramp_m: float) -> float:
 @compiled
 def side_shear_force(sinkage_m: float, height_cap_m: float, pressure_Pa: float, cohesion: float,
                      tan_phi: float, earth_pressure_ratio: float, side_length_m: float,
-                     shear_displacement_m: float, K_m: float) -> float:
+                     mobilisation: float) -> float:
     """Shear force on one side plane of the soil held between two grousers (tip-plane traction).
 
-    ``F_s = (c + K_s p tan(phi)) h l_s (1 - exp(-|j| / K))`` with ``h = min(sinkage, cap)``: the
+    ``F_s = (c + K_s p tan(phi)) h l_s g`` with ``h = min(sinkage, cap)`` and g the mobilised
+    fraction of the point's shear (Janosi's ``1 - exp(-|j| / K)`` or its hardening form): the
     vertical plane at the belt's edge, from the grouser tips up over the sunk grouser height, along
     the side length ``l_s``, sheared with the Mohr-Coulomb strength under the lateral earth
     pressure ``K_s p``. With ``K_s = 0.5`` and ``c = 0`` this is Bekker's grouser factor
@@ -261,13 +262,11 @@ def side_shear_force(sinkage_m: float, height_cap_m: float, pressure_Pa: float, 
         K_s, lateral over vertical stress in the held soil [-].
     side_length_m : float
         Length of the side plane the point stands for [m].
-    shear_displacement_m : float
-        Shear displacement j of the point (sign ignored) [m].
-    K_m : float
-        Shear deformation modulus [m].
+    mobilisation : float
+        tau / tau_max of the point's shear, 0 .. 1 [-].
     """
     h = sinkage_m if sinkage_m < height_cap_m else height_cap_m
     if h <= 0.0 or pressure_Pa < 0.0:
         return 0.0
     strength = cohesion + earth_pressure_ratio * pressure_Pa * tan_phi
-    return -strength * h * side_length_m * math.expm1(-abs(shear_displacement_m) / K_m)
+    return strength * h * side_length_m * mobilisation
