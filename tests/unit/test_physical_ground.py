@@ -177,6 +177,27 @@ def test_elastic_plastic_shear_follows_janosi_then_unloads_stiffly():
     assert state.plastic_slip_m[1] == 0.0
 
 
+def test_the_shear_anchor_survives_a_lift_between_road_wheels(physical):
+    """With ``shear_reset_height_m`` a point that lifts less than that keeps its anchor and plastic
+    slip (j accumulates along the whole contact); higher it resets; the counts are returned."""
+    height = physical.ground_contact.shear_reset_height_m
+    assert height == pytest.approx(0.005)
+    state = PointState(np.zeros((3, 3)), np.zeros(3, dtype=bool), plastic_slip_m=np.zeros(3))
+    world = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    assert update_anchors(state, world, np.full(3, 1e-3), height) == (3, 0)  # all touch down
+    state.plastic_slip_m[:] = 0.01
+    moved = world + np.array([0.02, 0.0, 0.0])
+    lift = np.array([1e-3, -2e-3, -8e-3])  # in contact, 2 mm up, 8 mm up
+    assert update_anchors(state, moved, lift, height) == (0, 1)
+    assert state.in_contact.tolist() == [True, True, False]
+    assert update_anchors(state, moved, np.full(3, 1e-3), height) == (1, 0)  # the 8 mm one touches down anew
+    np.testing.assert_allclose(state.anchor_m[:2], world[:2])  # j kept: 2 cm since the first touchdown
+    np.testing.assert_allclose(state.anchor_m[2], moved[2])
+    assert state.plastic_slip_m.tolist() == [0.01, 0.01, 0.0]
+    # the authors' reset: any lift clears the anchor
+    assert update_anchors(state, moved, lift, 0.0) == (0, 2)
+
+
 def test_face_forces_come_on_smoothly_with_the_ramp(authors, physical):
     terrain = FlatTerrain(load_soil("sandy_loam_michigan"))  # c = 4.83 kPa: bulldozing 2 c h sqrt(N_phi)
     belt = physical.belt

@@ -173,6 +173,8 @@ class ContactManager:
         self.gap_margin_m = gap_margin_m
         self.x_margin_m = x_margin_m
         self.ground_margin_m = ground_margin_m
+        # shear anchors set (a point touched down) and cleared (it left the ground) since the start
+        self.shear_touchdowns = self.shear_resets = 0
         self.pair_rotation = np.array(PAIR_MARKER_ROTATION)
         laws = [model.tracks["left"].wheel_laws[w] for w in WHEEL_NAMES]
         self.radii = np.array([law.radius_m for law in laws])
@@ -284,7 +286,9 @@ class ContactManager:
             plastic_shear_return(self.surface, points.planes, self.model.terrain_tables.soils, world, a["rot"],
                                  points.element, (sink > 0.0) & points.state.in_contact, points.state.anchor_m,
                                  points.state.plastic_slip_m, gc.shear_unloading_ratio)
-        update_anchors(points.state, world, sink)
+        touchdowns, resets = update_anchors(points.state, world, sink, gc.shear_reset_height_m)
+        self.shear_touchdowns += touchdowns
+        self.shear_resets += resets
         want = np.maximum.reduceat(sink > -self.ground_margin_m, points.starts)
         g_active = self.ground_active[side]
         if self.compiled is None:

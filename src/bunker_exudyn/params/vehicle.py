@@ -310,6 +310,10 @@ class GroundContact:
     # displacement-directed shear: the soil's unloading shear stiffness over Janosi's initial slope
     # tau_max / K (laws.hardening_shear_mobilisation) [-]
     shear_unloading_ratio: float = field(default=10.0, metadata=_rng(1.0, 1.0e4, unit="-"))
+    # a point keeps its shear anchor while it lifts less than this above the ground, so that j
+    # accumulates along the whole contact under a track (Wong's j = i x) through the belt's lift
+    # between road wheels; 0: reset as soon as the point leaves the ground (the paper) [m]
+    shear_reset_height_m: float = field(default=0.0, metadata=_rng(0.0, 0.1, unit="m"))
     # the soil damping k_vt the law uses [Pa s/m]; negative: the soil file's
     soil_damping_Pa_s_per_m: float = field(default=-1.0, metadata=_rng(-1.0, 1.0e9, unit="Pa s/m"))
 

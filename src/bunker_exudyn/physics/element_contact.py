@@ -524,20 +524,33 @@ def contact_summary(points: "TrackPoints", out: np.ndarray) -> tuple[np.ndarray,
             np.where(grouser_count > 0, grouser_sinkage, np.nan))
 
 
-def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray) -> None:
+def update_anchors(state: PointState, world_points_m: np.ndarray, sinkage_m: np.ndarray,
+                   reset_height_m: float = 0.0) -> tuple[int, int]:
     """Set the shear anchor of points that touched down, clear those that lost contact.
 
     Called once per time step: a point in contact (sinkage > 0) that was not keeps its current
     world position as anchor (j = 0 there, and no plastic slip yet); a point out of contact is
     cleared, which resets its shear displacement to zero (the paper's fast reset with kappa_j).
-    With the elastic-plastic shear the contact manager calls :func:`plastic_shear_return` first.
+    With ``reset_height_m`` > 0 a point keeps its anchor (and plastic slip) while it is less than
+    that above the ground, so that j accumulates along the whole contact under a track through the
+    belt's lift between road wheels (``GroundContact.shear_reset_height_m``; the law exerts no force
+    while the point is above the ground). With the elastic-plastic shear the contact manager calls
+    :func:`plastic_shear_return` first.
+
+    Returns
+    -------
+    tuple of int
+        (touchdowns: anchors set, resets: anchors cleared) in this call. [-]
     """
     touching = sinkage_m > 0.0
     new = touching & ~state.in_contact
     state.anchor_m[new] = world_points_m[new]
     if state.plastic_slip_m is not None:
         state.plastic_slip_m[new] = 0.0
-    state.in_contact[:] = touching
+    held = touching | (state.in_contact & (sinkage_m > -reset_height_m)) if reset_height_m > 0.0 else touching
+    resets = int(np.count_nonzero(state.in_contact & ~held))
+    state.in_contact[:] = held
+    return int(np.count_nonzero(new)), resets
 
 
 @compiled

@@ -309,6 +309,7 @@ class Runner:
         stats.wall_s = time.perf_counter() - self._t_wall0
         stats.cpu_s = time.process_time() - self._t_cpu0
         stats.bogie_stop_misses = self.stops.missed
+        stats.shear_touchdowns, stats.shear_resets = self.manager.shear_touchdowns, self.manager.shear_resets
         timer = self.solver.timer
         stats.timer_s = {name: float(getattr(timer, attr)) for name, attr in (
             ("jacobian", "totalJacobian"), ("factorization", "factorization"), ("rhs", "ODE2RHS"),

@@ -71,6 +71,9 @@ class SettledState:
     bushing_anchors : ndarray (n_bushings, 6)
         Anchors of the belt bushings' hysteresis branches (the hysteretic belt law; zeros
         otherwise). [m, rad]
+    plastic_slip_m : dict of ndarray, by side
+        Plastic shear slip of every terrain point (the elastic-plastic shear; zeros otherwise;
+        empty in a state written before it existed: zeros). [m]
     """
 
     time_s: float
@@ -82,6 +85,7 @@ class SettledState:
     anchor_m: dict
     in_contact: dict
     bushing_anchors: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    plastic_slip_m: dict = field(default_factory=dict)
 
     @classmethod
     def capture(cls, mbs, model, time_s: float) -> "SettledState":
@@ -93,7 +97,8 @@ class SettledState:
                    np.array(sd.GetDataCoordinates()),
                    {s: tm.points.state.anchor_m.copy() for s, tm in model.tracks.items()},
                    {s: tm.points.state.in_contact.copy() for s, tm in model.tracks.items()},
-                   _bushing_anchors(model).copy())
+                   _bushing_anchors(model).copy(),
+                   {s: tm.points.state.plastic_slip_m.copy() for s, tm in model.tracks.items()})
 
     def problem(self, mbs, model, capture_s: float) -> str | None:
         """Why this state cannot be restored into ``mbs`` / ``model`` at ``capture_s`` [s], or None:
@@ -110,10 +115,12 @@ class SettledState:
                 return f"its contact-point tables of the {side} track have the wrong shape"
             if self.in_contact[side].dtype != np.bool_:
                 return f"its contact flags of the {side} track are not booleans"
+            if side in self.plastic_slip_m and np.shape(self.plastic_slip_m[side]) != state.plastic_slip_m.shape:
+                return f"its plastic shear slips of the {side} track have the wrong shape"
         if np.shape(self.bushing_anchors) != _bushing_anchors(model).shape:
             return "its belt hysteresis anchors have the wrong shape"
         arrays = (self.ode2, self.ode2_t, self.ode2_tt, self.ae, self.data, *self.anchor_m.values(),
-                  self.bushing_anchors)
+                  self.bushing_anchors, *self.plastic_slip_m.values())
         if not all(np.issubdtype(np.asarray(a).dtype, np.floating) and np.all(np.isfinite(a)) for a in arrays):
             return "it holds values that are not finite numbers"
         if not (np.isfinite(self.time_s) and abs(self.time_s - capture_s) <= 1e-9):
@@ -140,6 +147,7 @@ class SettledState:
         for side, tm in model.tracks.items():
             tm.points.state.anchor_m[:] = self.anchor_m[side]
             tm.points.state.in_contact[:] = self.in_contact[side]
+            tm.points.state.plastic_slip_m[:] = self.plastic_slip_m.get(side, 0.0)
         _bushing_anchors(model)[:] = self.bushing_anchors
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -151,6 +159,8 @@ class SettledState:
         for side in self.anchor_m:
             arrays[f"anchor_m/{side}"] = self.anchor_m[side]
             arrays[f"in_contact/{side}"] = self.in_contact[side]
+        for side in self.plastic_slip_m:
+            arrays[f"plastic_slip_m/{side}"] = self.plastic_slip_m[side]
         image = io.BytesIO()
         np.savez(image, **arrays)
         write_bytes_atomic(path, image.getvalue())
@@ -164,7 +174,8 @@ class SettledState:
             sides = [k.split("/", 1)[1] for k in z.files if k.startswith("anchor_m/")]
             return cls(float(z["time_s"]), z["ode2"], z["ode2_t"], z["ode2_tt"], z["ae"], z["data"],
                        {s: z[f"anchor_m/{s}"] for s in sides}, {s: z[f"in_contact/{s}"] for s in sides},
-                       z["bushing_anchors"])
+                       z["bushing_anchors"],
+                       {s: z[f"plastic_slip_m/{s}"] for s in sides if f"plastic_slip_m/{s}" in z.files})
 
 
 def _bushing_anchors(model) -> np.ndarray:

@@ -207,6 +207,11 @@ class Study:
             # steps in which a bogie stop switched off inside its free range was found beyond its
             # limit (its torque missed for one step; simulate.BogieStops); 0 in every run measured
             "bogie_stop_misses": stats.bogie_stop_misses,
+            # belt points touching down / leaving the ground (their shear anchors set / cleared)
+            # over the run, settling included; with GroundContact.shear_reset_height_m > 0 a lift
+            # between road wheels keeps the anchor
+            "shear_touchdowns": stats.shear_touchdowns,
+            "shear_resets": stats.shear_resets,
             "settle_s": self.settle_s,
             "duration_s": self.duration_s,
             "elements_per_track": self.elements_per_track,
