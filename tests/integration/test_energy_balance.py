@@ -135,11 +135,13 @@ def test_the_physical_ground_law_never_generates_energy(params, soil):
     authors' law: 0.6 J). On the floor the rubber's contact is too stiff for the 2 ms step to resolve
     (element modes of kHz), so the account's quadrature of the contact events shows: the bound is
     that of every other mechanism in test_every_mechanism_dissipates, 0.5 % of the drive work
-    (measured in this acceleration: -0.22 %, over 2.5 s of straight driving -0.02 %; the authors'
+    (measured in this 0.25 s acceleration: -0.24 %, over 2.5 s of straight driving -0.02 %; the authors'
     ground law: -1.3 % in this acceleration with the authors' profile, -0.85 % over the 2.5 s with
     the physical profile's drive)."""
+    duration = 0.25 if soil == "linoleum" else 0.4  # the floor is the slower case (4.6 Newton iterations per step)
     study = Study("straight", params.with_profile("physical"), FlatTerrain(load_soil(soil)),
-                  straight_inputs(10.0, 0.4, start_s=0.0), duration_s=0.4, settle_s=0.3, record_element_fields=False)
+                  straight_inputs(10.0, duration, start_s=0.0), duration_s=duration, settle_s=0.3,
+                  record_element_fields=False)
     r = study.run()
     assert r.completed, r.status
     lost = r["energy/dissipated_terrain_normal_J"]
