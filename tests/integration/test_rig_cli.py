@@ -102,3 +102,20 @@ def test_plate_cycle_and_passes_on_a_soil_with_memory(capsys):
                            "--load-N", "800"], capsys)
     assert code == 2 and out == "" and err.startswith("error: --soil: sandy_loam_paper has no unloading")
     assert len(err.strip().splitlines()) == 1
+
+
+def test_grouser_thrust_prints_the_rig_result(capsys):
+    code, out, err = _run(["rig", "grouser-thrust", "--soil", "sandy_loam_michigan", "--profile", "physical"], capsys)
+    assert code == 0 and err == ""
+    result = json.loads(out)
+    assert result["rig"] == "grouser_thrust" and result["grouser_traction"] == "tip_plane"
+    assert result["elements_per_track"] == 76 and result["run_elements"] == 20
+    assert result["thrust_N"] <= result["mohr_coulomb_capacity_N"]
+    assert result["thrust_N"] == pytest.approx(result["closed_form_N"], rel=0.05)
+
+
+@pytest.mark.parametrize("option, value", [("--slip", "0"), ("--load-N", "0"), ("--length-m", "9"),
+                                           ("--elements", "10"), ("--profile", "nosuch")])
+def test_grouser_thrust_refuses_bad_input_in_one_line(option, value, capsys):
+    code, out, err = _run(["rig", "grouser-thrust", "--soil", "sandy_loam_paper", option, value], capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and option in err

@@ -1,23 +1,40 @@
 """``bunker-exudyn rig``: the soil test rigs on the vehicle's own contact law."""
 from __future__ import annotations
 
+import dataclasses
 import json
 
 from bunker_exudyn.cli.common import Parser, UsageError, positive
 from bunker_exudyn.params.soils import SoilError, load_soil
 from bunker_exudyn.studies import rig as soil_rig
-from bunker_exudyn.studies import rig_memory
+from bunker_exudyn.params.profiles import MODEL_PROFILES
+from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.studies import rig_grouser, rig_memory
 from bunker_exudyn.studies.rig import DEFAULT_POINTS, MAX_PLATE_SIZE_M, MAX_POINTS, MIN_PLATE_SIZE_M
 
 
 def add_parser(sub) -> None:
-    """``rig plate-sinkage``, ``rig traction`` and ``rig passes``: soil test rigs on the vehicle's contact code."""
+    """``rig plate-sinkage``, ``rig traction``, ``rig passes`` and ``rig grouser-thrust``: soil test rigs on
+    the vehicle's contact code."""
     rig = sub.add_parser("rig", help="soil test rigs on the vehicle's contact law; one JSON object on stdout")
     rigs = rig.add_subparsers(dest="rig", required=True, parser_class=Parser)
     plate = rigs.add_parser("plate-sinkage", help="static sinkage of a rigid plate under a vertical load")
     traction = rigs.add_parser("traction", help="steady tractive effort, compaction resistance, drawbar pull at a slip")
     passes = rigs.add_parser("passes", help="soil with memory: a loaded track segment driven several times over the "
                                             "same line (sinkage, compaction resistance and rut per pass)")
+    grouser = rigs.add_parser("grouser-thrust", help="thrust of a straight run of the belt's own elements, grousers and "
+                                                     "all, at a slip, against Mohr-Coulomb and Bekker's closed form")
+    grouser.add_argument("--soil", required=True, help="soil: a built-in name (data/soils) or a path to a soil TOML")
+    grouser.add_argument("--load-N", dest="load_N", type=positive("--load-N", 0.0, 1e6), default=883.0,
+                         help="vertical load on the run [N] (default 883, half the robot's weight)")
+    grouser.add_argument("--length-m", type=positive("--length-m", 0.05, 5.0, closed=True), default=0.6,
+                         help="length of the run [m], rounded to whole elements (default 0.6)")
+    grouser.add_argument("--slip", type=positive("--slip", 0.0, 1.0, closed=True), default=1.0,
+                         help="slip i in (0, 1] (default 1)")
+    grouser.add_argument("--profile", choices=MODEL_PROFILES, default=MODEL_PROFILES[0],
+                         help="model profile whose ground law the run uses (default authors: the face law)")
+    grouser.add_argument("--elements", type=positive("--elements", 20, 1000, integer=True, closed=True), default=76,
+                         help="elements per track: the element length and grouser layout (default 76)")
     for q in (plate, traction, passes):
         q.add_argument("--soil", required=True, help="soil: a built-in name (data/soils) or a path to a soil TOML")
         q.add_argument("--load-N", dest="load_N", required=True, type=positive("--load-N"), help="vertical load [N]")
@@ -53,6 +70,13 @@ def command(args) -> int:
     except SoilError as exc:  # the message starts with the name or file given
         raise UsageError(f"--soil {exc}") from None
     try:
+        if args.rig == "grouser-thrust":
+            if args.slip <= 0.0:
+                raise UsageError(f"--slip: must be in (0, 1] (got {args.slip!r})")
+            thrust = rig_grouser.grouser_thrust(soil, args.load_N, args.length_m, args.slip,
+                                                load_vehicle().with_profile(args.profile), args.elements)
+            print(json.dumps({"rig": "grouser_thrust", **dataclasses.asdict(thrust)}, indent=2))
+            return 0
         if args.rig == "plate-sinkage" and args.then_N:
             result = rig_memory.plate_cycle(soil, (args.load_N, *args.then_N), args.width_m, args.length_m,
                                           points=args.points)

@@ -43,7 +43,8 @@ class GrouserThrust:
 
     soil: str
     grouser_traction: str  # the law: GroundContact.grouser_traction
-    elements: int  # of the run
+    elements_per_track: int  # the belt's discretisation: element length and grouser layout
+    run_elements: int  # elements in the run
     contact_length_m: float
     width_m: float
     grouser_height_m: float
@@ -116,5 +117,5 @@ def grouser_thrust(soil: Soil | str, load_N: float = 883.0, contact_length_m: fl
         capacity += 2.0 * h * length * (sc.cohesion_Pa + gc.side_earth_pressure_ratio * w[2] / area * sc.tan_phi)
     closed = closed_form.grouser_track_thrust(w[2], belt.width_m, length, h, slip, sc.cohesion_Pa, sc.tan_phi,
                                               sc.K_m)
-    return GrouserThrust(soil.name, gc.grouser_traction, count, length, belt.width_m, h, float(slip),
+    return GrouserThrust(soil.name, gc.grouser_traction, elements, count, length, belt.width_m, h, float(slip),
                          float(w[2]), float(depth), float(w[0]), float(capacity), float(f_i), float(closed))
