@@ -62,6 +62,20 @@ def test_csv_export_names_components_and_lists_what_it_cannot_hold(tmp_path):
     assert done["not_exported"] == ["track_left/point_position_m"]
 
 
+def test_csv_export_keeps_one_row_every_k_samples(tmp_path):
+    """``export --csv --every K`` (issue 35: it was silently ignored): every K-th sample from the
+    first, in the time series and in the per-element files alike."""
+    import pandas as pd
+    from bunker_exudyn.io.results import export_csv
+    r = _synthetic()
+    export_csv(r, tmp_path, every=3)
+    series = pd.read_csv(tmp_path / "timeseries.csv")
+    np.testing.assert_allclose(series["time_s"], r["time_s"][::3])
+    np.testing.assert_allclose(series["chassis/position_z_m"], r["chassis/position_m"][::3, 2])
+    elements = pd.read_csv(tmp_path / "track_left__element_pressure_Pa.csv")
+    np.testing.assert_allclose(elements["element_1"], r["track_left/element_pressure_Pa"][::3, 1])
+
+
 def test_mat_export_round_trips_with_units(tmp_path):
     from scipy.io import loadmat
     from bunker_exudyn.io.results import export_mat

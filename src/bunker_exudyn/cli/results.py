@@ -29,20 +29,23 @@ def _add_export_parser(sub) -> None:
     to.add_argument("--mat", type=path_arg("--mat"), metavar="FILE", help="MATLAB .mat file to write")
     to.add_argument("--vtk", type=path_arg("--vtk"), metavar="DIR",
                     help="folder for a ParaView time series (frame_NNNN.vtp and series.pvd)")
-    ex.add_argument("--every", type=positive("--every", 1, 100000, integer=True, closed=True), default=10,
-                    help="--vtk: one frame every K samples (default 10: 10 frames per simulated second)")
+    ex.add_argument("--every", type=positive("--every", 1, 100000, integer=True, closed=True), default=None,
+                    help="--csv: one row every K samples (default 1); --vtk: one frame every K samples (default "
+                         "10: 10 frames per simulated second); not with --mat")
 
 
 def cmd_export(args) -> int:
     """Export a result file; print what was written (and what a CSV cannot hold) as JSON."""
+    if args.mat is not None and args.every is not None:
+        raise UsageError("--every: applies to --csv and --vtk, not to --mat (the MAT file holds every sample)")
     result = load_result("RESULT", args.result)
     if args.csv is not None:
         output_folder("--csv", args.csv)
-        print(json.dumps(export_csv(result, args.csv), indent=2))
+        print(json.dumps(export_csv(result, args.csv, args.every or 1), indent=2))
     elif args.vtk is not None:
         output_folder("--vtk", args.vtk)
         try:
-            print(json.dumps({"files": [str(export_vtk_series(result, args.vtk, args.every))]}, indent=2))
+            print(json.dumps({"files": [str(export_vtk_series(result, args.vtk, args.every or 10))]}, indent=2))
         except AnimationError as exc:
             raise UsageError(str(exc)) from None
     else:

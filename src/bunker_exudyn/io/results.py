@@ -245,17 +245,19 @@ def _column_names(name: str, width: int, label: str) -> list[str]:
     return [f"{name[:-len(suffix)]}_{tag}{suffix}" for tag in tags]
 
 
-def export_csv(result: "Result", out_dir: str | Path) -> dict[str, list[str]]:
+def export_csv(result: "Result", out_dir: str | Path, every: int = 1) -> dict[str, list[str]]:
     """Write the result as CSV: ``timeseries.csv`` with every channel of one or two axes (one
     column per component, named with its unit suffix), ``<channel>.csv`` (slashes as ``__``) for
-    the per-element channels (time x element), and ``attributes.json``. Channels of more axes
-    (per contact point) are not written and are listed under ``not_exported`` (use the MAT
-    export). Returns {"files": [...], "not_exported": [...]}."""
+    the per-element channels (time x element), and ``attributes.json``; one row every ``every``
+    samples (the first sample kept). Channels of more axes (per contact point) are not written and
+    are listed under ``not_exported`` (use the MAT export). Returns {"files": [...],
+    "not_exported": [...]}."""
     import pandas as pd
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    t = np.asarray(result["time_s"])
-    n = len(t)
+    t_all = np.asarray(result["time_s"])
+    n = len(t_all)
+    t = t_all[::every]
     columns: dict[str, np.ndarray] = {"time_s": t}
     files, skipped = [], []
     for name, data in result.channels.items():
@@ -264,7 +266,9 @@ def export_csv(result: "Result", out_dir: str | Path) -> dict[str, list[str]]:
             continue
         if data.ndim == 0 or data.shape[0] != n or not np.issubdtype(data.dtype, np.number):
             skipped.append(name)
-        elif data.ndim == 1:
+            continue
+        data = data[::every]
+        if data.ndim == 1:
             columns[name] = data
         elif data.ndim == 2 and name.startswith("track_"):
             path = out / (name.replace("/", "__") + ".csv")
