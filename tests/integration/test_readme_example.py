@@ -15,7 +15,7 @@ def test_readme_stepping_example_runs(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     exec(compile(code, "README.md", "exec"), {"__name__": "readme_example"})
     out = capsys.readouterr().out
-    assert re.search(r"t = 0\.28 s, V = 0\.\d+ m/s", out), out  # the last observation before the last step
+    assert re.search(r"t = 0\.30 s, V = 0\.\d+ m/s", out), out  # the state after the last step (issue 35)
     from bunker_exudyn.io.results import Result
     saved = Result.from_hdf5(tmp_path / "results" / "closed_loop" / "result.h5")
     assert saved.completed and abs(saved["time_s"][-1] - 0.3) < 1e-9

@@ -87,6 +87,8 @@ def test_overrides_are_validated(params):
         params.replace_values({"belt.thicknes_m": 0.01})
     with pytest.raises(ParameterError, match="outside the allowed range"):
         params.replace_values({"belt.thickness_m": -0.01})
+    with pytest.raises(ParameterError, match=r"grouser_height_m.*outside the allowed range \(0, 0.15\] m"):
+        params.replace_values({"belt.grouser_height_m": 0.5})  # issue 35: a 50 cm grouser was accepted
 
 
 def test_overrides_change_the_provenance_hash_and_keep_the_cross_checks(params):
