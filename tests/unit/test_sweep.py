@@ -149,6 +149,17 @@ def test_example_specs_load(name):
     assert len(spec.points) in (9, 16)
 
 
+@pytest.mark.parametrize("given", ["example_grouser_height", "example_grouser_height.toml",
+                                   "data/sweeps/example_grouser_height.toml"])
+def test_builtin_specs_load_by_name_from_anywhere(given, tmp_path, monkeypatch):
+    """``sweep NAME`` (issue 35: the path the docs print failed from the project root)."""
+    monkeypatch.chdir(tmp_path)
+    spec = sweep.load_spec(given)
+    assert len(spec.points) == 9
+    with pytest.raises(sweep.SweepError, match="built-in: example_grouser_height, example_suspension_lhs"):
+        sweep.load_spec("no_such_sweep")
+
+
 @pytest.mark.parametrize("option, flag, values", [
     ("duration", "--duration", [0.0, 1e-9, 3600.0, 3600.1]),
     ("elements", "--elements", [19, 20, 1000, 1001]),

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import hashlib
+import importlib.resources
 import json
 import math
 import os
@@ -415,13 +416,29 @@ def _file_hashes(base: Mapping[str, Any], variables: Sequence[Variable]) -> dict
     return {n: hashlib.sha256(Path(n).read_bytes()).hexdigest() for n in sorted(set(names)) if Path(n).is_file()}
 
 
+def builtin_sweeps() -> dict[str, Path]:
+    """The sweep specifications shipped in ``bunker_exudyn/data/sweeps``, by name (file stem)."""
+    folder = Path(str(importlib.resources.files("bunker_exudyn.data") / "sweeps"))
+    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+
+
+def resolve_spec(path: str | os.PathLike[str]) -> Path:
+    """``path`` if it names an existing file, else the built-in specification of that name (with or
+    without ``.toml``, with or without the ``data/sweeps/`` the docs print), else ``path``."""
+    p = Path(path)
+    if p.exists():
+        return p
+    builtin = builtin_sweeps().get(p.stem if p.suffix == ".toml" else p.name)
+    return builtin if builtin is not None else p
+
+
 def load_spec(path: str | os.PathLike[str], metrics: MetricRegistry | None = None) -> SweepSpec:
     """Read and fully validate a sweep specification (module docstring); generate its points.
 
     Parameters
     ----------
     path : str or PathLike
-        TOML file. [-]
+        TOML file, or the name of a built-in one (:func:`builtin_sweeps`, :func:`resolve_spec`). [-]
     metrics : MetricRegistry or None
         Registry the ``metrics`` names refer to (default :func:`default_metrics`). [-]
 
@@ -430,17 +447,16 @@ def load_spec(path: str | os.PathLike[str], metrics: MetricRegistry | None = Non
     SweepError
         One line naming the file, the field and what is allowed.
     """
-    p = Path(path)
+    p = resolve_spec(path)
     file = str(path)
     try:
         text = read_input(p)
         data = tomllib.loads(text)
     except OSError as exc:
-        raise _fail(file, "file", f"cannot read the sweep specification ({exc.strerror})") from None
+        names = ", ".join(builtin_sweeps())
+        raise _fail(file, "file", f"cannot read the sweep specification ({exc.strerror}); built-in: {names}") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise _fail(file, "file", f"not valid TOML ({exc})") from None
-    except RecursionError:
-        raise _fail(file, "file", "not valid TOML (nested too deeply)") from None
     except RecursionError:
         raise _fail(file, "file", "not valid TOML (nested too deeply)") from None
     _check_keys(data, _TOP_KEYS, file, "")
