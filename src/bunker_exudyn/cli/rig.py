@@ -29,7 +29,7 @@ def add_parser(sub) -> None:
                          help="vertical load on the run [N] (default 883, half the robot's weight)")
     grouser.add_argument("--length-m", type=positive("--length-m", 0.05, 5.0, closed=True), default=0.6,
                          help="length of the run [m], rounded to whole elements (default 0.6)")
-    grouser.add_argument("--slip", type=positive("--slip", 0.0, 1.0, closed=True), default=1.0,
+    grouser.add_argument("--slip", type=positive("--slip", 0.0, 1.0), default=1.0,
                          help="slip i in (0, 1] (default 1)")
     grouser.add_argument("--profile", choices=MODEL_PROFILES, default=MODEL_PROFILES[0],
                          help="model profile whose ground law the run uses (default authors: the face law)")
@@ -71,8 +71,6 @@ def command(args) -> int:
         raise UsageError(f"--soil {exc}") from None
     try:
         if args.rig == "grouser-thrust":
-            if args.slip <= 0.0:
-                raise UsageError(f"--slip: must be in (0, 1] (got {args.slip!r})")
             thrust = rig_grouser.grouser_thrust(soil, args.load_N, args.length_m, args.slip,
                                                 load_vehicle().with_profile(args.profile), args.elements)
             print(json.dumps({"rig": "grouser_thrust", **dataclasses.asdict(thrust)}, indent=2))

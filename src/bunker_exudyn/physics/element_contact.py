@@ -285,16 +285,15 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         tau_max = laws.shear_strength_cap(p, sc[SOIL_MU_S], sc[SOIL_COHESION], sc[SOIL_TAN_PHI])
         if tip_plane and onset > 0.0 and p > 0.0:  # sunk: the soil shears in itself (Mohr-Coulomb), not the rubber
             tau_max += onset * (sc[SOIL_COHESION] + p * sc[SOIL_TAN_PHI] - tau_max)
-        if from_displacement:  # elastic-plastic: Janosi hardening in kappa, stiff unloading
-            mobilised = 0.0
-            if in_contact[k]:
-                mobilised = laws.hardening_shear_mobilisation(j, plastic_slip[k], sc[SOIL_K_SHEAR],
-                                                              law[GL_SHEAR_UNLOADING_RATIO])
+        if from_displacement:  # elastic-plastic: Janosi hardening in kappa, stiff unloading (j = 0 out of contact)
+            mobilised = laws.hardening_shear_mobilisation(j, plastic_slip[k], sc[SOIL_K_SHEAR],
+                                                          law[GL_SHEAR_UNLOADING_RATIO])
             tau = tau_max * mobilised
             cd, sd = laws.displacement_direction(jx, jy)
         else:
             tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
-            mobilised = -math.expm1(-j / sc[SOIL_K_SHEAR])
+            # tau / tau_max, read by the side planes only (not evaluated for the authors' law)
+            mobilised = -math.expm1(-j / sc[SOIL_K_SHEAR]) if tip_plane else 0.0
             cd, sd = laws.slip_direction(vx, vy, slip_regularisation)
         area = reals[k, PT_AREA]
         f_n, f_x, f_y = p * area, -tau * cd * area, -tau * sd * area
@@ -343,12 +342,12 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         # the contact's own forces act at the point (a0 = r) in the surface-normal law, so that the
         # normal force is the gradient of the point's energy; the authors' law applies them at l too
         a0, a1, a2 = (r0, r1, r2) if along_surface else (l0, l1, l2)
-        if along_surface:
+        if along_surface:  # r x f + (l - r) x (face forces), l - r = h/2 ez
             wx, wy, wz = extra_x * ex0 + extra_y * ey0, extra_x * ex1 + extra_y * ey1, extra_x * ex2 + extra_y * ey2
-            bx, by, bz = fpx - wx, fpy - wy, fpz - wz
-            mx += r1 * bz - r2 * by + l1 * wz - l2 * wy
-            my += r2 * bx - r0 * bz + l2 * wx - l0 * wz
-            mz += r0 * by - r1 * bx + l0 * wy - l1 * wx
+            d0, d1, d2 = 0.5 * h_face * ez0, 0.5 * h_face * ez1, 0.5 * h_face * ez2
+            mx += r1 * fpz - r2 * fpy + d1 * wz - d2 * wy
+            my += r2 * fpx - r0 * fpz + d2 * wx - d0 * wz
+            mz += r0 * fpy - r1 * fpx + d0 * wy - d1 * wx
         else:
             mx += l1 * fpz - l2 * fpy
             my += l2 * fpx - l0 * fpz

@@ -19,22 +19,23 @@ from typing import Callable
 import numpy as np
 
 from bunker_exudyn.io.safe_files import write_text_atomic
+from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies.registry import make_study, summarise
 
-#: Track speeds of the sweep [m/s] and the rolling radius that turns them into sprocket speeds [m]
-#: (the model's belt on the sprocket, summary ``model_rolling_radius_m``).
+#: Track speeds of the sweep [m/s]; the model's rolling radius (summary ``model_rolling_radius_m``,
+#: 0.085621 m at N = 80) turns them into sprocket speeds.
 SPEEDS_M_PER_S = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
-ROLLING_RADIUS_M = 0.085621
 #: The terrain mechanisms of the energy account (the soil's share of the drive power).
 SOIL_MECHANISMS = ("terrain_normal", "terrain_shear", "bulldozing", "grouser_traction")
 
 
 def run_case(profile: str, speed_m_per_s: float, soil: str = "sandy_loam_paper", duration_s: float = 2.5) -> dict:
     """One case of the sweep (see the module docstring); a dict of its numbers (SI)."""
-    omega = speed_m_per_s / ROLLING_RADIUS_M
-    options = replace(RunOptions(), profile=profile, terrain=soil, duration=duration_s,
-                      sprocket_speed_rad_per_s=omega)
+    options = replace(RunOptions(), profile=profile, terrain=soil, duration=duration_s)
+    params = options.vehicle()
+    omega = speed_m_per_s / effective_rolling_radius(params, layout_track(params, options.elements))
+    options = replace(options, sprocket_speed_rad_per_s=omega)
     study = make_study("straight", options)
     result = study.run()
     summary = summarise(study, result)
