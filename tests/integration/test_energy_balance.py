@@ -67,6 +67,24 @@ def test_every_mechanism_dissipates(run):
     assert np.all(r["energy/dissipated_bulldozing_J"] == 0.0)  # the 1 mm rule: none on a floor
 
 
+def test_the_bushings_sub_accounts_hold_what_their_dampers_take(run):
+    """The bushings' sub-accounts (energy/dissipated_belt_bushings_viscous_J by term, the
+    hysteresis branches' loss): the viscous parts never decrease (each is the integral of D u'^2
+    >= 0); the authors' belt has no hysteresis, so its loss is the viscous one plus the books'
+    error on the stiff elastic terms (the trapezoidal power of a kHz element mode against its
+    stored-energy change): measured 6.3 % of the bushings' loss over this run, bounded by 10 %
+    (a damping term missed or counted twice shows: the axial term alone is 11.5 % of the loss,
+    the bending 79 %)."""
+    _, r = run
+    viscous = r["energy/dissipated_belt_bushings_viscous_J"]
+    assert viscous.shape == (len(r["time_s"]), 6)
+    assert np.diff(viscous, axis=0).min() >= 0.0
+    np.testing.assert_array_equal(r["energy/dissipated_belt_hysteresis_J"], 0.0)
+    total = r["energy/dissipated_belt_bushings_J"][-1] - r["energy/dissipated_belt_bushings_J"][0]
+    parts = viscous[-1].sum() - viscous[0].sum()
+    assert 0.0 <= total - parts <= 0.10 * total, (total, parts)
+
+
 def test_drive_torque_is_tens_of_newton_metres(run):
     """Steady straight driving at 0.86 m/s on the floor: the chain transmits ~11 N m per side
     (issue 16 found 800 N m read at the wrong time); drive power = torque x speed."""

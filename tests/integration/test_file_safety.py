@@ -16,6 +16,7 @@ import pytest
 from bunker_exudyn.cli import main
 from bunker_exudyn.io.safe_files import TEMP_MARK, UnsafeTarget, atomic_target, remove_stale_temporaries
 from deadline import outcome_within  # tests/deadline.py
+from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 RUN = ["run", "step-steer", "--model", "reduced", "--duration", "0.4", "--quiet"]
 
@@ -25,9 +26,17 @@ def _files(folder: Path) -> list[Path]:
 
 
 def _commands(folder: Path, result: Path) -> dict[str, list[str]]:
-    """Every command that writes files, its output under ``folder / <name>``."""
+    """Every command that writes files, its output under ``folder / <name>`` (``result``: the
+    run's result.h5, which the readers take; the sweep's specification lies beside its folder)."""
     r = str(result)
     return {"run": [*RUN, "--out", str(folder / "run")],
+            "sweep": ["sweep", str(result.parent.parent / "spec.toml"), "--out", str(folder / "sweep"), "--workers", "0",
+                      "--quiet"],
+            "validate": ["validate", "--out", str(folder / "validate"), "--duration", "0.05", "--settle-s", "0.02",
+                         "--elements", "40", "--lead-in-s", "0"],
+            "identify": ["identify", "--terrain", "linoleum", "--runs", r, "--validate", r, "--quiet",
+                         "--out", str(folder / "identify" / "reduced.toml")],
+            "fmu": ["export-fmu", "--out", str(folder / "fmu" / "bunker.fmu")],
             "csv": ["export", r, "--csv", str(folder / "csv")],
             "mat": ["export", r, "--mat", str(folder / "mat" / "result.mat")],
             "vtk": ["export", r, "--vtk", str(folder / "vtk"), "--every", "20"],
@@ -37,13 +46,16 @@ def _commands(folder: Path, result: Path) -> dict[str, list[str]]:
             "animate": ["animate", r, "--out", str(folder / "animate" / "run.gif"), "--max-frames", "4"]}
 
 
-COMMANDS = ["run", "csv", "mat", "vtk", "plots", "compaction", "report", "animate"]
+COMMANDS = ["run", "sweep", "validate", "identify", "fmu", "csv", "mat", "vtk", "plots", "compaction", "report",
+            "animate"]
 
 
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     """Every command once (the run first; the others on its result): the files each writes."""
     base = tmp_path_factory.mktemp("first")
+    # the sweep command's specification: one point of 0.02 s (tests/tiny_sweep.py)
+    (base / "spec.toml").write_text(tiny_rest_sweep("suspension.bogie_stop_angle_deg", [10.0]))
     for name, argv in _commands(base, base / "run" / "result.h5").items():
         assert main(argv) == 0, name
     return base

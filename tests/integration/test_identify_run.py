@@ -45,7 +45,10 @@ def test_identify_cli_on_given_runs_and_its_bad_inputs(tmp_path):
     assert ReducedParameters.from_toml(out).terrain == "linoleum"
     assert out.with_suffix(".validation.json").is_file()
     (tmp_path / "junk.h5").write_text("not hdf5")
+    # a run too short for the low-passed comparison (once exit 3 from the filter)
+    _synthetic_run(identification.identification_profile(), 0.02, "identification").to_hdf5(tmp_path / "short.h5")
     for argv, match in ((["--runs", str(tmp_path / "nosuch.h5")], "--runs"),
+                        (["--runs", str(tmp_path / "short.h5")], "needs at least 19"),
                         (["--runs", str(tmp_path / "junk.h5")], "not a readable result file"),
                         (["--runs", str(tmp_path / "ident.h5"), "--terrain", "nosuchsoil"], "--terrain")):
         args = ["identify", "--terrain", "linoleum", "--out", str(tmp_path / "x.toml")] + argv

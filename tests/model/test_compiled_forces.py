@@ -226,15 +226,7 @@ def test_bushing_energy_is_the_potential_of_its_forces_with_the_chord_shortening
     q = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial)).copy()
 
     def bushing_forces(qq):
-        all_states(qq, rest, cf.index, cf.reference, *cf._states)
-        pos, rot, vel, omega, ep = cf._states
-        out, nodes, q_item = np.zeros(len(qq)), np.zeros(2, dtype=np.int64), np.zeros((2, 7))
-        for item in range(len(cf.bushings[0])):
-            interaction(0, item, nodes, pos, rot, vel, omega, ep, cf.bushings, cf.pairs, cf.terrain,
-                        np.zeros((0, 1)), q_item)
-            for a in range(2):
-                out[cf.index[nodes[a]]:cf.index[nodes[a]] + 7] += q_item[a]
-        return out
+        return _bushing_forces(cf, qq, rest)
 
     def planar_direction(rng):
         v = np.zeros(len(q))
@@ -253,6 +245,63 @@ def test_bushing_energy_is_the_potential_of_its_forces_with_the_chord_shortening
         change = cf.energy(q + h * v, rest)[EN_BUSHING_STORED] - cf.energy(q - h * v, rest)[EN_BUSHING_STORED]
         work = -2.0 * h * bushing_forces(q) @ v
         assert change == pytest.approx(work, rel=1e-4), (change, work)
+
+
+def _bushing_forces(cf, qq, rates):
+    """The generalized forces of the bushings alone at (qq, rates), system-sized."""
+    all_states(qq, rates, cf.index, cf.reference, *cf._states)
+    pos, rot, vel, omega, ep = cf._states
+    out, nodes, q_item = np.zeros(len(qq)), np.zeros(2, dtype=np.int64), np.zeros((2, 7))
+    for item in range(len(cf.bushings[0])):
+        interaction(0, item, nodes, pos, rot, vel, omega, ep, cf.bushings, cf.pairs, cf.terrain,
+                    np.zeros((0, 1)), q_item)
+        for a in range(2):
+            out[cf.index[nodes[a]]:cf.index[nodes[a]] + 7] += q_item[a]
+    return out
+
+
+def test_potential_bushing_is_conservative_where_the_connector_is_not(physical_system):
+    """The physical profile's potential bushing law (belt.bushing_kinematics = "potential") at a
+    perturbed state (every bushing stretched, sheared and bent in 3-D), at rest, moved along
+    random directions of every node (positions and rotations in 3-D): E(q + h v) - E(q - h v) =
+    -2 h Q(q) . v within 1e-5 of the work (central differences, h = 1e-6 on |v| = 1e-3;
+    measured 4e-8 - 8e-7, the directions' first-order tangency to the perturbed Euler
+    parameters). The connector law (Exudyn's RigidBodySpringDamper kinematics) at the same state
+    and along the same directions misses by more than 3e-4 (measured 8e-4 - 4.5e-3), each time
+    1000x the potential law's or more: the books' error of docs/modelling.md."""
+    from bunker_exudyn.model.compiled_forces import EN_BUSHING_STORED
+    sc, mbs, model, q, q_t = physical_system
+    cf = model.compiled_forces
+    assert (cf.bushings[9] == 1.0).all()
+    rest = np.zeros_like(q_t)
+    q = q.copy()
+    rng = np.random.default_rng(40)
+
+    def direction():
+        v = np.zeros(len(q))
+        all_states(q, rest, cf.index, cf.reference, *cf._states)
+        for k, e in zip(cf.index, cf._states[4]):
+            v[k:k + 3] = rng.normal(0.0, 1.0, 3)
+            half = 0.5 * rng.normal(0.0, 1.0, 3)  # a rotation about a random world axis
+            v[k + 3] = -half @ e[1:]
+            v[k + 4:k + 7] = e[0] * half + np.cross(half, e[1:])
+        return v * 1e-3 / np.linalg.norm(v)
+
+    def mismatch(v, h=1e-6):
+        change = cf.energy(q + h * v, rest)[EN_BUSHING_STORED] - cf.energy(q - h * v, rest)[EN_BUSHING_STORED]
+        work = -2.0 * h * _bushing_forces(cf, q, rest) @ v
+        return abs(change - work) / abs(work)
+
+    directions = [direction() for _ in range(3)]
+    potential = [mismatch(v) for v in directions]
+    assert max(potential) <= 1e-5, potential
+    kinematics = cf.bushings[9]
+    try:
+        kinematics[:] = 0.0
+        connector = [mismatch(v) for v in directions]
+    finally:
+        kinematics[:] = 1.0
+    assert min(connector) > 3e-4, connector
 
 
 def _check_jacobian(mbs, model, q, q_t, after_contacts=None, whole_tolerance: float = 1e-6) -> None:

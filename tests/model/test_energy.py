@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.model.compiled_forces import (
-    EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_GROUSER_POWER, EN_PAIR_POWER, EN_TERRAIN_NORMAL_POWER,
+    EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_BUSHING_VISCOUS, EN_GROUSER_POWER, EN_PAIR_POWER, EN_TERRAIN_NORMAL_POWER,
     EN_TERRAIN_SHEAR_POWER)
 from bunker_exudyn.model.contact_manager import ContactManager
 from bunker_exudyn.simulation.energy import MECHANISMS, RigidBodies, energy_summary, stop_stored_energy
@@ -84,6 +84,27 @@ def test_mechanism_powers_sum_to_the_objects_forces_times_rates(system):
                                  EN_BULLDOZING_POWER, EN_GROUSER_POWER))
     assert abs(total - terms.sum()) <= 1e-9 * np.abs(terms).sum()
     assert out[EN_TERRAIN_NORMAL_POWER] != 0.0 and out[EN_TERRAIN_SHEAR_POWER] != 0.0
+
+
+def test_bushing_viscous_power_is_what_the_dampers_take(system):
+    """The viscous sub-account by term equals the power the bushing damping forces do on the
+    bodies: the bushings' power with the damping as it is minus the same with D = 0, through the
+    generalized forces (add_wrench), not the D u'^2 formula. 1e-9 of the bushings' |power|."""
+    mbs, model, q, q_t = system
+    cf = model.compiled_forces
+    out = cf.energy(q, q_t)
+    viscous = out[EN_BUSHING_VISCOUS:EN_BUSHING_VISCOUS + 6]
+    damping = cf.bushings[5]
+    kept = damping.copy()
+    try:
+        damping[:] = 0.0
+        undamped = cf.energy(q, q_t)
+    finally:
+        damping[:] = kept
+    assert np.all(viscous >= 0.0) and viscous.sum() > 0.0
+    took = undamped[EN_BUSHING_POWER] - out[EN_BUSHING_POWER]
+    assert took == pytest.approx(viscous.sum(), rel=1e-9)
+    np.testing.assert_array_equal(undamped[EN_BUSHING_VISCOUS:EN_BUSHING_VISCOUS + 6], 0.0)
 
 
 @pytest.mark.parametrize("k_soil, n, k_rubber", [(2.0e6, 0.7, 8.0e7), (5.0e5, 1.0, 8.0e7), (3.0e7, 1.4, 8.0e7),

@@ -140,3 +140,35 @@ def test_reset_options_and_bad_arguments():
         BunkerEnv("reduced", path=np.zeros((3, 2)))
     with pytest.raises(ValueError, match="BunkerEnv: terrain"):
         BunkerEnv("reduced", terrain=1.5)
+
+
+def test_the_environment_leaves_no_settle_cache_folder(tmp_path, monkeypatch):
+    """Its own settle cache is made only when a full-model episode needs it, and removed by
+    close() or, without close(), when the environment is collected: 525 empty ``bunker_gym_*``
+    folders had piled up in /tmp from environments made and dropped (reduced ones, and a
+    constructor refusing its path after making the folder)."""
+    import gc
+    import tempfile
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    left = lambda: sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("bunker_gym_"))  # noqa: E731
+    env = BunkerEnv(model="reduced")
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(ValueError):
+        BunkerEnv(model="full", path=42)
+    assert left() == []
+    env = BunkerEnv(model="full")
+    folder = env._settle_cache_dir()  # what the first full-model reset makes
+    assert folder.is_dir() and left() == [folder.name]
+    env.close()
+    assert left() == []
+    env = BunkerEnv(model="full")
+    env._settle_cache_dir()
+    del env
+    gc.collect()
+    assert left() == []
+    given = tmp_path / "mine"
+    given.mkdir()
+    env = BunkerEnv(model="full", settle_cache=given)
+    env.close()
+    assert given.is_dir()  # a folder the user gave is never removed

@@ -41,6 +41,18 @@ def test_written_datasets_carry_units_frames_and_the_time_scale(tmp_path):
     assert sorted(back.channels) == sorted(channels)  # the scale adds no datasets
 
 
+def test_bushing_term_axis_is_named_and_says_the_kernels_order(tmp_path):
+    from bunker_exudyn.io.results import DIMENSION_MEANINGS
+    from bunker_exudyn.physics.belt import BUSHING_TERMS
+    assert DIMENSION_MEANINGS["bushing_term"] == ", ".join(BUSHING_TERMS)
+    n = 3
+    channels = {"time_s": np.linspace(0.0, 0.02, n), "energy/dissipated_belt_bushings_viscous_J": np.zeros((n, 6))}
+    path = Result(channels, {"status": "completed"}).to_hdf5(tmp_path / "r.h5")
+    with h5py.File(path, "r") as f:
+        dims = [list(d.keys())[0] for d in f["energy/dissipated_belt_bushings_viscous_J"].dims]
+        assert dims == ["time_s", "bushing_term"]
+
+
 def _synthetic(n: int = 4) -> Result:
     t = np.linspace(0.0, 0.03, n)
     return Result({"time_s": t, "chassis/position_m": np.column_stack([t, 2 * t, 3 * t]),

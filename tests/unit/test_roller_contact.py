@@ -163,5 +163,8 @@ def test_force_point_is_in_the_law_vector_and_the_connector_path_refuses_the_whe
     with pytest.raises(ValueError, match="force under the wheel centre.* need force_path='compiled'"):
         VehicleBuilder(centred, force_path="connectors")
     continuous = params.replace_values({"belt.wrap_geometry": "continuous"})  # compiled only as well
-    with pytest.raises(ValueError, match="continuous wrap geometry need force_path='compiled'"):
+    with pytest.raises(ValueError, match="continuous wrap geometry.* need force_path='compiled'"):
         VehicleBuilder(continuous, force_path="connectors")
+    potential = params.replace_values({"belt.bushing_kinematics": "potential"})  # Exudyn's connector has none
+    with pytest.raises(ValueError, match="potential bushing need force_path='compiled'"):
+        VehicleBuilder(potential, force_path="connectors")

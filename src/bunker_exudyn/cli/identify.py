@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
+
+import numpy as np
 
 from bunker_exudyn.cli.common import UsageError, code_of, execute, load_result, path_arg, run_option
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
@@ -11,6 +14,7 @@ from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies import identification as ident
+from bunker_exudyn.studies.agreement import lowpass_min_samples
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 from bunker_exudyn.io.safe_files import write_text_atomic
 
@@ -31,6 +35,17 @@ def add_parser(sub) -> None:
     i.add_argument("--quiet", action="store_true", help="no progress output")
 
 
+def _fit_run(option: str, path: Path):
+    """A full-model result to fit or validate on (:func:`load_result`), long enough for the
+    low-passed comparison of :func:`~bunker_exudyn.studies.identification.compare`."""
+    result = load_result(option, path)
+    samples = int(np.count_nonzero(np.asarray(result["time_s"]) >= 0.0))
+    if samples < lowpass_min_samples():
+        raise UsageError(f"{option} {path}: the run has {samples} samples after settling; the fit compares "
+                         f"low-passed signals and needs at least {lowpass_min_samples()} (a longer run)")
+    return result
+
+
 def command(args) -> int:
     """Fit the reduced model; write the TOML and print the fit and validation as JSON."""
     try:
@@ -39,9 +54,9 @@ def command(args) -> int:
         raise UsageError(f"--terrain {exc}") from None
     if args.out.is_dir():
         raise UsageError(f"--out {args.out}: is a directory; give the TOML file to write")
-    validation_runs = [load_result("--validate", path) for path in args.validate]
+    validation_runs = [_fit_run("--validate", path) for path in args.validate]
     if args.runs:
-        runs = [load_result("--runs", path) for path in args.runs]
+        runs = [_fit_run("--runs", path) for path in args.runs]
         names = [str(path) for path in args.runs]
     else:
         run_dir = args.out.with_name(args.out.stem + "_identification_run")

@@ -41,6 +41,7 @@ from bunker_exudyn.interfaces import MODELS
 from bunker_exudyn.model.reduced import load_reduced_parameters
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, check_profile_name
 from bunker_exudyn.params.terrain_files import load_terrain
+from bunker_exudyn.io.safe_files import write_bytes_atomic
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.settling import SettleCache
@@ -226,10 +227,11 @@ def export_fmu(model: str, out: str | Path, terrain: str | None = None, profile:
         script = Path(folder) / f"{stem}.py"
         script.write_text(slave_script(model, terrain, profile))
         sys.modules.pop(stem, None)  # the builder imports the script by name: not a stale one
-        try:
-            built = FmuBuilder.build_FMU(script, dest=out)
+        try:  # built in the private folder, then put in place by the safe writer (never through a link)
+            built = Path(FmuBuilder.build_FMU(script, dest=Path(folder) / out.name))
         finally:
             sys.modules.pop(stem, None)
             if folder in sys.path:
                 sys.path.remove(folder)
-    return Path(built)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        return write_bytes_atomic(out, built.read_bytes())

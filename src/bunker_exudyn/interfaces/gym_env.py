@@ -39,6 +39,7 @@ import math
 import numbers
 import shutil
 import tempfile
+import weakref
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable
@@ -174,8 +175,11 @@ class BunkerEnv(gymnasium.Env):
         except ValueError as exc:
             raise ValueError(f"BunkerEnv: profile {exc}") from None
         self._full_options = {"elements": elements, "settle_s": settle_s, "step_s": step_s, "profile": profile}
-        self._own_cache = settle_cache is None
-        self._cache_dir = Path(tempfile.mkdtemp(prefix="bunker_gym_")) if settle_cache is None else Path(settle_cache)
+        # the environment's own settle cache: a private folder made when the first full-model
+        # episode needs it and removed by close() or, if close() is never called, when the
+        # environment is collected (weakref.finalize), so that no folder is left behind
+        self._cache_dir: Path | None = None if settle_cache is None else Path(settle_cache)
+        self._cache_cleanup: weakref.finalize | None = None
         self.path = self._path(path)
         if action_type == "twist":
             high = np.array([_option_limit("v_m_per_s"), _option_limit("omega_rad_per_s")], dtype=np.float32)
@@ -212,7 +216,14 @@ class BunkerEnv(gymnasium.Env):
         o = self._full_options
         return Simulation.create(terrain=self.terrain, elements=o["elements"], profile=o["profile"], x_m=pose[0], y_m=pose[1],
                                  yaw_deg=math.degrees(pose[2]), settle_s=o["settle_s"], step_s=o["step_s"],
-                                 imu_noise=noise, settle_cache=SettleCache(self._cache_dir))
+                                 imu_noise=noise, settle_cache=SettleCache(self._settle_cache_dir()))
+
+    def _settle_cache_dir(self) -> Path:
+        """The settle cache's folder: the one given, else the environment's own (made now)."""
+        if self._cache_dir is None:
+            self._cache_dir = Path(tempfile.mkdtemp(prefix="bunker_gym_"))
+            self._cache_cleanup = weakref.finalize(self, shutil.rmtree, str(self._cache_dir), ignore_errors=True)
+        return self._cache_dir
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """New episode. ``options``: ``terrain``, ``path`` (name or Path2D), ``start_pose`` (x [m],
@@ -326,8 +337,9 @@ class BunkerEnv(gymnasium.Env):
 
     def close(self) -> None:
         self._close_sim()
-        if self._own_cache:
-            shutil.rmtree(self._cache_dir, ignore_errors=True)
+        if self._cache_cleanup is not None:  # only the folder the environment made itself
+            self._cache_cleanup()
+            self._cache_cleanup, self._cache_dir = None, None
 
 
 def pure_pursuit_policy(env: BunkerEnv, controller: PurePursuit = PurePursuit()) -> Callable[[dict], np.ndarray]:

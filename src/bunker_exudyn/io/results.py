@@ -68,6 +68,8 @@ def _axis_labels(name: str, shape: tuple[int, ...]) -> list[str]:
             labels.append("rpy" if leaf == "rpy_rad" else "xyz")
         elif size == 2 and name.startswith("energy/"):
             labels.append("side")
+        elif size == 6 and leaf == "dissipated_belt_bushings_viscous_J":
+            labels.append("bushing_term")
         else:
             labels.append(f"axis{axis}_{size}")
     return labels
@@ -75,6 +77,8 @@ def _axis_labels(name: str, shape: tuple[int, ...]) -> list[str]:
 
 #: What the entries of the named dimensions are (the ``long_name`` of their scale).
 DIMENSION_MEANINGS = {"xyz": "x, y, z", "rpy": "roll, pitch, yaw", "side": "right, left",
+                      # physics.belt.BUSHING_TERMS (a layer above; tests/unit/test_results_format.py holds them equal)
+                      "bushing_term": "axial, shear_lateral, shear_normal, torsion, wrap_bending, inplane_bending",
                       "element": "belt element (index)", "point": "contact point of the element (index)",
                       "wheel": "sprocket, idler 1, idler 2, support roller, road wheels 1-4"}
 

@@ -12,7 +12,7 @@ from bunker_exudyn.jit import compiled
 from bunker_exudyn.physics.belt import chord_shortening, chord_shortening_slope
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_wrench
 from bunker_exudyn.physics.element_contact import element_terrain_wrench
-from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angles
+from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angle_torque, xyz_angles
 from bunker_exudyn.physics.roller_contact import LAW_FORCE_AT_CENTRE, LAW_KIND
 
 #: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).
@@ -125,7 +125,9 @@ def bushing_deformation(k0, k1, pos, rot, vel, omega, bushings, item):
 def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
     """Belt bushing ``item`` between nodes k0 and k1: the connector's law f = K u + D u' in
     marker 0's frame (paper Sec. 2.2; u, u' of :func:`bushing_deformation`); marker 0 receives
-    +f, marker 1 -f."""
+    +f, marker 1 -f. With ``bushings[9][item]`` = 1 (``belt.bushing_kinematics = "potential"``)
+    the elastic part is the gradient of the stored energy instead: the same force, plus the
+    moment u x e on element 0 and the angles' torque mapped by G(a)^-T (see the branch)."""
     local0, local1, stiffness, damping = bushings[2], bushings[3], bushings[4], bushings[5]
     hyst, anchor, chord_length = bushings[6], bushings[7], bushings[8][item]
     ux, uy, uz, ax, ay, az, dux, duy, duz, dax, day, daz = bushing_deformation(k0, k1, pos, rot, vel, omega,
@@ -136,17 +138,39 @@ def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
     axial = stiffness[item, 0] * (ux + chord_shortening(ay, chord_length))
     # the hysteresis branch H (u - u_r) of the hysteretic law (physics.belt.hysteresis_stiffness);
     # H = 0 for the viscous laws
-    fx, fy, fz = from_frame(rot, k0, axial + damping[item, 0] * dux + hyst[item, 0] * (ux - anchor[item, 0]),
-                            stiffness[item, 1] * uy + damping[item, 1] * duy + hyst[item, 1] * (uy - anchor[item, 1]),
-                            stiffness[item, 2] * uz + damping[item, 2] * duz + hyst[item, 2] * (uz - anchor[item, 2]))
-    tx, ty, tz = from_frame(rot, k0, stiffness[item, 3] * ax + damping[item, 3] * dax + hyst[item, 3] * (ax - anchor[item, 3]),
-                            stiffness[item, 4] * ay + damping[item, 4] * day + hyst[item, 4] * (ay - anchor[item, 4])
-                            + axial * chord_shortening_slope(ay, chord_length),
-                            stiffness[item, 5] * az + damping[item, 5] * daz + hyst[item, 5] * (az - anchor[item, 5]))
+    mx = my = mz = 0.0  # the extra moment on element 0 of the potential law (world)
+    if bushings[9][item] == 0.0:  # the connector's law (Exudyn's RigidBodySpringDamper)
+        fx, fy, fz = from_frame(rot, k0, axial + damping[item, 0] * dux + hyst[item, 0] * (ux - anchor[item, 0]),
+                                stiffness[item, 1] * uy + damping[item, 1] * duy + hyst[item, 1] * (uy - anchor[item, 1]),
+                                stiffness[item, 2] * uz + damping[item, 2] * duz + hyst[item, 2] * (uz - anchor[item, 2]))
+        tx, ty, tz = from_frame(rot, k0, stiffness[item, 3] * ax + damping[item, 3] * dax + hyst[item, 3] * (ax - anchor[item, 3]),
+                                stiffness[item, 4] * ay + damping[item, 4] * day + hyst[item, 4] * (ay - anchor[item, 4])
+                                + axial * chord_shortening_slope(ay, chord_length),
+                                stiffness[item, 5] * az + damping[item, 5] * daz + hyst[item, 5] * (az - anchor[item, 5]))
+    else:
+        # the potential law: the generalized forces of the stored energy E(u, a) = 1/2 K_a (u_x +
+        # delta)^2 + 1/2 sum K u^2 + 1/2 sum H (u - u_r)^2, u = A0^T (x1 - x0) in element 0's
+        # frame: the elastic force e = dE/du at the markers, the moment u x e on element 0 (the
+        # rotation of its frame; Exudyn's connector leaves it out) and the angles' torque
+        # G(a)^-T dE/da (physics.kinematics.xyz_angle_torque; the connector applies dE/da itself);
+        # the damping D u' as in the connector (its power -D u'^2 either way)
+        ex = axial + hyst[item, 0] * (ux - anchor[item, 0])
+        ey = stiffness[item, 1] * uy + hyst[item, 1] * (uy - anchor[item, 1])
+        ez = stiffness[item, 2] * uz + hyst[item, 2] * (uz - anchor[item, 2])
+        fx, fy, fz = from_frame(rot, k0, ex + damping[item, 0] * dux, ey + damping[item, 1] * duy,
+                                ez + damping[item, 2] * duz)
+        mx, my, mz = from_frame(rot, k0, uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex)
+        sx, sy, sz = xyz_angle_torque(ax, ay, stiffness[item, 3] * ax + hyst[item, 3] * (ax - anchor[item, 3]),
+                                      stiffness[item, 4] * ay + hyst[item, 4] * (ay - anchor[item, 4])
+                                      + axial * chord_shortening_slope(ay, chord_length),
+                                      stiffness[item, 5] * az + hyst[item, 5] * (az - anchor[item, 5]))
+        tx, ty, tz = from_frame(rot, k0, sx + damping[item, 3] * dax, sy + damping[item, 4] * day,
+                                sz + damping[item, 5] * daz)
     for c in range(NODE_COORDINATES):
         q_out[0, c] = 0.0
         q_out[1, c] = 0.0
-    add_wrench(rot, ep, k0, local0[item, 0], local0[item, 1], local0[item, 2], fx, fy, fz, tx, ty, tz, q_out, 0)
+    add_wrench(rot, ep, k0, local0[item, 0], local0[item, 1], local0[item, 2], fx, fy, fz, tx + mx, ty + my, tz + mz,
+               q_out, 0)
     add_wrench(rot, ep, k1, local1[item, 0], local1[item, 1], local1[item, 2], -fx, -fy, -fz, -tx, -ty, -tz,
                q_out, 1)
 

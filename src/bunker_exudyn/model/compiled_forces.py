@@ -43,6 +43,7 @@ from bunker_exudyn.model.belt_interactions import (
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.physics.belt import WRAP_BENDING, chord_shortening, chord_shortening_slope, hysteresis_anchor
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy
+from bunker_exudyn.physics.kinematics import xyz_angle_torque
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR,
     OUT_STORED_ENERGY, element_terrain_wrench)
@@ -101,11 +102,15 @@ def belt_hysteresis_anchors(q, q_t, index, reference, pos, rot, vel, omega, ep, 
 #: Entries of :func:`belt_energy`'s output: power of the forces on the bodies [W] and stored
 #: elastic energy [J] of the bushings, the roller-belt contacts and the terrain contacts (power
 #: by mechanism: normal, shear, bulldozing, grouser traction); then the sprockets' part of the
-#: roller-belt entries (the engagement of the drive, already counted in EN_PAIR_*).
+#: roller-belt entries (the engagement of the drive, already counted in EN_PAIR_*); the energy
+#: the bushings' hysteresis branches hold (already in EN_BUSHING_STORED; what a re-anchoring
+#: drops of it is the hysteresis loss); then, from EN_BUSHING_VISCOUS on, the power the
+#: bushings' viscous damping D_c u'_c^2 takes in each of the six terms (already counted in
+#: EN_BUSHING_POWER; >= 0).
 (EN_BUSHING_POWER, EN_BUSHING_STORED, EN_PAIR_POWER, EN_PAIR_STORED, EN_TERRAIN_NORMAL_POWER,
  EN_TERRAIN_SHEAR_POWER, EN_BULLDOZING_POWER, EN_GROUSER_POWER, EN_TERRAIN_STORED, EN_SPROCKET_POWER,
- EN_SPROCKET_STORED) = range(11)
-ENERGY_ENTRIES = 11
+ EN_SPROCKET_STORED, EN_HYSTERESIS_STORED, EN_BUSHING_VISCOUS) = range(13)
+ENERGY_ENTRIES = EN_BUSHING_VISCOUS + 6
 #: Law row of the sprocket in the pairs' law table (rows in the order of WHEEL_NAMES).
 SPROCKET_LAW_ROW = WHEEL_NAMES.index("sprocket")
 
@@ -120,7 +125,9 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     energies: bushings 1/2 sum K u^2 + 1/2 sum H (u - u_r)^2 (the deformation of the law and its
     hysteresis branch, lost when the branch re-anchors), roller contacts
     :func:`~bunker_exudyn.physics.roller_contact.roller_stored_energy`, terrain contacts
-    :func:`~bunker_exudyn.physics.laws.series_stored_energy_per_area`. [W], [J]
+    :func:`~bunker_exudyn.physics.laws.series_stored_energy_per_area`; the bushings' viscous
+    power by term, sum over the bushings of D_c u'_c^2 with u' the deformation rate of
+    :func:`bushing_deformation` (exactly what the damping forces take from the bodies). [W], [J]
     """
     all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
     for c in range(ENERGY_ENTRIES):
@@ -129,7 +136,7 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     nodes = np.empty(2, dtype=np.int64)
     no_output = np.zeros((0, OUTPUT_COLUMNS))
     counts = interaction_counts(bushings, pairs, terrain)
-    stiffness, hyst, anchor = bushings[4], bushings[6], bushings[7]
+    stiffness, damping, hyst, anchor = bushings[4], bushings[5], bushings[6], bushings[7]
     laws = pairs[5]
     (_, active, element_node, point_start, point_count, reals, ints, point_anchors, point_contact, point_memory,
      point_plastic,
@@ -145,14 +152,18 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
                     power += q_item[a, c] * q_t[i + c]
             if kind == 0:
                 u = bushing_deformation(nodes[0], nodes[1], pos, rot, vel, omega, bushings, item)
-                stored = 0.0
+                stored = branches = 0.0
                 for c in range(6):
                     stored += 0.5 * stiffness[item, c] * u[c] * u[c]
-                    stored += 0.5 * hyst[item, c] * (u[c] - anchor[item, c]) ** 2
+                    branches += 0.5 * hyst[item, c] * (u[c] - anchor[item, c]) ** 2
+                stored += branches
+                out[EN_HYSTERESIS_STORED] += branches
                 shortfall = chord_shortening(u[WRAP_BENDING], bushings[8][item])  # 0 for the polygon
                 stored += stiffness[item, 0] * (u[0] * shortfall + 0.5 * shortfall * shortfall)
                 out[EN_BUSHING_POWER] += power
                 out[EN_BUSHING_STORED] += stored
+                for c in range(6):  # the damping force D u' does -D u'^2 of work on the bodies
+                    out[EN_BUSHING_VISCOUS + c] += damping[item, c] * u[6 + c] * u[6 + c]
             else:
                 dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, axis_x, axis_y, axis_z = pair_kinematics(
                     nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
@@ -225,18 +236,46 @@ def bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map):
 
 
 @compiled(inline=True)
-def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, b_map, block):
+def bushing_analytic_block(k0, k1, pos, rot, vel, omega, ep, bushings, item, factor_q, factor_v, b_map, block):
     """The bushing's Jacobian columns that are exact in closed form, into ``block`` [row node,
     row coordinate, column node, column coordinate]: every velocity column, f_v B^T D B, and
     the position columns -f_q dQ/dx = +-f_q B^T [(K_t + H_t) A0^T; 0] (the law is linear in the
-    positions: u = A0^T (x1 + ... - x0 - ...); H the hysteresis branch). The Euler-parameter columns of f_q dQ/dq are
-    left to finite differences."""
+    positions: u = A0^T (x1 + ... - x0 - ...); H the hysteresis branch); with the potential law
+    (``bushings[9]``) also the position columns of its moment u x e on element 0, G0^T (-[e]x +
+    [u]x (K_t + H_t)) A0^T, and its chord torque's mapped by G(a)^-T. The Euler-parameter
+    columns of f_q dQ/dq are left to finite differences."""
     stiffness, damping, hyst = bushings[4], bushings[5], bushings[6]
     bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map)
+    potential = bushings[9][item] != 0.0
+    angle_a, bend, _ = relative_xyz_angles(rot, k0, k1)
     coupling = 0.0  # d(wrap torque) / d u_x of the continuous wrap geometry [N m/m]
     if bushings[8][item] > 0.0:
-        bend = relative_xyz_angles(rot, k0, k1)[WRAP_BENDING - 3]
         coupling = stiffness[item, 0] * chord_shortening_slope(bend, bushings[8][item])
+    # the wrap torque's direction in element 0's axes: e_y for the connector, G(a)^-T e_y for the
+    # potential law (physics.kinematics.xyz_angle_torque)
+    wrap_dir = (0.0, 1.0, 0.0)
+    moment_map = np.zeros((3, 3))  # d(u x e)/du A0^T of the potential law, (moment axis, x column)
+    if potential:
+        wrap_dir = xyz_angle_torque(angle_a, bend, 0.0, 1.0, 0.0)
+        u = bushing_deformation(k0, k1, pos, rot, vel, omega, bushings, item)
+        anchor = bushings[7]
+        e = np.empty(3)
+        diag = np.empty(3)
+        for k in range(3):
+            diag[k] = stiffness[item, k] + hyst[item, k]
+            e[k] = stiffness[item, k] * u[k] + hyst[item, k] * (u[k] - anchor[item, k])
+        e[0] += stiffness[item, 0] * chord_shortening(u[WRAP_BENDING], bushings[8][item])
+        # d(u x e)/du = -[e]x + [u]x diag(K + H)
+        jac = np.empty((3, 3))
+        for r in range(3):
+            r1, r2 = (r + 1) % 3, (r + 2) % 3
+            jac[r, r] = 0.0
+            jac[r, r1] = e[r2] - u[r2] * diag[r1]
+            jac[r, r2] = -e[r1] + u[r1] * diag[r2]
+        for r in range(3):
+            for c in range(3):
+                for k in range(3):
+                    moment_map[r, c] += jac[r, k] * rot[k0, c, k]
     for rb in range(2):
         for r in range(NODE_COORDINATES):
             row = NODE_COORDINATES * rb + r
@@ -253,7 +292,14 @@ def bushing_analytic_block(k0, k1, rot, ep, bushings, item, factor_q, factor_v, 
                 value = 0.0
                 for k in range(3):
                     value += b_map[k, row] * (stiffness[item, k] + hyst[item, k]) * rot[k0, c, k]
-                value += b_map[WRAP_BENDING, row] * coupling * rot[k0, c, 0]
+                if potential:
+                    value += (b_map[3, row] * wrap_dir[0] + b_map[4, row] * wrap_dir[1]
+                              + b_map[5, row] * wrap_dir[2]) * coupling * rot[k0, c, 0]
+                    if rb == 0 and r >= 3:  # the moment on element 0: G0^T = -B[3:6, its EP columns]^T
+                        for k in range(3):
+                            value += b_map[3 + k, row] * moment_map[k, c]
+                else:
+                    value += b_map[WRAP_BENDING, row] * coupling * rot[k0, c, 0]
                 block[rb, r, 0, c] -= factor_q * value
                 block[rb, r, 1, c] += factor_q * value
 
@@ -295,7 +341,8 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
         for item in range(counts[kind]):
             n = interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, base_q)
             if kind == 0:
-                bushing_analytic_block(nodes[0], nodes[1], rot, ep, bushings, item, factor_q, factor_v, b_map, block)
+                bushing_analytic_block(nodes[0], nodes[1], pos, rot, vel, omega, ep, bushings, item, factor_q, factor_v,
+                                       b_map, block)
             for a in range(n):
                 k = nodes[a]
                 i = index[k]

@@ -150,10 +150,11 @@ class VehicleBuilder:
                                            or params.roller_contact.contact_model != "authors"
                                            or params.roller_contact.sprocket_drive != "authors"
                                            or params.roller_contact.force_point != "step_anchor"
-                                           or params.belt.wrap_geometry != "polygon"):
+                                           or params.belt.wrap_geometry != "polygon"
+                                           or params.belt.bushing_kinematics != "connector"):
             raise ValueError("the connectors force path has the authors' belt and roller laws only; the hysteretic "
-                             "belt, the cylinder contact, the force under the wheel centre and the continuous "
-                             "wrap geometry need force_path='compiled'")
+                             "belt, the cylinder contact, the force under the wheel centre, the continuous "
+                             "wrap geometry and the potential bushing need force_path='compiled'")
         self.p = params
         self.force_path = force_path
         self.n = elements_per_track
@@ -430,12 +431,15 @@ class VehicleBuilder:
         m = len(first)
         # then the hysteresis branches' stiffness and their anchors (state, relaxed at the built
         # belt by the contact manager); last, the element length of the chord's shortening
-        # (physics.belt.chord_shortening) with the continuous wrap geometry, 0 for the polygon
+        # (physics.belt.chord_shortening) with the continuous wrap geometry, 0 for the polygon;
+        # then 1 for a bushing whose elastic law is the gradient of its stored energy
+        # (belt.bushing_kinematics = "potential"), 0 for the connector's
         chord = le if p.belt.wrap_geometry == "continuous" else 0.0
+        potential = 1.0 if p.belt.bushing_kinematics == "potential" else 0.0
         bushings = (first.astype(np.int64), second.astype(np.int64), np.tile([0.5 * le, 0.0, 0.0], (m, 1)),
                     np.tile([-0.5 * le, 0.0, 0.0], (m, 1)), np.tile(np.array(bush.stiffness), (m, 1)),
                     np.tile(np.array(bush.damping), (m, 1)), np.tile(np.array(bush.hysteresis), (m, 1)),
-                    np.zeros((m, 6)), np.full(m, chord))
+                    np.zeros((m, 6)), np.full(m, chord), np.full(m, potential))
         laws = np.array([law_vector(tracks[TRACK_SIDES[0]].wheel_laws[w]) for w in WHEEL_NAMES])
         gc = p.ground_contact
         pts = all_points

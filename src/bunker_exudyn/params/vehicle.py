@@ -78,6 +78,12 @@ _MAX_DAMPING_RATIO_S = 10.0
 #: the viscous equivalent of a loss factor at one frequency, or rate-independent hysteresis
 #: (:func:`bunker_exudyn.physics.belt.hysteresis_stiffness`).
 BUSHING_DAMPING_MODELS = ("authors", "loss_factor", "hysteretic")
+#: How a bushing's elastic law acts (Belt.bushing_kinematics): "connector", Exudyn's
+#: RigidBodySpringDamper (f = K u in the first element's frame, torque K a on the Tait-Bryan
+#: angles: not the gradient of 1/2 K u^2, so its forces do work the stored energy does not
+#: hold), or "potential", the generalized forces of that stored energy (the moment u x f on the
+#: first element and the torque G(a)^-T K a; model.belt_interactions.bushing_forces).
+BUSHING_KINEMATICS = ("connector", "potential")
 #: The belt's geometry where it wraps a wheel: "polygon" (the rigid elements' flat faces and
 #: hinge chords, the authors' model) or "continuous" (the continuous belt the elements stand for:
 #: on the wheels it wraps the inner surface is the wheel's circle, and every hinge chord is as long
@@ -250,6 +256,8 @@ class Belt:
     element_inertia_scale: float = _pos("-", 1.0e3)
     # the wrapped belt's contact surfaces and length (WRAP_GEOMETRIES)
     wrap_geometry: str = field(default="polygon", metadata={"choices": WRAP_GEOMETRIES})
+    # how the bushings' elastic law acts on the elements (BUSHING_KINEMATICS)
+    bushing_kinematics: str = field(default="connector", metadata={"choices": BUSHING_KINEMATICS})
 
     @property
     def length_m(self) -> float:

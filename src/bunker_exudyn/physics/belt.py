@@ -72,8 +72,12 @@ def hysteresis_anchor(deformation: float, rate: float, anchor: float) -> float:
     return deformation if (deformation - anchor) * rate < 0.0 else anchor
 
 
+#: The six terms of a belt bushing, in the order of its stiffness and damping rows (element axes:
+#: x along the belt, y lateral, z the belt's normal): stretch, the two shears, torsion about x,
+#: the wrapping bending about y and the in-plane bending about z.
+BUSHING_TERMS = ("axial", "shear_lateral", "shear_normal", "torsion", "wrap_bending", "inplane_bending")
 #: Index of the wrapping bending (about the element's lateral axis) among the six bushing terms.
-WRAP_BENDING = 4
+WRAP_BENDING = BUSHING_TERMS.index("wrap_bending")
 
 
 def element_modal_masses(belt: Belt, element_length_m: float) -> tuple[float, ...]:

@@ -89,6 +89,19 @@ def xyz_angles(r00: float, r01: float, r02: float, r10: float, r11: float, r12: 
     return 0.0, b, math.atan2(r10, r11)
 
 
+@compiled(inline=True)
+def xyz_angle_torque(a: float, b: float, ta: float, tb: float, tc: float) -> tuple[float, float, float]:
+    """The torque t (first frame's axes) conjugate to a generalized force (ta, tb, tc) on the
+    Tait-Bryan angles (a, b, c) of r = Rx(a) Ry(b) Rz(c): the relative angular velocity (first
+    frame's axes) is w = G (a', b', c') with G = [[1, 0, sin b], [0, cos a, -sin a cos b],
+    [0, sin a, cos a cos b]], so t . w = (ta, tb, tc) . (a', b', c') for t = G^-T (ta, tb, tc);
+    for an angle potential E(a, b, c), t = G^-T grad E is the torque that derives from it.
+    Singular at b = +-pi/2 (the angles' own singularity). [N m]"""
+    ca, sa = math.cos(a), math.sin(a)
+    w = (tc - math.sin(b) * ta) / math.cos(b)
+    return ta, ca * tb - sa * w, sa * tb + ca * w
+
+
 @compiled
 def xyz_rotation(a: float, b: float, c: float) -> np.ndarray:
     """Rotation matrix Rx(a) Ry(b) Rz(c) (3, 3) of Tait-Bryan angles [rad] (the ``rotation`` of

@@ -27,6 +27,15 @@ term is:
   sticking shear spring shows as a transient negative shear dissipation and is returned to it;
   the roller contact's stored energy is approximate where its smoothing window varies
   (:func:`~bunker_exudyn.physics.roller_contact.roller_stored_energy`).
+* **sub-accounts** (parts of a mechanism above, not added to the sum): the sprockets' part of
+  the roller-belt contacts (``energy/dissipated_sprocket_engagement_J``) and the bushings'
+  viscous damping by term (``energy/dissipated_belt_bushings_viscous_J``, columns
+  :data:`BUSHING_TERMS`, the integral of D_c u'_c^2) and the hysteresis branches' loss
+  (``energy/dissipated_belt_hysteresis_J``: the energy a branch holds when it re-anchors at a
+  reversal, exact, without quadrature). What ``belt_bushings`` holds beyond the two is the
+  books' error on the stiff elastic terms (trapezoidal power against the stored-energy change
+  over a step; measured 7 % of the bushings' loss with the authors' belt, straight on the floor,
+  docs/energy.md).
 * **balance residual**: what the books leave, i.e. the time-integration error of the solver
   (generalized-alpha's numerical damping at spectral radius < 1, the constraint drift of the
   joints) and of the trapezoidal quadrature of the powers at the solver's steps. Measured
@@ -41,7 +50,7 @@ terms from its kernels (:func:`bunker_exudyn.model.compiled_forces.belt_energy`)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import exudyn as exu
 import numpy as np
@@ -49,10 +58,11 @@ import numpy as np
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.compiled_forces import (
     EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_BUSHING_STORED, EN_GROUSER_POWER, EN_PAIR_POWER,
-    EN_PAIR_STORED, EN_SPROCKET_POWER, EN_SPROCKET_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER,
+    EN_BUSHING_VISCOUS, EN_HYSTERESIS_STORED, EN_PAIR_STORED, EN_SPROCKET_POWER, EN_SPROCKET_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER,
     EN_TERRAIN_STORED, NODE_COORDINATES)
 from bunker_exudyn.model.vehicle import make_stop_user_function, sprocket_state
 from bunker_exudyn.params.vehicle import DRIVE_SIDES
+from bunker_exudyn.physics.belt import BUSHING_TERMS
 from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation
 
 OVT = exu.OutputVariableType
@@ -176,6 +186,11 @@ class _Terms:
     # engagement; a sub-account of roller_belt, not a mechanism of its own)
     sprocket_power: float = 0.0
     sprocket_stored: float = 0.0
+    # the power the bushings' viscous damping takes, by term (BUSHING_TERMS; a sub-account of
+    # belt_bushings: its rest is the wrapping bending's hysteresis) [W]
+    bushing_viscous_power: np.ndarray = field(default_factory=lambda: np.zeros(len(BUSHING_TERMS)))
+    # the energy the bushings' hysteresis branches hold (a part of stored[belt_bushings]) [J]
+    hysteresis_stored: float = 0.0
 
 
 class EnergyAccount:
@@ -215,19 +230,24 @@ class EnergyAccount:
         self.end: _Terms | None = None
         self.dissipated_J = np.zeros(n)
         self.sprocket_dissipated_J = 0.0  # the part of roller_belt the sprockets' engagement takes
+        self.bushing_viscous_J = np.zeros(len(BUSHING_TERMS))  # the part of belt_bushings the dampers take
+        self.hysteresis_J = 0.0  # the part of belt_bushings the hysteresis branches drop at reversals
         self.drive_work_J = np.zeros(2)
         self._needs_start = False
 
     # -- evaluation --------------------------------------------------------------------------
-    def _belt_terms(self, power: np.ndarray, stored: np.ndarray) -> tuple[float, float]:
-        """The compiled object's mechanisms into ``power`` and ``stored``; returns the sprockets'
-        part of the roller-belt power [W] and stored energy [J]."""
+    def _belt_terms(self, power: np.ndarray, stored: np.ndarray,
+                    viscous: np.ndarray) -> tuple[float, float, float]:
+        """The compiled object's mechanisms into ``power`` and ``stored``, the bushings' viscous
+        power by term into ``viscous`` [W]; returns the sprockets' part of the roller-belt power
+        [W] and stored energy [J], and the energy the hysteresis branches hold [J]."""
         sd = self.mbs.systemData
         belt = self.forces.energy(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
         for m, (p_entry, e_entry) in enumerate(_BELT_ENTRIES):
             power[m] = belt[p_entry]
             stored[m] = belt[e_entry] if e_entry >= 0 else 0.0
-        return float(belt[EN_SPROCKET_POWER]), float(belt[EN_SPROCKET_STORED])
+        viscous[:] = belt[EN_BUSHING_VISCOUS:EN_BUSHING_VISCOUS + len(BUSHING_TERMS)]
+        return float(belt[EN_SPROCKET_POWER]), float(belt[EN_SPROCKET_STORED]), float(belt[EN_HYSTERESIS_STORED])
 
     def _bearing_power(self) -> float:
         """Power of the wheel bearings' drag torques on the bodies (<= 0), at the torques set for
@@ -242,8 +262,8 @@ class EnergyAccount:
         mbs, sd = self.mbs, self.mbs.systemData
         q, q_t = sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t()
         n = len(MECHANISMS)
-        power, stored = np.zeros(n), np.zeros(n + 1)
-        sprocket_power, sprocket_stored = self._belt_terms(power, stored)
+        power, stored, viscous = np.zeros(n), np.zeros(n + 1), np.zeros(len(BUSHING_TERMS))
+        sprocket_power, sprocket_stored, branches = self._belt_terms(power, stored, viscous)
         stops = MECHANISMS.index("bogie_stops")
         for stop, active in zip(self.stops.stops, self.stops.active):
             angle = float(mbs.GetObjectOutput(stop, OVT.Rotation))
@@ -266,7 +286,7 @@ class EnergyAccount:
             speed, torque = sprocket_state(mbs, self.model.tracks[side], rot, omega)
             drive[i] = speed * torque
         kinetic, gravitational = self.bodies.energies(q, q_t, self.gravity)
-        return _Terms(power, stored, drive, kinetic, gravitational, sprocket_power, sprocket_stored)
+        return _Terms(power, stored, drive, kinetic, gravitational, sprocket_power, sprocket_stored, viscous, branches)
 
     # -- the books ---------------------------------------------------------------------------
     def end_of_step(self, t_s: float) -> None:
@@ -287,6 +307,7 @@ class EnergyAccount:
             self.dissipated_J += booked
             self.sprocket_dissipated_J += (-0.5 * (start.sprocket_power + end.sprocket_power) * dt
                                            - (end.sprocket_stored - start.sprocket_stored))
+            self.bushing_viscous_J += 0.5 * (start.bushing_viscous_power + end.bushing_viscous_power) * dt
             self.drive_work_J += 0.5 * (start.drive_power + end.drive_power) * dt
         self.time_s, self.end = t_s, end
         self.start = end
@@ -301,13 +322,17 @@ class EnergyAccount:
         # only the contacts changed: re-evaluate the compiled object's terms, keep the others
         end = self.end
         start = _Terms(end.power.copy(), end.stored.copy(), end.drive_power, end.kinetic, end.gravitational)
-        start.sprocket_power, start.sprocket_stored = self._belt_terms(start.power, start.stored)
+        start.sprocket_power, start.sprocket_stored, start.hysteresis_stored = self._belt_terms(
+            start.power, start.stored, start.bushing_viscous_power)
         start.power[MECHANISMS.index("wheel_bearings")] = self._bearing_power()  # the torques set for the step
         if self.initial is self.end:  # the account opens with the contacts as the first step sees them
             self.initial = self.end = start
         else:
             self.dissipated_J += self.end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
             self.sprocket_dissipated_J += self.end.sprocket_stored - start.sprocket_stored
+            # between steps the state stands still: what the branches hold less is what the
+            # re-anchoring at a reversal dropped, the hysteresis loss (no quadrature in it)
+            self.hysteresis_J += self.end.hysteresis_stored - start.hysteresis_stored
         self.start = start
 
     # -- results -----------------------------------------------------------------------------
@@ -336,6 +361,8 @@ class EnergyAccount:
         for m, name in enumerate(MECHANISMS):
             out[f"energy/dissipated_{name}_J"] = float(self.dissipated_J[m])
         out["energy/dissipated_sprocket_engagement_J"] = self.sprocket_dissipated_J
+        out["energy/dissipated_belt_bushings_viscous_J"] = self.bushing_viscous_J.copy()
+        out["energy/dissipated_belt_hysteresis_J"] = self.hysteresis_J
         out["energy/balance_residual_J"] = self.balance_residual_J
         return out
 

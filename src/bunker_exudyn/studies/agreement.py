@@ -212,6 +212,12 @@ def compare_signals(
     )
 
 
+def lowpass_min_samples(order: int = 2) -> int:
+    """The fewest samples :func:`lowpass` of ``order`` filters (filtfilt's edge padding takes 9 x
+    ``order``)."""
+    return 9 * order + 1
+
+
 def lowpass(t_s: ArrayLike, y: ArrayLike, cutoff_Hz: float, order: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Zero-phase (forward-backward) Butterworth low-pass of ``y`` sampled at ``t_s`` [s].
 
@@ -232,8 +238,8 @@ def lowpass(t_s: ArrayLike, y: ArrayLike, cutoff_Hz: float, order: int = 2) -> t
     if not (0.0 < cutoff_Hz < nyquist_Hz):
         raise ValueError(f"lowpass: cutoff {cutoff_Hz} Hz outside (0, {nyquist_Hz:g}) Hz")
     grid = t[0] + dt * np.arange(int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
-    if grid.size <= 9 * order:
-        raise ValueError(f"lowpass: {grid.size} samples, need more than {9 * order}")
+    if grid.size < lowpass_min_samples(order):
+        raise ValueError(f"lowpass: {grid.size} samples, need at least {lowpass_min_samples(order)}")
     b, a = butter(order, cutoff_Hz / nyquist_Hz)
     return grid, filtfilt(b, a, np.interp(grid, t, values))
 

@@ -16,10 +16,13 @@ import json
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, load_profile
 from bunker_exudyn.params.vehicle import load_vehicle
+from bunker_exudyn.physics.belt import BUSHING_TERMS
 from bunker_exudyn.simulation.energy import MECHANISMS
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
@@ -44,9 +47,31 @@ def steady(result, fraction: float = 0.4) -> dict:
         out["dissipated_W"] = {name: float(result[f"energy/dissipated_{name}_J"][m][-1]
                                            - result[f"energy/dissipated_{name}_J"][m][0]) / span
                                for name in MECHANISMS}
+        if "energy/dissipated_belt_hysteresis_J" in result.channels:
+            out["belt_bushings_W"] = bushing_split_W(result, m, span)
         residual = result["energy/balance_residual_J"][m]
         out["balance_residual_fraction"] = float(residual[-1] - residual[0]) / drive if drive else float("nan")
     return out
+
+
+def bushing_split_W(result, mask, span_s: float) -> dict:
+    """The bushings' loss over the samples ``mask`` (``span_s`` [s] long) split by term [W]:
+    the viscous damping of each of :data:`~bunker_exudyn.physics.belt.BUSHING_TERMS`
+    (``energy/dissipated_belt_bushings_viscous_J``), ``hysteresis`` (the branches' loss,
+    ``energy/dissipated_belt_hysteresis_J``), ``bending`` = hysteresis + the wrapping bending's
+    viscous part (the loss issue 29 bounds), ``other_terms`` the viscous loss of the five others
+    and ``books_error``, what ``belt_bushings`` holds beyond them (the quadrature's error on the
+    stiff elastic terms)."""
+    def rate(name: str) -> np.ndarray:
+        data = result[name][mask]
+        return (data[-1] - data[0]) / span_s
+    viscous = rate("energy/dissipated_belt_bushings_viscous_J")
+    terms = {name: float(viscous[c]) for c, name in enumerate(BUSHING_TERMS)}
+    terms["hysteresis"] = float(rate("energy/dissipated_belt_hysteresis_J"))
+    terms["bending"] = terms["hysteresis"] + terms["wrap_bending"]
+    terms["other_terms"] = sum(terms[name] for name in BUSHING_TERMS if name != "wrap_bending")
+    terms["books_error"] = float(rate("energy/dissipated_belt_bushings_J")) - terms["bending"] - terms["other_terms"]
+    return terms
 
 
 def run_case(manoeuvre: str, n: int, step_s: float | None, duration_s: float, profile: str = DEFAULT_PROFILE) -> dict:
@@ -102,7 +127,8 @@ def run_convergence(out_dir: str | Path, duration_s: float = 2.5,
         if r is ref:
             continue
         for k in ("speed_m_per_s", "yaw_rate_rad_per_s", "drive_power_W"):
-            if k in r and ref.get(k):
+            # no change against a value of about zero (the yaw rate of straight driving)
+            if k in r and abs(ref.get(k, 0.0)) > 1e-4:
                 r[f"{k}_change_vs_first_pct"] = 100.0 * (r[k] - ref[k]) / ref[k]
     _write_json(out / "convergence.json", rows)
     return rows
@@ -116,7 +142,7 @@ def _write_json(path: Path, rows: list[dict]) -> None:
 def format_table(rows: list[dict]) -> str:
     """The rows of :func:`run_convergence` as a text table."""
     lines = [f"{'case':<12} {'profile':<9} {'N':>4} {'h [s]':>7} {'V [m/s]':>9} {'yaw [rad/s]':>11} {'dV %':>7} "
-             f"{'dyaw %':>7} {'P [W]':>7} {'dP %':>6} {'bush W':>7} {'roll W':>7} {'shear W':>7} {'cpu s':>7}"]
+             f"{'dyaw %':>7} {'P [W]':>7} {'dP %':>6} {'bush W':>7} {'bend W':>7} {'roll W':>7} {'shear W':>7} {'cpu s':>7}"]
     for r in rows:
         lost = r.get("dissipated_W", {})
         lines.append(f"{r['manoeuvre']:<12} {r.get('profile', DEFAULT_PROFILE):<9} {r['elements']:>4} {r['step_s']:>7.0e} "
@@ -124,5 +150,6 @@ def format_table(rows: list[dict]) -> str:
                      f"{r.get('speed_m_per_s_change_vs_first_pct', 0):>7.2f} "
                      f"{r.get('yaw_rate_rad_per_s_change_vs_first_pct', 0):>7.2f} {r.get('drive_power_W', 0):>7.1f} "
                      f"{r.get('drive_power_W_change_vs_first_pct', 0):>6.2f} {lost.get('belt_bushings', 0):>7.1f} "
+                     f"{r.get('belt_bushings_W', {}).get('bending', float('nan')):>7.1f} "
                      f"{lost.get('roller_belt', 0):>7.1f} {lost.get('terrain_shear', 0):>7.1f} {r.get('cpu_s', 0):>7.0f}")
     return "\n".join(lines)

@@ -13,7 +13,7 @@ from typing import Any
 
 from bunker_exudyn.io.rescue import ResultsLost
 from bunker_exudyn.studies.sweep.spec import SweepError
-from bunker_exudyn.io.safe_files import write_text_atomic
+from bunker_exudyn.io.safe_files import check_target, write_text_atomic
 
 
 LEDGER_NAME = "ledger.jsonl"
@@ -42,17 +42,38 @@ class Ledger:
     def __init__(self, path: Path) -> None:
         self.path = path
 
+    def _exists(self) -> bool:
+        """Whether the ledger is there, as a regular file. A symlink at its name (the sweep makes
+        none) is removed, not its target: the ledger is never read or written through a link
+        planted in the folder. Any other kind of file is refused (UnsafeTarget, one line)."""
+        if self.path.is_symlink():
+            self.path.unlink()
+        check_target(self.path)
+        return self.path.exists()
+
+    def _open(self, flags: int) -> int:
+        """A descriptor of the ledger opened with ``flags``, never through a link (O_NOFOLLOW:
+        one planted between :meth:`_exists` and here fails with ELOOP)."""
+        return os.open(self.path, flags | getattr(os, "O_NOFOLLOW", 0), 0o644)
+
     def _complete_lines(self) -> bytes:
         """The file up to its last newline (a torn last line from a power cut is not a record)."""
-        data = self.path.read_bytes() if self.path.is_file() else b""
+        if not self._exists():
+            return b""
+        fd = self._open(os.O_RDONLY)
+        with os.fdopen(fd, "rb") as f:
+            data = f.read()
         return data[:data.rfind(b"\n") + 1]
 
     def repair(self) -> None:
         """Cut a torn last line off the file, so that the next append starts a new line."""
         good = self._complete_lines()
-        if self.path.is_file() and self.path.stat().st_size != len(good):
-            with open(self.path, "r+b") as f:
-                f.truncate(len(good))
+        if self._exists() and self.path.stat().st_size != len(good):
+            fd = self._open(os.O_WRONLY)
+            try:
+                os.ftruncate(fd, len(good))
+            finally:
+                os.close(fd)
 
     def records(self) -> list[dict[str, Any]]:
         """All complete records (read only)."""
@@ -67,9 +88,9 @@ class Ledger:
     def append(self, record: Mapping[str, Any]) -> None:
         """Append one record as one line, durably."""
         line = (json.dumps(json_safe(dict(record)), allow_nan=False) + "\n").encode("utf-8")
-        new = not self.path.exists()
+        new = not self._exists()
         try:
-            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            fd = self._open(os.O_WRONLY | os.O_APPEND | os.O_CREAT)
             try:
                 os.write(fd, line)
                 os.fsync(fd)

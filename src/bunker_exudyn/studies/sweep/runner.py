@@ -241,8 +241,11 @@ def _folder_lock(out: Path) -> Iterator[None]:
     except ImportError:  # not POSIX: no lock
         yield
         return
-    # opened, never truncated or followed: a symlink planted as the lock is refused (ELOOP)
+    # opened, never truncated or followed: a symlink planted as the lock (never one of ours) is
+    # removed, not its target, and one planted again in between is refused (O_NOFOLLOW: ELOOP)
     lock = out / ".lock"
+    if lock.is_symlink():
+        lock.unlink()
     check_target(lock)
     flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
     try:
