@@ -12,6 +12,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pytest
+from result_tree import loads_as_a_tree  # tests/result_tree.py
 
 from bunker_exudyn.simulation.energy import MECHANISMS
 from bunker_exudyn.io.results import Result
@@ -116,6 +117,7 @@ def test_energy_channels_are_written_and_summarised(run, tmp_path):
                 assert list(f[name].dims[0].keys()) == ["time_s"], name
         assert f["right/sprocket_torque_N_m"].attrs["units"] == "N m"
         assert f["chassis/velocity_vehicle_m_per_s"].attrs["frame"] == "vehicle"
+    loads_as_a_tree(tmp_path / "result.h5", back)  # a run's result as an xarray tree (issue 35)
     summary = summarise(study, r)["energy_steady_window"]
     assert 0.05 < summary["cost_of_transport"] < 0.5
     assert sum(summary["dissipation_share"].values()) == pytest.approx(1.0, abs=1e-4)

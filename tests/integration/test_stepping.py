@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from result_tree import loads_as_a_tree  # tests/result_tree.py
 
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.io.results import Result
@@ -108,6 +109,8 @@ def test_saved_run_reopens_in_the_study_format(params, terrain, tmp_path):
         assert len(back[name]) == len(back["time_s"]), name
     assert back.attributes["inputs_source"].startswith("controller in the loop")
     assert "vehicle_parameters_sha256" in back.attributes
+    loads_as_a_tree(path, back)
+
 
 
 def test_a_stopped_run_raises_and_keeps_its_data(params, terrain, tmp_path):

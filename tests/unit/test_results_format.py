@@ -41,10 +41,11 @@ def test_written_datasets_carry_units_frames_and_the_time_scale(tmp_path):
     assert sorted(back.channels) == sorted(channels)  # the scale adds no datasets
 
 
-def test_bushing_term_axis_is_named_and_says_the_kernels_order(tmp_path):
-    from bunker_exudyn.io.results import DIMENSION_MEANINGS
+def test_labelled_axes_say_the_kernels_order(tmp_path):
+    from bunker_exudyn.io.results import AXIS_LABELS
+    from bunker_exudyn.model.track_geometry import WHEEL_NAMES
     from bunker_exudyn.physics.belt import BUSHING_TERMS
-    assert DIMENSION_MEANINGS["bushing_term"] == ", ".join(BUSHING_TERMS)
+    assert AXIS_LABELS["bushing_term"] == BUSHING_TERMS and AXIS_LABELS["wheel"] == WHEEL_NAMES
     n = 3
     channels = {"time_s": np.linspace(0.0, 0.02, n), "energy/dissipated_belt_bushings_viscous_J": np.zeros((n, 6))}
     path = Result(channels, {"status": "completed"}).to_hdf5(tmp_path / "r.h5")

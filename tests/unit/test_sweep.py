@@ -360,8 +360,8 @@ def test_sprocket_energy_with_a_torque_channel(straight_study):
 
 def test_energy_metrics_with_energy_channels(straight_study):
     """Constant 60 W + 40 W at 0.5 m/s over the steady window (last 30 %): energy per metre
-    100 / 0.5 J/m, cost of transport 100 / (m g 0.5), peak power 60 W; without the channels the
-    metrics are unavailable with a note."""
+    100 / 0.5 J/m, cost of transport 100 / (m g 0.5), peak power 100 W (both sprockets, the basis
+    of the mean; issue 35); without the channels the metrics are unavailable with a note."""
     from bunker_exudyn.simulation.energy import MECHANISMS
     result = _synthetic(straight_study)
     t = result["time_s"]
@@ -377,7 +377,7 @@ def test_energy_metrics_with_energy_channels(straight_study):
     assert sweep.energy_per_metre(straight_study, result) == pytest.approx(200.0)
     assert sweep.cost_of_transport(straight_study, result) == pytest.approx(100.0 / (weight * 0.5))
     assert sweep.mean_drive_power(straight_study, result) == pytest.approx(100.0)
-    assert sweep.peak_drive_power(straight_study, result) == pytest.approx(60.0)
+    assert sweep.peak_drive_power(straight_study, result) == pytest.approx(100.0)
     values, notes = sweep.evaluate_metrics([sweep.default_metrics()["cost_of_transport"]], straight_study,
                                            _synthetic(straight_study))
     assert math.isnan(values["cost_of_transport"]) and "energy account" in notes["cost_of_transport"]
@@ -570,3 +570,52 @@ def test_energy_metrics_at_a_loose_newton_tolerance_are_flagged():
     assert energy_accuracy_warning(["steady_yaw_rate"], {}, points) is None
     both = energy_accuracy_warning(["mean_drive_power", "sprocket_energy"], {"newton_tolerance": 1e-5}, points[:1])
     assert "1 of 1 points compute mean_drive_power, sprocket_energy" in both
+
+
+def test_drive_power_by_side_by_hand(straight_study):
+    """Mean and peak of each sprocket's and of the summed power over the steady window (t >= 0.7 s
+    of 1 s): right 50 + 10 sin, left 30 - 10 sin of a 10 Hz wave; the total is 80 W flat, so its
+    peak is 80 W, below the sum of the sides' peaks (120 W): the same basis as the mean."""
+    result = _synthetic(straight_study)
+    t = result["time_s"]
+    wave = 10.0 * np.sin(2 * np.pi * 10.0 * t)
+    result.channels["energy/drive_power_W"] = np.column_stack([50.0 + wave, 30.0 - wave])
+    got = sweep.drive_power_by_side(straight_study, result)
+    m = t >= 0.7 - 1e-12
+    assert got["mean_right_W"] == pytest.approx(np.mean(50.0 + wave[m]))
+    assert got["peak_right_W"] == pytest.approx(50.0 + np.max(wave[m]))
+    assert got["peak_left_W"] == pytest.approx(30.0 - np.min(wave[m]))
+    assert got["mean_total_W"] == pytest.approx(80.0) and got["peak_total_W"] == pytest.approx(80.0)
+    assert sweep.peak_drive_power(straight_study, result) == pytest.approx(80.0)
+
+
+def test_locomotion_numbers_by_hand(straight_study):
+    """The summary's locomotion block and the sweep metrics from the same channels: a chassis
+    heading 30 deg that moves 1 m along it and 0.2 m to its right (a downhill drift) while turning
+    10 deg and sinking 4 mm; slip 0.1 on both tracks (the synthetic run's)."""
+    from bunker_exudyn.studies.locomotion import locomotion_summary
+    result = _synthetic(straight_study)
+    t = result["time_s"]
+    h = math.radians(30.0)
+    forward, right = np.array([math.cos(h), math.sin(h)]), np.array([math.sin(h), -math.cos(h)])
+    xy = np.outer(t, forward * 1.0 + right * 0.2)
+    result.channels["chassis/position_m"] = np.column_stack([xy, 0.25 - 0.004 * t])
+    result.channels["chassis/rpy_rad"] = np.column_stack([0 * t, 0 * t, h + math.radians(10.0) * t])
+    result.channels["chassis/velocity_vehicle_m_per_s"][:, 1] = -0.2
+    for side in ("left", "right"):
+        result.channels[f"track_{side}/element_grouser_sinkage_m"] = np.where(t[:, None] > 0.5, [[0.015, np.nan]], 0.0)
+    mask = t >= 0.7 - 1e-12
+    block = locomotion_summary(result, mask, straight_study.params.chassis.track_gauge_m, R_ROLL)
+    assert block["slip"]["right"] == pytest.approx(0.1) and block["slip"]["left"] == pytest.approx(0.1)
+    assert block["forward_travel_m"] == pytest.approx(1.0) and block["lateral_drift_m"] == pytest.approx(-0.2)
+    assert block["heading_change_deg"] == pytest.approx(10.0)
+    assert block["steady_lateral_speed_m_per_s"] == pytest.approx(-0.2)
+    assert block["chassis_height_change_m"] == pytest.approx(-0.004 * np.mean(t[mask]))
+    assert block["deepest_soil_sinkage_m"] == 0.02 and block["deepest_grouser_tip_sinkage_m"] == 0.015
+    assert "rut_depth_m" not in block  # no soil memory
+    assert sweep.lateral_drift(straight_study, result) == pytest.approx(-0.2)
+    assert sweep.heading_change(straight_study, result) == pytest.approx(10.0)
+    assert sweep.chassis_height_change(straight_study, result) == pytest.approx(block["chassis_height_change_m"])
+    assert sweep.deepest_grouser_tip_sinkage(straight_study, result) == 0.015
+    result.channels["left/sprocket_speed_rad_per_s"][:] = 0.0  # a sprocket at rest: no slip defined
+    assert locomotion_summary(result, mask, 0.5, R_ROLL)["slip"]["left"] is None

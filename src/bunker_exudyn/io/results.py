@@ -75,12 +75,17 @@ def _axis_labels(name: str, shape: tuple[int, ...]) -> list[str]:
     return labels
 
 
+#: The entries of the labelled dimensions, in order. The wheels' and the bushing terms' are
+#: model.track_geometry.WHEEL_NAMES and physics.belt.BUSHING_TERMS (layers above this one;
+#: tests/unit/test_results_format.py holds them equal).
+AXIS_LABELS = {"xyz": ("x", "y", "z"), "rpy": ("roll", "pitch", "yaw"), "side": ("right", "left"),
+               "wheel": ("sprocket", "idler_1", "idler_2", "support_roller", "road_wheel_1", "road_wheel_2",
+                         "road_wheel_3", "road_wheel_4"),
+               "bushing_term": ("axial", "shear_lateral", "shear_normal", "torsion", "wrap_bending",
+                                "inplane_bending")}
 #: What the entries of the named dimensions are (the ``long_name`` of their scale).
-DIMENSION_MEANINGS = {"xyz": "x, y, z", "rpy": "roll, pitch, yaw", "side": "right, left",
-                      # physics.belt.BUSHING_TERMS (a layer above; tests/unit/test_results_format.py holds them equal)
-                      "bushing_term": "axial, shear_lateral, shear_normal, torsion, wrap_bending, inplane_bending",
-                      "element": "belt element (index)", "point": "contact point of the element (index)",
-                      "wheel": "sprocket, idler 1, idler 2, support roller, road wheels 1-4"}
+DIMENSION_MEANINGS = {**{dim: ", ".join(labels) for dim, labels in AXIS_LABELS.items()},
+                      "element": "belt element (index)", "point": "contact point of the element (index)"}
 
 
 class CheckpointWarning(UserWarning):
@@ -242,8 +247,7 @@ def check_result_layout(f: "h5py.File", path: str | Path) -> None:
 def _column_names(name: str, width: int, label: str) -> list[str]:
     """CSV column names of a (n, width) channel: xyz / rpy / side suffixes before the unit."""
     suffix = unit_suffix(name)
-    parts = {"xyz": ("x", "y", "z"), "rpy": ("roll", "pitch", "yaw"), "side": ("right", "left")}
-    tags = parts.get(label, tuple(str(k) for k in range(width)))
+    tags = AXIS_LABELS[label] if label in ("xyz", "rpy", "side") else tuple(str(k) for k in range(width))
     if not suffix:
         return [f"{name}[{tag}]" for tag in tags]
     return [f"{name[:-len(suffix)]}_{tag}{suffix}" for tag in tags]

@@ -22,6 +22,7 @@ from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_s
 from bunker_exudyn.simulation.study import Study, StudyError
 from bunker_exudyn.studies import identification, plots, validation
 from bunker_exudyn.studies.agreement import ReferenceData
+from bunker_exudyn.studies.locomotion import locomotion_summary
 from bunker_exudyn.io.safe_files import write_text_atomic
 
 STUDY_NAMES = MANOEUVRES + ("identification",) + validation.CASE_NAMES
@@ -101,6 +102,7 @@ def _steady_summary(study: Study, result: Result) -> dict:
         "sprocket_speed_left_rad_per_s": round(float(result["left/sprocket_speed_rad_per_s"][m].mean()), 4),
         "sprocket_speed_right_rad_per_s": round(float(result["right/sprocket_speed_rad_per_s"][m].mean()), 4),
     })
+    out["locomotion"] = _rounded(locomotion_summary(result, m, gauge, r_model))
     if "energy/drive_work_J" in result.channels:
         out["energy_steady_window"] = _rounded(energy_summary(result.channels, m, weight))
     warnings = steadiness_warnings(study.inputs, float(result["time_s"][-1]), float(result["time_s"][m][0]))

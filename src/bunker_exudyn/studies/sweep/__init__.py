@@ -101,8 +101,9 @@ from bunker_exudyn.studies.sweep.executor import SerialExecutor, open_executor
 from bunker_exudyn.studies.sweep.ledger import LEDGER_NAME, Ledger, json_safe, write_atomic
 from bunker_exudyn.studies.sweep.metrics import (
     ENERGY_METRICS, ENERGY_NEWTON_TOLERANCE, Metric, MetricRegistry, MetricUnavailable, compaction,
-    cost_of_transport, default_metrics, energy_accuracy_warning, energy_per_metre, evaluate_metrics,
-    imu_peak_acceleration, max_sinkage, mean_drive_power, mean_ground_pressure, peak_drive_power,
+    chassis_height_change, cost_of_transport, deepest_grouser_tip_sinkage, default_metrics, drive_power_by_side,
+    energy_accuracy_warning, energy_per_metre, evaluate_metrics, heading_change, imu_peak_acceleration,
+    lateral_drift, max_sinkage, mean_drive_power, mean_ground_pressure, peak_drive_power,
     peak_ground_pressure, slip_left, slip_right, sprocket_energy, steady_forward_speed, steady_yaw_rate,
     turning_radius)
 from bunker_exudyn.studies.sweep.runner import (
@@ -121,7 +122,8 @@ __all__ = [
     "MetricUnavailable", "POINTS_DIR", "PointTask", "SCALES", "SCHEMA_VERSION", "SETTLED_DIR",
     "SerialExecutor", "SweepError", "SweepOutcome", "SweepProgress", "SweepSpec", "Variable",
     "apply_soil_overrides", "apply_vehicle_overrides", "build_point_study", "check_option",
-    "check_resumable", "compaction", "cost_of_transport", "default_metrics", "energy_accuracy_warning",
+    "chassis_height_change", "check_resumable", "compaction", "cost_of_transport", "deepest_grouser_tip_sinkage",
+    "default_metrics", "drive_power_by_side", "energy_accuracy_warning", "heading_change", "lateral_drift",
     "energy_per_metre",
     "evaluate_metrics", "format_progress", "imu_peak_acceleration", "json_safe", "load_spec", "max_sinkage",
     "mean_drive_power", "mean_ground_pressure", "metric_columns", "open_executor", "peak_drive_power",

@@ -14,11 +14,11 @@ import numpy as np
 
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
 from bunker_exudyn.params.vehicle import TRACK_SIDES
-from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.energy import energy_summary
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies.compaction import GroundMemory, compaction_metrics
+from bunker_exudyn.studies.locomotion import deepest_sinkages, steady_slip, travel
 from bunker_exudyn.studies.registry import steady_window
 
 if TYPE_CHECKING:  # h5py is imported only where results are read
@@ -146,25 +146,61 @@ def _rolling_radius_m(study: Any, result: Result) -> float:
 
 
 def _steady_slip(study: Any, result: Result, side: str) -> float:
-    """Longitudinal slip of one track over the steady window: the run's mean forward speed, yaw
-    rate and sprocket speed in :func:`~bunker_exudyn.physics.skid_steer.track_slip` (the speeds are
-    averaged before the ratio), with the no-slip rolling radius of the model belt. Positive:
-    driving slip; negative: skid. Unavailable when |r omega_s| < 1 mm/s. [-]
+    """Longitudinal slip of one track over the steady window
+    (:func:`~bunker_exudyn.studies.locomotion.steady_slip`, with the no-slip rolling radius of the
+    model belt). Positive: driving slip; negative: skid. Unavailable when |r omega_s| < 1 mm/s. [-]
 
     Parameters
     ----------
     side : str
         ``"left"`` or ``"right"``. [-]
     """
-    mask = _steady(result)
-    y_track = (0.5 if side == "left" else -0.5) * study.params.chassis.track_gauge_m
-    v_x = float(np.mean(_channel(result, "chassis/velocity_vehicle_m_per_s")[mask, 0]))
-    omega_z = float(np.mean(_channel(result, "imu/angular_rate_rad_per_s")[mask, 2]))
-    sprocket = float(np.mean(_channel(result, f"{side}/sprocket_speed_rad_per_s")[mask]))
-    radius = _rolling_radius_m(study, result)
-    if abs(radius * sprocket) < 1e-3:
-        raise MetricUnavailable(f"{side} sprocket not turning (r omega = {radius * sprocket:.1e} m/s)")
-    return float(track_slip(v_x, omega_z, y_track, radius, sprocket))
+    for name in ("chassis/velocity_vehicle_m_per_s", "imu/angular_rate_rad_per_s", f"{side}/sprocket_speed_rad_per_s"):
+        _channel(result, name)
+    slip = steady_slip(result, _steady(result), side, study.params.chassis.track_gauge_m, _rolling_radius_m(study, result))
+    if not math.isfinite(slip):
+        raise MetricUnavailable(f"{side} sprocket not turning (|r omega| below 1 mm/s)")
+    return slip
+
+
+def lateral_drift(study: Any, result: Result) -> float:
+    """Chassis displacement across its initial heading over the run, left positive
+    (:func:`~bunker_exudyn.studies.locomotion.travel`; a side slope's downhill drift). [m]"""
+    _channel(result, "chassis/rpy_rad")
+    return travel(result)["lateral_drift_m"]
+
+
+def heading_change(study: Any, result: Result) -> float:
+    """Change of the chassis' yaw over the run, counter-clockwise positive (unwrapped). [deg]"""
+    _channel(result, "chassis/rpy_rad")
+    return travel(result)["heading_change_deg"]
+
+
+def chassis_height_change(study: Any, result: Result) -> float:
+    """Mean chassis height over the steady window less its height at t = 0 (negative: it sank after
+    settling; meaningful on level ground). [m]"""
+    z = _channel(result, "chassis/position_m")[:, 2]
+    return float(np.mean(z[_steady(result)]) - z[0])
+
+
+def deepest_grouser_tip_sinkage(study: Any, result: Result) -> float:
+    """Deepest soil sinkage of a grouser tip of either track over the whole run
+    (``element_grouser_sinkage_m``; ``max_sinkage`` is the deepest contact point of any kind). [m]"""
+    _track_channels(result, "element_grouser_sinkage_m")
+    return deepest_sinkages(result)["deepest_grouser_tip_sinkage_m"]
+
+
+def drive_power_by_side(study: Any, result: Result) -> Mapping[str, float]:
+    """Mean and peak drive power of each sprocket and of both together over the steady window, all
+    from the same 10 ms samples of ``energy/drive_power_W`` (the peak of the total is that of the
+    summed series, not the sum of the peaks). [W]"""
+    power = _channel(result, "energy/drive_power_W")[_steady(result)]
+    total = power.sum(axis=1)
+    out = {}
+    for label, series in (("right", power[:, 0]), ("left", power[:, 1]), ("total", total)):
+        out[f"mean_{label}_W"] = float(np.mean(series))
+        out[f"peak_{label}_W"] = float(series[np.argmax(np.abs(series))])
+    return out
 
 
 def _energy(study: Any, result: Result) -> dict:
@@ -191,8 +227,10 @@ def mean_drive_power(study: Any, result: Result) -> float:
 
 
 def peak_drive_power(study: Any, result: Result) -> float:
-    """Largest |drive power| of either sprocket over the steady window. [W]"""
-    return float(max(_energy(study, result)["peak_drive_power_W"]))
+    """Largest |drive power| of both sprockets together over the steady window, on the basis of
+    ``mean_drive_power`` (the summed series; until issue 35 the larger sprocket's alone, which
+    could lie below the mean of both). [W]"""
+    return abs(drive_power_by_side(study, result)["peak_total_W"])
 
 
 def slip_left(study: Any, result: Result) -> float:
@@ -338,14 +376,21 @@ def default_metrics() -> MetricRegistry:
         Metric("slip_right", "", slip_right, "right track slip 1 - v_track / (r omega_s), steady window"),
         Metric("peak_ground_pressure", "Pa", peak_ground_pressure, "largest contact-point pressure, whole run"),
         Metric("mean_ground_pressure", "Pa", mean_ground_pressure, "load / loaded area, steady window"),
-        Metric("max_sinkage", "m", max_sinkage, "deepest element soil sinkage, whole run"),
+        Metric("max_sinkage", "m", max_sinkage, "deepest contact-point soil sinkage (grouser tips included), whole run"),
         Metric("permanent_rut", "", permanent_rut, "soil with memory: permanent rut, passes (dict of values)"),
         Metric("sprocket_energy", "J", sprocket_energy, "int T omega dt at both sprockets"),
         Metric("energy_per_metre", "J_per_m", energy_per_metre, "drive work per metre, steady window"),
         Metric("cost_of_transport", "", cost_of_transport, "drive work / (weight x distance), steady window"),
         Metric("mean_drive_power", "W", mean_drive_power, "mean drive power, both sprockets, steady window"),
-        Metric("peak_drive_power", "W", peak_drive_power, "largest |drive power| of a sprocket, steady window"),
+        Metric("peak_drive_power", "W", peak_drive_power, "largest |drive power| of both sprockets together, steady window"),
         Metric("imu_peak_acceleration", "m_per_s2", imu_peak_acceleration, "largest |a| at the IMU, whole run"),
+        Metric("drive_power_by_side", "", drive_power_by_side,
+               "mean and peak drive power of each sprocket and of both, steady window (dict of values)"),
+        Metric("lateral_drift", "m", lateral_drift, "displacement across the initial heading, left positive, whole run"),
+        Metric("heading_change", "deg", heading_change, "yaw change over the run"),
+        Metric("chassis_height_change", "m", chassis_height_change, "chassis height, steady window less t = 0"),
+        Metric("deepest_grouser_tip_sinkage", "m", deepest_grouser_tip_sinkage,
+               "deepest grouser-tip soil sinkage, whole run"),
     ])
     plugin = _compaction_metric()
     if plugin is not None:
