@@ -50,15 +50,43 @@ COMMANDS = ["run", "sweep", "validate", "identify", "fmu", "csv", "mat", "vtk", 
             "animate"]
 
 
+FIGURES: list[tuple[str, str]] = []  # (file, title) of every figure the first runs saved
+
+
+def _figure_title(fig) -> str:
+    """The figure's title: its suptitle, else the titles of its axes (a one-panel figure's)."""
+    title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    return title or " / ".join(a.get_title() for a in fig.axes if a.get_title())
+
+
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
-    """Every command once (the run first; the others on its result): the files each writes."""
+    """Every command once (the run first; the others on its result): the files each writes, and
+    the title of every figure they save (``FIGURES``)."""
+    from matplotlib.figure import Figure
     base = tmp_path_factory.mktemp("first")
     # the sweep command's specification: one point of 0.02 s (tests/tiny_sweep.py)
     (base / "spec.toml").write_text(tiny_rest_sweep("suspension.bogie_stop_angle_deg", [10.0]))
-    for name, argv in _commands(base, base / "run" / "result.h5").items():
-        assert main(argv) == 0, name
+    save = Figure.savefig
+
+    def recording_savefig(fig, fname, *args, **kwargs):
+        FIGURES.append((str(fname), _figure_title(fig)))
+        return save(fig, fname, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Figure, "savefig", recording_savefig)
+        for name, argv in _commands(base, base / "run" / "result.h5").items():
+            assert main(argv) == 0, name
     return base
+
+
+def test_every_figure_a_command_writes_has_a_title(first_run):
+    """Issue 35: run, sweep, validate, plot, compaction and animate save every figure with a title
+    (a one-panel figure: its axes' title); the drive figure (power, slip, sinkage) is among them."""
+    assert len(FIGURES) > 15
+    untitled = [name for name, title in FIGURES if not title.strip()]
+    assert not untitled, untitled
+    assert any("drive_slip_sinkage" in name for name, _ in FIGURES)
 
 
 @pytest.mark.parametrize("command", COMMANDS)

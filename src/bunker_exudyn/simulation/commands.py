@@ -80,6 +80,14 @@ class ControllerMap:
         scalar = right.ndim == 0
         return (float(right) if scalar else right), (float(left) if scalar else left)
 
+    def command(self, right_rad_per_s: ArrayLike, left_rad_per_s: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """The commanded (V [m/s], omega [rad/s]) that :meth:`wheel_speeds` maps to these sprocket
+        speeds [rad/s]: V = r (right + left) / 2, omega = r (right - left) / B."""
+        right = np.asarray(right_rad_per_s, dtype=float)
+        left = np.asarray(left_rad_per_s, dtype=float)
+        return (0.5 * self.rolling_radius_m * (right + left),
+                self.rolling_radius_m * (right - left) / self.track_width_m)
+
 
 DEFAULT_CONTROLLER_MAP: ControllerMap = ControllerMap(
     rolling_radius_m=0.0863657,

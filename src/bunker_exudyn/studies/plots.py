@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.params.vehicle import TRACK_SIDES
+from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile, integrate_kinematic_trajectory
 from bunker_exudyn.io.safe_files import save_figure
@@ -65,11 +66,14 @@ def kinematic_reference(result: Result, rolling_radius_m: float, track_width_m: 
 
 
 def plot_manoeuvre(result: Result, out_dir: str | Path, title: str, rolling_radius_m: float,
-                   track_width_m: float, figure_format: FigureFormat = FigureFormat()) -> Path:
+                   track_width_m: float, figure_format: FigureFormat = FigureFormat(),
+                   controller_map=DEFAULT_CONTROLLER_MAP) -> Path:
     """Six panels: (a) CoM trajectory, (b) yaw, (c) vx, (d) vy, (e) linear and (f) angular velocity.
 
     Each panel shows the simulation and the no-slip kinematic prediction of the same inputs
-    (rolling radius and track width as given), so the effect of slip is visible.
+    (rolling radius and track width as given, named in the legend), so the effect of slip is
+    visible; (e) and (f) also the command, the (V, omega) that ``controller_map`` (the robot's
+    own, with its effective r and B) turns into the input sprocket speeds.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -86,10 +90,14 @@ def plot_manoeuvre(result: Result, out_dir: str | Path, title: str, rolling_radi
     kx, ky = np.interp(t, tk, kin.x_m), np.interp(t, tk, kin.y_m)
     kvx, kvy = kv * np.cos(kyaw), kv * np.sin(kyaw)
     kw = np.interp(t, tk, kin.omega_rad_per_s)
+    v_cmd, w_cmd = controller_map.command(result["inputs/sprocket_speed_right_rad_per_s"],
+                                          result["inputs/sprocket_speed_left_rad_per_s"])
+    no_slip = f"no-slip kinematics (r = {rolling_radius_m:.4f} m, B = {track_width_m:.3f} m)"
+    command = f"command (controller map r = {controller_map.rolling_radius_m:.4f} m, B = {controller_map.track_width_m:.3f} m)"
     fig, ax = plt.subplots(3, 2, figsize=(11, 11))
     a = ax[0, 0]
     a.plot(pos[:, 0], pos[:, 1], "r-", label="simulation")
-    a.plot(kx, ky, "k--", lw=1, label="no-slip kinematics")
+    a.plot(kx, ky, "k--", lw=1, label=no_slip)
     a.plot(pos[0, 0], pos[0, 1], "ko", mfc="none", label="start")
     a.plot(pos[-1, 0], pos[-1, 1], "kx", label="end (simulation)")
     a.set_xlabel("x [m]"); a.set_ylabel("y [m]"); a.set_title("(a) centre-of-mass trajectory"); a.axis("equal")
@@ -101,18 +109,21 @@ def plot_manoeuvre(result: Result, out_dir: str | Path, title: str, rolling_radi
               (ax[2, 1], omega, kw, "omega [rad/s]", "(f) angular velocity (yaw rate)")]
     for a, y, yk, ylabel, ttl in panels:
         a.plot(t, y, "r-", label="simulation")
-        a.plot(t, yk, "k--", lw=1, label="no-slip kinematics")
+        a.plot(t, yk, "k--", lw=1, label=no_slip)
         a.set_xlabel("t [s]"); a.set_ylabel(ylabel); a.set_title(ttl); a.grid(alpha=0.3)
         _sensible_limits(a, np.concatenate([y, yk]), 1e-3)
+    for a, y in ((ax[2, 0], v_cmd), (ax[2, 1], w_cmd)):
+        a.plot(t, y, color="tab:green", ls=":", lw=1.5, label=command)
     ax[0, 1].legend(fontsize=8)
+    ax[2, 1].legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
     return figure_format.save(fig, out, "manoeuvre")
 
 
 def plot_ground_reaction(result: Result, out_dir: str | Path, weight_N: float,
-                         figure_format: FigureFormat = FigureFormat()) -> Path:
-    """Total vertical ground reaction over time against the weight."""
+                         figure_format: FigureFormat = FigureFormat(), title: str = "") -> Path:
+    """Total vertical ground reaction over time against the weight (``title``: the study's)."""
     out = Path(out_dir)
     t = result["time_s"]
     fig, a = plt.subplots(figsize=(8, 4))
@@ -120,12 +131,19 @@ def plot_ground_reaction(result: Result, out_dir: str | Path, weight_N: float,
     a.axhline(weight_N, color="k", ls="--", label="m g")
     a.set_xlabel("t [s]"); a.set_ylabel("F_z [N]"); a.grid(alpha=0.3); a.legend()
     _sensible_limits(a, np.append(result["ground/normal_force_N"], weight_N), 0.01 * weight_N)
+    a.set_title(_titled(title, "vertical ground reaction of both tracks against the weight"), fontsize=9)
     fig.tight_layout()
     return figure_format.save(fig, out, "ground_reaction")
 
 
-def plot_sprocket_speeds(result: Result, out_dir: str | Path, figure_format: FigureFormat = FigureFormat()) -> Path:
-    """Input (filtered reference) and measured sprocket speeds of both sides."""
+def _titled(title: str, what: str) -> str:
+    """A figure's title: the study's title, then what the figure shows."""
+    return f"{title}\n{what}" if title else what
+
+
+def plot_sprocket_speeds(result: Result, out_dir: str | Path, figure_format: FigureFormat = FigureFormat(),
+                         title: str = "") -> Path:
+    """Input (filtered reference) and measured sprocket speeds of both sides (``title``: the study's)."""
     out = Path(out_dir)
     t = result["time_s"]
     fig, a = plt.subplots(figsize=(8, 4))
@@ -133,8 +151,52 @@ def plot_sprocket_speeds(result: Result, out_dir: str | Path, figure_format: Fig
         a.plot(t, result[f"inputs/sprocket_speed_{side}_rad_per_s"], col + "--", lw=1, label=f"{side} input")
         a.plot(t, result[f"{side}/sprocket_speed_rad_per_s"], col + "-", lw=0.8, label=f"{side} sprocket")
     a.set_xlabel("t [s]"); a.set_ylabel("sprocket speed [rad/s]"); a.grid(alpha=0.3); a.legend(fontsize=8)
+    a.set_title(_titled(title, "sprocket speeds relative to the chassis: input (filtered command) and measured"),
+                fontsize=9)
     fig.tight_layout()
     return figure_format.save(fig, out, "sprocket_speeds")
+
+
+def plot_drive(result: Result, out_dir: str | Path, title: str, rolling_radius_m: float, track_width_m: float,
+               figure_format: FigureFormat = FigureFormat()) -> Path:
+    """Three panels over time: (a) the drive power of each sprocket and of both (chain torque x
+    sprocket speed relative to the chassis), (b) each track's slip 1 - v_track / (r omega_s)
+    (:func:`~bunker_exudyn.physics.skid_steer.track_slip`, not shown where |r omega_s| < 1 cm/s),
+    (c) the deepest soil sinkage under either track, contact points and grouser tips, and the
+    chassis' height change since t = 0 (when the run recorded the element fields)."""
+    out = Path(out_dir)
+    t = result["time_s"]
+    fig, ax = plt.subplots(3, 1, figsize=(9, 10), sharex=True)
+    a = ax[0]
+    power = {side: result[f"{side}/sprocket_torque_N_m"] * result[f"{side}/sprocket_speed_rad_per_s"]
+             for side in ("right", "left")}
+    for side, col in (("right", "r"), ("left", "b")):
+        a.plot(t, power[side], col + "-", lw=0.8, label=side)
+    a.plot(t, power["right"] + power["left"], "k-", lw=1.2, label="both")
+    a.set_ylabel("drive power [W]"); a.set_title("(a) drive power (chain torque x sprocket speed)"); a.grid(alpha=0.3)
+    a.legend(fontsize=8)
+    a = ax[1]
+    v_x = result["chassis/velocity_vehicle_m_per_s"][:, 0]
+    omega = result["imu/angular_rate_rad_per_s"][:, 2]
+    for side, col, y in (("right", "r", -0.5 * track_width_m), ("left", "b", 0.5 * track_width_m)):
+        sprocket = result[f"{side}/sprocket_speed_rad_per_s"]
+        slip = np.asarray(track_slip(v_x, omega, y, rolling_radius_m, sprocket, min_speed_m_per_s=0.01), dtype=float)
+        a.plot(t, slip, col + "-", lw=0.8, label=side)
+    a.set_ylabel("slip [-]"); a.set_title(f"(b) track slip 1 - v_track / (r omega_s), r = {rolling_radius_m:.4f} m, "
+                                          f"B = {track_width_m:.3f} m"); a.grid(alpha=0.3); a.legend(fontsize=8)
+    a = ax[2]
+    z = result["chassis/position_m"][:, 2]
+    a.plot(t, 1000.0 * (z - z[0]), "k-", lw=1, label="chassis height change")
+    for channel, style, label in (("element_soil_sinkage_m", "-", "deepest contact point"),
+                                  ("element_grouser_sinkage_m", "--", "deepest grouser tip")):
+        names = [f"track_{side}/{channel}" for side in TRACK_SIDES]
+        if all(n in result.channels for n in names):
+            deepest = np.max([np.nanmax(np.nan_to_num(result[n], nan=0.0), axis=1) for n in names], axis=0)
+            a.plot(t, 1000.0 * deepest, "tab:brown", ls=style, lw=1, label=f"soil sinkage, {label}")
+    a.set_xlabel("t [s]"); a.set_ylabel("[mm]"); a.set_title("(c) sinkage"); a.grid(alpha=0.3); a.legend(fontsize=8)
+    fig.suptitle(_titled(title, "drive power, slip and sinkage"), fontsize=10)
+    fig.tight_layout()
+    return figure_format.save(fig, out, "drive_slip_sinkage")
 
 
 def default_kinematics() -> tuple[float, float]:

@@ -164,12 +164,18 @@ def write_outputs(study: Study, result: Result, summary: dict, out_dir: str | Pa
                  summary.get("model_rolling_radius_m", DEFAULT_CONTROLLER_MAP.rolling_radius_m), study.terrain)
 
 
+#: What the drive figure (power, slip, sinkage) reads; every full-model run records them.
+DRIVE_FIGURE_CHANNELS = ("right/sprocket_torque_N_m", "left/sprocket_torque_N_m", "right/sprocket_speed_rad_per_s",
+                         "left/sprocket_speed_rad_per_s", "imu/angular_rate_rad_per_s",
+                         "chassis/velocity_vehicle_m_per_s", "chassis/position_m")
+
+
 def make_figures(result: Result, out_dir: str | Path, name: str, description: str, terrain_name: str,
                  params, rolling_radius_m: float, terrain=None,
                  figure_format: plots.FigureFormat = plots.FigureFormat()) -> list[Path]:
     """Every figure a study makes of its result (the run's output and ``bunker-exudyn plot``):
-    the six manoeuvre panels with the no-slip prediction, the ground reaction against the
-    weight, the sprocket speeds, and a validation case's own figures (``terrain``: needed by
+    the six manoeuvre panels with the no-slip prediction and the command, the ground reaction
+    against the weight, the sprocket speeds, the drive power, slip and sinkage, and a validation case's own figures (``terrain``: needed by
     Fig. 21's side view). Titles name the study and the terrain. Returns the files written."""
     if len(result["time_s"]) < 2:
         return []
@@ -178,8 +184,10 @@ def make_figures(result: Result, out_dir: str | Path, name: str, description: st
     gauge = params.chassis.track_gauge_m
     weight = float(result.attributes["total_mass_kg"]) * params.environment.gravity_m_per_s2
     files = [plots.plot_manoeuvre(result, out, title, rolling_radius_m, gauge, figure_format),
-             plots.plot_ground_reaction(result, out, weight, figure_format),
-             plots.plot_sprocket_speeds(result, out, figure_format)]
+             plots.plot_ground_reaction(result, out, weight, figure_format, title),
+             plots.plot_sprocket_speeds(result, out, figure_format, title)]
+    if all(name in result.channels for name in DRIVE_FIGURE_CHANNELS):
+        files.append(plots.plot_drive(result, out, title, rolling_radius_m, gauge, figure_format))
     ruts = plots.plot_ruts(result, out, figure_format)
     files += [ruts] if ruts is not None else []
     case = validation.VALIDATION_CASES.get(name)
