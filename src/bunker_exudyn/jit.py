@@ -78,6 +78,16 @@ def numba_cache_directory(environ=None, root: Path = PACKAGE_ROOT) -> Path | Non
     return folder / "numba" / tree_sha256(root)[:16]
 
 
+def kernels_cached(environ=None) -> bool | None:
+    """Whether compiled kernels of this version of the source are on disk (numba's index files
+    in :func:`numba_cache_directory`): False before a first run compiles them (about a minute),
+    None where that cannot be told (the user's ``NUMBA_CACHE_DIR``)."""
+    directory = numba_cache_directory(environ)
+    if directory is None:
+        return None
+    return directory.is_dir() and any(directory.rglob("*.nbi"))
+
+
 def _keep_kernels_per_source_version() -> None:
     """Point numba's cache at :func:`numba_cache_directory` (left alone if that cannot be made)."""
     directory = numba_cache_directory()

@@ -7,6 +7,8 @@ import math
 import os
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 from typing import Callable
 
@@ -147,30 +149,76 @@ def code_of(result) -> str:
     return f"source sha256 {source[:12]}" if source else "code unknown"
 
 
-def progress_printer(total_s: float, quiet: bool):
-    """Progress lines on stderr about every 5 s of wall time: while settling (negative study time)
-    how far it is, then the study time with an estimate of the time left from the rate since
-    the settling ended (the settling's cost is not the run's)."""
-    last = [-math.inf]
-    start = [None]  # wall time of the first sample at t >= 0 [s]
+class ProgressPrinter:
+    """Progress lines on stderr (:func:`progress_printer`): called with (study time [s], wall
+    time [s]) by the run at its samples, and told its phases by :meth:`phase` (building the
+    vehicle, settling). Whenever ``heartbeat_s`` of wall time pass without a line (a first run
+    compiles its kernels for about a minute; a hard step can take long), a heartbeat line says
+    what the run is doing and for how long, so no stretch goes silent."""
 
-    def show(t: float, wall: float) -> None:
-        if quiet:
+    def __init__(self, total_s: float, quiet: bool, heartbeat_s: float = 10.0, stream=None) -> None:
+        self.total_s, self.quiet, self.heartbeat_s = total_s, quiet, heartbeat_s
+        self.stream = stream
+        self._last = -math.inf  # wall time (study clock) of the last progress line [s]
+        self._start: float | None = None  # wall time of the first sample at t >= 0 [s]
+        self._printed = time.monotonic()
+        self._activity = "starting"
+        self._since = time.monotonic()
+        self._lock = threading.Lock()
+        self._beat: threading.Thread | None = None
+        self._done = threading.Event()
+
+    def _print(self, line: str) -> None:
+        with self._lock:
+            print(line, file=self.stream or sys.stderr, flush=True)
+            self._printed = time.monotonic()
+
+    def phase(self, line: str, activity: str) -> None:
+        """A new phase: ``line`` now; ``activity`` is what the heartbeat says while it lasts."""
+        if self.quiet:
+            return
+        self._activity, self._since = activity, time.monotonic()
+        self._print(f"  {line}")
+        if self._beat is None:
+            self._beat = threading.Thread(target=self._heartbeat, name="bunker-exudyn progress", daemon=True)
+            self._beat.start()
+
+    def _heartbeat(self) -> None:
+        while not self._done.wait(min(1.0, self.heartbeat_s / 4)):
+            if time.monotonic() - self._printed >= self.heartbeat_s:
+                self._print(f"  ... still {self._activity} ({time.monotonic() - self._since:.0f} s)")
+
+    def close(self) -> None:
+        """Stop the heartbeat (the run ended)."""
+        self._done.set()
+
+    def __call__(self, t: float, wall: float) -> None:
+        if self.quiet:
             return
         if t < 0.0:
-            if wall - last[0] >= 5.0:
-                last[0] = wall
-                print(f"  settling: {-t:5.2f} s to go   wall {wall:7.1f} s", file=sys.stderr, flush=True)
+            self._activity = f"settling, {-t:.2f} s to go"
+            self._since = time.monotonic()
+            if wall - self._last >= 5.0:
+                self._last = wall
+                self._print(f"  settling: {-t:5.2f} s to go   wall {wall:7.1f} s")
             return
-        if start[0] is None:
-            start[0] = wall
-        if wall - last[0] < 5.0 and t < total_s - 1e-9:
+        self._activity, self._since = f"running, at t = {t:.2f} s", time.monotonic()
+        if self._start is None:
+            self._start = wall
+        if wall - self._last < 5.0 and t < self.total_s - 1e-9:
             return
-        last[0] = wall
-        rate = (wall - start[0]) / t if t > 0.05 else float("nan")
-        left = f"~{rate * (total_s - t):6.0f} s left" if math.isfinite(rate) else "~     ? s left"
-        print(f"  t = {t:7.2f} / {total_s:.2f} s   wall {wall:7.1f} s   {left}", file=sys.stderr, flush=True)
-    return show
+        self._last = wall
+        rate = (wall - self._start) / t if t > 0.05 else float("nan")
+        left = f"~{rate * (self.total_s - t):6.0f} s left" if math.isfinite(rate) else "~     ? s left"
+        self._print(f"  t = {t:7.2f} / {self.total_s:.2f} s   wall {wall:7.1f} s   {left}")
+
+
+def progress_printer(total_s: float, quiet: bool) -> ProgressPrinter:
+    """Progress lines on stderr about every 5 s of wall time: while settling (negative study time)
+    how far it is, then the study time with an estimate of the time left from the rate since
+    the settling ended (the settling's cost is not the run's); before that the run's phases with
+    a heartbeat (:class:`ProgressPrinter`)."""
+    return ProgressPrinter(total_s, quiet)
 
 
 def load_result(option: str, path: Path):
@@ -200,11 +248,15 @@ def execute(study, args, summarise, write_outputs, print_summary: bool = True) -
         print(f"  elements per track {study.elements_per_track}, settling {study.settle_s:g} s, "
               f"duration {study.duration_s:g} s, step {study.solver.step_s:g} s, "
               f"Newton tolerance {study.solver.newton_relative_tolerance:g}", file=sys.stderr)
+    progress = progress_printer(study.duration_s, args.quiet)
     with stop_on_signals() as stop:
-        result = study.run(progress=progress_printer(study.duration_s, args.quiet), max_wall_s=args.max_wall_s,
-                           checkpoint_path=Path(args.out) / "result.h5",
-                           checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0),
-                           settle_cache=settle_cache(args), stop=stop)
+        try:
+            result = study.run(progress=progress, max_wall_s=args.max_wall_s,
+                               checkpoint_path=Path(args.out) / "result.h5",
+                               checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0),
+                               settle_cache=settle_cache(args), stop=stop)
+        finally:
+            progress.close()
     summary = summarise(study, result)
     written = write_or_rescue(lambda folder: write_outputs(study, result, summary, folder), Path(args.out))
     if print_summary:

@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from bunker_exudyn.io.results import Result, provenance, source_sha256
+from bunker_exudyn.jit import kernels_cached
 from bunker_exudyn.model.contact_manager import node_planes
 from bunker_exudyn.model.vehicle import Pose
 from bunker_exudyn.params.vehicle import VehicleParameters
@@ -139,6 +140,12 @@ class Study:
         """
         solver_inputs = self.shifted_inputs()
         drive = solver_inputs.filtered(self.params.drive.speed_filter_cutoff_Hz)
+        # a progress that takes phases (cli.common.ProgressPrinter) is told them: (line, activity)
+        phase = getattr(progress, "phase", None) or (lambda line, activity: None)
+        first = kernels_cached() is False
+        phase(f"building the vehicle: {self.elements_per_track} belt elements per track"
+              + ("; a first run of this version of the toolkit compiles its kernels (about a minute)" if first else ""),
+              "building the vehicle" + (" and compiling the kernels" if first else ""))
         t0 = time.perf_counter()
         memory = ground_memory(self.terrain, self.pose, self.soil_memory, self.name, self.settle_s)
         sc, mbs, model = build_model(self.params, self.terrain, drive, self.elements_per_track, self.pose,
@@ -150,6 +157,10 @@ class Study:
                 progress(t - self.settle_s, wall)
 
         plan = plan_settling(self, mbs, model, settle_cache, source_sha256())
+        restored = plan.description.startswith("restored")
+        phase(f"built in {build_s:.1f} s; " + ("settled state restored" if restored else f"settling {self.settle_s:g} s"),
+              "starting the run" if restored else "settling" + (" (its first steps compile the solver's kernels)"
+                                                                   if first else ""))
 
         checkpoint_failure: list[str] = []
 
