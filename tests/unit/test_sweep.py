@@ -9,6 +9,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from bunker_exudyn.cli import UsageError, build_parser
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.studies import sweep
+from bunker_exudyn.studies.sweep import runner as runner_module
 from bunker_exudyn.params.terrain_files import load_terrain
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -619,3 +621,42 @@ def test_locomotion_numbers_by_hand(straight_study):
     assert sweep.deepest_grouser_tip_sinkage(straight_study, result) == 0.015
     result.channels["left/sprocket_speed_rad_per_s"][:] = 0.0  # a sprocket at rest: no slip defined
     assert locomotion_summary(result, mask, 0.5, R_ROLL)["slip"]["left"] is None
+
+
+def _slow_runner(task: sweep.PointTask) -> dict:
+    """A point that takes 0.6 s and notes its progress as a point's run does."""
+    note = runner_module.point_progress_writer(Path(task.out_dir), 2.0)
+    for k in range(4):
+        note(0.5 * k, 10.0 * k)  # 10 s of wall apart: each one is written
+        time.sleep(0.15)
+    return fake_runner(task)
+
+
+def test_points_in_flight_are_reported_while_none_finishes(spec, tmp_path, monkeypatch):
+    """Issue 35: a sweep prints where its running points are (their notes: study time of the
+    duration) when nothing finishes for RUNNING_REPORT_EVERY_S (here 0.1 s); the notes are gone
+    when the points end."""
+    from concurrent.futures import ThreadPoolExecutor
+    monkeypatch.setattr(runner_module, "RUNNING_REPORT_EVERY_S", 0.1)
+    out = tmp_path / "out"
+    seen = []
+    with ThreadPoolExecutor(2) as pool:
+        sweep.run_sweep(spec, out, pool, slots=2, runner=_slow_runner, progress=seen.append)
+    running = [p for p in seen if isinstance(p, sweep.PointsRunning)]
+    assert running and all(len(p.points) <= 2 for p in running)
+    lines = [sweep.format_progress(p) for p in running]
+    assert any(" at t = " in line and " / 2.00 s" in line for line in lines), lines
+    assert all(line.startswith("  running: point ") for line in lines)
+    assert not list((out / sweep.POINTS_DIR).glob(".*.progress"))
+
+
+def test_a_progress_note_that_is_not_one_is_ignored(tmp_path):
+    final = tmp_path / "0001"
+    note = tmp_path / ".0001.progress"
+    assert runner_module.read_point_progress(final) is None
+    for text in ("not json", '{"t_s": true, "duration_s": 1, "wall_s": 1}', '{"t_s": NaN, "duration_s": 1, "wall_s": 1}',
+                 "[1, 2, 3]"):
+        note.write_text(text)
+        assert runner_module.read_point_progress(final) is None, text
+    note.write_text('{"t_s": 0.5, "duration_s": 2, "wall_s": 3}')
+    assert runner_module.read_point_progress(final) == {"t_s": 0.5, "duration_s": 2.0, "wall_s": 3.0}

@@ -107,7 +107,7 @@ from bunker_exudyn.studies.sweep.metrics import (
     peak_ground_pressure, slip_left, slip_right, sprocket_energy, steady_forward_speed, steady_yaw_rate,
     turning_radius)
 from bunker_exudyn.studies.sweep.runner import (
-    CHECKPOINT_EVERY_S, POINTS_DIR, PointTask, SETTLED_DIR, SweepOutcome, SweepProgress, build_point_study,
+    CHECKPOINT_EVERY_S, POINTS_DIR, PointTask, PointsRunning, SETTLED_DIR, SweepOutcome, SweepProgress, build_point_study,
     check_resumable, format_progress, run_point, run_sweep)
 from bunker_exudyn.studies.sweep.sampling import Variable, sample_points, unit_samples
 from bunker_exudyn.studies.sweep.sensitivity import (
@@ -119,7 +119,7 @@ from bunker_exudyn.studies.sweep.spec import (
 __all__ = [
     "CHECKPOINT_EVERY_S", "ENERGY_METRICS", "ENERGY_NEWTON_TOLERANCE", "LEDGER_NAME", "Ledger", "MAX_POINTS",
     "METHODS", "Metric", "MetricRegistry",
-    "MetricUnavailable", "POINTS_DIR", "PointTask", "SCALES", "SCHEMA_VERSION", "SETTLED_DIR",
+    "MetricUnavailable", "POINTS_DIR", "PointTask", "PointsRunning", "SCALES", "SCHEMA_VERSION", "SETTLED_DIR",
     "SerialExecutor", "SweepError", "SweepOutcome", "SweepProgress", "SweepSpec", "Variable",
     "apply_soil_overrides", "apply_vehicle_overrides", "build_point_study", "check_option",
     "chassis_height_change", "check_resumable", "compaction", "cost_of_transport", "deepest_grouser_tip_sinkage",

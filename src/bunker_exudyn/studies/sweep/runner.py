@@ -101,6 +101,49 @@ def _publish_folder(partial: Path, final: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+#: Wall time between a running point's progress notes (its sidecar file), and between the
+#: sweep's lines about the points in flight. [s]
+POINT_PROGRESS_EVERY_S = 5.0
+RUNNING_REPORT_EVERY_S = 10.0
+
+
+def _progress_note(final: Path) -> Path:
+    """The sidecar file a running point notes its progress in (beside its folder, in points/)."""
+    return final.with_name(f".{final.name}.progress")
+
+
+def point_progress_writer(final: Path, duration_s: float) -> Callable[[float, float], None]:
+    """The progress callback of a point's run: its study time and wall time, written to
+    :func:`_progress_note` about every :data:`POINT_PROGRESS_EVERY_S` of wall time (atomically;
+    a note that cannot be written is skipped, never the run)."""
+    last = [-math.inf]
+
+    def note(t: float, wall: float) -> None:
+        if wall - last[0] < POINT_PROGRESS_EVERY_S:
+            return
+        last[0] = wall
+        with contextlib.suppress(OSError):
+            write_atomic(_progress_note(final), json.dumps({"t_s": t, "duration_s": duration_s, "wall_s": wall}))
+    return note
+
+
+def read_point_progress(final: Path) -> dict[str, float] | None:
+    """A running point's last note (:func:`point_progress_writer`), None if there is none or it
+    is not one (a small regular file of three numbers)."""
+    path = _progress_note(final)
+    try:
+        if not path.is_file() or path.is_symlink() or path.stat().st_size > 4096:
+            return None
+        note = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    keys = ("t_s", "duration_s", "wall_s")
+    if not isinstance(note, dict) or not all(isinstance(note.get(k), (int, float)) and not isinstance(note.get(k), bool)
+                                             and math.isfinite(note[k]) for k in keys):
+        return None
+    return {k: float(note[k]) for k in keys}
+
+
 def run_point(task: PointTask) -> dict[str, Any]:
     """Run one point (in a worker): build, run, write its folder, compute its metrics.
 
@@ -130,7 +173,8 @@ def run_point(task: PointTask) -> dict[str, Any]:
         partial.mkdir(parents=True)
         # points with the same vehicle, elements, terrain, pose and settling share one settling
         # (DIR/settled, see bunker_exudyn.simulation.settling): a sweep over the manoeuvre settles once
-        result = study.run(progress=None, max_wall_s=task.base.get("max_wall_s"), checkpoint_path=partial / "result.h5",
+        result = study.run(progress=point_progress_writer(final, study.duration_s), max_wall_s=task.base.get("max_wall_s"),
+                           checkpoint_path=partial / "result.h5",
                            checkpoint_every_s=CHECKPOINT_EVERY_S,
                            settle_cache=SettleCache(final.parent.parent / SETTLED_DIR))
         result.attributes["sweep_point"] = json.dumps({"point": task.index, "parameters": dict(task.values)})
@@ -184,8 +228,31 @@ class SweepProgress:
     point_wall_s: float
 
 
-def format_progress(p: SweepProgress) -> str:
-    """One progress line, e.g. ``point 0003 completed (12.3 s) | 4 done, 0 failed, 5 remaining, ~1 min left``."""
+@dataclasses.dataclass(frozen=True)
+class PointsRunning:
+    """The points in flight while none finishes (every :data:`RUNNING_REPORT_EVERY_S`).
+
+    Attributes
+    ----------
+    points : tuple of (int, dict or None, float)
+        Each point, its last progress note (:func:`read_point_progress`: ``t_s``, ``duration_s``,
+        ``wall_s``; None while it builds, compiles or has not noted yet) and the wall time since it
+        was submitted. [-], [s]
+    """
+
+    points: tuple[tuple[int, dict | None, float], ...]
+
+
+def format_progress(p: SweepProgress | PointsRunning) -> str:
+    """One progress line, e.g. ``point 0003 completed (12.3 s) | 4 done, 0 failed, 5 remaining, ~1 min left``,
+    or for the points in flight ``running: point 0004 at t = 1.20 / 2.00 s (35 s), point 0005 building (12 s)``."""
+    if isinstance(p, PointsRunning):
+        parts = []
+        for index, note, wall in p.points:
+            where = ("building and settling" if note is None or note["t_s"] < 0.0
+                     else f"at t = {note['t_s']:.2f} / {note['duration_s']:.2f} s")
+            parts.append(f"point {index:04d} {where} ({wall:.0f} s)")
+        return "  running: " + ", ".join(parts)
     left = "?" if not math.isfinite(p.eta_s) else f"{p.eta_s:.0f} s" if p.eta_s < 120 else f"{p.eta_s / 60:.0f} min"
     return (f"  point {p.point:04d} {p.status[:70]} ({p.point_wall_s:.1f} s) | {p.done} done, {p.failed} failed, "
             f"{p.remaining} remaining, ~{left} left")
@@ -310,6 +377,9 @@ def _clean_partials(points: Path) -> None:
             shutil.rmtree(entry, ignore_errors=True)
         for entry in points.glob(".*.old-*"):
             shutil.rmtree(entry, ignore_errors=True)
+        for entry in points.glob(".*.progress"):  # a killed worker's last progress note
+            with contextlib.suppress(OSError):
+                entry.unlink()
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Executor, slots: int = 1,
@@ -348,6 +418,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
         _clean_partials(out / POINTS_DIR)
         todo = iter([i for i in range(len(spec.points)) if i not in finished])
         in_flight: dict[Future, int] = {}
+        submitted: dict[int, float] = {}  # point -> wall time it was submitted [s]
         stopped: list[str] = []
         reran = 0
         t0 = time.perf_counter()
@@ -377,14 +448,24 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
                                        f"the executor refused point {index} ({reason})")
                         break
                     ledger.append({"event": "running", "point": index, "time": _now()})
+                    submitted[index] = time.perf_counter()
                 if not in_flight:
                     break
-                done, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
+                done, _ = wait(list(in_flight), timeout=RUNNING_REPORT_EVERY_S, return_when=FIRST_COMPLETED)
+                if not done:  # nothing finished for a while: say where the points in flight are
+                    if progress is not None:
+                        now = time.perf_counter()
+                        progress(PointsRunning(tuple(
+                            (i, read_point_progress(_point_folder(out, i, len(spec.points))), now - submitted[i])
+                            for i in sorted(in_flight.values()))))
+                    continue
                 for future in done:
                     exc = future.exception() if not future.cancelled() else None
                     if isinstance(exc, KeyboardInterrupt):
                         raise KeyboardInterrupt
                     index = in_flight.pop(future)
+                    with contextlib.suppress(OSError):  # the point's progress note, done with
+                        _progress_note(_point_folder(out, index, len(spec.points))).unlink(missing_ok=True)
                     if future.cancelled() or exc is not None:  # the machinery failed, not the run
                         reason = "cancelled" if exc is None else f"{type(exc).__name__}: {one_line(exc)}"
                         ledger.append({"event": "interrupted", "point": index, "reason": reason, "time": _now()})
