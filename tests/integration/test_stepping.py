@@ -161,8 +161,8 @@ def test_bad_step_arguments_raise_value_errors(params, terrain):
 
 
 def test_plot_makes_every_figure_from_a_saved_stepping_result(params, terrain, tmp_path):
-    """``bunker-exudyn plot`` on the stepping API's save(): the manoeuvre, ground-reaction and
-    sprocket-speed figures, in the format asked for, with no figure of the run
+    """``bunker-exudyn plot`` on the stepping API's save(): the manoeuvre, drive (power, slip,
+    sinkage), ground-reaction and sprocket-speed figures, in the format asked for, with no figure of the run
     itself made before."""
     from bunker_exudyn.cli import main
     sim = Simulation(Study("closed-loop", params, terrain, straight_inputs(0.0, 0.1), duration_s=0.1,
@@ -171,11 +171,12 @@ def test_plot_makes_every_figure_from_a_saved_stepping_result(params, terrain, t
     path = sim.save(tmp_path / "run" / "result.h5")
     assert main(["plot", str(path), "--out", str(tmp_path / "figures"), "--format", "pdf", "--dpi", "72"]) == 0
     made = sorted(p.name for p in (tmp_path / "figures").iterdir())
-    assert made == ["ground_reaction.pdf", "manoeuvre.pdf", "sprocket_speeds.pdf"]
+    assert made == ["drive_slip_sinkage.pdf", "ground_reaction.pdf", "manoeuvre.pdf", "sprocket_speeds.pdf"]
     assert all((tmp_path / "figures" / name).read_bytes().startswith(b"%PDF") for name in made)
     # the report makes the figures of a folder that has none, with captions saying what they show
     report = tmp_path / "report.html"
     assert main(["report", str(path.parent), "--out", str(report)]) == 0
     page = report.read_text()
-    assert page.count("<img") == 3 and "no-slip kinematic prediction" in page and "weight m g" in page
+    assert page.count("<img") == 4 and "no-slip kinematic prediction" in page and "weight m g" in page
+    assert "the slip of each track" in page
     assert not list(path.parent.glob("*.png"))  # nothing written into the run's folder

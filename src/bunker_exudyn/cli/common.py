@@ -211,6 +211,8 @@ class ProgressPrinter:
         rate = (wall - self._start) / t if t > 0.05 else float("nan")
         left = f"~{rate * (self.total_s - t):6.0f} s left" if math.isfinite(rate) else "~     ? s left"
         self._print(f"  t = {t:7.2f} / {self.total_s:.2f} s   wall {wall:7.1f} s   {left}")
+        if t >= self.total_s - 1e-9:  # the run's last sample: nothing left to beat for
+            self.close()
 
 
 def progress_printer(total_s: float, quiet: bool) -> ProgressPrinter:

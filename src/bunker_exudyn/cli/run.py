@@ -140,11 +140,14 @@ def cmd_tracking(args) -> int:
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
     args.out.mkdir(parents=True, exist_ok=True)
     limit = args.duration if args.duration is not None else tracking.default_time_limit_s(path, speed)
+    progress = progress_printer(limit, args.quiet)
     with stop_on_signals() as stop:
-        outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
-                                      progress=progress_printer(limit, args.quiet),
-                                      checkpoint_path=args.out / "result.h5",
-                                      checkpoint_every_s=args.checkpoint_every_s, stop=stop)
+        try:
+            outcome = tracking.track_path(sim, path, controller, args.control_period_s, max_time_s=limit,
+                                          progress=progress, checkpoint_path=args.out / "result.h5",
+                                          checkpoint_every_s=args.checkpoint_every_s, stop=stop)
+        finally:
+            progress.close()
     written = write_or_rescue(lambda folder: tracking.write_tracking_outputs(outcome, path, folder, title), args.out)
     print(json.dumps(outcome.summary, indent=2))
     if outcome.summary["status"] != "completed":

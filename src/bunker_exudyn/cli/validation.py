@@ -54,13 +54,25 @@ def cmd_validate(args) -> int:
         if folder is not None and not folder.is_dir():
             raise UsageError(f"{name}: {folder} is not a directory")
     output_folder("--out", args.out)
+    printers = []  # one per study, each closed (its heartbeat stopped) once the study is done
+
+    def progress_factory(study):
+        for done in printers:
+            done.close()
+        printers.append(progress_printer(study.duration_s, args.quiet))
+        return printers[-1]
+
     with stop_on_signals() as stop:
-        report, summaries = run_validation(
-            args.out, duration_scale=args.duration_scale, duration_s=args.duration, elements=args.elements,
-            lead_in_s=args.lead_in_s, settle_s=args.settle_s, profile=args.profile, inputs_dir=args.inputs_dir,
-            reference_dir=args.reference_dir, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args),
-            progress_factory=lambda study: progress_printer(study.duration_s, args.quiet),
-            log=None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)), stop=stop)
+        try:
+            report, summaries = run_validation(
+                args.out, duration_scale=args.duration_scale, duration_s=args.duration, elements=args.elements,
+                lead_in_s=args.lead_in_s, settle_s=args.settle_s, profile=args.profile, inputs_dir=args.inputs_dir,
+                reference_dir=args.reference_dir, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args),
+                progress_factory=progress_factory,
+                log=None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True)), stop=stop)
+        finally:
+            for printer in printers:
+                printer.close()
     print(json.dumps({"report": str(report), "studies": summaries}, indent=2))
     rescued = [s for s in summaries if "written_to" in s]
     for s in rescued:

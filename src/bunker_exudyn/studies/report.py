@@ -36,12 +36,17 @@ from bunker_exudyn.studies.registry import figures_from_attributes, make_study, 
 from bunker_exudyn.io.safe_files import write_text_atomic
 
 #: Figures in the order the report shows them; any other PNG of a run directory follows. [-]
-FIGURE_ORDER = ("manoeuvre.png", "fig19.png", "fig21.png", "sprocket_speeds.png", "ground_reaction.png")
+FIGURE_ORDER = ("manoeuvre.png", "fig19.png", "fig21.png", "drive_slip_sinkage.png", "sprocket_speeds.png",
+                "ground_reaction.png")
 #: What each figure shows (by file stem), the caption under it in the report.
 FIGURE_CAPTIONS = {
     "manoeuvre": "Centre-of-mass trajectory, yaw, world velocities, forward speed and yaw rate of the run (red) "
                  "against the no-slip kinematic prediction of the same sprocket speeds (dashed): the gap is "
-                 "the effect of track slip (paper Figs. 15, 16, 18, 20).",
+                 "the effect of track slip (paper Figs. 15, 16, 18, 20). The dotted line is the command, the "
+                 "forward speed and yaw rate the robot's controller map turns into those sprocket speeds.",
+    "drive_slip_sinkage": "Drive power of each sprocket and of both (chain torque x sprocket speed), the slip of "
+                          "each track, and the deepest soil sinkage under the tracks with the chassis' height "
+                          "change since the start.",
     "ground_reaction": "Total vertical ground reaction against the weight m g: at rest and in steady driving "
                        "they agree (the balance check of the model).",
     "sprocket_speeds": "Filtered input and measured sprocket speeds (relative to the chassis) of both sides.",
