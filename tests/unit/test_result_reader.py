@@ -61,12 +61,21 @@ def test_a_hostile_layout_is_refused_before_any_data_is_read(tmp_path, kind):
 
 
 @pytest.mark.parametrize("kind", ["huge declared chunks", "broken JSON"])
-@pytest.mark.parametrize("command", ["plot", "export", "compaction"])
+@pytest.mark.parametrize("command", ["plot", "export", "compaction", "animate", "report", "terrain-state"])
 def test_every_reading_command_gives_one_line_and_exit_2(tmp_path, capsys, kind, command):
     path = str(_hostile(tmp_path, kind))
+    folder = tmp_path / "run"
+    folder.mkdir()
+    os.replace(path, folder / "result.h5")
+    path = str(folder / "result.h5")
     argv = {"plot": ["plot", path, "--out", str(tmp_path / "o")],
             "export": ["export", path, "--csv", str(tmp_path / "o")],
-            "compaction": ["compaction", path, "--out", str(tmp_path / "o")]}[command]
+            "compaction": ["compaction", path, "--out", str(tmp_path / "o")],
+            "animate": ["animate", path, "--out", str(tmp_path / "o.gif")],
+            "report": ["report", str(folder), "--out", str(tmp_path / "report.html")],
+            # a soil with memory continued from a file: refused before the model is built
+            "terrain-state": ["run", "straight", "--terrain", "sandy_loam_paper_plastic", "--terrain-state", path,
+                              "--out", str(tmp_path / "o"), "--quiet"]}[command]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "not a result file" in err, err
