@@ -17,6 +17,7 @@ from bunker_exudyn.cli import main
 from bunker_exudyn.io.safe_files import TEMP_MARK, UnsafeTarget, atomic_target, remove_stale_temporaries
 from deadline import outcome_within  # tests/deadline.py
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
+from figure_titles import recording_figure_titles, untitled  # tests/figure_titles.py
 
 RUN = ["run", "step-steer", "--model", "reduced", "--duration", "0.4", "--quiet"]
 
@@ -32,8 +33,6 @@ def _commands(folder: Path, result: Path) -> dict[str, list[str]]:
     return {"run": [*RUN, "--out", str(folder / "run")],
             "sweep": ["sweep", str(result.parent.parent / "spec.toml"), "--out", str(folder / "sweep"), "--workers", "0",
                       "--quiet"],
-            "validate": ["validate", "--out", str(folder / "validate"), "--duration", "0.05", "--settle-s", "0.02",
-                         "--elements", "40", "--lead-in-s", "0"],
             "identify": ["identify", "--terrain", "linoleum", "--runs", r, "--validate", r, "--quiet",
                          "--out", str(folder / "identify" / "reduced.toml")],
             "fmu": ["export-fmu", "--out", str(folder / "fmu" / "bunker.fmu")],
@@ -46,46 +45,33 @@ def _commands(folder: Path, result: Path) -> dict[str, list[str]]:
             "animate": ["animate", r, "--out", str(folder / "animate" / "run.gif"), "--max-frames", "4"]}
 
 
-COMMANDS = ["run", "sweep", "validate", "identify", "fmu", "csv", "mat", "vtk", "plots", "compaction", "report",
+COMMANDS = ["run", "sweep", "identify", "fmu", "csv", "mat", "vtk", "plots", "compaction", "report",
             "animate"]
 
 
 FIGURES: list[tuple[str, str]] = []  # (file, title) of every figure the first runs saved
 
 
-def _figure_title(fig) -> str:
-    """The figure's title: its suptitle, else the titles of its axes (a one-panel figure's)."""
-    title = fig._suptitle.get_text() if fig._suptitle is not None else ""
-    return title or " / ".join(a.get_title() for a in fig.axes if a.get_title())
-
-
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     """Every command once (the run first; the others on its result): the files each writes, and
     the title of every figure they save (``FIGURES``)."""
-    from matplotlib.figure import Figure
     base = tmp_path_factory.mktemp("first")
     # the sweep command's specification: one point of 0.02 s (tests/tiny_sweep.py)
     (base / "spec.toml").write_text(tiny_rest_sweep("suspension.bogie_stop_angle_deg", [10.0]))
-    save = Figure.savefig
-
-    def recording_savefig(fig, fname, *args, **kwargs):
-        FIGURES.append((str(fname), _figure_title(fig)))
-        return save(fig, fname, *args, **kwargs)
-
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(Figure, "savefig", recording_savefig)
+    with recording_figure_titles() as figures:
         for name, argv in _commands(base, base / "run" / "result.h5").items():
             assert main(argv) == 0, name
+    FIGURES.extend(figures)
     return base
 
 
 def test_every_figure_a_command_writes_has_a_title(first_run):
-    """Issue 35: run, sweep, validate, plot, compaction and animate save every figure with a title
-    (a one-panel figure: its axes' title); the drive figure (power, slip, sinkage) is among them."""
-    assert len(FIGURES) > 15
-    untitled = [name for name, title in FIGURES if not title.strip()]
-    assert not untitled, untitled
+    """Issue 35: run, sweep, plot, compaction and animate save every figure with a title (a
+    one-panel figure: its axes' title); the drive figure (power, slip, sinkage) is among them
+    (validate's figures: tests/integration/test_validation_short.py)."""
+    assert len(FIGURES) > 8
+    assert not untitled(FIGURES), untitled(FIGURES)
     assert any("drive_slip_sinkage" in name for name, _ in FIGURES)
 
 

@@ -15,6 +15,7 @@ import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.studies import validation
+from figure_titles import recording_figure_titles, untitled  # tests/figure_titles.py
 
 SHORT = ["--duration", "0.05", "--settle-s", "0.05", "--elements", "40", "--lead-in-s", "0.01", "--quiet"]
 
@@ -30,8 +31,20 @@ def suite(tmp_path_factory):
     (refs / "fig15.csv").write_text("time_s,yaw_deg,linear_velocity_m_per_s\n"
                                     + "".join(f"{x:.3f},-9.3,{x:.6f}\n" for x in t))
     out = root / "out"
-    code = main(["validate", "--out", str(out), "--reference-dir", str(refs)] + SHORT)
+    with recording_figure_titles() as figures:
+        code = main(["validate", "--out", str(out), "--reference-dir", str(refs)] + SHORT)
+    FIGURES.extend(figures)
     return code, out
+
+
+FIGURES: list[tuple[str, str]] = []  # (file, title) of every figure the validation saved
+
+
+def test_every_figure_of_the_validation_has_a_title(suite):
+    """Issue 35: the five studies' figures (the case figures fig19 and fig21 too) all have titles."""
+    assert len(FIGURES) >= 5 * 4
+    assert not untitled(FIGURES), untitled(FIGURES)
+    assert any("fig21.png" in name for name, _ in FIGURES) and any("fig19.png" in name for name, _ in FIGURES)
 
 
 def test_validate_completes_all_five(suite, capsys):
