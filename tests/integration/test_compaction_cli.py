@@ -47,8 +47,15 @@ def test_writes_plots_and_tables_and_prints_the_summary(result_file, tmp_path, c
     out = tmp_path / "out"
     code, stdout, err = _run(["compaction", result_file, "--out", out, "--precompression-kPa", "10",
                               "--depths-m", "0.1", "0.3"], capsys)
-    assert code == 0 and err == ""
+    assert code == 0
     summary = json.loads(stdout)
+    # the verdict, one line per depth on stderr (issue 35), from the rows of the summary
+    verdict = err.strip().splitlines()
+    assert len(verdict) == 2 and summary["verdict"] == [line.removeprefix("compaction ") for line in verdict]
+    top = summary["depths"][0]
+    want = "high" if top["max_stress_ratio"] >= 1.0 else "moderate" if top["max_stress_ratio"] >= 0.5 else "low"
+    assert verdict[0].startswith(f"compaction at 0.1 m: peak vertical stress {1e-3 * top['max_vertical_stress_Pa']:.1f} kPa")
+    assert f"x the precompression stress 10 kPa: {want} risk" in verdict[0]
     assert {"result", "xi", "depths_m", "precompression_Pa", "cell_m", "samples", "metrics", "depths",
             "risk_classes", "rut_depth_note", "files"} <= set(summary)
     assert summary["xi"] == 5.0 and summary["depths_m"] == [0.1, 0.3] and summary["precompression_Pa"] == 10e3
@@ -70,6 +77,7 @@ def test_without_precompression_there_is_no_risk_map(result_file, tmp_path, caps
                             "--every", "5"], capsys)
     summary = json.loads(stdout)
     assert code == 0 and summary["precompression_Pa"] is None and not (tmp_path / "risk_maps.png").exists()
+    assert all(line.endswith("(no verdict: give --precompression-kPa)") for line in summary["verdict"])
     assert [r["time_stride"] for r in summary["depths"]] == [5, 5, 5, 5]
     assert not any(k.startswith("area_above") for k in summary["metrics"])
 
@@ -80,7 +88,9 @@ def test_console_command_prints_exactly_one_json_object(result_file, tmp_path):
     script = str(Path(sys.executable).with_name("bunker-exudyn"))
     done = subprocess.run([script, "compaction", str(result_file), "--out", str(tmp_path), "--depths-m", "0.2"],
                           capture_output=True, text=True, timeout=60, cwd=tmp_path)
-    assert done.returncode == 0 and done.stderr == ""
+    assert done.returncode == 0
+    assert done.stderr == "compaction at 0.2 m: peak vertical stress " + done.stderr.split("stress ", 1)[1]
+    assert done.stderr.strip().endswith("(no verdict: give --precompression-kPa)")  # the verdict only
     value, end = json.JSONDecoder().raw_decode(done.stdout)
     assert isinstance(value, dict) and done.stdout[end:].strip() == ""
 

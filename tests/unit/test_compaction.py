@@ -284,3 +284,19 @@ def test_bad_settings_name_the_argument(kw, needle):
     with pytest.raises(cp.CompactionError) as err:
         cp.assess_compaction(result, **kw)
     assert err.value.argument == needle
+
+
+def test_verdict_lines_by_depth_and_a_rigid_floor_named():
+    """One line per depth with the risk class of the ratio (low < 0.5 <= moderate < 1 <= high), the
+    rigid floor named first (issue 35)."""
+    from bunker_exudyn.studies.compaction.assessment import verdict_lines
+    rows = [{"depth_m": d, "max_vertical_stress_Pa": s, "precompression_Pa": 60e3, "max_stress_ratio": s / 60e3,
+             "area_moderate_risk_m2": a, "area_above_precompression_m2": b}
+            for d, s, a, b in ((0.1, 66e3, 0.3, 0.1), (0.2, 36e3, 0.2, 0.0), (0.3, 12e3, 0.0, 0.0))]
+    lines = verdict_lines({"rigid_floor": "concrete", "depths": rows})
+    assert lines[0].startswith("the run was on a rigid floor (concrete)")
+    assert lines[1] == ("at 0.1 m: peak vertical stress 66.0 kPa = 1.10 x the precompression stress 60 kPa: high risk "
+                        "(area at moderate risk or above 0.30 m^2, above the precompression stress 0.10 m^2)")
+    assert ": moderate risk" in lines[2] and ": low risk" in lines[3]
+    assert verdict_lines({"rigid_floor": None, "depths": [{"depth_m": 0.5, "max_vertical_stress_Pa": 1e3}]}) == [
+        "at 0.5 m: peak vertical stress 1.0 kPa (no verdict: give --precompression-kPa)"]

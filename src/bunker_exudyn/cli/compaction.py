@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from bunker_exudyn.cli.common import path_arg, positive
 from bunker_exudyn.studies.compaction import DEFAULT_CELL_M, DEFAULT_DEPTHS_M, DEFAULT_XI, run_assessment
@@ -36,4 +37,6 @@ def command(args) -> int:
     summary = run_assessment(args.result, args.out, xi=args.xi, depths_m=args.depths_m, precompression_Pa=pc,
                              cell_m=args.cell_m, time_stride=args.every, previous_path=args.previous)
     print(json.dumps(summary, indent=2))
+    for line in summary["verdict"]:  # the verdict a reader looks for first, one line per depth
+        print(f"compaction {line}", file=sys.stderr)
     return 0

@@ -398,10 +398,46 @@ def run_assessment(result_path: str | Path, out_dir: str | Path, xi: float = DEF
     if a.ground is not None:
         files.append(_write_csv(out / "ground_memory.csv", a.ground.rows() or [{"x_m": None}]))
     files += plot_assessment(a, out)
+    floor = rigid_floor(result)
     summary = {"result": str(result_path), "xi": a.xi, "depths_m": [m.depth_m for m in a.stress],
-               "precompression_Pa": precompression_Pa, "cell_m": cell_m,
+               "rigid_floor": floor, "precompression_Pa": precompression_Pa, "cell_m": cell_m,
                "samples": int(a.field.time_s.size), "metrics": a.metrics(), "depths": rows,
                "risk_classes": {"low": "sigma_z/sigma_pc < 0.5", "moderate": "0.5 <= ratio < 1", "high": "ratio >= 1"},
                "rut_depth_note": a.rut_note, "accumulated_from": None if previous_path is None else str(previous_path),
                "files": [str(f) for f in files]}
+    summary["verdict"] = verdict_lines(summary)
     return summary
+
+
+def rigid_floor(result: Result) -> str | None:
+    """The soil's name if the run was on a rigid floor (its soil file says ``is_rigid``: the
+    ground cannot compact), else None (also for a soil that cannot be read back)."""
+    from bunker_exudyn.params.soils import SoilError, load_soil
+    name = str(result.attributes.get("soil", ""))
+    try:
+        return name if name and load_soil(name).is_rigid else None
+    except (SoilError, OSError, ValueError):
+        return None
+
+
+def verdict_lines(summary: dict) -> list[str]:
+    """One line per depth: the peak vertical stress [kPa] and, with a precompression stress, its
+    ratio to it and the risk class (:data:`RISK_CLASSES` by :data:`RISK_RATIO_BOUNDS`) with the
+    areas at moderate and high risk; first a line naming a rigid floor."""
+    lines = []
+    if summary.get("rigid_floor"):
+        lines.append(f"the run was on a rigid floor ({summary['rigid_floor']}): that ground does not compact; the "
+                     f"stresses below are those a soil would take under the measured pressures")
+    for row in summary["depths"]:
+        stress_kPa = 1e-3 * row["max_vertical_stress_Pa"]
+        head = f"at {row['depth_m']:g} m: peak vertical stress {stress_kPa:.1f} kPa"
+        pc = row.get("precompression_Pa")
+        if pc is None:
+            lines.append(f"{head} (no verdict: give --precompression-kPa)")
+            continue
+        ratio = row["max_stress_ratio"]
+        risk = RISK_CLASSES[int(ratio >= RISK_RATIO_BOUNDS[0]) + int(ratio >= RISK_RATIO_BOUNDS[1])]
+        lines.append(f"{head} = {ratio:.2f} x the precompression stress {1e-3 * pc:.0f} kPa: {risk} risk "
+                     f"(area at moderate risk or above {row['area_moderate_risk_m2']:.2f} m^2, above the precompression "
+                     f"stress {row['area_above_precompression_m2']:.2f} m^2)")
+    return lines
