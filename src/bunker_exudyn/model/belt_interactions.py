@@ -122,6 +122,19 @@ def bushing_deformation(k0, k1, pos, rot, vel, omega, bushings, item):
 
 
 @compiled(inline=True)
+def bushing_elastic_force(ux, uy, uz, ay, bushings, item):
+    """e = dE/du, the translational part of the gradient of bushing ``item``'s stored energy
+    (element 0's frame): the axial spring with the chord's shortening at the bend ``ay``
+    (physics.belt.chord_shortening; 0 for the polygon), the two shears, each with its hysteresis
+    branch H (u - u_r). [N]"""
+    stiffness, hyst, anchor = bushings[4], bushings[6], bushings[7]
+    axial = stiffness[item, 0] * (ux + chord_shortening(ay, bushings[8][item]))
+    return (axial + hyst[item, 0] * (ux - anchor[item, 0]),
+            stiffness[item, 1] * uy + hyst[item, 1] * (uy - anchor[item, 1]),
+            stiffness[item, 2] * uz + hyst[item, 2] * (uz - anchor[item, 2]))
+
+
+@compiled(inline=True)
 def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
     """Belt bushing ``item`` between nodes k0 and k1: the connector's law f = K u + D u' in
     marker 0's frame (paper Sec. 2.2; u, u' of :func:`bushing_deformation`); marker 0 receives
@@ -154,9 +167,7 @@ def bushing_forces(k0, k1, pos, rot, vel, omega, ep, bushings, item, q_out):
         # rotation of its frame; Exudyn's connector leaves it out) and the angles' torque
         # G(a)^-T dE/da (physics.kinematics.xyz_angle_torque; the connector applies dE/da itself);
         # the damping D u' as in the connector (its power -D u'^2 either way)
-        ex = axial + hyst[item, 0] * (ux - anchor[item, 0])
-        ey = stiffness[item, 1] * uy + hyst[item, 1] * (uy - anchor[item, 1])
-        ez = stiffness[item, 2] * uz + hyst[item, 2] * (uz - anchor[item, 2])
+        ex, ey, ez = bushing_elastic_force(ux, uy, uz, ay, bushings, item)
         fx, fy, fz = from_frame(rot, k0, ex + damping[item, 0] * dux, ey + damping[item, 1] * duy,
                                 ez + damping[item, 2] * duz)
         mx, my, mz = from_frame(rot, k0, uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex)

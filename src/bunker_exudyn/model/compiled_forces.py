@@ -38,7 +38,7 @@ import numpy as np
 
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.belt_interactions import (
-    NODE_COORDINATES, all_states, bushing_deformation, interaction, interaction_counts, node_state, pair_kinematics,
+    NODE_COORDINATES, all_states, bushing_deformation, bushing_elastic_force, interaction, interaction_counts, node_state, pair_kinematics,
     relative_xyz_angles)
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.physics.belt import WRAP_BENDING, chord_shortening, chord_shortening_slope, hysteresis_anchor
@@ -236,14 +236,15 @@ def bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map):
 
 
 @compiled(inline=True)
-def bushing_analytic_block(k0, k1, pos, rot, vel, omega, ep, bushings, item, factor_q, factor_v, b_map, block):
+def bushing_analytic_block(k0, k1, pos, rot, vel, omega, ep, bushings, item, factor_q, factor_v, b_map, moment_map,
+                           block):
     """The bushing's Jacobian columns that are exact in closed form, into ``block`` [row node,
     row coordinate, column node, column coordinate]: every velocity column, f_v B^T D B, and
     the position columns -f_q dQ/dx = +-f_q B^T [(K_t + H_t) A0^T; 0] (the law is linear in the
     positions: u = A0^T (x1 + ... - x0 - ...); H the hysteresis branch); with the potential law
     (``bushings[9]``) also the position columns of its moment u x e on element 0, G0^T (-[e]x +
     [u]x (K_t + H_t)) A0^T, and its chord torque's mapped by G(a)^-T. The Euler-parameter
-    columns of f_q dQ/dq are left to finite differences."""
+    columns of f_q dQ/dq are left to finite differences. ``moment_map`` (3, 3): the caller's scratch."""
     stiffness, damping, hyst = bushings[4], bushings[5], bushings[6]
     bushing_velocity_map(k0, k1, rot, ep, bushings, item, b_map)
     potential = bushings[9][item] != 0.0
@@ -254,28 +255,17 @@ def bushing_analytic_block(k0, k1, pos, rot, vel, omega, ep, bushings, item, fac
     # the wrap torque's direction in element 0's axes: e_y for the connector, G(a)^-T e_y for the
     # potential law (physics.kinematics.xyz_angle_torque)
     wrap_dir = (0.0, 1.0, 0.0)
-    moment_map = np.zeros((3, 3))  # d(u x e)/du A0^T of the potential law, (moment axis, x column)
-    if potential:
+    if potential:  # moment_map = d(u x e)/du A0^T, (moment axis, x column)
         wrap_dir = xyz_angle_torque(angle_a, bend, 0.0, 1.0, 0.0)
         u = bushing_deformation(k0, k1, pos, rot, vel, omega, bushings, item)
-        anchor = bushings[7]
-        e = np.empty(3)
-        diag = np.empty(3)
-        for k in range(3):
-            diag[k] = stiffness[item, k] + hyst[item, k]
-            e[k] = stiffness[item, k] * u[k] + hyst[item, k] * (u[k] - anchor[item, k])
-        e[0] += stiffness[item, 0] * chord_shortening(u[WRAP_BENDING], bushings[8][item])
-        # d(u x e)/du = -[e]x + [u]x diag(K + H)
-        jac = np.empty((3, 3))
+        e = bushing_elastic_force(u[0], u[1], u[2], u[WRAP_BENDING], bushings, item)
         for r in range(3):
             r1, r2 = (r + 1) % 3, (r + 2) % 3
-            jac[r, r] = 0.0
-            jac[r, r1] = e[r2] - u[r2] * diag[r1]
-            jac[r, r2] = -e[r1] + u[r1] * diag[r2]
-        for r in range(3):
+            # row r of d(u x e)/du = -[e]x + [u]x diag(K + H): (r, r) 0, (r, r1), (r, r2)
+            j1 = e[r2] - u[r2] * (stiffness[item, r1] + hyst[item, r1])
+            j2 = -e[r1] + u[r1] * (stiffness[item, r2] + hyst[item, r2])
             for c in range(3):
-                for k in range(3):
-                    moment_map[r, c] += jac[r, k] * rot[k0, c, k]
+                moment_map[r, c] = j1 * rot[k0, c, r1] + j2 * rot[k0, c, r2]
     for rb in range(2):
         for r in range(NODE_COORDINATES):
             row = NODE_COORDINATES * rb + r
@@ -323,6 +313,7 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
     step_q = np.empty((2, NODE_COORDINATES))
     block = np.empty((2, NODE_COORDINATES, 2, NODE_COORDINATES))  # [row node, row coord, col node, col coord]
     b_map = np.empty((6, 2 * NODE_COORDINATES))
+    moment_map = np.empty((3, 3))
     nodes = np.empty(2, dtype=np.int64)
     scratch = np.empty(2, dtype=np.int64)
     no_output = np.zeros((0, OUTPUT_COLUMNS))
@@ -342,7 +333,7 @@ def belt_jacobian(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, 
             n = interaction(kind, item, nodes, pos, rot, vel, omega, ep, bushings, pairs, terrain, no_output, base_q)
             if kind == 0:
                 bushing_analytic_block(nodes[0], nodes[1], pos, rot, vel, omega, ep, bushings, item, factor_q, factor_v,
-                                       b_map, block)
+                                       b_map, moment_map, block)
             for a in range(n):
                 k = nodes[a]
                 i = index[k]
