@@ -50,8 +50,8 @@ def run(name: str, soil: str, v, omega, seconds: float, params, solver: SolverSe
                       if abs(s["dissipation_share"][m]) >= 0.005)
     torque = s["mean_drive_torque_N_m"]  # drive work / rotation (the sampled mean aliases, docs/energy.md)
     return (f"{name:11s} {soil:22s} {r.status[:9]:9s} {seconds:4.1f} s  W {work[-1]:8.1f} J  residual {residual:+7.2%}  "
-            f"CoT {s['cost_of_transport']:.3f}  P {s['mean_drive_power_W'][0]:6.1f} {s['mean_drive_power_W'][1]:6.1f} W  "
-            f"T {torque[0]:6.2f} {torque[1]:6.2f} N m  cpu {cpu:5.0f} s  {shares}"), s
+            f"CoT {s['cost_of_transport']:.3f}  P {s['mean_drive_power_W']['right']:6.1f} {s['mean_drive_power_W']['left']:6.1f} W  "
+            f"T {torque['right']:6.2f} {torque['left']:6.2f} N m  cpu {cpu:5.0f} s  {shares}"), s
 
 
 def step_check(seconds: float, params, solver: SolverSettings, cases) -> None:
@@ -68,10 +68,11 @@ def step_check(seconds: float, params, solver: SolverSettings, cases) -> None:
         if one is None or two is None:
             print(f"{name:11s} incomplete")
             continue
-        diff = {key: [abs(b - a) / abs(a) for a, b in zip(one[key], two[key])]
+        diff = {key: {side: abs(two[key][side] - one[key][side]) / abs(one[key][side]) for side in ("right", "left")}
                 for key in ("mean_drive_power_W", "mean_drive_torque_N_m")}
-        print(f"{name:11s} h = 1 -> 2 ms: power {diff['mean_drive_power_W'][0]:.1%} {diff['mean_drive_power_W'][1]:.1%}, "
-              f"torque {diff['mean_drive_torque_N_m'][0]:.1%} {diff['mean_drive_torque_N_m'][1]:.1%} (right, left)")
+        print(f"{name:11s} h = 1 -> 2 ms: power {diff['mean_drive_power_W']['right']:.1%} "
+              f"{diff['mean_drive_power_W']['left']:.1%}, torque {diff['mean_drive_torque_N_m']['right']:.1%} "
+              f"{diff['mean_drive_torque_N_m']['left']:.1%} (right, left)")
 
 
 def main(argv=None) -> int:

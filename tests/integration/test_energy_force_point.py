@@ -4,7 +4,7 @@ on the step at the default solver settings; with the force at the step's anchor 
 the books keep the contact's lag (docs/energy.md, "The residual is the contact's lag")."""
 from __future__ import annotations
 
-import numpy as np
+import pytest
 
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
@@ -33,7 +33,8 @@ def test_force_under_the_wheel_centre_closes_the_books_at_the_default_step(param
     the same run leaves a residual at least twice as large (over 4 s: +4.09 %, the lag's work)."""
     centred = params.replace_values({"roller_contact.force_point": "wheel_centre"})
     (one, _), (two, residual) = _straight(centred, 1e-3), _straight(centred, 2e-3)
-    np.testing.assert_allclose(two["mean_drive_power_W"], one["mean_drive_power_W"], rtol=0.03)
+    for side in ("right", "left"):
+        assert two["mean_drive_power_W"][side] == pytest.approx(one["mean_drive_power_W"][side], rel=0.03)
     assert abs(residual) <= 0.015, residual
     _, anchored = _straight(params, 2e-3)
     assert abs(anchored) >= 2.0 * abs(residual), (anchored, residual)

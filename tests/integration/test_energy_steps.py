@@ -3,7 +3,7 @@
 than the energy account's)."""
 from __future__ import annotations
 
-import numpy as np
+import pytest
 
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
@@ -29,6 +29,6 @@ def test_drive_power_and_torque_do_not_depend_on_the_step(params):
                                         * params.environment.gravity_m_per_s2))
     one, two = summaries
     for key in ("mean_drive_power_W", "mean_drive_torque_N_m"):
-        np.testing.assert_allclose(two[key], one[key], rtol=0.03, err_msg=key)
+        assert two[key] == pytest.approx(one[key], rel=0.03), key
     # about 11 N m per side (docs/energy.md), not the hundreds issue 16 found
-    assert 5.0 < one["mean_drive_torque_N_m"][0] < 20.0
+    assert 5.0 < one["mean_drive_torque_N_m"]["right"] < 20.0

@@ -111,7 +111,7 @@ def test_report_covers_every_study(suite, tmp_path):
     _, out = suite
     text = (out / "report.html").read_text()
     for name in validation.CASE_NAMES:
-        assert f"<h2>{name}</h2>" in text
+        assert f". {name}</h2>" in text
     assert text.count("data:image/png;base64,") >= 5 * 3 + 3  # three plots each, fig19 twice, fig21 once
     assert "good agreement" in text
     # the report command over the same directories

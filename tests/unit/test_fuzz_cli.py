@@ -146,6 +146,9 @@ def test_fuzz_every_option_of_every_command(tmp_path, hostile, capsys, monkeypat
     for target, name in ((Study, "run"), (Simulation, "__init__"), (sweep, "run_sweep"), (results, "animate"),
                          (validation, "run_validation")):
         monkeypatch.setattr(target, name, _stub)
+    cwd = tmp_path / "cwd"  # a hostile value taken as a relative output folder lands here, not in the checkout
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
     parser = cli.build_parser()
     bases = _bases(tmp_path, hostile)
     rng = random.Random(SEED)

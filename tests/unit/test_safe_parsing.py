@@ -112,7 +112,7 @@ def test_override_value_that_is_code_is_refused_and_runs_nothing(tmp_path: Path)
 # --------------------------------------------------------------------------------------------
 EVIL = '<script>alert("x")</script>'
 ALLOWED_TAGS = {"html", "head", "meta", "title", "style", "body", "h1", "h2", "h3", "p", "table", "tr", "th", "td",
-                "a", "section", "figure", "img", "figcaption"}
+                "a", "section", "figure", "img", "figcaption", "h4", "details", "summary", "ul", "li"}
 
 
 class _Tags(html.parser.HTMLParser):
@@ -155,7 +155,7 @@ def test_report_escapes_every_name(tmp_path: Path) -> None:
         for name, value in attrs:
             assert not name.startswith("on"), (tag, name, value)
             if name in ("src", "href"):
-                assert value.startswith(("data:image/png;base64,", "#study-")), value
+                assert value.startswith(("data:image/png;base64,", "#run-")), value
     assert "<script" not in text.lower() and "<b>" not in text
     assert "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt;" in text
     assert "run &lt;b&gt;bold&lt;i&gt; &amp; &#x27;q&#x27;" in text  # the directory name

@@ -17,6 +17,9 @@ def add_parser(sub) -> None:
     rep = sub.add_parser("report", help="one self-contained HTML report over run directories")
     rep.add_argument("dirs", nargs="+", type=path_arg("DIR"), help="run directories (each with result.h5)")
     rep.add_argument("--out", required=True, type=path_arg("--out"), help="HTML file to write")
+    rep.add_argument("--title", default=None,
+                     help="page title (default: says what the runs are, e.g. 'BUNKER PRO simulation report: "
+                          "3 runs (step-steer, pivot-turn)')")
     v = sub.add_parser("validate", help="run the paper's five validation studies into DIR/fig15 ... "
                                         "and write DIR/report.html")
     v.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
@@ -45,7 +48,7 @@ def add_parser(sub) -> None:
 def cmd_report(args) -> int:
     if args.out.is_dir():
         raise UsageError(f"--out {args.out}: is a directory; give the HTML file to write, e.g. {args.out / 'report.html'}")
-    print(write_report(args.dirs, args.out))
+    print(write_report(args.dirs, args.out, title=args.title))
     return 0
 
 

@@ -367,6 +367,11 @@ class EnergyAccount:
         return out
 
 
+def _by_side(values) -> dict[str, float]:
+    """``{"right": values[0], "left": values[1]}`` (the order of the per-side channels)."""
+    return {side: float(value) for side, value in zip(("right", "left"), values)}
+
+
 def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
     """Energy numbers of a run over the samples ``mask`` (e.g. the steady window), from its
     ``energy/...`` channels.
@@ -374,7 +379,8 @@ def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
     Keys: ``drive_work_J`` (both sides), ``distance_m`` (path length of the chassis),
     ``energy_per_metre_J_per_m``, ``cost_of_transport`` (drive work / (weight x distance), the
     motion-resistance coefficient of a steady run) [-], ``mean_drive_power_W`` and
-    ``peak_drive_power_W`` ([right, left]), ``mean_drive_torque_N_m`` ([right, left]: the
+    ``peak_drive_power_W`` ({right, left, total}; the total's peak is that of the summed power,
+    on the mean's basis), ``mean_drive_torque_N_m`` ({right, left}: the
     drive work over the sprocket's rotation relative to the chassis, the torque that did the
     work; a mean of the 10 ms torque samples aliases the element-passing oscillation, about 2 %
     at h = 2 ms, docs/energy.md; nan for a sprocket that hardly turned), ``dissipation_share``
@@ -403,9 +409,10 @@ def energy_summary(channels: dict, mask: np.ndarray, weight_N: float) -> dict:
     out = {"drive_work_J": drive, "distance_m": distance,
            "energy_per_metre_J_per_m": drive / distance if distance > 1e-6 else float("nan"),
            "cost_of_transport": drive / (weight_N * distance) if distance > 1e-6 else float("nan"),
-           "mean_drive_power_W": (side_work / (t[-1] - t[0])).tolist(),
-           "peak_drive_power_W": np.max(np.abs(power), axis=0).tolist(),
-           "mean_drive_torque_N_m": torque,
+           "mean_drive_power_W": {**_by_side(side_work / (t[-1] - t[0])), "total": drive / (t[-1] - t[0])},
+           "peak_drive_power_W": {**_by_side(np.max(np.abs(power), axis=0)),
+                                  "total": float(np.max(np.abs(power.sum(axis=1))))},
+           "mean_drive_torque_N_m": _by_side(torque),
            "dissipation_share": {name: (value / total_lost if total_lost > 0 else float("nan"))
                                  for name, value in lost.items()},
            "balance_residual_fraction": float((residual[-1] - residual[0]) / drive) if drive != 0 else float("nan")}

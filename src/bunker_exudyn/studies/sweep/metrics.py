@@ -223,7 +223,7 @@ def cost_of_transport(study: Any, result: Result) -> float:
 
 def mean_drive_power(study: Any, result: Result) -> float:
     """Mean drive power of both sprockets together, steady window. [W]"""
-    return float(sum(_energy(study, result)["mean_drive_power_W"]))
+    return float(_energy(study, result)["mean_drive_power_W"]["total"])
 
 
 def peak_drive_power(study: Any, result: Result) -> float:
