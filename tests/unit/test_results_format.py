@@ -97,28 +97,3 @@ def test_mat_export_round_trips_with_units(tmp_path):
     np.testing.assert_array_equal(mat["chassis__position_m"], r["chassis/position_m"])
     assert mat["track_left__point_position_m"].shape == (4, 3, 2, 3)
     assert str(mat["units"]["energy__drive_work_J"][0, 0][0]) == "J"
-
-
-def test_vtk_series_for_paraview(tmp_path):
-    """One VTK XML PolyData file per exported sample with a vertex per belt point (finite ones),
-    wheel centre and the chassis, and a .pvd collection with the sample times (the files were
-    read back with VTK 9's vtkXMLPolyDataReader by hand; here they are checked as XML)."""
-    import xml.etree.ElementTree as ET
-    from bunker_exudyn.studies.animation import export_vtk_series
-    n = 6
-    t = np.linspace(0.0, 0.05, n)
-    points = np.random.default_rng(0).normal(size=(n, 4, 2, 3))
-    points[:, 3, 1] = np.nan  # an element with fewer points
-    channels = {"time_s": t, "chassis/position_m": np.zeros((n, 3)), "chassis/rpy_rad": np.zeros((n, 3))}
-    for side in ("left", "right"):
-        channels[f"track_{side}/point_position_m"] = points
-        channels[f"track_{side}/point_pressure_Pa"] = np.ones((n, 4, 2))
-        channels[f"track_{side}/wheel_position_m"] = np.zeros((n, 8, 3))
-    pvd = export_vtk_series(Result(channels), tmp_path, every=2)
-    entries = ET.parse(pvd).getroot().findall("./Collection/DataSet")
-    assert [float(e.get("timestep")) for e in entries] == pytest.approx(t[::2])
-    piece = ET.parse(tmp_path / entries[0].get("file")).getroot().find("./PolyData/Piece")
-    count = 2 * (4 * 2 - 1) + 2 * 8 + 1
-    assert int(piece.get("NumberOfPoints")) == count
-    values = piece.find("./PointData/DataArray[@Name='pressure_Pa']").text.split()
-    assert len(values) == count and values.count("1") == 2 * 7

@@ -5,7 +5,9 @@ import json
 
 from bunker_exudyn.cli.common import UsageError, load_result, output_folder, path_arg, positive
 from bunker_exudyn.io.results import export_csv, export_mat
-from bunker_exudyn.studies.animation import AnimationError, animate, export_vtk_series
+from bunker_exudyn.studies.animation import AnimationError, animate
+from bunker_exudyn.studies.scene import SceneError, export_vtk_scene
+from bunker_exudyn.studies.scene_render import render_scene_animation
 from bunker_exudyn.studies.plots import FIGURE_FORMATS, FigureFormat
 from bunker_exudyn.studies.registry import figures_from_attributes, params_of, terrain_of
 
@@ -28,7 +30,8 @@ def _add_export_parser(sub) -> None:
     to.add_argument("--csv", type=path_arg("--csv"), metavar="DIR", help="folder for timeseries.csv and the per-element CSVs")
     to.add_argument("--mat", type=path_arg("--mat"), metavar="FILE", help="MATLAB .mat file to write")
     to.add_argument("--vtk", type=path_arg("--vtk"), metavar="DIR",
-                    help="folder for a ParaView time series (frame_NNNN.vtp and series.pvd)")
+                    help="folder for the 3-D scene as a ParaView time series (open DIR/series.pvd): belt elements "
+                         "with grousers, wheels, chassis, contact points and the terrain with its ruts")
     ex.add_argument("--every", type=positive("--every", 1, 100000, integer=True, closed=True), default=None,
                     help="--csv: one row every K samples (default 1); --vtk: one frame every K samples (default "
                          "10: 10 frames per simulated second); not with --mat")
@@ -45,9 +48,10 @@ def cmd_export(args) -> int:
     elif args.vtk is not None:
         output_folder("--vtk", args.vtk)
         try:
-            print(json.dumps({"files": [str(export_vtk_series(result, args.vtk, args.every or 10))]}, indent=2))
-        except AnimationError as exc:
+            pvd = export_vtk_scene(result, args.vtk, params_of(result), terrain_of(result), args.every or 10)
+        except SceneError as exc:
             raise UsageError(str(exc)) from None
+        print(json.dumps({"files": [str(pvd)], "frames": len(list(args.vtk.glob("vehicle_*.vtp")))}, indent=2))
     else:
         if args.mat.is_dir():
             raise UsageError(f"--mat {args.mat}: is a directory; give the .mat file to write")
@@ -65,14 +69,18 @@ def _add_animate_parser(sub) -> None:
                     help="simulated seconds per second of video (default 1)")
     an.add_argument("--max-frames", type=positive("--max-frames", 2, 5000, integer=True, closed=True), default=600,
                     help="frames at most (evenly thinned; default 600)")
+    an.add_argument("--view", choices=("2d", "3d"), default="2d",
+                    help="2d: side and top views (matplotlib); 3d: the rendered 3-D scene following the vehicle, "
+                         "GIF only (needs the vtk extra: pip install 'bunker-exudyn[vtk]')")
 
 
 def cmd_animate(args) -> int:
     """Write the animation of a result file; print the file as JSON."""
     result = load_result("RESULT", args.result)
+    draw = render_scene_animation if args.view == "3d" else animate
     try:
-        path = animate(result, args.out, params_of(result), terrain_of(result), args.fps, args.speed, args.max_frames)
-    except AnimationError as exc:
+        path = draw(result, args.out, params_of(result), terrain_of(result), args.fps, args.speed, args.max_frames)
+    except (AnimationError, SceneError) as exc:
         raise UsageError(str(exc)) from None
     print(json.dumps({"animation": str(path)}))
     return 0

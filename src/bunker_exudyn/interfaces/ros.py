@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from bunker_exudyn.physics.kinematics import rotation_from_rpy  # noqa: F401  (re-exported: ros.rotation_from_rpy)
 from bunker_exudyn.simulation.stepping import ImuNoise, Observation
 
 #: Frame ids (REP 105).
@@ -47,15 +48,6 @@ def quaternion_from_rpy(roll_rad: float, pitch_rad: float, yaw_rad: float) -> di
     cy, sy = math.cos(0.5 * yaw_rad), math.sin(0.5 * yaw_rad)
     return {"x": sr * cp * cy - cr * sp * sy, "y": cr * sp * cy + sr * cp * sy,
             "z": cr * cp * sy - sr * sp * cy, "w": cr * cp * cy + sr * sp * sy}
-
-
-def rotation_from_rpy(rpy_rad: np.ndarray) -> np.ndarray:
-    """Vehicle -> world rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = (float(a) for a in rpy_rad)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
 
 
 def stamp(time_s: float, offset_s: float = 0.0) -> dict[str, int]:

@@ -38,6 +38,9 @@ CHANNEL_FRAMES = {
     "chassis/rpy_rad": "roll, pitch, yaw (z-y-x) of vehicle in world", "chassis/velocity_vehicle_m_per_s": "vehicle",
     "imu/specific_force_m_per_s2": "vehicle", "imu/angular_rate_rad_per_s": "vehicle", "imu/position_m": "world",
     "ground/force_N": "world",
+    **{f"track_{side}/{leaf}": frame for side in ("left", "right") for leaf, frame in (
+        ("element_position_m", "world"), ("point_position_m", "world"), ("wheel_position_m", "world"),
+        ("element_quaternion_1", "rotation element -> world as the unit quaternion (w, x, y, z)"))},
 }
 
 
@@ -70,6 +73,8 @@ def _axis_labels(name: str, shape: tuple[int, ...]) -> list[str]:
             labels.append("side")
         elif size == 6 and leaf == "dissipated_belt_bushings_viscous_J":
             labels.append("bushing_term")
+        elif size == 4 and leaf == "element_quaternion_1":
+            labels.append("quaternion")
         else:
             labels.append(f"axis{axis}_{size}")
     return labels
@@ -82,7 +87,8 @@ AXIS_LABELS = {"xyz": ("x", "y", "z"), "rpy": ("roll", "pitch", "yaw"), "side": 
                "wheel": ("sprocket", "idler_1", "idler_2", "support_roller", "road_wheel_1", "road_wheel_2",
                          "road_wheel_3", "road_wheel_4"),
                "bushing_term": ("axial", "shear_lateral", "shear_normal", "torsion", "wrap_bending",
-                                "inplane_bending")}
+                                "inplane_bending"),
+               "quaternion": ("w", "x", "y", "z")}
 #: What the entries of the named dimensions are (the ``long_name`` of their scale).
 DIMENSION_MEANINGS = {**{dim: ", ".join(labels) for dim, labels in AXIS_LABELS.items()},
                       "element": "belt element (index)", "point": "contact point of the element (index)"}

@@ -89,6 +89,12 @@ class RigidNodeReader:
         return (self.reference_position_m + q[self.position_index],
                 rotation_from_euler_parameters(self.reference_parameters + q[self.parameter_index]))
 
+    def euler_parameters(self, mbs) -> np.ndarray:
+        """Current Euler parameters (n, 4) (e0, e1, e2, e3) = the unit quaternion (w, x, y, z)
+        of the nodes' rotations, as :meth:`read` uses them (not renormalised). [-]"""
+        q = np.asarray(mbs.systemData.GetODE2Coordinates())
+        return self.reference_parameters + q[self.parameter_index]
+
     def read_velocities(self, mbs, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Current velocities (n, 3) [m/s] and world angular velocities A G_loc(e) e_t (n, 3)
         [rad/s] of the nodes (``rotation`` from :meth:`read`)."""

@@ -124,3 +124,12 @@ def ep_local_angular_velocity(e0: float, e1: float, e2: float, e3: float, t0: fl
     return (2.0 * (-e1 * t0 + e0 * t1 + e3 * t2 - e2 * t3),
             2.0 * (-e2 * t0 - e3 * t1 + e0 * t2 + e1 * t3),
             2.0 * (-e3 * t0 + e2 * t1 - e1 * t2 + e0 * t3))
+
+
+def rotation_from_rpy(rpy_rad: np.ndarray) -> np.ndarray:
+    """Vehicle -> world rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll) of (roll, pitch, yaw) (REP 103). [-]"""
+    r, p, y = (float(a) for a in rpy_rad)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])

@@ -96,6 +96,9 @@ class Recorder:
                       np.array([mbs.GetNodeOutput(tm.wheel_nodes[w], OVT.Position) for w in WHEEL_NAMES]))
             if self.record_element_fields:
                 self._add(f"track_{side}/element_ground_force_N", forces)
+                # the elements' poses (the 3-D scene, studies/scene.py)
+                self._add(f"track_{side}/element_position_m", self.readers[side].read(mbs)[0])
+                self._add(f"track_{side}/element_quaternion_1", self.readers[side].euler_parameters(mbs))
                 for name, values in fields_.items():
                     self._add(f"track_{side}/{name}", values)
         self._add("ground/force_N", total_force)
@@ -149,12 +152,13 @@ class Recorder:
     def bytes_per_sample(self) -> int:
         """Estimated memory of one recorded sample [bytes]: about 200 numbers of chassis, IMU,
         drive, wheel and energy channels and, with element fields, per element a force and five
-        summaries and per contact point four scalars and a position; twice that, as the samples
+        summaries, a position and a quaternion, and per contact point four scalars and a
+        position; twice that, as the samples
         are held in lists and then copied into the final arrays."""
         numbers = 200
         if self.record_element_fields:
             for tm in self.model.tracks.values():
-                numbers += len(tm.element_nodes) * (8 + 7 * int(tm.points.counts.max()))
+                numbers += len(tm.element_nodes) * (15 + 7 * int(tm.points.counts.max()))
         return 2 * 8 * numbers
 
 

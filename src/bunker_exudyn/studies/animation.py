@@ -31,7 +31,7 @@ from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES, wheel_parameters
 from bunker_exudyn.params.vehicle import TRACK_SIDES
 from bunker_exudyn.schema import InputError
-from bunker_exudyn.io.safe_files import atomic_target, write_text_atomic
+from bunker_exudyn.io.safe_files import atomic_target
 
 
 
@@ -142,53 +142,3 @@ def animate(result: Result, out_path: str | Path, params, terrain=None, fps: flo
         movie.save(str(temporary), writer=writer, dpi=80)
     plt.close(fig)
     return out
-
-
-def export_vtk_series(result: Result, out_dir: str | Path, every: int = 10) -> Path:
-    """The run as a ParaView time series: ``out_dir/frame_NNNN.vtp`` (VTK XML PolyData, one point
-    per belt contact point with its ``pressure_Pa``, per wheel centre and the chassis centre of
-    mass, ``part`` 0 / 1 / 2) for every ``every``-th sample, and ``out_dir/series.pvd`` listing
-    them with their times (open the .pvd in ParaView). Returns the .pvd path."""
-    if f"track_{TRACK_SIDES[0]}/point_position_m" not in result.channels:
-        raise AnimationError("the result has no channel track_left/point_position_m (a run recorded without element fields?)")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    t = result["time_s"]
-    entries = []
-    for frame, i in enumerate(range(0, len(t), max(1, int(every)))):
-        xyz, pressure, part = [], [], []
-        for side in TRACK_SIDES:
-            pts = result[f"track_{side}/point_position_m"][i].reshape(-1, 3)
-            p = result.channels.get(f"track_{side}/point_pressure_Pa")
-            p = p[i].reshape(-1) if p is not None else np.zeros(len(pts))
-            keep = np.all(np.isfinite(pts), axis=1)
-            xyz.append(pts[keep]), pressure.append(np.nan_to_num(p[keep])), part.append(np.zeros(keep.sum()))
-            wheels = result.channels.get(f"track_{side}/wheel_position_m")
-            if wheels is not None:
-                xyz.append(wheels[i]), pressure.append(np.zeros(len(wheels[i]))), part.append(np.ones(len(wheels[i])))
-        xyz.append(result["chassis/position_m"][i][None, :]), pressure.append(np.zeros(1)), part.append(np.full(1, 2.0))
-        xyz, pressure, part = np.concatenate(xyz), np.concatenate(pressure), np.concatenate(part)
-        name = f"frame_{frame:04d}.vtp"
-        write_text_atomic(out / name, _polydata(xyz, {"pressure_Pa": pressure, "part": part}))
-        entries.append(f'    <DataSet timestep="{t[i]:.6f}" part="0" file="{name}"/>')
-    pvd = out / "series.pvd"
-    write_text_atomic(pvd, '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
-                      + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
-    return pvd
-
-
-def _polydata(points: np.ndarray, scalars: dict[str, np.ndarray]) -> str:
-    """VTK XML PolyData (ASCII) of vertices at ``points`` with point scalars."""
-    n = len(points)
-
-    def array(values, name: str = "", kind: str = "Float64", components: int = 1) -> str:
-        text = " ".join(f"{v:.9g}" for v in np.ravel(values))
-        label = f' Name="{name}"' if name else ""
-        return f'<DataArray type="{kind}"{label} NumberOfComponents="{components}" format="ascii">{text}</DataArray>'
-
-    data = "".join(array(values, name) for name, values in scalars.items())
-    return ('<?xml version="1.0"?>\n<VTKFile type="PolyData" version="0.1" byte_order="LittleEndian">\n<PolyData>\n'
-            f'<Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="0">\n'
-            f'<Points>{array(points, components=3)}</Points>\n<PointData Scalars="pressure_Pa">{data}</PointData>\n'
-            f'<Verts>{array(np.arange(n), "connectivity", "Int64")}{array(np.arange(1, n + 1), "offsets", "Int64")}</Verts>\n'
-            '</Piece>\n</PolyData>\n</VTKFile>\n')

@@ -49,10 +49,11 @@ class GroundMemory:
     peak_pressure_per_pass_Pa: np.ndarray
 
     @classmethod
-    def of(cls, result: Result) -> "GroundMemory | None":
-        """The maps of ``result``, or None for a run without memory (elastic soil)."""
-        names = ("terrain/x_m", "terrain/y_m", "terrain/permanent_sinkage_m", "terrain/max_soil_sinkage_m",
-                 "terrain/passes", "terrain/peak_pressure_per_pass_Pa")
+    def of(cls, result: Result, group: str = "terrain") -> "GroundMemory | None":
+        """The maps of ``result`` (``group``: ``terrain`` for the final state, ``terrain/snapshot_<k>``
+        for a snapshot), or None for a run without memory (elastic soil)."""
+        names = tuple(f"{group}/{leaf}" for leaf in ("x_m", "y_m", "permanent_sinkage_m", "max_soil_sinkage_m",
+                                                    "passes", "peak_pressure_per_pass_Pa"))
         if not all(name in result.channels for name in names):
             return None
         return cls(*(np.asarray(result[name], dtype=float) for name in names))
