@@ -13,7 +13,7 @@ def add_parser(sub) -> None:
     """``sweep SPEC --out DIR``: a design study, every point an independent run (resumable)."""
     s = sub.add_parser("sweep", help="design study: run every point of a sweep specification (TOML), "
                                      "tables, plots and a sensitivity ranking in DIR; resumes an interrupted sweep")
-    s.add_argument("spec", type=path_arg("SPEC"), help="sweep specification TOML (schema: bunker_exudyn.studies.sweep), or a built-in one "
+    s.add_argument("spec", type=path_arg("SPEC"), help="sweep specification TOML (format: docs/formats.md), or a built-in one "
                                                    "by name (example_grouser_height, example_suspension_lhs)")
     s.add_argument("--out", required=True, type=path_arg("--out"), help="sweep folder (ledger, points/NNNN/, tables, plots)")
     s.add_argument("--workers", type=positive("--workers", 0, 1024, integer=True, closed=True), default=None,

@@ -1,7 +1,7 @@
 """Soil parameter sets: the :class:`Soil` record and its TOML loader.
 
 Bundled files live in ``bunker_exudyn/data/soils/NAME.toml`` (repository ``src/bunker_exudyn/data/soils``).
-File format (``schema_version = 1``)::
+File format (``schema_version = 1``; the user's page with a worked example: docs/formats.md §2)::
 
     schema_version = 1
     name = "sandy_loam_paper"

@@ -1,8 +1,8 @@
 """Terrain files: reading a terrain TOML (or a soil name or file, a flat terrain of that soil) into
 one of the terrains of :mod:`bunker_exudyn.params.terrain`.
 
-Terrain files (``schema_version = 1``)
---------------------------------------
+Terrain files (``schema_version = 1``; the user's page with a worked example: docs/formats.md §1)
+---------------------------------------------------------------------------------------------
 Bundled files live in ``bunker_exudyn/data/terrains/NAME.toml`` (repository
 ``src/bunker_exudyn/data/terrains``). :func:`load_terrain` also accepts a soil name or soil TOML (a flat terrain of
 that soil) and a path to a user's terrain TOML. Keys common to all types::

@@ -7,8 +7,8 @@ executed through a :class:`concurrent.futures.Executor`: local worker processes 
 Dask distributed cluster when a scheduler address is given. An append-only ledger
 (``DIR/ledger.jsonl``) makes an interrupted sweep resume with the same command.
 
-Specification (``schema_version = 1``)
---------------------------------------
+Specification (``schema_version = 1``; the user's page with a worked example: docs/formats.md §4)
+--------------------------------------------------------------------------------------------------
 ::
 
     schema_version = 1
