@@ -650,6 +650,24 @@ def test_points_in_flight_are_reported_while_none_finishes(spec, tmp_path, monke
     assert not list((out / sweep.POINTS_DIR).glob(".*.progress"))
 
 
+def test_an_in_process_point_reports_too(spec, tmp_path, monkeypatch):
+    """Issue 35: with ``--workers 0`` a point runs inside the sweep's process (in submit); a helper
+    thread still reports where it is every RUNNING_REPORT_EVERY_S, and stops when it ends."""
+    monkeypatch.setattr(runner_module, "RUNNING_REPORT_EVERY_S", 0.1)
+    seen = []
+    sweep.run_sweep(spec, tmp_path / "out", sweep.SerialExecutor(), slots=1, runner=_slow_runner, progress=seen.append)
+    running = [p for p in seen if isinstance(p, sweep.PointsRunning)]
+    assert running and all(len(p.points) == 1 for p in running)
+    assert any(" at t = " in sweep.format_progress(p) for p in running)
+    finished = [p.point for p in seen if isinstance(p, sweep.SweepProgress)]
+    assert finished == list(range(len(spec.points)))
+    # each report names the point then running: the points in order, none after it finished
+    order = [p.points[0][0] if isinstance(p, sweep.PointsRunning) else -1 - p.point for p in seen]
+    for k, value in enumerate(order):
+        if value >= 0:
+            assert -1 - value not in order[:k], order
+
+
 def test_a_progress_note_that_is_not_one_is_ignored(tmp_path):
     final = tmp_path / "0001"
     note = tmp_path / ".0001.progress"

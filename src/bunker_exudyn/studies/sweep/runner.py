@@ -11,6 +11,7 @@ import math
 import os
 import shutil
 import socket
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
@@ -125,6 +126,30 @@ def point_progress_writer(final: Path, duration_s: float) -> Callable[[float, fl
         with contextlib.suppress(OSError):
             write_atomic(_progress_note(final), json.dumps({"t_s": t, "duration_s": duration_s, "wall_s": wall}))
     return note
+
+
+@contextlib.contextmanager
+def _reporting_while_blocked(report: Callable[[], None] | None, every_s: float):
+    """Call ``report()`` every ``every_s`` of wall time from a helper thread while the block runs.
+
+    A serial executor (``--workers 0``) runs a point inside ``submit``, so the sweep's own loop
+    cannot speak until the point ends; around ``submit`` this keeps its lines about the point in
+    flight coming. With a pool ``submit`` returns at once and nothing is reported here."""
+    if report is None:
+        yield
+        return
+    done = threading.Event()
+
+    def beat() -> None:
+        while not done.wait(every_s):
+            report()
+    thread = threading.Thread(target=beat, name="sweep-progress", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
 
 
 def read_point_progress(final: Path) -> dict[str, float] | None:
@@ -433,13 +458,23 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
                                    len(spec.points), time.perf_counter() - t0, rate * remaining if reran else math.nan,
                                    index, finished[index]["status"], float(finished[index].get("wall_time_s") or 0.0)))
 
+        def points_running(indices: list[int]) -> PointsRunning:
+            now = time.perf_counter()
+            return PointsRunning(tuple((i, read_point_progress(_point_folder(out, i, len(spec.points))),
+                                        now - submitted[i]) for i in indices))
+
+        def running(index: int) -> Callable[[], None] | None:
+            return None if progress is None else (lambda: progress(points_running([index])))
+
         try:
             while True:
                 while not stopped and len(in_flight) < slots and (index := next(todo, None)) is not None:
                     task = PointTask(index, dict(spec.base), dict(spec.points[index]), spec.metrics,
                                      spec.metric_options, str(_point_folder(out, index, len(spec.points))))
+                    submitted[index] = time.perf_counter()
                     try:
-                        in_flight[executor.submit(runner, task)] = index
+                        with _reporting_while_blocked(running(index), RUNNING_REPORT_EVERY_S):
+                            in_flight[executor.submit(runner, task)] = index
                     except (BrokenExecutor, RuntimeError) as exc:  # the pool died before this point
                         reason = f"{type(exc).__name__}: {one_line(exc)}"
                         # a broken pool is a worker that died, whichever call finds it first
@@ -448,16 +483,12 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
                                        f"the executor refused point {index} ({reason})")
                         break
                     ledger.append({"event": "running", "point": index, "time": _now()})
-                    submitted[index] = time.perf_counter()
                 if not in_flight:
                     break
                 done, _ = wait(list(in_flight), timeout=RUNNING_REPORT_EVERY_S, return_when=FIRST_COMPLETED)
                 if not done:  # nothing finished for a while: say where the points in flight are
                     if progress is not None:
-                        now = time.perf_counter()
-                        progress(PointsRunning(tuple(
-                            (i, read_point_progress(_point_folder(out, i, len(spec.points))), now - submitted[i])
-                            for i in sorted(in_flight.values()))))
+                        progress(points_running(sorted(in_flight.values())))
                     continue
                 for future in done:
                     exc = future.exception() if not future.cancelled() else None
