@@ -246,16 +246,29 @@ def _write_csv(path: Path, rows: list[dict]) -> Path:
     return write_text_atomic(path, stream.getvalue())
 
 
+def _colour_bar(fig, ax, mappable, label: str):
+    """A colour bar as tall as its map, in an axis of its own beside it (so that neither the
+    map's title nor a neighbour overlaps it)."""
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
+    return fig.colorbar(mappable, cax=make_axes_locatable(ax).append_axes("right", size="4%", pad=0.08), label=label)
+
+
+def _panel_height_in(grid: Grid, width_in: float) -> float:
+    """Height of a map panel ``width_in`` wide that shows ``grid`` at equal scale, with room for
+    its title and axis labels (at least 2.5 in, at most 7 in). [in]"""
+    return min(max(width_in * grid.ny / max(grid.nx, 1) + 1.3, 2.5), 7.0)
+
+
 def _map_panel(fig, ax, grid: Grid, values: np.ndarray, label: str, title: str, path_m=None, **kw):
     """One map on ``grid`` (NaN blank) with its colour bar (returned) and the chassis path."""
     mesh = ax.pcolormesh(grid.x_edges_m, grid.y_edges_m, np.ma.masked_invalid(values), shading="flat", **kw)
-    bar = fig.colorbar(mesh, ax=ax, label=label)
+    ax.set_aspect("equal")
+    bar = _colour_bar(fig, ax, mesh, label)
     if path_m is not None:
         ax.plot(path_m[:, 0], path_m[:, 1], "k-", lw=0.8, label="chassis path")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(title, fontsize=9)
-    ax.set_aspect("equal")
     return bar
 
 
@@ -269,7 +282,7 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
 
     files = []
     fp, path = a.footprint, a.field.path_m
-    fig, ax = plt.subplots(2, 2, figsize=(12, 9))
+    fig, ax = plt.subplots(2, 2, figsize=(12, 2 * _panel_height_in(fp.grid, 5.0) + 0.6))
     never = fp.peak_pressure_Pa <= 0
     _map_panel(fig, ax[0, 0], fp.grid, np.where(never, np.nan, fp.peak_pressure_Pa / 1e3), "kPa",
                "peak contact pressure", path)
@@ -280,7 +293,8 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
                    "rut depth = max soil sinkage (elastic soil)", path)
     else:
         _ground_panel(fig, ax[1, 1], a.ground, a.ground.permanent_sinkage_m * 1e3, "mm", "permanent rut", path)
-    fig.suptitle(f"footprint on a {fp.grid.cell_m * 100:g} cm grid")
+    fig.suptitle(f"Footprint of both tracks on a {fp.grid.cell_m * 100:g} cm grid: contact pressure, contact time "
+                 f"and rut (the line: the chassis path)")
     fig.tight_layout()
     files.append(out_dir / "footprint.png")
     save_figure(fig, files[-1], dpi=110)
@@ -339,7 +353,7 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
     norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5], cmap.N)
     kinds = [("stress_maps.png", None)] + ([("risk_maps.png", a.precompression_Pa)] if a.precompression_Pa else [])
     for name, pc in kinds:
-        fig, ax = plt.subplots(1, n, figsize=(4.5 * n, 4.2), squeeze=False)
+        fig, ax = plt.subplots(1, n, figsize=(4.5 * n, _panel_height_in(a.stress[-1].grid, 3.6) + 0.6), squeeze=False)
         for index, (axis, m) in enumerate(zip(ax[0], a.stress)):
             if pc is None:
                 _map_panel(fig, axis, m.grid, m.max_stress_Pa / 1e3, "kPa", f"max sigma_z at {m.depth_m:g} m", path)
@@ -351,8 +365,10 @@ def plot_assessment(a: CompactionAssessment, out_dir: Path) -> list[Path]:
                 bar = _map_panel(fig, axis, m.grid, risk, "risk class", f"risk at {m.depth_m:g} m ({what})", path,
                                  cmap=cmap, norm=norm)
                 bar.set_ticks(range(len(RISK_CLASSES)), labels=RISK_CLASSES)
-        fig.suptitle(f"xi = {a.xi:g}; risk low: sigma_z/sigma_pc < 0.5, moderate: < 1, high: >= 1; "
-                     f"blank: < {NEGLIGIBLE_RATIO:g}" if pc else f"xi = {a.xi:g}")
+        fig.suptitle(f"Compaction risk by depth: sigma_z / sigma_pc low < 0.5, moderate < 1, high >= 1, "
+                     f"blank < {NEGLIGIBLE_RATIO:g} (Froehlich/Soehne, xi = {a.xi:g})" if pc else
+                     f"Vertical soil stress sigma_z by depth, the maximum over the run (Froehlich/Soehne, "
+                     f"concentration factor xi = {a.xi:g})")
         fig.tight_layout()
         files.append(out_dir / name)
         save_figure(fig, files[-1], dpi=110)
@@ -370,7 +386,7 @@ def _ground_panel(fig, ax, ground: GroundMemory, values: np.ndarray, label: str,
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(title, fontsize=9)
-    fig.colorbar(image, ax=ax, label=label)
+    _colour_bar(fig, ax, image, label)
 
 
 def run_assessment(result_path: str | Path, out_dir: str | Path, xi: float = DEFAULT_XI,
