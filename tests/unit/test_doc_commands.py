@@ -7,48 +7,20 @@ against the CLI's own parser (issue 35: a documented command must not break unse
 * A synopsis (``run STUDY --out DIR [--elements N]``, ``--model reduced|full``) must name its
   command and only options that command has.
 
-What this tier does not do: run the commands (the integration tier runs each kind of command on
-short horizons; a full-length run of every documented block would take hours).
+The documented commands and python blocks also run, on short horizons:
+tests/integration/test_doc_commands_run.py.
 """
 from __future__ import annotations
 
 import argparse
 import re
-import shlex
-from pathlib import Path
 
 import pytest
 
 from bunker_exudyn import cli
 from bunker_exudyn.cli.common import UsageError
 
-ROOT = Path(__file__).resolve().parents[2]
-DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-#: A token that stands for a value the reader fills in (STUDY, DIR, RESULT.h5, figNN, W2, P, ...).
-PLACEHOLDER = re.compile(r"^(?:[A-Z][A-Z0-9_]*(?:\.\w+)?|fig[A-Z]+|[A-Z]+\d*)$")
-
-
-def _documented_commands() -> list[tuple[str, str]]:
-    """(where, command) of every command line in a code block and every inline code span."""
-    found = []
-    for path in DOCUMENTS:
-        text = path.read_text(encoding="utf-8")
-        where = str(path.relative_to(ROOT))
-        for block in re.findall(r"```[a-z]*\n(.*?)```", text, re.S):
-            for line in block.replace("\\\n", " ").splitlines():
-                line = line.strip().removeprefix("$ ")
-                if line.startswith("bunker-exudyn"):
-                    found.append((where, line))
-        for span in re.findall(r"`(bunker-exudyn(?: [^`]*)?)`", text.replace("\n", " ")):
-            found.append((where, span))
-    return found
-
-
-def _command_part(line: str) -> str:
-    """The command itself: without a trailing comment, pipe, redirection or a second command."""
-    for cut in ("  (", " #", " | ", " && ", " > ", " 2>"):
-        line = line.split(cut)[0]
-    return line.replace("\\|", "|").strip()
+from doc_blocks import arguments, documented_commands, is_synopsis, python_blocks  # tests/doc_blocks.py
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
@@ -68,18 +40,18 @@ def _target(argv: list[str]) -> tuple[argparse.ArgumentParser, list[str]]:
     return parser, rest
 
 
-COMMANDS = _documented_commands()
+COMMANDS = documented_commands()
 
 
 def test_the_docs_print_commands_of_every_kind():
-    kinds = {shlex.split(_command_part(c))[1] for _, c in COMMANDS if len(shlex.split(_command_part(c))) > 1}
+    kinds = {arguments(c)[0] for _, c in COMMANDS if arguments(c)}
     assert len(COMMANDS) > 40
     assert {"run", "sweep", "validate", "report", "compaction", "export", "export-fmu", "rig"} <= kinds
 
 
 @pytest.mark.parametrize("where, line", COMMANDS, ids=[f"{w}:{c[:60]}" for w, c in COMMANDS])
 def test_a_documented_command_is_one_the_cli_takes(where, line):
-    argv = shlex.split(_command_part(line))[1:]
+    argv = arguments(line)
     if argv in ([], ["--version"], ["COMMAND", "--help"]):
         return  # the program's own switches
     assert argv[0] in _subparsers(cli.build_parser()), f"{where}: {line!r}: no command {argv[0]!r}"
@@ -87,8 +59,7 @@ def test_a_documented_command_is_one_the_cli_takes(where, line):
     flags = set(re.findall(r"--[A-Za-z][A-Za-z0-9-]*", " ".join(rest)))  # also inside [--x N] and a|b
     unknown = sorted(flags - _options(parser))
     assert not unknown, f"{where}: {line!r} names options {unknown} that the command does not have"
-    synopsis = any(ch in line for ch in "[|") or "..." in line or any(PLACEHOLDER.match(t) for t in argv)
-    if synopsis:
+    if is_synopsis(line):
         return
     try:
         cli.build_parser().parse_args(argv)
@@ -97,12 +68,7 @@ def test_a_documented_command_is_one_the_cli_takes(where, line):
         assert "the following arguments are required" in str(exc), f"{where}: {line!r}: {exc}"
 
 
-def _python_blocks() -> list[tuple[str, str]]:
-    return [(str(path.relative_to(ROOT)), block) for path in DOCUMENTS
-            for block in re.findall(r"```python\n(.*?)```", path.read_text(encoding="utf-8"), re.S)]
-
-
-PYTHON_BLOCKS = _python_blocks()
+PYTHON_BLOCKS = python_blocks()
 
 
 @pytest.mark.parametrize("where, block", PYTHON_BLOCKS, ids=[f"{w}:{k}" for k, (w, _) in enumerate(PYTHON_BLOCKS)])
