@@ -20,3 +20,15 @@ def test_tutorial_notebook_runs(tmp_path, monkeypatch, capsys):
     assert out.startswith("completed")
     assert "drive work" in out and "belt_bushings" in out
     assert (tmp_path / "results" / "tutorial" / "manoeuvre.png").is_file()
+
+
+def test_tutorial_is_stored_with_its_outputs():
+    """A reader on GitHub sees what each cell prints (issue 35): every code cell that prints has
+    its output stored, from an execution of the cells in order (execution counts 1, 2, ...)."""
+    notebook = json.loads(NOTEBOOK.read_text(encoding="utf-8"))
+    cells = [cell for cell in notebook["cells"] if cell["cell_type"] == "code"]
+    assert [cell["execution_count"] for cell in cells] == list(range(1, len(cells) + 1))
+    printing = [cell for cell in cells if "print(" in "".join(cell["source"])]
+    assert printing and all(cell["outputs"] for cell in printing)
+    first = "".join(printing[0]["outputs"][0]["text"])
+    assert first.startswith("completed")
