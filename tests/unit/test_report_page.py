@@ -55,7 +55,7 @@ def test_page_reads_as_a_report(tmp_path):
     assert "the steady window starts before the command&#x27;s last change" in page
     # where the drive work goes, largest first, tiny shares named below the table
     assert page.index(">terrain shear<") < page.index(">belt bushings<")
-    assert "each below 0.0500 %: bulldozing" in page
+    assert "each below 0.05 %: bulldozing" in page
     # the raw tables are folded away, after the figures
     assert page.index("<details>") > page.index("<h3>Figures</h3>")
     assert page.count("<details>") == 3 and page.count("<img") == 4

@@ -333,7 +333,7 @@ def dissipation_table(summary: dict) -> str:
     header = "".join(f"<th>{_e(k.replace('_', ' '))}</th>" for k, _ in items)
     cells = "".join(f'<td class="num">{_e(quantity(v, "%", 100.0))}</td>' for _, v in items)
     small = [k.replace("_", " ") for k, v in share.items() if _is_number(v) and abs(v) < SMALLEST_SHARE]
-    note = (f'<p class="note">each below {_e(quantity(SMALLEST_SHARE, "%", 100.0))}: {_e(", ".join(small))}</p>'
+    note = (f'<p class="note">each below {100.0 * SMALLEST_SHARE:g} %: {_e(", ".join(small))}</p>'
             if small else "")
     return ("<h3>Where the drive work goes (steady window)</h3>"
             f"<table><tr>{header}</tr><tr>{cells}</tr></table>{note}")
