@@ -65,3 +65,19 @@ def test_run_stopped_early_keeps_its_results(tmp_path, capsys):
         assert "wall-time limit" in f.attrs["status"]
         t = f["time_s"][()]
         assert len(t) > 0 and t[0] < 0.0  # settling samples kept, at negative result time
+
+
+def test_set_a_soil_field_on_the_command_line(tmp_path, capsys):
+    """Issue 32: ``--set soil.<field>=value`` changes the terrain's soil; the result records the
+    soil's numbers (attribute ``soil_parameters``); a field the soil lacks exits 2 in one line."""
+    out = tmp_path / "run"
+    assert main(["run", "rest", "--terrain", "sandy_loam_paper", "--set", "soil.k_phi_N_per_m_n2=2.0e6",
+                 "--duration", "0.05", "--settle-s", "0.05", "--out", str(out), "--quiet"]) == 0
+    with h5py.File(out / "result.h5") as f:
+        soils = json.loads(f.attrs["soil_parameters"])
+    assert soils["sandy_loam_paper"]["k_phi_N_per_m_n2"] == 2.0e6
+    assert soils["sandy_loam_paper"]["k_c_N_per_m_n1"] == 52530.0  # the others are the soil file's
+    capsys.readouterr()
+    assert main(["run", "rest", "--terrain", "sandy_loam_paper", "--set", "soil.kphi=1", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and "soil.kphi: not a soil field" in err and "\n" not in err

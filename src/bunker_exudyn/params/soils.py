@@ -43,7 +43,7 @@ import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, get_type_hints
 
 from bunker_exudyn.schema import (
     InputError, Range, as_float, checked_number, did_you_mean, is_bare_name, is_file, read_utf8, short)
@@ -455,3 +455,25 @@ def load_soil(name_or_path: str | os.PathLike[str]) -> Soil:
         origin = str(path)
         text = read_utf8(path, origin, "soil file", _fail)
     return soil_from_mapping(_parse_toml(text, origin), origin)
+
+
+def soil_value_fields() -> tuple[str, ...]:
+    """The numeric fields of :class:`Soil`, the ``<field>`` of a ``soil.<field>`` override (of
+    ``--set`` and of a sweep). [-]"""
+    hints = get_type_hints(Soil)
+    return tuple(f.name for f in dataclasses.fields(Soil) if hints[f.name] is float)
+
+
+def soil_overrides(overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``soil.<field>`` entries of dotted-path overrides, as field -> value; a SoilError (one
+    line, with the allowed fields) for a ``soil.`` path that names no soil field."""
+    fields = soil_value_fields()
+    out = {}
+    for path, value in overrides.items():
+        if not path.startswith("soil."):
+            continue
+        name = path[len("soil."):]
+        if name not in fields:
+            raise SoilError(f"--set {path}: not a soil field{did_you_mean(name, fields)}")
+        out[name] = value
+    return out

@@ -19,6 +19,8 @@ from typing import Any, Mapping
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.vehicle import Pose
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, load_profile
+from bunker_exudyn.params.soils import soil_overrides
+from bunker_exudyn.params.terrain import with_soil_values
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.physics.soil_memory import MemorySettings
@@ -106,7 +108,8 @@ class RunOptions:
         paper's model, the default) or ``physical`` (docs/modelling.md), applied to the vehicle
         parameters before the overrides.
     overrides : tuple of str
-        ``PATH=VALUE`` parameter overrides, as ``--set``.
+        ``PATH=VALUE`` parameter overrides, as ``--set``: a vehicle parameter path, or
+        ``soil.<field>`` for the terrain's soil (every soil of a gridded terrain).
     terrain : str or None
         Built-in terrain or soil name, or a TOML path (default: the study's, else linoleum).
     inputs : str or None
@@ -199,8 +202,19 @@ class RunOptions:
 
     def vehicle(self) -> VehicleParameters:
         """The vehicle parameters: the file (or the built-in set) with the profile, then the
+        overrides applied (all but the ``soil.<field>`` ones, :meth:`soil_values`)."""
+        vehicle = {k: v for k, v in parse_overrides(list(self.overrides)).items() if not k.startswith("soil.")}
+        return load_vehicle(self.params).with_profile(self.profile).replace_values(vehicle)
+
+    def soil_values(self) -> dict[str, Any]:
+        """The ``soil.<field>=value`` overrides as field -> value (SoilError for a field the soil
+        does not have): applied to every soil of the terrain (``params.terrain.with_soil_values``)."""
+        return soil_overrides(parse_overrides(list(self.overrides)))
+
+    def world(self, default: str | None = None):
+        """The terrain: ``terrain`` (else ``default``, else the indoor floor) with the soil
         overrides applied."""
-        return load_vehicle(self.params).with_profile(self.profile).replace_values(parse_overrides(list(self.overrides)))
+        return with_soil_values(load_terrain(self.terrain or default or DEFAULT_INDOOR_SOIL), self.soil_values())
 
     def solver(self) -> SolverSettings:
         """Solver settings: the defaults, with the profile's (``[solver]`` of its file) and
@@ -230,7 +244,7 @@ def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProf
     """A Study of ``inputs`` [rad/s] for ``duration_s`` [s] with the vehicle, terrain, pose, solver
     and settling of ``options``; ``terrain``, ``params`` and ``pose`` are the study's own defaults."""
     params = options.vehicle() if params is None else params
-    world = load_terrain(options.terrain or terrain or DEFAULT_INDOOR_SOIL)
+    world = options.world(terrain)
     pose = options.pose() if pose is None else pose
     settle = default_settle_s(world, pose) if options.settle_s is None else options.settle_s
     return Study(name=name, params=params, terrain=world, inputs=inputs, duration_s=float(duration_s),

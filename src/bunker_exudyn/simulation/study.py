@@ -20,6 +20,7 @@ from bunker_exudyn.io.results import Result, provenance, source_sha256
 from bunker_exudyn.jit import kernels_cached
 from bunker_exudyn.model.contact_manager import node_planes
 from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.params.soils import soil_value_fields
 from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.physics.element_contact import terrain_soils
 from bunker_exudyn.physics.soil_memory import MemorySettings, SoilMemory
@@ -232,6 +233,7 @@ class Study:
             "vehicle_parameter_overrides": self.params.overrides_json,
             "terrain": terrain_identity(self.terrain)[0],
             "soil": terrain_identity(self.terrain)[1],
+            "soil_parameters": soil_parameters(self.terrain),
             "inputs_source": self.inputs.source,
             "inputs_sha256": hashlib.sha256(np.ascontiguousarray(np.stack(
                 [self.inputs.time_s, self.inputs.right_rad_per_s, self.inputs.left_rad_per_s])).tobytes()).hexdigest(),
@@ -285,6 +287,14 @@ def ground_memory(terrain, pose: Pose, settings: MemorySettings, study: str, set
         raise StudyError(str(exc)) from None
     memory.snapshot_due_s = sorted(settle_s + t for t in settings.snapshot_times_s)
     return memory
+
+
+def soil_parameters(terrain) -> dict[str, dict[str, float]]:
+    """The numbers of the terrain's soils by name (a ``--set soil.<field>=...`` included), the
+    result attribute ``soil_parameters``. [units in the field names]"""
+    soils = list(getattr(terrain, "soils", ()) or ()) + [getattr(terrain, "default_soil", None) or
+                                                         getattr(terrain, "soil", None)]
+    return {soil.name: {name: getattr(soil, name) for name in soil_value_fields()} for soil in soils if soil is not None}
 
 
 def terrain_identity(terrain) -> tuple[str, str]:

@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
-from bunker_exudyn.params.soils import Soil, SoilError
-from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.params.soils import SoilError, soil_value_fields
+from bunker_exudyn.params.terrain import TerrainError, with_soil_values
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
 from bunker_exudyn.schema import InputError, Range, is_bare_name, is_number, one_line, read_input, suggestion
@@ -65,7 +65,7 @@ _VARY_KEYS = ("path", "values", "range", "count", "scale")
 
 _INDEXED = re.compile(r"^(?P<path>[A-Za-z0-9_.]+)\[(?P<index>\d+)\]$")
 
-_SOIL_FIELDS = tuple(f.name for f in dataclasses.fields(Soil) if get_type_hints(Soil)[f.name] is float)
+_SOIL_FIELDS = soil_value_fields()
 
 
 def _fail(file: str, field: str, message: str) -> SweepError:
@@ -146,31 +146,9 @@ def apply_vehicle_overrides(params: VehicleParameters, overrides: Mapping[str, A
     return params
 
 
-def apply_soil_overrides(terrain: Any, overrides: Mapping[str, float]) -> Any:
-    """Terrain whose soil (every soil of a gridded terrain) has the given field values.
-
-    Parameters
-    ----------
-    terrain : terrain object
-        A terrain of :mod:`bunker_exudyn.params.terrain`.
-    overrides : Mapping
-        Soil field -> value, e.g. ``{"k_phi_N_per_m_n2": 1e6}``. [units of the fields]
-
-    Raises
-    ------
-    SoilError
-        A value outside the soil's allowed range (one line).
-    """
-    if not overrides:
-        return terrain
-
-    def vary(soil: Soil) -> Soil:
-        return dataclasses.replace(soil, **overrides)
-
-    if hasattr(terrain, "soils"):
-        return dataclasses.replace(terrain, soils=tuple(vary(s) for s in terrain.soils),
-                                   default_soil=vary(terrain.default_soil))
-    return dataclasses.replace(terrain, soil=vary(terrain.soil))
+#: A terrain with the sweep's ``soil.<field>`` values (params.terrain.with_soil_values, shared
+#: with ``--set soil.<field>=...``).
+apply_soil_overrides = with_soil_values
 
 
 @dataclasses.dataclass(frozen=True)
