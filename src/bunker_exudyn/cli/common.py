@@ -80,6 +80,12 @@ def run_option(flag: str, name: str):
     return parse
 
 
+def option_range(name: str) -> str:
+    """The allowed range of run option ``name`` as help texts print it (from its one declaration
+    in :data:`~bunker_exudyn.simulation.options.RUN_OPTION_FIELDS`), e.g. ``[1e-05, 0.01] s``."""
+    return RUN_OPTION_FIELDS[name].allowed.text()
+
+
 def run_options(args: argparse.Namespace) -> RunOptions:
     """The run options of parsed ``run``-like arguments (the only place that reads them for a Study)."""
     return RunOptions.from_mapping(vars(args))

@@ -17,6 +17,7 @@ from bunker_exudyn.studies import identification as ident
 from bunker_exudyn.studies.agreement import lowpass_min_samples
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 from bunker_exudyn.io.safe_files import write_text_atomic
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 
 def add_parser(sub) -> None:
@@ -30,8 +31,8 @@ def add_parser(sub) -> None:
     i.add_argument("--validate", nargs="+", type=path_arg("--validate"), default=[],
                    help="result files of other full-model runs (e.g. fig15/result.h5) to validate on: TIC "
                         "of forward speed and yaw rate and the speed ratio")
-    i.add_argument("--elements", type=run_option("--elements", "elements"), default=80,
-                   help="belt elements per track of the identification run (default 80)")
+    i.add_argument("--elements", type=run_option("--elements", "elements"), default=DEFAULT_ELEMENTS_PER_TRACK,
+                   help=f"belt elements per track of the identification run (default {DEFAULT_ELEMENTS_PER_TRACK})")
     i.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -70,7 +71,7 @@ def command(args) -> int:
         names = [str(run_dir / "result.h5")]
     params = load_vehicle(None)
     mass = float(runs[0].attributes.get("total_mass_kg", 180.0))
-    radius = effective_rolling_radius(params, layout_track(params, int(runs[0].attributes.get("elements_per_track", 80))))
+    radius = effective_rolling_radius(params, layout_track(params, int(runs[0].attributes.get("elements_per_track", DEFAULT_ELEMENTS_PER_TRACK))))
     initial = ident.initial_parameters(mass, radius, params.chassis.track_gauge_m, str(args.terrain),
                                        params.environment.gravity_m_per_s2, params.drive.speed_filter_cutoff_Hz)
     outcome = ident.fit_reduced_model(runs, initial)

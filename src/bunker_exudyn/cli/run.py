@@ -9,8 +9,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, output_folder, path_arg, positive, progress_printer,
-    run_option, run_options, settle_cache, write_or_rescue)
+    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, option_range, output_folder, path_arg, positive,
+    progress_printer, run_option, run_options, settle_cache, write_or_rescue)
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
@@ -26,6 +26,8 @@ from bunker_exudyn.simulation.study import ground_remembers
 from bunker_exudyn.studies import tracking
 from bunker_exudyn.studies.registry import STUDY_NAMES, make_study, summarise, write_outputs
 from bunker_exudyn.studies.validation import load_reference
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
+from bunker_exudyn.simulation.solver import SolverSettings
 
 
 def add_parser(sub) -> None:
@@ -35,8 +37,8 @@ def add_parser(sub) -> None:
     r.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
     r.add_argument("--inputs", type=path_arg("--inputs"), help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
     r.add_argument("--duration", type=run_option("--duration", "duration"), help="simulated time after settling [s]")
-    r.add_argument("--elements", type=run_option("--elements", "elements"), default=80,
-                   help="belt elements per track (default 80)")
+    r.add_argument("--elements", type=run_option("--elements", "elements"), default=DEFAULT_ELEMENTS_PER_TRACK,
+                   help=f"belt elements per track, {option_range('elements')} (default {DEFAULT_ELEMENTS_PER_TRACK})")
     r.add_argument("--sprocket-speed-rad-per-s", type=run_option("--sprocket-speed-rad-per-s", "sprocket_speed_rad_per_s"),
                    default=10.0, help=f"straight: both sprockets [rad/s] (default 10; |W| <= {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g})")
     r.add_argument("--v-m-per-s", type=run_option("--v-m-per-s", "v_m_per_s"), default=None,
@@ -75,13 +77,15 @@ def add_parser(sub) -> None:
     r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override one parameter by its dotted path, e.g. --set belt.grouser_height_m=0.01 (repeatable)")
     r.add_argument("--step-s", type=run_option("--step-s", "step_s"), default=None,
-                   help="solver time step, 1e-5 to 0.01 [s]")
+                   help=f"solver time step {option_range('step_s')} (default {SolverSettings().step_s:g} s)")
     r.add_argument("--newton-tolerance", type=run_option("--newton-tolerance", "newton_tolerance"), default=None,
-                   help="Newton relative tolerance, 1e-10 to 0.01 (default 1e-4; 1e-6 makes the drive torque and "
+                   help=f"Newton relative tolerance {option_range('newton_tolerance')} (default "
+                        f"{SolverSettings().newton_relative_tolerance:g}; 1e-6 makes the drive torque and "
                         "power independent of the step to 1.5 %%, at 40-75 %% more CPU: docs/energy.md)")
     r.add_argument("--newton-acceleration", type=run_option("--newton-acceleration", "newton_acceleration"),
                    default=None, metavar="M",
-                   help="Anderson acceleration of the Newton iteration over the last M increments, 0 to 20 "
+                   help=f"Anderson acceleration of the Newton iteration over the last M increments, "
+                        f"{option_range('newton_acceleration')} "
                         "(default 0: off; 3 takes 11-16 %% less CPU for the same answers: docs/performance.md)")
     r.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
     r.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,

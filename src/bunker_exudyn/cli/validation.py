@@ -10,6 +10,7 @@ from bunker_exudyn.cli.common import (
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.studies.report import run_validation, write_report
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 
 def add_parser(sub) -> None:
@@ -27,8 +28,8 @@ def add_parser(sub) -> None:
                    help="factor on each study's duration after its first command (default 1 = the paper's)")
     v.add_argument("--duration", type=run_option("--duration", "duration"), default=None,
                    help="one duration for every study [s] (smoke runs; overrides --duration-scale)")
-    v.add_argument("--elements", type=run_option("--elements", "elements"), default=80,
-                   help="belt elements per track (default 80)")
+    v.add_argument("--elements", type=run_option("--elements", "elements"), default=DEFAULT_ELEMENTS_PER_TRACK,
+                   help=f"belt elements per track (default {DEFAULT_ELEMENTS_PER_TRACK})")
     v.add_argument("--lead-in-s", type=run_option("--lead-in-s", "lead_in_s"), default=None,
                    help="standstill before the first command [s] (default: the paper's, 3-4.6 s)")
     v.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")

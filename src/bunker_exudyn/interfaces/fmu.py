@@ -47,6 +47,7 @@ from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stepping import Observation, Simulation
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 
 
@@ -108,7 +109,7 @@ class BunkerFmuSlave(Fmi2Slave):
         self.profile = self.default_profile
         self.start_x_m = self.start_y_m = self.start_yaw_rad = 0.0
         self.sprocket_command = False
-        self.elements, self.settle_s = 80, 0.0
+        self.elements, self.settle_s = DEFAULT_ELEMENTS_PER_TRACK, 0.0
         self.sim: Simulation | ReducedSimulation | None = None
         self._values = {name: 0.0 for name, _, _ in OUTPUTS}
         self._inputs = {name: 0.0 for name, _ in INPUTS}

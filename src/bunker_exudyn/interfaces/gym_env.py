@@ -57,6 +57,7 @@ from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stepping import ImuNoise, Observation, Simulation
 from bunker_exudyn.studies.tracking import Path2D, PurePursuit, builtin_path, default_time_limit_s, draw_path_view
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 #: Registered environment ids.
 REDUCED_ID, FULL_ID = "BunkerExudyn/Reduced-v0", "BunkerExudyn/Full-v0"
@@ -126,9 +127,10 @@ class BunkerEnv(gymnasium.Env):
     max_cross_track_error_m : float
         Termination when the vehicle is this far from the path. [m]
     render_mode : "rgb_array" or None
-    elements, settle_s, step_s, settle_cache :
-        Full model only: elements per track, settling time [s], solver step [s] and the folder of
-        settled states (default: a temporary folder removed by :meth:`close`).
+    elements, settle_s, step_s, newton_tolerance, settle_cache :
+        Full model only: elements per track, settling time [s], solver step [s], Newton relative
+        tolerance (None: the solver's defaults) and the folder of settled states (default: a
+        temporary folder removed by :meth:`close`).
     profile : str
         Full model only: the model profile, ``authors`` (default) or ``physical``
         (docs/modelling.md).
@@ -140,8 +142,9 @@ class BunkerEnv(gymnasium.Env):
                  action_type: str = "twist", control_period_s: float = 0.05, ground_truth: bool = True,
                  reward: Callable[[dict, dict, np.ndarray, "BunkerEnv"], float] | None = None,
                  imu_noise: ImuNoise = ImuNoise(), max_episode_s: float | None = None,
-                 max_cross_track_error_m: float = 1.0, render_mode: str | None = None, elements: int = 80,
-                 settle_s: float | None = None, step_s: float | None = None,
+                 max_cross_track_error_m: float = 1.0, render_mode: str | None = None,
+                 elements: int = DEFAULT_ELEMENTS_PER_TRACK,
+                 settle_s: float | None = None, step_s: float | None = None, newton_tolerance: float | None = None,
                  settle_cache: str | Path | None = None, profile: str = DEFAULT_PROFILE) -> None:
         if model not in MODELS:
             raise ValueError(f"BunkerEnv: model must be one of {', '.join(MODELS)} (got {model!r})")
@@ -174,7 +177,8 @@ class BunkerEnv(gymnasium.Env):
             RUN_OPTION_FIELDS["profile"].check(profile)
         except ValueError as exc:
             raise ValueError(f"BunkerEnv: profile {exc}") from None
-        self._full_options = {"elements": elements, "settle_s": settle_s, "step_s": step_s, "profile": profile}
+        self._full_options = {"elements": elements, "settle_s": settle_s, "step_s": step_s,
+                              "newton_tolerance": newton_tolerance, "profile": profile}
         # the environment's own settle cache: a private folder made when the first full-model
         # episode needs it and removed by close() or, if close() is never called, when the
         # environment is collected (weakref.finalize), so that no folder is left behind
@@ -216,6 +220,7 @@ class BunkerEnv(gymnasium.Env):
         o = self._full_options
         return Simulation.create(terrain=self.terrain, elements=o["elements"], profile=o["profile"], x_m=pose[0], y_m=pose[1],
                                  yaw_deg=math.degrees(pose[2]), settle_s=o["settle_s"], step_s=o["step_s"],
+                                 newton_tolerance=o["newton_tolerance"],
                                  imu_noise=noise, settle_cache=SettleCache(self._settle_cache_dir()))
 
     def _settle_cache_dir(self) -> Path:

@@ -34,6 +34,10 @@ from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION, law_vecto
 #: compiled Exudyn object (the default), or one Exudyn connector per bushing, pair and element
 #: calling the same compiled laws (the slow reference of bench/ and the tests).
 FORCE_PATHS = ("compiled", "connectors")
+#: Belt elements per track unless a run says otherwise: the paper's N = 80 (Sec. 2.2). Every
+#: front door (CLI, RunOptions, Study, the stepping API, Gymnasium, the FMU, the validation suite)
+#: takes its default from here; tests/unit/test_front_door_defaults.py holds them to it. [-]
+DEFAULT_ELEMENTS_PER_TRACK = 80
 _HIDDEN = {"show": False, "drawSize": -1.0, "color": [-1.0, -1.0, -1.0, -1.0]}
 LINK_NAMES = ("sprocket_arm", "idler_rocker", "front_arm", "rear_arm", "front_bogie", "rear_bogie")
 
@@ -142,7 +146,7 @@ class VehicleBuilder:
         Exudyn connectors (``"connectors"``, the slow reference); both call the same laws.
     """
 
-    def __init__(self, params: VehicleParameters, elements_per_track: int = 80,
+    def __init__(self, params: VehicleParameters, elements_per_track: int = DEFAULT_ELEMENTS_PER_TRACK,
                  pretension_N: float | None = None, force_path: str = "compiled") -> None:
         if force_path not in FORCE_PATHS:
             raise ValueError(f"force_path must be one of {FORCE_PATHS}, got {force_path!r}")

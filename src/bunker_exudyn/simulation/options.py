@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
-from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK, Pose
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, load_profile
 from bunker_exudyn.params.soils import soil_overrides
 from bunker_exudyn.params.terrain import with_soil_values
@@ -153,7 +153,7 @@ class RunOptions:
     terrain: str | None = None
     inputs: str | None = None
     duration: float | None = None
-    elements: int = 80
+    elements: int = DEFAULT_ELEMENTS_PER_TRACK
     settle_s: float | None = None
     step_s: float | None = None
     newton_tolerance: float | None = None

@@ -10,7 +10,7 @@ import exudyn as exu
 import numpy as np
 
 from bunker_exudyn.model.contact_manager import ContactManager, NonFiniteTerrain
-from bunker_exudyn.model.vehicle import Pose, VehicleBuilder, VehicleModel
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK, Pose, VehicleBuilder, VehicleModel
 from bunker_exudyn.physics.motor import MotorEnvelope, anti_windup_offset
 from bunker_exudyn.simulation.drive_filter import FilteredSpeeds
 from bunker_exudyn.simulation.energy import EnergyAccount
@@ -114,7 +114,8 @@ class WheelBearings:
             mbs.SetObjectParameter(connector, "torque", bearing_drag_torque(drag, speed))
 
 
-def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int = 80, pose: Pose = Pose(),
+def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int = DEFAULT_ELEMENTS_PER_TRACK,
+                pose: Pose = Pose(),
                 pretension_N: float | None = None, force_path: str = "compiled", soil_memory=None):
     """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``
     (``force_path``: see :class:`VehicleBuilder`; ``soil_memory``: the ground's

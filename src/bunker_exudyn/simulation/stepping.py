@@ -39,6 +39,7 @@ from bunker_exudyn.simulation.settling import SettleCache, plan_settling
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.study import (
     Study, drop_settling, ground_memory, rest_inputs, shift_status, terrain_maps)
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 #: Shortest hold of a command :meth:`SteppingSimulation.step` takes: the simulation time is kept
 #: to 1 ps, and a hold shorter than that rounds to no step at all, which the solver took as a
@@ -366,9 +367,10 @@ class Simulation(SteppingSimulation):
             raise SimulationDiverged(self.time_s, f"during settling: {self.diverged}")
 
     @classmethod
-    def create(cls, terrain: str | None = None, params: str | None = None, elements: int = 80,
+    def create(cls, terrain: str | None = None, params: str | None = None, elements: int = DEFAULT_ELEMENTS_PER_TRACK,
                profile: str = DEFAULT_PROFILE, overrides: list[str] | None = None, x_m: float = 0.0, y_m: float = 0.0, yaw_deg: float = 0.0,
-               settle_s: float | None = None, step_s: float | None = None, record_element_fields: bool = False,
+               settle_s: float | None = None, step_s: float | None = None, newton_tolerance: float | None = None,
+               record_element_fields: bool = False,
                imu_noise: ImuNoise = ImuNoise(), max_wall_s: float | None = None,
                settle_cache: SettleCache | None = None,
                customise: Callable[[Any, VehicleModel], None] | None = None) -> "Simulation":
@@ -377,12 +379,15 @@ class Simulation(SteppingSimulation):
         ``terrain`` is a built-in terrain or soil name or a TOML path (default linoleum),
         ``params`` a vehicle TOML (default built-in), ``profile`` the model profile
         (``authors`` or ``physical``, as ``--profile``), ``overrides`` ``PATH=VALUE`` strings like
-        ``--set`` (applied on top of the profile). Per-element ground fields are not recorded unless asked (they dominate the
-        result size and the Python cost of sampling).
+        ``--set`` (applied on top of the profile; ``soil.<field>=value`` sets the terrain's soil),
+        ``step_s`` and ``newton_tolerance`` the solver's step [s] and Newton relative tolerance
+        (None: the defaults, as the CLI's). Per-element ground fields are not recorded unless
+        asked (they dominate the result size and the Python cost of sampling).
         """
         options = RunOptions(terrain=terrain, params=params, elements=elements,
                              profile=RUN_OPTION_FIELDS["profile"].check(profile), overrides=tuple(overrides or ()),
-                             x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s, duration=1.0)
+                             x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s,
+                             newton_tolerance=newton_tolerance, duration=1.0)
         study = replace(manoeuvre_study("rest", options), name="closed-loop", description="controller in the loop",
                         record_element_fields=record_element_fields)
         return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)

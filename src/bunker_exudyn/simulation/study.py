@@ -19,7 +19,7 @@ import numpy as np
 from bunker_exudyn.io.results import Result, provenance, source_sha256
 from bunker_exudyn.jit import kernels_cached
 from bunker_exudyn.model.contact_manager import node_planes
-from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK, Pose
 from bunker_exudyn.params.soils import soil_value_fields
 from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.physics.element_contact import terrain_soils
@@ -83,7 +83,7 @@ class Study:
     terrain: object
     inputs: SprocketSpeedProfile
     duration_s: float
-    elements_per_track: int = 80
+    elements_per_track: int = DEFAULT_ELEMENTS_PER_TRACK
     solver: SolverSettings = SolverSettings()
     settle_s: float = DEFAULT_SETTLE_S
     pose: Pose = Pose()

@@ -24,6 +24,7 @@ from bunker_exudyn.studies import identification, plots, validation
 from bunker_exudyn.studies.agreement import ReferenceData
 from bunker_exudyn.studies.locomotion import locomotion_summary
 from bunker_exudyn.io.safe_files import write_text_atomic
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 STUDY_NAMES = MANOEUVRES + ("identification",) + validation.CASE_NAMES
 
@@ -226,7 +227,7 @@ def figures_from_attributes(result: Result, out_dir: str | Path,
     summary = json.loads(a["summary"]) if isinstance(a.get("summary"), str) else {}
     radius = summary.get("model_rolling_radius_m")
     if radius is None:
-        radius = effective_rolling_radius(params, layout_track(params, int(a.get("elements_per_track", 80))))
+        radius = effective_rolling_radius(params, layout_track(params, int(a.get("elements_per_track", DEFAULT_ELEMENTS_PER_TRACK))))
     terrain_name = str(a.get("terrain", "unknown terrain"))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -30,6 +30,7 @@ from bunker_exudyn.studies import validation
 from bunker_exudyn.studies.registry import figures_from_attributes, make_study, summarise, write_outputs
 from bunker_exudyn.studies.report_page import render_report
 from bunker_exudyn.io.safe_files import write_text_atomic
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 #: Figures in the order the report shows them; any other PNG of a run directory follows. [-]
 FIGURE_ORDER = ("manoeuvre.png", "fig19.png", "fig21.png", "drive_slip_sinkage.png", "sprocket_speeds.png",
@@ -145,7 +146,7 @@ def write_report(directories: Iterable[str | Path], out: str | Path, title: str 
 # the suite
 # --------------------------------------------------------------------------------------------
 def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s: float | None = None,
-                   elements: int = 80, lead_in_s: float | None = None, settle_s: float | None = None,
+                   elements: int = DEFAULT_ELEMENTS_PER_TRACK, lead_in_s: float | None = None, settle_s: float | None = None,
                    inputs_dir: str | Path | None = None, reference_dir: str | Path | None = None,
                    max_wall_s: float | None = None,
                    progress_factory: Callable | None = None, log: Callable[[str], None] | None = None,
