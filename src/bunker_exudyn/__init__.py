@@ -6,18 +6,41 @@ for agricultural applications", Comput. Electron. Agric. 230 (2025) 109921.
 Layers (each imports only from the ones before it): ``jit`` and ``params``/``io`` (the floor),
 ``physics``, ``model``, ``simulation``, ``studies``, ``cli``. docs/structure.md has the map.
 
-At the root: :func:`load` (a result file as an xarray DataTree; the ``xarray`` extra) and
-:func:`to_dataframe` (its time series as a pandas DataFrame), from
-:mod:`bunker_exudyn.io.datasets`, imported when first used.
+The face at the root (``import bunker_exudyn as bx``), each name imported when first used so that
+``import bunker_exudyn`` stays light (:data:`FACE` says where each lives):
+
+* running: ``bx.Simulation`` (the stepping API; ``bx.Simulation.create(terrain=..., ...)``),
+  ``bx.ImuNoise``, ``bx.make_study(name, bx.RunOptions(...))`` and ``bx.STUDY_NAMES`` (the
+  named studies), ``bx.Study``, ``bx.SolverSettings``, ``bx.SettleCache``;
+* parameters: ``bx.load_vehicle``, ``bx.load_terrain``, ``bx.load_soil``;
+* results: ``bx.Result`` (``Result.from_hdf5``), ``bx.load`` (a result file as an xarray
+  DataTree; the ``xarray`` extra) and ``bx.to_dataframe`` (its time series as pandas).
 """
+from __future__ import annotations
+
+import importlib
+
 __version__ = "0.1.0"
-__all__ = ["__version__", "load", "to_dataframe"]
+
+#: The root's names and the modules they live in. [-]
+FACE: dict[str, str] = {
+    "Simulation": "bunker_exudyn.simulation.stepping", "ImuNoise": "bunker_exudyn.simulation.stepping",
+    "RunOptions": "bunker_exudyn.simulation.options", "SolverSettings": "bunker_exudyn.simulation.solver",
+    "Study": "bunker_exudyn.simulation.study", "SettleCache": "bunker_exudyn.simulation.settling",
+    "make_study": "bunker_exudyn.studies.registry", "STUDY_NAMES": "bunker_exudyn.studies.registry",
+    "load_vehicle": "bunker_exudyn.params.vehicle", "load_terrain": "bunker_exudyn.params.terrain_files",
+    "load_soil": "bunker_exudyn.params.soils", "Result": "bunker_exudyn.io.results",
+    "load": "bunker_exudyn.io.datasets", "to_dataframe": "bunker_exudyn.io.datasets",
+}
+__all__ = ["__version__", *FACE]
 
 
 def __getattr__(name: str):
-    """``load`` and ``to_dataframe`` of :mod:`bunker_exudyn.io.datasets`, imported on first use
-    (``import bunker_exudyn`` stays light)."""
-    if name in ("load", "to_dataframe"):
-        from bunker_exudyn.io import datasets
-        return getattr(datasets, name)
+    """A name of :data:`FACE`, imported from its module on first use."""
+    if name in FACE:
+        return getattr(importlib.import_module(FACE[name]), name)
     raise AttributeError(f"module 'bunker_exudyn' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(FACE))

@@ -44,8 +44,8 @@ from bunker_exudyn.cli.common import UsageError
 from doc_blocks import ROOT, arguments, documented_commands, is_synopsis, python_blocks  # tests/doc_blocks.py
 
 SHORT_S, SETTLE_S = 0.1, 0.05
-#: Python blocks run by tests/integration/test_readme_example.py as printed (first line). [-]
-RUN_ELSEWHERE = ("from bunker_exudyn.simulation.stepping import ImuNoise, Simulation", "import gymnasium")
+#: Python blocks run by tests/integration/test_readme_example.py as printed (a line of each). [-]
+RUN_ELSEWHERE = ("imu_noise=bx.ImuNoise(gyro_white_rad_per_s=0.002, seed=1)", "import gymnasium")
 #: Commands not run here, and why. [-]
 NOT_RUN = {"identify": "its identification run is 19 s simulated (tests/integration/test_identify_run.py)"}
 FORMATS_BLOCK = re.compile(r"^```[a-z]*\n# file: (\S+)\n(.*?)^```", re.S | re.M)
@@ -144,7 +144,7 @@ def test_a_documented_command_runs(where, line, workspace, monkeypatch, capsys):
 def _blocks() -> list[tuple[str, str]]:
     seen, out = set(), []
     for where, code in python_blocks():
-        if code.strip().startswith(RUN_ELSEWHERE) or code in seen:
+        if any(marker in code for marker in RUN_ELSEWHERE) or code in seen:
             continue
         seen.add(code)
         out.append((where, code))
