@@ -100,3 +100,64 @@ def test_code_named_in_the_source_and_the_docs_exists():
                 if "." in m.group(1) and not any(_resolves(c + m.group(1)) for c in _module_contexts(path)):
                     stale.append(f"{path.relative_to(ROOT)}: role {m.group(1)}")
     assert not stale, stale
+
+
+_ROLE = re.compile(r":(func|class|mod|data|meth|attr|exc):`~?([A-Za-z_][\w.]*)`")
+
+
+def _chain(obj, parts):
+    import dataclasses
+    for name in parts:
+        if isinstance(obj, type) and dataclasses.is_dataclass(obj) and name in {f.name for f in dataclasses.fields(obj)}:
+            obj = None  # a dataclass field without a class-level default
+            continue
+        obj = getattr(obj, name)
+    return obj
+
+
+def _resolves_absolute(target: str) -> bool:
+    import importlib
+    parts = target.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            module = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        try:
+            _chain(module, parts[k:])
+            return True
+        except AttributeError:
+            return False
+    return False
+
+
+def _role_target_resolves(module, target: str) -> bool:
+    """As Sphinx would look a target up: absolute, else in the module (its names and the methods
+    and attributes of its classes), else below the package, else as a module of its own."""
+    import inspect
+    if target.startswith("bunker_exudyn"):
+        return _resolves_absolute(target)
+    parts = target.split(".")
+    for scope in [module] + [cls for _, cls in inspect.getmembers(module, inspect.isclass)]:
+        try:
+            _chain(scope, parts)
+            return True
+        except AttributeError:
+            pass
+    return _resolves_absolute(f"bunker_exudyn.{target}") or _resolves_absolute(target)
+
+
+def test_every_code_reference_of_a_docstring_resolves():
+    """Issue 32: a ``:func:`` / ``:class:`` / ``:mod:`` / ``:meth:`` / ``:attr:`` / ``:data:``
+    target names code that exists (a renamed or moved function breaks here, not in a reader's
+    hands)."""
+    import importlib
+    package = ROOT / "src" / "bunker_exudyn"
+    stale = []
+    for path in sorted(p for p in package.rglob("*.py") if p.name != "__main__.py"):
+        text = path.read_text(encoding="utf-8")
+        name = ("bunker_exudyn." + ".".join(path.relative_to(package).with_suffix("").parts)).removesuffix(".__init__")
+        module = importlib.import_module(name)
+        stale += [f"{path.relative_to(ROOT)}:{text[:m.start()].count(chr(10)) + 1}: {m.group(0)}"
+                  for m in _ROLE.finditer(text) if not _role_target_resolves(module, m.group(2))]
+    assert not stale, "\n".join(stale)

@@ -6,7 +6,7 @@ Needs ``gymnasium`` (``pip install 'bunker-exudyn[gym]'``). Importing this modul
   microseconds per step;
 * ``BunkerExudyn/Full-v0``: the full multibody model (about 10 CPU s per simulated s; a reset
   rebuilds the model and restores the settled state from a settle cache, so only the first reset
-  of a terrain and start pose settles; docs/gym.md gives the measured costs).
+  of a terrain and start pose settles; docs/controllers.md gives the measured costs).
 
 ``gymnasium.make("bunker_exudyn.interfaces.gym_env:BunkerExudyn/Reduced-v0")`` imports and makes
 in one call. The task is path tracking (:class:`~bunker_exudyn.studies.tracking.Path2D`, a

@@ -39,7 +39,7 @@ def make_roller_user_function(law: RollerContactLaw) -> Callable:
     """Exudyn ``springForceTorqueUserFunction`` for a pair (marker 0 on the element, 1 on the
     wheel) on the slow reference path.
 
-    Both markers carry :data:`PAIR_MARKER_ROTATION`, so every vector the connector hands over is
+    Both markers carry :data:`~bunker_exudyn.physics.roller_contact.PAIR_MARKER_ROTATION`, so every vector the connector hands over is
     in pair-marker components (x', y', z') = (x, z, -y) of the element frame. The connector's
     ``offset[0:3]`` holds the position of marker 0 relative to the element's inner-face centre N
     (pair-marker components), updated each step by the contact manager; the wheel centre

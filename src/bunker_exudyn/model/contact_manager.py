@@ -169,7 +169,7 @@ class NonFiniteTerrain(ValueError):
 
 
 class ContactManager:
-    """Keeps the active contact set and the shear anchors of a :class:`VehicleModel` up to date
+    """Keeps the active contact set and the shear anchors of a :class:`~bunker_exudyn.model.vehicle.VehicleModel` up to date
     (create it after ``mbs.Assemble()``; on the compiled path this also binds the compiled
     object to the assembled system)."""
 

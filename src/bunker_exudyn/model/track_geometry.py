@@ -88,7 +88,7 @@ def wheel_centres(p: VehicleParameters, arm_angle_rad: float = 0.0, rocker_angle
 
 
 def wheel_parameters(p: VehicleParameters, name: str):
-    """The :class:`Wheel` parameters of wheel ``name``."""
+    """The :class:`~bunker_exudyn.params.vehicle.Wheel` parameters of wheel ``name``."""
     return getattr(p.wheels, "road_wheel" if name.startswith("road_wheel") else name)
 
 

@@ -1,6 +1,6 @@
 """Surface elevation of the terrains, compiled: one definition per terrain kind (paper Sec. 2.5).
 
-Every terrain of :mod:`.terrain` describes its surface as a :data:`Surface` tuple of numbers and
+Every terrain of :mod:`.terrain` describes its surface as a ``Surface`` tuple of numbers and
 arrays; :func:`surface_point` evaluates the height, the slope and the soil row at a point. The
 terrain classes' ``height``/``gradient``/``soil_at`` methods and the contact kernels inside the
 implicit solve (:mod:`bunker_exudyn.physics.element_contact`) call this same function.
@@ -56,7 +56,7 @@ _NO_MEMORY_GRID = np.zeros((1, 1))
 
 
 def analytic_surface(kind: int, *params: float):
-    """The :data:`Surface` of an analytic kind (FLAT, INCLINED, STEP or PLANES) from its
+    """The ``Surface`` of an analytic kind (FLAT, INCLINED, STEP or PLANES) from its
     parameters (see the kinds above; PLANES takes none)."""
     values = np.zeros(8)
     values[:len(params)] = params
@@ -66,7 +66,7 @@ def analytic_surface(kind: int, *params: float):
 
 def grid_surface(x_m: np.ndarray, y_m: np.ndarray, coefficients: np.ndarray, cell_soil: np.ndarray,
                  outside_soil: int):
-    """The :data:`Surface` of a Hermite grid: axes [m], coefficients (ny-1, nx-1, 4, 4) [m],
+    """The ``Surface`` of a Hermite grid: axes [m], coefficients (ny-1, nx-1, 4, 4) [m],
     soil row per cell (ny-1, nx-1) and outside the grid."""
     x, y = np.ascontiguousarray(x_m, dtype=float), np.ascontiguousarray(y_m, dtype=float)
     params = np.zeros(8)

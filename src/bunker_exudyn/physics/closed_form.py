@@ -202,7 +202,7 @@ def rankine_passive_force_per_width(height_m: float, specific_weight_N_per_m3: f
 
     ``F / b = 1/2 gamma h^2 N_phi + 2 c h sqrt(N_phi)``, with
     ``N_phi = (1 + sin phi) / (1 - sin phi)`` (the same as tan^2(45 deg + phi/2), written
-    differently here so that it can check :func:`laws.passive_earth_factor`).
+    differently here so that it can check :func:`~bunker_exudyn.physics.laws.soil_thrust.passive_earth_factor`).
 
     Parameters
     ----------

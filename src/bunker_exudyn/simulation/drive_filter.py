@@ -153,7 +153,7 @@ class FilteredSpeeds:
     """Sprocket speeds after the first-order filter of the MSL ``Speed`` source, and angles.
 
     dw/dt = (w_ref - w) 2 pi f_c with w(0) = w_ref(0) and angle(0) = 0, solved in closed form
-    for the piecewise-linear reference of a :class:`SprocketSpeedProfile` (exact up to
+    for the piecewise-linear reference of a :class:`~bunker_exudyn.simulation.inputs.SprocketSpeedProfile` (exact up to
     rounding; no time stepping). Build it with :meth:`from_profile` or
     :meth:`~bunker_exudyn.simulation.inputs.SprocketSpeedProfile.filtered`.
 

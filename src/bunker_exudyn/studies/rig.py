@@ -48,7 +48,7 @@ Soil with memory (:mod:`bunker_exudyn.studies.rig_memory`: ``plate_cycle``, ``tr
 docs/soil_memory.md). The rigs keep
 the ground's memory on a node grid of their own and update it after every load step with the
 vehicle's own update (:meth:`~bunker_exudyn.physics.soil_memory.SoilMemory.remember`); the track
-segment of :func:`track_passes` has real ramps, so its compaction resistance is the horizontal
+segment of :func:`~bunker_exudyn.studies.rig_memory.track_passes` has real ramps, so its compaction resistance is the horizontal
 force of the contact law on them, not an energy estimate.
 """
 from __future__ import annotations

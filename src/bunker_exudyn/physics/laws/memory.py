@@ -88,7 +88,7 @@ def series_split_with_memory(total_sinkage_m: float, max_sinkage_m: float, k_soi
     tuple of float
         (dz [m], dl [m], p [Pa], c_soil [m/Pa]): the split, the static pressure and the soil's
         tangent compliance on the unloading line (1 / k_u), or -1 on the virgin curve (the
-        compliance is then that of :func:`series_damping`).
+        compliance is then that of :func:`~bunker_exudyn.physics.laws.pressure.series_damping`).
     """
     z_p = permanent_sinkage(max_sinkage_m, k_soil, n, k0_Pa_per_m, a_u_Pa_per_m2)
     if z_p <= 0.0:
@@ -112,10 +112,10 @@ def series_pressure_with_memory(total_sinkage_m: float, sinkage_rate_m_per_s: fl
                                 k_soil: float, n: float, k_vt_soil: float, k_rubber_Pa_per_m: float,
                                 k_vr_rubber: float, cos_theta: float, k0_Pa_per_m: float,
                                 a_u_Pa_per_m2: float) -> tuple[float, float, float]:
-    """:func:`series_pressure` on the soil with memory: the static pressure of
-    :func:`series_split_with_memory` plus the damping ``c_eff s'`` of :func:`series_damping`
+    """:func:`~bunker_exudyn.physics.laws.pressure.series_pressure` on the soil with memory: the static pressure of
+    :func:`series_split_with_memory` plus the damping ``c_eff s'`` of :func:`~bunker_exudyn.physics.laws.pressure.series_damping`
     with the soil's tangent compliance of the branch it is on (1 / k_u on the unloading line).
-    On the virgin curve it is :func:`series_pressure`, operation for operation.
+    On the virgin curve it is :func:`~bunker_exudyn.physics.laws.pressure.series_pressure`, operation for operation.
 
     Returns
     -------

@@ -117,7 +117,7 @@ def bulldozing_force_per_length(sinkage_m: float, height_cap_m: float, gamma_s: 
     ``F' = 1/2 gamma_s h^2 N_phi + 2 c h sqrt(N_phi)`` with ``h = min(sinkage, cap)``
     (``h`` clipped at 0). Multiply by the edge length (``l_e`` for the flat part, ``lg`` for a
     grouser) for the force, and apply the 1 mm rule (:func:`is_soil_deformed`) and the
-    direction switches (:func:`tanh_switch`, :func:`speed_ramp`) in the caller.
+    direction switches (:func:`tanh_switch`, :func:`~bunker_exudyn.physics.laws.shear.speed_ramp`) in the caller.
 
     ``squared=True`` (default) is the authors' code form, which is the Rankine passive force of
     a vertical wall of height ``h`` per unit width: ``gamma_s h^2`` is N/m^3 * m^2 = N/m and

@@ -182,7 +182,7 @@ def assess_compaction(result: Result, xi: float = DEFAULT_XI, depths_m=DEFAULT_D
         Footprint cell (the stress maps have their own grids, :func:`depth_resolution_m`). [m]
     time_stride : int, optional
         Evaluate the stress every k-th sample (default: automatic per depth,
-        :func:`auto_time_stride`).
+        :func:`~bunker_exudyn.studies.compaction.maps.auto_time_stride`).
     strip_width_m : float, optional
         Lateral width of the contact patches (default: from the recorded positions). [m]
     source : str

@@ -46,7 +46,7 @@ Specification (``schema_version = 1``; the user's page with a worked example: do
   ``belt.grouser_height_m``, ``suspension.road_arm_spring.damping_N_s_per_m``,
   ``chassis.mass_kg``; one component of a list value with ``[i]``, e.g.
   ``chassis.centre_of_mass_m[0]`` (authors' frame, x forward);
-* ``soil.<field>``: a numeric field of the terrain's soil (:class:`Soil`, e.g.
+* ``soil.<field>``: a numeric field of the terrain's soil (:class:`~bunker_exudyn.params.soils.Soil`, e.g.
   ``soil.k_phi_N_per_m_n2``, ``soil.cohesion_Pa``); on a gridded terrain every soil of it;
 * a study option of ``[base]`` (``terrain``, ``elements``, ``duration``, ``v_m_per_s``, ...,
   ``pretension_N``); text options (``terrain``, ``params``, ``inputs``) take ``values`` only.

@@ -418,7 +418,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str], executor: Execut
     out_dir : str or PathLike
         Sweep folder. [-]
     executor : concurrent.futures.Executor
-        Where the points run (:func:`open_executor`). [-]
+        Where the points run (:func:`~bunker_exudyn.studies.sweep.executor.open_executor`). [-]
     slots : int
         Points kept in flight at once. [-]
     runner : callable

@@ -98,7 +98,7 @@ def sample_points(variables: Sequence[Variable], method: str, samples: int | Non
     ----------
     variables : sequence of Variable
     method : str
-        One of :data:`METHODS`. [-]
+        One of :data:`~bunker_exudyn.studies.sweep.spec.METHODS`. [-]
     samples : int or None
         Number of points for latin-hypercube and sobol. [-]
     seed : int
