@@ -140,9 +140,9 @@ def belt_ground_law(gc: GroundContact, belt) -> np.ndarray:
 
 
 @compiled
-def soil_remembers(sc) -> bool:
+def soil_remembers(soil_row) -> bool:
     """True for a :func:`soil_table` row with unloading parameters (a soil with memory)."""
-    return sc[SOIL_K0_UNLOADING] > 0.0 or sc[SOIL_A_U_UNLOADING] > 0.0
+    return soil_row[SOIL_K0_UNLOADING] > 0.0 or soil_row[SOIL_A_U_UNLOADING] > 0.0
 
 
 @compiled
@@ -232,15 +232,15 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         px, py, pz = centre[0] + r0, centre[1] + r1, centre[2] + r2
         z_surface, gx, gy, soil = surface_point(surface, planes, k, px, py)
         s = z_surface - pz
-        sc = soils[soil]
+        soil_row = soils[soil]
         # the soil's memory: deepest sinkage z_u here (-1: none) and the rut depth z_p it left
         remembers, z_u, z_p = False, -1.0, 0.0
-        if soil_remembers(sc):
+        if soil_remembers(soil_row):
             z_u = point_max_sinkage(surface, point_memory[k], in_contact[k], px, py)
             remembers = z_u >= 0.0
             if remembers:
-                z_p = laws.permanent_sinkage(z_u, sc[SOIL_K], sc[SOIL_N], sc[SOIL_K0_UNLOADING],
-                                             sc[SOIL_A_U_UNLOADING])
+                z_p = laws.permanent_sinkage(z_u, soil_row[SOIL_K], soil_row[SOIL_N], soil_row[SOIL_K0_UNLOADING],
+                                             soil_row[SOIL_A_U_UNLOADING])
         if s <= z_p:  # out of contact (a NaN height propagates: the solve then stops as diverged)
             if record:
                 for c in range(OUTPUT_COLUMNS):
@@ -256,13 +256,13 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
             inv_norm = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
             nx, ny, nz, cos_law = -gx * inv_norm, -gy * inv_norm, inv_norm, 1.0
             s, s_rate = s * inv_norm, s_rate * inv_norm
-        k_vt = sc[SOIL_K_VT] if law[GL_SOIL_DAMPING] < 0.0 else law[GL_SOIL_DAMPING]
+        k_vt = soil_row[SOIL_K_VT] if law[GL_SOIL_DAMPING] < 0.0 else law[GL_SOIL_DAMPING]
         if remembers:
             p, dz, dl = laws.series_pressure_with_memory(
-                s, s_rate, z_u, sc[SOIL_K], sc[SOIL_N], k_vt, reals[k, PT_K_RUBBER], rubber_damping,
-                cos_law, sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])
+                s, s_rate, z_u, soil_row[SOIL_K], soil_row[SOIL_N], k_vt, reals[k, PT_K_RUBBER], rubber_damping,
+                cos_law, soil_row[SOIL_K0_UNLOADING], soil_row[SOIL_A_U_UNLOADING])
         else:
-            p, dz, dl = laws.series_pressure(s, s_rate, sc[SOIL_K], sc[SOIL_N], k_vt, reals[k, PT_K_RUBBER],
+            p, dz, dl = laws.series_pressure(s, s_rate, soil_row[SOIL_K], soil_row[SOIL_N], k_vt, reals[k, PT_K_RUBBER],
                                              rubber_damping, cos_law)
         if is_grouser == 0:
             flat_pressure = p
@@ -282,18 +282,18 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
             onset = laws.face_onset_weight(h_face, face_ramp)
         else:
             onset = 1.0 if laws.is_soil_deformed(dz - z_p, cos_t) else 0.0
-        tau_max = laws.shear_strength_cap(p, sc[SOIL_MU_S], sc[SOIL_COHESION], sc[SOIL_TAN_PHI])
+        tau_max = laws.shear_strength_cap(p, soil_row[SOIL_MU_S], soil_row[SOIL_COHESION], soil_row[SOIL_TAN_PHI])
         if tip_plane and onset > 0.0 and p > 0.0:  # sunk: the soil shears in itself (Mohr-Coulomb), not the rubber
-            tau_max += onset * (sc[SOIL_COHESION] + p * sc[SOIL_TAN_PHI] - tau_max)
+            tau_max += onset * (soil_row[SOIL_COHESION] + p * soil_row[SOIL_TAN_PHI] - tau_max)
         if from_displacement:  # elastic-plastic: Janosi hardening in kappa, stiff unloading (j = 0 out of contact)
-            mobilised = laws.hardening_shear_mobilisation(j, plastic_slip[k], sc[SOIL_K_SHEAR],
+            mobilised = laws.hardening_shear_mobilisation(j, plastic_slip[k], soil_row[SOIL_K_SHEAR],
                                                           law[GL_SHEAR_UNLOADING_RATIO])
             tau = tau_max * mobilised
             cd, sd = laws.displacement_direction(jx, jy)
         else:
-            tau = laws.janosi_shear_stress(j, tau_max, sc[SOIL_K_SHEAR])
+            tau = laws.janosi_shear_stress(j, tau_max, soil_row[SOIL_K_SHEAR])
             # tau / tau_max, read by the side planes only (not evaluated for the authors' law)
-            mobilised = -math.expm1(-j / sc[SOIL_K_SHEAR]) if tip_plane else 0.0
+            mobilised = -math.expm1(-j / soil_row[SOIL_K_SHEAR]) if tip_plane else 0.0
             cd, sd = laws.slip_direction(vx, vy, slip_regularisation)
         area = reals[k, PT_AREA]
         f_n, f_x, f_y = p * area, -tau * cd * area, -tau * sd * area
@@ -304,7 +304,7 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
         # bulldozing (edges) and grouser traction (faces), from the onset above
         extra_x = extra_y = 0.0  # grouser traction along ex, bulldozing along ey [N]
         if onset > 0.0:
-            n_phi, gamma_s, cohesion = sc[SOIL_N_PHI], sc[SOIL_GAMMA], sc[SOIL_COHESION]
+            n_phi, gamma_s, cohesion = soil_row[SOIL_N_PHI], soil_row[SOIL_GAMMA], soil_row[SOIL_COHESION]
             cap = reals[k, PT_HEIGHT_CAP]
             edge = ints[k, PT_EDGE]
             if edge != 0:
@@ -319,7 +319,7 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
                     surcharge = p
                     if flat_part == part:
                         surcharge = (flat_pressure * flat_area + p * area) / (flat_area + area)
-                    fs = laws.side_shear_force(h_face, cap, surcharge, cohesion, sc[SOIL_TAN_PHI],
+                    fs = laws.side_shear_force(h_face, cap, surcharge, cohesion, soil_row[SOIL_TAN_PHI],
                                                law[GL_SIDE_EARTH_RATIO],
                                                law[GL_SIDE_LENGTH_RATIO] * reals[k, PT_EDGE_LENGTH], mobilised)
                     extra_x -= fs * cd * onset * (2.0 if edge == 2 else 1.0)
@@ -327,7 +327,7 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
             if not tip_plane and is_grouser == 1 and (front == 1 or back == 1):
                 surcharge = abs(flat_pressure) if flat_part == part else 0.0
                 ft = laws.grouser_traction_force(h_face, cap, surcharge, gamma_s, cohesion, n_phi,
-                                                 reals[k, PT_STRIP_WIDTH], jx, sc[SOIL_K_SHEAR])
+                                                 reals[k, PT_STRIP_WIDTH], jx, soil_row[SOIL_K_SHEAR])
                 if front == 1:
                     extra_x -= ft * laws.tanh_switch(vx) * onset
                 if back == 1:
@@ -371,9 +371,9 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
             out[k, OUT_POWER_GROUSER] = extra_x * (ux * ex0 + uy * ex1 + uz * ex2)
             if remembers:
                 out[k, OUT_STORED_ENERGY] = area * laws.memory_stored_energy_per_area(
-                    dz, dl, sc[SOIL_K], sc[SOIL_N], z_u, sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])
+                    dz, dl, soil_row[SOIL_K], soil_row[SOIL_N], z_u, soil_row[SOIL_K0_UNLOADING], soil_row[SOIL_A_U_UNLOADING])
             else:
-                out[k, OUT_STORED_ENERGY] = area * laws.series_stored_energy_per_area(dz, dl, sc[SOIL_K], sc[SOIL_N])
+                out[k, OUT_STORED_ENERGY] = area * laws.series_stored_energy_per_area(dz, dl, soil_row[SOIL_K], soil_row[SOIL_N])
     return fx, fy, fz, mx, my, mz
 
 

@@ -66,7 +66,7 @@ BYTES_PER_NODE: int = 8 + 8 + 8 + 8 * MAX_RECORDED_PASSES
 
 
 @compiled
-def _footprint(passes, last_loaded, peak, surface, planes, point, x, y, z, frame, half_length, half_width, sc,
+def _footprint(passes, last_loaded, peak, surface, planes, point, x, y, z, frame, half_length, half_width, soil_row,
                k_rubber, time_s, pass_gap_s) -> None:
     """Raise z_u at the nodes under the footprint of one belt point: the plan rectangle of half
     sizes ``half_length`` (along the plan direction (frame[3], frame[4]) of the element's x axis)
@@ -98,8 +98,8 @@ def _footprint(passes, last_loaded, peak, surface, planes, point, x, y, z, frame
             s = surface_point(surface, planes, point, xn, yn)[0] - face
             if not s > 0.0:
                 continue
-            dz, _, p, _ = laws.series_split_with_memory(s, grid[j, i], sc[SOIL_K], sc[SOIL_N], k_rubber, n2,
-                                                         sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])
+            dz, _, p, _ = laws.series_split_with_memory(s, grid[j, i], soil_row[SOIL_K], soil_row[SOIL_N], k_rubber, n2,
+                                                         soil_row[SOIL_K0_UNLOADING], soil_row[SOIL_A_U_UNLOADING])
             if dz > grid[j, i]:
                 grid[j, i] = dz
             if p > 0.0:
@@ -165,23 +165,23 @@ def remember_contacts(surface, planes, soils, world, rot, point_element, reals, 
         own = point_memory[j]
         point_memory[j] = -1.0
         s = heights[j] - world[j, 2]
-        sc = soils[rows[j]]
-        if not (s > 0.0 and soil_remembers(sc)):
+        soil_row = soils[rows[j]]
+        if not (s > 0.0 and soil_remembers(soil_row)):
             continue
         z_u = point_max_sinkage(surface, own, in_contact[j], x, y)
         if z_u < 0.0:
             outside += 1
             continue
         e = point_element[j]
-        dz = laws.series_split_with_memory(s, z_u, sc[SOIL_K], sc[SOIL_N], reals[j, PT_K_RUBBER], rot[e, 2, 2],
-                                           sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])[0]
+        dz = laws.series_split_with_memory(s, z_u, soil_row[SOIL_K], soil_row[SOIL_N], reals[j, PT_K_RUBBER], rot[e, 2, 2],
+                                           soil_row[SOIL_K0_UNLOADING], soil_row[SOIL_A_U_UNLOADING])[0]
         if dz > 0.0:  # in contact: its own state goes on
             point_memory[j] = dz if dz > z_u else z_u
             sinkage[j] = dz
     for j in range(n):
         if not sinkage[j] > 0.0:
             continue
-        sc = soils[rows[j]]
+        soil_row = soils[rows[j]]
         e = point_element[j]
         # the footprint's centre: on the face, shifted along the element x from the point
         shift = reals[j, PT_FOOTPRINT_X] - reals[j, PT_X]
@@ -194,16 +194,16 @@ def remember_contacts(surface, planes, soils, world, rot, point_element, reals, 
         if not frame[2] > laws.COS_THETA_MIN:
             continue  # a face turned away from the ground presses nothing
         _footprint(passes, last_loaded, peak, surface, planes, j, cx, cy, cz, frame,
-                   0.5 * reals[j, PT_FOOTPRINT_LENGTH] * norm, 0.5 * reals[j, PT_STRIP_WIDTH], sc,
+                   0.5 * reals[j, PT_FOOTPRINT_LENGTH] * norm, 0.5 * reals[j, PT_STRIP_WIDTH], soil_row,
                    reals[j, PT_K_RUBBER], time_s, pass_gap_s)
     for j in range(n):  # the deformed surface under every point: its new own state, else the grid's
-        sc = soils[rows[j]]
-        if not soil_remembers(sc):
+        soil_row = soils[rows[j]]
+        if not soil_remembers(soil_row):
             continue
         z_u = point_max_sinkage(surface, point_memory[j], True, world[j, 0], world[j, 1])
         if z_u > 0.0:
-            heights[j] -= laws.permanent_sinkage(z_u, sc[SOIL_K], sc[SOIL_N], sc[SOIL_K0_UNLOADING],
-                                                 sc[SOIL_A_U_UNLOADING])
+            heights[j] -= laws.permanent_sinkage(z_u, soil_row[SOIL_K], soil_row[SOIL_N], soil_row[SOIL_K0_UNLOADING],
+                                                 soil_row[SOIL_A_U_UNLOADING])
     return outside
 
 
@@ -216,11 +216,11 @@ def _node_ruts(surface, planes, soils, x_m, y_m, max_sinkage_m, height_m, perman
     for j in range(y_m.shape[0]):
         for i in range(nx):
             height, _, _, soil = surface_point(surface, planes, j * nx + i, x_m[i], y_m[j])
-            sc = soils[soil]
+            soil_row = soils[soil]
             height_m[j, i] = height
             if max_sinkage_m[j, i] > 0.0:
-                permanent_m[j, i] = laws.permanent_sinkage(max_sinkage_m[j, i], sc[SOIL_K], sc[SOIL_N],
-                                                           sc[SOIL_K0_UNLOADING], sc[SOIL_A_U_UNLOADING])
+                permanent_m[j, i] = laws.permanent_sinkage(max_sinkage_m[j, i], soil_row[SOIL_K], soil_row[SOIL_N],
+                                                           soil_row[SOIL_K0_UNLOADING], soil_row[SOIL_A_U_UNLOADING])
 
 
 @dataclass(frozen=True)

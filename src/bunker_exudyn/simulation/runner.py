@@ -120,8 +120,8 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
     """New SystemContainer + MainSystem with the vehicle assembled and driven by ``drive``
     (``force_path``: see :class:`VehicleBuilder`; ``soil_memory``: the ground's
     :class:`~bunker_exudyn.physics.soil_memory.SoilMemory` or None)."""
-    sc = exu.SystemContainer()
-    mbs = sc.AddSystem()
+    container = exu.SystemContainer()
+    mbs = container.AddSystem()
     builder = VehicleBuilder(params, elements_per_track, pretension_N, force_path)
     model = builder.build(mbs, terrain, pose, soil_memory)
     mbs.Assemble()
@@ -130,7 +130,7 @@ def build_model(params, terrain, drive: FilteredSpeeds, elements_per_track: int 
         sd = mbs.systemData
         model.compiled_forces.update_hysteresis(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), reset=True)
     ChainReference(model, drive).apply(mbs, 0.0)
-    return sc, mbs, model
+    return container, mbs, model
 
 
 class Runner:
@@ -358,7 +358,7 @@ class Runner:
         return (*self.snapshot(end_s), self.manager)
 
 
-def run(sc, mbs, model: VehicleModel, drive: FilteredSpeeds, end_s: float, settings: SolverSettings = SolverSettings(),
+def run(container, mbs, model: VehicleModel, drive: FilteredSpeeds, end_s: float, settings: SolverSettings = SolverSettings(),
         progress: Callable[[float, float], None] | None = None, record_element_fields: bool = True,
         max_wall_s: float | None = None,
         checkpoint: Callable[[dict, RunStatistics, float], None] | None = None,
