@@ -1,6 +1,6 @@
 """``--set soil.<field>=value`` (issue 32): the soil of the terrain takes the value on the command
 line, from Python (RunOptions, Simulation.create's overrides) and in sweeps, through one function
-(params.terrain.with_soil_values); a name that is no soil field is one line naming it."""
+(params.soils.with_soil_values); a name that is no soil field is one line naming it."""
 from __future__ import annotations
 
 import pytest

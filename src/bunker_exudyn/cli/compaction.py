@@ -4,9 +4,10 @@ from __future__ import annotations
 import json
 import sys
 
-from bunker_exudyn.cli.common import path_arg, positive
+from bunker_exudyn.cli.common import UsageError, path_arg, positive
 from bunker_exudyn.studies.compaction import DEFAULT_CELL_M, DEFAULT_DEPTHS_M, DEFAULT_XI, run_assessment
 from bunker_exudyn.studies.compaction.assessment import DEPTH_RANGE
+from bunker_exudyn.studies.compaction.geotiff import Placement
 
 
 def add_parser(sub) -> None:
@@ -29,13 +30,30 @@ def add_parser(sub) -> None:
                         "raised by its stresses (needs --precompression-kPa)")
     c.add_argument("--every", type=positive("--every", 1, 10**6, integer=True, closed=True), default=None,
                    help="evaluate the soil stress at every K-th sample (default: automatic per depth)")
+    c.add_argument("--crs", default=None, metavar="CRS",
+                   help="also write the maps as GeoTIFF layers in this projected CRS, e.g. EPSG:32632 (needs the "
+                        "gis extra: pip install 'bunker-exudyn[gis]'; docs/compaction.md)")
+    c.add_argument("--origin-en", nargs=2, type=positive("--origin-en", -1e8, 1e8, closed=True), default=None,
+                   metavar=("EASTING", "NORTHING"),
+                   help="with --crs: the run's world origin in that CRS [m] (default 0 0)")
+    c.add_argument("--x-azimuth-deg", type=positive("--x-azimuth-deg", -360.0, 360.0, closed=True), default=0.0,
+                   help="with --crs: direction of the run's world x axis, counter-clockwise from east [deg] "
+                        "(default 0: x east, y north)")
 
 
 def command(args) -> int:
     """Assess a result file, write plots and CSV into ``--out`` and print one JSON summary (exit 0)."""
     pc = None if args.precompression_kPa is None else 1e3 * args.precompression_kPa
+    if args.crs is None and (args.origin_en is not None or args.x_azimuth_deg != 0.0):
+        raise UsageError("--origin-en and --x-azimuth-deg place the GeoTIFF layers: give --crs too")
+    placement = None
+    if args.crs is not None:
+        easting, northing = args.origin_en or (0.0, 0.0)
+        placement = Placement(args.crs, easting, northing, args.x_azimuth_deg)
+        placement.checked_crs()  # no extra or a bad CRS: one line now, before the assessment runs
     summary = run_assessment(args.result, args.out, xi=args.xi, depths_m=args.depths_m, precompression_Pa=pc,
-                             cell_m=args.cell_m, time_stride=args.every, previous_path=args.previous)
+                             cell_m=args.cell_m, time_stride=args.every, previous_path=args.previous,
+                             placement=placement)
     print(json.dumps(summary, indent=2))
     for line in summary["verdict"]:  # the verdict a reader looks for first, one line per depth
         print(f"compaction {line}", file=sys.stderr)

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -588,25 +588,3 @@ class GridTerrain(_CompiledSurface):
     def is_uniform(self) -> bool:
         """True if every cell and the outside have the same soil."""
         return self._uniform
-
-
-def with_soil_values(terrain: Any, values: Mapping[str, Any]) -> Any:
-    """``terrain`` with its soil (every soil of a gridded terrain, and the soil outside it) given
-    the field values ``values`` (field -> value, e.g. ``{"k_phi_N_per_m_n2": 1e6}``, the
-    ``soil.<field>`` of ``--set`` and of a sweep). The soils keep their names; the settle cache
-    tells them apart by their values (``settling.terrain_fingerprint``). Raises SoilError (one
-    line) for a value outside a field's range; a terrain given by a Python function keeps its own
-    soil function unchanged only if ``values`` is empty."""
-    if not values:
-        return terrain
-
-    def vary(soil: Soil) -> Soil:
-        return dataclasses.replace(soil, **values)
-
-    if hasattr(terrain, "soils"):
-        return dataclasses.replace(terrain, soils=tuple(vary(s) for s in terrain.soils),
-                                   default_soil=vary(terrain.default_soil))
-    if not hasattr(terrain, "soil"):
-        raise TerrainError(f"terrain {getattr(terrain, 'name', type(terrain).__name__)}: has no soil field to set "
-                           f"({', '.join(sorted(values))})")
-    return dataclasses.replace(terrain, soil=vary(terrain.soil))

@@ -19,8 +19,7 @@ from typing import Any, Mapping
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK, Pose
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, load_profile
-from bunker_exudyn.params.soils import soil_overrides
-from bunker_exudyn.params.terrain import with_soil_values
+from bunker_exudyn.params.soils import soil_overrides, with_soil_values
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.physics.soil_memory import MemorySettings
@@ -208,7 +207,7 @@ class RunOptions:
 
     def soil_values(self) -> dict[str, Any]:
         """The ``soil.<field>=value`` overrides as field -> value (SoilError for a field the soil
-        does not have): applied to every soil of the terrain (``params.terrain.with_soil_values``)."""
+        does not have): applied to every soil of the terrain (``params.soils.with_soil_values``)."""
         return soil_overrides(parse_overrides(list(self.overrides)))
 
     def world(self, default: str | None = None):

@@ -392,12 +392,14 @@ def _ground_panel(fig, ax, ground: GroundMemory, values: np.ndarray, label: str,
 def run_assessment(result_path: str | Path, out_dir: str | Path, xi: float = DEFAULT_XI,
                    depths_m=DEFAULT_DEPTHS_M, precompression_Pa: float | None = None,
                    cell_m: float = DEFAULT_CELL_M, time_stride: int | None = None,
-                   previous_path: str | Path | None = None) -> dict:
+                   previous_path: str | Path | None = None, placement=None) -> dict:
     """Assess a result file and write its tables and plots (the ``compaction`` command).
 
     Writes ``compaction_depths.csv`` (one row per depth), ``rut_profile.csv`` and the plots of
-    :func:`plot_assessment` into ``out_dir``; returns the JSON summary (metrics, per-depth
-    rows, settings, files).
+    :func:`plot_assessment` into ``out_dir`` and, with a
+    :class:`~bunker_exudyn.studies.compaction.geotiff.Placement`, the maps as GeoTIFF layers
+    (:func:`~bunker_exudyn.studies.compaction.geotiff.write_layers`; the ``gis`` extra); returns
+    the JSON summary (metrics, per-depth rows, settings, files).
     """
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -414,6 +416,9 @@ def run_assessment(result_path: str | Path, out_dir: str | Path, xi: float = DEF
     if a.ground is not None:
         files.append(_write_csv(out / "ground_memory.csv", a.ground.rows() or [{"x_m": None}]))
     files += plot_assessment(a, out)
+    if placement is not None:
+        from bunker_exudyn.studies.compaction.geotiff import write_layers  # geotiff reads this module's risk law
+        files += write_layers(a, out, placement)
     floor = rigid_floor(result)
     summary = {"result": str(result_path), "xi": a.xi, "depths_m": [m.depth_m for m in a.stress],
                "rigid_floor": floor, "precompression_Pa": precompression_Pa, "cell_m": cell_m,

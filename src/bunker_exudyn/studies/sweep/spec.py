@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
-from bunker_exudyn.params.soils import SoilError, soil_value_fields
-from bunker_exudyn.params.terrain import TerrainError, with_soil_values
+from bunker_exudyn.params.soils import SoilError, soil_value_fields, with_soil_values
+from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
 from bunker_exudyn.schema import InputError, Range, is_bare_name, is_number, one_line, read_input, suggestion
@@ -146,7 +146,7 @@ def apply_vehicle_overrides(params: VehicleParameters, overrides: Mapping[str, A
     return params
 
 
-#: A terrain with the sweep's ``soil.<field>`` values (params.terrain.with_soil_values, shared
+#: A terrain with the sweep's ``soil.<field>`` values (params.soils.with_soil_values, shared
 #: with ``--set soil.<field>=...``).
 apply_soil_overrides = with_soil_values
 
