@@ -115,28 +115,12 @@ def _chain(obj, parts):
     return obj
 
 
-def _resolves_absolute(target: str) -> bool:
-    import importlib
-    parts = target.split(".")
-    for k in range(len(parts), 0, -1):
-        try:
-            module = importlib.import_module(".".join(parts[:k]))
-        except ImportError:
-            continue
-        try:
-            _chain(module, parts[k:])
-            return True
-        except AttributeError:
-            return False
-    return False
-
-
 def _role_target_resolves(module, target: str) -> bool:
     """As Sphinx would look a target up: absolute, else in the module (its names and the methods
     and attributes of its classes), else below the package, else as a module of its own."""
     import inspect
     if target.startswith("bunker_exudyn"):
-        return _resolves_absolute(target)
+        return _resolves(target)
     parts = target.split(".")
     for scope in [module] + [cls for _, cls in inspect.getmembers(module, inspect.isclass)]:
         try:
@@ -144,7 +128,7 @@ def _role_target_resolves(module, target: str) -> bool:
             return True
         except AttributeError:
             pass
-    return _resolves_absolute(f"bunker_exudyn.{target}") or _resolves_absolute(target)
+    return _resolves(f"bunker_exudyn.{target}") or _resolves(target)
 
 
 def test_every_code_reference_of_a_docstring_resolves():
