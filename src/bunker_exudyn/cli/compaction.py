@@ -31,8 +31,9 @@ def add_parser(sub) -> None:
     c.add_argument("--every", type=positive("--every", 1, 10**6, integer=True, closed=True), default=None,
                    help="evaluate the soil stress at every K-th sample (default: automatic per depth)")
     c.add_argument("--crs", default=None, metavar="CRS",
-                   help="also write the maps as GeoTIFF layers in this projected CRS, e.g. EPSG:32632 (needs the "
-                        "gis extra: pip install 'bunker-exudyn[gis]'; docs/compaction.md)")
+                   help="also write the maps as GeoTIFF layers in this projected CRS, e.g. EPSG:32632, or "
+                        "'terrain': where the run's DEM terrain lies (needs the gis extra: pip install "
+                        "'bunker-exudyn[gis]'; docs/compaction.md)")
     c.add_argument("--origin-en", nargs=2, type=positive("--origin-en", -1e8, 1e8, closed=True), default=None,
                    metavar=("EASTING", "NORTHING"),
                    help="with --crs: the run's world origin in that CRS [m] (default 0 0)")
@@ -47,7 +48,12 @@ def command(args) -> int:
     if args.crs is None and (args.origin_en is not None or args.x_azimuth_deg != 0.0):
         raise UsageError("--origin-en and --x-azimuth-deg place the GeoTIFF layers: give --crs too")
     placement = None
-    if args.crs is not None:
+    if args.crs == "terrain":  # a run on a DEM terrain: its CRS and origin (read with the result)
+        if args.origin_en is not None or args.x_azimuth_deg != 0.0:
+            raise UsageError("--crs terrain: the run's terrain gives the origin and axes; drop --origin-en and "
+                             "--x-azimuth-deg")
+        placement = "terrain"
+    elif args.crs is not None:
         easting, northing = args.origin_en or (0.0, 0.0)
         placement = Placement(args.crs, easting, northing, args.x_azimuth_deg)
         placement.checked_crs()  # no extra or a bad CRS: one line now, before the assessment runs

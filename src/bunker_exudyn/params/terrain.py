@@ -523,6 +523,8 @@ class GridTerrain(_CompiledSurface):
         Soil outside the grid; None: soils[0].
     name : str
         Label used in results. [-]
+    georeference : params.dem.Georeference or None
+        For a DEM: the projected CRS the axes are in and their origin (easting, northing). [m]
     surface : tuple
         The compiled :data:`~.surface.Surface` (patch coefficients, soil row per cell), built
         at construction; soil rows index :meth:`soils_by_row`.
@@ -535,6 +537,7 @@ class GridTerrain(_CompiledSurface):
     soil_index: np.ndarray | None = None
     default_soil: Soil | None = None
     name: str = "grid"
+    georeference: Any = None  # params.dem.Georeference of a DEM terrain: the CRS and origin of x_m, y_m
     surface: tuple = field(init=False)
     _uniform: bool = field(init=False)
 

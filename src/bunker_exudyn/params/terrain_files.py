@@ -50,6 +50,7 @@ from __future__ import annotations
 import difflib
 import importlib.resources
 import io
+import math
 import os
 import tomllib
 import warnings
@@ -59,6 +60,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from bunker_exudyn.params.dem import read_dem
 from bunker_exudyn.params.soils import (
     SCALED_KEYS, Soil, SoilError, VALUE_KEYS, list_soils, load_soil, soil_from_mapping)
 from bunker_exudyn.params.terrain import (
@@ -83,7 +85,7 @@ _SIMPLE_TYPES: dict[str, type] = {"flat": FlatTerrain, "inclined": InclinedPlane
 
 _COMMON_KEYS: tuple[str, ...] = ("schema_version", "type", "name", "description", "soil")
 
-_GRID_KEYS: tuple[str, ...] = ("heights", "x_m", "y_m", "soils", "soil_index", "outside_soil")
+_GRID_KEYS: tuple[str, ...] = ("heights", "x_m", "y_m", "soils", "soil_index", "outside_soil", "origin_en")
 
 _AXIS_KEYS: tuple[str, ...] = ("start", "step", "count")
 
@@ -255,12 +257,23 @@ def _load_soil_spec(spec: Any, origin: str, key: str, base: Path | Traversable) 
 def _grid_from_mapping(data: Mapping[str, Any], origin: str, base: Path | Traversable,
                        default_soil: Soil | None, name: str) -> GridTerrain:
     """Build a :class:`GridTerrain` from a ``type = "grid"`` table (module docstring)."""
-    raw = _read_array(data, "heights", origin, base, required=True)
+    georeference = None
+    if isinstance(data.get("heights"), str) and data["heights"].lower().endswith((".tif", ".tiff")):
+        # a DEM: the axes come from its georeference (params.dem), in the local frame
+        for key in ("x_m", "y_m"):
+            if key in data:
+                raise terrain_error(origin, key, "given with a GeoTIFF 'heights', whose axes come from the raster")
+        x, y, raw, georeference = read_dem(Path(str(base / data["heights"])), origin, _origin_en(data, origin))
+    else:
+        if "origin_en" in data:
+            raise terrain_error(origin, "origin_en", "applies to a GeoTIFF 'heights' only")
+        raw = _read_array(data, "heights", origin, base, required=True)
     if raw.ndim != 2 or min(raw.shape) < 2:
         raise terrain_error(origin, "heights", f"must be a 2-d table of at least 2 x 2 (rows = y, "
                                        f"columns = x), got shape {raw.shape}")
-    x = _axis_key(data, "x_m", raw.shape[1], origin)
-    y = _axis_key(data, "y_m", raw.shape[0], origin)
+    if georeference is None:
+        x = _axis_key(data, "x_m", raw.shape[1], origin)
+        y = _axis_key(data, "y_m", raw.shape[0], origin)
     heights = check_heights(raw, (y.size, x.size), origin, "heights")
     if "soil" in data and "soils" in data:
         raise terrain_error(origin, "soils", "given together with 'soil'; use only one of them")
@@ -280,9 +293,20 @@ def _grid_from_mapping(data: Mapping[str, Any], origin: str, base: Path | Traver
     outside = (_load_soil_spec(data["outside_soil"], origin, "outside_soil", base)
                if "outside_soil" in data else default_soil)
     try:
-        return GridTerrain(x, y, heights, soils, index, outside, name)
+        return GridTerrain(x, y, heights, soils, index, outside, name, georeference=georeference)
     except TerrainError as exc:  # name the file, not the object
         raise terrain_error(origin, "heights", str(exc)) from None
+
+
+def _origin_en(data: Mapping[str, Any], origin: str) -> tuple[float, float] | None:
+    """``origin_en = [easting, northing]`` [m] of a DEM terrain, None when not given."""
+    if "origin_en" not in data:
+        return None
+    value = data["origin_en"]
+    if not (isinstance(value, list) and len(value) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+        raise terrain_error(origin, "origin_en", f"must be [easting, northing] in metres, got {short(value)}")
+    return float(value[0]), float(value[1])
 
 
 def _read_array(data: Mapping[str, Any], key: str, origin: str, base: Path | Traversable,

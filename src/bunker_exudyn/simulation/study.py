@@ -245,6 +245,9 @@ class Study:
             "contact_point_area_m2": {side: [[pt.area_m2 for pt in pts] for pts in tm.contact_points]
                                       for side, tm in model.tracks.items()},
             "soil_memory": memory_description(model.soil_memory, self.soil_memory),
+            # a terrain from a DEM (params.dem): the CRS and origin of the world frame
+            **({"terrain_georeference": asdict(self.terrain.georeference)}
+               if getattr(self.terrain, "georeference", None) is not None else {}),
             **provenance(),
         }
 

@@ -397,7 +397,8 @@ def run_assessment(result_path: str | Path, out_dir: str | Path, xi: float = DEF
 
     Writes ``compaction_depths.csv`` (one row per depth), ``rut_profile.csv`` and the plots of
     :func:`plot_assessment` into ``out_dir`` and, with a
-    :class:`~bunker_exudyn.studies.compaction.geotiff.Placement`, the maps as GeoTIFF layers
+    :class:`~bunker_exudyn.studies.compaction.geotiff.Placement` (or ``"terrain"``: the one a run
+    on a DEM terrain records), the maps as GeoTIFF layers
     (:func:`~bunker_exudyn.studies.compaction.geotiff.write_layers`; the ``gis`` extra); returns
     the JSON summary (metrics, per-depth rows, settings, files).
     """
@@ -417,7 +418,9 @@ def run_assessment(result_path: str | Path, out_dir: str | Path, xi: float = DEF
         files.append(_write_csv(out / "ground_memory.csv", a.ground.rows() or [{"x_m": None}]))
     files += plot_assessment(a, out)
     if placement is not None:
-        from bunker_exudyn.studies.compaction.geotiff import write_layers  # geotiff reads this module's risk law
+        from bunker_exudyn.studies.compaction.geotiff import Placement, write_layers  # geotiff reads this module
+        if placement == "terrain":  # the run's DEM terrain says where its frame lies
+            placement = Placement.of_terrain(result.attributes)
         files += write_layers(a, out, placement)
     floor = rigid_floor(result)
     summary = {"result": str(result_path), "xi": a.xi, "depths_m": [m.depth_m for m in a.stress],

@@ -55,6 +55,20 @@ class Placement:
     northing_m: float
     x_azimuth_deg: float = 0.0
 
+    @classmethod
+    def of_terrain(cls, attributes: dict) -> "Placement":
+        """The placement a run on a DEM terrain records (its attribute ``terrain_georeference``,
+        params.dem); GeoError for a run on a terrain without one."""
+        import json
+        georeference = attributes.get("terrain_georeference")
+        if isinstance(georeference, str):
+            georeference = json.loads(georeference)
+        if not isinstance(georeference, dict):
+            raise GeoError("--crs terrain: the run's terrain has no georeference (not a DEM terrain); give the "
+                           "CRS and --origin-en")
+        return cls(str(georeference["crs"]), float(georeference["origin_easting_m"]),
+                   float(georeference["origin_northing_m"]))
+
     def checked_crs(self):
         """The rasterio CRS, or GeoError: not a CRS, or one not in metres (a geographic CRS)."""
         rasterio = _rasterio()
