@@ -14,14 +14,16 @@ from bunker_exudyn.simulation.study import Study, straight_inputs
 
 
 def _straight(params, step_s: float):
-    """0.3 s of settling and 0.8 s of straight driving at 10 rad/s on linoleum at the default
-    Newton tolerance: (energy summary over t >= 0.5 s, balance residual / drive work at the end)."""
-    study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.8, start_s=0.0),
-                  duration_s=0.8, settle_s=0.3, record_element_fields=False, solver=SolverSettings(step_s=step_s))
+    """0.3 s of settling and 0.6 s of straight driving at 10 rad/s on linoleum at the default
+    Newton tolerance: (energy summary over t >= 0.35 s, balance residual / drive work at the end).
+    Shortened from 0.8 s for the suite's time (issue 35); measured at 0.6 s: power 1.1 % apart,
+    residual -0.19 % centred, +2.28 % anchored."""
+    study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.6, start_s=0.0),
+                  duration_s=0.6, settle_s=0.3, record_element_fields=False, solver=SolverSettings(step_s=step_s))
     r = study.run()
     assert r.completed, r.status
     work = r["energy/drive_work_J"].sum(axis=1)
-    summary = energy_summary(r.channels, r["time_s"] >= 0.5, r.attributes["total_mass_kg"]
+    summary = energy_summary(r.channels, r["time_s"] >= 0.35, r.attributes["total_mass_kg"]
                              * params.environment.gravity_m_per_s2)
     return summary, float(r["energy/balance_residual_J"][-1] / work[-1])
 

@@ -14,18 +14,19 @@ from bunker_exudyn.simulation.study import Study, straight_inputs
 
 def test_drive_power_and_torque_do_not_depend_on_the_step(params):
     """Issue 16: with Newton converged (relative tolerance 1e-6), h = 1 and 2 ms give the same
-    mean drive power and torque to 3 % (straight at 10 rad/s, 0.3 s of settling and 0.8 s of
-    driving, window t >= 0.5 s; measured 1.4 %, 2.0 % for t >= 0.6 s). The torque is the drive
+    mean drive power and torque to 3 % (straight at 10 rad/s, 0.3 s of settling and 0.6 s of
+    driving, window t >= 0.35 s; measured 1.26 %; with 0.8 s and t >= 0.5 s 1.4 %, 2.0 % for
+    t >= 0.6 s: shortened for the suite's time, issue 35). The torque is the drive
     work over the sprocket's rotation. At the default tolerance 1e-4 the Newton error of the 2 ms
     step adds 7-9 % (docs/energy.md), which this check would catch."""
     summaries = []
     for step_s in (1e-3, 2e-3):
-        study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.8, start_s=0.0),
-                      duration_s=0.8, settle_s=0.3, record_element_fields=False,
+        study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.6, start_s=0.0),
+                      duration_s=0.6, settle_s=0.3, record_element_fields=False,
                       solver=SolverSettings(step_s=step_s, newton_relative_tolerance=1e-6))
         r = study.run()
         assert r.completed, r.status
-        summaries.append(energy_summary(r.channels, r["time_s"] >= 0.5, r.attributes["total_mass_kg"]
+        summaries.append(energy_summary(r.channels, r["time_s"] >= 0.35, r.attributes["total_mass_kg"]
                                         * params.environment.gravity_m_per_s2))
     one, two = summaries
     for key in ("mean_drive_power_W", "mean_drive_torque_N_m"):
