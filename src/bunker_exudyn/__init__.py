@@ -11,7 +11,9 @@ The face at the root (``import bunker_exudyn as bx``), each name imported when f
 
 * running: ``bx.Simulation`` (the stepping API; ``bx.Simulation.create(terrain=..., ...)``),
   ``bx.ImuNoise``, ``bx.make_study(name, bx.RunOptions(...))`` and ``bx.STUDY_NAMES`` (the
-  named studies), ``bx.Study``, ``bx.SolverSettings``, ``bx.SettleCache``;
+  named studies), ``bx.Study`` with ``bx.straight_inputs``, ``bx.SolverSettings``,
+  ``bx.SettleCache``; what a run writes: ``bx.summarise(study, result)`` and
+  ``bx.write_outputs(study, result, summary, folder)``; the energy account's ``bx.MECHANISMS``;
 * parameters: ``bx.load_vehicle``, ``bx.load_terrain``, ``bx.load_soil``;
 * results: ``bx.Result`` (``Result.from_hdf5``), ``bx.load`` (a result file as an xarray
   DataTree; the ``xarray`` extra) and ``bx.to_dataframe`` (its time series as pandas).
@@ -26,8 +28,10 @@ __version__ = "0.1.0"
 FACE: dict[str, str] = {
     "Simulation": "bunker_exudyn.simulation.stepping", "ImuNoise": "bunker_exudyn.simulation.stepping",
     "RunOptions": "bunker_exudyn.simulation.options", "SolverSettings": "bunker_exudyn.simulation.solver",
-    "Study": "bunker_exudyn.simulation.study", "SettleCache": "bunker_exudyn.simulation.settling",
+    "Study": "bunker_exudyn.simulation.study", "straight_inputs": "bunker_exudyn.simulation.study",
+    "SettleCache": "bunker_exudyn.simulation.settling", "MECHANISMS": "bunker_exudyn.simulation.energy",
     "make_study": "bunker_exudyn.studies.registry", "STUDY_NAMES": "bunker_exudyn.studies.registry",
+    "summarise": "bunker_exudyn.studies.registry", "write_outputs": "bunker_exudyn.studies.registry",
     "load_vehicle": "bunker_exudyn.params.vehicle", "load_terrain": "bunker_exudyn.params.terrain_files",
     "load_soil": "bunker_exudyn.params.soils", "Result": "bunker_exudyn.io.results",
     "load": "bunker_exudyn.io.datasets", "to_dataframe": "bunker_exudyn.io.datasets",
