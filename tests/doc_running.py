@@ -16,7 +16,8 @@ Substitutions, so that the tier costs about a minute instead of hours:
   end, which it reports with exit code 1 ("path end not reached"): that is its success here; the
   reduced model's tracking run drives its whole path (about a second);
 * ``sweep SPEC``: a copy of the specification with ``duration = 0.1`` and ``settle_s = 0.05`` in
-  its ``[base]``, and ``--workers 0`` (in process);
+  its ``[base]``, each ``values`` list cut to its first value (one point, the same machinery:
+  ledger, tables, metrics), and ``--workers 0`` (in process);
 * the worked-example files of docs/formats.md (``my_field.toml``, ``my_clay.toml``, ...) are
   written into the workspace, as the page tells the reader to; ``my_imu.csv`` (the reference a
   reader brings) is a two-signal file over the first 0.1 s; a relative path into
@@ -104,6 +105,8 @@ def substituted(argv: list[str], workspace: Path) -> list[str]:
         text = spec.read_text(encoding="utf-8")
         base = tomllib.loads(text)["base"]
         short = re.sub(r"(?m)^duration = .*$", f"duration = {SHORT_S:g}", text)
+        # one level per varied quantity: a sweep of one point runs the same machinery
+        short = re.sub(r"(?m)^values = \[([^,\]]+)(,[^\]]*)?\]", r"values = [\1]", short)
         if "settle_s" not in base:
             short = short.replace("[base]\n", f"[base]\nsettle_s = {SETTLE_S:g}\n", 1)
         copy = spec.with_name(f"short_{spec.name}")
