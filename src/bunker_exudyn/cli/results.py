@@ -51,7 +51,8 @@ def cmd_export(args) -> int:
             pvd = export_vtk_scene(result, args.vtk, params_of(result), terrain_of(result), args.every or 10)
         except SceneError as exc:
             raise UsageError(str(exc)) from None
-        print(json.dumps({"files": [str(pvd)], "frames": len(list(args.vtk.glob("vehicle_*.vtp")))}, indent=2))
+        frames = len(range(0, len(result["time_s"]), args.every or 10))  # the samples export_vtk_scene wrote
+        print(json.dumps({"files": [str(pvd)], "frames": frames}, indent=2))
     else:
         if args.mat.is_dir():
             raise UsageError(f"--mat {args.mat}: is a directory; give the .mat file to write")

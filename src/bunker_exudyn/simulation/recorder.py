@@ -90,14 +90,14 @@ class Recorder:
             speed, torque = sprocket_state(mbs, tm, rot, omega)
             self._add(f"{side}/sprocket_speed_rad_per_s", speed)
             self._add(f"{side}/sprocket_torque_N_m", torque)
-            forces, fields_ = self._ground(mbs, side, tm)
+            forces, fields_, element_pos = self._ground(mbs, side, tm)
             total_force += forces.sum(axis=0)
             self._add(f"track_{side}/wheel_position_m",
                       np.array([mbs.GetNodeOutput(tm.wheel_nodes[w], OVT.Position) for w in WHEEL_NAMES]))
             if self.record_element_fields:
                 self._add(f"track_{side}/element_ground_force_N", forces)
                 # the elements' poses (the 3-D scene, studies/scene.py)
-                self._add(f"track_{side}/element_position_m", self.readers[side].read(mbs)[0])
+                self._add(f"track_{side}/element_position_m", element_pos)
                 self._add(f"track_{side}/element_quaternion_1", self.readers[side].euler_parameters(mbs))
                 for name, values in fields_.items():
                     self._add(f"track_{side}/{name}", values)
@@ -107,7 +107,7 @@ class Recorder:
             for name, value in self.energy.channels().items():
                 self._add(name, value)
 
-    def _ground(self, mbs, side: str, tm) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def _ground(self, mbs, side: str, tm) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
         """Ground force per element (n, 3) [N] and the per-point and per-element contact fields,
         from the compiled element-terrain law the solve uses (:func:`track_terrain_fields`).
 
@@ -144,7 +144,7 @@ class Recorder:
         fields_.update(zip(("element_soil_sinkage_m", "element_rubber_deflection_m", "element_pressure_Pa",
                             "element_shear_stress_Pa", "element_grouser_sinkage_m"), contact_summary(points, out)))
         fields_["point_position_m"] = per_point(points.world(pos, rot))
-        return wrench[:, :3], fields_
+        return wrench[:, :3], fields_, pos
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.channels.items()}

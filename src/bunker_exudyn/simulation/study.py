@@ -295,9 +295,7 @@ def ground_memory(terrain, pose: Pose, settings: MemorySettings, study: str, set
 def soil_parameters(terrain) -> dict[str, dict[str, float]]:
     """The numbers of the terrain's soils by name (a ``--set soil.<field>=...`` included), the
     result attribute ``soil_parameters``. [units in the field names]"""
-    soils = list(getattr(terrain, "soils", ()) or ()) + [getattr(terrain, "default_soil", None) or
-                                                         getattr(terrain, "soil", None)]
-    return {soil.name: {name: getattr(soil, name) for name in soil_value_fields()} for soil in soils if soil is not None}
+    return {soil.name: {name: getattr(soil, name) for name in soil_value_fields()} for soil in terrain_soils(terrain)}
 
 
 def terrain_identity(terrain) -> tuple[str, str]:

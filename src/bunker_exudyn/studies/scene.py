@@ -157,8 +157,9 @@ def check_channels(result: Result) -> None:
                          f"written before the 3-D scene; run it again)")
 
 
-def _chassis_box(result: Result, shape: VehicleShape, i: int, first: int = 0) -> Mesh:
-    """The schematic chassis box at sample ``i``, its extent from the wheel centres at ``first``."""
+def _chassis_box(result: Result, shape: VehicleShape, i: int, rotation: np.ndarray, first: int = 0) -> Mesh:
+    """The schematic chassis box at sample ``i`` (chassis ``rotation`` there), its extent from the
+    wheel centres at ``first``."""
     com, rpy = result["chassis/position_m"], result["chassis/rpy_rad"]
     r0 = rotation_from_rpy(rpy[first])
     wheels = np.concatenate([result[f"track_{side}/wheel_position_m"][first] for side in TRACK_SIDES])
@@ -166,13 +167,14 @@ def _chassis_box(result: Result, shape: VehicleShape, i: int, first: int = 0) ->
     low = np.array([local[:, 0].min(), -shape.chassis_inner_half_width_m, local[:, 2].min()])
     high = np.array([local[:, 0].max(), shape.chassis_inner_half_width_m,
                      local[:, 2].max() + CHASSIS_TOP_ABOVE_WHEELS_M])
-    return boxes(com[i][None], rotation_from_rpy(rpy[i])[None], low[None], high[None], part=[PART_CHASSIS],
+    return boxes(com[i][None], rotation[None], low[None], high[None], part=[PART_CHASSIS],
                  side=[-1], element=[-1], pressure_Pa=[0.0])
 
 
 def vehicle_mesh(result: Result, shape: VehicleShape, i: int) -> Mesh:
     """Belt elements, grousers, wheels and chassis at sample ``i`` as one polygon mesh."""
     parts = []
+    chassis = rotation_from_rpy(result["chassis/rpy_rad"][i])  # the wheels' axes: its lateral axis
     for side in TRACK_SIDES:
         pos = np.asarray(result[f"track_{side}/element_position_m"][i], float)
         rot = rotation_from_euler_parameters(np.asarray(result[f"track_{side}/element_quaternion_1"][i], float))
@@ -186,13 +188,12 @@ def vehicle_mesh(result: Result, shape: VehicleShape, i: int) -> Mesh:
         parts.append(boxes(pos[g], rot[g], shape.grouser_low[:n][g], shape.grouser_high[:n][g],
                            part=np.full(g.sum(), PART_GROUSER), side=code[g], element=index[g],
                            pressure_Pa=pressure[g]))
-        axis = rotation_from_rpy(result["chassis/rpy_rad"][i])[:, 1]
         centres = np.asarray(result[f"track_{side}/wheel_position_m"][i], float)
         w = len(centres)
-        parts.append(cylinders(centres, axis, shape.wheel_radius_m[:w], shape.wheel_width_m[:w],
+        parts.append(cylinders(centres, chassis[:, 1], shape.wheel_radius_m[:w], shape.wheel_width_m[:w],
                                part=np.full(w, PART_WHEEL), side=np.full(w, SIDE_CODES[side]), element=np.arange(w),
                                pressure_Pa=np.zeros(w)))
-    parts.append(_chassis_box(result, shape, i))
+    parts.append(_chassis_box(result, shape, i, chassis))
     return merge(parts)
 
 

@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.safe_files import atomic_target
+from bunker_exudyn.params.dem import GIS_EXTRA
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.studies.compaction.assessment import NEGLIGIBLE_RATIO, compaction_risk_class
 
 #: The value of a cell the tracks never loaded. [-]
 NODATA = -9999.0
-GIS_EXTRA = "pip install 'bunker-exudyn[gis]'"
 
 
 class GeoError(InputError):
@@ -100,12 +100,12 @@ def _rasterio():
     return rasterio
 
 
-def write_raster(path: Path, placement: Placement, x_edges_m: np.ndarray, y_edges_m: np.ndarray,
+def write_raster(path: Path, placement: Placement, crs, x_edges_m: np.ndarray, y_edges_m: np.ndarray,
                  bands: list[tuple[str, str, np.ndarray]]) -> Path:
     """One GeoTIFF of (name, unit, values (ny, nx) on the cell edges ``x_edges_m``, ``y_edges_m``
-    with rows at increasing y) bands; NaN becomes :data:`NODATA`. Written atomically."""
+    with rows at increasing y) bands in ``crs`` (:meth:`Placement.checked_crs`); NaN becomes
+    :data:`NODATA`. Written atomically."""
     rasterio = _rasterio()
-    crs = placement.checked_crs()
     cell = float(x_edges_m[1] - x_edges_m[0])
     stack = np.stack([np.where(np.isfinite(v), v, NODATA)[::-1] for _, _, v in bands]).astype(np.float32)
     profile = {"driver": "GTiff", "width": stack.shape[2], "height": stack.shape[1], "count": len(bands),
@@ -127,11 +127,11 @@ def write_raster(path: Path, placement: Placement, x_edges_m: np.ndarray, y_edge
 def write_layers(assessment, out_dir: Path, placement: Placement) -> list[Path]:
     """The GeoTIFFs of a :class:`~bunker_exudyn.studies.compaction.assessment.CompactionAssessment`
     (module text) in ``out_dir``; returns their paths."""
-    placement.checked_crs()  # a bad CRS fails before any file is written
+    crs = placement.checked_crs()  # a bad CRS fails before any file is written
     a, out = assessment, Path(out_dir)
     fp = a.footprint
     never = fp.peak_pressure_Pa <= 0.0
-    files = [write_raster(out / "footprint.tif", placement, fp.grid.x_edges_m, fp.grid.y_edges_m, [
+    files = [write_raster(out / "footprint.tif", placement, crs, fp.grid.x_edges_m, fp.grid.y_edges_m, [
         ("peak_contact_pressure_Pa", "Pa", np.where(never, np.nan, fp.peak_pressure_Pa)),
         ("mean_contact_pressure_Pa", "Pa", np.where(never, np.nan, fp.mean_pressure_Pa)),
         ("contact_time_s", "s", np.where(never, np.nan, fp.contact_time_s)),
@@ -143,13 +143,13 @@ def write_layers(assessment, out_dir: Path, placement: Placement) -> list[Path]:
             ratio = m.max_stress_Pa / a.precompression_at(index)
             bands.append(("risk_class", "0 low, 1 moderate, 2 high",
                           np.where(ratio >= NEGLIGIBLE_RATIO, compaction_risk_class(ratio), np.nan)))
-        files.append(write_raster(out / f"stress_{m.depth_m:g}m.tif", placement, m.grid.x_edges_m, m.grid.y_edges_m,
+        files.append(write_raster(out / f"stress_{m.depth_m:g}m.tif", placement, crs, m.grid.x_edges_m, m.grid.y_edges_m,
                                   bands))
     g = a.ground
     if g is not None and g.x_m.size > 1 and g.y_m.size > 1:
         h = 0.5 * g.cell_m
         loaded = g.max_soil_sinkage_m > 0.0
-        files.append(write_raster(out / "ground_memory.tif", placement, np.append(g.x_m - h, g.x_m[-1] + h),
+        files.append(write_raster(out / "ground_memory.tif", placement, crs, np.append(g.x_m - h, g.x_m[-1] + h),
                                   np.append(g.y_m - h, g.y_m[-1] + h), [
                                       ("permanent_rut_m", "m", np.where(loaded, g.permanent_sinkage_m, np.nan)),
                                       ("passes", "-", np.where(loaded, g.passes, np.nan))]))
