@@ -249,15 +249,108 @@ def test_bushing_energy_is_the_potential_of_its_forces_with_the_chord_shortening
 
 def _bushing_forces(cf, qq, rates):
     """The generalized forces of the bushings alone at (qq, rates), system-sized."""
+    return _interaction_forces(cf, qq, rates, 0, range(len(cf.bushings[0])))
+
+
+def _interaction_forces(cf, qq, rates, kind: int, items) -> np.ndarray:
+    """The generalized forces of the interactions ``items`` of ``kind`` (0 bushings, 1 pairs)
+    alone at (qq, rates), system-sized."""
     all_states(qq, rates, cf.index, cf.reference, *cf._states)
     pos, rot, vel, omega, ep = cf._states
     out, nodes, q_item = np.zeros(len(qq)), np.zeros(2, dtype=np.int64), np.zeros((2, 7))
-    for item in range(len(cf.bushings[0])):
-        interaction(0, item, nodes, pos, rot, vel, omega, ep, cf.bushings, cf.pairs, cf.terrain,
+    for item in items:
+        interaction(kind, item, nodes, pos, rot, vel, omega, ep, cf.bushings, cf.pairs, cf.terrain,
                     np.zeros((0, 1)), q_item)
         for a in range(2):
             out[cf.index[nodes[a]]:cf.index[nodes[a]] + 7] += q_item[a]
     return out
+
+
+def _spun_sprockets(mbs, model, q: np.ndarray, angle_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """``q`` with both sprockets turned by ``angle_rad`` about their own spin axis (body y), and
+    the derivative of that turn's coordinates by the angle (e (x) (0, 0, 1/2, 0) in the Euler
+    parameters)."""
+    q, tangent = q.copy(), np.zeros(len(q))
+    reference = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Reference))
+    half = 0.5 * angle_rad
+    for tm in model.tracks.values():
+        i = mbs.GetNodeODE2Index(int(tm.wheel_nodes["sprocket"]))
+        e = reference[i + 3:i + 7] + q[i + 3:i + 7]
+        spun = np.array([e[0] * np.cos(half) - e[2] * np.sin(half), e[1] * np.cos(half) - e[3] * np.sin(half),
+                         e[2] * np.cos(half) + e[0] * np.sin(half), e[3] * np.cos(half) + e[1] * np.sin(half)])
+        q[i + 3:i + 7] = spun - reference[i + 3:i + 7]
+        tangent[i + 3:i + 7] = 0.5 * np.array([-spun[2], -spun[3], spun[0], spun[1]])
+    return q, tangent
+
+
+def test_sprocket_stick_is_a_spring_on_the_pitch_line(physical_system):
+    """The physical profile's stick drive (sprocket_drive = "pitch_stick") at the built belt,
+    at rest: the contact manager sticks every element in a sprocket pair where it is (d = 0).
+    The elements centred under the sprockets pressed 0.1 mm into them, the sprocket turned by
+    phi = 1e-5 rad against its belt moves each loaded element's stuck point by the arc of the
+    pitch line, d = phi (R + h/2 - 0.1 mm) within 1 % (measured 4e-11: the points were re-placed
+    on the pitch line at the pressed state), and the change of the sprockets' stored energy (the
+    stick springs; the cylinder's line load does not change with the spin) is minus the work of
+    the sprocket pairs' forces along the turn within 1e-6 (central differences, h = 1e-7 rad;
+    measured 4e-10: within the cap the law is a linear spring; the unloaded elements have no cap
+    and no force). Turned by 1e-3 rad, the return map leaves every stuck element's spring within
+    its cap mu N."""
+    from bunker_exudyn.model.belt_interactions import STICK_FLAG, pair_kinematics, stick_displacement, stick_state
+    from bunker_exudyn.model.compiled_forces import EN_SPROCKET_STORED, SPROCKET_LAW_ROW
+    from bunker_exudyn.physics.roller_contact import LAW_DRIVE_MU, LAW_DRIVE_STICK, LAW_SURFACE_SAG
+    sc, mbs, model, _q, q_t = physical_system
+    cf = model.compiled_forces
+    assert cf.sticking
+    rest = np.zeros_like(q_t)
+    q = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial)).copy()
+    _residual(mbs, model, q, rest)  # the manager sets the pairs and sticks the sprocket's elements
+    items = [i for i in range(int(cf.pairs[0][0])) if cf.pairs[4][i] == SPROCKET_LAW_ROW]
+    law = cf.pairs[5][SPROCKET_LAW_ROW]
+    # the built belt lies a few millimetres off the sprocket's circle (the belt tightens onto it
+    # in the settling): press the elements centred under the sprocket 0.1 mm into it
+    indent = 1e-4
+    all_states(q, rest, cf.index, cf.reference, *cf._states)
+    pos, rot, vel, omega, _ep = cf._states
+    for item in items:
+        ke, kw = cf.pairs[1][item], cf.pairs[2][item]
+        dx, _dy, dz = pair_kinematics(ke, kw, pos, rot, vel, omega, cf.pairs, item)[:3]
+        if abs(dx) < 1e-3:
+            q[cf.index[ke]:cf.index[ke] + 3] += (dz + law[LAW_SURFACE_SAG] - law[0] + indent) * rot[ke][:, 2]
+    _residual(mbs, model, q, rest)
+    stuck = cf.sprocket_stick[:, STICK_FLAG] == 1.0
+    assert len(items) >= 6 and stuck.sum() == len(items)
+    pitch = law[0] + 0.5 * model.params.belt.thickness_m - indent
+    phi = 1e-5
+    spun, tangent = _spun_sprockets(mbs, model, q, phi)
+    all_states(spun, rest, cf.index, cf.reference, *cf._states)
+    pos, rot, vel, omega, _ep = cf._states
+    loaded = 0
+    for item in items:
+        ke, kw = cf.pairs[1][item], cf.pairs[2][item]
+        d, normal = stick_state(ke, kw, pos, rot, vel, omega, cf.pairs, item)
+        assert d == stick_displacement(ke, kw, pos, rot, cf.pairs)
+        if normal > 10.0:
+            loaded += 1
+            assert abs(d) == pytest.approx(phi * pitch, rel=0.01)
+    assert loaded >= 4
+    h = 1e-7
+    change = (cf.energy(_spun_sprockets(mbs, model, q, phi + h)[0], rest)[EN_SPROCKET_STORED]
+              - cf.energy(_spun_sprockets(mbs, model, q, phi - h)[0], rest)[EN_SPROCKET_STORED])
+    work = -2.0 * h * _interaction_forces(cf, spun, rest, 1, items) @ tangent
+    assert work > 0.0  # the turn loads the springs
+    assert change == pytest.approx(work, rel=1e-6), (change, work)
+    # a larger turn: the return map slides the stuck points of the elements beyond their cap
+    wide, _ = _spun_sprockets(mbs, model, q, 1e-3)
+    cf.update_sprocket_stick(wide, rest)
+    all_states(wide, rest, cf.index, cf.reference, *cf._states)
+    capped = 0
+    for item in items:
+        ke, kw = cf.pairs[1][item], cf.pairs[2][item]
+        d, normal = stick_state(ke, kw, pos, rot, vel, omega, cf.pairs, item)
+        # (1e-9 N: the round-off of d, ~1e-17 m on positions of ~1 m, times k_t ~ 3e6 N/m)
+        assert law[LAW_DRIVE_STICK] * abs(d) <= law[LAW_DRIVE_MU] * normal * (1.0 + 1e-9) + 1e-9
+        capped += law[LAW_DRIVE_STICK] * 1e-3 * pitch > law[LAW_DRIVE_MU] * normal
+    assert capped >= 1
 
 
 def test_potential_bushing_is_conservative_where_the_connector_is_not(physical_system):

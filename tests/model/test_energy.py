@@ -145,7 +145,7 @@ def test_wheel_energy_is_the_potential_of_its_static_load(params, profile, axes,
         for dx, vector in [(dx, v) for dx in (0.0, 0.3 * le, 0.5 * le) for v in vectors]:
             for delta in deltas:
                 dz, step = law.radius_m - delta - vector[LAW_SURFACE_SAG], step_factor * delta
-                f = wheel_belt_wrench(dx, 0.0, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, vector)
+                f = wheel_belt_wrench(dx, 0.0, dz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, vector, 0.0)
                 for axis in axes:
                     plus, minus = [dx, 0.0, dz], [dx, 0.0, dz]
                     plus[axis] += step

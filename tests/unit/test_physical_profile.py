@@ -24,7 +24,8 @@ from bunker_exudyn.physics.belt import (
 from bunker_exudyn.physics.belt import surface_height, surface_shape, wrapped_surface
 from bunker_exudyn.physics.cylinder_contact import cylinder_line_load, cylinder_wrench, face_overlap, wheel_belt_wrench
 from bunker_exudyn.physics.roller_contact import (
-    LAW_HALF_LENGTH, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG, law_vector, roller_contact_law)
+    LAW_DRIVE_STICK, LAW_HALF_LENGTH, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG, law_vector, roller_contact_law,
+    stick_friction_force, stick_return)
 
 WHEELS = ("sprocket", "idler_1", "idler_2", "support_roller", "road_wheel")
 
@@ -59,7 +60,7 @@ def test_physical_profile_sets_the_laws_and_user_overrides_win(physical):
     assert physical.profile == "physical"
     assert physical.belt.bushing_damping == "hysteretic"
     assert physical.roller_contact.contact_model == "cylinder"
-    assert physical.roller_contact.sprocket_drive == "pitch_friction"
+    assert physical.roller_contact.sprocket_drive == "pitch_stick"
     assert physical.wheels.road_wheel.bearing_drag_torque_N_m > 0.0
     user = physical.replace_values({"belt.bushing_loss_factor": 0.2})
     assert user.belt.bushing_loss_factor == 0.2 and user.profile == "physical"
@@ -225,7 +226,7 @@ def _load_over_a_polygon(law: np.ndarray, length: float, kink_rad: float, depth:
             c = j * kink_rad
             normal, tangent = np.array([math.sin(c), math.cos(c)]), np.array([math.cos(c), -math.sin(c)])
             d = wheel - rho * math.cos(0.5 * kink_rad) * normal
-            f = wheel_belt_wrench(d @ tangent, 0.0, d @ normal, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, law)
+            f = wheel_belt_wrench(d @ tangent, 0.0, d @ normal, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, law, 0.0)
             total += (f[0] * tangent + f[2] * normal) @ wheel / np.linalg.norm(wheel)
         out[i] = total
     return out
@@ -267,8 +268,9 @@ def test_cylinder_law_compiled_equals_its_python_definition(physical):
             axis = tuple(np.array([0.0, 1.0, 0.0]) + rng.normal(0, 0.02, 3))
             law[LAW_SURFACE_CURVATURE], law[LAW_SURFACE_SAG] = (
                 (0.0, 0.0) if rng.uniform() < 0.5 else (rng.uniform(-5.0, 1.0 / law[0]), rng.uniform(-1e-4, 1.2e-3)))
-            got = np.array(cylinder_wrench(*d, *v, *w, *axis, law))
-            want = np.array(python_law(*d, *v, *w, *axis, law))
+            stick = rng.normal(0.0, 2e-4) if law[LAW_DRIVE_STICK] > 0.0 else 0.0
+            got = np.array(cylinder_wrench(*d, *v, *w, *axis, law, stick))
+            want = np.array(python_law(*d, *v, *w, *axis, law, stick))
             assert np.abs(got - want).max() <= 1e-12 * max(1.0, np.abs(want).max())
             touching += abs(want[2]) > 0
     assert touching > 1000
@@ -365,18 +367,22 @@ def test_a_wheel_on_the_continuous_inner_surface_takes_the_whole_wrap(physical):
 # ------------------------------------------------------------------------------------------
 # the sprocket's drive at the pitch line
 # ------------------------------------------------------------------------------------------
-def test_sprocket_torque_is_tangential_force_times_pitch_radius(physical):
+@pytest.mark.parametrize("drive", ["pitch_friction", "pitch_stick"])
+def test_sprocket_torque_is_tangential_force_times_pitch_radius(physical, drive):
     """Elements wrapped on the sprocket (overlap 0.1 mm), the sprocket turning faster than the
     belt (the drive slips by 2 cm/s at the pitch line): the torque on the sprocket about its
     centre equals the tangential force on it times the pitch radius R + h/2 (the belt's hinge
     line, 0.0856 m), within 1 % (the issue's bound; the force acts 0.1 mm inside the pitch line,
     0.12 %), on the flat face and on the continuous surface of the wrapped belt (whose pitch
     line is the pitch circle, not the hinge chord 1.1 mm inside it). The authors' viscous grip
-    acts at the inner face R = 0.080 m instead."""
+    acts at the inner face R = 0.080 m instead. Both friction drives: the slip-rate law, and the
+    stick law sliding (its elastic displacement 1 mm, beyond mu N / k_t)."""
+    physical = physical.replace_values({"roller_contact.sprocket_drive": drive})
     flat = _law(physical, "sprocket")
     le = 2.0 * flat[LAW_HALF_LENGTH]
     wrapped = law_vector(roller_contact_law(physical.wheels.sprocket, physical.belt, physical.roller_contact, le,
                                             True, wrapped=True))
+    stick = 1e-3 if drive == "pitch_stick" else 0.0
     for law in (flat, wrapped):
         radius = law[0]
         pitch = radius + 0.5 * physical.belt.thickness_m
@@ -387,7 +393,7 @@ def test_sprocket_torque_is_tangential_force_times_pitch_radius(physical):
         # element's lateral axis; the element (belt) moves 2 cm/s slower than the pitch line
         belt_speed = omega * pitch - 0.02
         f = wheel_belt_wrench(0.0, 0.0, radius - law[LAW_SURFACE_SAG] - depth, -belt_speed, 0.0, 0.0, 0.0, -omega,
-                              0.0, 0.0, 1.0, 0.0, law)
+                              0.0, 0.0, 1.0, 0.0, law, stick)
         f_t, torque = f[0], f[4]
         assert abs(f_t) > 0.1 * f[2]  # the drive is engaged (friction, near mu N)
         assert -torque / f_t == pytest.approx(pitch, rel=0.01)
@@ -451,3 +457,36 @@ def test_interfaces_refuse_a_bad_profile_in_one_line():
     gym_env = pytest.importorskip("bunker_exudyn.interfaces.gym_env")
     with pytest.raises(ValueError, match="full model only"):
         gym_env.BunkerEnv(model="reduced", profile="physical")
+
+
+def test_stick_drive_holds_a_load_as_a_spring_and_slides_at_mu_n():
+    """The stick law (sprocket_drive = "pitch_stick"): within mu N the rubber's spring -k_t d
+    (a held load does not creep), mu N against the displacement beyond it, nothing without a
+    normal load; the return map between steps leaves d at the cap and the force unchanged
+    (exactly: the same number)."""
+    k, mu, normal = 1.5e6, 0.8, 200.0
+    assert stick_friction_force(1e-5, normal, k, mu) == pytest.approx(-15.0, rel=1e-12)
+    assert stick_friction_force(-1e-3, normal, k, mu) == pytest.approx(mu * normal, rel=1e-12)
+    assert stick_friction_force(1e-3, 0.0, k, mu) == 0.0
+    for d in (-1e-3, -1e-5, 0.0, 2e-5, 5e-4):
+        slid = stick_return(d, normal, k, mu)
+        assert stick_friction_force(slid, normal, k, mu) == stick_friction_force(d, normal, k, mu)
+        assert abs(slid) <= mu * normal / k * (1.0 + 1e-12)
+        assert slid == d or abs(slid) < abs(d)
+    assert stick_return(1e-3, 0.0, k, mu) == 0.0
+
+
+def test_stick_stiffness_is_the_inner_rubber_in_shear(physical):
+    """k_t = G_r A / t: the inner rubber (t = h/2) sheared over the element's face (the sprocket's
+    contact width times l_e), G_r = E_r / (2 (1 + nu_r)); the sprocket's law only, and only with
+    the cylinder contact (the authors' point law has no face to stick)."""
+    params = physical.replace_values({"roller_contact.sprocket_drive": "pitch_stick"})
+    b, sprocket = params.belt, params.wheels.sprocket
+    area = sprocket.contact_width_m * b.length_m / 80
+    assert _law(params, "sprocket")[LAW_DRIVE_STICK] == pytest.approx(
+        b.youngs_modulus_Pa / (2.0 * (1.0 + b.poisson_ratio)) * area / (0.5 * b.thickness_m), rel=1e-12)
+    assert all(_law(params, wheel)[LAW_DRIVE_STICK] == 0.0 for wheel in WHEELS if wheel != "sprocket")
+    assert _law(physical.replace_values({"roller_contact.sprocket_drive": "pitch_friction"}), "sprocket")[
+        LAW_DRIVE_STICK] == 0.0
+    with pytest.raises(ValueError, match="needs roller_contact.contact_model = 'cylinder'"):
+        _law(params.replace_values({"roller_contact.contact_model": "authors"}), "sprocket")

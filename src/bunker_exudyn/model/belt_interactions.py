@@ -10,13 +10,21 @@ from __future__ import annotations
 
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.physics.belt import chord_shortening, chord_shortening_slope
-from bunker_exudyn.physics.cylinder_contact import wheel_belt_wrench
+from bunker_exudyn.physics.cylinder_contact import cylinder_line_load, wheel_belt_wrench
 from bunker_exudyn.physics.element_contact import element_terrain_wrench
 from bunker_exudyn.physics.kinematics import ep_local_angular_velocity, ep_rotation, xyz_angle_torque, xyz_angles
-from bunker_exudyn.physics.roller_contact import LAW_FORCE_AT_CENTRE, LAW_KIND
+from bunker_exudyn.physics.roller_contact import (
+    LAW_DRIVE_STICK, LAW_FORCE_AT_CENTRE, LAW_KIND, LAW_PITCH_OFFSET, LAW_SURFACE_SAG)
 
 #: ODE2 coordinates of an Euler-parameter rigid-body node (position, 4 Euler parameters).
 NODE_COORDINATES = 7
+#: The sprocket stick table (``pairs[7]``, one row per object node; the rows of the elements are
+#: used): STICK_FLAG 1 where the element sticks to its sprocket, then the stuck point in the
+#: element's frame (3 columns from STICK_ELEMENT) and the same point of the wheel in the wheel's
+#: frame (3 from STICK_WHEEL) [m]; both coincided when the element stuck or last slid
+#: (physics.roller_contact.stick_friction_force).
+STICK_FLAG, STICK_ELEMENT, STICK_WHEEL = 0, 1, 4
+STICK_COLUMNS = 7
 
 
 # ------------------------------------------------------------------------------------------
@@ -212,6 +220,49 @@ def pair_kinematics(ke, kw, pos, rot, vel, omega, pairs, item):
 
 
 @compiled(inline=True)
+def stick_displacement(ke, kw, pos, rot, pairs) -> float:
+    """The elastic displacement d of element ``ke``'s stick on its sprocket ``kw``: the wheel's
+    stuck point against the element's, along the element's x (the belt) [m]; 0 where the element
+    does not stick (``pairs[7]``, :data:`STICK_FLAG`)."""
+    stick = pairs[7]
+    if stick[ke, STICK_FLAG] == 0.0:
+        return 0.0
+    ex, ey, ez = from_frame(rot, ke, stick[ke, STICK_ELEMENT], stick[ke, STICK_ELEMENT + 1], stick[ke, STICK_ELEMENT + 2])
+    wx, wy, wz = from_frame(rot, kw, stick[ke, STICK_WHEEL], stick[ke, STICK_WHEEL + 1], stick[ke, STICK_WHEEL + 2])
+    return to_frame(rot, ke, pos[kw, 0] + wx - pos[ke, 0] - ex, pos[kw, 1] + wy - pos[ke, 1] - ey,
+                    pos[kw, 2] + wz - pos[ke, 2] - ez)[0]
+
+
+@compiled(inline=True)
+def stick_state(ke, kw, pos, rot, vel, omega, pairs, item):
+    """The stick drive of pair ``item`` (its law has one: ``LAW_DRIVE_STICK`` > 0): the elastic
+    displacement d [m] (:func:`stick_displacement`) and the normal load N the law caps it with
+    (the cylinder law's line load, :func:`~bunker_exudyn.physics.cylinder_contact.cylinder_line_load`)
+    [N]."""
+    dx, _dy, dz, vx, _vy, vz, _wx, _wy, _wz, _ax, _ay, _az = pair_kinematics(ke, kw, pos, rot, vel, omega, pairs, item)
+    normal = cylinder_line_load(dx, dz, vx, vz, pairs[5][pairs[4][item]])[1]
+    return stick_displacement(ke, kw, pos, rot, pairs), normal
+
+
+@compiled(inline=True)
+def stick_anchor(ke, kw, pos, rot, vel, omega, pairs, item, stick_m) -> None:
+    """Stick element ``ke`` to its sprocket ``kw`` (pair ``item``) with the elastic displacement
+    ``stick_m`` [m]: the element's stuck point is on the belt's pitch line under the wheel centre
+    (where the drive's force acts, depth d_z + sag + h/2 below the centre), the wheel's the same
+    world point moved by ``stick_m`` along the element's x."""
+    law = pairs[5][pairs[4][item]]
+    dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, _ax, _ay, _az = pair_kinematics(ke, kw, pos, rot, vel, omega, pairs, item)
+    stick = pairs[7]
+    # element frame: the wheel centre is at (d_x, d_y, d_z + face offset) from the element node
+    lx, ly, lz = dx, dy, pairs[6] - law[LAW_SURFACE_SAG] - law[LAW_PITCH_OFFSET]
+    stick[ke, STICK_FLAG] = 1.0
+    stick[ke, STICK_ELEMENT], stick[ke, STICK_ELEMENT + 1], stick[ke, STICK_ELEMENT + 2] = lx, ly, lz
+    px, py, pz = from_frame(rot, ke, lx + stick_m, ly, lz)
+    stick[ke, STICK_WHEEL], stick[ke, STICK_WHEEL + 1], stick[ke, STICK_WHEEL + 2] = to_frame(
+        rot, kw, pos[ke, 0] + px - pos[kw, 0], pos[ke, 1] + py - pos[kw, 1], pos[ke, 2] + pz - pos[kw, 2])
+
+
+@compiled(inline=True)
 def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
     """Roller-belt contact ``item``: wheel node ``kw`` on element node ``ke`` (paper Sec. 2.3),
     the law :func:`~bunker_exudyn.physics.roller_contact.roller_wrench` at the kinematics of
@@ -221,7 +272,9 @@ def pair_forces(ke, kw, pos, rot, vel, omega, ep, pairs, item, q_out):
     dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z = pair_kinematics(ke, kw, pos, rot, vel, omega,
                                                                                pairs, item)
     law = laws[law_rows[item]]
-    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law)
+    stick_m = stick_displacement(ke, kw, pos, rot, pairs) if law[LAW_DRIVE_STICK] > 0.0 else 0.0
+    f_t, f_l, f_n, m_x, m_y, m_z = wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, axis_x, axis_y, axis_z, law,
+                                                     stick_m)
     fx, fy, fz = from_frame(rot, ke, f_t, f_l, f_n)
     tx, ty, tz = from_frame(rot, ke, m_x, m_y, m_z)
     for c in range(NODE_COORDINATES):

@@ -38,12 +38,13 @@ import numpy as np
 
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.belt_interactions import (
-    NODE_COORDINATES, all_states, bushing_deformation, bushing_elastic_force, interaction, interaction_counts, node_state, pair_kinematics,
-    relative_xyz_angles)
+    NODE_COORDINATES, STICK_COLUMNS, STICK_FLAG, all_states, bushing_deformation, bushing_elastic_force, interaction,
+    interaction_counts, node_state, pair_kinematics, relative_xyz_angles, stick_anchor, stick_state)
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.physics.belt import WRAP_BENDING, chord_shortening, chord_shortening_slope, hysteresis_anchor
 from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy
 from bunker_exudyn.physics.kinematics import xyz_angle_torque
+from bunker_exudyn.physics.roller_contact import LAW_DRIVE_MU, LAW_DRIVE_STICK, stick_friction_force, stick_return
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR,
     OUT_STORED_ENERGY, element_terrain_wrench)
@@ -99,6 +100,36 @@ def belt_hysteresis_anchors(q, q_t, index, reference, pos, rot, vel, omega, ep, 
                 anchor[item, c] = u[c] if reset else hysteresis_anchor(u[c], u[6 + c], anchor[item, c])
 
 
+@compiled
+def sprocket_stick_update(q, q_t, index, reference, pos, rot, vel, omega, ep, pairs) -> None:
+    """Between steps, the stick drive's state (``pairs[7]``) at the state (q, q_t): an element
+    that has just come into a stick pair sticks where it is (d = 0); one that stays stuck slides
+    by the part of d beyond mu N / k_t (all of it without a normal load;
+    :func:`~bunker_exudyn.physics.roller_contact.stick_return`, the return map: the force does
+    not jump); an element no longer in a stick pair lets go. The stuck points are re-placed on
+    the pitch line under the wheel centre every step, d apart. Within a step the state is fixed,
+    so the law is a spring capped at mu N and its Jacobian the derivative of the force the solve
+    uses."""
+    all_states(q, q_t, index, reference, pos, rot, vel, omega, ep)
+    stick, laws, law_rows = pairs[7], pairs[5], pairs[4]
+    engaged = np.zeros(stick.shape[0], dtype=np.bool_)
+    for item in range(pairs[0][0]):
+        law = laws[law_rows[item]]
+        stiffness = law[LAW_DRIVE_STICK]
+        if stiffness <= 0.0:
+            continue
+        ke, kw = pairs[1][item], pairs[2][item]
+        engaged[ke] = True
+        d, normal = stick_state(ke, kw, pos, rot, vel, omega, pairs, item)
+        slid = 0.0 if stick[ke, STICK_FLAG] == 0.0 else stick_return(d, normal, stiffness, law[LAW_DRIVE_MU])
+        # the stuck points re-placed on the pitch line under the wheel centre as it is now (as the
+        # pair's marker anchor is), 'slid' apart: the force's lever stays the pitch radius
+        stick_anchor(ke, kw, pos, rot, vel, omega, pairs, item, slid)
+    for k in range(stick.shape[0]):
+        if not engaged[k]:
+            stick[k, STICK_FLAG] = 0.0
+
+
 #: Entries of :func:`belt_energy`'s output: power of the forces on the bodies [W] and stored
 #: elastic energy [J] of the bushings, the roller-belt contacts and the terrain contacts (power
 #: by mechanism: normal, shear, bulldozing, grouser traction); then the sprockets' part of the
@@ -124,7 +155,8 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
     split by mechanism of :func:`element_terrain_wrench`, whose sum is the same number). Stored
     energies: bushings 1/2 sum K u^2 + 1/2 sum H (u - u_r)^2 (the deformation of the law and its
     hysteresis branch, lost when the branch re-anchors), roller contacts
-    :func:`~bunker_exudyn.physics.roller_contact.roller_stored_energy`, terrain contacts
+    :func:`~bunker_exudyn.physics.cylinder_contact.wheel_belt_stored_energy` (and the sprocket's
+    stick spring, f^2 / (2 k_t), lost where it slides), terrain contacts
     :func:`~bunker_exudyn.physics.laws.series_stored_energy_per_area`; the bushings' viscous
     power by term, sum over the bushings of D_c u'_c^2 with u' the deformation rate of
     :func:`bushing_deformation` (exactly what the damping forces take from the bodies). [W], [J]
@@ -167,7 +199,12 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
             else:
                 dx, dy, dz, _vx, _vy, _vz, _wx, _wy, _wz, axis_x, axis_y, axis_z = pair_kinematics(
                     nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
-                stored = wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z, laws[pairs[4][item]])
+                law = laws[pairs[4][item]]
+                stored = wheel_belt_stored_energy(dx, dy, dz, axis_x, axis_y, axis_z, law)
+                if law[LAW_DRIVE_STICK] > 0.0:  # the stick drive's spring holds f^2 / (2 k_t)
+                    d, normal = stick_state(nodes[0], nodes[1], pos, rot, vel, omega, pairs, item)
+                    f_stick = stick_friction_force(d, normal, law[LAW_DRIVE_STICK], law[LAW_DRIVE_MU])
+                    stored += 0.5 * f_stick * f_stick / law[LAW_DRIVE_STICK]
                 out[EN_PAIR_POWER] += power
                 out[EN_PAIR_STORED] += stored
                 if pairs[4][item] == SPROCKET_LAW_ROW:
@@ -403,7 +440,8 @@ class CompiledForces:
         cap = self.pair_capacity
         self._pair_arrays = (np.zeros(1, dtype=np.int64), np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64),
                              np.zeros((cap, 3)), np.zeros(cap, dtype=np.int64))
-        self.pairs = (*self._pair_arrays, self.pair_laws, float(self.face_offset_m))
+        self._stick = np.zeros((n, STICK_COLUMNS))
+        self.pairs = (*self._pair_arrays, self.pair_laws, float(self.face_offset_m), self._stick)
         element_node, point_start, point_count = self.terrain_static[:3]
         self._terrain_count = np.zeros(1, dtype=np.int64)
         self._terrain_active = np.zeros(len(element_node), dtype=np.int64)
@@ -463,6 +501,21 @@ class CompiledForces:
         """:func:`belt_hysteresis_anchors` at (q, q_t) (between steps; ``reset``: relax every branch)."""
         if self.hysteretic:
             belt_hysteresis_anchors(q, q_t, self.index, self.reference, *self._states, self.bushings, bool(reset))
+
+    @property
+    def sticking(self) -> bool:
+        """True if a wheel's law has the stick drive (its stuck points are state of the run)."""
+        return bool(np.any(self.pair_laws[:, LAW_DRIVE_STICK] > 0.0))
+
+    @property
+    def sprocket_stick(self) -> np.ndarray:
+        """The stick drive's table (n_nodes, STICK_COLUMNS): flag, stuck points (belt_interactions.STICK_*), in place."""
+        return self._stick
+
+    def update_sprocket_stick(self, q: np.ndarray, q_t: np.ndarray) -> None:
+        """:func:`sprocket_stick_update` at (q, q_t), for the active pairs (between steps, after :meth:`set_pairs`)."""
+        if self.sticking:
+            sprocket_stick_update(q, q_t, self.index, self.reference, *self._states, self.pairs)
 
     def energy(self, q: np.ndarray, q_t: np.ndarray) -> np.ndarray:
         """:func:`belt_energy` at system coordinates (q, q_t): entries ``EN_*``. [W], [J]"""

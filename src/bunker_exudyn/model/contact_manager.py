@@ -245,8 +245,11 @@ class ContactManager:
         if self.compiled is not None:
             self.compiled.set_pairs(*(np.concatenate(column) for column in zip(*pairs)))
             self.compiled.set_terrain_elements(np.concatenate(ground))
-            # the belt's hysteresis branches re-anchor where the step just taken reversed
-            self.compiled.update_hysteresis(q, np.asarray(mbs.systemData.GetODE2Coordinates_t()))
+            q_t = np.asarray(mbs.systemData.GetODE2Coordinates_t())
+            # the belt's hysteresis branches re-anchor where the step just taken reversed, and the
+            # sprocket's stuck points slide where the drive's friction was at its cap
+            self.compiled.update_hysteresis(q, q_t)
+            self.compiled.update_sprocket_stick(q, q_t)
 
     def _update_pairs(self, mbs, tm, d: np.ndarray, want: np.ndarray, active_now: np.ndarray) -> tuple[np.ndarray, ...]:
         """Switch and re-place the roller-belt pairs of one track (``d``, ``want`` from

@@ -24,8 +24,11 @@ WRAP_GEOMETRIES = ("polygon", "continuous")
 #: (:mod:`bunker_exudyn.physics.cylinder_contact`).
 ROLLER_CONTACT_MODELS = ("authors", "cylinder")
 #: How the sprocket grips the belt (RollerContact.sprocket_drive): the authors' viscous no-slip law
-#: on the inner face, or friction in proportion to the normal force at the belt's pitch line.
-SPROCKET_DRIVES = ("authors", "pitch_friction")
+#: on the inner face; friction in proportion to the normal force at the belt's pitch line, rising
+#: with the slip speed (tanh over ``sprocket_friction_slip_m_per_s``: viscous below it); or the
+#: same friction as an elastic-plastic stick (the rubber's shear stiffness up to mu N, sliding
+#: beyond: physics.roller_contact.stick_friction_force; needs the cylinder contact).
+SPROCKET_DRIVES = ("authors", "pitch_friction", "pitch_stick")
 #: Where the authors' point law applies its force on the element (RollerContact.force_point): at
 #: the anchor the contact manager sets where the wheel centre was at the start of each step (the
 #: pair connector's marker: a contact point that lags the wheel within a step), or under the

@@ -250,10 +250,12 @@ class RollerContact:
     # loading/unloading switch is smoothed (tanh) [m/s]
     hysteresis_rate_m_per_s: float = _pos("m/s", 10.0)
     # "authors": viscous no-slip grip D_t on the inner face; "pitch_friction": friction
-    # mu x normal force at the belt's pitch line (docs/modelling.md)
+    # mu x normal force at the belt's pitch line; "pitch_stick": the same friction as an
+    # elastic-plastic stick (docs/modelling.md)
     sprocket_drive: str = field(metadata={"choices": SPROCKET_DRIVES})
     sprocket_friction_mu: float = _nonneg("-", 10.0)
-    # slip speed at the pitch line over which the drive's friction rises to mu (tanh) [m/s]
+    # slip speed at the pitch line over which the drive's friction rises to mu (tanh;
+    # "pitch_friction" only) [m/s]
     sprocket_friction_slip_m_per_s: float = _pos("m/s", 10.0)
 
 

@@ -22,7 +22,10 @@ element its cylinder overlaps, each over the part of its flat face the cylinder 
 * **Tangential**: friction mu(v) times the element's normal load at the load's centroid
   (the authors' Stribeck law), or for the sprocket with ``sprocket_drive = "pitch_friction"``
   a drive by friction mu_d tanh(v_p / v_e) N at the belt's pitch line (the element's
-  centre line), where the belt's hinge line runs and a tooth would push.
+  centre line), where the belt's hinge line runs and a tooth would push; with
+  ``"pitch_stick"`` the same friction as an elastic-plastic stick (the rubber's shear
+  stiffness k_t until mu_d N, then sliding; its state, the stuck points, is kept per element
+  by :mod:`bunker_exudyn.model.compiled_forces`).
 * **Lateral guidance and tilt**: the authors' springs (Sec. 2.3), shared between the elements
   in proportion to the part of the contact length each holds.
 * **Which surface** (``belt.wrap_geometry``): the element's flat face (``polygon``), or, on a
@@ -196,10 +199,12 @@ def contact_share(dx, dz, law) -> float:
 
 
 @compiled
-def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
+def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, stick_m):
     """Contact force and torque on the WHEEL, element frame (see the module docstring).
 
-    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`. The element
+    Arguments as :func:`~bunker_exudyn.physics.roller_contact.roller_wrench`, and ``stick_m``, the
+    elastic displacement of the sprocket's stick drive (``sprocket_drive = "pitch_stick"``;
+    :func:`~bunker_exudyn.physics.roller_contact.stick_friction_force`) [m]. The element
     receives the opposite force at the wheel centre and the opposite torque.
 
     Returns
@@ -220,7 +225,8 @@ def cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     dc = dz + law[LAW_SURFACE_SAG]
     vcx = vx - wy * dc + wz * dy
     vcy = vy + wx * dc
-    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dc, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, share, law)
+    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dc, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, share, law,
+                                                   stick_m)
     ox = x_c - dx  # C - centre along the belt
     # (C - centre) x (f_t, f_l, 0) with C - centre = (ox, -d_y, -depth), plus the tilt torques
     m_x = depth * f_l + t_x
@@ -240,12 +246,13 @@ def cylinder_stored_energy(dx, dy, dz, ax, ay, az, law):
 
 
 @compiled
-def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
+def wheel_belt_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, stick_m):
     """The wheel-belt law the wheel's law vector names (``LAW_KIND``): the authors' point law
-    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`) or :func:`cylinder_wrench`;
+    (:func:`~bunker_exudyn.physics.roller_contact.roller_wrench`) or :func:`cylinder_wrench`
+    (``stick_m``: its stick drive's elastic displacement [m], 0 for every other law);
     force [N] and torque [N m] on the wheel, element frame."""
     if law[LAW_KIND] == 1.0:
-        return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
+        return cylinder_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law, stick_m)
     return roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law)
 
 

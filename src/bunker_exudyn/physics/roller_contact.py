@@ -68,6 +68,10 @@ class RollerContactLaw:
         The sprocket's friction drive at the pitch line: mu_d (0: not this drive). [-]
     drive_slip_m_per_s : float
         Its regularisation: slip at the pitch line over which the friction rises to mu_d. [m/s]
+    drive_stick_N_per_m : float
+        The friction drive as an elastic-plastic stick (``sprocket_drive = "pitch_stick"``): the
+        tangential stiffness k_t of the rubber between the sprocket and the pitch line, up to
+        mu_d N (:func:`stick_friction_force`; 0: the slip-rate law above). [N/m]
     pitch_offset_m : float
         Distance from the inner face to the belt's pitch line (the element's centre line). [m]
     force_at_centre : bool
@@ -97,6 +101,7 @@ class RollerContactLaw:
     drive_mu: float = 0.0
     drive_slip_m_per_s: float = 1.0
     pitch_offset_m: float = 0.0
+    drive_stick_N_per_m: float = 0.0
     force_at_centre: bool = False
     surface_curvature_per_m: float = 0.0
     surface_sag_m: float = 0.0
@@ -129,7 +134,8 @@ def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element
     :mod:`~bunker_exudyn.physics.cylinder_contact`: the inner rubber as a Winkler layer k_w =
     E_r lar / (h / 2) with the rubber's loss factor (``belt.bushing_loss_factor``) as its
     hysteresis; with ``contact.sprocket_drive = "pitch_friction"`` the sprocket drives by friction
-    at the pitch line instead of the viscous grip. ``wrapped``: the belt wraps this wheel (its
+    at the pitch line instead of the viscous grip (``"pitch_stick"``: as an elastic-plastic stick
+    of stiffness :func:`stick_stiffness`). ``wrapped``: the belt wraps this wheel (its
     arc is longer than an element, :func:`~bunker_exudyn.model.track_geometry.wrapped_wheels`);
     with ``belt.wrap_geometry = "continuous"`` the cylinder law then loads the continuous inner
     surface of a wrapped belt instead of the flat face."""
@@ -138,7 +144,11 @@ def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element
     cylinder = contact.contact_model == "cylinder"
     surface = (wrapped_surface(wheel.radius_m, belt.thickness_m, element_length_m)
                if cylinder and wrapped and belt.wrap_geometry == "continuous" else (0.0, 0.0))
-    pitch_drive = is_sprocket and contact.sprocket_drive == "pitch_friction"
+    pitch_drive = is_sprocket and contact.sprocket_drive in ("pitch_friction", "pitch_stick")
+    stick = is_sprocket and contact.sprocket_drive == "pitch_stick"
+    if stick and not cylinder:
+        raise ValueError("roller_contact.sprocket_drive = 'pitch_stick' needs roller_contact.contact_model = 'cylinder' "
+                         f"(got {contact.contact_model!r})")
     k_n = 0.25 * math.pi * e_star * wheel.contact_length_m
     d_n = k_n * contact.normal_damping_ratio_s
     arm2 = (0.5 * wheel.contact_width_m - 0.25 * wheel.contact_length_m) ** 2
@@ -162,17 +172,30 @@ def roller_contact_law(wheel: Wheel, belt: Belt, contact: RollerContact, element
         drive_mu=contact.sprocket_friction_mu if pitch_drive else 0.0,
         drive_slip_m_per_s=contact.sprocket_friction_slip_m_per_s,
         pitch_offset_m=0.5 * belt.thickness_m,
+        drive_stick_N_per_m=stick_stiffness(belt, wheel, element_length_m) if stick else 0.0,
         force_at_centre=contact.force_point == "wheel_centre",
         surface_curvature_per_m=surface[0],
         surface_sag_m=surface[1],
     )
 
 
+def stick_stiffness(belt: Belt, wheel: Wheel, element_length_m: float) -> float:
+    """Tangential stiffness of the sprocket's stick on one element: the inner rubber between the
+    wheel and the pitch line (thickness h / 2) sheared over the element's face (the wheel's contact
+    width times the element length), k_t = G_r w l_e / (h / 2), G_r = E_r / (2 (1 + nu_r)); the
+    tangential counterpart of the cylinder law's Winkler layer k_w = E_r w / (h / 2). [N/m]
+
+    Approximation: the whole face, also where the wheel touches only part of it (at the wrap's
+    ends); there the cap mu N, which falls with the contact, decides."""
+    return belt.shear_modulus_Pa * wheel.contact_width_m * element_length_m / (0.5 * belt.thickness_m)
+
+
 #: Entries of the float vector a compiled roller law reads (:func:`law_vector`).
 (LAW_RADIUS, LAW_HALF_LENGTH, LAW_KAPPA, LAW_K_N, LAW_D_N, LAW_K_L, LAW_D_L, LAW_K_TILT, LAW_D_TILT, LAW_D_T,
  LAW_G1, LAW_G2, LAW_G3, LAW_G4, LAW_G5, LAW_G6, LAW_KIND, LAW_WINKLER, LAW_HYSTERESIS, LAW_HYSTERESIS_RATE,
- LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_PITCH_OFFSET, LAW_FORCE_AT_CENTRE, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG) = range(26)
-LAW_SIZE = 26
+ LAW_DRIVE_MU, LAW_DRIVE_SLIP, LAW_PITCH_OFFSET, LAW_FORCE_AT_CENTRE, LAW_SURFACE_CURVATURE, LAW_SURFACE_SAG,
+ LAW_DRIVE_STICK) = range(27)
+LAW_SIZE = 27
 
 
 def law_vector(law: RollerContactLaw) -> np.ndarray:
@@ -183,7 +206,7 @@ def law_vector(law: RollerContactLaw) -> np.ndarray:
                      law.tangential_damping_N_s_per_m, *law.friction_gammas, law.kind, law.winkler_N_per_m2,
                      law.hysteresis, law.hysteresis_rate_m_per_s, law.drive_mu, law.drive_slip_m_per_s,
                      law.pitch_offset_m, float(law.force_at_centre), law.surface_curvature_per_m,
-                     law.surface_sag_m], dtype=float)
+                     law.surface_sag_m, law.drive_stick_N_per_m], dtype=float)
 
 
 @compiled
@@ -202,16 +225,45 @@ def smoothing_window(d_x: float, d_z: float, radius_m: float, half_length_m: flo
         math.tanh(-kappa_per_m * (abs(d_x) - half_length_m)) + 1.0)
 
 
+@compiled
+def stick_friction_force(stick_m: float, normal_N: float, stiffness_N_per_m: float, mu: float) -> float:
+    """Tangential force on the wheel of an elastic-plastic friction contact: -k_t d while
+    |k_t d| <= mu N (stick: a spring, no creep under a held load), -mu N sign(d) beyond (slide).
+
+    ``stick_m`` is the elastic displacement d of the wheel's material point against the
+    element's since they stuck (along the belt; :func:`stick_return` moves the plastic part
+    out of it between steps), ``normal_N`` the normal load N. Stored energy: f^2 / (2 k_t). [N]
+    """
+    cap = mu * normal_N if normal_N > 0.0 else 0.0
+    force = stiffness_N_per_m * stick_m
+    if force > cap:
+        force = cap
+    elif force < -cap:
+        force = -cap
+    return -force
+
+
+@compiled
+def stick_return(stick_m: float, normal_N: float, stiffness_N_per_m: float, mu: float) -> float:
+    """Return map of :func:`stick_friction_force` between steps: the elastic displacement after
+    the slide, d clipped to +-mu N / k_t (the force does not jump: within the cap it is the same
+    number, beyond it the cap either way). [m]"""
+    limit = mu * normal_N / stiffness_N_per_m if normal_N > 0.0 else 0.0
+    return min(max(stick_m, -limit), limit)
+
+
 @compiled(inline=True)
-def contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, s, law):
+def contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, s, law, stick_m):
     """The tangential force, lateral guidance and tilt torques of a wheel on an element, shared
     by the authors' point law (:func:`roller_wrench`) and the cylinder law
     (:func:`~bunker_exudyn.physics.cylinder_contact.cylinder_wrench`).
 
     ``vcx``, ``vcy``: slip of the wheel surface at the contact on the face [m/s]; ``f_n``: the
-    normal load [N]; ``s``: the share of the springs this element takes [-]. The tangential
-    force is the sprocket's viscous no-slip grip D_t (on the face, paper Sec. 2.3), its friction
-    drive at the pitch line (mu_d tanh(v_p / v_e) f_n, h/2 beyond the face) or the Stribeck
+    normal load [N]; ``s``: the share of the springs this element takes [-]; ``stick_m``: the
+    elastic displacement of the stick drive [m] (:func:`stick_friction_force`; read only where
+    the law has one). The tangential force is the sprocket's viscous no-slip grip D_t (on the
+    face, paper Sec. 2.3), its friction drive at the pitch line (mu_d tanh(v_p / v_e) f_n, or
+    the stick law, h/2 beyond the face) or the Stribeck
     friction mu(v) f_n of the other wheels; the lateral spring K_l, D_l and the tilt springs on
     the misalignment of the spin axis about the element x (tilt) and z (yaw) are shared by s.
 
@@ -223,8 +275,11 @@ def contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, s, law
         f_t = -s * law[LAW_D_T] * vcx
     elif law[LAW_DRIVE_MU] > 0.0:  # the sprocket: friction drive at the pitch line, h/2 below the face
         depth = dz + law[LAW_PITCH_OFFSET]
-        slip = vx - wy * depth + wz * dy
-        f_t = -law[LAW_DRIVE_MU] * math.tanh(slip / law[LAW_DRIVE_SLIP]) * f_n
+        if law[LAW_DRIVE_STICK] > 0.0:
+            f_t = stick_friction_force(stick_m, f_n, law[LAW_DRIVE_STICK], law[LAW_DRIVE_MU])
+        else:
+            slip = vx - wy * depth + wz * dy
+            f_t = -law[LAW_DRIVE_MU] * math.tanh(slip / law[LAW_DRIVE_SLIP]) * f_n
     else:
         mu = friction_coefficient(vcx, law[LAW_G1], law[LAW_G2], law[LAW_G3], law[LAW_G4], law[LAW_G5], law[LAW_G6])
         f_t = -mu * f_n if vcx > 0.0 else (mu * f_n if vcx < 0.0 else 0.0)
@@ -273,7 +328,7 @@ def roller_wrench(dx, dy, dz, vx, vy, vz, wx, wy, wz, ax, ay, az, law):
     vcy = vy + wx * dz
     f_n = -(law[LAW_K_N] * (dz - law[LAW_RADIUS]) + law[LAW_D_N] * vz)
     f_n = s * f_n if f_n > 0.0 else 0.0
-    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, s, law)
+    f_t, f_l, t_x, t_z, depth = contact_tangential(dy, dz, vx, vcx, vcy, wx, wy, wz, ax, ay, az, f_n, s, law, 0.0)
     # moment of the force at C about the wheel centre: (C - centre) x F
     m_x = -dy * f_n + dz * f_l + t_x
     m_y = -depth * f_t

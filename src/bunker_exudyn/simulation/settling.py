@@ -35,6 +35,7 @@ import numpy as np
 
 from bunker_exudyn.io.disk_cache import read_regular_file
 from bunker_exudyn.io.safe_files import write_bytes_atomic
+from bunker_exudyn.model.belt_interactions import STICK_COLUMNS
 
 #: Bumped when the saved fields or their meaning change (part of the key).
 STATE_FORMAT_VERSION = 1
@@ -74,6 +75,9 @@ class SettledState:
     plastic_slip_m : dict of ndarray, by side
         Plastic shear slip of every terrain point (the elastic-plastic shear; zeros otherwise;
         empty in a state written before it existed: zeros). [m]
+    sprocket_stick : ndarray (n_nodes, 7)
+        The sprocket stick drive's stuck points (``CompiledForces.sprocket_stick``; zeros without
+        that drive, (0, 7) on the connectors path). [-, m]
     """
 
     time_s: float
@@ -86,6 +90,7 @@ class SettledState:
     in_contact: dict
     bushing_anchors: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
     plastic_slip_m: dict = field(default_factory=dict)
+    sprocket_stick: np.ndarray = field(default_factory=lambda: np.zeros((0, STICK_COLUMNS)))
 
     @classmethod
     def capture(cls, mbs, model, time_s: float) -> "SettledState":
@@ -98,7 +103,8 @@ class SettledState:
                    {s: tm.points.state.anchor_m.copy() for s, tm in model.tracks.items()},
                    {s: tm.points.state.in_contact.copy() for s, tm in model.tracks.items()},
                    _bushing_anchors(model).copy(),
-                   {s: tm.points.state.plastic_slip_m.copy() for s, tm in model.tracks.items()})
+                   {s: tm.points.state.plastic_slip_m.copy() for s, tm in model.tracks.items()},
+                   _sprocket_stick(model).copy())
 
     def problem(self, mbs, model, capture_s: float) -> str | None:
         """Why this state cannot be restored into ``mbs`` / ``model`` at ``capture_s`` [s], or None:
@@ -119,8 +125,10 @@ class SettledState:
                 return f"its plastic shear slips of the {side} track have the wrong shape"
         if np.shape(self.bushing_anchors) != _bushing_anchors(model).shape:
             return "its belt hysteresis anchors have the wrong shape"
+        if np.shape(self.sprocket_stick) != _sprocket_stick(model).shape:
+            return "its sprocket stick points have the wrong shape"
         arrays = (self.ode2, self.ode2_t, self.ode2_tt, self.ae, self.data, *self.anchor_m.values(),
-                  self.bushing_anchors, *self.plastic_slip_m.values())
+                  self.bushing_anchors, *self.plastic_slip_m.values(), self.sprocket_stick)
         if not all(np.issubdtype(np.asarray(a).dtype, np.floating) and np.all(np.isfinite(a)) for a in arrays):
             return "it holds values that are not finite numbers"
         if not (np.isfinite(self.time_s) and abs(self.time_s - capture_s) <= 1e-9):
@@ -149,13 +157,14 @@ class SettledState:
             tm.points.state.in_contact[:] = self.in_contact[side]
             tm.points.state.plastic_slip_m[:] = self.plastic_slip_m.get(side, 0.0)
         _bushing_anchors(model)[:] = self.bushing_anchors
+        _sprocket_stick(model)[:] = self.sprocket_stick
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the state to ``path`` (.npz, no pickle), atomically."""
         path = Path(path)
         arrays = {"time_s": np.array(self.time_s), "ode2": self.ode2, "ode2_t": self.ode2_t,
                   "ode2_tt": self.ode2_tt, "ae": self.ae, "data": self.data,
-                  "bushing_anchors": np.asarray(self.bushing_anchors)}
+                  "bushing_anchors": np.asarray(self.bushing_anchors), "sprocket_stick": np.asarray(self.sprocket_stick)}
         for side in self.anchor_m:
             arrays[f"anchor_m/{side}"] = self.anchor_m[side]
             arrays[f"in_contact/{side}"] = self.in_contact[side]
@@ -175,13 +184,20 @@ class SettledState:
             return cls(float(z["time_s"]), z["ode2"], z["ode2_t"], z["ode2_tt"], z["ae"], z["data"],
                        {s: z[f"anchor_m/{s}"] for s in sides}, {s: z[f"in_contact/{s}"] for s in sides},
                        z["bushing_anchors"],
-                       {s: z[f"plastic_slip_m/{s}"] for s in sides if f"plastic_slip_m/{s}" in z.files})
+                       {s: z[f"plastic_slip_m/{s}"] for s in sides if f"plastic_slip_m/{s}" in z.files},
+                       z["sprocket_stick"] if "sprocket_stick" in z.files else np.zeros((0, STICK_COLUMNS)))
 
 
 def _bushing_anchors(model) -> np.ndarray:
     """The run's belt hysteresis anchors (n_bushings, 6), in place; (0, 6) on the connectors path."""
     compiled = model.compiled_forces
     return compiled.hysteresis_anchors if compiled is not None else np.zeros((0, 6))
+
+
+def _sprocket_stick(model) -> np.ndarray:
+    """The run's sprocket stick table (n_nodes, 7), in place; (0, 7) on the connectors path."""
+    compiled = model.compiled_forces
+    return compiled.sprocket_stick if compiled is not None else np.zeros((0, STICK_COLUMNS))
 
 
 def terrain_fingerprint(terrain) -> str | None:
