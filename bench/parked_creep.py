@@ -46,7 +46,7 @@ def creep(terrain: str, profile: str, seconds: float, overrides: tuple[str, ...]
     # the distance along the slope (x and z of the world: the plane rises along +x)
     along = np.hypot(x[:, 0] - x[0, 0], x[:, 2] - x[0, 2]) * np.sign(x[:, 0] - x[0, 0] + 1e-300)
     speed = np.polyfit(t[last], along[last], 1)[0]
-    return (f"{Path(terrain).stem:24s} {profile:9s} {r.status[:9]:9s} creep {speed * 1e3:+8.4f} mm/s over the last "
+    return (f"{Path(terrain).stem:24s} {profile:9s} {r.status[:9]:9s} creep {speed * 1e3:+9.5f} mm/s over the last "
             f"second, {along[-1] * 1e3:+7.2f} mm in {t[-1] - t[0]:.1f} s  cpu {cpu:4.0f} s")
 
 
