@@ -11,7 +11,9 @@ The face at the root (``import bunker_exudyn as bx``), each name imported when f
 
 * running: ``bx.Simulation`` (the stepping API; ``bx.Simulation.create(terrain=..., ...)``),
   ``bx.ImuNoise``, ``bx.make_study(name, bx.RunOptions(...))`` and ``bx.STUDY_NAMES`` (the
-  named studies), ``bx.Study`` with ``bx.straight_inputs``, ``bx.SolverSettings``,
+  named studies), the experiments themselves (``bx.EXPERIMENTS`` by name, and
+  ``bx.StepSteer(v_m_per_s=0.3).study(bx.RunOptions(duration=3.0))``, ``bx.Straight``,
+  ``bx.Rest``), ``bx.Study`` with ``bx.straight_inputs``, ``bx.SolverSettings``,
   ``bx.SettleCache``; what a run writes: ``bx.summarise(study, result)`` and
   ``bx.write_outputs(study, result, summary, folder)``; the energy account's ``bx.MECHANISMS``;
 * parameters: ``bx.load_vehicle``, ``bx.load_terrain``, ``bx.load_soil``;
@@ -31,6 +33,8 @@ FACE: dict[str, str] = {
     "Study": "bunker_exudyn.simulation.study", "straight_inputs": "bunker_exudyn.simulation.study",
     "SettleCache": "bunker_exudyn.simulation.settling", "MECHANISMS": "bunker_exudyn.simulation.energy",
     "make_study": "bunker_exudyn.studies.registry", "STUDY_NAMES": "bunker_exudyn.studies.registry",
+    "EXPERIMENTS": "bunker_exudyn.studies.registry", "Rest": "bunker_exudyn.simulation.experiments",
+    "Straight": "bunker_exudyn.simulation.experiments", "StepSteer": "bunker_exudyn.simulation.experiments",
     "summarise": "bunker_exudyn.studies.registry", "write_outputs": "bunker_exudyn.studies.registry",
     "load_vehicle": "bunker_exudyn.params.vehicle", "load_terrain": "bunker_exudyn.params.terrain_files",
     "load_soil": "bunker_exudyn.params.soils", "Result": "bunker_exudyn.io.results",

@@ -19,6 +19,7 @@ from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.commands import (
     DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S)
+from bunker_exudyn.simulation.experiments import Rest
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.stepping import Simulation
 from bunker_exudyn.simulation.stopping import stop_on_signals
@@ -138,7 +139,7 @@ def cmd_tracking(args) -> int:
             except TerrainError as exc:
                 raise UsageError(f"--terrain {exc}") from None
         args.x_m, args.y_m, args.yaw_deg = x0, y0, math.degrees(yaw0)
-        study = replace(make_study("rest", run_options(args)), name="tracking", description=f"pure pursuit along {path.name}",
+        study = replace(Rest(name="tracking", description=f"pure pursuit along {path.name}").study(run_options(args)),
                         record_element_fields=False)
         sim = Simulation(study, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args))
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"

@@ -1,8 +1,9 @@
 """What a user chooses for one run, declared once: the run options with their ranges and units.
 
 :class:`RunOptions` is the scenario as the user states it (vehicle file and overrides, terrain,
-start pose, manoeuvre settings, solver step, settling); :func:`manoeuvre_study` and
-``studies.registry.make_study`` turn it into a :class:`~bunker_exudyn.simulation.study.Study`.
+start pose, manoeuvre settings, solver step, settling); an experiment
+(:mod:`bunker_exudyn.simulation.experiments`, ``studies.registry.make_study`` by name) turns it into
+a :class:`~bunker_exudyn.simulation.study.Study`.
 The command line, the sweep specification and the stepping API all build a ``RunOptions``:
 :data:`RUN_OPTION_FIELDS` is the one table of ranges that ``bunker-exudyn run`` parses with and a
 sweep's ``[base]``/``[[vary]]`` options are checked against. ``None`` means "the study's own
@@ -28,7 +29,7 @@ from bunker_exudyn.simulation.commands import MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.solver import SOLVER_RANGES, SolverSettings
 from bunker_exudyn.simulation.study import (
-    MAX_RUN_S, Study, StudyError, default_settle_s, rest_inputs, step_steer_inputs, straight_inputs)
+    MAX_RUN_S, Study, StudyError, default_settle_s)
 
 #: Terrain of a study that names none (the indoor floor of the paper's Sec. 3.1).
 DEFAULT_INDOOR_SOIL = "linoleum"
@@ -249,35 +250,3 @@ def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProf
     return Study(name=name, params=params, terrain=world, inputs=inputs, duration_s=float(duration_s),
                  elements_per_track=options.elements, solver=options.solver(), settle_s=settle, pose=pose,
                  description=description, soil_memory=options.memory())
-
-
-#: The manoeuvres :func:`manoeuvre_study` builds (the paper's cases are in ``studies.validation``).
-MANOEUVRES = ("rest", "straight", "step-steer", "pivot-turn")
-
-
-def manoeuvre_study(name: str, options: RunOptions = RunOptions()) -> Study:
-    """The built-in manoeuvre ``name`` (one of :data:`MANOEUVRES`), or any name driven by the
-    recorded inputs of ``options.inputs``."""
-    duration = options.duration
-    if options.inputs is not None:
-        inputs = SprocketSpeedProfile.load(options.inputs)
-        duration = duration or float(inputs.end_s)
-        description = f"recorded sprocket speeds from {options.inputs}"
-    elif name == "rest":
-        duration = duration or 1.0
-        inputs = rest_inputs(duration)
-        description = "standing still on flat ground"
-    elif name == "straight":
-        w = 10.0 if options.sprocket_speed_rad_per_s is None else options.sprocket_speed_rad_per_s
-        duration = duration or 5.0
-        inputs = straight_inputs(w, duration, start_s=0.2)
-        description = f"straight driving, both sprockets at {w:g} rad/s"
-    elif name in ("step-steer", "pivot-turn"):
-        v = (0.5 if name == "step-steer" else 0.0) if options.v_m_per_s is None else options.v_m_per_s
-        om = 1.0 if options.omega_rad_per_s is None else options.omega_rad_per_s
-        duration = duration or 10.0
-        inputs = step_steer_inputs(v, om, duration, start_s=1.0)
-        description = f"{name}, commanded V = {v:g} m/s and omega = {om:g} rad/s at t = 1 s"
-    else:
-        raise ValueError(f"unknown manoeuvre {name!r} (one of {', '.join(MANOEUVRES)})")
-    return study_from_options(name, options, inputs, duration, description)

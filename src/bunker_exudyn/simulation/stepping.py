@@ -32,7 +32,8 @@ from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.simulation.commands import ControllerMap, DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
-from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions, manoeuvre_study
+from bunker_exudyn.simulation.experiments import Rest
+from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.recorder import chassis_kinematics
 from bunker_exudyn.simulation.runner import Runner, build_model
 from bunker_exudyn.simulation.settling import SettleCache, plan_settling
@@ -388,7 +389,7 @@ class Simulation(SteppingSimulation):
                              profile=RUN_OPTION_FIELDS["profile"].check(profile), overrides=tuple(overrides or ()),
                              x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s,
                              newton_tolerance=newton_tolerance, duration=1.0)
-        study = replace(manoeuvre_study("rest", options), name="closed-loop", description="controller in the loop",
+        study = replace(Rest(name="closed-loop", description="controller in the loop").study(options),
                         record_element_fields=record_element_fields)
         return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)
 

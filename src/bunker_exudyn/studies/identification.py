@@ -18,6 +18,8 @@ import numpy as np
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.reduced import ReducedParameters
 from bunker_exudyn.simulation.commands import CommandStep
+from bunker_exudyn.simulation.experiments import Manoeuvre, Timeline
+from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.reduced_stepping import simulate_profile
 from bunker_exudyn.studies.agreement import compare_signals, lowpass, theil_inequality_coefficient
@@ -264,3 +266,19 @@ def identification_profile(steps: tuple[tuple[float, float, float], ...] = IDENT
     end_s = IDENTIFICATION_DURATION_S if end_s is None else end_s
     profile = SprocketSpeedProfile.commanded(identification_commands(steps), dt_s=0.01, end_s=end_s)
     return replace(profile, source=_STEPS_SOURCE_PREFIX + json.dumps(steps))
+
+
+@dataclass(frozen=True)
+class IdentificationRun(Manoeuvre):
+    """The identification manoeuvre as an experiment (``bunker-exudyn run identification``): the
+    command steps of :func:`identification_profile` over :data:`IDENTIFICATION_DURATION_S`."""
+
+    name: str = "identification"
+
+    def own_timeline(self, options: RunOptions) -> Timeline:
+        return Timeline(identification_profile(), options.duration or IDENTIFICATION_DURATION_S,
+                        "identification manoeuvre of the reduced model (command steps, studies/identification.py)")
+
+
+#: The identification experiment of the registry.
+IDENTIFICATION = IdentificationRun()

@@ -18,15 +18,21 @@ from bunker_exudyn.physics.skid_steer import no_slip_kinematics
 from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.energy import energy_summary
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.simulation.options import MANOEUVRES, RunOptions, manoeuvre_study, study_from_options
-from bunker_exudyn.simulation.study import Study, StudyError
+from bunker_exudyn.simulation.experiments import MANOEUVRES
+from bunker_exudyn.simulation.options import RunOptions
+from bunker_exudyn.simulation.study import Study
 from bunker_exudyn.studies import identification, plots, validation
 from bunker_exudyn.studies.agreement import ReferenceData
 from bunker_exudyn.studies.locomotion import locomotion_summary
 from bunker_exudyn.io.safe_files import write_text_atomic
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
-STUDY_NAMES = MANOEUVRES + ("identification",) + validation.CASE_NAMES
+#: Every named experiment (``bunker-exudyn run NAME``, a sweep's ``study``, ``bx.make_study``): the
+#: built-in manoeuvres, the identification manoeuvre and the paper's five cases. Each builds its
+#: study from the run options (``.study(options)``; :mod:`bunker_exudyn.simulation.experiments`).
+EXPERIMENTS: dict = {**MANOEUVRES, identification.IDENTIFICATION.name: identification.IDENTIFICATION,
+                     **validation.VALIDATION_CASES}
+STUDY_NAMES = tuple(EXPERIMENTS)
 
 
 def make_study(name: str, options: RunOptions = RunOptions()) -> Study:
@@ -35,27 +41,12 @@ def make_study(name: str, options: RunOptions = RunOptions()) -> Study:
     The paper's validation studies (``fig15`` ... ``fig21``) are defined in
     :mod:`~bunker_exudyn.studies.validation`; their terrain, pose, input and duration are the
     paper's unless an option overrides them. The others are the manoeuvres of
-    :func:`~bunker_exudyn.simulation.options.manoeuvre_study` and the identification manoeuvre.
+    :mod:`~bunker_exudyn.simulation.experiments` and the identification manoeuvre.
     """
-    case = validation.VALIDATION_CASES.get(name)
-    if case is not None:
-        params = options.vehicle()
-        inputs, duration, description = validation.case_inputs(case, options)
-        return study_from_options(name, options, inputs, duration, description, terrain=case.terrain,
-                                  params=params, pose=validation.case_pose(case, params, options))
-    if name == "identification" and options.inputs is None:
-        duration = options.duration or identification.IDENTIFICATION_DURATION_S
-        return study_from_options(name, options, identification.identification_profile(), duration,
-                                  "identification manoeuvre of the reduced model (command steps, "
-                                  "studies/identification.py)")
-    if name not in STUDY_NAMES:
-        raise ValueError(f"unknown study {name!r}")
-    # options that only shape the paper's timelines are refused, not silently ignored
-    for option, value in (("lead_in_s", options.lead_in_s), ("duration_scale", options.duration_scale)):
-        if value is not None:
-            raise StudyError(f"study {name!r}: {option} (--{option.replace('_', '-')}) applies to the paper's "
-                             f"studies ({', '.join(validation.VALIDATION_CASES)}) only; give a duration instead")
-    return manoeuvre_study(name, options)
+    experiment = EXPERIMENTS.get(name)
+    if experiment is None:
+        raise ValueError(f"unknown study {name!r} (one of {', '.join(STUDY_NAMES)})")
+    return experiment.study(options)
 
 
 def steady_window(result: Result, fraction: float = 0.3) -> np.ndarray:

@@ -3,7 +3,8 @@
 Each :class:`ValidationCase` restates one of the authors' experiment models (docs/authors_model.md §9):
 terrain, duration (their ``StopTime``), initial pose (their IMU/VICON point and yaw, converted from
 their y-up world to REP 103 here) and the command the operator gave (paper Secs. 3.1.1-3.3), timed
-like the recorded files (docs/authors_model.md §10.1: the first non-zero sample). The registry turns a case
+like the recorded files (docs/authors_model.md §10.1: the first non-zero sample). A case is an
+experiment (:mod:`bunker_exudyn.simulation.experiments`): :meth:`ValidationCase.study` turns it
 into a :class:`~bunker_exudyn.simulation.study.Study` (:func:`case_inputs`, :func:`case_pose`);
 every part can be overridden from the command line.
 
@@ -23,8 +24,8 @@ from bunker_exudyn.model.vehicle import Pose
 from bunker_exudyn.params.vehicle import TRACK_SIDES, VehicleParameters, authors_to_vehicle
 from bunker_exudyn.simulation.commands import CommandRamp, CommandStep
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.simulation.options import RunOptions
-from bunker_exudyn.simulation.study import constant_speed_profile
+from bunker_exudyn.simulation.options import RunOptions, study_from_options
+from bunker_exudyn.simulation.study import Study, constant_speed_profile
 from bunker_exudyn.studies import plots
 from bunker_exudyn.studies.reference import (  # noqa: F401  (re-exported: callers use validation.<name>)
     FIG19_ELEMENT_INDEX, GOOD_AGREEMENT_TIC, METRIC_COLUMNS, SIGNALS, STANDARD_GRAVITY_M_PER_S2, UNIT_FACTORS, Signal,
@@ -109,6 +110,14 @@ class ValidationCase:
     recorded_file: str | None = None
     figures: tuple[str, ...] = ()
     paper_tic: dict[str, float] = field(default_factory=dict)
+
+    def study(self, options: RunOptions = RunOptions()) -> Study:
+        """The study of this experiment: the paper's terrain, pose, input and duration unless an
+        option overrides them (:func:`case_inputs`, :func:`case_pose`)."""
+        params = options.vehicle()
+        inputs, duration, description = case_inputs(self, options)
+        return study_from_options(self.name, options, inputs, duration, description, terrain=self.terrain,
+                                  params=params, pose=case_pose(self, params, options))
 
 
 #: Fig. 21 sprocket step of the authors' model (docs/authors_model.md §3.6; negated there, positive = forward). [rad/s]
