@@ -41,7 +41,7 @@ def test_check_env_passes_for_the_full_model(env):
 
 def test_reset_restores_the_settled_state_and_the_imu_reads_g(env):
     obs, _ = env.reset(seed=3)
-    assert env.sim._settling.description.startswith("restored from")  # fast reset: no new settling
+    assert env.sim.settled_state.startswith("restored from")  # fast reset: no new settling
     imu = ros.imu(env.last_observation)
     g = 9.81
     assert imu["linear_acceleration"]["z"] == pytest.approx(g, rel=0.01)

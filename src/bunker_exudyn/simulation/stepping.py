@@ -25,7 +25,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from bunker_exudyn.io.results import Result, source_sha256
+from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.track_geometry import effective_rolling_radius
 from bunker_exudyn.model.vehicle import VehicleModel, sprocket_state
 from bunker_exudyn.physics.skid_steer import track_slip
@@ -35,11 +35,10 @@ from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.simulation.experiments import Rest
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.recorder import chassis_kinematics
-from bunker_exudyn.simulation.runner import Runner, build_model
-from bunker_exudyn.simulation.settling import SettleCache, plan_settling
+from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.study import (
-    Study, drop_settling, ground_memory, rest_inputs, shift_status, terrain_maps)
+    Study, VehicleSession, rest_inputs, shift_status)
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 #: Shortest hold of a command :meth:`SteppingSimulation.step` takes: the simulation time is kept
@@ -341,25 +340,18 @@ class Simulation(SteppingSimulation):
         self.name = study.name
         p = study.params
         self.drive = LiveFilteredSpeeds(p.drive.speed_filter_cutoff_Hz, "controller in the loop")
-        sc, mbs, model = build_model(p, study.terrain, self.drive, study.elements_per_track, study.pose,
-                                     study.pretension_N, study.solver.force_path,
-                                     ground_memory(study.terrain, study.pose, study.soil_memory, study.name,
-                                                   study.settle_s))
-        if customise is not None:
-            customise(mbs, model)
-            mbs.Assemble()
-            settle_cache = None
-        self._system = (sc, mbs)
+        # built and settled as Study.run builds and settles (one VehicleSession), so that both
+        # take the same steps
+        self._session = VehicleSession(study, self.drive, max_wall_s=max_wall_s, settle_cache=settle_cache,
+                                       customise=customise)
+        self._system = (self._session.container, self._session.mbs)
         self._customise = customise
-        self.model = model
-        self.rolling_radius_m = effective_rolling_radius(p, model.tracks["left"].layout)
-        self._settling = plan_settling(study, mbs, model, settle_cache, source_sha256())
-        self.runner = Runner(mbs, model, self.drive, study.solver, record_element_fields=study.record_element_fields,
-                             max_wall_s=max_wall_s, start_s=self._settling.start_s)
+        self.model = self._session.model
+        self.rolling_radius_m = effective_rolling_radius(p, self.model.tracks["left"].layout)
+        self.runner = self._session.runner
         self._settle_s = study.settle_s
         self._closed = False
-        # settled as Study.run settles, so that both take the same steps
-        if not self._settling.run(self.runner, mbs, model):
+        if not self._session.settle():
             _, _, status = self.runner.snapshot()
             self.diverged = shift_status(status, self._settle_s)
         if study.settle_s > 0.0 and self.diverged is None:
@@ -392,6 +384,12 @@ class Simulation(SteppingSimulation):
         study = replace(Rest(name="closed-loop", description="controller in the loop").study(options),
                         record_element_fields=record_element_fields)
         return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)
+
+    @property
+    def settled_state(self) -> str:
+        """How the settled state was reached: ``"computed"``, ``"computed and kept ..."`` or
+        ``"restored from ..."`` (a settle cache; the result attribute ``settled_state``)."""
+        return self._session.plan.description
 
     @property
     def exudyn_system(self):
@@ -451,18 +449,16 @@ class Simulation(SteppingSimulation):
         ``inputs/command_*``; the attributes carry the provenance of a study.
         """
         channels, stats, status = self.runner.snapshot(self.runner.time_s)
-        channels = drop_settling(channels, self._settle_s, keep_settling=self.diverged is not None)
-        if "time_s" in channels:
-            channels.update(self.commands.channels(channels["time_s"]))
-        channels.update(terrain_maps(self.model, self._settle_s))
         status = self.diverged or shift_status(status, self._settle_s)
         study = replace(self.study, inputs=rest_inputs(max(self.time_s, 0.01)), duration_s=max(self.time_s, 0.0))
-        attributes = study.result_attributes(self.model, stats, status, 0.0, self._settling.description)
-        attributes.update({"inputs_source": "controller in the loop (stepping API)", "inputs_sha256": "",
-                           "imu_noise": asdict(self.imu_noise), "controller_map": asdict(self.controller)})
+        result = self._session.result(
+            channels, stats, status, keep_settling=self.diverged is not None, study=study,
+            extra=lambda kept: self.commands.channels(kept["time_s"]) if "time_s" in kept else {})
+        result.attributes.update({"inputs_source": "controller in the loop (stepping API)", "inputs_sha256": "",
+                                  "imu_noise": asdict(self.imu_noise), "controller_map": asdict(self.controller)})
         if self._customise is not None:  # the file says the system is not the built-in vehicle alone
-            attributes["customised_by"] = getattr(self._customise, "__qualname__", repr(self._customise))
-        return Result(channels, attributes)
+            result.attributes["customised_by"] = getattr(self._customise, "__qualname__", repr(self._customise))
+        return result
 
     def close(self) -> None:
         """Release the solver (the recorded data stays available)."""

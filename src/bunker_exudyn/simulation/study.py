@@ -139,65 +139,25 @@ class Study:
         its next step with everything so far (status ``interrupted at t = ...`` or
         ``terminated at t = ...``).
         """
-        solver_inputs = self.shifted_inputs()
-        drive = solver_inputs.filtered(self.params.drive.speed_filter_cutoff_Hz)
-        # a progress that takes phases (cli.common.ProgressPrinter) is told them: (line, activity)
-        phase = getattr(progress, "phase", None) or (lambda line, activity: None)
-        first = kernels_cached() is False
-        phase(f"building the vehicle: {self.elements_per_track} belt elements per track"
-              + ("; a first run of this version of the toolkit compiles its kernels (about a minute)" if first else ""),
-              "building the vehicle" + (" and compiling the kernels" if first else ""))
-        t0 = time.perf_counter()
-        memory = ground_memory(self.terrain, self.pose, self.soil_memory, self.name, self.settle_s)
-        sc, mbs, model = build_model(self.params, self.terrain, drive, self.elements_per_track, self.pose,
-                                     self.pretension_N, self.solver.force_path, memory)
-        build_s = time.perf_counter() - t0
-
-        def shifted_progress(t: float, wall: float) -> None:
-            if progress is not None:
-                progress(t - self.settle_s, wall)
-
-        plan = plan_settling(self, mbs, model, settle_cache, source_sha256())
-        restored = plan.description.startswith("restored")
-        phase(f"built in {build_s:.1f} s; " + ("settled state restored" if restored else f"settling {self.settle_s:g} s"),
-              "starting the run" if restored else "settling" + (" (its first steps compile the solver's kernels)"
-                                                                   if first else ""))
-
-        checkpoint_failure: list[str] = []
-
-        def write_checkpoint(channels: dict, stats, t: float) -> None:
-            if checkpoint_failure:  # one failed write (warned) stops the checkpoints, never the run
-                return
-            partial = drop_settling(channels, self.settle_s, keep_settling=True)
-            status = f"running: checkpoint at t = {t - self.settle_s:.4f} s"
-            failure = Result(partial, self.result_attributes(model, stats, status, build_s,
-                                                             plan.description)).checkpoint(checkpoint_path)
-            if failure is not None:
-                checkpoint_failure.append(failure)
-
+        drive = self.shifted_inputs().filtered(self.params.drive.speed_filter_cutoff_Hz)
         end_s = self.settle_s + self.duration_s
-        runner = Runner(mbs, model, drive, self.solver, end_s, shifted_progress, self.record_element_fields,
-                        max_wall_s, write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
-                        start_s=plan.start_s, stop=stop)
+        session = VehicleSession(self, drive, horizon_s=end_s, progress=progress, max_wall_s=max_wall_s,
+                                 checkpoint_path=checkpoint_path, checkpoint_every_s=checkpoint_every_s,
+                                 settle_cache=settle_cache, stop=stop)
         # the recorded channels are the memory a long run grows by: refused now, not hours in
-        samples = (end_s - plan.start_s) / self.solver.record_interval_s + 1.0
+        samples = (end_s - session.plan.start_s) / self.solver.record_interval_s + 1.0
         fields_ = " with element fields" if self.record_element_fields else ""
         too_much = over_memory_budget(f"recording {self.duration_s:g} s{fields_} every "
-                                      f"{self.solver.record_interval_s:g} s", samples * runner.recorder.bytes_per_sample())
+                                      f"{self.solver.record_interval_s:g} s",
+                                      samples * session.runner.recorder.bytes_per_sample())
         if too_much is not None:
             raise StudyError(f"{too_much}; or record less (a shorter run, a longer record interval, no element fields)")
-        # every run stops at the capture time, kept or not, and continues from there as a
-        # restored run does (a new solve from that state), so a restored run takes the same
-        # steps as one that settled
-        plan.run(runner, mbs, model)
-        runner.advance(end_s)
-        channels, stats, status, _ = runner.finish(end_s)
+        session.settle()
+        session.runner.advance(end_s)
+        channels, stats, status, _ = session.runner.finish(end_s)
         # a run that stopped early keeps its settling samples too (at negative time): nothing
         # it computed is lost
-        channels = drop_settling(channels, self.settle_s, keep_settling=status != "completed")
-        channels.update(terrain_maps(model, self.settle_s))
-        return Result(channels, self.result_attributes(model, stats, shift_status(status, self.settle_s), build_s,
-                                                       plan.description))
+        return session.result(channels, stats, shift_status(status, self.settle_s), keep_settling=status != "completed")
 
     def result_attributes(self, model, stats, status: str, build_s: float, settled: str = "computed") -> dict:
         """Result attributes: setup, solver effort, provenance (``settled``: how the settled
@@ -250,6 +210,94 @@ class Study:
                if getattr(self.terrain, "georeference", None) is not None else {}),
             **provenance(),
         }
+
+
+class VehicleSession:
+    """One vehicle simulation of a study: the model built, settled (or its settled state
+    restored) and advanced by a :class:`~bunker_exudyn.simulation.runner.Runner`; the one
+    orchestration :meth:`Study.run` and the stepping API's
+    :class:`~bunker_exudyn.simulation.stepping.Simulation` share.
+
+    ``drive`` is what turns the sprockets (a filtered input profile, or a live reference the
+    controller sets); ``horizon_s`` the solver time the run may reach [s]. ``progress``
+    (``progress(t, wall)`` with t from the end of settling; a ``phase(line, activity)`` attribute
+    is told the phases), ``max_wall_s``, ``checkpoint_path`` / ``checkpoint_every_s``,
+    ``settle_cache`` and ``stop``: as :meth:`Study.run`. ``customise(mbs, model)`` adds the
+    caller's Exudyn items before the solver starts (the system is assembled again; such a system
+    settles itself, without the cache).
+    """
+
+    def __init__(self, study: "Study", drive, horizon_s: float = 1e6,
+                 progress: Callable[[float, float], None] | None = None, max_wall_s: float | None = None,
+                 checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0,
+                 settle_cache: SettleCache | None = None, stop: StopRequest | None = None,
+                 customise: Callable | None = None) -> None:
+        self.study = study
+        # a progress that takes phases (cli.common.ProgressPrinter) is told them: (line, activity)
+        phase = getattr(progress, "phase", None) or (lambda line, activity: None)
+        first = kernels_cached() is False
+        phase(f"building the vehicle: {study.elements_per_track} belt elements per track"
+              + ("; a first run of this version of the toolkit compiles its kernels (about a minute)" if first else ""),
+              "building the vehicle" + (" and compiling the kernels" if first else ""))
+        t0 = time.perf_counter()
+        memory = ground_memory(study.terrain, study.pose, study.soil_memory, study.name, study.settle_s)
+        self.container, self.mbs, self.model = build_model(study.params, study.terrain, drive, study.elements_per_track,
+                                                           study.pose, study.pretension_N, study.solver.force_path,
+                                                           memory)
+        if customise is not None:
+            customise(self.mbs, self.model)
+            self.mbs.Assemble()
+            settle_cache = None
+        self.build_s = time.perf_counter() - t0
+        self.plan = plan_settling(study, self.mbs, self.model, settle_cache, source_sha256())
+        restored = self.plan.description.startswith("restored")
+        phase(f"built in {self.build_s:.1f} s; " + ("settled state restored" if restored
+                                                     else f"settling {study.settle_s:g} s"),
+              "starting the run" if restored else "settling" + (" (its first steps compile the solver's kernels)"
+                                                                   if first else ""))
+        self._checkpoint_path = checkpoint_path
+        self._checkpoint_failure: list[str] = []
+
+        def shifted_progress(t: float, wall: float) -> None:
+            if progress is not None:
+                progress(t - study.settle_s, wall)
+
+        self.runner = Runner(self.mbs, self.model, drive, study.solver, horizon_s, shifted_progress,
+                             study.record_element_fields, max_wall_s,
+                             self._write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
+                             start_s=self.plan.start_s, stop=stop)
+
+    def settle(self) -> bool:
+        """Settle up to the capture time (or go on from a restored state), as every run does:
+        it stops there, kept or not, and continues from there as a restored run does (a new
+        solve from that state), so a restored run takes the same steps as one that settled.
+        False once the run has failed."""
+        return self.plan.run(self.runner, self.mbs, self.model)
+
+    def _write_checkpoint(self, channels: dict, stats, t: float) -> None:
+        if self._checkpoint_failure:  # one failed write (warned) stops the checkpoints, never the run
+            return
+        settle_s = self.study.settle_s
+        partial = drop_settling(channels, settle_s, keep_settling=True)
+        status = f"running: checkpoint at t = {t - settle_s:.4f} s"
+        failure = Result(partial, self.study.result_attributes(self.model, stats, status, self.build_s,
+                                                               self.plan.description)).checkpoint(self._checkpoint_path)
+        if failure is not None:
+            self._checkpoint_failure.append(failure)
+
+    def result(self, channels: dict, stats, status: str, keep_settling: bool, study: "Study | None" = None,
+               extra: Callable[[dict], dict] | None = None) -> Result:
+        """The result of the recorded ``channels`` (time 0 = the end of settling; the settling
+        samples kept at negative time if ``keep_settling``), the channels ``extra(channels)``
+        adds and the ground's maps, with ``status`` and the attributes of ``study`` (default the
+        session's)."""
+        settle_s = self.study.settle_s
+        channels = drop_settling(channels, settle_s, keep_settling=keep_settling)
+        if extra is not None:
+            channels.update(extra(channels))
+        channels.update(terrain_maps(self.model, settle_s))
+        return Result(channels, (study or self.study).result_attributes(self.model, stats, status, self.build_s,
+                                                                        self.plan.description))
 
 
 def ground_remembers(terrain, settings: MemorySettings) -> bool:
