@@ -14,6 +14,7 @@ The face at the root (``import bunker_exudyn as bx``), each name imported when f
   named studies), the experiments themselves (``bx.EXPERIMENTS`` by name, and
   ``bx.StepSteer(v_m_per_s=0.3).study(bx.RunOptions(duration=3.0))``, ``bx.Straight``,
   ``bx.Rest``), ``bx.Study`` with ``bx.straight_inputs``, ``bx.SolverSettings``,
+  ``bx.RunControl`` (progress, wall-time limit, checkpoints, settle cache, stop of a run),
   ``bx.SettleCache``; what a run writes: ``bx.summarise(study, result)`` and
   ``bx.write_outputs(study, result, summary, folder)``; the energy account's ``bx.MECHANISMS``;
 * parameters: ``bx.load_vehicle``, ``bx.load_terrain``, ``bx.load_soil``;
@@ -31,6 +32,7 @@ FACE: dict[str, str] = {
     "Simulation": "bunker_exudyn.simulation.stepping", "ImuNoise": "bunker_exudyn.simulation.stepping",
     "RunOptions": "bunker_exudyn.simulation.options", "SolverSettings": "bunker_exudyn.simulation.solver",
     "Study": "bunker_exudyn.simulation.study", "straight_inputs": "bunker_exudyn.simulation.study",
+    "RunControl": "bunker_exudyn.simulation.study",
     "SettleCache": "bunker_exudyn.simulation.settling", "MECHANISMS": "bunker_exudyn.simulation.energy",
     "make_study": "bunker_exudyn.studies.registry", "STUDY_NAMES": "bunker_exudyn.studies.registry",
     "EXPERIMENTS": "bunker_exudyn.studies.registry", "Rest": "bunker_exudyn.simulation.experiments",

@@ -38,7 +38,7 @@ from bunker_exudyn.simulation.recorder import chassis_kinematics
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.study import (
-    Study, VehicleSession, rest_inputs, shift_status)
+    RunControl, Study, VehicleSession, rest_inputs, shift_status)
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 #: Shortest hold of a command :meth:`SteppingSimulation.step` takes: the simulation time is kept
@@ -342,7 +342,8 @@ class Simulation(SteppingSimulation):
         self.drive = LiveFilteredSpeeds(p.drive.speed_filter_cutoff_Hz, "controller in the loop")
         # built and settled as Study.run builds and settles (one VehicleSession), so that both
         # take the same steps
-        self._session = VehicleSession(study, self.drive, max_wall_s=max_wall_s, settle_cache=settle_cache,
+        self._session = VehicleSession(study, self.drive, control=RunControl(max_wall_s=max_wall_s,
+                                                                             settle_cache=settle_cache),
                                        customise=customise)
         self._system = (self._session.container, self._session.mbs)
         self._customise = customise

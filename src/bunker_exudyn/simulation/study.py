@@ -121,29 +121,17 @@ class Study:
             right, left = np.insert(right, 1, 0.0), np.insert(left, 1, 0.0)
         return SprocketSpeedProfile(t, right, left, self.inputs.source)
 
-    def run(self, progress: Callable[[float, float], None] | None = None, max_wall_s: float | None = None,
-            checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0,
-            settle_cache: SettleCache | None = None, stop: StopRequest | None = None) -> Result:
+    def run(self, control: RunControl | None = None, **control_fields) -> Result:
         """Build a fresh MainSystem, settle, run and return the result (never raises on divergence).
 
-        With ``checkpoint_path``, the result so far (settling samples included, status
-        ``running: checkpoint at t = ... s``) is written there atomically about every
-        ``checkpoint_every_s`` of wall time [s], so a run that is killed leaves a readable file
-        with its data up to the last checkpoint; the caller writes the final result over it.
-
-        With ``settle_cache``, the settled state is restored from it when it holds this study's
-        (:func:`~bunker_exudyn.simulation.settling.settle_key`), and kept in it otherwise; the result's
-        ``settled_state`` attribute says which (see :mod:`bunker_exudyn.simulation.settling`).
-
-        With ``stop`` (:func:`bunker_exudyn.simulation.stopping.stop_on_signals`), a signal stops the run at
-        its next step with everything so far (status ``interrupted at t = ...`` or
-        ``terminated at t = ...``).
+        ``control`` (:class:`RunControl`; its fields may also be given as keywords, which win)
+        says how the run is watched and kept: progress, a wall-time limit, checkpoints, the
+        settle cache and a stop request. It never changes what the run computes.
         """
+        control = replace(control or RunControl(), **control_fields)
         drive = self.shifted_inputs().filtered(self.params.drive.speed_filter_cutoff_Hz)
         end_s = self.settle_s + self.duration_s
-        session = VehicleSession(self, drive, horizon_s=end_s, progress=progress, max_wall_s=max_wall_s,
-                                 checkpoint_path=checkpoint_path, checkpoint_every_s=checkpoint_every_s,
-                                 settle_cache=settle_cache, stop=stop)
+        session = VehicleSession(self, drive, horizon_s=end_s, control=control)
         # the recorded channels are the memory a long run grows by: refused now, not hours in
         samples = (end_s - session.plan.start_s) / self.solver.record_interval_s + 1.0
         fields_ = " with element fields" if self.record_element_fields else ""
@@ -212,6 +200,41 @@ class Study:
         }
 
 
+@dataclass(frozen=True)
+class RunControl:
+    """How a run is watched and kept, never what it computes (one declaration for every front
+    door: :meth:`Study.run`, the stepping API, sweeps, reports, the CLI).
+
+    Attributes
+    ----------
+    progress : callable, optional
+        ``progress(t, wall)``: simulated time from the end of settling [s] and wall time [s];
+        a ``phase(line, activity)`` attribute (``cli.common.ProgressPrinter``) is told the phases.
+    max_wall_s : float, optional
+        Stop (diverged) after this much wall time. [s]
+    checkpoint_path : str or Path, optional
+        Where the result so far (settling samples included, status ``running: checkpoint at
+        t = ... s``) is written atomically about every ``checkpoint_every_s`` of wall time [s],
+        so a run that is killed leaves a readable file with its data up to the last checkpoint;
+        the caller writes the final result over it.
+    settle_cache : SettleCache, optional
+        The settled state is restored from it when it holds this study's
+        (:func:`~bunker_exudyn.simulation.settling.settle_key`), and kept in it otherwise; the
+        result's ``settled_state`` attribute says which.
+    stop : StopRequest, optional
+        (:func:`~bunker_exudyn.simulation.stopping.stop_on_signals`): a signal stops the run at
+        its next step with everything so far (status ``interrupted at t = ...`` or
+        ``terminated at t = ...``).
+    """
+
+    progress: Callable[[float, float], None] | None = None
+    max_wall_s: float | None = None
+    checkpoint_path: str | Path | None = None
+    checkpoint_every_s: float = 30.0
+    settle_cache: SettleCache | None = None
+    stop: StopRequest | None = None
+
+
 class VehicleSession:
     """One vehicle simulation of a study: the model built, settled (or its settled state
     restored) and advanced by a :class:`~bunker_exudyn.simulation.runner.Runner`; the one
@@ -219,20 +242,16 @@ class VehicleSession:
     :class:`~bunker_exudyn.simulation.stepping.Simulation` share.
 
     ``drive`` is what turns the sprockets (a filtered input profile, or a live reference the
-    controller sets); ``horizon_s`` the solver time the run may reach [s]. ``progress``
-    (``progress(t, wall)`` with t from the end of settling; a ``phase(line, activity)`` attribute
-    is told the phases), ``max_wall_s``, ``checkpoint_path`` / ``checkpoint_every_s``,
-    ``settle_cache`` and ``stop``: as :meth:`Study.run`. ``customise(mbs, model)`` adds the
-    caller's Exudyn items before the solver starts (the system is assembled again; such a system
-    settles itself, without the cache).
+    controller sets); ``horizon_s`` the solver time the run may reach [s]; ``control`` how it
+    is watched and kept (:class:`RunControl`). ``customise(mbs, model)`` adds the caller's
+    Exudyn items before the solver starts (the system is assembled again; such a system settles
+    itself, without the cache).
     """
 
-    def __init__(self, study: "Study", drive, horizon_s: float = 1e6,
-                 progress: Callable[[float, float], None] | None = None, max_wall_s: float | None = None,
-                 checkpoint_path: str | Path | None = None, checkpoint_every_s: float = 30.0,
-                 settle_cache: SettleCache | None = None, stop: StopRequest | None = None,
+    def __init__(self, study: "Study", drive, horizon_s: float = 1e6, control: RunControl = RunControl(),
                  customise: Callable | None = None) -> None:
         self.study = study
+        progress, settle_cache = control.progress, control.settle_cache
         # a progress that takes phases (cli.common.ProgressPrinter) is told them: (line, activity)
         phase = getattr(progress, "phase", None) or (lambda line, activity: None)
         first = kernels_cached() is False
@@ -255,7 +274,7 @@ class VehicleSession:
                                                      else f"settling {study.settle_s:g} s"),
               "starting the run" if restored else "settling" + (" (its first steps compile the solver's kernels)"
                                                                    if first else ""))
-        self._checkpoint_path = checkpoint_path
+        self._checkpoint_path = control.checkpoint_path
         self._checkpoint_failure: list[str] = []
 
         def shifted_progress(t: float, wall: float) -> None:
@@ -263,9 +282,9 @@ class VehicleSession:
                 progress(t - study.settle_s, wall)
 
         self.runner = Runner(self.mbs, self.model, drive, study.solver, horizon_s, shifted_progress,
-                             study.record_element_fields, max_wall_s,
-                             self._write_checkpoint if checkpoint_path is not None else None, checkpoint_every_s,
-                             start_s=self.plan.start_s, stop=stop)
+                             study.record_element_fields, control.max_wall_s,
+                             self._write_checkpoint if control.checkpoint_path is not None else None,
+                             control.checkpoint_every_s, start_s=self.plan.start_s, stop=control.stop)
 
     def settle(self) -> bool:
         """Settle up to the capture time (or go on from a restored state), as every run does:
