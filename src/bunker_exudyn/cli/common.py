@@ -19,6 +19,7 @@ from bunker_exudyn.schema import InputError, Range, one_line, short
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.stopping import stop_on_signals
+from bunker_exudyn.simulation.study import Study
 
 
 EXIT_BAD_INPUT = 2
@@ -45,8 +46,9 @@ SETTLE_CACHE_HELP = ("keep the state reached after settling in DIR and restore i
                       "(tracking: the full model)")
 
 
-def positive(name: str, lo: float = 0.0, hi: float = math.inf, integer: bool = False, closed: bool = False):
-    """argparse type: a finite number in (lo, hi], or in [lo, hi] with ``closed``."""
+def number_in_range(name: str, lo: float = 0.0, hi: float = math.inf, integer: bool = False, closed: bool = False):
+    """argparse type of the option ``name``: a finite number (an integer with ``integer``) in
+    (lo, hi], or in [lo, hi] with ``closed``; anything else is a one-line usage error."""
     allowed = Range(lo, hi if math.isfinite(hi) else None, lo_open=not closed)
 
     def parse(text: str):
@@ -250,7 +252,15 @@ def load_result(option: str, path: Path):
     return result
 
 
-def execute(study, args, summarise, write_outputs, print_summary: bool = True) -> int:
+def execute(study: Study, args: argparse.Namespace, summarise: Callable[[Study, Result], dict],
+            write_outputs: Callable[[Study, Result, dict, Path], None], print_summary: bool = True) -> int:
+    """Run ``study`` as a CLI command does and write its results: the header lines (unless
+    ``args.quiet``), a progress line, checkpoints into ``args.out``/result.h5, the settle cache
+    and the wall-time limit of ``args``, and signals stopping it with everything so far; then
+    ``summarise(study, result)``, ``write_outputs(study, result, summary, folder)`` (rescued into
+    another folder if ``args.out`` cannot take it) and the summary as JSON on stdout
+    (``print_summary``). Returns the exit code: 0, the stop signal's, EXIT_DIVERGED or
+    EXIT_WRITE_FAILED."""
     if not args.quiet:
         print(f"{study.name}: {study.description}", file=sys.stderr)
         print(f"  elements per track {study.elements_per_track}, settling {study.settle_s:g} s, "

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from bunker_exudyn.cli.common import UsageError, path_arg, positive
+from bunker_exudyn.cli.common import UsageError, path_arg, number_in_range
 from bunker_exudyn.studies.compaction import DEFAULT_CELL_M, DEFAULT_DEPTHS_M, DEFAULT_XI, run_assessment
 from bunker_exudyn.studies.compaction.assessment import DEPTH_RANGE
 from bunker_exudyn.studies.compaction.geotiff import Placement
@@ -16,28 +16,28 @@ def add_parser(sub) -> None:
                                           "one JSON summary on stdout")
     c.add_argument("result", type=path_arg("RESULT"), help="result file of a run (DIR/result.h5)")
     c.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
-    c.add_argument("--xi", type=positive("--xi", 0.0, 20.0), default=DEFAULT_XI,
+    c.add_argument("--xi", type=number_in_range("--xi", 0.0, 20.0), default=DEFAULT_XI,
                    help=f"concentration factor (3 Boussinesq, 4 hard, 5 normal, 6 soft soil; default {DEFAULT_XI:g})")
-    c.add_argument("--depths-m", nargs="+", type=positive("--depths-m", DEPTH_RANGE.lo, DEPTH_RANGE.hi, closed=True),
+    c.add_argument("--depths-m", nargs="+", type=number_in_range("--depths-m", DEPTH_RANGE.lo, DEPTH_RANGE.hi, closed=True),
                    default=list(DEFAULT_DEPTHS_M),
                    help="depths below the contact for the stress maps, 0.01 to 100 [m] (default 0.1 0.2 0.3 0.5)")
-    c.add_argument("--precompression-kPa", dest="precompression_kPa", type=positive("--precompression-kPa", 0.0, 1e5),
+    c.add_argument("--precompression-kPa", dest="precompression_kPa", type=number_in_range("--precompression-kPa", 0.0, 1e5),
                    default=None, help="soil precompression stress for the risk maps [kPa] (default: no risk map)")
-    c.add_argument("--cell-m", type=positive("--cell-m", 0.0, 1.0), default=DEFAULT_CELL_M,
+    c.add_argument("--cell-m", type=number_in_range("--cell-m", 0.0, 1.0), default=DEFAULT_CELL_M,
                    help=f"footprint ground cell [m] (default {DEFAULT_CELL_M:g})")
     c.add_argument("--previous", type=path_arg("--previous"), default=None, metavar="EARLIER.h5",
                    help="the pass before on the same ground: judge the risk against the precompression stress "
                         "raised by its stresses (needs --precompression-kPa)")
-    c.add_argument("--every", type=positive("--every", 1, 10**6, integer=True, closed=True), default=None,
+    c.add_argument("--every", type=number_in_range("--every", 1, 10**6, integer=True, closed=True), default=None,
                    help="evaluate the soil stress at every K-th sample (default: automatic per depth)")
     c.add_argument("--crs", default=None, metavar="CRS",
                    help="also write the maps as GeoTIFF layers in this projected CRS, e.g. EPSG:32632, or "
                         "'terrain': where the run's DEM terrain lies (needs the gis extra: pip install "
                         "'bunker-exudyn[gis]'; docs/compaction.md)")
-    c.add_argument("--origin-en", nargs=2, type=positive("--origin-en", -1e8, 1e8, closed=True), default=None,
+    c.add_argument("--origin-en", nargs=2, type=number_in_range("--origin-en", -1e8, 1e8, closed=True), default=None,
                    metavar=("EASTING", "NORTHING"),
                    help="with --crs: the run's world origin in that CRS [m] (default 0 0)")
-    c.add_argument("--x-azimuth-deg", type=positive("--x-azimuth-deg", -360.0, 360.0, closed=True), default=0.0,
+    c.add_argument("--x-azimuth-deg", type=number_in_range("--x-azimuth-deg", -360.0, 360.0, closed=True), default=0.0,
                    help="with --crs: direction of the run's world x axis, counter-clockwise from east [deg] "
                         "(default 0: x east, y north)")
 

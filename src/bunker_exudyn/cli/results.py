@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from bunker_exudyn.cli.common import UsageError, load_result, output_folder, path_arg, positive
+from bunker_exudyn.cli.common import UsageError, load_result, output_folder, path_arg, number_in_range
 from bunker_exudyn.io.results import export_csv, export_mat
 from bunker_exudyn.studies.animation import AnimationError, animate
 from bunker_exudyn.studies.scene import SceneError, export_vtk_scene
@@ -18,7 +18,7 @@ def _add_plot_parser(sub) -> None:
     pl.add_argument("result", type=path_arg("RESULT"), help="result.h5 of a run or of the stepping API's save()")
     pl.add_argument("--out", type=path_arg("--out"), default=None, help="output folder (default: the file's folder)")
     pl.add_argument("--format", choices=FIGURE_FORMATS, default="png", help="file format (default png)")
-    pl.add_argument("--dpi", type=positive("--dpi", 10, 1200, integer=True, closed=True), default=110,
+    pl.add_argument("--dpi", type=number_in_range("--dpi", 10, 1200, integer=True, closed=True), default=110,
                     help="resolution of raster output, 10-1200 (default 110)")
 
 
@@ -32,7 +32,7 @@ def _add_export_parser(sub) -> None:
     to.add_argument("--vtk", type=path_arg("--vtk"), metavar="DIR",
                     help="folder for the 3-D scene as a ParaView time series (open DIR/series.pvd): belt elements "
                          "with grousers, wheels, chassis, contact points and the terrain with its ruts")
-    ex.add_argument("--every", type=positive("--every", 1, 100000, integer=True, closed=True), default=None,
+    ex.add_argument("--every", type=number_in_range("--every", 1, 100000, integer=True, closed=True), default=None,
                     help="--csv: one row every K samples (default 1); --vtk: one frame every K samples (default "
                          "10: 10 frames per simulated second); not with --mat")
 
@@ -65,10 +65,10 @@ def _add_animate_parser(sub) -> None:
     an = sub.add_parser("animate", help="animate a result.h5 (side view following the vehicle, top view) as GIF or MP4")
     an.add_argument("result", type=path_arg("RESULT"), help="result.h5 of a run with element fields")
     an.add_argument("--out", required=True, type=path_arg("--out"), help="FILE.gif or FILE.mp4 (MP4 needs ffmpeg)")
-    an.add_argument("--fps", type=positive("--fps", 1, 60, closed=True), default=20.0, help="frames per second (1-60)")
-    an.add_argument("--speed", type=positive("--speed", 0.0, 100.0), default=1.0,
+    an.add_argument("--fps", type=number_in_range("--fps", 1, 60, closed=True), default=20.0, help="frames per second (1-60)")
+    an.add_argument("--speed", type=number_in_range("--speed", 0.0, 100.0), default=1.0,
                     help="simulated seconds per second of video (default 1)")
-    an.add_argument("--max-frames", type=positive("--max-frames", 2, 5000, integer=True, closed=True), default=600,
+    an.add_argument("--max-frames", type=number_in_range("--max-frames", 2, 5000, integer=True, closed=True), default=600,
                     help="frames at most (evenly thinned; default 600)")
     an.add_argument("--view", choices=("2d", "3d"), default="2d",
                     help="2d: side and top views (matplotlib); 3d: the rendered 3-D scene following the vehicle, "

@@ -4,7 +4,7 @@ from __future__ import annotations
 import dataclasses
 import json
 
-from bunker_exudyn.cli.common import Parser, UsageError, positive
+from bunker_exudyn.cli.common import Parser, UsageError, number_in_range
 from bunker_exudyn.params.soils import SoilError, load_soil
 from bunker_exudyn.studies import rig as soil_rig
 from bunker_exudyn.params.profiles import MODEL_PROFILES
@@ -25,41 +25,41 @@ def add_parser(sub) -> None:
     grouser = rigs.add_parser("grouser-thrust", help="thrust of a straight run of the belt's own elements, grousers and "
                                                      "all, at a slip, against Mohr-Coulomb and Bekker's closed form")
     grouser.add_argument("--soil", required=True, help="soil: a built-in name (data/soils) or a path to a soil TOML")
-    grouser.add_argument("--load-N", dest="load_N", type=positive("--load-N", 0.0, 1e6), default=883.0,
+    grouser.add_argument("--load-N", dest="load_N", type=number_in_range("--load-N", 0.0, 1e6), default=883.0,
                          help="vertical load on the run [N] (default 883, half the robot's weight)")
-    grouser.add_argument("--length-m", type=positive("--length-m", 0.05, 5.0, closed=True), default=0.6,
+    grouser.add_argument("--length-m", type=number_in_range("--length-m", 0.05, 5.0, closed=True), default=0.6,
                          help="length of the run [m], rounded to whole elements (default 0.6)")
-    grouser.add_argument("--slip", type=positive("--slip", 0.0, 1.0), default=1.0,
+    grouser.add_argument("--slip", type=number_in_range("--slip", 0.0, 1.0), default=1.0,
                          help="slip i in (0, 1] (default 1)")
     grouser.add_argument("--profile", choices=MODEL_PROFILES, default=MODEL_PROFILES[0],
                          help="model profile whose ground law the run uses (default authors: the face law)")
-    grouser.add_argument("--elements", type=positive("--elements", 20, 1000, integer=True, closed=True), default=76,
+    grouser.add_argument("--elements", type=number_in_range("--elements", 20, 1000, integer=True, closed=True), default=76,
                          help="elements per track: the element length and grouser layout (default 76)")
     for q in (plate, traction, passes):
         q.add_argument("--soil", required=True, help="soil: a built-in name (data/soils) or a path to a soil TOML")
-        q.add_argument("--load-N", dest="load_N", required=True, type=positive("--load-N"), help="vertical load [N]")
+        q.add_argument("--load-N", dest="load_N", required=True, type=number_in_range("--load-N"), help="vertical load [N]")
         q.add_argument("--width-m", required=True,
-                       type=positive("--width-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
+                       type=number_in_range("--width-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
                        help="plate width [m]")
         q.add_argument("--length-m", required=True,
-                       type=positive("--length-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
+                       type=number_in_range("--length-m", MIN_PLATE_SIZE_M, MAX_PLATE_SIZE_M, closed=True),
                        help="plate (contact) length [m]; passes: the segment's flat part")
     for q in (plate, traction):
-        q.add_argument("--points", type=positive("--points", 2, MAX_POINTS, integer=True, closed=True),
+        q.add_argument("--points", type=number_in_range("--points", 2, MAX_POINTS, integer=True, closed=True),
                        default=DEFAULT_POINTS,
                        help=f"contact points along the length, edges included (default {DEFAULT_POINTS})")
-    traction.add_argument("--slip", required=True, type=positive("--slip", 0.0, 1.0, closed=True),
+    traction.add_argument("--slip", required=True, type=number_in_range("--slip", 0.0, 1.0, closed=True),
                           help="slip i = 1 - V/V_t in [0, 1]")
-    plate.add_argument("--then-N", dest="then_N", nargs="+", type=positive("--then-N"), default=None,
+    plate.add_argument("--then-N", dest="then_N", nargs="+", type=number_in_range("--then-N"), default=None,
                        metavar="LOAD", help="soil with memory: after --load-N, press with each of these loads in "
                                             "turn (unload, reload, load beyond) and report the rut left [N]")
-    passes.add_argument("--passes", type=positive("--passes", 1, 20, integer=True, closed=True), default=2,
+    passes.add_argument("--passes", type=number_in_range("--passes", 1, 20, integer=True, closed=True), default=2,
                         help="passes over the same line (default 2)")
-    passes.add_argument("--travel-m", type=positive("--travel-m", 0.0, 100.0), default=1.0,
+    passes.add_argument("--travel-m", type=number_in_range("--travel-m", 0.0, 100.0), default=1.0,
                         help="travel per pass [m] (default 1)")
-    passes.add_argument("--ramp-angle-deg", type=positive("--ramp-angle-deg", 1.0, 60.0, closed=True), default=15.0,
+    passes.add_argument("--ramp-angle-deg", type=number_in_range("--ramp-angle-deg", 1.0, 60.0, closed=True), default=15.0,
                         help="angle of the segment's front and rear ramps [deg] (default 15)")
-    passes.add_argument("--step-m", type=positive("--step-m", 1e-4, 0.1, closed=True), default=0.005,
+    passes.add_argument("--step-m", type=number_in_range("--step-m", 1e-4, 0.1, closed=True), default=0.005,
                         help="advance per rig step [m] (default 0.005)")
 
 

@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, option_range, output_folder, path_arg, positive,
+    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, option_range, output_folder, path_arg, number_in_range,
     progress_printer, run_option, run_options, settle_cache, write_or_rescue)
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
@@ -49,11 +49,11 @@ def add_parser(sub) -> None:
     r.add_argument("--terrain", default=None, help="terrain or soil: a built-in name (data/terrains, data/soils) or a path to a terrain or soil TOML")
     r.add_argument("--terrain-state", type=run_option("--terrain-state", "terrain_state"), default=None,
                    metavar="RESULT.h5", help="soil with memory: start on the ruts a run left (its result file)")
-    r.add_argument("--passes", type=positive("--passes", 1.0, 50.0, integer=True, closed=True), default=None,
+    r.add_argument("--passes", type=number_in_range("--passes", 1.0, 50.0, integer=True, closed=True), default=None,
                    help="soil with memory: drive the study N times over the same ground, each pass from the "
                         "ruts of the one before (results in OUT/pass_1 .. OUT/pass_N)")
     r.add_argument("--terrain-snapshots-s", dest="terrain_snapshots_s", nargs="+",
-                   type=positive("--terrain-snapshots-s", 0.0, 3600.0, closed=True), default=None, metavar="T",
+                   type=number_in_range("--terrain-snapshots-s", 0.0, 3600.0, closed=True), default=None, metavar="T",
                    help="soil with memory: also keep the ground's maps at these result times [s]")
     r.add_argument("--no-soil-memory", dest="soil_memory", action="store_false",
                    help="treat every soil as elastic, even one with unloading parameters")
@@ -89,9 +89,9 @@ def add_parser(sub) -> None:
                         f"{option_range('newton_acceleration')} "
                         "(default 0: off; 3 takes 11-16 %% less CPU for the same answers: docs/performance.md)")
     r.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
-    r.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,
+    r.add_argument("--max-wall-s", type=number_in_range("--max-wall-s", 0.0), default=None,
                    help="stop (status diverged) after this much wall time [s]")
-    r.add_argument("--checkpoint-every-s", type=positive("--checkpoint-every-s", 0.0, 86400.0), default=30.0,
+    r.add_argument("--checkpoint-every-s", type=number_in_range("--checkpoint-every-s", 0.0, 86400.0), default=30.0,
                    help="write DIR/result.h5 with the data so far about this often (wall time) [s]")
     r.add_argument("--settle-cache", type=path_arg("--settle-cache"), default=None, metavar="DIR",
                    help=SETTLE_CACHE_HELP)
@@ -108,9 +108,9 @@ def add_parser(sub) -> None:
     r.add_argument("--reduced-params", default=None,
                    help="tracking --model reduced: a TOML from `bunker-exudyn identify` or a built-in set "
                         "(data/reduced: linoleum, sandy_loam_paper; default: the one named by --terrain)")
-    r.add_argument("--control-period-s", type=positive("--control-period-s", 0.0, 1.0), default=0.02,
+    r.add_argument("--control-period-s", type=number_in_range("--control-period-s", 0.0, 1.0), default=0.02,
                    help="tracking: control period [s] (default 0.02)")
-    r.add_argument("--lookahead-m", type=positive("--lookahead-m", 0.0, 10.0), default=0.6,
+    r.add_argument("--lookahead-m", type=number_in_range("--lookahead-m", 0.0, 10.0), default=0.6,
                    help="tracking: pure-pursuit look-ahead distance [m] (default 0.6)")
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 import sys
 
-from bunker_exudyn.cli.common import EXIT_DIVERGED, EXIT_WRITE_FAILED, output_folder, path_arg, positive
+from bunker_exudyn.cli.common import EXIT_DIVERGED, EXIT_WRITE_FAILED, output_folder, path_arg, number_in_range
 from bunker_exudyn.simulation.stopping import raise_on_sigterm
 from bunker_exudyn.studies import sweep
 
@@ -16,7 +16,7 @@ def add_parser(sub) -> None:
     s.add_argument("spec", type=path_arg("SPEC"), help="sweep specification TOML (format: docs/formats.md), or a built-in one "
                                                    "by name (example_grouser_height, example_suspension_lhs)")
     s.add_argument("--out", required=True, type=path_arg("--out"), help="sweep folder (ledger, points/NNNN/, tables, plots)")
-    s.add_argument("--workers", type=positive("--workers", 0, 1024, integer=True, closed=True), default=None,
+    s.add_argument("--workers", type=number_in_range("--workers", 0, 1024, integer=True, closed=True), default=None,
                    help="worker processes (default 1; 0: in this process); with --scheduler: points in flight "
                         "(default: the cluster's threads)")
     s.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run the points on "

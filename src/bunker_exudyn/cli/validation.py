@@ -5,7 +5,7 @@ import json
 import sys
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, EXIT_WRITE_FAILED, SETTLE_CACHE_HELP, UsageError, output_folder, path_arg, positive, progress_printer,
+    EXIT_DIVERGED, EXIT_WRITE_FAILED, SETTLE_CACHE_HELP, UsageError, output_folder, path_arg, number_in_range, progress_printer,
     run_option, settle_cache)
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.simulation.stopping import stop_on_signals
@@ -24,7 +24,7 @@ def add_parser(sub) -> None:
     v = sub.add_parser("validate", help="run the paper's five validation studies into DIR/fig15 ... "
                                         "and write DIR/report.html")
     v.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
-    v.add_argument("--duration-scale", type=positive("--duration-scale", 0.0, 10.0), default=1.0,
+    v.add_argument("--duration-scale", type=number_in_range("--duration-scale", 0.0, 10.0), default=1.0,
                    help="factor on each study's duration after its first command (default 1 = the paper's)")
     v.add_argument("--duration", type=run_option("--duration", "duration"), default=None,
                    help="one duration for every study [s] (smoke runs; overrides --duration-scale)")
@@ -39,7 +39,7 @@ def add_parser(sub) -> None:
     v.add_argument("--inputs-dir", type=path_arg("--inputs-dir"), default=None,
                    help="folder of the recorded Fig_NN_speeds.mat: studies whose file is there use it")
     v.add_argument("--reference-dir", type=path_arg("--reference-dir"), default=None, help="folder of reference CSVs named fig15.csv ...")
-    v.add_argument("--max-wall-s", type=positive("--max-wall-s", 0.0), default=None,
+    v.add_argument("--max-wall-s", type=number_in_range("--max-wall-s", 0.0), default=None,
                    help="wall-time limit per study [s]")
     v.add_argument("--settle-cache", type=path_arg("--settle-cache"), default=None, metavar="DIR",
                    help=SETTLE_CACHE_HELP)

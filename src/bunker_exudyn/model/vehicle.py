@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import exudyn as exu
 import numpy as np
@@ -221,7 +222,7 @@ class VehicleBuilder:
         tracks = {}
         for t, side in enumerate(TRACK_SIDES):
             y_side = half if side == "left" else -half
-            tm = self._build_track(mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, masses)
+            tm = self._build_track(mbs, side, y_side, chassis, world, rot, gravity, masses)
             tm.contact_points, tm.points, tm.element_offset = element_points, track_points[t], t * self.n
             if self.force_path == "connectors":
                 self._add_connectors(mbs, tm, ground_marker, tables)
@@ -238,57 +239,56 @@ class VehicleBuilder:
                             compiled_forces=compiled, soil_memory=soil_memory)
 
     # -- one track ------------------------------------------------------------------------
-    def _build_track(self, mbs, side, y_side, chassis, com_v, world, rot, gravity, ground, masses) -> TrackModel:
-        p, s, lay = self.p, self.p.suspension, self.layout
-        lateral = rot @ np.array([0.0, 1.0, 0.0])
-        tm = TrackModel(side=side, lateral_y_m=y_side, layout=lay, element_length_m=self.le)
+    def _build_track(self, mbs, side: str, y_side: float, chassis: int, world: Callable[[np.ndarray], np.ndarray],
+                     rot: np.ndarray, gravity: list[float], masses: dict[str, float]) -> TrackModel:
+        """One track on ``side`` at lateral position ``y_side`` [m] of the vehicle frame: the
+        suspension links and their joints, the wheels with their contact laws and bearing drag,
+        the suspension springs, the bogie stops, the chain drive, then the belt elements
+        (:meth:`_build_belt`), each added to ``mbs`` in this order (the order fixes the item
+        numbers, and with them the solver's results to the last bit). ``chassis``: its body;
+        ``world`` maps vehicle-frame points to the world [m]; ``rot`` the vehicle's rotation;
+        ``masses`` collects every body's mass [kg] by name."""
+        tm = TrackModel(side=side, lateral_y_m=y_side, layout=self.layout, element_length_m=self.le)
+        parts = _TrackParts(mbs, side, y_side, world, rot, gravity, masses, self._local)
+        links = self._suspension_links(parts, chassis)
+        tm.link_bodies = links
+        self._wheels(parts, tm, chassis, links)
+        self._suspension_springs(parts, chassis, links)
+        self._bogie_stops(parts, tm, links)
+        self._chain(parts, tm, chassis)
+        self._build_belt(mbs, tm, parts.plane, rot, gravity, masses)
+        return tm
 
-        def plane(xz) -> np.ndarray:  # track-plane (x, z) -> world
-            return world(np.array([xz[0], y_side, xz[1]]))
-
-        def body(name: str, centre_xz, mass: float, inertia_diag) -> int:
-            inertia = RigidBodyInertia(mass=mass, inertiaTensor=np.diag(inertia_diag), com=[0, 0, 0])
-            b = mbs.CreateRigidBody(referencePosition=list(plane(centre_xz)), referenceRotationMatrix=rot,
-                                    inertia=inertia, gravity=gravity, nodeType=exu.NodeType.RotationEulerParameters)
-            masses[f"{side}/{name}"] = mass
-            return b
-
-        def revolute(b0: int, b1: int, at_xz) -> None:
-            mbs.CreateRevoluteJoint(itemNumbers=[b0, b1], position=list(plane(at_xz)), axis=list(lateral),
-                                    useGlobalFrame=True, show=False)
-
-        def spring(b_moving: int, moving_xz, b_other: int, other_xz, sp) -> None:
-            pos_m, pos_o = plane(moving_xz), plane(other_xz)
-            mbs.CreateSpringDamper(itemNumbers=[b_moving, b_other],
-                                   localPosition0=list(self._local(mbs, b_moving, pos_m)),
-                                   localPosition1=list(self._local(mbs, b_other, pos_o)),
-                                   referenceLength=sp.free_length_m, stiffness=sp.stiffness_N_per_m,
-                                   damping=sp.damping_N_s_per_m, show=False)
-
-        centres = lay.wheel_centres
-        wrapped = wrapped_wheels(p, centres, self.n)  # where the cylinder law may see a wrapped belt
-        arm = lay.sprocket_arm_angle_rad
-        p1 = np.array(s.sprocket_arm_pivot_m)
-        p2 = np.array(s.idler_rocker_pivot_m)
+    def _suspension_links(self, parts: "_TrackParts", chassis: int) -> dict[str, int]:
+        """The six light links (sprocket arm, idler rocker, road-wheel arms, bogies) on their
+        revolute joints (docs/authors_model.md §3); their bodies by name."""
+        s, centres = self.p.suspension, self.layout.wheel_centres
+        p1, p2 = np.array(s.sprocket_arm_pivot_m), np.array(s.idler_rocker_pivot_m)
         c0 = np.zeros(2)
         fb, rb = np.array(s.front_bogie_pivot_m), np.array(s.rear_bogie_pivot_m)
         ml = s.link_mass_kg
         link_inertia = [ml * 0.01 / 12.0] * 3  # a 0.1 m rod-like link; tiny, only to carry joints
         links = {
-            "sprocket_arm": body("sprocket_arm", 0.5 * (p1 + centres["sprocket"]), ml, link_inertia),
-            "idler_rocker": body("idler_rocker", 0.5 * (p2 + centres["idler_1"]), ml, link_inertia),
-            "front_arm": body("front_arm", 0.5 * (c0 + fb), ml, link_inertia),
-            "rear_arm": body("rear_arm", 0.5 * (c0 + rb), ml, link_inertia),
-            "front_bogie": body("front_bogie", fb, ml, link_inertia),
-            "rear_bogie": body("rear_bogie", rb, ml, link_inertia),
+            "sprocket_arm": parts.body("sprocket_arm", 0.5 * (p1 + centres["sprocket"]), ml, link_inertia),
+            "idler_rocker": parts.body("idler_rocker", 0.5 * (p2 + centres["idler_1"]), ml, link_inertia),
+            "front_arm": parts.body("front_arm", 0.5 * (c0 + fb), ml, link_inertia),
+            "rear_arm": parts.body("rear_arm", 0.5 * (c0 + rb), ml, link_inertia),
+            "front_bogie": parts.body("front_bogie", fb, ml, link_inertia),
+            "rear_bogie": parts.body("rear_bogie", rb, ml, link_inertia),
         }
-        tm.link_bodies = links
-        revolute(chassis, links["sprocket_arm"], p1)
-        revolute(chassis, links["idler_rocker"], p2)
-        revolute(chassis, links["front_arm"], c0)
-        revolute(chassis, links["rear_arm"], c0)
-        revolute(links["front_arm"], links["front_bogie"], fb)
-        revolute(links["rear_arm"], links["rear_bogie"], rb)
+        parts.revolute(chassis, links["sprocket_arm"], p1)
+        parts.revolute(chassis, links["idler_rocker"], p2)
+        parts.revolute(chassis, links["front_arm"], c0)
+        parts.revolute(chassis, links["rear_arm"], c0)
+        parts.revolute(links["front_arm"], links["front_bogie"], fb)
+        parts.revolute(links["rear_arm"], links["rear_bogie"], rb)
+        return links
+
+    def _wheels(self, parts: "_TrackParts", tm: TrackModel, chassis: int, links: dict[str, int]) -> None:
+        """Every wheel on its carrier's revolute joint, its contact law with the belt and, where
+        it has one, its bearing drag (a torsional connector whose torque is set every step)."""
+        p, centres = self.p, self.layout.wheel_centres
+        wrapped = wrapped_wheels(p, centres, self.n)  # where the cylinder law may see a wrapped belt
         carriers = {"sprocket": links["sprocket_arm"], "idler_1": links["idler_rocker"],
                     "idler_2": links["idler_rocker"], "support_roller": chassis,
                     "road_wheel_1": links["front_bogie"], "road_wheel_2": links["front_bogie"],
@@ -296,44 +296,56 @@ class VehicleBuilder:
         for name in WHEEL_NAMES:
             w = wheel_parameters(p, name)
             it, ia = w.inertia_transverse_kg_m2, w.inertia_axial_kg_m2
-            b = body(name, centres[name], w.mass_kg, [it, ia, it])
+            b = parts.body(name, centres[name], w.mass_kg, [it, ia, it])
             tm.wheel_bodies[name] = b
-            tm.wheel_nodes[name] = mbs.GetObject(b)["nodeNumber"]
-            revolute(carriers[name], b, centres[name])
+            tm.wheel_nodes[name] = parts.mbs.GetObject(b)["nodeNumber"]
+            parts.revolute(carriers[name], b, centres[name])
             tm.wheel_laws[name] = roller_contact_law(w, p.belt, p.roller_contact, self.le, name == "sprocket",
                                                      wrapped=name in wrapped)
             if w.bearing_drag_torque_N_m > 0.0:  # its torque is set before every step (simulation.runner)
-                tm.bearings[name] = (mbs.CreateTorsionalSpringDamper(
-                    itemNumbers=[carriers[name], b], position=list(plane(centres[name])), axis=list(lateral),
-                    stiffness=0.0, damping=0.0, unlimitedRotations=True, show=False), w.bearing_drag_torque_N_m)
-        # springs S0 (arm-chassis), S1 (front arm - rear arm), S2 (rocker-chassis)
+                tm.bearings[name] = (parts.mbs.CreateTorsionalSpringDamper(
+                    itemNumbers=[carriers[name], b], position=list(parts.plane(centres[name])),
+                    axis=list(parts.lateral), stiffness=0.0, damping=0.0, unlimitedRotations=True, show=False),
+                    w.bearing_drag_torque_N_m)
+
+    def _suspension_springs(self, parts: "_TrackParts", chassis: int, links: dict[str, int]) -> None:
+        """Springs S0 (sprocket arm - chassis), S1 (front arm - rear arm), S2 (idler rocker -
+        chassis) at the built layout's arm angles (docs/authors_model.md §3)."""
+        s, lay = self.p.suspension, self.layout
+        p1, p2 = np.array(s.sprocket_arm_pivot_m), np.array(s.idler_rocker_pivot_m)
         sp0, sp1, sp2 = s.sprocket_arm_spring, s.road_arm_spring, s.idler_rocker_spring
-        spring(links["sprocket_arm"], p1 + rotate2(np.array(sp0.point_on_moving_m) - p1, arm),
-               chassis, np.array(sp0.point_on_other_m), sp0)
-        spring(links["front_arm"], np.array(sp1.point_on_moving_m), links["rear_arm"], np.array(sp1.point_on_other_m), sp1)
-        spring(links["idler_rocker"], p2 + rotate2(np.array(sp2.point_on_moving_m) - p2, lay.idler_rocker_angle_rad),
-               chassis, np.array(sp2.point_on_other_m), sp2)
-        # bogie rotational stops (docs/authors_model.md §3.4)
-        for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", fb), ("rear_arm", "rear_bogie", rb)):
-            tm.bogie_stops.append(mbs.CreateTorsionalSpringDamper(
-                itemNumbers=[links[arm_name], links[bogie_name]], position=list(plane(pivot)), axis=list(lateral),
+        parts.spring(links["sprocket_arm"], p1 + rotate2(np.array(sp0.point_on_moving_m) - p1, lay.sprocket_arm_angle_rad),
+                     chassis, np.array(sp0.point_on_other_m), sp0)
+        parts.spring(links["front_arm"], np.array(sp1.point_on_moving_m), links["rear_arm"],
+                     np.array(sp1.point_on_other_m), sp1)
+        parts.spring(links["idler_rocker"], p2 + rotate2(np.array(sp2.point_on_moving_m) - p2, lay.idler_rocker_angle_rad),
+                     chassis, np.array(sp2.point_on_other_m), sp2)
+
+    def _bogie_stops(self, parts: "_TrackParts", tm: TrackModel, links: dict[str, int]) -> None:
+        """The bogies' rotational stops (docs/authors_model.md §3.4)."""
+        s = self.p.suspension
+        for arm_name, bogie_name, pivot in (("front_arm", "front_bogie", s.front_bogie_pivot_m),
+                                            ("rear_arm", "rear_bogie", s.rear_bogie_pivot_m)):
+            tm.bogie_stops.append(parts.mbs.CreateTorsionalSpringDamper(
+                itemNumbers=[links[arm_name], links[bogie_name]], position=list(parts.plane(np.array(pivot))),
+                axis=list(parts.lateral),
                 springTorqueUserFunction=make_stop_user_function(math.radians(s.bogie_stop_angle_deg),
                                                                  s.bogie_stop_stiffness_N_m_per_rad,
                                                                  s.bogie_stop_damping_N_m_s_per_rad),
                 show=False))
-        # chain: sprocket angle relative to the chassis follows the motor rotor (ratio 1:1); the
-        # connector's torque is K (phi - offset) + D (w - velocity offset), with the rotor angle
-        # and speed as offsets (set before every step from the drive input)
-        # with the motor option, the speed controller's law clipped to the motors' envelope
-        # (bunker_exudyn.physics.motor)
-        d = p.drive
+
+    def _chain(self, parts: "_TrackParts", tm: TrackModel, chassis: int) -> None:
+        """The chain: the sprocket's angle relative to the chassis follows the motor rotor (ratio
+        1:1); the connector's torque is K (phi - offset) + D (w - velocity offset), with the rotor
+        angle and speed as offsets (set before every step from the drive input); with the motor
+        option, the speed controller's law clipped to the motors' envelope
+        (:mod:`bunker_exudyn.physics.motor`)."""
+        d = self.p.drive
         motor = {"springTorqueUserFunction": make_drive_user_function(MotorEnvelope.of(d))} if d.source == "motor" else {}
         stiffness, damping = d.controller_gains()
-        tm.sprocket_chain = mbs.CreateTorsionalSpringDamper(
-            itemNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(plane(centres["sprocket"])),
-            axis=list(lateral), stiffness=stiffness, damping=damping, unlimitedRotations=True, show=False, **motor)
-        self._build_belt(mbs, tm, plane, rot, gravity, masses)
-        return tm
+        tm.sprocket_chain = parts.mbs.CreateTorsionalSpringDamper(
+            itemNumbers=[chassis, tm.wheel_bodies["sprocket"]], position=list(parts.plane(self.layout.wheel_centres["sprocket"])),
+            axis=list(parts.lateral), stiffness=stiffness, damping=damping, unlimitedRotations=True, show=False, **motor)
 
     @staticmethod
     def _local(mbs, b: int, world_point: np.ndarray) -> np.ndarray:
@@ -454,6 +466,54 @@ class VehicleBuilder:
                           tables.soils, belt_ground_law(gc, p.belt))
         return CompiledForces(nodes, bushings, laws, 0.5 * p.belt.thickness_m, terrain_static,
                               pair_capacity=len(TRACK_SIDES) * len(WHEEL_NAMES) * n)
+
+
+@dataclass
+class _TrackParts:
+    """How one track's rigid parts are added to ``mbs``: in its plane at ``y_side`` [m] of the
+    vehicle frame (``world`` maps vehicle-frame points to the world, ``rot`` the vehicle's
+    rotation), every body's mass [kg] collected in ``masses``; ``local(mbs, body, point)`` a
+    world point in a body's frame."""
+
+    mbs: object
+    side: str
+    y_side: float
+    world: Callable[[np.ndarray], np.ndarray]
+    rot: np.ndarray
+    gravity: list[float]
+    masses: dict[str, float]
+    local: Callable
+
+    @property
+    def lateral(self) -> np.ndarray:
+        """The track's lateral axis (the joints' axis), world. [-]"""
+        return self.rot @ np.array([0.0, 1.0, 0.0])
+
+    def plane(self, xz) -> np.ndarray:
+        """Track-plane (x, z) [m] -> world point [m]."""
+        return self.world(np.array([xz[0], self.y_side, xz[1]]))
+
+    def body(self, name: str, centre_xz, mass: float, inertia_diag) -> int:
+        """A rigid body of ``mass`` [kg] and principal inertia [kg m^2] centred at the plane point ``centre_xz``."""
+        inertia = RigidBodyInertia(mass=mass, inertiaTensor=np.diag(inertia_diag), com=[0, 0, 0])
+        b = self.mbs.CreateRigidBody(referencePosition=list(self.plane(centre_xz)), referenceRotationMatrix=self.rot,
+                                     inertia=inertia, gravity=self.gravity, nodeType=exu.NodeType.RotationEulerParameters)
+        self.masses[f"{self.side}/{name}"] = mass
+        return b
+
+    def revolute(self, b0: int, b1: int, at_xz) -> None:
+        """A revolute joint of the two bodies about the lateral axis at the plane point ``at_xz``."""
+        self.mbs.CreateRevoluteJoint(itemNumbers=[b0, b1], position=list(self.plane(at_xz)), axis=list(self.lateral),
+                                     useGlobalFrame=True, show=False)
+
+    def spring(self, b_moving: int, moving_xz, b_other: int, other_xz, sp) -> None:
+        """A linear spring-damper ``sp`` between plane points of two bodies."""
+        pos_m, pos_o = self.plane(moving_xz), self.plane(other_xz)
+        self.mbs.CreateSpringDamper(itemNumbers=[b_moving, b_other],
+                                    localPosition0=list(self.local(self.mbs, b_moving, pos_m)),
+                                    localPosition1=list(self.local(self.mbs, b_other, pos_o)),
+                                    referenceLength=sp.free_length_m, stiffness=sp.stiffness_N_per_m,
+                                    damping=sp.damping_N_s_per_m, show=False)
 
 
 def sprocket_state(mbs, track, rotation: np.ndarray, chassis_omega: np.ndarray) -> tuple[float, float]:
