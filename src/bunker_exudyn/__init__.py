@@ -17,7 +17,9 @@ The face at the root (``import bunker_exudyn as bx``), each name imported when f
   ``bx.RunControl`` (progress, wall-time limit, checkpoints, settle cache, stop of a run),
   ``bx.SettleCache``; what a run writes: ``bx.summarise(study, result)`` and
   ``bx.write_outputs(study, result, summary, folder)``; the energy account's ``bx.MECHANISMS``;
-* parameters: ``bx.load_vehicle``, ``bx.load_terrain``, ``bx.load_soil``;
+* parameters: ``bx.ParameterSet`` (the vehicle and the terrain with its soil, ``.load(...)`` and
+  ``.updated({"belt.x": v, "soil.k_phi_N_per_m_n2": v})``; an experiment's ``.study(options,
+  parameters)`` takes it), ``bx.load_vehicle``, ``bx.load_terrain``, ``bx.load_soil``;
 * results: ``bx.Result`` (``Result.from_hdf5``), ``bx.load`` (a result file as an xarray
   DataTree; the ``xarray`` extra) and ``bx.to_dataframe`` (its time series as pandas).
 """
@@ -39,6 +41,7 @@ FACE: dict[str, str] = {
     "Straight": "bunker_exudyn.simulation.experiments", "StepSteer": "bunker_exudyn.simulation.experiments",
     "summarise": "bunker_exudyn.studies.registry", "write_outputs": "bunker_exudyn.studies.registry",
     "load_vehicle": "bunker_exudyn.params.vehicle", "load_terrain": "bunker_exudyn.params.terrain_files",
+    "ParameterSet": "bunker_exudyn.params.parameter_set",
     "load_soil": "bunker_exudyn.params.soils", "Result": "bunker_exudyn.io.results",
     "load": "bunker_exudyn.io.datasets", "to_dataframe": "bunker_exudyn.io.datasets",
 }

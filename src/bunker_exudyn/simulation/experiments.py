@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.options import RunOptions, study_from_options
@@ -70,15 +71,16 @@ class Manoeuvre:
         """The start pose: the options' (x, y, yaw) on the terrain."""
         return options.pose()
 
-    def study(self, options: RunOptions = RunOptions()) -> Study:
-        """The study of this manoeuvre with the vehicle, terrain, pose, solver and settling of ``options``."""
+    def study(self, options: RunOptions = RunOptions(), parameters: ParameterSet | None = None) -> Study:
+        """The study of this manoeuvre with the vehicle, terrain, pose, solver and settling of
+        ``options``; ``parameters`` (a ParameterSet) replaces the options' vehicle and terrain."""
         for option in PAPER_TIMELINE_OPTIONS:
             if getattr(options, option) is not None:
                 raise StudyError(f"study {self.name!r}: {option} (--{option.replace('_', '-')}) applies to the "
                                  f"paper's studies only; give a duration instead")
         timeline = self.timeline(options)
         return study_from_options(self.name, options, timeline.inputs, timeline.duration_s, timeline.description,
-                                  terrain=self.terrain)
+                                  terrain=self.terrain, parameters=parameters)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from typing import Any, Mapping
 
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK, Pose
+from bunker_exudyn.params.parameter_set import ParameterSet, vehicle_with_values
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, load_profile
 from bunker_exudyn.params.soils import soil_overrides, with_soil_values
 from bunker_exudyn.params.terrain_files import load_terrain
@@ -202,9 +203,15 @@ class RunOptions:
 
     def vehicle(self) -> VehicleParameters:
         """The vehicle parameters: the file (or the built-in set) with the profile, then the
-        overrides applied (all but the ``soil.<field>`` ones, :meth:`soil_values`)."""
+        overrides applied (all but the ``soil.<field>`` ones, :meth:`soil_values`; ``path[i]``
+        one component of a list parameter)."""
         vehicle = {k: v for k, v in parse_overrides(list(self.overrides)).items() if not k.startswith("soil.")}
-        return load_vehicle(self.params).with_profile(self.profile).replace_values(vehicle)
+        return vehicle_with_values(load_vehicle(self.params).with_profile(self.profile), vehicle)
+
+    def parameters(self, default_terrain: str | None = None) -> ParameterSet:
+        """The run's :class:`~bunker_exudyn.params.parameter_set.ParameterSet`: :meth:`vehicle`
+        and :meth:`world` (``default_terrain`` where the options name none)."""
+        return ParameterSet(self.vehicle(), self.world(default_terrain))
 
     def soil_values(self) -> dict[str, Any]:
         """The ``soil.<field>=value`` overrides as field -> value (SoilError for a field the soil
@@ -240,11 +247,16 @@ class RunOptions:
 
 def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProfile, duration_s: float,
                        description: str, terrain: str | None = None, params: VehicleParameters | None = None,
-                       pose: Pose | None = None) -> Study:
+                       pose: Pose | None = None, parameters: ParameterSet | None = None) -> Study:
     """A Study of ``inputs`` [rad/s] for ``duration_s`` [s] with the vehicle, terrain, pose, solver
-    and settling of ``options``; ``terrain``, ``params`` and ``pose`` are the study's own defaults."""
-    params = options.vehicle() if params is None else params
-    world = options.world(terrain)
+    and settling of ``options``; ``terrain``, ``params`` and ``pose`` are the study's own defaults.
+    ``parameters`` (a :class:`~bunker_exudyn.params.parameter_set.ParameterSet`) replaces the
+    options' vehicle and terrain (its own overrides already applied)."""
+    if parameters is not None:
+        params, world = parameters.vehicle, parameters.terrain
+    else:
+        params = options.vehicle() if params is None else params
+        world = options.world(terrain)
     pose = options.pose() if pose is None else pose
     settle = default_settle_s(world, pose) if options.settle_s is None else options.settle_s
     return Study(name=name, params=params, terrain=world, inputs=inputs, duration_s=float(duration_s),

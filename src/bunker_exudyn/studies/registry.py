@@ -10,6 +10,7 @@ import numpy as np
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
+from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
@@ -35,18 +36,20 @@ EXPERIMENTS: dict = {**MANOEUVRES, identification.IDENTIFICATION.name: identific
 STUDY_NAMES = tuple(EXPERIMENTS)
 
 
-def make_study(name: str, options: RunOptions = RunOptions()) -> Study:
+def make_study(name: str, options: RunOptions = RunOptions(), parameters: ParameterSet | None = None) -> Study:
     """Build the study ``name`` (one of :data:`STUDY_NAMES`) from the user's run options.
 
     The paper's validation studies (``fig15`` ... ``fig21``) are defined in
     :mod:`~bunker_exudyn.studies.validation`; their terrain, pose, input and duration are the
     paper's unless an option overrides them. The others are the manoeuvres of
     :mod:`~bunker_exudyn.simulation.experiments` and the identification manoeuvre.
+    ``parameters`` (a :class:`~bunker_exudyn.params.parameter_set.ParameterSet`) replaces the
+    options' vehicle and terrain.
     """
     experiment = EXPERIMENTS.get(name)
     if experiment is None:
         raise ValueError(f"unknown study {name!r} (one of {', '.join(STUDY_NAMES)})")
-    return experiment.study(options)
+    return experiment.study(options, parameters)
 
 
 def steady_window(result: Result, fraction: float = 0.3) -> np.ndarray:

@@ -21,6 +21,7 @@ import numpy as np
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.model.vehicle import Pose
+from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.params.vehicle import TRACK_SIDES, VehicleParameters, authors_to_vehicle
 from bunker_exudyn.simulation.commands import CommandRamp, CommandStep
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
@@ -111,13 +112,14 @@ class ValidationCase:
     figures: tuple[str, ...] = ()
     paper_tic: dict[str, float] = field(default_factory=dict)
 
-    def study(self, options: RunOptions = RunOptions()) -> Study:
+    def study(self, options: RunOptions = RunOptions(), parameters: ParameterSet | None = None) -> Study:
         """The study of this experiment: the paper's terrain, pose, input and duration unless an
-        option overrides them (:func:`case_inputs`, :func:`case_pose`)."""
-        params = options.vehicle()
+        option overrides them (:func:`case_inputs`, :func:`case_pose`); ``parameters`` (a
+        ParameterSet) replaces the options' vehicle and the paper's terrain."""
+        params = options.vehicle() if parameters is None else parameters.vehicle
         inputs, duration, description = case_inputs(self, options)
         return study_from_options(self.name, options, inputs, duration, description, terrain=self.terrain,
-                                  params=params, pose=case_pose(self, params, options))
+                                  params=params, pose=case_pose(self, params, options), parameters=parameters)
 
 
 #: Fig. 21 sprocket step of the authors' model (docs/authors_model.md §3.6; negated there, positive = forward). [rad/s]

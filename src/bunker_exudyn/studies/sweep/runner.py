@@ -23,12 +23,13 @@ from bunker_exudyn.io.rescue import write_with_rescue
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
+from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 from bunker_exudyn.studies.sweep.ledger import LEDGER_NAME, Ledger, json_safe, write_atomic
 from bunker_exudyn.studies.sweep.metrics import Metric, evaluate_metrics
 from bunker_exudyn.studies.sweep.sensitivity import sweep_table, write_report, write_tables
 from bunker_exudyn.studies.sweep.spec import (
-    STUDY_OPTIONS, SweepError, SweepSpec, apply_soil_overrides, apply_vehicle_overrides)
+    STUDY_OPTIONS, SweepError, SweepSpec)
 
 
 POINTS_DIR = "points"
@@ -51,10 +52,9 @@ def build_point_study(base: Mapping[str, Any], values: Mapping[str, Any]) -> Any
     options = {k: v for k, v in base.items() if k in STUDY_OPTIONS}
     options.update({k: v for k, v in values.items() if k in STUDY_OPTIONS})
     study = make_study(base["study"], RunOptions.from_mapping(options))
-    vehicle = {k: v for k, v in values.items() if k not in STUDY_OPTIONS and not k.startswith("soil.")}
-    soil = {k[len("soil."):]: v for k, v in values.items() if k.startswith("soil.")}
-    changes: dict[str, Any] = {"params": apply_vehicle_overrides(study.params, vehicle),
-                               "terrain": apply_soil_overrides(study.terrain, soil)}
+    point = ParameterSet(study.params, study.terrain).updated(
+        {k: v for k, v in values.items() if k not in STUDY_OPTIONS})
+    changes: dict[str, Any] = {"params": point.vehicle, "terrain": point.terrain}
     if options.get("pretension_N") is not None:
         changes["pretension_N"] = options["pretension_N"]
     return dataclasses.replace(study, **changes)

@@ -11,12 +11,12 @@ import importlib.resources
 import json
 import math
 import os
-import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, get_type_hints
 
+from bunker_exudyn.params.parameter_set import vehicle_with_values
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.params.soils import SoilError, soil_value_fields, with_soil_values
 from bunker_exudyn.params.terrain import TerrainError
@@ -62,8 +62,6 @@ _TOP_KEYS = ("schema_version", "description", "metrics", "base", "sampling", "va
 _SAMPLING_KEYS = ("method", "samples", "seed")
 
 _VARY_KEYS = ("path", "values", "range", "count", "scale")
-
-_INDEXED = re.compile(r"^(?P<path>[A-Za-z0-9_.]+)\[(?P<index>\d+)\]$")
 
 _SOIL_FIELDS = soil_value_fields()
 
@@ -121,29 +119,9 @@ def vehicle_parameter_paths(params: VehicleParameters) -> dict[str, bool]:
     return out
 
 
-def apply_vehicle_overrides(params: VehicleParameters, overrides: Mapping[str, Any]) -> VehicleParameters:
-    """Parameter set with dotted-path overrides (``path[i]`` replaces one list component).
-
-    Raises
-    ------
-    ParameterError
-        Unknown path or a value outside the parameter's range (one line).
-    """
-    for path, value in overrides.items():
-        match = _INDEXED.match(path)
-        if match is None:
-            params = params.replace_values({path: value})
-            continue
-        current = params
-        for part in match["path"].split("."):
-            current = getattr(current, part, None)
-        index = int(match["index"])
-        if not isinstance(current, tuple) or index >= len(current):
-            raise ParameterError(f"override '{path}': not a component of a list parameter")
-        components = list(current)
-        components[index] = value
-        params = params.replace_values({match["path"]: components})
-    return params
+#: A parameter set with dotted-path overrides, ``path[i]`` one component of a list parameter
+#: (params.parameter_set.vehicle_with_values, shared with ``--set`` and ParameterSet.updated).
+apply_vehicle_overrides = vehicle_with_values
 
 
 #: A terrain with the sweep's ``soil.<field>`` values (params.soils.with_soil_values, shared
