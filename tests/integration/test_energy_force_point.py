@@ -31,12 +31,12 @@ def _straight(params, step_s: float):
 def test_force_under_the_wheel_centre_closes_the_books_at_the_default_step(params):
     """Force under the wheel centre, tolerance 1e-4: h = 1 and 2 ms give the same mean drive power
     to 3 % (issue 30's criterion; bench/energy.py measured 0.7 % over 1.5 s) and the balance
-    residual at 2 ms is within 1.5 % of the drive work (over 4 s: -0.81 %); at the step's anchor
-    the same run leaves a residual at least twice as large (over 4 s: +4.09 %, the lag's work)."""
+    residual at 2 ms is within 1.5 % of the drive work (measured here -0.19 %; over 4 s: -0.81 %).
+    At the step's anchor (the default) the same run leaves +2.28 % (over 4 s: +4.09 %, the lag's
+    work; docs/energy.md): that contrast is the bench's (bench/energy.py), no longer run here for
+    the suite's time."""
     centred = params.replace_values({"roller_contact.force_point": "wheel_centre"})
     (one, _), (two, residual) = _straight(centred, 1e-3), _straight(centred, 2e-3)
     for side in ("right", "left"):
         assert two["mean_drive_power_W"][side] == pytest.approx(one["mean_drive_power_W"][side], rel=0.03)
     assert abs(residual) <= 0.015, residual
-    _, anchored = _straight(params, 2e-3)
-    assert abs(anchored) >= 2.0 * abs(residual), (anchored, residual)
