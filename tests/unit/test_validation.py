@@ -398,3 +398,20 @@ def test_the_step_and_the_newton_tolerance_reach_the_solver():
     solver = make_study("fig15", RunOptions(step_s=1e-3, newton_tolerance=1e-5)).solver
     assert (solver.step_s, solver.newton_relative_tolerance) == (1e-3, 1e-5)
     assert make_study("straight", RunOptions(newton_tolerance=1e-6)).solver.step_s == SolverSettings().step_s
+
+
+def test_penetration_depth_is_the_distance_to_the_nearest_surface_point():
+    """validation.penetration_depth on the fig21 step (a = 1e4 1/m, the face within +-0.2 mm of
+    the edge): far from the edge it is the vertical sinkage (the surface is flat there, to
+    1e-9 m); a point just past the edge and 5 mm below the plateau is the distance to the face,
+    not the 5 mm down (within 0.2 mm: the face's own width); points above the surface are 0."""
+    from bunker_exudyn.params.terrain_files import load_terrain
+    from bunker_exudyn.studies.validation import penetration_depth
+    step = load_terrain("step_0153_concrete")
+    xe, h = step.edge_x_m, step.height_m
+    x = np.array([xe + 0.05, xe - 0.05, xe + 1e-3, xe + 3e-3, xe + 0.05, xe - 0.05])
+    z = np.array([h - 4e-3, -2e-3, h - 5e-3, h - 8e-3, h + 1e-3, 1e-3])
+    depth = penetration_depth(step, x, z)
+    np.testing.assert_allclose(depth[:2], [4e-3, 2e-3], atol=1e-9)
+    assert depth[2] == pytest.approx(1e-3, abs=2e-4) and depth[3] == pytest.approx(3e-3, abs=2e-4)
+    assert (depth[4:] == 0.0).all()

@@ -339,12 +339,13 @@ def step_climb_summary(result: Result, terrain) -> dict:
     dict
         Pitch in deg (REP 103: nose-up is negative, reported as a positive nose-up angle), height
         gain of the CoM [m], ``ends_on_top`` (every contact point beyond the edge and the CoM
-        within 20 % of the step height of its climbed height), the largest contact-point
-        penetration along the surface normal [m] (a point that passed through the step face
-        would be up to the step height deep) and the largest vertical sinkage [m]. The contact
-        law measures sinkage vertically (docs/authors_model.md §7), so a point a fraction of a millimetre into
-        the face's steep tanh transition (slope up to H a / 2 = 765) already has a vertical
-        sinkage of centimetres while it is only micrometres inside the surface.
+        within 20 % of the step height of its climbed height), the largest depth of a contact
+        point inside the step, its distance to the nearest surface point [m]
+        (:func:`penetration_depth`; a point that passed through the step face would be up to the
+        step height deep) and the largest vertical sinkage [m]. The authors' contact law
+        measures sinkage vertically (docs/authors_model.md §7), so a point a fraction of a
+        millimetre into the face's steep tanh transition (slope up to H a / 2 = 765) already has
+        a vertical sinkage of centimetres while it is only micrometres inside the surface.
     """
     edge_x_m, step_height_m = float(terrain.edge_x_m), float(terrain.height_m)
     pitch_deg = np.degrees(result["chassis/rpy_rad"][:, 1])
@@ -364,21 +365,61 @@ def step_climb_summary(result: Result, terrain) -> dict:
     }
 
 
+#: Reach of the search for the nearest surface point of a contact point below the step [m]:
+#: beyond the deepest penetration the bound of the full-length tier allows (10 mm) and the rubber's
+#: thickness, so that the nearest point is always found; and its resolution [m], well below the
+#: step face's width (80 % of its rise within +-0.11 mm at a = 1e4 1/m).
+DEPTH_SEARCH_REACH_M = 0.03
+DEPTH_SEARCH_STEP_M = 2.5e-5
+
+
+def penetration_depth(terrain, x_m: np.ndarray, z_m: np.ndarray) -> np.ndarray:
+    """How deep the points (x, z) lie inside a surface that varies along x only (the step): the
+    distance to the nearest surface point (x', z(x')), searched within
+    :data:`DEPTH_SEARCH_REACH_M` on a :data:`DEPTH_SEARCH_STEP_M` lattice and refined by the
+    parabola through the best three [m] (0 for points above the surface). Vertical sinkage is
+    only the way out straight up: just past the step's edge a point 5 mm below the plateau is
+    a fraction of a millimetre behind the face, and the tangent plane at the point (s / sqrt(1 +
+    |grad z|^2), nearly flat there) does not see the face either."""
+    x, z = np.asarray(x_m, dtype=float), np.asarray(z_m, dtype=float)
+    depth = np.zeros(x.shape)
+    below = terrain.heights(x, np.zeros_like(x)) - z > 0.0
+    offsets = np.arange(-DEPTH_SEARCH_REACH_M, DEPTH_SEARCH_REACH_M + 0.5 * DEPTH_SEARCH_STEP_M, DEPTH_SEARCH_STEP_M)
+    index = np.flatnonzero(below)
+    for chunk in np.array_split(index, max(1, len(index) // 2000)):
+        if chunk.size == 0:
+            continue
+        xs = x[chunk, None] + offsets[None, :]
+        d2 = (xs - x[chunk, None]) ** 2 + (terrain.heights(xs, np.zeros_like(xs)) - z[chunk, None]) ** 2
+        k = np.clip(np.argmin(d2, axis=1), 1, len(offsets) - 2)
+        rows = np.arange(chunk.size)
+        lo, mid, hi = d2[rows, k - 1], d2[rows, k], d2[rows, k + 1]
+        curvature = lo - 2.0 * mid + hi
+        # the parabola's minimum through the three samples (never above the best sample)
+        refined = np.where(curvature > 0.0, mid - 0.125 * (hi - lo) ** 2 / np.where(curvature > 0.0, curvature, 1.0), mid)
+        depth[chunk] = np.sqrt(np.maximum(np.minimum(refined, mid), 0.0))
+    return depth
+
+
 def _max_normal_penetration(result: Result, terrain) -> float | None:
-    """Largest sinkage of any contact point measured along the surface normal, s / sqrt(1 + |grad z|^2)
-    (the distance into the tangent plane at the point) [m]; None without point channels."""
+    """Largest depth of any contact point inside the step (:func:`penetration_depth`, the
+    distance to the nearest surface point) [m]; None without point channels."""
     deepest = None
     for side in TRACK_SIDES:
         names = (f"track_{side}/point_total_sinkage_m", f"track_{side}/point_position_m")
         if not all(n in result.channels for n in names):
             continue
         sinkage, position = result[names[0]], result[names[1]]
+        # the nearest surface point is never farther than straight up: only the points whose
+        # vertical sinkage could hold the deepest need the search
         touching = np.isfinite(sinkage) & (sinkage > 0.0)
         if not touching.any():
             continue
-        slope = terrain.gradients(position[..., 0][touching], position[..., 1][touching])
-        normal = sinkage[touching] / np.sqrt(1.0 + (slope ** 2).sum(axis=-1))
-        deepest = max(float(normal.max()), deepest or 0.0)
+        vertical = sinkage[touching]
+        x, z = position[..., 0][touching], position[..., 2][touching]
+        candidates = vertical >= min(0.5e-3, float(vertical.max()))
+        depth = penetration_depth(terrain, x[candidates], z[candidates])
+        deepest = max(float(depth.max()), deepest or 0.0)
     return deepest
 
 
