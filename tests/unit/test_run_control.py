@@ -23,3 +23,20 @@ def test_a_keyword_that_is_no_control_field_is_refused_before_the_build():
     study = make_study("rest", RunOptions(duration=0.1))
     with pytest.raises(TypeError, match="max_wall"):
         study.run(max_wall=10.0)
+
+
+def test_any_run_option_reaches_the_stepping_api_and_sweeps(monkeypatch):
+    """One declaration: every run option is a sweep's [base] option, and Simulation.create takes
+    any of them through ``options`` (the study it builds carries it; the build itself is replaced
+    by a stub here, the stepping API's runs are tested in tests/integration/test_stepping.py)."""
+    from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS
+    from bunker_exudyn.simulation.stepping import Simulation
+    from bunker_exudyn.studies.sweep.spec import STUDY_OPTIONS
+    assert set(RUN_OPTION_FIELDS) <= set(STUDY_OPTIONS)
+    built = {}
+    monkeypatch.setattr(Simulation, "__init__", lambda self, study, *args, **kwargs: built.update(study=study))
+    Simulation.create(options=RunOptions(newton_acceleration=3, elements=40, terrain="sandy_loam_paper",
+                                         duration=5.0))
+    study = built["study"]
+    assert study.solver.newton_acceleration_memory == 3 and study.elements_per_track == 40
+    assert study.terrain.soil.name == "sandy_loam_paper" and study.name == "closed-loop"

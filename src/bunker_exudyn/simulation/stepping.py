@@ -367,8 +367,14 @@ class Simulation(SteppingSimulation):
                record_element_fields: bool = False,
                imu_noise: ImuNoise = ImuNoise(), max_wall_s: float | None = None,
                settle_cache: SettleCache | None = None,
-               customise: Callable[[Any, VehicleModel], None] | None = None) -> "Simulation":
+               customise: Callable[[Any, VehicleModel], None] | None = None,
+               options: RunOptions | None = None) -> "Simulation":
         """A simulation set up like ``bunker-exudyn run`` would from the same options.
+
+        ``options`` (a :class:`~bunker_exudyn.simulation.options.RunOptions`, any run option:
+        e.g. ``RunOptions(newton_acceleration=3, memory_cell_m=0.05)``) replaces the keywords
+        that are run options (terrain ... newton_tolerance); its inputs and duration are not used
+        (the controller drives).
 
         ``terrain`` is a built-in terrain or soil name or a TOML path (default linoleum),
         ``params`` a vehicle TOML (default built-in), ``profile`` the model profile
@@ -378,10 +384,12 @@ class Simulation(SteppingSimulation):
         (None: the defaults, as the CLI's). Per-element ground fields are not recorded unless
         asked (they dominate the result size and the Python cost of sampling).
         """
-        options = RunOptions(terrain=terrain, params=params, elements=elements,
-                             profile=RUN_OPTION_FIELDS["profile"].check(profile), overrides=tuple(overrides or ()),
-                             x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s,
-                             newton_tolerance=newton_tolerance, duration=1.0)
+        if options is None:
+            options = RunOptions(terrain=terrain, params=params, elements=elements,
+                                 profile=RUN_OPTION_FIELDS["profile"].check(profile), overrides=tuple(overrides or ()),
+                                 x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s,
+                                 newton_tolerance=newton_tolerance)
+        options = replace(options, inputs=None, duration=1.0)
         study = replace(Rest(name="closed-loop", description="controller in the loop").study(options),
                         record_element_fields=record_element_fields)
         return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)

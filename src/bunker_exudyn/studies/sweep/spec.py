@@ -48,11 +48,7 @@ class SweepError(InputError):
 #: declaration, :data:`~bunker_exudyn.simulation.options.RUN_OPTION_FIELDS`), plus the sweep's own
 #: max_wall_s and the Study field pretension_N.
 STUDY_OPTIONS: Mapping[str, OptionField] = {
-    **{name: RUN_OPTION_FIELDS[name] for name in (
-        "duration", "elements", "settle_s", "step_s", "newton_tolerance", "newton_acceleration", "v_m_per_s",
-        "omega_rad_per_s",
-        "sprocket_speed_rad_per_s",
-        "x_m", "y_m", "yaw_deg", "terrain", "params", "inputs", "profile")},
+    **RUN_OPTION_FIELDS,
     "max_wall_s": OptionField("float", Range(0.0, None, lo_open=True, unit="s")),
     "pretension_N": OptionField("float", Range(0.0, None, lo_open=True, unit="N")),
 }
