@@ -172,3 +172,23 @@ def test_the_environment_leaves_no_settle_cache_folder(tmp_path, monkeypatch):
     env = BunkerEnv(model="full", settle_cache=given)
     env.close()
     assert given.is_dir()  # a folder the user gave is never removed
+
+
+def test_any_run_option_reaches_the_full_models_simulation(monkeypatch):
+    """``options``: a RunOptions reaches Simulation.create whole, with the episode's start pose
+    and the environment's terrain where it names none (the build itself is replaced by a stub;
+    the full model's episodes run in tests/integration/test_gym_full.py); the reduced model
+    refuses it."""
+    from bunker_exudyn.interfaces import gym_env
+    from bunker_exudyn.simulation.options import RunOptions
+    seen = {}
+    monkeypatch.setattr(gym_env.Simulation, "create", classmethod(lambda cls, **kw: seen.update(kw)))
+    env = BunkerEnv(model="full", terrain="sandy_loam_paper",
+                    options=RunOptions(profile="physical", newton_acceleration=3, elements=40))
+    env._make_sim((1.0, 2.0, 0.5), ImuNoise())
+    options = seen["options"]
+    assert (options.profile, options.newton_acceleration, options.elements) == ("physical", 3, 40)
+    assert options.terrain == "sandy_loam_paper" and (options.x_m, options.y_m) == (1.0, 2.0)
+    assert options.yaw_deg == pytest.approx(np.degrees(0.5))
+    with pytest.raises(ValueError, match="options must be a RunOptions, for the full model only"):
+        BunkerEnv(model="reduced", options=RunOptions())

@@ -51,7 +51,7 @@ from gymnasium import spaces
 from bunker_exudyn.interfaces import MODELS
 from bunker_exudyn.model.reduced import load_reduced_parameters
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
-from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS
+from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
@@ -134,6 +134,12 @@ class BunkerEnv(gymnasium.Env):
     profile : str
         Full model only: the model profile, ``authors`` (default) or ``physical``
         (docs/modelling.md).
+    options : RunOptions, optional
+        Full model only: any run option of the full model's simulation
+        (:class:`~bunker_exudyn.simulation.options.RunOptions`, e.g. ``RunOptions(profile="physical",
+        newton_acceleration=3, overrides=("soil.k_phi_N_per_m_n2=1e6",))``); it replaces
+        ``elements`` ... ``profile``, its terrain defaults to ``terrain`` and each episode sets the
+        start pose.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -145,7 +151,8 @@ class BunkerEnv(gymnasium.Env):
                  max_cross_track_error_m: float = 1.0, render_mode: str | None = None,
                  elements: int = DEFAULT_ELEMENTS_PER_TRACK,
                  settle_s: float | None = None, step_s: float | None = None, newton_tolerance: float | None = None,
-                 settle_cache: str | Path | None = None, profile: str = DEFAULT_PROFILE) -> None:
+                 settle_cache: str | Path | None = None, profile: str = DEFAULT_PROFILE,
+                 options: RunOptions | None = None) -> None:
         if model not in MODELS:
             raise ValueError(f"BunkerEnv: model must be one of {', '.join(MODELS)} (got {model!r})")
         if action_type not in ACTION_TYPES:
@@ -177,8 +184,12 @@ class BunkerEnv(gymnasium.Env):
             RUN_OPTION_FIELDS["profile"].check(profile)
         except ValueError as exc:
             raise ValueError(f"BunkerEnv: profile {exc}") from None
+        if options is not None and (model == "reduced" or not isinstance(options, RunOptions)):
+            raise ValueError("BunkerEnv: options must be a RunOptions, for the full model only "
+                             f"(got {type(options).__name__} with model={model!r})")
         self._full_options = {"elements": elements, "settle_s": settle_s, "step_s": step_s,
                               "newton_tolerance": newton_tolerance, "profile": profile}
+        self._run_options = options
         # the environment's own settle cache: a private folder made when the first full-model
         # episode needs it and removed by close() or, if close() is never called, when the
         # environment is collected (weakref.finalize), so that no folder is left behind
@@ -217,6 +228,10 @@ class BunkerEnv(gymnasium.Env):
     def _make_sim(self, pose: tuple[float, float, float], noise: ImuNoise) -> Simulation | ReducedSimulation:
         if self.model == "reduced":
             return ReducedSimulation(load_reduced_parameters(self.terrain or "linoleum"), pose, imu_noise=noise)
+        if self._run_options is not None:
+            options = replace(self._run_options, terrain=self._run_options.terrain or self.terrain, x_m=pose[0],
+                              y_m=pose[1], yaw_deg=math.degrees(pose[2]))
+            return Simulation.create(options=options, imu_noise=noise, settle_cache=SettleCache(self._settle_cache_dir()))
         o = self._full_options
         return Simulation.create(terrain=self.terrain, elements=o["elements"], profile=o["profile"], x_m=pose[0], y_m=pose[1],
                                  yaw_deg=math.degrees(pose[2]), settle_s=o["settle_s"], step_s=o["step_s"],
