@@ -29,22 +29,25 @@ import importlib
 
 __version__ = "0.1.0"
 
-#: The root's names and the modules they live in. [-]
-FACE: dict[str, str] = {
-    "Simulation": "bunker_exudyn.simulation.stepping", "ImuNoise": "bunker_exudyn.simulation.stepping",
-    "RunOptions": "bunker_exudyn.simulation.options", "SolverSettings": "bunker_exudyn.simulation.solver",
-    "Study": "bunker_exudyn.simulation.study", "straight_inputs": "bunker_exudyn.simulation.study",
-    "RunControl": "bunker_exudyn.simulation.study",
-    "SettleCache": "bunker_exudyn.simulation.settling", "MECHANISMS": "bunker_exudyn.simulation.energy",
-    "make_study": "bunker_exudyn.studies.registry", "STUDY_NAMES": "bunker_exudyn.studies.registry",
-    "EXPERIMENTS": "bunker_exudyn.studies.registry", "Rest": "bunker_exudyn.simulation.experiments",
-    "Straight": "bunker_exudyn.simulation.experiments", "StepSteer": "bunker_exudyn.simulation.experiments",
-    "summarise": "bunker_exudyn.studies.registry", "write_outputs": "bunker_exudyn.studies.registry",
-    "load_vehicle": "bunker_exudyn.params.vehicle", "load_terrain": "bunker_exudyn.params.terrain_files",
-    "ParameterSet": "bunker_exudyn.params.parameter_set",
-    "load_soil": "bunker_exudyn.params.soils", "Result": "bunker_exudyn.io.results",
-    "load": "bunker_exudyn.io.datasets", "to_dataframe": "bunker_exudyn.io.datasets",
+#: The root's names by the module they live in. [-]
+_FACE_MODULES: dict[str, tuple[str, ...]] = {
+    "bunker_exudyn.simulation.stepping": ("Simulation", "ImuNoise"),
+    "bunker_exudyn.simulation.options": ("RunOptions",),
+    "bunker_exudyn.simulation.solver": ("SolverSettings",),
+    "bunker_exudyn.simulation.study": ("Study", "straight_inputs", "RunControl"),
+    "bunker_exudyn.simulation.settling": ("SettleCache",),
+    "bunker_exudyn.simulation.energy": ("MECHANISMS",),
+    "bunker_exudyn.simulation.experiments": ("Rest", "Straight", "StepSteer"),
+    "bunker_exudyn.studies.registry": ("make_study", "STUDY_NAMES", "EXPERIMENTS", "summarise", "write_outputs"),
+    "bunker_exudyn.params.vehicle": ("load_vehicle",),
+    "bunker_exudyn.params.terrain_files": ("load_terrain",),
+    "bunker_exudyn.params.parameter_set": ("ParameterSet",),
+    "bunker_exudyn.params.soils": ("load_soil",),
+    "bunker_exudyn.io.results": ("Result",),
+    "bunker_exudyn.io.datasets": ("load", "to_dataframe"),
 }
+#: The root's names and the modules they live in. [-]
+FACE: dict[str, str] = {name: module for module, names in _FACE_MODULES.items() for name in names}
 __all__ = ["__version__", *FACE]
 
 

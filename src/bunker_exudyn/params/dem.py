@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -40,13 +41,16 @@ class Georeference:
     source_crs: str
 
 
-def _rasterio(origin: str):
+def import_rasterio(error: Callable[[str], Exception], needed_by: str):
+    """rasterio with the submodules the toolkit uses (crs, errors, warp) imported, or
+    ``error("<needed_by> needs rasterio (<how to install the gis extra>)")`` raised."""
     try:
         import rasterio
+        import rasterio.crs
         import rasterio.errors
         import rasterio.warp
     except ImportError:
-        raise TerrainError(f"{origin}: key 'heights': reading a GeoTIFF needs rasterio ({GIS_EXTRA})") from None
+        raise error(f"{needed_by} needs rasterio ({GIS_EXTRA})") from None
     return rasterio
 
 
@@ -66,7 +70,7 @@ def read_dem(path: Path, origin: str, origin_en: tuple[float, float] | None = No
     """Node axes x (nx), y (ny), increasing, heights (ny, nx) [m] of the local frame, and the
     :class:`Georeference`; TerrainError (one line naming ``origin``) for a file rasterio cannot
     read, a rotated raster, nodata inside it or a CRS without a metric projection."""
-    rasterio = _rasterio(origin)
+    rasterio = import_rasterio(TerrainError, f"{origin}: key 'heights': reading a GeoTIFF")
     try:
         with rasterio.open(path) as src:
             if src.crs is None:

@@ -22,7 +22,8 @@ from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load
 
 #: A path to one component of a list parameter, ``dotted.path[i]``.
 _INDEXED = re.compile(r"^(?P<path>[A-Za-z0-9_.]+)\[(?P<index>\d+)\]$")
-#: The terrain of a parameter set that names none (the indoor floor of the paper's Sec. 3.1).
+#: The terrain of a parameter set (and of a study) that names none: the indoor floor of the
+#: paper's Sec. 3.1.
 DEFAULT_TERRAIN = "linoleum"
 
 
@@ -46,6 +47,14 @@ def vehicle_with_values(vehicle: VehicleParameters, values: Mapping[str, Any]) -
         components[index] = value
         vehicle = vehicle.replace_values({match["path"]: components})
     return vehicle
+
+
+def split_values(values: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Dotted-path ``values`` as (vehicle paths -> value, soil field -> value): the ``soil.<field>``
+    paths are the soil's (SoilError, one line, for a field the soil does not have), every other
+    path the vehicle's."""
+    return ({path: value for path, value in values.items() if not path.startswith("soil.")},
+            soil_overrides(values))
 
 
 @dataclass(frozen=True)
@@ -73,6 +82,5 @@ class ParameterSet:
     def updated(self, values: Mapping[str, Any]) -> "ParameterSet":
         """A copy with the dotted-path ``values``: vehicle paths (:func:`vehicle_with_values`) and
         ``soil.<field>`` paths (the terrain's soil); the vehicle's provenance records them."""
-        soil = soil_overrides(values)
-        vehicle = {path: value for path, value in values.items() if not path.startswith("soil.")}
+        vehicle, soil = split_values(values)
         return ParameterSet(vehicle_with_values(self.vehicle, vehicle), with_soil_values(self.terrain, soil))

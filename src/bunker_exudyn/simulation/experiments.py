@@ -1,7 +1,7 @@
 """Experiments as objects: what a run does with the vehicle, each a small frozen dataclass.
 
-An experiment knows its sprocket-speed inputs and duration (its :class:`Timeline`), its default
-terrain and start pose; :meth:`Manoeuvre.study` turns it and the user's
+An experiment knows its sprocket-speed inputs and duration (its :class:`Timeline`) and its default
+terrain (a manoeuvre starts from the options' pose, a paper case from the paper's); :meth:`Manoeuvre.study` turns it and the user's
 :class:`~bunker_exudyn.simulation.options.RunOptions` into a
 :class:`~bunker_exudyn.simulation.study.Study`. The built-in manoeuvres are here
 (:data:`MANOEUVRES`, by name); the paper's five cases
@@ -17,9 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from bunker_exudyn.model.vehicle import Pose
 from bunker_exudyn.params.parameter_set import ParameterSet
-from bunker_exudyn.params.vehicle import VehicleParameters
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.options import RunOptions, study_from_options
 from bunker_exudyn.simulation.study import Study, StudyError, rest_inputs, step_steer_inputs, straight_inputs
@@ -66,10 +64,6 @@ class Manoeuvre:
     def timeline(self, options: RunOptions) -> Timeline:
         """The recorded inputs' timeline, or the manoeuvre's own."""
         return recorded_timeline(options) or self.own_timeline(options)
-
-    def pose(self, params: VehicleParameters, options: RunOptions) -> Pose:
-        """The start pose: the options' (x, y, yaw) on the terrain."""
-        return options.pose()
 
     def study(self, options: RunOptions = RunOptions(), parameters: ParameterSet | None = None) -> Study:
         """The study of this manoeuvre with the vehicle, terrain, pose, solver and settling of

@@ -19,9 +19,9 @@ from typing import Any, Mapping
 
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK, Pose
-from bunker_exudyn.params.parameter_set import ParameterSet, vehicle_with_values
+from bunker_exudyn.params.parameter_set import DEFAULT_TERRAIN, ParameterSet, split_values, vehicle_with_values
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, load_profile
-from bunker_exudyn.params.soils import soil_overrides, with_soil_values
+from bunker_exudyn.params.soils import with_soil_values
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.physics.soil_memory import MemorySettings
@@ -31,9 +31,6 @@ from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.simulation.solver import SOLVER_RANGES, SolverSettings
 from bunker_exudyn.simulation.study import (
     MAX_RUN_S, Study, StudyError, default_settle_s)
-
-#: Terrain of a study that names none (the indoor floor of the paper's Sec. 3.1).
-DEFAULT_INDOOR_SOIL = "linoleum"
 
 
 @dataclass(frozen=True)
@@ -205,23 +202,18 @@ class RunOptions:
         """The vehicle parameters: the file (or the built-in set) with the profile, then the
         overrides applied (all but the ``soil.<field>`` ones, :meth:`soil_values`; ``path[i]``
         one component of a list parameter)."""
-        vehicle = {k: v for k, v in parse_overrides(list(self.overrides)).items() if not k.startswith("soil.")}
+        vehicle, _ = split_values(parse_overrides(list(self.overrides)))
         return vehicle_with_values(load_vehicle(self.params).with_profile(self.profile), vehicle)
-
-    def parameters(self, default_terrain: str | None = None) -> ParameterSet:
-        """The run's :class:`~bunker_exudyn.params.parameter_set.ParameterSet`: :meth:`vehicle`
-        and :meth:`world` (``default_terrain`` where the options name none)."""
-        return ParameterSet(self.vehicle(), self.world(default_terrain))
 
     def soil_values(self) -> dict[str, Any]:
         """The ``soil.<field>=value`` overrides as field -> value (SoilError for a field the soil
         does not have): applied to every soil of the terrain (``params.soils.with_soil_values``)."""
-        return soil_overrides(parse_overrides(list(self.overrides)))
+        return split_values(parse_overrides(list(self.overrides)))[1]
 
     def world(self, default: str | None = None):
         """The terrain: ``terrain`` (else ``default``, else the indoor floor) with the soil
         overrides applied."""
-        return with_soil_values(load_terrain(self.terrain or default or DEFAULT_INDOOR_SOIL), self.soil_values())
+        return with_soil_values(load_terrain(self.terrain or default or DEFAULT_TERRAIN), self.soil_values())
 
     def solver(self) -> SolverSettings:
         """Solver settings: the defaults, with the profile's (``[solver]`` of its file) and

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.safe_files import atomic_target
-from bunker_exudyn.params.dem import GIS_EXTRA
+from bunker_exudyn.params.dem import import_rasterio
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.studies.compaction.assessment import NEGLIGIBLE_RATIO, compaction_risk_class
 
@@ -91,13 +91,7 @@ class Placement:
 
 
 def _rasterio():
-    try:
-        import rasterio
-        import rasterio.crs
-        import rasterio.errors
-    except ImportError:
-        raise GeoError(f"GeoTIFF output needs rasterio ({GIS_EXTRA})") from None
-    return rasterio
+    return import_rasterio(GeoError, "GeoTIFF output")
 
 
 def write_raster(path: Path, placement: Placement, crs, x_edges_m: np.ndarray, y_edges_m: np.ndarray,

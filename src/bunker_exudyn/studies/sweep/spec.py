@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, get_type_hints
 
-from bunker_exudyn.params.parameter_set import vehicle_with_values
+from bunker_exudyn.params.parameter_set import DEFAULT_TERRAIN, vehicle_with_values
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.params.soils import SoilError, soil_value_fields, with_soil_values
 from bunker_exudyn.params.terrain import TerrainError
@@ -24,7 +24,7 @@ from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
 from bunker_exudyn.schema import InputError, Range, is_bare_name, is_number, one_line, read_input, suggestion
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-from bunker_exudyn.simulation.options import DEFAULT_INDOOR_SOIL, OptionField, RUN_OPTION_FIELDS
+from bunker_exudyn.simulation.options import OptionField, RUN_OPTION_FIELDS
 from bunker_exudyn.studies.registry import STUDY_NAMES
 from bunker_exudyn.studies.sweep.metrics import Metric, MetricRegistry, default_metrics
 from bunker_exudyn.studies.sweep.sampling import Variable, sample_points
@@ -220,7 +220,7 @@ def _parse_base(table: Any, ctx: _Context) -> dict[str, Any]:
         except (ValueError, ParameterError, SoilError, TerrainError, InputError) as exc:
             raise _fail(ctx.file, f"[base] {name}", one_line(exc)) from None
     ctx.params = load_vehicle(base.get("params")).with_profile(base.get("profile", DEFAULT_PROFILE))
-    ctx.terrain = load_terrain(base.get("terrain") or DEFAULT_INDOOR_SOIL)
+    ctx.terrain = load_terrain(base.get("terrain") or DEFAULT_TERRAIN)
     ctx.parameter_paths = vehicle_parameter_paths(ctx.params)
     return base
 
