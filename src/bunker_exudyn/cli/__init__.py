@@ -1,5 +1,5 @@
 """The ``bunker-exudyn`` command: one module per subcommand (``cli/run.py``, ``cli/validation.py``,
-``cli/results.py``, ``cli/identify.py``, ``cli/rig.py``, ``cli/sweep.py``, ``cli/compaction.py``,
+``cli/results.py``, ``cli/identify.py``, ``cli/rig.py``, ``cli/sweep.py``, ``cli/compaction.py``, ``cli/field.py``,
 ``cli/fmu.py``),
 each with ``add_parser(sub)`` and its command functions; ``cli/common.py`` holds what they share.
 
@@ -14,7 +14,7 @@ import sys
 import warnings
 
 import bunker_exudyn
-from bunker_exudyn.cli import compaction, fmu, identify, results, rig, run, sweep, validation
+from bunker_exudyn.cli import compaction, field, fmu, identify, results, rig, run, sweep, validation
 from bunker_exudyn.cli.common import (
     EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_WRITE_FAILED, Parser, UsageError, progress_printer,
     warning_line)
@@ -25,10 +25,10 @@ from bunker_exudyn.simulation.stopping import Terminated
 __all__ = ["main", "build_parser", "UsageError", "EXIT_BAD_INPUT", "EXIT_DIVERGED", "EXIT_INTERNAL",
            "progress_printer"]
 
-_SUBCOMMAND_MODULES = (validation, results, identify, rig, sweep, compaction, fmu)
+_SUBCOMMAND_MODULES = (validation, results, identify, rig, sweep, compaction, field, fmu)
 #: Subcommand -> the function that runs it.
 COMMANDS = {"run": run.command, "report": validation.cmd_report, "validate": validation.cmd_validate,
-            "rig": rig.command, "sweep": sweep.command, "compaction": compaction.command,
+            "rig": rig.command, "sweep": sweep.command, "compaction": compaction.command, "field": field.command,
             "identify": identify.command, "plot": results.cmd_plot, "export": results.cmd_export,
             "animate": results.cmd_animate, "export-fmu": fmu.command}
 

@@ -406,3 +406,10 @@ def dem_frame(dem: str | Path, origin_en: tuple[float, float] | None = None) -> 
     _, _, _, georef = read_dem(Path(dem), f"DEM {dem}", origin_en)
     return georef.crs, (georef.origin_easting_m, georef.origin_northing_m)
 
+
+def field_extent(dem: str | Path, origin_en: tuple[float, float] | None = None) -> np.ndarray:
+    """The DEM's rectangle in its local frame, as a boundary for a coverage plan (4 x 2). [m]"""
+    x, y, _, _ = read_dem(Path(dem), f"DEM {dem}", origin_en)
+    h = 0.5 * float(x[1] - x[0]) if x.size > 1 else 0.0
+    x0, x1, y0, y1 = x[0] - h, x[-1] + h, y[0] - h, y[-1] + h
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
