@@ -16,8 +16,8 @@ from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.params.field_soils import CompressionParameters, FieldSoilError, SoilClassTable
 from bunker_exudyn.physics.soil_stress import vertical_stress_Pa
 from bunker_exudyn.studies.compaction.field import contact_field, result_from_patches
-from bunker_exudyn.studies.field_scale.assessment import assess_field, write_outputs
-from bunker_exudyn.studies.field_scale.engine import FieldGrid, stamp_fields
+from bunker_exudyn.studies.field_scale.assessment import assess_field
+from bunker_exudyn.studies.field_scale.engine import stamp_fields
 from bunker_exudyn.studies.field_scale.footprints import (
     Footprint, FootprintError, FootprintLibrary, FootprintSpec, footprint_from_field)
 from bunker_exudyn.studies.field_scale.traffic import Path2, TrafficError, coverage_plan, motion_samples, read_traffic
@@ -134,7 +134,7 @@ def test_motion_samples_of_a_circle():
     phi = np.linspace(0.0, 1.5 * np.pi, 600)
     path = Path2(phi * 2.0 / 0.5, 2.0 * np.cos(phi), 2.0 * np.sin(phi))
     m = motion_samples([path])
-    core = slice(m.size // 10, -m.size // 10)
+    core = slice(m.time_s.size // 10, -m.time_s.size // 10)
     assert np.allclose(m.v_m_per_s[core], 0.5, rtol=1e-3)
     assert np.allclose(m.omega_rad_per_s[core], 0.25, rtol=1e-3)
     assert np.abs(np.diff(m.yaw_rad)).max() <= math.radians(1.0) + 1e-9

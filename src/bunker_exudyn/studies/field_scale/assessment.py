@@ -51,7 +51,8 @@ from bunker_exudyn.studies.compaction.assessment import RISK_CLASSES, compaction
 from bunker_exudyn.studies.field_scale.engine import (
     CellLaw, FieldGrid, FieldState, initial_states, permanent_ruts, run_engine, stamp_fields)
 from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary
-from bunker_exudyn.studies.field_scale.traffic import MotionSamples, Path2, motion_samples
+from bunker_exudyn.simulation.inputs import KinematicTrajectory
+from bunker_exudyn.studies.field_scale.traffic import Path2, motion_samples
 
 DEFAULT_FIELD_DEPTHS_M = (0.1, 0.3)
 NOTES = (
@@ -80,7 +81,7 @@ class FieldAssessment:
     initial_precompression_Pa: np.ndarray
     initial_bulk_density_kg_per_m3: np.ndarray
     bulk_density_kg_per_m3: np.ndarray
-    motion: MotionSamples
+    motion: KinematicTrajectory
     entry_per_sample: np.ndarray
     summary: dict = field(default_factory=dict)
 
@@ -177,7 +178,7 @@ def assess_field(dem: str | Path, soils: SoilClassTable, traffic: list[Path2], l
     motion = motion_samples(traffic, spacing_m=spacing_m or min(0.5 * cell, 0.05))
     # the soil under the vehicle's centre chooses the entries; the motion the nearest of them
     centre_code = grid.sample(np.where(law.inside, codes, 0), motion.x_m, motion.y_m, 0)
-    entries, entry = [], np.full(motion.size, -1, dtype=np.int64)
+    entries, entry = [], np.full(motion.time_s.size, -1, dtype=np.int64)
     used: dict[str, int] = {}
     mismatch_v, mismatch_w = 0.0, 0.0
     for code, cls in soils.classes.items():
@@ -226,7 +227,7 @@ def _ruts(codes: np.ndarray, soils: SoilClassTable, max_sinkage_m: np.ndarray) -
     return permanent_ruts(np.ascontiguousarray(max_sinkage_m, dtype=float), *per_cell.values())
 
 
-def _slope_along_path_deg(grid: FieldGrid, heights: np.ndarray, motion: MotionSamples) -> float:
+def _slope_along_path_deg(grid: FieldGrid, heights: np.ndarray, motion: KinematicTrajectory) -> float:
     gy, gx = np.gradient(heights, grid.cell_m)
     sx = grid.sample(gx, motion.x_m, motion.y_m, 0.0)
     sy = grid.sample(gy, motion.x_m, motion.y_m, 0.0)
@@ -263,7 +264,7 @@ def field_summary(a: FieldAssessment, soils: SoilClassTable, used: dict, mismatc
                   "compression_law_source": soils.source},
         "traffic": {"paths": len(traffic), "length_m": round(sum(p.length_m for p in traffic), 3),
                     "duration_s": round(float(sum(p.time_s[-1] - p.time_s[0] for p in traffic)), 3),
-                    "samples": a.motion.size, "samples_off_field": off_field,
+                    "samples": int(a.motion.time_s.size), "samples_off_field": off_field,
                     "max_speed_m_per_s": float(np.abs(a.motion.v_m_per_s).max(initial=0.0)),
                     "max_yaw_rate_rad_per_s": float(np.abs(a.motion.omega_rad_per_s).max(initial=0.0)),
                     "max_slope_along_path_deg": round(slope_deg, 3)},
@@ -333,26 +334,30 @@ def plot_field(a: FieldAssessment, out: Path) -> list[Path]:
     masked = lambda v: np.ma.masked_where(~a.inside, v)  # noqa: E731
     paths = []
 
-    def panel(ax, values, title, label, **kw):
+    def panel(ax, values, title, label, ticks=None, **kw):
         im = ax.imshow(masked(values), origin="lower", extent=extent, **kw)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("easting [m]")
         ax.set_ylabel("northing [m]")
         ax.ticklabel_format(useOffset=False, style="plain")
-        fig.colorbar(im, ax=ax, label=label, shrink=0.8)
+        bar = fig.colorbar(im, ax=ax, label=label, shrink=0.8)
+        if ticks:
+            bar.set_ticks(range(len(ticks)), labels=ticks)
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     panel(axes[0], 1000 * a.permanent_rut_m, "permanent rut", "rut [mm]", cmap="viridis")
     panel(axes[1], a.state.passes.astype(float), "passes", "passes [-]", cmap="magma_r")
     axes[1].plot(g.origin_easting_m + a.motion.x_m, g.origin_northing_m + a.motion.y_m, "c-", lw=0.4, alpha=0.6)
+    axes[1].set_xlim(extent[0], extent[1])
+    axes[1].set_ylim(extent[2], extent[3])
     fig.tight_layout()
     paths.append(save_figure(fig, out / "field_surface.png", dpi=110))
     plt.close(fig)
     risk_map = ListedColormap(["#4caf50", "#ff9800", "#e53935"])
     fig, axes = plt.subplots(2, len(a.depths_m), figsize=(6 * len(a.depths_m), 9), squeeze=False)
     for d, depth in enumerate(a.depths_m):
-        panel(axes[0, d], a.risk_class(d).astype(float), f"compaction risk at {depth:g} m (green low, orange moderate, "
-              f"red high)", "class", cmap=risk_map, vmin=-0.5, vmax=2.5)
+        panel(axes[0, d], a.risk_class(d).astype(float), f"compaction risk at {depth:g} m", "sigma_z / precompression",
+              ticks=["low (< 0.5)", "moderate", "high (>= 1)"], cmap=risk_map, vmin=-0.5, vmax=2.5)
         panel(axes[1, d], a.bulk_density_change(d), f"bulk density change at {depth:g} m", "[kg/m^3]", cmap="cividis")
     fig.tight_layout()
     paths.append(save_figure(fig, out / "field_risk.png", dpi=110))

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.schema import InputError, read_input
+from bunker_exudyn.simulation.inputs import KinematicTrajectory
 
 #: Headers read as each column, first match wins.
 TIME_COLUMNS = ("time_s", "time", "timestamp", "utc")
@@ -54,23 +55,6 @@ class Path2:
     @property
     def length_m(self) -> float:
         return float(np.hypot(np.diff(self.x_m), np.diff(self.y_m)).sum())
-
-
-@dataclass(frozen=True)
-class MotionSamples:
-    """The poses the engine stamps (arrays (K,)): time [s], position [m], heading (yaw from x
-    east, counter-clockwise) [rad], forward speed [m/s], yaw rate [rad/s]."""
-
-    time_s: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    yaw_rad: np.ndarray
-    v_m_per_s: np.ndarray
-    omega_rad_per_s: np.ndarray
-
-    @property
-    def size(self) -> int:
-        return int(self.time_s.size)
 
 
 def _column(header: list[str], names: tuple[str, ...]) -> int | None:
@@ -270,9 +254,11 @@ def _chord(poly: np.ndarray, along: np.ndarray, across: np.ndarray, offset: floa
 
 
 def motion_samples(paths: list[Path2], spacing_m: float = 0.05, max_turn_rad: float = math.radians(1.0),
-                   baseline_m: float = 0.3) -> MotionSamples:
+                   baseline_m: float = 0.3) -> KinematicTrajectory:
     """Poses every ``spacing_m`` of travel (finer where the heading turns faster than
-    ``max_turn_rad`` per sample) along each path, with speed and yaw rate (module text)."""
+    ``max_turn_rad`` per sample) along each path, with speed and yaw rate (module text); the
+    poses the engine stamps, as a :class:`~bunker_exudyn.simulation.inputs.KinematicTrajectory`
+    in the field's local frame."""
     out = [[] for _ in range(6)]
     for path in paths:
         step = np.hypot(np.diff(path.x_m), np.diff(path.y_m))
@@ -300,4 +286,4 @@ def motion_samples(paths: list[Path2], spacing_m: float = 0.05, max_turn_rad: fl
             lst.append(values)
     if not out[0]:
         raise TrafficError("traffic: no path with any travel")
-    return MotionSamples(*(np.concatenate(v) for v in out))
+    return KinematicTrajectory(*(np.concatenate(v) for v in out))

@@ -1,0 +1,205 @@
+"""Compaction at field scale (issue 33): the engine against the full model, and a hectare's cost.
+
+``python bench/field_scale.py check [--runs DIR]`` (about 12 min on one core when it runs the
+full model; seconds with ``--runs`` holding the runs of an earlier call): the full model on the
+plastic sandy loam (``sandy_loam_paper_plastic``, N = 80, authors profile) builds a footprint
+library (steady step steers at 1 m/s straight, 0.5 m/s straight and 0.5 m/s at +-0.5 rad/s,
+4 s each) and drives three check runs: a 10 m strip at 1 m/s and a headland U-turn (0.5 m/s,
++-0.5 rad/s, radius 1 m) to the left and to the right. The engine then stamps the library
+along each check run's own chassis path (as a GNSS log would give it) on a flat DEM of 5 cm
+cells, and both are compared per field cell: the permanent rut (the full model's
+``terrain/permanent_sinkage_m``), the largest sigma_z at 0.1 and 0.3 m (the full model's
+compaction maps, max-pooled into the field cells) and the trafficked cells (the full model's
+``terrain/passes``), on the strip after its 3 m of acceleration.
+
+``python bench/field_scale.py hectare --library DIR``: a 100 x 100 m field (DEM of 0.1 m
+cells, 1e6 cells), a coverage plan of 20 passes of 100 m at 1 m/s 5 m apart with headland
+turns at 0.5 m/s (about 2070 s of driving), one soil; prints the wall time of the assessment and
+of writing its layers and report, on one core (``taskset -c 0``).
+
+``python bench/field_scale.py example --library DIR``: the workflow of docs/compaction.md from
+files (DEM, soil class raster and table, a GNSS log in latitude and longitude) to the maps.
+
+Numbers of record: docs/compaction.md (field scale).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+SOIL = "sandy_loam_paper_plastic"
+E0, N0 = 500000.0, 5000000.0
+LIBRARY_RUNS = {"lib_v10_w0": (1.0, 0.0), "lib_v05_w0": (0.5, 0.0), "lib_v05_wp05": (0.5, 0.5),
+                "lib_v05_wm05": (0.5, -0.5)}
+CHECK_RUNS = {"strip_v10": (1.0, 0.0, 11.0), "turn_left": (0.5, 0.5, 8.0), "turn_right": (0.5, -0.5, 8.0)}
+
+
+def full_model_run(runs: Path, name: str, v: float, omega: float, duration_s: float) -> Path:
+    """A step steer (command at 1 s) on the plastic sandy loam, kept in runs/name."""
+    out = runs / name
+    if not (out / "result.h5").exists():
+        from bunker_exudyn.cli import main as cli
+        if cli(["run", "step-steer", "--terrain", SOIL, "--quiet", "--v-m-per-s", str(v), "--omega-rad-per-s",
+                str(omega), "--duration", str(duration_s), "--out", str(out)]) != 0:
+            raise SystemExit(f"the full-model run {name} failed")
+    return out / "result.h5"
+
+
+def flat_dem(path: Path, x0: float, x1: float, y0: float, y1: float, cell: float) -> Path:
+    import rasterio
+    from affine import Affine
+    nx, ny = int(round((x1 - x0) / cell)), int(round((y1 - y0) / cell))
+    with rasterio.open(path, "w", driver="GTiff", width=nx, height=ny, count=1, dtype="float32", crs="EPSG:32632",
+                       transform=Affine(cell, 0, E0 + x0, 0, -cell, N0 + y1)) as dst:
+        dst.write(np.full((1, ny, nx), 100.0, dtype=np.float32))
+    return path
+
+
+def pooled_into(grid, x_m, y_m, values) -> np.ndarray:
+    """The largest of ``values`` at points (x, y) per field cell."""
+    i, j = grid.cell_index(np.ravel(x_m), np.ravel(y_m))
+    ok = (i >= 0) & (i < grid.nx) & (j >= 0) & (j < grid.ny)
+    out = np.zeros(grid.shape)
+    np.maximum.at(out, (j[ok], i[ok]), np.ravel(values)[ok])
+    return out
+
+
+def check(runs: Path, cell_m: float) -> None:
+    from scipy.ndimage import binary_dilation
+    from bunker_exudyn.io.results import Result
+    from bunker_exudyn.params.field_soils import SoilClassTable
+    from bunker_exudyn.studies.compaction import contact_field, max_vertical_stress_map
+    from bunker_exudyn.studies.field_scale.assessment import assess_field
+    from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary, FootprintSpec, footprint_from_result
+    from bunker_exudyn.studies.field_scale.traffic import Path2
+    runs.mkdir(parents=True, exist_ok=True)
+    library = runs / "library"
+    library.mkdir(exist_ok=True)
+    for name, (v, w) in LIBRARY_RUNS.items():
+        spec = FootprintSpec(SOIL, v, w)
+        if not (library / spec.file_name).exists():
+            result = Result.from_hdf5(full_model_run(runs, name, v, w, 4.0))
+            footprint_from_result(result, spec, source=name).save(library / spec.file_name)
+    lib = FootprintLibrary.load(library)
+    soils = SoilClassTable.single(SOIL, 30.0)
+    print(f"{'run':12s} {'quantity':28s} {'engine':>10s} {'full model':>10s} {'diff':>8s}")
+    for name, (v, w, duration) in CHECK_RUNS.items():
+        r = Result.from_hdf5(full_model_run(runs, name, v, w, duration))
+        t, pos = np.asarray(r["time_s"]), np.asarray(r["chassis/position_m"])
+        dem = flat_dem(runs / f"dem_{name}.tif", np.floor(pos[:, 0].min() - 2), np.ceil(pos[:, 0].max() + 2),
+                       np.floor(pos[:, 1].min() - 2), np.ceil(pos[:, 1].max() + 2), cell_m)
+        started = time.perf_counter()
+        a = assess_field(dem, soils, [Path2(t, pos[:, 0], pos[:, 1])], lib, origin_en=(E0, N0))
+        wall = time.perf_counter() - started
+        g = a.grid
+        xc = np.broadcast_to(g.x_centres_m[None, :], g.shape)
+        sel = (xc > 3.0) & (xc < pos[-1, 0] - 1.5) if name.startswith("strip") else np.ones(g.shape, bool)
+        X, Y = np.meshgrid(np.asarray(r["terrain/x_m"]), np.asarray(r["terrain/y_m"]))
+        full_rut = pooled_into(g, X, Y, np.asarray(r["terrain/permanent_sinkage_m"]))
+        full_passes = pooled_into(g, X, Y, np.asarray(r["terrain/passes"]))
+        rows = [("permanent rut max [mm]", 1e3 * a.permanent_rut_m[sel].max(), 1e3 * full_rut[sel].max())]
+        field = contact_field(r, name)
+        for d, depth in enumerate(a.depths_m):
+            m = max_vertical_stress_map(field, depth)
+            MX, MY = np.meshgrid(m.grid.x_centres_m, m.grid.y_centres_m)
+            full = pooled_into(g, MX, MY, m.max_stress_Pa)
+            engine = a.state.peak_stress_Pa[d]
+            rows.append((f"peak sigma_z at {depth:g} m [kPa]", engine[sel].max() / 1e3, full[sel].max() / 1e3))
+            rows.append(("  median on the loaded half [kPa]", np.median(engine[sel & (engine > 0.5 * engine[sel].max())]) / 1e3,
+                         np.median(full[sel & (full > 0.5 * full[sel].max())]) / 1e3))
+        for label, e, f in rows:
+            print(f"{name:12s} {label:28s} {e:10.2f} {f:10.2f} {100 * (e / f - 1):+7.1f}%")
+        eng, ful = sel & (a.state.passes > 0), sel & (full_passes > 0)
+        near = np.ones((3, 3), bool)
+        print(f"{name:12s} trafficked cells {int(eng.sum())} (engine) / {int(ful.sum())} (full model); farther than "
+              f"one cell from the other's: {int((eng & ~binary_dilation(ful, near)).sum())} / "
+              f"{int((ful & ~binary_dilation(eng, near)).sum())}; engine {wall:.1f} s")
+
+
+def hectare(library: Path, out: Path) -> None:
+    from bunker_exudyn.params.field_soils import SoilClassTable
+    from bunker_exudyn.studies.field_scale.assessment import assess_field, field_extent, write_outputs
+    from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary
+    from bunker_exudyn.studies.field_scale.traffic import coverage_plan
+    out.mkdir(parents=True, exist_ok=True)
+    dem = flat_dem(out / "dem_1ha.tif", -50.0, 50.0, -50.0, 50.0, 0.1)
+    lib = FootprintLibrary.load(library)
+    plan = coverage_plan(field_extent(dem, (E0, N0)), working_width_m=5.0, speed_m_per_s=1.0, headland_m=0.0)
+    print(f"plan: {plan[0].length_m:.0f} m in {plan[0].time_s[-1]:.0f} s")
+    started = time.perf_counter()
+    a = assess_field(dem, SoilClassTable.single(SOIL, 30.0), plan, lib, origin_en=(E0, N0))
+    assessed = time.perf_counter() - started
+    write_outputs(a, out)
+    total = time.perf_counter() - started
+    print(f"1 ha, {a.motion.time_s.size} samples, {a.grid.nx * a.grid.ny} cells: assessment {assessed:.1f} s, with layers "
+          f"and report {total:.1f} s (CPU affinity {sorted(os.sched_getaffinity(0))})")
+    print(f"trafficked share {a.summary['trafficked_share']:.4f}, high risk at 0.1 m "
+          f"{a.summary['depths'][0]['risk_share']['high']:.4f}")
+
+
+def example(library: Path, out: Path) -> None:
+    """The workflow of docs/compaction.md from files: a 40 x 30 m DEM (a 2 % slope), a soil class
+    raster (the west half at 20 kPa precompression, the east half at 40 kPa), a soil class table,
+    a GNSS log in latitude and longitude (four passes 3 m apart and their headland turns at
+    1 m/s, logged at 5 Hz), then ``bunker-exudyn field assess``."""
+    import rasterio
+    import rasterio.warp
+    from affine import Affine
+    from bunker_exudyn.cli import main as cli
+    from bunker_exudyn.studies.field_scale.traffic import coverage_plan
+    out.mkdir(parents=True, exist_ok=True)
+    nx, ny, cell = 400, 300, 0.1
+    profile = {"driver": "GTiff", "width": nx, "height": ny, "count": 1, "crs": "EPSG:32632",
+               "transform": Affine(cell, 0, E0 - 20.0, 0, -cell, N0 + 15.0)}
+    with rasterio.open(out / "dem.tif", "w", dtype="float32", **profile) as dst:
+        dst.write((100.0 + 0.02 * cell * np.arange(nx)[None, :] * np.ones((ny, 1))).astype(np.float32)[None])
+    codes = np.where(np.arange(nx)[None, :] < nx // 2, 1, 2) * np.ones((ny, 1))
+    codes[:10], codes[-10:], codes[:, :10], codes[:, -10:] = 0, 0, 0, 0
+    with rasterio.open(out / "soil_classes.tif", "w", dtype="uint8", nodata=0, **profile) as dst:
+        dst.write(codes.astype(np.uint8)[None])
+    (out / "soils.toml").write_text(f'[classes.1]\nsoil = "{SOIL}"\nprecompression_kPa = 20\n\n'
+                                    f'[classes.2]\nsoil = "{SOIL}"\nprecompression_kPa = 40\n')
+    [plan] = coverage_plan([[-18, -6], [18, -6], [18, 6], [-18, 6]], working_width_m=3.0, speed_m_per_s=1.0,
+                           headland_m=1.0, turn_speed_m_per_s=1.0)
+    keep = np.searchsorted(plan.time_s, np.arange(0.0, plan.time_s[-1], 0.2))
+    lon, lat = rasterio.warp.transform("EPSG:32632", "EPSG:4326", (E0 + plan.x_m[keep]).tolist(),
+                                       (N0 + plan.y_m[keep]).tolist())
+    (out / "gnss.csv").write_text("time_s,lat,lon\n" + "".join(
+        f"{t:.2f},{a:.9f},{b:.9f}\n" for t, a, b in zip(plan.time_s[keep], lat, lon)))
+    started = time.perf_counter()
+    code = cli(["field", "assess", "--dem", str(out / "dem.tif"), "--soil-classes", str(out / "soils.toml"),
+                "--soil-raster", str(out / "soil_classes.tif"), "--traffic", str(out / "gnss.csv"),
+                "--library", str(library), "--out", str(out / "assessment")])
+    print(f"exit {code}, {time.perf_counter() - started:.1f} s; maps in {out / 'assessment'}")
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="what", required=True)
+    c = sub.add_parser("check")
+    c.add_argument("--runs", type=Path, default=None, help="folder of the full-model runs (kept for later calls)")
+    c.add_argument("--cell-m", type=float, default=0.05)
+    h = sub.add_parser("hectare")
+    h.add_argument("--library", type=Path, required=True)
+    h.add_argument("--out", type=Path, default=None)
+    x = sub.add_parser("example")
+    x.add_argument("--library", type=Path, required=True)
+    x.add_argument("--out", type=Path, default=None)
+    args = p.parse_args()
+    if args.what == "example":
+        example(args.library, args.out or Path(tempfile.mkdtemp(prefix="field_example_")))
+    elif args.what == "check":
+        check(args.runs or Path(tempfile.mkdtemp(prefix="field_check_")), args.cell_m)
+    else:
+        hectare(args.library, args.out or Path(tempfile.mkdtemp(prefix="field_1ha_")))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
