@@ -34,14 +34,14 @@ LENGTH_M, WIDTH_M, GAUGE_M = 0.8, 0.15, 0.58
 CELL_M = 0.02
 
 
-def synthetic_footprint(v: float = 1.0, omega: float = 0.0, sinkage_m: float = 0.01) -> Footprint:
+def synthetic_footprint(v: float = 1.0, omega: float = 0.0, sinkage_m: float = 0.01, slope_deg: float = 0.0) -> Footprint:
     """Two uniformly loaded 0.8 x 0.15 m track rectangles carrying the robot's weight, at rest in
     the vehicle frame (three equal samples), sinkage 1 cm: the footprint's closed-form twin."""
     nx, ny = int(round(LENGTH_M / CELL_M)), int(round((GAUGE_M + WIDTH_M) / CELL_M)) + 1
     y = -0.5 * (GAUGE_M + WIDTH_M) + (np.arange(ny) + 0.5) * CELL_M
     under = (np.abs(np.abs(y) - 0.5 * GAUGE_M) < 0.5 * WIDTH_M)[:, None] & np.ones(nx, bool)[None, :]
     load = np.where(under, WEIGHT_N / under.sum(), 0.0)
-    return Footprint(FootprintSpec(SOIL, v, omega), CELL_M, -0.5 * LENGTH_M, -0.5 * (GAUGE_M + WIDTH_M),
+    return Footprint(FootprintSpec(SOIL, v, omega, slope_deg=slope_deg), CELL_M, -0.5 * LENGTH_M, -0.5 * (GAUGE_M + WIDTH_M),
                      np.repeat(load[None], 3, axis=0), np.where(under, sinkage_m, 0.0), under.astype(float),
                      v, omega, (2.0, 3.0), "synthetic")
 
@@ -206,6 +206,32 @@ def test_second_pass_at_the_same_load_adds_no_risk_nor_rut(tmp_path):
         assert (one.bulk_density_change(d)[raised] > 0).all() and (one.bulk_density_change(d)[~raised] == 0).all()
 
 
+def test_on_demand_asks_for_the_traffic_s_rounded_motions():
+    from bunker_exudyn.studies.field_scale.footprints import OnDemand
+    specs = OnDemand().specs(SOIL, np.array([0.98, 1.04, 0.52, 3.0, 0.0]), np.array([0.02, -0.1, 0.6, 0.0, -5.0]))
+    assert [(s.v_m_per_s, s.omega_rad_per_s) for s in specs] == [(0.0, -2.0), (0.5, 0.5), (1.0, 0.0), (1.5, 0.0)]
+    assert FootprintSpec(SOIL, 1.0, -0.0).file_name == FootprintSpec(SOIL, 1.0, 0.0).file_name
+
+
+def test_the_slope_along_the_path_chooses_the_entry(tmp_path):
+    """The test DEM rises 0.1 m per metre east (5.7 deg). With a flat entry (1 cm sinkage) and
+    one on a 5 deg uphill (2 cm), a pass east takes the uphill one, a pass west (downhill) the
+    flat one; the summary says how far the chosen entries lie from the DEM's slope."""
+    dem = write_dem(tmp_path / "dem.tif")
+    folder = library_folder(tmp_path, synthetic_footprint(), synthetic_footprint(sinkage_m=0.02, slope_deg=5.0))
+    library = FootprintLibrary.load(folder)
+    soils = SoilClassTable.single(SOIL, 10.0)
+    east = assess_field(dem, soils, [straight_path(0.0, -4.0, 4.0)], library)
+    west = assess_field(dem, soils, [straight_path(0.0, 4.0, -4.0)], library)
+    assert east.state.max_soil_sinkage_m.max() == pytest.approx(0.02)
+    assert west.state.max_soil_sinkage_m.max() == pytest.approx(0.01)
+    slope = math.degrees(math.atan(0.1))
+    assert east.summary["traffic"]["max_slope_along_path_deg"] == pytest.approx(slope, abs=0.01)  # float32 heights near 250 m
+    assert east.summary["library"]["max_slope_mismatch_deg"] == pytest.approx(slope - 5.0, abs=0.01)
+    assert west.summary["library"]["max_slope_mismatch_deg"] == pytest.approx(slope, abs=0.01)  # float32 heights near 250 m
+    assert any("slopes" in w for w in west.summary["warnings"]) and not any("slopes" in w for w in east.summary["warnings"])
+
+
 def test_stamp_fields_refuse_mixed_cells():
     other = synthetic_footprint()
     other = Footprint(other.spec, 0.05, other.x0_m, other.y0_m, other.sample_load_N, other.max_soil_sinkage_m,
@@ -218,7 +244,7 @@ def test_stamp_fields_refuse_mixed_cells():
 
 def test_field_assessment_from_rasters_to_layers(tmp_path):
     """The issue's check: a GeoTIFF DEM, a soil class raster (class 1 inside, 0 in a 1 m border)
-    and a GNSS CSV in easting/northing, all written with rasterio or by hand; the CLI runs the
+    and a GNSS CSV in latitude and longitude (made with rasterio's transform); the CLI runs the
     assessment; every output layer read back with rasterio has the DEM's CRS, transform and
     shape, named bands with units, and nodata outside the field."""
     dem = write_dem(tmp_path / "dem.tif")
@@ -231,9 +257,10 @@ def test_field_assessment_from_rasters_to_layers(tmp_path):
         dst.write(codes[None])
     table = tmp_path / "soils.toml"
     table.write_text(f'[classes.1]\nsoil = "{SOIL}"\nprecompression_kPa = 10\n')
-    log = tmp_path / "log.csv"
-    log.write_text("time_s,easting_m,northing_m\n" + "".join(
-        f"{0.1 * k:.2f},{E0 - 5.0 + 0.1 * k:.3f},{N0:.3f}\n" for k in range(101)))
+    log = tmp_path / "log.csv"  # a GNSS log in WGS 84, ISO times at 10 Hz
+    lon, lat = rasterio.warp.transform(CRS, "EPSG:4326", [E0 - 5.0 + 0.1 * k for k in range(101)], [N0] * 101)
+    log.write_text("time,latitude,longitude\n" + "".join(
+        f"2026-06-01T10:00:{0.1 * k:06.3f}Z,{a:.10f},{b:.10f}\n" for k, (a, b) in enumerate(zip(lat, lon))))
     out = tmp_path / "out"
     code = main(["field", "assess", "--dem", str(dem), "--soil-classes", str(table), "--soil-raster", str(soil_raster),
                  "--traffic", str(log), "--library", str(library_folder(tmp_path)), "--out", str(out)])

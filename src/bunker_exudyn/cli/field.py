@@ -6,12 +6,24 @@ coverage plan) over a DEM and soil map and writes GeoTIFF layers, a summary and 
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 
 from bunker_exudyn.cli.common import UsageError, number_in_range, output_folder, path_arg
 from bunker_exudyn.studies.compaction.assessment import DEPTH_RANGE
-from bunker_exudyn.studies.field_scale.footprints import DEFAULT_RUN_S, FootprintSpec
+from bunker_exudyn.studies.field_scale.footprints import DEFAULT_RUN_S, FootprintLibrary, FootprintSpec, OnDemand
+
+
+@contextlib.contextmanager
+def _client(address: str | None):
+    """A Dask client of the scheduler at ``address`` while the block runs (None: none)."""
+    if not address:
+        yield None
+        return
+    from dask.distributed import Client
+    with Client(address) as client:
+        yield client
 
 
 def add_parser(sub) -> None:
@@ -27,6 +39,8 @@ def add_parser(sub) -> None:
     lib.add_argument("--turn-rates-rad-per-s", nargs="+", default=[0.0],
                      type=number_in_range("--turn-rates-rad-per-s", -2.0, 2.0, closed=True),
                      help="commanded yaw rates, -2 to 2 [rad/s] (default 0; a headland turn of radius R at V: V/R)")
+    lib.add_argument("--slopes-deg", nargs="+", default=[0.0], type=number_in_range("--slopes-deg", -20.0, 20.0, closed=True),
+                     help="ground slopes along the direction of travel, -20 to 20, positive uphill [deg] (default 0)")
     lib.add_argument("--profile", default="authors", help="model profile (default authors)")
     lib.add_argument("--elements", type=number_in_range("--elements", 20, 1000, integer=True, closed=True), default=80,
                      help="belt elements per track, 20 to 1000 (default 80)")
@@ -56,6 +70,11 @@ def add_parser(sub) -> None:
     a.add_argument("--coverage-speed-m-per-s", type=number_in_range("--coverage-speed-m-per-s", 0.0, 1.5),
                    default=1.0, help="speed of the plan's passes [m/s] (default 1; turns at half)")
     a.add_argument("--library", required=True, type=path_arg("--library"), help="footprint library folder")
+    a.add_argument("--build-missing", action="store_true",
+                   help="first compute the footprints the traffic needs and the library lacks (its speeds, yaw "
+                        "rates and slopes to 0.25 m/s, 0.25 rad/s and 5 deg; one full-model run each, about 45-100 s)")
+    a.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="with --build-missing: compute them on this Dask scheduler's workers")
     a.add_argument("--depths-m", nargs="+", default=[0.1, 0.3],
                    type=number_in_range("--depths-m", DEPTH_RANGE.lo, 2.0, closed=True),
                    help="depths of the stress and density layers, 0.01 to 2 [m] (default 0.1 0.3)")
@@ -72,13 +91,10 @@ def command(args) -> int:
 
 def _library(args) -> int:
     from bunker_exudyn.studies.field_scale.footprints import build_library
-    specs = [FootprintSpec(soil, v, w, args.profile, args.elements) for soil in args.soil
-             for v in args.speeds_m_per_s for w in args.turn_rates_rad_per_s]
-    client = None
-    if args.scheduler:
-        from dask.distributed import Client
-        client = Client(args.scheduler)
-    paths = build_library(specs, args.out, client=client, duration_s=args.duration_s)
+    specs = [FootprintSpec(soil, v, w, args.profile, args.elements, slope) for soil in args.soil
+             for v in args.speeds_m_per_s for w in args.turn_rates_rad_per_s for slope in args.slopes_deg]
+    with _client(args.scheduler) as client:
+        paths = build_library(specs, args.out, client=client, duration_s=args.duration_s)
     print(json.dumps({"library": str(args.out), "entries": [str(p) for p in paths]}, indent=2))
     return 0
 
@@ -86,7 +102,6 @@ def _library(args) -> int:
 def _assess(args) -> int:
     from bunker_exudyn.params.field_soils import SoilClassTable
     from bunker_exudyn.studies.field_scale.assessment import assess_field, dem_frame, field_extent, write_outputs
-    from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary
     from bunker_exudyn.studies.field_scale.traffic import coverage_plan, read_traffic
     if (args.soil is None) == (args.soil_classes is None):
         raise UsageError("give the field's soil: --soil NAME --precompression-kPa P, or --soil-classes TABLE.toml")
@@ -98,16 +113,24 @@ def _assess(args) -> int:
         raise UsageError("give the traffic: --traffic LOG.csv|LOG.gpx, or --coverage-width-m W")
     soils = (SoilClassTable.single(args.soil, args.precompression_kPa) if args.soil is not None
              else SoilClassTable.load(args.soil_classes))
-    library = FootprintLibrary.load(args.library)
+    if args.build_missing:
+        args.library.mkdir(parents=True, exist_ok=True)
+    elif args.scheduler:
+        raise UsageError("--scheduler needs --build-missing (it computes missing footprints)")
+    library = FootprintLibrary(tuple(), str(args.library)) if args.build_missing else FootprintLibrary.load(args.library)
     crs, origin_en = dem_frame(args.dem)
     if args.traffic is not None:
         traffic = read_traffic(args.traffic, crs, origin_en)
     else:
         traffic = coverage_plan(field_extent(args.dem), args.coverage_width_m, args.coverage_speed_m_per_s,
                                 args.coverage_azimuth_deg)
-    assessment = assess_field(args.dem, soils, traffic, library, soil_raster=args.soil_raster,
-                              precompression_raster=args.precompression_raster, depths_m=tuple(args.depths_m))
+    with _client(args.scheduler) as client:
+        assessment = assess_field(args.dem, soils, traffic, library, soil_raster=args.soil_raster,
+                                  precompression_raster=args.precompression_raster, depths_m=tuple(args.depths_m),
+                                  on_demand=OnDemand(client=client) if args.build_missing else None)
     write_outputs(assessment, args.out)
+    for warning in assessment.summary["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
     for d in assessment.summary["depths"]:
         share = d["risk_share"]
         print(f"field compaction at {d['depth_m']:g} m: high risk on {100 * share['high']:.2f} % of the field, "

@@ -23,7 +23,8 @@ outside the field:
 * ``field_report.html`` with the maps (PNG files beside it).
 
 Approximations, stated in the summary's ``notes``: footprints are steady, on flat ground (the
-DEM's slope along the path is reported, not used); the stress is the vertical stress sigma_z of
+DEM's slope along the path chooses among entries on slopes where the library has them; the side
+slope is not used); the stress is the vertical stress sigma_z of
 the footprint's mean load (Froehlich), the compression law takes it as its stress; one
 precompression stress per cell for every depth.
 """
@@ -50,13 +51,14 @@ from bunker_exudyn.schema import InputError
 from bunker_exudyn.studies.compaction.assessment import RISK_CLASSES, compaction_risk_class
 from bunker_exudyn.studies.field_scale.engine import (
     CellLaw, FieldGrid, FieldState, initial_states, permanent_ruts, run_engine, stamp_fields)
-from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary
+from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary, OnDemand
 from bunker_exudyn.simulation.inputs import KinematicTrajectory
 from bunker_exudyn.studies.field_scale.traffic import Path2, motion_samples
 
 DEFAULT_FIELD_DEPTHS_M = (0.1, 0.3)
 NOTES = (
-    "footprints are steady runs of the full model on flat ground; the DEM's slope along the path is reported, not used",
+    "footprints are steady runs of the full model, on flat ground or on the slope along the path of the entry chosen; "
+    "the side slope is not used",
     "stress at depth: Froehlich / Soehne sigma_z of each footprint's time-mean load; the compression law takes sigma_z",
     "one precompression stress per cell for every depth; risk class against it before the traffic",
     "ruts: the soil memory's law (a later pass at the same load adds no rut); 0 on an elastic soil",
@@ -155,9 +157,11 @@ def _class_names(soils: SoilClassTable) -> dict[int, str]:
 def assess_field(dem: str | Path, soils: SoilClassTable, traffic: list[Path2], library: FootprintLibrary,
                  soil_raster: str | Path | None = None, precompression_raster: str | Path | None = None,
                  depths_m=DEFAULT_FIELD_DEPTHS_M, xi: float = DEFAULT_XI, gap_s: float = DEFAULT_PASS_GAP_S,
-                 origin_en: tuple[float, float] | None = None, spacing_m: float | None = None) -> FieldAssessment:
+                 origin_en: tuple[float, float] | None = None, spacing_m: float | None = None,
+                 on_demand: OnDemand | None = None) -> FieldAssessment:
     """Run the field engine (module text). ``traffic`` is in the DEM's local frame (read it
-    with :func:`.traffic.read_traffic` and :func:`dem_frame`)."""
+    with :func:`.traffic.read_traffic` and :func:`dem_frame`); with ``on_demand`` the entries
+    the traffic needs and the library lacks are computed first (full-model runs)."""
     started = time.perf_counter()
     x, y, heights, georef = read_dem(Path(dem), f"DEM {dem}", origin_en)
     if x.size < 2 or y.size < 2:
@@ -178,21 +182,30 @@ def assess_field(dem: str | Path, soils: SoilClassTable, traffic: list[Path2], l
     motion = motion_samples(traffic, spacing_m=spacing_m or min(0.5 * cell, 0.05))
     # the soil under the vehicle's centre chooses the entries; the motion the nearest of them
     centre_code = grid.sample(np.where(law.inside, codes, 0), motion.x_m, motion.y_m, 0)
+    slope = _slope_along_path_deg(grid, heights, motion)
+    if on_demand is not None:
+        specs = [spec for code, cls in soils.classes.items() if (centre_code == code).any()
+                 for spec in on_demand.specs(cls.soil_name, motion.v_m_per_s[centre_code == code],
+                                             motion.omega_rad_per_s[centre_code == code], slope[centre_code == code])]
+        on_demand.build(specs, library.folder)
+        library = FootprintLibrary.load(library.folder)
     entries, entry = [], np.full(motion.time_s.size, -1, dtype=np.int64)
     used: dict[str, int] = {}
-    mismatch_v, mismatch_w = 0.0, 0.0
+    mismatch = np.zeros(3)
     for code, cls in soils.classes.items():
         sel = centre_code == code
         if not sel.any():
             continue
-        soil_entries, nearest = library.nearest(cls.soil.name, motion.v_m_per_s[sel], motion.omega_rad_per_s[sel])
+        soil_entries, nearest = library.nearest(cls.soil_name, motion.v_m_per_s[sel], motion.omega_rad_per_s[sel],
+                                                slope[sel])
         offset = len(entries)
         entries += soil_entries
         entry[sel] = offset + nearest
         ev = np.array([e.v_m_per_s for e in soil_entries])[nearest]
         ew = np.array([e.omega_rad_per_s for e in soil_entries])[nearest]
-        mismatch_v = max(mismatch_v, float(np.abs(ev - motion.v_m_per_s[sel]).max()))
-        mismatch_w = max(mismatch_w, float(np.abs(ew - motion.omega_rad_per_s[sel]).max()))
+        es = np.array([e.spec.slope_deg for e in soil_entries])[nearest]
+        mismatch = np.maximum(mismatch, [np.abs(ev - motion.v_m_per_s[sel]).max(),
+                                         np.abs(ew - motion.omega_rad_per_s[sel]).max(), np.abs(es - slope[sel]).max()])
         for k, e in enumerate(soil_entries):
             count = int((nearest == k).sum())
             if count:
@@ -204,11 +217,10 @@ def assess_field(dem: str | Path, soils: SoilClassTable, traffic: list[Path2], l
     rut = _ruts(codes, soils, state.max_soil_sinkage_m)
     rho0 = bulk_density_kg_per_m3(law.specific_volume, rho_s)
     rho = bulk_density_kg_per_m3(state.specific_volume, rho_s)
-    slope = _slope_along_path_deg(grid, heights, motion)
     a = FieldAssessment(grid, georef, tuple(float(d) for d in depths_m), law.inside, codes, state,
                         np.where(law.inside, rut, 0.0), law.precompression_Pa, np.repeat(rho0[None], len(depths_m), 0),
                         rho, motion, entry)
-    a.summary = field_summary(a, soils, used, (mismatch_v, mismatch_w), slope, library, time.perf_counter() - started,
+    a.summary = field_summary(a, soils, used, tuple(float(m) for m in mismatch), float(np.abs(slope).max(initial=0.0)), library, time.perf_counter() - started,
                               int((entry < 0).sum()), traffic)
     return a
 
@@ -227,15 +239,16 @@ def _ruts(codes: np.ndarray, soils: SoilClassTable, max_sinkage_m: np.ndarray) -
     return permanent_ruts(np.ascontiguousarray(max_sinkage_m, dtype=float), *per_cell.values())
 
 
-def _slope_along_path_deg(grid: FieldGrid, heights: np.ndarray, motion: KinematicTrajectory) -> float:
+def _slope_along_path_deg(grid: FieldGrid, heights: np.ndarray, motion: KinematicTrajectory) -> np.ndarray:
+    """The DEM's slope along the heading at every pose, positive uphill. [deg]"""
     gy, gx = np.gradient(heights, grid.cell_m)
     sx = grid.sample(gx, motion.x_m, motion.y_m, 0.0)
     sy = grid.sample(gy, motion.x_m, motion.y_m, 0.0)
     along = sx * np.cos(motion.yaw_rad) + sy * np.sin(motion.yaw_rad)
-    return float(np.degrees(np.arctan(np.abs(along).max(initial=0.0))))
+    return np.degrees(np.arctan(along))
 
 
-def field_summary(a: FieldAssessment, soils: SoilClassTable, used: dict, mismatch: tuple[float, float], slope_deg: float,
+def field_summary(a: FieldAssessment, soils: SoilClassTable, used: dict, mismatch: tuple[float, float, float], slope_deg: float,
                   library: FootprintLibrary, wall_s: float, off_field: int, traffic: list[Path2]) -> dict:
     """The summary (module text); areas in m^2, shares of the field's area."""
     cell_area = a.grid.cell_m ** 2
@@ -270,14 +283,35 @@ def field_summary(a: FieldAssessment, soils: SoilClassTable, used: dict, mismatc
                     "max_slope_along_path_deg": round(slope_deg, 3)},
         "library": {"folder": library.folder, "entries_used": used,
                     "max_speed_mismatch_m_per_s": round(mismatch[0], 4),
-                    "max_yaw_rate_mismatch_rad_per_s": round(mismatch[1], 4)},
+                    "max_yaw_rate_mismatch_rad_per_s": round(mismatch[1], 4),
+                    "max_slope_mismatch_deg": round(mismatch[2], 3)},
         "trafficked_area_m2": float(trafficked.sum() * cell_area), "trafficked_share": share(trafficked),
         "max_passes": int(passes.max(initial=0)),
         "area_by_passes_m2": {str(k): float((passes == k).sum() * cell_area) for k in range(1, int(passes.max(initial=0)) + 1)},
         "max_permanent_rut_m": float(a.permanent_rut_m.max(initial=0.0)),
         "mean_permanent_rut_in_traffic_m": float(a.permanent_rut_m[trafficked].mean()) if trafficked.any() else 0.0,
         "depths": depths, "engine_wall_s": round(wall_s, 3), "notes": list(NOTES),
+        "warnings": field_warnings(mismatch, off_field, int(a.motion.time_s.size)),
     }
+
+
+#: The library is taken as covering the traffic within half its on-demand step. [m/s, rad/s, deg]
+MISMATCH_BOUNDS = (0.125, 0.125, 2.5)
+
+
+def field_warnings(mismatch: tuple[float, float, float], off_field: int, samples: int) -> list[str]:
+    """What the reader must know about the result's footing (also in the report)."""
+    out = []
+    if mismatch[0] > MISMATCH_BOUNDS[0] or mismatch[1] > MISMATCH_BOUNDS[1]:
+        out.append(f"the library lacks footprints near part of the traffic (speed off by up to {mismatch[0]:.2f} m/s, "
+                   f"yaw rate by up to {mismatch[1]:.2f} rad/s): add them (field library, or field assess "
+                   f"--build-missing)")
+    if mismatch[2] > MISMATCH_BOUNDS[2]:
+        out.append(f"the library's footprints lie on slopes up to {mismatch[2]:.1f} deg off the DEM's slope along "
+                   f"the path: add entries on slopes (field library --slopes-deg, or field assess --build-missing)")
+    if off_field:
+        out.append(f"{off_field} of {samples} traffic samples lie off the field (not stamped)")
+    return out
 
 
 def write_outputs(a: FieldAssessment, out_dir: str | Path) -> list[Path]:
@@ -340,6 +374,7 @@ def plot_field(a: FieldAssessment, out: Path) -> list[Path]:
         ax.set_xlabel("easting [m]")
         ax.set_ylabel("northing [m]")
         ax.ticklabel_format(useOffset=False, style="plain")
+        ax.locator_params(axis="x", nbins=4)
         bar = fig.colorbar(im, ax=ax, label=label, shrink=0.8)
         if ticks:
             bar.set_ticks(range(len(ticks)), labels=ticks)
@@ -386,10 +421,12 @@ def render_field_report(summary: dict, figures: list[Path]) -> str:
              ("footprints used", ", ".join(f"{k} ({v} samples)" for k, v in lib["entries_used"].items())),
              ("library mismatch", f"speed up to {lib['max_speed_mismatch_m_per_s']:g} m/s, yaw rate up to "
                                   f"{lib['max_yaw_rate_mismatch_rad_per_s']:g} rad/s"),
-             ("steepest slope along the path", f"{t['max_slope_along_path_deg']:g} deg (footprints on flat ground)"),
+             ("steepest slope along the path", f"{t['max_slope_along_path_deg']:g} deg (the entries chosen lie up to "
+                                               f"{lib['max_slope_mismatch_deg']:g} deg off it)"),
              ("compression law", summary["field"]["compression_law_source"]),
-             ("engine wall time", f"{summary['engine_wall_s']:g} s")]
-    body = ["<h1>Field compaction assessment</h1>",
+             ("engine wall time", f"{summary['engine_wall_s']:g} s (with compiling its kernels in a fresh process)")]
+    warnings = "".join(f"<li class=warning>{e(w)}</li>" for w in summary.get("warnings", []))
+    body = ["<h1>Field compaction assessment</h1>", f"<ul>{warnings}</ul>" if warnings else "",
             "<table>" + "".join(f"<tr><th>{e(k)}</th><td>{e(str(v))}</td></tr>" for k, v in facts) + "</table>",
             "<h2>Risk by depth (share of the field)</h2>",
             "<table><tr><th>depth</th><th>peak sigma_z</th>" + "".join(f"<th>{n}</th>" for n in RISK_CLASSES)
@@ -400,7 +437,7 @@ def render_field_report(summary: dict, figures: list[Path]) -> str:
         ["<h2>Approximations</h2><ul>" + "".join(f"<li>{e(n)}</li>" for n in summary["notes"]) + "</ul>"]
     style = ("body{font-family:sans-serif;margin:2em;max-width:1300px}table{border-collapse:collapse;margin:.5em 0}"
              "th,td{border:1px solid #bbb;padding:.25em .6em;text-align:left}td.num{text-align:right}"
-             "img{max-width:100%}.note{color:#666;font-size:.9em}")
+             "img{max-width:100%}.note{color:#666;font-size:.9em}.warning{color:#8a4b00}")
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Field compaction assessment"
             f"</title><style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
 

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.io.safe_files import atomic_target
+from bunker_exudyn.io.safe_files import atomic_target, write_text_atomic
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.studies.compaction.field import ContactField, Grid, bin_contact, contact_field
 
@@ -55,19 +55,37 @@ class FootprintError(InputError):
 @dataclass(frozen=True)
 class FootprintSpec:
     """What a library entry is: soil (built-in name or TOML path), commanded forward speed
-    [m/s] and yaw rate [rad/s], model profile and elements per track."""
+    [m/s] and yaw rate [rad/s], model profile, elements per track, and the slope of the ground
+    along the direction of travel (positive uphill) [deg]."""
 
     soil: str
     v_m_per_s: float
     omega_rad_per_s: float
     profile: str = "authors"
     elements: int = 80
+    slope_deg: float = 0.0
 
     @property
     def file_name(self) -> str:
         soil = Path(self.soil).stem
-        return (f"{soil}_{self.profile}_N{self.elements}_v{self.v_m_per_s:+.3f}_w{self.omega_rad_per_s:+.3f}"
+        v, w = self.v_m_per_s + 0.0, self.omega_rad_per_s + 0.0  # -0.0 names the same entry as 0.0
+        slope = f"_s{self.slope_deg + 0.0:+.1f}" if self.slope_deg else ""
+        return (f"{soil}_{self.profile}_N{self.elements}_v{v:+.3f}_w{w:+.3f}{slope}"
                 .replace("+", "p").replace("-", "m").replace(".", "_") + ".h5")
+
+    def terrain(self, folder: Path) -> str:
+        """The terrain of the entry's run: the soil itself on flat ground, else an inclined plane
+        of the soil rising along +x (the run's heading) written into ``folder``."""
+        if not self.slope_deg:
+            return self.soil
+        soil = self.soil if Path(self.soil).suffix != ".toml" else str(Path(self.soil).resolve())
+        path = folder / "terrains" / (Path(self.file_name).stem + ".toml")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(path, f'schema_version = 1\ntype = "inclined"\nname = "{path.stem}"\n'
+                                f'description = "footprint ground: {self.slope_deg:g} deg along +x"\n'
+                                f'soil = "{soil}"\nlongitudinal_slope_deg = {self.slope_deg!r}\n'
+                                f'side_slope_deg = 0.0\nheight_m = 0.0\n')
+        return str(path)
 
 
 @dataclass(frozen=True)
@@ -221,18 +239,20 @@ def build_footprint(spec: FootprintSpec, folder: str | Path, duration_s: float =
     """Compute one entry with the full model and write it into ``folder``; returns its path.
 
     The run is a step steer from rest to the spec's commanded V and omega at
-    :data:`COMMAND_AT_S`, on the flat ground of the spec's soil, ``duration_s`` long.
+    :data:`COMMAND_AT_S`, on the spec's soil (flat, or the spec's slope along +x),
+    ``duration_s`` long.
     """
     from bunker_exudyn.simulation.experiments import StepSteer
     from bunker_exudyn.simulation.options import RunOptions
     experiment = StepSteer(name="footprint", v_m_per_s=spec.v_m_per_s, omega_rad_per_s=spec.omega_rad_per_s,
                            duration_s=duration_s, start_s=COMMAND_AT_S)
-    study = experiment.study(RunOptions(terrain=spec.soil, profile=spec.profile, elements=spec.elements))
+    folder = Path(folder)
+    study = experiment.study(RunOptions(terrain=spec.terrain(folder), profile=spec.profile, elements=spec.elements))
     result = study.run()
     if result.attributes.get("status") != "completed":
         raise FootprintError(f"footprint {spec.file_name}: the full-model run did not complete "
                              f"({result.attributes.get('status')})")
-    path = Path(folder) / spec.file_name
+    path = folder / spec.file_name
     footprint_from_result(result, spec, cell_m, source=f"full model, {study.description}").save(path)
     return path
 
@@ -250,6 +270,36 @@ def build_library(specs: list[FootprintSpec], folder: str | Path, client=None, *
         for spec in missing:
             build_footprint(spec, folder, **kw)
     return [folder / s.file_name for s in specs]
+
+
+@dataclass(frozen=True)
+class OnDemand:
+    """Build the entries a traffic needs before it is stamped: per soil, its speeds and yaw rates
+    rounded to ``speed_step_m_per_s`` and ``turn_step_rad_per_s`` (within the robot's 1.5 m/s and
+    2 rad/s), each a :func:`build_footprint` run of ``duration_s`` with ``profile`` and
+    ``elements``, on the Dask ``client`` when given."""
+
+    profile: str = "authors"
+    elements: int = 80
+    speed_step_m_per_s: float = 0.25
+    turn_step_rad_per_s: float = 0.25
+    slope_step_deg: float = 5.0
+    duration_s: float = DEFAULT_RUN_S
+    client: object = None
+
+    def specs(self, soil: str, v_m_per_s: np.ndarray, omega_rad_per_s: np.ndarray,
+              slope_deg: np.ndarray | None = None) -> list[FootprintSpec]:
+        """The rounded (speed, yaw rate, slope) of every motion sample, each once."""
+        def rounded(values, step, lo, hi):
+            return np.clip(np.round(np.asarray(values, dtype=float) / step) * step, lo, hi)
+        v = rounded(v_m_per_s, self.speed_step_m_per_s, 0.0, 1.5)
+        w = rounded(omega_rad_per_s, self.turn_step_rad_per_s, -2.0, 2.0)
+        s = rounded(np.zeros(v.size) if slope_deg is None else slope_deg, self.slope_step_deg, -20.0, 20.0)
+        keys = sorted({tuple(round(float(c), 6) + 0.0 for c in k) for k in zip(v, w, s)})  # + 0.0: no -0.0
+        return [FootprintSpec(soil, a, b, self.profile, self.elements, c) for a, b, c in keys]
+
+    def build(self, specs: list[FootprintSpec], folder: str | Path) -> list[Path]:
+        return build_library(specs, folder, client=self.client, duration_s=self.duration_s)
 
 
 @dataclass(frozen=True)
@@ -276,16 +326,20 @@ class FootprintLibrary:
     def for_soil(self, soil: str) -> list[Footprint]:
         return [e for e in self.entries if Path(e.spec.soil).stem == Path(soil).stem]
 
-    def nearest(self, soil: str, v_m_per_s: np.ndarray, omega_rad_per_s: np.ndarray,
-                speed_scale_m_per_s: float = 0.25, turn_scale_rad_per_s: float = 0.25) -> tuple[list[Footprint], np.ndarray]:
-        """The soil's entries and, per motion sample, the index of the nearest one in measured
-        (speed / speed_scale, yaw rate / turn_scale) space."""
+    def nearest(self, soil: str, v_m_per_s: np.ndarray, omega_rad_per_s: np.ndarray, slope_deg: np.ndarray | None = None,
+                speed_scale_m_per_s: float = 0.25, turn_scale_rad_per_s: float = 0.25,
+                slope_scale_deg: float = 5.0) -> tuple[list[Footprint], np.ndarray]:
+        """The soil's entries and, per motion sample, the index of the nearest one in (measured
+        speed / speed_scale, measured yaw rate / turn_scale, slope / slope_scale) space."""
         entries = self.for_soil(soil)
         if not entries:
             raise FootprintError(f"footprint library {self.folder}: no entry for soil {soil!r} "
                                  f"(it holds {', '.join(sorted(self.soils()))})")
         ev = np.array([e.v_m_per_s for e in entries]) / speed_scale_m_per_s
         ew = np.array([e.omega_rad_per_s for e in entries]) / turn_scale_rad_per_s
+        es = np.array([e.spec.slope_deg for e in entries]) / slope_scale_deg
+        slope = np.zeros(np.size(v_m_per_s)) if slope_deg is None else np.asarray(slope_deg)
         d = (np.asarray(v_m_per_s)[:, None] / speed_scale_m_per_s - ev) ** 2 \
-            + (np.asarray(omega_rad_per_s)[:, None] / turn_scale_rad_per_s - ew) ** 2
+            + (np.asarray(omega_rad_per_s)[:, None] / turn_scale_rad_per_s - ew) ** 2 \
+            + (slope[:, None] / slope_scale_deg - es) ** 2
         return entries, np.argmin(d, axis=1)
