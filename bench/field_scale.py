@@ -14,8 +14,9 @@ compaction maps, max-pooled into the field cells) and the trafficked cells (the 
 
 ``python bench/field_scale.py hectare --library DIR``: a 100 x 100 m field (DEM of 0.1 m
 cells, 1e6 cells), a coverage plan of 20 passes of 100 m at 1 m/s 5 m apart with headland
-turns at 0.5 m/s (about 2070 s of driving), one soil; prints the wall time of the assessment and
-of writing its layers and report, on one core (``taskset -c 0``).
+turns at 0.5 m/s (about 2300 s of driving), one soil; prints the wall time of the assessment and
+of writing its layers and report, on one core (``taskset -c 0``); ``--drive reduced`` lets the
+reduced model drive the plan first (pure pursuit at 1 m/s).
 
 ``python bench/field_scale.py example --library DIR``: the workflow of docs/compaction.md from
 files (DEM, soil class raster and table, a GNSS log in latitude and longitude) to the maps.
@@ -122,17 +123,21 @@ def check(runs: Path, cell_m: float) -> None:
               f"{int((ful & ~binary_dilation(eng, near)).sum())}; engine {wall:.1f} s")
 
 
-def hectare(library: Path, out: Path) -> None:
+def hectare(library: Path, out: Path, drive: str) -> None:
     from bunker_exudyn.params.field_soils import SoilClassTable
     from bunker_exudyn.studies.field_scale.assessment import assess_field, field_extent, write_outputs
     from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary
-    from bunker_exudyn.studies.field_scale.traffic import coverage_plan
+    from bunker_exudyn.studies.field_scale.traffic import coverage_plan, drive_with_reduced_model
     out.mkdir(parents=True, exist_ok=True)
     dem = flat_dem(out / "dem_1ha.tif", -50.0, 50.0, -50.0, 50.0, 0.1)
     lib = FootprintLibrary.load(library)
     plan = coverage_plan(field_extent(dem, (E0, N0)), working_width_m=5.0, speed_m_per_s=1.0, headland_m=0.0)
     print(f"plan: {plan[0].length_m:.0f} m in {plan[0].time_s[-1]:.0f} s")
     started = time.perf_counter()
+    if drive == "reduced":
+        plan = drive_with_reduced_model(plan, "sandy_loam_paper", 1.0)
+        print(f"driven by the reduced model: {plan[0].length_m:.0f} m in {plan[0].time_s[-1]:.0f} s, "
+              f"{time.perf_counter() - started:.1f} s of wall time")
     a = assess_field(dem, SoilClassTable.single(SOIL, 30.0), plan, lib, origin_en=(E0, N0))
     assessed = time.perf_counter() - started
     write_outputs(a, out)
@@ -188,6 +193,7 @@ def main() -> int:
     h = sub.add_parser("hectare")
     h.add_argument("--library", type=Path, required=True)
     h.add_argument("--out", type=Path, default=None)
+    h.add_argument("--drive", choices=("plan", "reduced"), default="plan")
     x = sub.add_parser("example")
     x.add_argument("--library", type=Path, required=True)
     x.add_argument("--out", type=Path, default=None)
@@ -197,7 +203,7 @@ def main() -> int:
     elif args.what == "check":
         check(args.runs or Path(tempfile.mkdtemp(prefix="field_check_")), args.cell_m)
     else:
-        hectare(args.library, args.out or Path(tempfile.mkdtemp(prefix="field_1ha_")))
+        hectare(args.library, args.out or Path(tempfile.mkdtemp(prefix="field_1ha_")), args.drive)
     return 0
 
 

@@ -20,7 +20,8 @@ from bunker_exudyn.studies.field_scale.assessment import assess_field
 from bunker_exudyn.studies.field_scale.engine import stamp_fields
 from bunker_exudyn.studies.field_scale.footprints import (
     Footprint, FootprintError, FootprintLibrary, FootprintSpec, footprint_from_field)
-from bunker_exudyn.studies.field_scale.traffic import Path2, TrafficError, coverage_plan, motion_samples, read_traffic
+from bunker_exudyn.studies.field_scale.traffic import (
+    Path2, TrafficError, coverage_plan, drive_with_reduced_model, motion_samples, read_traffic)
 
 rasterio = pytest.importorskip("rasterio", reason="rasterio is not installed (pip install '.[test]' or '.[gis]')")
 import rasterio.warp  # noqa: E402
@@ -150,6 +151,22 @@ def test_coverage_plan_passes_and_turns():
     assert plan.x_m.min() >= 2.0 - 1.0 - 1e-9 and plan.x_m.max() <= 18.0 + 1.0 + 1e-9
     assert plan.length_m == pytest.approx(5 * 16.0 + 4 * math.pi * 1.0, rel=2e-3)
     assert plan.time_s[-1] == pytest.approx(5 * 16.0 / 1.0 + 4 * math.pi * 1.0 / 0.5, rel=2e-3)
+
+
+def test_a_coverage_plan_driven_by_the_reduced_model():
+    """The reduced model (identified on the paper's sandy loam) follows a 10 x 6 m plan with
+    pure pursuit: it reaches the end, stays within 10 cm of the planned passes, drives at the
+    pass speed throughout (the pure pursuit keeps one speed; the plan's slower turns are not
+    kept) and its heading is its own, which the motion samples take."""
+    [plan] = coverage_plan([[0, 0], [10, 0], [10, 6], [0, 6]], working_width_m=2.0, speed_m_per_s=0.8)
+    [driven] = drive_with_reduced_model([plan], "sandy_loam_paper", 0.8)
+    on_pass = (driven.x_m > 3.0) & (driven.x_m < 7.0)
+    assert np.abs(driven.y_m[on_pass] - np.round((driven.y_m[on_pass] - 1.0) / 2.0) * 2.0 - 1.0).max() < 0.1
+    assert driven.time_s[-1] == pytest.approx(plan.length_m / 0.8, rel=0.1) and driven.yaw_rad is not None
+    m = motion_samples([driven])
+    assert np.allclose(np.interp(m.time_s, driven.time_s, np.unwrap(driven.yaw_rad)), m.yaw_rad, atol=0.02)
+    with pytest.raises(TrafficError, match="no built-in parameter set"):
+        drive_with_reduced_model([plan], "no_such_soil", 0.8)
 
 
 # ---------------------------------------------------------------------------- engine

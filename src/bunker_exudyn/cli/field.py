@@ -69,6 +69,12 @@ def add_parser(sub) -> None:
                    default=0.0, help="direction of the plan's passes, counter-clockwise from east [deg] (default 0)")
     a.add_argument("--coverage-speed-m-per-s", type=number_in_range("--coverage-speed-m-per-s", 0.0, 1.5),
                    default=1.0, help="speed of the plan's passes [m/s] (default 1; turns at half)")
+    a.add_argument("--drive", choices=("plan", "reduced"), default="plan",
+                   help="coverage plan: stamp it as planned (default), or as the reduced model drives it with pure "
+                        "pursuit (slip, cut corners, the heading it takes; about 80 x faster than real time)")
+    a.add_argument("--reduced-params", default=None,
+                   help="--drive reduced: a built-in reduced set (data/reduced) or a TOML from `bunker-exudyn "
+                        "identify` (default sandy_loam_paper)")
     a.add_argument("--library", required=True, type=path_arg("--library"), help="footprint library folder")
     a.add_argument("--build-missing", action="store_true",
                    help="first compute the footprints the traffic needs and the library lacks (its speeds, yaw "
@@ -102,7 +108,7 @@ def _library(args) -> int:
 def _assess(args) -> int:
     from bunker_exudyn.params.field_soils import SoilClassTable
     from bunker_exudyn.studies.field_scale.assessment import assess_field, dem_frame, field_extent, write_outputs
-    from bunker_exudyn.studies.field_scale.traffic import coverage_plan, read_traffic
+    from bunker_exudyn.studies.field_scale.traffic import coverage_plan, drive_with_reduced_model, read_traffic
     if (args.soil is None) == (args.soil_classes is None):
         raise UsageError("give the field's soil: --soil NAME --precompression-kPa P, or --soil-classes TABLE.toml")
     if args.soil is not None and args.precompression_kPa is None:
@@ -111,6 +117,8 @@ def _assess(args) -> int:
         raise UsageError("--soil-raster needs --soil-classes (what its codes mean)")
     if (args.traffic is None) == (args.coverage_width_m is None):
         raise UsageError("give the traffic: --traffic LOG.csv|LOG.gpx, or --coverage-width-m W")
+    if args.traffic is not None and (args.drive != "plan" or args.reduced_params is not None):
+        raise UsageError("--drive and --reduced-params apply to a coverage plan; a GNSS log is the driven path")
     soils = (SoilClassTable.single(args.soil, args.precompression_kPa) if args.soil is not None
              else SoilClassTable.load(args.soil_classes))
     if args.build_missing:
@@ -124,6 +132,9 @@ def _assess(args) -> int:
     else:
         traffic = coverage_plan(field_extent(args.dem), args.coverage_width_m, args.coverage_speed_m_per_s,
                                 args.coverage_azimuth_deg)
+        if args.drive == "reduced":
+            traffic = drive_with_reduced_model(traffic, args.reduced_params or "sandy_loam_paper",
+                                               args.coverage_speed_m_per_s)
     with _client(args.scheduler) as client:
         assessment = assess_field(args.dem, soils, traffic, library, soil_raster=args.soil_raster,
                                   precompression_raster=args.precompression_raster, depths_m=tuple(args.depths_m),

@@ -12,7 +12,10 @@ are projected into that CRS with rasterio's coordinate transform (the ``gis`` ex
 * **GPX** (:func:`read_gpx`): the track points (``trkpt`` with ``lat``, ``lon`` and ``time``) of
   every track segment.
 * **Coverage plan** (:func:`coverage_plan`): straight passes at a working width across a convex
-  field boundary, joined by semicircular headland turns.
+  field boundary, joined by semicircular headland turns; :func:`drive_with_reduced_model` lets
+  the reduced model (:mod:`bunker_exudyn.model.reduced`, identified on the soil) drive it with
+  the tracking study's pure pursuit, which gives the time, the path and the heading the robot
+  takes (slip, cut corners) instead of the plan's.
 
 :func:`motion_samples` turns the paths into what the engine stamps: poses every ``spacing_m`` of
 travel (and every degree of heading), with the forward speed and yaw rate. The heading is the
@@ -46,11 +49,14 @@ class TrafficError(InputError):
 
 @dataclass(frozen=True)
 class Path2:
-    """One driven path: time [s] and position (x east, y north) in the local frame [m]."""
+    """One driven path: time [s] and position (x east, y north) in the local frame [m]; the
+    chassis heading (yaw from east, counter-clockwise) [rad] where it is known (a model drove it),
+    else None (the direction of travel stands for it)."""
 
     time_s: np.ndarray
     x_m: np.ndarray
     y_m: np.ndarray
+    yaw_rad: np.ndarray | None = None
 
     @property
     def length_m(self) -> float:
@@ -240,6 +246,35 @@ def coverage_plan(boundary_xy_m, working_width_m: float, speed_m_per_s: float = 
     return [Path2(t[keep], np.array(xs)[keep], np.array(ys)[keep])]
 
 
+def drive_with_reduced_model(paths: list[Path2], reduced: str | Path, speed_m_per_s: float,
+                             lookahead_m: float = 0.6, control_period_s: float = 0.02) -> list[Path2]:
+    """Each planned path as the reduced model drives it (module text): pure pursuit at
+    ``speed_m_per_s`` [m/s] throughout (the plan's turn speed is not kept) with ``lookahead_m``
+    [m], from the plan's start pose at rest; the realised
+    chassis time, position and heading. ``reduced``: a built-in reduced parameter set
+    (data/reduced) or a TOML from ``bunker-exudyn identify``. TrafficError where the model does
+    not reach a path's end."""
+    from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
+    from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
+    from bunker_exudyn.studies.tracking import Path2D, PurePursuit, track_path
+    try:
+        params = load_reduced_parameters(reduced)
+    except ReducedParametersError as exc:
+        raise TrafficError(f"reduced model: {exc}") from None
+    driven = []
+    for k, plan in enumerate(paths):
+        path = Path2D.from_points(f"plan {k + 1}", np.column_stack([plan.x_m, plan.y_m]))
+        outcome = track_path(ReducedSimulation(params, path.start_pose()), path,
+                             PurePursuit(speed_m_per_s=speed_m_per_s, lookahead_m=lookahead_m), control_period_s)
+        if not outcome.summary["reached_path_end"]:
+            raise TrafficError(f"reduced model: did not reach the end of planned path {k + 1} "
+                               f"({outcome.summary['status']})")
+        r = outcome.result
+        driven.append(Path2(plan.time_s[0] + np.asarray(r["time_s"]), np.asarray(r["chassis/position_m"])[:, 0],
+                            np.asarray(r["chassis/position_m"])[:, 1], np.asarray(r["chassis/rpy_rad"])[:, 2]))
+    return driven
+
+
 def _chord(poly: np.ndarray, along: np.ndarray, across: np.ndarray, offset: float):
     """Along-coordinates where the line across = offset enters and leaves the convex polygon."""
     hits = []
@@ -267,16 +302,18 @@ def motion_samples(paths: list[Path2], spacing_m: float = 0.05, max_turn_rad: fl
             continue
         keep = np.concatenate([[True], step > 0])  # standing still: no travel, no heading
         s, t, x, y = s[keep], path.time_s[keep], path.x_m[keep], path.y_m[keep]
-        # heading: the direction of travel over the baseline, centred
-        ahead = np.interp(np.minimum(s + 0.5 * baseline_m, s[-1]), s, np.arange(s.size))
-        behind = np.interp(np.maximum(s - 0.5 * baseline_m, 0.0), s, np.arange(s.size))
-        xa, ya = np.interp(ahead, np.arange(s.size), x), np.interp(ahead, np.arange(s.size), y)
-        xb, yb = np.interp(behind, np.arange(s.size), x), np.interp(behind, np.arange(s.size), y)
-        heading = np.unwrap(np.arctan2(ya - yb, xa - xb))
-        turn = np.abs(np.diff(heading))
-        sub = np.maximum(1, np.ceil(np.maximum(np.diff(s) / spacing_m, turn / max_turn_rad))).astype(int)
-        grid = np.concatenate([np.linspace(s[k], s[k + 1], sub[k], endpoint=False) for k in range(s.size - 1)]
-                              + [[s[-1]]])
+        if path.yaw_rad is not None:  # the heading a model drove with
+            heading = np.unwrap(np.asarray(path.yaw_rad, dtype=float)[keep])
+        else:  # the direction of travel over the baseline, centred
+            ahead = np.interp(np.minimum(s + 0.5 * baseline_m, s[-1]), s, np.arange(s.size))
+            behind = np.interp(np.maximum(s - 0.5 * baseline_m, 0.0), s, np.arange(s.size))
+            xa, ya = np.interp(ahead, np.arange(s.size), x), np.interp(ahead, np.arange(s.size), y)
+            xb, yb = np.interp(behind, np.arange(s.size), x), np.interp(behind, np.arange(s.size), y)
+            heading = np.unwrap(np.arctan2(ya - yb, xa - xb))
+        # one sample per unit of q = s / spacing + (heading turned) / max_turn: no interval
+        # longer than the spacing or turning more than max_turn, however dense the log
+        q = s / spacing_m + np.concatenate([[0.0], np.cumsum(np.abs(np.diff(heading)))]) / max_turn_rad
+        grid = np.interp(np.append(np.arange(0.0, q[-1], 1.0), q[-1]), q, s)
         tk = np.interp(grid, s, t)
         yaw = np.interp(grid, s, heading)
         dt = np.gradient(tk) if tk.size > 1 else np.ones(1)
