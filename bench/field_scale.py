@@ -35,98 +35,32 @@ from pathlib import Path
 import numpy as np
 
 SOIL = "sandy_loam_paper_plastic"
-E0, N0 = 500000.0, 5000000.0
-LIBRARY_RUNS = {"lib_v10_w0": (1.0, 0.0), "lib_v05_w0": (0.5, 0.0), "lib_v05_wp05": (0.5, 0.5),
-                "lib_v05_wm05": (0.5, -0.5)}
-CHECK_RUNS = {"strip_v10": (1.0, 0.0, 11.0), "turn_left": (0.5, 0.5, 8.0), "turn_right": (0.5, -0.5, 8.0)}
-
-
-def full_model_run(runs: Path, name: str, v: float, omega: float, duration_s: float) -> Path:
-    """A step steer (command at 1 s) on the plastic sandy loam, kept in runs/name."""
-    out = runs / name
-    if not (out / "result.h5").exists():
-        from bunker_exudyn.cli import main as cli
-        if cli(["run", "step-steer", "--terrain", SOIL, "--quiet", "--v-m-per-s", str(v), "--omega-rad-per-s",
-                str(omega), "--duration", str(duration_s), "--out", str(out)]) != 0:
-            raise SystemExit(f"the full-model run {name} failed")
-    return out / "result.h5"
-
-
-def flat_dem(path: Path, x0: float, x1: float, y0: float, y1: float, cell: float) -> Path:
-    import rasterio
-    from affine import Affine
-    nx, ny = int(round((x1 - x0) / cell)), int(round((y1 - y0) / cell))
-    with rasterio.open(path, "w", driver="GTiff", width=nx, height=ny, count=1, dtype="float32", crs="EPSG:32632",
-                       transform=Affine(cell, 0, E0 + x0, 0, -cell, N0 + y1)) as dst:
-        dst.write(np.full((1, ny, nx), 100.0, dtype=np.float32))
-    return path
-
-
-def pooled_into(grid, x_m, y_m, values) -> np.ndarray:
-    """The largest of ``values`` at points (x, y) per field cell."""
-    i, j = grid.cell_index(np.ravel(x_m), np.ravel(y_m))
-    ok = (i >= 0) & (i < grid.nx) & (j >= 0) & (j < grid.ny)
-    out = np.zeros(grid.shape)
-    np.maximum.at(out, (j[ok], i[ok]), np.ravel(values)[ok])
-    return out
+E0, N0 = 500000.0, 5000000.0  # the check's origin (studies.field_scale.check.CHECK_ORIGIN_EN)
 
 
 def check(runs: Path, cell_m: float) -> None:
-    from scipy.ndimage import binary_dilation
-    from bunker_exudyn.io.results import Result
-    from bunker_exudyn.params.field_soils import SoilClassTable
-    from bunker_exudyn.studies.compaction import contact_field, max_vertical_stress_map
-    from bunker_exudyn.studies.field_scale.assessment import assess_field
-    from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary, FootprintSpec, footprint_from_result
-    from bunker_exudyn.studies.field_scale.traffic import Path2
+    from bunker_exudyn.studies.field_scale.check import CHECK_RUNS, check_library, check_run
     runs.mkdir(parents=True, exist_ok=True)
-    library = runs / "library"
-    library.mkdir(exist_ok=True)
-    for name, (v, w) in LIBRARY_RUNS.items():
-        spec = FootprintSpec(SOIL, v, w)
-        if not (library / spec.file_name).exists():
-            result = Result.from_hdf5(full_model_run(runs, name, v, w, 4.0))
-            footprint_from_result(result, spec, source=name).save(library / spec.file_name)
-    lib = FootprintLibrary.load(library)
-    soils = SoilClassTable.single(SOIL, 30.0)
-    print(f"{'run':12s} {'quantity':28s} {'engine':>10s} {'full model':>10s} {'diff':>8s}")
-    for name, (v, w, duration) in CHECK_RUNS.items():
-        r = Result.from_hdf5(full_model_run(runs, name, v, w, duration))
-        t, pos = np.asarray(r["time_s"]), np.asarray(r["chassis/position_m"])
-        dem = flat_dem(runs / f"dem_{name}.tif", np.floor(pos[:, 0].min() - 2), np.ceil(pos[:, 0].max() + 2),
-                       np.floor(pos[:, 1].min() - 2), np.ceil(pos[:, 1].max() + 2), cell_m)
-        started = time.perf_counter()
-        a = assess_field(dem, soils, [Path2(t, pos[:, 0], pos[:, 1])], lib, origin_en=(E0, N0))
-        wall = time.perf_counter() - started
-        g = a.grid
-        xc = np.broadcast_to(g.x_centres_m[None, :], g.shape)
-        sel = (xc > 3.0) & (xc < pos[-1, 0] - 1.5) if name.startswith("strip") else np.ones(g.shape, bool)
-        X, Y = np.meshgrid(np.asarray(r["terrain/x_m"]), np.asarray(r["terrain/y_m"]))
-        full_rut = pooled_into(g, X, Y, np.asarray(r["terrain/permanent_sinkage_m"]))
-        full_passes = pooled_into(g, X, Y, np.asarray(r["terrain/passes"]))
-        rows = [("permanent rut max [mm]", 1e3 * a.permanent_rut_m[sel].max(), 1e3 * full_rut[sel].max())]
-        field = contact_field(r, name)
-        for d, depth in enumerate(a.depths_m):
-            m = max_vertical_stress_map(field, depth)
-            MX, MY = np.meshgrid(m.grid.x_centres_m, m.grid.y_centres_m)
-            full = pooled_into(g, MX, MY, m.max_stress_Pa)
-            engine = a.state.peak_stress_Pa[d]
-            rows.append((f"peak sigma_z at {depth:g} m [kPa]", engine[sel].max() / 1e3, full[sel].max() / 1e3))
-            rows.append(("  median on the loaded half [kPa]", np.median(engine[sel & (engine > 0.5 * engine[sel].max())]) / 1e3,
-                         np.median(full[sel & (full > 0.5 * full[sel].max())]) / 1e3))
+    library = check_library(runs)
+    print(f"{'run':12s} {'quantity':32s} {'engine':>10s} {'full model':>10s} {'diff':>8s}")
+    for name in CHECK_RUNS:
+        c = check_run(runs, name, library, cell_m)
+        rows = [("permanent rut max [mm]", 1e3 * c.rut_m[0], 1e3 * c.rut_m[1])]
+        for depth, peak, median in zip(c.depths_m, c.peak_stress_Pa, c.median_stress_Pa):
+            rows.append((f"peak sigma_z at {depth:g} m [kPa]", peak[0] / 1e3, peak[1] / 1e3))
+            rows.append(("  median on the loaded half [kPa]", median[0] / 1e3, median[1] / 1e3))
         for label, e, f in rows:
-            print(f"{name:12s} {label:28s} {e:10.2f} {f:10.2f} {100 * (e / f - 1):+7.1f}%")
-        eng, ful = sel & (a.state.passes > 0), sel & (full_passes > 0)
-        near = np.ones((3, 3), bool)
-        print(f"{name:12s} trafficked cells {int(eng.sum())} (engine) / {int(ful.sum())} (full model); farther than "
-              f"one cell from the other's: {int((eng & ~binary_dilation(ful, near)).sum())} / "
-              f"{int((ful & ~binary_dilation(eng, near)).sum())}; engine {wall:.1f} s")
+            print(f"{name:12s} {label:32s} {e:10.2f} {f:10.2f} {100 * (e / f - 1):+7.1f}%")
+        print(f"{name:12s} trafficked cells {c.trafficked_cells[0]} (engine) / {c.trafficked_cells[1]} (full model); "
+              f"farther than one cell from the other's: {c.cells_farther_than_one[0]} / {c.cells_farther_than_one[1]}; "
+              f"engine {c.engine_wall_s:.1f} s")
 
 
 def hectare(library: Path, out: Path, drive: str) -> None:
     from bunker_exudyn.params.field_soils import SoilClassTable
-    from bunker_exudyn.studies.field_scale.assessment import assess_field, field_extent, write_outputs
+    from bunker_exudyn.studies.field_scale.assessment import assess_field, field_extent, write_field_outputs
     from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary
+    from bunker_exudyn.studies.field_scale.check import flat_dem
     from bunker_exudyn.studies.field_scale.traffic import coverage_plan, drive_with_reduced_model
     out.mkdir(parents=True, exist_ok=True)
     dem = flat_dem(out / "dem_1ha.tif", -50.0, 50.0, -50.0, 50.0, 0.1)
@@ -140,7 +74,7 @@ def hectare(library: Path, out: Path, drive: str) -> None:
               f"{time.perf_counter() - started:.1f} s of wall time")
     a = assess_field(dem, SoilClassTable.single(SOIL, 30.0), plan, lib, origin_en=(E0, N0))
     assessed = time.perf_counter() - started
-    write_outputs(a, out)
+    write_field_outputs(a, out)
     total = time.perf_counter() - started
     print(f"1 ha, {a.motion.time_s.size} samples, {a.grid.nx * a.grid.ny} cells: assessment {assessed:.1f} s, with layers "
           f"and report {total:.1f} s (CPU affinity {sorted(os.sched_getaffinity(0))})")

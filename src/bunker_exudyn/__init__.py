@@ -20,6 +20,9 @@ The face at the root (``import bunker_exudyn as bx``), each name imported when f
 * parameters: ``bx.ParameterSet`` (the vehicle and the terrain with its soil, ``.load(...)`` and
   ``.updated({"belt.x": v, "soil.k_phi_N_per_m_n2": v})``; an experiment's ``.study(options,
   parameters)`` takes it), ``bx.load_vehicle``, ``bx.load_terrain``, ``bx.load_soil``;
+* field-scale compaction: ``bx.assess_field`` and ``bx.write_field_outputs`` with
+  ``bx.SoilClassTable``, ``bx.FootprintLibrary`` (``bx.FootprintSpec``), ``bx.read_traffic``,
+  ``bx.coverage_plan`` and ``bx.dem_frame`` (docs/compaction.md, field scale);
 * results: ``bx.Result`` (``Result.from_hdf5``), ``bx.load`` (a result file as an xarray
   DataTree; the ``xarray`` extra) and ``bx.to_dataframe`` (its time series as pandas).
 """
@@ -39,6 +42,8 @@ _FACE_MODULES: dict[str, tuple[str, ...]] = {
     "bunker_exudyn.simulation.energy": ("MECHANISMS",),
     "bunker_exudyn.simulation.experiments": ("Rest", "Straight", "StepSteer"),
     "bunker_exudyn.studies.registry": ("make_study", "STUDY_NAMES", "EXPERIMENTS", "summarise", "write_outputs"),
+    "bunker_exudyn.studies.field_scale": ("assess_field", "write_field_outputs", "SoilClassTable", "FootprintLibrary",
+                                          "FootprintSpec", "read_traffic", "coverage_plan", "dem_frame"),
     "bunker_exudyn.params.vehicle": ("load_vehicle",),
     "bunker_exudyn.params.terrain_files": ("load_terrain",),
     "bunker_exudyn.params.parameter_set": ("ParameterSet",),

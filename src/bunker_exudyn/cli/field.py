@@ -107,7 +107,7 @@ def _library(args) -> int:
 
 def _assess(args) -> int:
     from bunker_exudyn.params.field_soils import SoilClassTable
-    from bunker_exudyn.studies.field_scale.assessment import assess_field, dem_frame, field_extent, write_outputs
+    from bunker_exudyn.studies.field_scale.assessment import assess_field, dem_frame, field_extent, write_field_outputs
     from bunker_exudyn.studies.field_scale.traffic import coverage_plan, drive_with_reduced_model, read_traffic
     if (args.soil is None) == (args.soil_classes is None):
         raise UsageError("give the field's soil: --soil NAME --precompression-kPa P, or --soil-classes TABLE.toml")
@@ -139,7 +139,7 @@ def _assess(args) -> int:
         assessment = assess_field(args.dem, soils, traffic, library, soil_raster=args.soil_raster,
                                   precompression_raster=args.precompression_raster, depths_m=tuple(args.depths_m),
                                   on_demand=OnDemand(client=client) if args.build_missing else None)
-    write_outputs(assessment, args.out)
+    write_field_outputs(assessment, args.out)
     for warning in assessment.summary["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
     for d in assessment.summary["depths"]:

@@ -9,7 +9,7 @@ library (:mod:`.footprints`), and runs the engine (:mod:`.engine`). Per traffic 
 under the vehicle's centre chooses the library entries, and its speed and yaw rate the nearest
 one; samples whose centre is off the field are not stamped (counted in the summary).
 
-:func:`write_outputs` writes, on the DEM's grid and CRS (rasterio, the ``gis`` extra), nodata
+:func:`write_field_outputs` writes, on the DEM's grid and CRS (rasterio, the ``gis`` extra), nodata
 outside the field:
 
 * ``field_surface.tif``: ``permanent_rut_m``, ``max_soil_sinkage_m``, ``passes``;
@@ -314,7 +314,7 @@ def field_warnings(mismatch: tuple[float, float, float], off_field: int, samples
     return out
 
 
-def write_outputs(a: FieldAssessment, out_dir: str | Path) -> list[Path]:
+def write_field_outputs(a: FieldAssessment, out_dir: str | Path) -> list[Path]:
     """The GeoTIFF layers, the summary (JSON, CSV), the maps and the HTML report (module text)."""
     from bunker_exudyn.studies.compaction.geotiff import Placement, write_raster
     out = Path(out_dir)
