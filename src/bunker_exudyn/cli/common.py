@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -82,10 +83,24 @@ def run_option(flag: str, name: str):
     return parse
 
 
-def option_range(name: str) -> str:
-    """The allowed range of run option ``name`` as help texts print it (from its one declaration
-    in :data:`~bunker_exudyn.simulation.options.RUN_OPTION_FIELDS`), e.g. ``[1e-05, 0.01] s``."""
-    return RUN_OPTION_FIELDS[name].allowed.text()
+def add_run_options(parser: argparse.ArgumentParser, names: tuple[str, ...] | None = None,
+                    help: dict[str, str] | None = None) -> None:
+    """Add the run options ``names`` (default: all of
+    :data:`~bunker_exudyn.simulation.options.RUN_OPTION_FIELDS`) as ``--name-with-dashes``,
+    each parsed and checked by its declaration, with its declared help text (``help`` replaces
+    it per name, as a command words an option differently) and the :class:`RunOptions` default."""
+    defaults = {f.name: f.default for f in dataclasses.fields(RunOptions)}
+    for name in RUN_OPTION_FIELDS if names is None else names:
+        spec = RUN_OPTION_FIELDS[name]
+        flag = "--" + name.replace("_", "-")
+        kind = _text(path_arg(flag)) if spec.kind == "path" else run_option(flag, name)
+        text = (help or {}).get(name, spec.help_text()).replace("%", "%%")
+        parser.add_argument(flag, type=kind, default=defaults[name], metavar=spec.metavar, help=text)
+
+
+def _text(parse: Callable[[str], Path]) -> Callable[[str], str]:
+    """A path argument type whose value is kept as text (as :class:`RunOptions` holds it)."""
+    return lambda text: str(parse(text))
 
 
 def run_options(args: argparse.Namespace) -> RunOptions:

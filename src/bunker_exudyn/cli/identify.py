@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bunker_exudyn.cli.common import UsageError, code_of, execute, load_result, path_arg, run_option
+from bunker_exudyn.cli.common import UsageError, add_run_options, code_of, execute, load_result, path_arg
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
@@ -31,8 +31,8 @@ def add_parser(sub) -> None:
     i.add_argument("--validate", nargs="+", type=path_arg("--validate"), default=[],
                    help="result files of other full-model runs (e.g. fig15/result.h5) to validate on: TIC "
                         "of forward speed and yaw rate and the speed ratio")
-    i.add_argument("--elements", type=run_option("--elements", "elements"), default=DEFAULT_ELEMENTS_PER_TRACK,
-                   help=f"belt elements per track of the identification run (default {DEFAULT_ELEMENTS_PER_TRACK})")
+    add_run_options(i, ("elements",), help={
+        "elements": f"belt elements per track of the identification run (default {DEFAULT_ELEMENTS_PER_TRACK})"})
     i.add_argument("--quiet", action="store_true", help="no progress output")
 
 

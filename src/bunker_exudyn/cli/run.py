@@ -9,16 +9,14 @@ from dataclasses import replace
 from pathlib import Path
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, execute, option_range, output_folder, path_arg, number_in_range,
-    progress_printer, run_option, run_options, settle_cache, write_or_rescue)
+    EXIT_DIVERGED, SETTLE_CACHE_HELP, UsageError, add_run_options, execute, output_folder, path_arg, number_in_range,
+    progress_printer, run_options, settle_cache, write_or_rescue)
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
-from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.schema import InputError
-from bunker_exudyn.simulation.commands import (
-    DEFAULT_CONTROLLER_MAP, MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S)
+from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.experiments import Rest
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.stepping import Simulation
@@ -27,8 +25,6 @@ from bunker_exudyn.simulation.study import ground_remembers
 from bunker_exudyn.studies import tracking
 from bunker_exudyn.studies.registry import STUDY_NAMES, make_study, summarise, write_outputs
 from bunker_exudyn.studies.validation import load_reference
-from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
-from bunker_exudyn.simulation.solver import SolverSettings
 
 
 def add_parser(sub) -> None:
@@ -36,19 +32,7 @@ def add_parser(sub) -> None:
     r = sub.add_parser("run", help="run a study and write DIR/result.h5 and plots")
     r.add_argument("study", choices=STUDY_NAMES + ("tracking",))
     r.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
-    r.add_argument("--inputs", type=path_arg("--inputs"), help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
-    r.add_argument("--duration", type=run_option("--duration", "duration"), help="simulated time after settling [s]")
-    r.add_argument("--elements", type=run_option("--elements", "elements"), default=DEFAULT_ELEMENTS_PER_TRACK,
-                   help=f"belt elements per track, {option_range('elements')} (default {DEFAULT_ELEMENTS_PER_TRACK})")
-    r.add_argument("--sprocket-speed-rad-per-s", type=run_option("--sprocket-speed-rad-per-s", "sprocket_speed_rad_per_s"),
-                   default=10.0, help=f"straight: both sprockets [rad/s] (default 10; |W| <= {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g})")
-    r.add_argument("--v-m-per-s", type=run_option("--v-m-per-s", "v_m_per_s"), default=None,
-                   help=f"step-steer, pivot-turn: commanded forward speed [m/s] (defaults 0.5, 0; |V| <= {MAX_ABS_V_M_PER_S:g})")
-    r.add_argument("--omega-rad-per-s", type=run_option("--omega-rad-per-s", "omega_rad_per_s"), default=None,
-                   help=f"step-steer, pivot-turn: commanded yaw rate [rad/s] (default 1; |W| <= {MAX_ABS_OMEGA_RAD_PER_S:g})")
-    r.add_argument("--terrain", default=None, help="terrain or soil: a built-in name (data/terrains, data/soils) or a path to a terrain or soil TOML")
-    r.add_argument("--terrain-state", type=run_option("--terrain-state", "terrain_state"), default=None,
-                   metavar="RESULT.h5", help="soil with memory: start on the ruts a run left (its result file)")
+    add_run_options(r)  # every declared run option (simulation/options.py), its range and help from there
     r.add_argument("--passes", type=number_in_range("--passes", 1.0, 50.0, integer=True, closed=True), default=None,
                    help="soil with memory: drive the study N times over the same ground, each pass from the "
                         "ruts of the one before (results in OUT/pass_1 .. OUT/pass_N)")
@@ -57,38 +41,8 @@ def add_parser(sub) -> None:
                    help="soil with memory: also keep the ground's maps at these result times [s]")
     r.add_argument("--no-soil-memory", dest="soil_memory", action="store_false",
                    help="treat every soil as elastic, even one with unloading parameters")
-    r.add_argument("--memory-cell-m", type=run_option("--memory-cell-m", "memory_cell_m"), default=None,
-                   help="soil with memory: node spacing of its grid [m] (default 0.02)")
-    r.add_argument("--memory-extent-m", type=run_option("--memory-extent-m", "memory_extent_m"), default=None,
-                   help="soil with memory: side of its square grid around the start [m] (default 16)")
-    r.add_argument("--pass-gap-s", type=run_option("--pass-gap-s", "pass_gap_s"), default=None,
-                   help="soil with memory: time without load that starts a new pass over a node [s] (default 3)")
-    r.add_argument("--x-m", type=run_option("--x-m", "x_m"), default=None,
-                   help="initial world x of the vehicle [m] (default 0; fig*: the paper's)")
-    r.add_argument("--y-m", type=run_option("--y-m", "y_m"), default=None,
-                   help="initial world y of the vehicle [m] (default 0; fig*: the paper's)")
-    r.add_argument("--yaw-deg", type=run_option("--yaw-deg", "yaw_deg"), default=None,
-                   help="initial heading [deg] (default 0; fig*: the paper's)")
-    r.add_argument("--params", type=path_arg("--params"), default=None, help="vehicle parameter TOML (default: built-in)")
-    r.add_argument("--profile", type=run_option("--profile", "profile"), default=DEFAULT_PROFILE,
-                   help=f"model profile, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}: the paper's "
-                        f"model; physical: hysteretic rubber belt, cylinder wheel contact on the continuous "
-                        f"belt, pitch-line drive, bearing drag; --elements 114 or more for turning to 1 %%: "
-                        f"docs/modelling.md); --set applies on top of it")
     r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override one parameter by its dotted path, e.g. --set belt.grouser_height_m=0.01 (repeatable)")
-    r.add_argument("--step-s", type=run_option("--step-s", "step_s"), default=None,
-                   help=f"solver time step {option_range('step_s')} (default {SolverSettings().step_s:g} s)")
-    r.add_argument("--newton-tolerance", type=run_option("--newton-tolerance", "newton_tolerance"), default=None,
-                   help=f"Newton relative tolerance {option_range('newton_tolerance')} (default "
-                        f"{SolverSettings().newton_relative_tolerance:g}; 1e-6 makes the drive torque and "
-                        "power independent of the step to 1.5 %%, at 40-75 %% more CPU: docs/energy.md)")
-    r.add_argument("--newton-acceleration", type=run_option("--newton-acceleration", "newton_acceleration"),
-                   default=None, metavar="M",
-                   help=f"Anderson acceleration of the Newton iteration over the last M increments, "
-                        f"{option_range('newton_acceleration')} "
-                        "(default 0: off; 3 takes 11-16 %% less CPU for the same answers: docs/performance.md)")
-    r.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
     r.add_argument("--max-wall-s", type=number_in_range("--max-wall-s", 0.0), default=None,
                    help="stop (status diverged) after this much wall time [s]")
     r.add_argument("--checkpoint-every-s", type=number_in_range("--checkpoint-every-s", 0.0, 86400.0), default=30.0,
@@ -99,8 +53,6 @@ def add_parser(sub) -> None:
     r.add_argument("--reference", type=path_arg("--reference"), default=None,
                    help="measured signals CSV (time_s,<signal>_<unit>,...): TIC, RMSE, max error, "
                         "correlation -> DIR/metrics.json, metrics.csv")
-    r.add_argument("--lead-in-s", type=run_option("--lead-in-s", "lead_in_s"), default=None,
-                   help="fig*: standstill before the first command [s] (default: the paper's, 3-4.6 s)")
     r.add_argument("--path", choices=("lane-change", "figure-eight"), default="lane-change",
                    help="tracking: the path to follow (default lane-change)")
     r.add_argument("--model", choices=("full", "reduced"), default="full",

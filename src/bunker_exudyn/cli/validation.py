@@ -5,12 +5,11 @@ import json
 import sys
 
 from bunker_exudyn.cli.common import (
-    EXIT_DIVERGED, EXIT_WRITE_FAILED, SETTLE_CACHE_HELP, UsageError, output_folder, path_arg, number_in_range, progress_printer,
-    run_option, settle_cache)
+    EXIT_DIVERGED, EXIT_WRITE_FAILED, SETTLE_CACHE_HELP, UsageError, add_run_options, output_folder, path_arg,
+    number_in_range, progress_printer, settle_cache)
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.studies.report import run_validation, write_report
-from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 
 def add_parser(sub) -> None:
@@ -26,16 +25,11 @@ def add_parser(sub) -> None:
     v.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
     v.add_argument("--duration-scale", type=number_in_range("--duration-scale", 0.0, 10.0), default=1.0,
                    help="factor on each study's duration after its first command (default 1 = the paper's)")
-    v.add_argument("--duration", type=run_option("--duration", "duration"), default=None,
-                   help="one duration for every study [s] (smoke runs; overrides --duration-scale)")
-    v.add_argument("--elements", type=run_option("--elements", "elements"), default=DEFAULT_ELEMENTS_PER_TRACK,
-                   help=f"belt elements per track (default {DEFAULT_ELEMENTS_PER_TRACK})")
-    v.add_argument("--lead-in-s", type=run_option("--lead-in-s", "lead_in_s"), default=None,
-                   help="standstill before the first command [s] (default: the paper's, 3-4.6 s)")
-    v.add_argument("--settle-s", type=run_option("--settle-s", "settle_s"), default=None, help="settling time [s]")
-    v.add_argument("--profile", type=run_option("--profile", "profile"), default=DEFAULT_PROFILE,
-                   help=f"model profile of every study, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}; "
-                        f"docs/modelling.md)")
+    add_run_options(v, ("duration", "elements", "lead_in_s", "settle_s", "profile"), help={
+        "duration": "one duration for every study [s] (smoke runs; overrides --duration-scale)",
+        "lead_in_s": "standstill before the first command [s] (default: the paper's, 3-4.6 s)",
+        "profile": f"model profile of every study, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}; "
+                   f"docs/modelling.md)"})
     v.add_argument("--inputs-dir", type=path_arg("--inputs-dir"), default=None,
                    help="folder of the recorded Fig_NN_speeds.mat: studies whose file is there use it")
     v.add_argument("--reference-dir", type=path_arg("--reference-dir"), default=None, help="folder of reference CSVs named fig15.csv ...")

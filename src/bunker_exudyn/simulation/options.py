@@ -37,11 +37,16 @@ from bunker_exudyn.simulation.study import (
 class OptionField:
     """One run option: its kind and allowed range (a :class:`~bunker_exudyn.schema.Range`, unit
     included). ``kind`` is ``float``, ``int``, ``path`` (a file), ``terrain`` (a built-in name
-    or a file) or ``choice`` (one of ``choices``)."""
+    or a file) or ``choice`` (one of ``choices``). ``help`` is the command line's help text
+    (``{range}`` stands for the range), ``metavar`` its value's name there; ``solver`` names the
+    :class:`~bunker_exudyn.simulation.solver.SolverSettings` field the option sets."""
 
     kind: str
     allowed: Range = Range()
     choices: tuple[str, ...] = ()
+    help: str = ""
+    metavar: str | None = None
+    solver: str | None = None
 
     def check(self, value: Any) -> Any:
         """``value`` as the option's type; ValueError (one line) if it is outside the range."""
@@ -58,35 +63,19 @@ class OptionField:
             return value
         return checked_number(value, self.allowed, integer=self.kind == "int")
 
+    def help_text(self) -> str:
+        """The help text with the range in place of ``{range}``."""
+        return self.help.replace("{range}", self.allowed.text())
 
-#: The run options of ``bunker-exudyn run`` (and of a sweep's ``[base]``), by field name of
-#: :class:`RunOptions`. The limits: a run lasts at most MAX_RUN_S; N >= 20 elements close the belt
-#: around the wheels; the command limits are those of the recorded-input reader.
-RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
-    "duration": OptionField("float", Range(0.0, MAX_RUN_S, lo_open=True, unit="s")),
-    "elements": OptionField("int", Range(20, 1000)),
-    "settle_s": OptionField("float", Range(0.0, 10.0, unit="s")),
-    "step_s": OptionField("float", SOLVER_RANGES["step_s"]),
-    "newton_tolerance": OptionField("float", SOLVER_RANGES["newton_relative_tolerance"]),
-    "newton_acceleration": OptionField("int", SOLVER_RANGES["newton_acceleration_memory"]),
-    "v_m_per_s": OptionField("float", Range(-MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s")),
-    "omega_rad_per_s": OptionField("float", Range(-MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s")),
-    "sprocket_speed_rad_per_s": OptionField("float", Range(-MAX_ABS_SPROCKET_SPEED_RAD_PER_S,
-                                                  MAX_ABS_SPROCKET_SPEED_RAD_PER_S, unit="rad/s")),
-    "x_m": OptionField("float", Range(-1e4, 1e4, unit="m")),
-    "y_m": OptionField("float", Range(-1e4, 1e4, unit="m")),
-    "yaw_deg": OptionField("float", Range(-360.0, 360.0, unit="deg")),
-    "lead_in_s": OptionField("float", Range(0.0, MAX_RUN_S, unit="s")),
-    "duration_scale": OptionField("float", Range(0.0, 10.0, lo_open=True)),
-    "terrain": OptionField("terrain"),
-    "params": OptionField("path"),
-    "inputs": OptionField("path"),
-    "terrain_state": OptionField("path"),
-    "memory_cell_m": OptionField("float", Range(0.002, 0.5, unit="m")),
-    "memory_extent_m": OptionField("float", Range(0.5, 2000.0, unit="m")),
-    "pass_gap_s": OptionField("float", Range(0.0, 3600.0, unit="s")),
-    "profile": OptionField("choice", choices=MODEL_PROFILES),
-}
+
+def option(kind: str, allowed: Range = Range(), default: Any = None, **declaration: Any):
+    """A :class:`RunOptions` field declared as a run option (:class:`OptionField`; ``default``
+    None keeps the study's own)."""
+    return dataclasses.field(default=default, metadata={"option": OptionField(kind, allowed, **declaration)})
+
+
+_SOLVER = SolverSettings()
+_MEMORY = MemorySettings()
 
 
 #: The range of a snapshot time of the ground's maps (result time). [s]
@@ -145,30 +134,63 @@ class RunOptions:
         Result times at which the ground's maps are kept too, each in [0, MAX_RUN_S]. [s]
     """
 
-    params: str | None = None
-    profile: str = DEFAULT_PROFILE
+    # every field declared with option() is a run option: its range and help text are here once,
+    # and the command line (cli.common.add_run_options), sweeps and the Python keywords read them
+    params: str | None = option("path", help="vehicle parameter TOML (default: built-in)")
+    profile: str = option("choice", choices=MODEL_PROFILES, default=DEFAULT_PROFILE, help=(
+        f"model profile, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}: the paper's model; physical: "
+        f"hysteretic rubber belt, cylinder wheel contact on the continuous belt, pitch-line drive, bearing drag; "
+        f"--elements 114 or more for turning to 1 %: docs/modelling.md); --set applies on top of it"))
     overrides: tuple[str, ...] = ()
-    terrain: str | None = None
-    inputs: str | None = None
-    duration: float | None = None
-    elements: int = DEFAULT_ELEMENTS_PER_TRACK
-    settle_s: float | None = None
-    step_s: float | None = None
-    newton_tolerance: float | None = None
-    newton_acceleration: int | None = None
-    sprocket_speed_rad_per_s: float | None = None
-    v_m_per_s: float | None = None
-    omega_rad_per_s: float | None = None
-    x_m: float | None = None
-    y_m: float | None = None
-    yaw_deg: float | None = None
-    lead_in_s: float | None = None
-    duration_scale: float | None = None
+    terrain: str | None = option("terrain", help="terrain or soil: a built-in name (data/terrains, data/soils) or a "
+                                                 "path to a terrain or soil TOML")
+    inputs: str | None = option("path", help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
+    duration: float | None = option("float", Range(0.0, MAX_RUN_S, lo_open=True, unit="s"),
+                                    help="simulated time after settling [s]")
+    elements: int = option("int", Range(20, 1000), default=DEFAULT_ELEMENTS_PER_TRACK,
+                           help=f"belt elements per track, {{range}} (default {DEFAULT_ELEMENTS_PER_TRACK})")
+    settle_s: float | None = option("float", Range(0.0, 10.0, unit="s"), help="settling time [s]")
+    step_s: float | None = option("float", SOLVER_RANGES["step_s"], solver="step_s",
+                                  help=f"solver time step {{range}} (default {_SOLVER.step_s:g} s)")
+    newton_tolerance: float | None = option(
+        "float", SOLVER_RANGES["newton_relative_tolerance"], solver="newton_relative_tolerance",
+        help=f"Newton relative tolerance {{range}} (default {_SOLVER.newton_relative_tolerance:g}; 1e-6 makes the "
+             f"drive torque and power independent of the step to 1.5 %, at 40-75 % more CPU: docs/energy.md)")
+    newton_acceleration: int | None = option(
+        "int", SOLVER_RANGES["newton_acceleration_memory"], solver="newton_acceleration_memory", metavar="M",
+        help="Anderson acceleration of the Newton iteration over the last M increments, {range} (default 0: off; "
+             "3 takes 11-16 % less CPU for the same answers: docs/performance.md)")
+    sprocket_speed_rad_per_s: float | None = option(
+        "float", Range(-MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, unit="rad/s"),
+        help=f"straight: both sprockets [rad/s] (default 10; |W| <= {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g})")
+    v_m_per_s: float | None = option(
+        "float", Range(-MAX_ABS_V_M_PER_S, MAX_ABS_V_M_PER_S, unit="m/s"),
+        help=f"step-steer, pivot-turn: commanded forward speed [m/s] (defaults 0.5, 0; |V| <= {MAX_ABS_V_M_PER_S:g})")
+    omega_rad_per_s: float | None = option(
+        "float", Range(-MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_OMEGA_RAD_PER_S, unit="rad/s"),
+        help=f"step-steer, pivot-turn: commanded yaw rate [rad/s] (default 1; |W| <= {MAX_ABS_OMEGA_RAD_PER_S:g})")
+    x_m: float | None = option("float", Range(-1e4, 1e4, unit="m"),
+                               help="initial world x of the vehicle [m] (default 0; fig*: the paper's)")
+    y_m: float | None = option("float", Range(-1e4, 1e4, unit="m"),
+                               help="initial world y of the vehicle [m] (default 0; fig*: the paper's)")
+    yaw_deg: float | None = option("float", Range(-360.0, 360.0, unit="deg"),
+                                   help="initial heading [deg] (default 0; fig*: the paper's)")
+    lead_in_s: float | None = option("float", Range(0.0, MAX_RUN_S, unit="s"),
+                                     help="fig*: standstill before the first command [s] (default: the paper's, 3-4.6 s)")
+    duration_scale: float | None = option("float", Range(0.0, 10.0, lo_open=True),
+                                          help="fig*: factor on the study's duration after its first command "
+                                               "(default 1 = the paper's)")
     soil_memory: bool = True
-    terrain_state: str | None = None
-    memory_cell_m: float | None = None
-    memory_extent_m: float | None = None
-    pass_gap_s: float | None = None
+    terrain_state: str | None = option("path", metavar="RESULT.h5",
+                                       help="soil with memory: start on the ruts a run left (its result file)")
+    memory_cell_m: float | None = option("float", Range(0.002, 0.5, unit="m"),
+                                         help=f"soil with memory: node spacing of its grid [m] (default {_MEMORY.cell_m:g})")
+    memory_extent_m: float | None = option(
+        "float", Range(0.5, 2000.0, unit="m"),
+        help=f"soil with memory: side of its square grid around the start [m] (default {_MEMORY.extent_m:g})")
+    pass_gap_s: float | None = option(
+        "float", Range(0.0, 3600.0, unit="s"),
+        help=f"soil with memory: time without load that starts a new pass over a node [s] (default {_MEMORY.pass_gap_s:g})")
     terrain_snapshots_s: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
@@ -216,10 +238,9 @@ class RunOptions:
         return with_soil_values(load_terrain(self.terrain or default or DEFAULT_TERRAIN), self.soil_values())
 
     def solver(self) -> SolverSettings:
-        """Solver settings: the defaults, with the profile's (``[solver]`` of its file) and
-        ``step_s``, ``newton_tolerance`` and ``newton_acceleration`` if given."""
-        given = {"step_s": self.step_s, "newton_relative_tolerance": self.newton_tolerance,
-                 "newton_acceleration_memory": self.newton_acceleration}
+        """Solver settings: the defaults, with the profile's (``[solver]`` of its file) and the
+        options that name a solver field (``step_s``, ``newton_tolerance``, ...) where given."""
+        given = {spec.solver: getattr(self, name) for name, spec in RUN_OPTION_FIELDS.items() if spec.solver}
         return SolverSettings(**{**load_profile(self.profile).solver,
                                  **{k: v for k, v in given.items() if v is not None}})
 
@@ -235,6 +256,14 @@ class RunOptions:
         return Pose(x_m=default.x_m if self.x_m is None else self.x_m,
                     y_m=default.y_m if self.y_m is None else self.y_m,
                     yaw_rad=default.yaw_rad if self.yaw_deg is None else math.radians(self.yaw_deg))
+
+
+#: The run options by field name of :class:`RunOptions`, each declared once there (``option``):
+#: ``bunker-exudyn run`` parses with them, a sweep's ``[base]``/``[[vary]]`` options are checked
+#: against them. The limits: a run lasts at most MAX_RUN_S; N >= 20 elements close the belt around
+#: the wheels; the command limits are those of the recorded-input reader.
+RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
+    f.name: f.metadata["option"] for f in dataclasses.fields(RunOptions) if "option" in f.metadata}
 
 
 def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProfile, duration_s: float,
