@@ -64,8 +64,11 @@ class OptionField:
         return checked_number(value, self.allowed, integer=self.kind == "int")
 
     def help_text(self) -> str:
-        """The help text with the range in place of ``{range}``."""
-        return self.help.replace("{range}", self.allowed.text())
+        """The help text with the range in place of ``{range}`` (a number's range is appended
+        where the text does not place it)."""
+        if "{range}" in self.help or self.kind not in ("float", "int"):
+            return self.help.replace("{range}", self.allowed.text())
+        return f"{self.help}; allowed {self.allowed.text()}"
 
 
 def option(kind: str, allowed: Range = Range(), default: Any = None, **declaration: Any):
