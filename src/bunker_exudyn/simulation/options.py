@@ -163,6 +163,9 @@ class RunOptions:
         "int", SOLVER_RANGES["newton_acceleration_memory"], solver="newton_acceleration_memory", metavar="M",
         help="Anderson acceleration of the Newton iteration over the last M increments, {range} (default 0: off; "
              "3 takes 11-16 % less CPU for the same answers: docs/performance.md)")
+    record_interval_s: float | None = option("float", SOLVER_RANGES["record_interval_s"], solver="record_interval_s",
+                                             help=f"interval of the recorded samples {{range}} (default "
+                                                  f"{_SOLVER.record_interval_s:g} s)")
     sprocket_speed_rad_per_s: float | None = option(
         "float", Range(-MAX_ABS_SPROCKET_SPEED_RAD_PER_S, MAX_ABS_SPROCKET_SPEED_RAD_PER_S, unit="rad/s"),
         help=f"straight: both sprockets [rad/s] (default 10; |W| <= {MAX_ABS_SPROCKET_SPEED_RAD_PER_S:g})")
