@@ -56,7 +56,8 @@ from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stepping import ImuNoise, Observation, Simulation
-from bunker_exudyn.studies.tracking import Path2D, PurePursuit, builtin_path, default_time_limit_s, draw_path_view
+from bunker_exudyn.simulation.controllers import Path2D, PurePursuit
+from bunker_exudyn.studies.tracking import builtin_path, default_time_limit_s, draw_path_view
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 #: Registered environment ids.

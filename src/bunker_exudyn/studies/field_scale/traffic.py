@@ -256,7 +256,8 @@ def drive_with_reduced_model(paths: list[Path2], reduced: str | Path, speed_m_pe
     not reach a path's end."""
     from bunker_exudyn.model.reduced import ReducedParametersError, load_reduced_parameters
     from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
-    from bunker_exudyn.studies.tracking import Path2D, PurePursuit, track_path
+    from bunker_exudyn.simulation.controllers import Path2D, PurePursuit
+    from bunker_exudyn.studies.tracking import track_path
     try:
         params = load_reduced_parameters(reduced)
     except ReducedParametersError as exc:
