@@ -34,7 +34,7 @@ height_m = 0.0
 
 def creep(terrain: str, profile: str, seconds: float, overrides: tuple[str, ...]) -> str:
     """One parked run: its line of the table."""
-    options = RunOptions(profile=profile, terrain=terrain, duration=seconds, overrides=overrides)
+    options = RunOptions(profile=profile, terrain=terrain, duration_s=seconds, overrides=overrides)
     study = make_study("rest", options)
     cpu = time.process_time()
     r = study.run()

@@ -32,7 +32,7 @@ CASES = {
 
 def measure(terrain: str, tolerance: float | None, duration_s: float, profile: str, cache: SettleCache) -> dict:
     """One case: settle into ``cache``, then time the run that restores the settled state."""
-    options = RunOptions(terrain=terrain, duration=duration_s, newton_tolerance=tolerance, profile=profile)
+    options = RunOptions(terrain=terrain, duration_s=duration_s, newton_tolerance=tolerance, profile=profile)
     t0, c0 = time.perf_counter(), time.process_time()
     make_study("step-steer", options).run(settle_cache=cache)  # settles (or restores) and runs
     first_wall, first_cpu = time.perf_counter() - t0, time.process_time() - c0

@@ -15,7 +15,7 @@ Substitutions, so that the tier costs about a minute instead of hours:
   ``--settle-s 0.05`` and ``--quiet``; a full-model ``run tracking`` so cut ends before the path's
   end, which it reports with exit code 1 ("path end not reached"): that is its success here; the
   reduced model's tracking run drives its whole path (about a second);
-* ``sweep SPEC``: a copy of the specification with ``duration = 0.1`` and ``settle_s = 0.05`` in
+* ``sweep SPEC``: a copy of the specification with ``duration_s = 0.1`` and ``settle_s = 0.05`` in
   its ``[base]``, each ``values`` list cut to its first value (one point, the same machinery:
   ledger, tables, metrics), and ``--workers 0`` (in process);
 * the worked-example files of docs/formats.md (``my_field.toml``, ``my_clay.toml``, ...) are
@@ -104,7 +104,7 @@ def substituted(argv: list[str], workspace: Path) -> list[str]:
         spec = workspace / argv[1]
         text = spec.read_text(encoding="utf-8")
         base = tomllib.loads(text)["base"]
-        short = re.sub(r"(?m)^duration = .*$", f"duration = {SHORT_S:g}", text)
+        short = re.sub(r"(?m)^duration_s = .*$", f"duration_s = {SHORT_S:g}", text)
         # one level per varied quantity: a sweep of one point runs the same machinery
         short = re.sub(r"(?m)^values = \[([^,\]]+)(,[^\]]*)?\]", r"values = [\1]", short)
         if "settle_s" not in base:

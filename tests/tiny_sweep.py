@@ -10,5 +10,5 @@ def tiny_rest_sweep(path: str, values: Sequence[float], metrics: Sequence[str] =
     """A sweep specification (TOML text) of ``study`` varying ``path`` (a vehicle parameter or a
     run option) over ``values``."""
     listed = ", ".join(f'"{m}"' for m in metrics)
-    return (f"schema_version = 1\nmetrics = [{listed}]\n[base]\nstudy = \"{study}\"\nduration = 0.02\n"
+    return (f"schema_version = 1\nmetrics = [{listed}]\n[base]\nstudy = \"{study}\"\nduration_s = 0.02\n"
             f"settle_s = 0.02\nelements = 40\n[[vary]]\npath = \"{path}\"\nvalues = [{', '.join(map(repr, values))}]\n")

@@ -12,7 +12,7 @@ The face at the root (``import bunker_exudyn as bx``), each name imported when f
 * running: ``bx.Simulation`` (the stepping API; ``bx.Simulation.create(terrain=..., ...)``),
   ``bx.ImuNoise``, ``bx.make_study(name, bx.RunOptions(...))`` and ``bx.STUDY_NAMES`` (the
   named studies), the experiments themselves (``bx.EXPERIMENTS`` by name, and
-  ``bx.StepSteer(v_m_per_s=0.3).study(bx.RunOptions(duration=3.0))``, ``bx.Straight``,
+  ``bx.StepSteer(v_m_per_s=0.3).study(bx.RunOptions(duration_s=3.0))``, ``bx.Straight``,
   ``bx.Rest``), ``bx.Study`` with ``bx.straight_inputs``, ``bx.SolverSettings``,
   ``bx.RunControl`` (progress, wall-time limit, checkpoints, settle cache, stop of a run),
   ``bx.SettleCache``; what a run writes: ``bx.summarise(study, result)`` and

@@ -23,7 +23,7 @@ def test_one_table_names_every_study_and_each_builds_its_own():
     assert STUDY_NAMES == ("rest", "straight", "step-steer", "pivot-turn", "identification", *validation.CASE_NAMES)
     assert set(EXPERIMENTS) == set(STUDY_NAMES)
     for name in STUDY_NAMES:
-        study = make_study(name, RunOptions(duration=0.5))
+        study = make_study(name, RunOptions(duration_s=0.5))
         assert study.name == name and study.duration_s == 0.5
     assert EXPERIMENTS["identification"] is identification.IDENTIFICATION
     assert EXPERIMENTS["fig20"] is validation.VALIDATION_CASES["fig20"]
@@ -36,7 +36,7 @@ def test_manoeuvres_command_what_they_say():
     values (the options win), with the defaults the CLI documents."""
     _same_inputs(make_study("rest").inputs, rest_inputs(1.0))
     _same_inputs(make_study("straight").inputs, straight_inputs(10.0, 5.0, start_s=0.2))
-    _same_inputs(make_study("straight", RunOptions(sprocket_speed_rad_per_s=4.0, duration=2.0)).inputs,
+    _same_inputs(make_study("straight", RunOptions(sprocket_speed_rad_per_s=4.0, duration_s=2.0)).inputs,
                  straight_inputs(4.0, 2.0, start_s=0.2))
     _same_inputs(make_study("step-steer").inputs, step_steer_inputs(0.5, 1.0, 10.0, start_s=1.0))
     _same_inputs(make_study("pivot-turn").inputs, step_steer_inputs(0.0, 1.0, 10.0, start_s=1.0))
@@ -45,7 +45,7 @@ def test_manoeuvres_command_what_they_say():
     assert make_study("pivot-turn").description == "pivot-turn, commanded V = 0 m/s and omega = 1 rad/s at t = 1 s"
     # an experiment object of one's own, without a name in the table
     mine = StepSteer(name="slow-turn", v_m_per_s=0.2, omega_rad_per_s=0.4, start_s=0.5)
-    study = mine.study(RunOptions(duration=3.0))
+    study = mine.study(RunOptions(duration_s=3.0))
     assert study.name == "slow-turn"
     _same_inputs(study.inputs, step_steer_inputs(0.2, 0.4, 3.0, start_s=0.5))
     assert set(MANOEUVRES) == {"rest", "straight", "step-steer", "pivot-turn"}
@@ -68,4 +68,4 @@ def test_paper_timeline_options_are_refused_by_manoeuvres():
 def test_the_experiments_are_on_the_packages_face():
     assert bx.EXPERIMENTS is EXPERIMENTS
     assert bx.StepSteer is StepSteer and bx.Straight is Straight and bx.Rest is Rest
-    assert bx.StepSteer(v_m_per_s=0.3).study(bx.RunOptions(duration=1.0)).duration_s == 1.0
+    assert bx.StepSteer(v_m_per_s=0.3).study(bx.RunOptions(duration_s=1.0)).duration_s == 1.0

@@ -430,7 +430,7 @@ def test_a_result_gives_back_the_parameters_of_its_profile():
 def test_sweeps_take_the_profile_in_base_and_as_a_variable(tmp_path):
     from bunker_exudyn.studies import sweep
     from bunker_exudyn.studies.sweep.runner import build_point_study
-    text = ('schema_version = 1\nmetrics = ["steady_yaw_rate"]\n[base]\nstudy = "straight"\nduration = 0.5\n'
+    text = ('schema_version = 1\nmetrics = ["steady_yaw_rate"]\n[base]\nstudy = "straight"\nduration_s = 0.5\n'
             'profile = "physical"\n[sampling]\nmethod = "grid"\n[[vary]]\npath = "belt.bushing_loss_factor"\n'
             'values = [0.05, 0.2]\n')
     spec = sweep.load_spec(_write(tmp_path / "a.toml", text))

@@ -20,7 +20,7 @@ def test_run_control_is_one_declaration_on_the_face():
 
 
 def test_a_keyword_that_is_no_control_field_is_refused_before_the_build():
-    study = make_study("rest", RunOptions(duration=0.1))
+    study = make_study("rest", RunOptions(duration_s=0.1))
     with pytest.raises(TypeError, match="max_wall"):
         study.run(max_wall=10.0)
 
@@ -36,7 +36,7 @@ def test_any_run_option_reaches_the_stepping_api_and_sweeps(monkeypatch):
     built = {}
     monkeypatch.setattr(Simulation, "__init__", lambda self, study, *args, **kwargs: built.update(study=study))
     Simulation.create(options=RunOptions(newton_acceleration=3, elements=40, terrain="sandy_loam_paper",
-                                         duration=5.0))
+                                         duration_s=5.0))
     study = built["study"]
     assert study.solver.newton_acceleration_memory == 3 and study.elements_per_track == 40
     assert study.terrain.soil.name == "sandy_loam_paper" and study.name == "closed-loop"

@@ -22,7 +22,7 @@ def _run_action(flag: str):
 @pytest.mark.parametrize("name", list(RUN_OPTION_FIELDS))
 def test_every_declared_option_is_a_flag_a_sweep_option_and_checked_alike(name):
     spec = RUN_OPTION_FIELDS[name]
-    flag = "--" + name.replace("_", "-")
+    flag = spec.flag or "--" + name.replace("_", "-")
     action = _run_action(flag)
     assert action.dest == name and action.default == {f.name: f.default for f in dataclasses.fields(RunOptions)}[name]
     assert STUDY_OPTIONS[name] is spec

@@ -31,7 +31,7 @@ schema_version = 1
 metrics = ["steady_yaw_rate", "slip_left"]
 [base]
 study = "straight"
-duration = 1.0
+duration_s = 1.0
 elements = 40
 [sampling]
 method = "grid"
@@ -67,7 +67,7 @@ def test_valid_spec_generates_the_full_grid(tmp_path):
     assert len(spec.points) == 6
     assert spec.points[0] == {"belt.grouser_height_m": 0.010, "soil.k_phi_N_per_m_n2": 1.0e6}
     assert spec.points[1]["soil.k_phi_N_per_m_n2"] == 1.5e6  # the last [[vary]] varies fastest
-    assert spec.base == {"study": "straight", "duration": 1.0, "elements": 40}
+    assert spec.base == {"study": "straight", "duration_s": 1.0, "elements": 40}
     assert [m.column for m in spec.metrics] == ["steady_yaw_rate_rad_per_s", "slip_left"]
     assert len(spec.sha256) == 64 and spec.sha256 == sweep.load_spec(_spec_file(tmp_path, VALID + "# comment")).sha256
 
@@ -94,7 +94,7 @@ def test_valid_spec_generates_the_full_grid(tmp_path):
     (_vary('path = "belt.width_m"\nvalues = [0.1, 0.1]'), "[[vary]] #1 values", "repeated"),
     (_vary('path = "belt.width_m"\nvalues = [0.1]', 'path = "belt.width_m"\nvalues = [0.2]'), "[[vary]] #2 path",
      "already set"),
-    (_vary('path = "duration"\nvalues = [1.0]', base='study = "straight"\nduration = 2.0'), "[[vary]] #1 path",
+    (_vary('path = "duration_s"\nvalues = [1.0]', base='study = "straight"\nduration_s = 2.0'), "[[vary]] #1 path",
      "already set"),
     (_vary('path = "belt.width_m"\nvalues = [0.1]', metrics='["steady_yaw"]'), "metrics",
      "did you mean 'steady_yaw_rate'"),
@@ -109,9 +109,9 @@ def test_valid_spec_generates_the_full_grid(tmp_path):
     (_vary('path = "belt.width_m"\nvalues = [0.1, 0.2]', 'path = "belt.thickness_m"\nvalues = [0.01]', method="zip"),
      "vary", "same number of levels"),
     (_vary('path = "belt.width_m"\nvalues = [0.1]', base='study = "straight"\ndurration = 1.0'), "[base] durration",
-     "did you mean 'duration'"),
+     "did you mean 'duration_s'"),
     (_vary('path = "belt.width_m"\nvalues = [0.1]', base='study = "drift"'), "[base] study", "must be one of"),
-    (_vary('path = "belt.width_m"\nvalues = [0.1]', base='study = "rest"\nduration = -1.0'), "[base] duration",
+    (_vary('path = "belt.width_m"\nvalues = [0.1]', base='study = "rest"\nduration_s = -1.0'), "[base] duration_s",
      "(0, 3600]"),
     (_vary('path = "belt.width_m"\nvalues = [0.1]', base='study = "rest"\nparams = "missing.toml"'), "[base] params",
      "missing.toml"),
@@ -163,7 +163,7 @@ def test_builtin_specs_load_by_name_from_anywhere(given, tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("option, flag, values", [
-    ("duration", "--duration", [0.0, 1e-9, 3600.0, 3600.1]),
+    ("duration_s", "--duration", [0.0, 1e-9, 3600.0, 3600.1]),
     ("elements", "--elements", [19, 20, 1000, 1001]),
     ("step_s", "--step-s", [0.0, 1e-6, 0.01, 0.011]),
     ("settle_s", "--settle-s", [-0.001, 0.0, 10.0, 10.1]),
@@ -253,12 +253,12 @@ def test_integer_and_categorical_samples():
 # --------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def straight_study():
-    return sweep.build_point_study({"study": "straight", "duration": 1.0, "elements": 40}, {})
+    return sweep.build_point_study({"study": "straight", "duration_s": 1.0, "elements": 40}, {})
 
 
 def test_build_point_study_applies_every_kind_of_override():
     study = sweep.build_point_study(
-        {"study": "step-steer", "terrain": "sandy_loam_paper", "duration": 2.0},
+        {"study": "step-steer", "terrain": "sandy_loam_paper", "duration_s": 2.0},
         {"belt.grouser_height_m": 0.02, "chassis.centre_of_mass_m[0]": 0.1, "soil.k_phi_N_per_m_n2": 2e6,
          "elements": 60, "pretension_N": 1500.0, "v_m_per_s": 0.3})
     assert study.params.belt.grouser_height_m == 0.02

@@ -118,7 +118,7 @@ def test_pose_overrides(params):
 
 
 def test_overrides_terrain_duration_elements():
-    study = make_study("fig20", _args(terrain="linoleum", duration=2.0, elements=40, settle_s=0.2, step_s=5e-4))
+    study = make_study("fig20", _args(terrain="linoleum", duration_s=2.0, elements=40, settle_s=0.2, step_s=5e-4))
     assert study.terrain.name == "flat linoleum"
     assert (study.duration_s, study.elements_per_track, study.settle_s, study.solver.step_s) == (2.0, 40, 0.2, 5e-4)
 

@@ -92,10 +92,10 @@ def add_run_options(parser: argparse.ArgumentParser, names: tuple[str, ...] | No
     defaults = {f.name: f.default for f in dataclasses.fields(RunOptions)}
     for name in RUN_OPTION_FIELDS if names is None else names:
         spec = RUN_OPTION_FIELDS[name]
-        flag = "--" + name.replace("_", "-")
+        flag = spec.flag or "--" + name.replace("_", "-")
         kind = _text(path_arg(flag)) if spec.kind == "path" else run_option(flag, name)
         text = (help or {}).get(name, spec.help_text()).replace("%", "%%")
-        parser.add_argument(flag, type=kind, default=defaults[name], metavar=spec.metavar, help=text)
+        parser.add_argument(flag, dest=name, type=kind, default=defaults[name], metavar=spec.metavar, help=text)
 
 
 def _text(parse: Callable[[str], Path]) -> Callable[[str], str]:

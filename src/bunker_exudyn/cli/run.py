@@ -96,7 +96,7 @@ def cmd_tracking(args) -> int:
         sim = Simulation(study, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args))
         title = f"tracking {path.name}: full model on {getattr(study.terrain, 'name', args.terrain)}"
     args.out.mkdir(parents=True, exist_ok=True)
-    limit = args.duration if args.duration is not None else tracking.default_time_limit_s(path, speed)
+    limit = args.duration_s if args.duration_s is not None else tracking.default_time_limit_s(path, speed)
     progress = progress_printer(limit, args.quiet)
     with stop_on_signals() as stop:
         try:

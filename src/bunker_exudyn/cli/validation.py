@@ -25,8 +25,8 @@ def add_parser(sub) -> None:
     v.add_argument("--out", required=True, type=path_arg("--out"), help="output directory")
     v.add_argument("--duration-scale", type=number_in_range("--duration-scale", 0.0, 10.0), default=1.0,
                    help="factor on each study's duration after its first command (default 1 = the paper's)")
-    add_run_options(v, ("duration", "elements", "lead_in_s", "settle_s", "profile"), help={
-        "duration": "one duration for every study [s] (smoke runs; overrides --duration-scale)",
+    add_run_options(v, ("duration_s", "elements", "lead_in_s", "settle_s", "profile"), help={
+        "duration_s": "one duration for every study [s] (smoke runs; overrides --duration-scale)",
         "lead_in_s": "standstill before the first command [s] (default: the paper's, 3-4.6 s)",
         "profile": f"model profile of every study, one of {', '.join(MODEL_PROFILES)} (default {DEFAULT_PROFILE}; "
                    f"docs/modelling.md)"})
@@ -63,7 +63,7 @@ def cmd_validate(args) -> int:
     with stop_on_signals() as stop:
         try:
             report, summaries = run_validation(
-                args.out, duration_scale=args.duration_scale, duration_s=args.duration, elements=args.elements,
+                args.out, duration_scale=args.duration_scale, duration_s=args.duration_s, elements=args.elements,
                 lead_in_s=args.lead_in_s, settle_s=args.settle_s, profile=args.profile, inputs_dir=args.inputs_dir,
                 reference_dir=args.reference_dir, max_wall_s=args.max_wall_s, settle_cache=settle_cache(args),
                 progress_factory=progress_factory,

@@ -23,6 +23,7 @@ from typing import Callable
 import numpy as np
 
 from bunker_exudyn.params.terrain import TerrainError
+from bunker_exudyn.schema import check_input_file
 
 GIS_EXTRA = "pip install 'bunker-exudyn[gis]'"
 
@@ -65,12 +66,26 @@ def utm_crs_of(longitude_deg: float, latitude_deg: float) -> str:
     return f"EPSG:{(32600 if latitude_deg >= 0.0 else 32700) + zone}"
 
 
+#: Largest raster file read (a DEM or a map of a field: 64 GiB). [B]
+MAX_RASTER_BYTES = 64 * 2 ** 30
+
+
+def check_raster_file(path: str | Path, error: Callable[[str], Exception], what: str) -> None:
+    """Refuse, before GDAL opens it, a raster path that is missing or no regular file (a pipe
+    would block the reader): ``error("<what> <path>: <reason>")``."""
+    try:
+        check_input_file(path, MAX_RASTER_BYTES)
+    except OSError as exc:
+        raise error(f"{what} {path}: {exc.strerror or exc}") from None
+
+
 def read_dem(path: Path, origin: str, origin_en: tuple[float, float] | None = None
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Georeference]:
     """Node axes x (nx), y (ny), increasing, heights (ny, nx) [m] of the local frame, and the
     :class:`Georeference`; TerrainError (one line naming ``origin``) for a file rasterio cannot
     read, a rotated raster, nodata inside it or a CRS without a metric projection."""
     rasterio = import_rasterio(TerrainError, f"{origin}: key 'heights': reading a GeoTIFF")
+    check_raster_file(path, TerrainError, f"{origin}: key 'heights':")
     try:
         with rasterio.open(path) as src:
             if src.crs is None:

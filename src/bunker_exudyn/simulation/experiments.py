@@ -43,7 +43,7 @@ def recorded_timeline(options: RunOptions) -> Timeline | None:
     if options.inputs is None:
         return None
     inputs = SprocketSpeedProfile.load(options.inputs)
-    return Timeline(inputs, options.duration or float(inputs.end_s), f"recorded sprocket speeds from {options.inputs}")
+    return Timeline(inputs, options.duration_s or float(inputs.end_s), f"recorded sprocket speeds from {options.inputs}")
 
 
 @dataclass(frozen=True)
@@ -87,7 +87,7 @@ class Rest(Manoeuvre):
     description: str = "standing still on flat ground"
 
     def own_timeline(self, options: RunOptions) -> Timeline:
-        duration = options.duration or self.duration_s
+        duration = options.duration_s or self.duration_s
         return Timeline(rest_inputs(duration), duration, self.description)
 
 
@@ -102,7 +102,7 @@ class Straight(Manoeuvre):
 
     def own_timeline(self, options: RunOptions) -> Timeline:
         w = self.sprocket_speed_rad_per_s if options.sprocket_speed_rad_per_s is None else options.sprocket_speed_rad_per_s
-        duration = options.duration or self.duration_s
+        duration = options.duration_s or self.duration_s
         return Timeline(straight_inputs(w, duration, start_s=self.start_s), duration,
                         f"straight driving, both sprockets at {w:g} rad/s")
 
@@ -121,7 +121,7 @@ class StepSteer(Manoeuvre):
     def own_timeline(self, options: RunOptions) -> Timeline:
         v = self.v_m_per_s if options.v_m_per_s is None else options.v_m_per_s
         om = self.omega_rad_per_s if options.omega_rad_per_s is None else options.omega_rad_per_s
-        duration = options.duration or self.duration_s
+        duration = options.duration_s or self.duration_s
         return Timeline(step_steer_inputs(v, om, duration, start_s=self.start_s), duration,
                         f"{self.name}, commanded V = {v:g} m/s and omega = {om:g} rad/s at t = {self.start_s:g} s")
 

@@ -38,7 +38,8 @@ class OptionField:
     """One run option: its kind and allowed range (a :class:`~bunker_exudyn.schema.Range`, unit
     included). ``kind`` is ``float``, ``int``, ``path`` (a file), ``terrain`` (a built-in name
     or a file) or ``choice`` (one of ``choices``). ``help`` is the command line's help text
-    (``{range}`` stands for the range), ``metavar`` its value's name there; ``solver`` names the
+    (``{range}`` stands for the range), ``metavar`` its value's name there and ``flag`` its flag
+    where that is not ``--`` and the name with dashes; ``solver`` names the
     :class:`~bunker_exudyn.simulation.solver.SolverSettings` field the option sets."""
 
     kind: str
@@ -47,6 +48,7 @@ class OptionField:
     help: str = ""
     metavar: str | None = None
     solver: str | None = None
+    flag: str | None = None
 
     def check(self, value: Any) -> Any:
         """``value`` as the option's type; ValueError (one line) if it is outside the range."""
@@ -104,8 +106,8 @@ class RunOptions:
         Built-in terrain or soil name, or a TOML path (default: the study's, else linoleum).
     inputs : str or None
         Recorded sprocket speeds (.mat or .csv); wins over the study's own command.
-    duration : float or None
-        Simulated time after settling. [s]
+    duration_s : float or None
+        Simulated time after settling (``--duration``). [s]
     elements : int
         Belt elements per track. [-]
     settle_s, step_s : float or None
@@ -148,8 +150,8 @@ class RunOptions:
     terrain: str | None = option("terrain", help="terrain or soil: a built-in name (data/terrains, data/soils) or a "
                                                  "path to a terrain or soil TOML")
     inputs: str | None = option("path", help="recorded sprocket speeds (.mat with t/speed0/speed1, or .csv)")
-    duration: float | None = option("float", Range(0.0, MAX_RUN_S, lo_open=True, unit="s"),
-                                    help="simulated time after settling [s]")
+    duration_s: float | None = option("float", Range(0.0, MAX_RUN_S, lo_open=True, unit="s"), flag="--duration",
+                                      help="simulated time after settling [s]")
     elements: int = option("int", Range(20, 1000), default=DEFAULT_ELEMENTS_PER_TRACK,
                            help=f"belt elements per track, {{range}} (default {DEFAULT_ELEMENTS_PER_TRACK})")
     settle_s: float | None = option("float", Range(0.0, 10.0, unit="s"), help="settling time [s]")

@@ -389,7 +389,7 @@ class Simulation(SteppingSimulation):
                                  profile=RUN_OPTION_FIELDS["profile"].check(profile), overrides=tuple(overrides or ()),
                                  x_m=x_m, y_m=y_m, yaw_deg=yaw_deg, settle_s=settle_s, step_s=step_s,
                                  newton_tolerance=newton_tolerance)
-        options = replace(options, inputs=None, duration=1.0)
+        options = replace(options, inputs=None, duration_s=1.0)
         study = replace(Rest(name="closed-loop", description="controller in the loop").study(options),
                         record_element_fields=record_element_fields)
         return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)

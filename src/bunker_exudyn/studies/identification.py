@@ -276,7 +276,7 @@ class IdentificationRun(Manoeuvre):
     name: str = "identification"
 
     def own_timeline(self, options: RunOptions) -> Timeline:
-        return Timeline(identification_profile(), options.duration or IDENTIFICATION_DURATION_S,
+        return Timeline(identification_profile(), options.duration_s or IDENTIFICATION_DURATION_S,
                         "identification manoeuvre of the reduced model (command steps, studies/identification.py)")
 
 

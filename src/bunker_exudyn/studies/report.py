@@ -203,7 +203,7 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
     plan = []
     for name, case in validation.VALIDATION_CASES.items():
         recorded = Path(inputs_dir) / case.recorded_file if inputs_dir and case.recorded_file else None
-        options = RunOptions(elements=elements, duration_scale=duration_scale, duration=duration_s,
+        options = RunOptions(elements=elements, duration_scale=duration_scale, duration_s=duration_s,
                              lead_in_s=lead_in_s, settle_s=settle_s, profile=profile,
                              inputs=str(recorded) if recorded and recorded.is_file() else None)
         ref_path = Path(reference_dir) / f"{name}.csv" if reference_dir else None

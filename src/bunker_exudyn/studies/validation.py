@@ -273,7 +273,7 @@ def case_inputs(case: ValidationCase, options: RunOptions) -> tuple[SprocketSpee
     tuple
         (profile, duration [s], description).
     """
-    duration = options.duration
+    duration = options.duration_s
     scale = options.duration_scale or 1.0
     head = f"{case.title} (paper {case.paper_ref})"
     inputs_path = options.inputs

@@ -18,6 +18,7 @@ loaded are nodata (:data:`NODATA`). Rows run north to south, as GIS rasters do.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,6 +73,8 @@ class Placement:
     def checked_crs(self):
         """The rasterio CRS, or GeoError: not a CRS, or one not in metres (a geographic CRS)."""
         rasterio = _rasterio()
+        if os.path.exists(self.crs) and not os.path.isfile(self.crs):  # GDAL would read it (a pipe blocks)
+            raise GeoError(f"--crs {self.crs}: not a coordinate reference system (a device, pipe or folder)")
         try:
             crs = rasterio.crs.CRS.from_user_input(self.crs)
         except rasterio.errors.CRSError as exc:

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.safe_files import save_figure, write_text_atomic
-from bunker_exudyn.params.dem import Georeference, import_rasterio, read_dem
+from bunker_exudyn.params.dem import Georeference, check_raster_file, import_rasterio, read_dem
 from bunker_exudyn.params.field_soils import SoilClassTable
 from bunker_exudyn.physics.laws import bekker_modulus
 from bunker_exudyn.physics.soil_compression import bulk_density_kg_per_m3
@@ -106,6 +106,7 @@ def raster_on_grid(path: str | Path, grid: FieldGrid, georef: Georeference, what
     """Band 1 of a raster put on the field grid (rows at increasing y), NaN where it has no
     data; nearest neighbour (class codes) or bilinear."""
     rasterio = import_rasterio(FieldError, f"{what} {path}")
+    check_raster_file(path, FieldError, what)
     try:
         with rasterio.open(path) as src:
             if src.crs is None:

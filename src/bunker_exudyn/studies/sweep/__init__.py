@@ -17,7 +17,7 @@ Specification (``schema_version = 1``; the user's page with a worked example: do
 
     [base]                     # the study and its overrides, names as in `bunker-exudyn run`
     study = "step-steer"       # rest | straight | step-steer | pivot-turn
-    duration = 3.0             # [s]; also: elements, settle_s, step_s, newton_tolerance, newton_acceleration, terrain,
+    duration_s = 3.0           # [s]; also: elements, settle_s, step_s, newton_tolerance, newton_acceleration, terrain,
     terrain = "sandy_loam_paper"  #   params, inputs, v_m_per_s, omega_rad_per_s, sprocket_speed_rad_per_s,
                                #   x_m, y_m, yaw_deg, max_wall_s (per point), and the Study field
                                #   pretension_N (belt pretension) [N]
@@ -48,7 +48,7 @@ Specification (``schema_version = 1``; the user's page with a worked example: do
   ``chassis.centre_of_mass_m[0]`` (authors' frame, x forward);
 * ``soil.<field>``: a numeric field of the terrain's soil (:class:`~bunker_exudyn.params.soils.Soil`, e.g.
   ``soil.k_phi_N_per_m_n2``, ``soil.cohesion_Pa``); on a gridded terrain every soil of it;
-* a study option of ``[base]`` (``terrain``, ``elements``, ``duration``, ``v_m_per_s``, ...,
+* a study option of ``[base]`` (``terrain``, ``elements``, ``duration_s``, ``v_m_per_s``, ...,
   ``pretension_N``); text options (``terrain``, ``params``, ``inputs``) take ``values`` only.
 
 Integer quantities (``elements``, ``belt.grouser_count``) are rounded: grid levels to the
