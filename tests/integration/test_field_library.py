@@ -1,6 +1,7 @@
-"""The footprint library from the full model (issue 33): ``field library`` on a Dask cluster (one
-worker process) computes an entry from a short step steer on the plastic sandy loam, and
-``field assess --build-missing`` uses it without computing it again."""
+"""The footprint library from the full model (issue 33): ``field library`` computes an entry from
+a short step steer on the plastic sandy loam, and ``field assess --build-missing`` uses it without
+computing it again. The same on a Dask cluster (one worker process, which compiles the kernels
+afresh: about a minute more) is in the ``slow`` tier."""
 from __future__ import annotations
 
 import json
@@ -20,12 +21,21 @@ SOIL = "sandy_loam_paper_plastic"
 WEIGHT_N = 180.0 * 9.81
 
 
+def test_library_then_assess_with_build_missing(tmp_path):
+    _library_then_assess(tmp_path, [])
+
+
+@pytest.mark.slow
 def test_library_on_dask_then_assess_with_build_missing(tmp_path):
-    library = tmp_path / "library"
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0",
                                   silence_logs=logging.ERROR) as cluster:
-        code = main(["field", "library", "--soil", SOIL, "--speeds-m-per-s", "0.5", "--duration-s", "2",
-                     "--scheduler", cluster.scheduler_address, "--out", str(library)])
+        _library_then_assess(tmp_path, ["--scheduler", cluster.scheduler_address])
+
+
+def _library_then_assess(tmp_path, scheduler: list[str]) -> None:
+    library = tmp_path / "library"
+    code = main(["field", "library", "--soil", SOIL, "--speeds-m-per-s", "0.5", "--duration-s", "2", *scheduler,
+                 "--out", str(library)])
     assert code == 0
     [path] = library.glob("*.h5")
     assert path.name == FootprintSpec(SOIL, 0.5, 0.0).file_name
