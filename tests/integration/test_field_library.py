@@ -1,7 +1,8 @@
 """The footprint library from the full model (issue 33): ``field library`` computes an entry from
 a short step steer on the plastic sandy loam, and ``field assess --build-missing`` uses it without
-computing it again. The same on a Dask cluster (one worker process, which compiles the kernels
-afresh: about a minute more) is in the ``slow`` tier."""
+computing it again (N = 40 elements: a coarse belt keeps the run short). The same on a Dask
+cluster (one worker process, which compiles the kernels afresh: about a minute more) is in the
+``slow`` tier."""
 from __future__ import annotations
 
 import json
@@ -34,11 +35,11 @@ def test_library_on_dask_then_assess_with_build_missing(tmp_path):
 
 def _library_then_assess(tmp_path, scheduler: list[str]) -> None:
     library = tmp_path / "library"
-    code = main(["field", "library", "--soil", SOIL, "--speeds-m-per-s", "0.5", "--duration-s", "2", *scheduler,
+    code = main(["field", "library", "--soil", SOIL, "--speeds-m-per-s", "0.5", "--duration-s", "2", "--elements", "40", *scheduler,
                  "--out", str(library)])
     assert code == 0
     [path] = library.glob("*.h5")
-    assert path.name == FootprintSpec(SOIL, 0.5, 0.0).file_name
+    assert path.name == FootprintSpec(SOIL, 0.5, 0.0, elements=40).file_name
     fp = Footprint.load(path)
     # the window [1, 2] s holds the start: the mean ground reaction is the weight within 3 %
     # (pitch and heave while it accelerates), the tracks are 0.8-0.9 m long, the robot moves
@@ -55,8 +56,8 @@ def _library_then_assess(tmp_path, scheduler: list[str]) -> None:
         f"{0.2 * k:.1f},{600000.0 - 3.0 + 0.1 * k:.2f},5100000.0\n" for k in range(61)))
     out = tmp_path / "field"
     assert main(["field", "assess", "--dem", str(dem), "--soil", SOIL, "--precompression-kPa", "20",
-                 "--traffic", str(log), "--library", str(library), "--build-missing", "--out", str(out)]) == 0
-    assert sorted(library.glob("*.h5")) == [path]  # the log's 0.5 m/s straight is the entry built above
+                 "--traffic", str(log), "--library", str(library), "--build-missing", "--elements", "40", "--out", str(out)]) == 0
+    assert sorted(library.glob("*.h5")) == [path]  # the log's 0.5 m/s straight at N = 40 is the entry built above
     summary = json.loads((out / "field_summary.json").read_text())
     assert summary["library"]["entries_used"] == {path.name: summary["traffic"]["samples"]}
     assert summary["max_permanent_rut_m"] == pytest.approx(fp.max_soil_sinkage_m.max(), rel=0.02)

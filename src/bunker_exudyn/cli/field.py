@@ -81,6 +81,10 @@ def add_parser(sub) -> None:
                         "rates and slopes to 0.25 m/s, 0.25 rad/s and 5 deg; one full-model run each, about 45-100 s)")
     a.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="with --build-missing: compute them on this Dask scheduler's workers")
+    a.add_argument("--profile", default=None, help="with --build-missing: the model profile of the footprints to use "
+                                                   "and build (default authors)")
+    a.add_argument("--elements", type=number_in_range("--elements", 20, 1000, integer=True, closed=True), default=None,
+                   help="with --build-missing: belt elements per track of the footprints, 20 to 1000 (default 80)")
     a.add_argument("--depths-m", nargs="+", default=[0.1, 0.3],
                    type=number_in_range("--depths-m", DEPTH_RANGE.lo, 2.0, closed=True),
                    help="depths of the stress and density layers, 0.01 to 2 [m] (default 0.1 0.3)")
@@ -123,8 +127,9 @@ def _assess(args) -> int:
              else SoilClassTable.load(args.soil_classes))
     if args.build_missing:
         args.library.mkdir(parents=True, exist_ok=True)
-    elif args.scheduler:
-        raise UsageError("--scheduler needs --build-missing (it computes missing footprints)")
+    elif args.scheduler or args.profile or args.elements:
+        raise UsageError("--scheduler, --profile and --elements go with --build-missing (they say how missing "
+                         "footprints are computed)")
     library = FootprintLibrary(tuple(), str(args.library)) if args.build_missing else FootprintLibrary.load(args.library)
     crs, origin_en = dem_frame(args.dem)
     if args.traffic is not None:
@@ -138,7 +143,8 @@ def _assess(args) -> int:
     with _client(args.scheduler) as client:
         assessment = assess_field(args.dem, soils, traffic, library, soil_raster=args.soil_raster,
                                   precompression_raster=args.precompression_raster, depths_m=tuple(args.depths_m),
-                                  on_demand=OnDemand(client=client) if args.build_missing else None)
+                                  on_demand=OnDemand(args.profile or "authors", args.elements or 80, client=client)
+                                  if args.build_missing else None)
     write_field_outputs(assessment, args.out)
     for warning in assessment.summary["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)

@@ -198,7 +198,7 @@ def assess_field(dem: str | Path, soils: SoilClassTable, traffic: list[Path2], l
         if not sel.any():
             continue
         soil_entries, nearest = library.nearest(cls.soil_name, motion.v_m_per_s[sel], motion.omega_rad_per_s[sel],
-                                                slope[sel])
+                                                slope[sel], model=on_demand)
         offset = len(entries)
         entries += soil_entries
         entry[sel] = offset + nearest

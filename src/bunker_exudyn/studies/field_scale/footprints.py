@@ -323,15 +323,18 @@ class FootprintLibrary:
     def soils(self) -> set[str]:
         return {Path(e.spec.soil).stem for e in self.entries}
 
-    def for_soil(self, soil: str) -> list[Footprint]:
-        return [e for e in self.entries if Path(e.spec.soil).stem == Path(soil).stem]
+    def for_soil(self, soil: str, model: OnDemand | None = None) -> list[Footprint]:
+        """The soil's entries (of ``model``'s profile and elements only, when given)."""
+        return [e for e in self.entries if Path(e.spec.soil).stem == Path(soil).stem
+                and (model is None or (e.spec.profile, e.spec.elements) == (model.profile, model.elements))]
 
     def nearest(self, soil: str, v_m_per_s: np.ndarray, omega_rad_per_s: np.ndarray, slope_deg: np.ndarray | None = None,
                 speed_scale_m_per_s: float = 0.25, turn_scale_rad_per_s: float = 0.25,
-                slope_scale_deg: float = 5.0) -> tuple[list[Footprint], np.ndarray]:
-        """The soil's entries and, per motion sample, the index of the nearest one in (measured
-        speed / speed_scale, measured yaw rate / turn_scale, slope / slope_scale) space."""
-        entries = self.for_soil(soil)
+                slope_scale_deg: float = 5.0, model: OnDemand | None = None) -> tuple[list[Footprint], np.ndarray]:
+        """The soil's entries (:meth:`for_soil`) and, per motion sample, the index of the nearest
+        one in (measured speed / speed_scale, measured yaw rate / turn_scale, slope / slope_scale)
+        space."""
+        entries = self.for_soil(soil, model)
         if not entries:
             raise FootprintError(f"footprint library {self.folder}: no entry for soil {soil!r} "
                                  f"(it holds {', '.join(sorted(self.soils()))})")
