@@ -34,8 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
-SOIL = "sandy_loam_paper_plastic"
-E0, N0 = 500000.0, 5000000.0  # the check's origin (studies.field_scale.check.CHECK_ORIGIN_EN)
+from bunker_exudyn.studies.field_scale.check import CHECK_ORIGIN_EN, CHECK_SOIL as SOIL
+
+E0, N0 = CHECK_ORIGIN_EN
 
 
 def check(runs: Path, cell_m: float) -> None:

@@ -60,4 +60,5 @@ def _library_then_assess(tmp_path, scheduler: list[str]) -> None:
     assert sorted(library.glob("*.h5")) == [path]  # the log's 0.5 m/s straight at N = 40 is the entry built above
     summary = json.loads((out / "field_summary.json").read_text())
     assert summary["library"]["entries_used"] == {path.name: summary["traffic"]["samples"]}
+    # the rut is z_u less the unloading line's rebound (p_u / k_0, about 0.5 % of 15 mm): 2 %
     assert summary["max_permanent_rut_m"] == pytest.approx(fp.max_soil_sinkage_m.max(), rel=0.02)

@@ -149,6 +149,7 @@ def test_coverage_plan_passes_and_turns():
         np.round(plan.y_m, 6), [1.0, 3.0, 5.0, 7.0, 9.0])
     assert sorted(set(np.round(plan.y_m[straight], 6))) == [1.0, 3.0, 5.0, 7.0, 9.0]
     assert plan.x_m.min() >= 2.0 - 1.0 - 1e-9 and plan.x_m.max() <= 18.0 + 1.0 + 1e-9
+    # rel 2e-3: the turns are polylines with a point every 0.1 m, 4e-4 short of the arcs
     assert plan.length_m == pytest.approx(5 * 16.0 + 4 * math.pi * 1.0, rel=2e-3)
     assert plan.time_s[-1] == pytest.approx(5 * 16.0 / 1.0 + 4 * math.pi * 1.0 / 0.5, rel=2e-3)
 
@@ -164,6 +165,7 @@ def test_a_coverage_plan_driven_by_the_reduced_model():
     assert np.abs(driven.y_m[on_pass] - np.round((driven.y_m[on_pass] - 1.0) / 2.0) * 2.0 - 1.0).max() < 0.1
     assert driven.time_s[-1] == pytest.approx(plan.length_m / 0.8, rel=0.1) and driven.yaw_rad is not None
     m = motion_samples([driven])
+    # 0.02 rad: the samples interpolate the heading on arc length, this check on time
     assert np.allclose(np.interp(m.time_s, driven.time_s, np.unwrap(driven.yaw_rad)), m.yaw_rad, atol=0.02)
     with pytest.raises(TrafficError, match="no built-in parameter set"):
         drive_with_reduced_model([plan], "no_such_soil", 0.8)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.safe_files import atomic_target
-from bunker_exudyn.params.dem import import_rasterio
+from bunker_exudyn.params.dem import check_raster_file, import_rasterio
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.studies.compaction.assessment import NEGLIGIBLE_RATIO, compaction_risk_class
 
@@ -73,8 +73,8 @@ class Placement:
     def checked_crs(self):
         """The rasterio CRS, or GeoError: not a CRS, or one not in metres (a geographic CRS)."""
         rasterio = _rasterio()
-        if os.path.exists(self.crs) and not os.path.isfile(self.crs):  # GDAL would read it (a pipe blocks)
-            raise GeoError(f"--crs {self.crs}: not a coordinate reference system (a device, pipe or folder)")
+        if os.path.exists(self.crs):  # a file naming the CRS: GDAL reads it (a pipe would block)
+            check_raster_file(self.crs, GeoError, "--crs")
         try:
             crs = rasterio.crs.CRS.from_user_input(self.crs)
         except rasterio.errors.CRSError as exc:

@@ -119,12 +119,6 @@ class Footprint:
     def total_load_N(self) -> float:
         return float(self.load_N.sum())
 
-    def x_centres_m(self) -> np.ndarray:
-        return self.x0_m + (np.arange(self.shape[1]) + 0.5) * self.cell_m
-
-    def y_centres_m(self) -> np.ndarray:
-        return self.y0_m + (np.arange(self.shape[0]) + 0.5) * self.cell_m
-
     def save(self, path: Path) -> Path:
         """Write the entry atomically (HDF5)."""
         import h5py
