@@ -14,22 +14,20 @@ import numpy as np
 import pytest
 from result_tree import loads_as_a_tree  # tests/result_tree.py
 
+from shared_runs import shared_result, straight_on_the_floor  # tests/shared_runs.py
 from bunker_exudyn.simulation.energy import MECHANISMS
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.simulation.runner import Runner, build_model
-from bunker_exudyn.simulation.study import Study, rest_inputs, straight_inputs
+from bunker_exudyn.simulation.study import rest_inputs
 from bunker_exudyn.studies.registry import summarise
-from bunker_exudyn.params.soils import load_soil
-from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.model.vehicle import Pose
 
 
 @pytest.fixture(scope="module")
-def run(params):
-    study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.6, start_s=0.0),
-                  duration_s=0.6, settle_s=0.3, record_element_fields=False)
-    result = study.run()
+def run(params, tmp_path_factory):
+    study = straight_on_the_floor(params)  # tests/shared_runs.py: test_straight.py reads the same run
+    result = shared_result(study, tmp_path_factory)
     assert result.completed, result.status
     return study, result
 

@@ -15,11 +15,14 @@ from bunker_exudyn.simulation.study import Study, straight_inputs
 
 def _straight(params, step_s: float):
     """0.3 s of settling and 0.6 s of straight driving at 10 rad/s on linoleum at the default
-    Newton tolerance: (energy summary over t >= 0.35 s, balance residual / drive work at the end).
-    Shortened from 0.8 s for the suite's time (issue 35); measured at 0.6 s: power 1.1 % apart,
-    residual -0.19 % centred, +2.28 % anchored."""
+    Newton tolerance, N = 40: (energy summary over t >= 0.35 s, balance residual / drive work at
+    the end). Shortened from 0.8 s and N = 80 for the suite's time (issues 35 and 32). The
+    coarser belt is the harder case for the force point: its wheels meet the polygon's corners
+    at twice the pitch (at N = 40 the anchored force point's drive power moves 7.3 % between
+    h = 1 and 2 ms at tolerance 1e-6, at N = 80 1.3 %)."""
     study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.6, start_s=0.0),
-                  duration_s=0.6, settle_s=0.3, record_element_fields=False, solver=SolverSettings(step_s=step_s))
+                  duration_s=0.6, elements_per_track=40, settle_s=0.3, record_element_fields=False,
+                  solver=SolverSettings(step_s=step_s))
     r = study.run()
     assert r.completed, r.status
     work = r["energy/drive_work_J"].sum(axis=1)
@@ -30,9 +33,10 @@ def _straight(params, step_s: float):
 
 def test_force_under_the_wheel_centre_closes_the_books_at_the_default_step(params):
     """Force under the wheel centre, tolerance 1e-4: h = 1 and 2 ms give the same mean drive power
-    to 3 % (issue 30's criterion; bench/energy.py measured 0.7 % over 1.5 s) and the balance
-    residual at 2 ms is within 1.5 % of the drive work (measured here -0.19 %; over 4 s: -0.81 %).
-    At the step's anchor (the default) the same run leaves +2.28 % (over 4 s: +4.09 %, the lag's
+    to 3 % (issue 30's criterion; measured here 0.37 %, at N = 80 1.1 %; bench/energy.py measured
+    0.7 % over 1.5 s at N = 80) and the balance residual at 2 ms is within 1.5 % of the drive work
+    (measured here +0.13 %, at N = 80 -0.19 %; over 4 s at N = 80: -0.81 %).
+    At the step's anchor (the default) the N = 80 run leaves +2.28 % (over 4 s: +4.09 %, the lag's
     work; docs/energy.md): that contrast is the bench's (bench/energy.py), no longer run here for
     the suite's time."""
     centred = params.replace_values({"roller_contact.force_point": "wheel_centre"})

@@ -10,17 +10,13 @@ from __future__ import annotations
 
 import pytest
 
+from shared_runs import shared_result, straight_on_the_floor  # tests/shared_runs.py
 from bunker_exudyn.model.track_geometry import effective_rolling_radius, layout_track
-from bunker_exudyn.simulation.study import Study, straight_inputs
-from bunker_exudyn.params.soils import load_soil
-from bunker_exudyn.params.terrain import FlatTerrain
 
 
 @pytest.fixture(scope="module")
-def straight(params):
-    study = Study("straight", params, FlatTerrain(load_soil("linoleum")), straight_inputs(10.0, 0.6, start_s=0.0),
-                  duration_s=0.6, elements_per_track=80, settle_s=0.3, record_element_fields=False)
-    return study.run()
+def straight(params, tmp_path_factory):
+    return shared_result(straight_on_the_floor(params), tmp_path_factory)  # tests/shared_runs.py
 
 
 def test_steady_speed_matches_no_slip_radius(params, straight):

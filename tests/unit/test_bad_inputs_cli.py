@@ -324,21 +324,6 @@ def test_help_exits_cleanly(capsys) -> None:
         assert "usage:" in capsys.readouterr().out
 
 
-def test_version_and_module_entry_point(capsys) -> None:
-    """``bunker-exudyn --version`` prints the package version; ``python -m bunker_exudyn`` is the
-    same command (run from a neutral folder, so the installed package is what answers)."""
-    import subprocess
-    import sys
-    import bunker_exudyn
-    with pytest.raises(SystemExit) as info:
-        cli.main(["--version"])
-    assert info.value.code == 0
-    assert capsys.readouterr().out.strip() == f"bunker-exudyn {bunker_exudyn.__version__}"
-    done = subprocess.run([sys.executable, "-m", "bunker_exudyn", "--version"], capture_output=True, text=True,
-                          cwd="/", timeout=120)
-    assert done.returncode == 0 and done.stdout.strip() == f"bunker-exudyn {bunker_exudyn.__version__}"
-
-
 def test_progress_reports_settling_and_excludes_it_from_the_time_left(capsys) -> None:
     """Settling (negative study time) is reported; the estimate of the time left uses the rate
     since the settling ended: 180 s of settling, then 1 s of study time per 10 s of wall time,

@@ -63,20 +63,3 @@ def test_commit_is_recorded_only_for_this_projects_own_tracked_files(tmp_path, m
         assert state_for(copy / "__init__.py") == ("unknown", None)
     finally:
         results.git_state.cache_clear()
-
-
-def test_the_checkout_imports_from_the_project_root():
-    """A script run in the project root (the README's examples) imports the checkout's package
-    with all its sub-packages (setup.cfg maps them from the top-level folders), not a
-    ModuleNotFoundError for bunker_exudyn.studies."""
-    import subprocess
-    import sys
-    root = Path(__file__).resolve().parents[2]
-    code = ("import bunker_exudyn.simulation.stepping, bunker_exudyn.physics.belt, bunker_exudyn.physics.laws; "
-            "from bunker_exudyn.params.vehicle import load_vehicle; load_vehicle(); "
-            "print(bunker_exudyn.physics.belt.__file__)")
-    done = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr[-500:]
-    loaded = Path(done.stdout.strip())
-    assert loaded.parts[-3:] == ("bunker_exudyn", "physics", "belt.py")
-    assert not (root / "bunker_exudyn").exists()

@@ -1,16 +1,14 @@
 """Design-study sweeps: specification validation, sampling, metrics on synthetic results, and the
-resumable sweep loop with injected fake runners (no Exudyn run here)."""
+resumable sweep loop with injected fake runners (no Exudyn run here; the worker-process test is
+tests/integration/test_sweep_processes.py)."""
 from __future__ import annotations
 
 import dataclasses
 import json
 import math
-import multiprocessing
-import os
-import signal
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -23,32 +21,12 @@ from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.studies import sweep
 from bunker_exudyn.studies.sweep import runner as runner_module
 from bunker_exudyn.params.terrain_files import load_terrain
+from sweep_loop import VALID, fake_runner, finished_once, spec_file  # tests/sweep_loop.py
 
 ROOT = Path(__file__).resolve().parents[2]
 
-VALID = """
-schema_version = 1
-metrics = ["steady_yaw_rate", "slip_left"]
-[base]
-study = "straight"
-duration_s = 1.0
-elements = 40
-[sampling]
-method = "grid"
-[[vary]]
-path = "belt.grouser_height_m"
-values = [0.010, 0.015]
-[[vary]]
-path = "soil.k_phi_N_per_m_n2"
-range = [1.0e6, 2.0e6]
-count = 3
-"""
 
 
-def _spec_file(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
-    path = tmp_path / name
-    path.write_text(text)
-    return path
 
 
 def _vary(*tables: str, method: str = "grid", extra: str = "", metrics: str = '["steady_yaw_rate"]',
@@ -63,13 +41,13 @@ def _vary(*tables: str, method: str = "grid", extra: str = "", metrics: str = '[
 # specification
 # --------------------------------------------------------------------------------------------
 def test_valid_spec_generates_the_full_grid(tmp_path):
-    spec = sweep.load_spec(_spec_file(tmp_path, VALID))
+    spec = sweep.load_spec(spec_file(tmp_path, VALID))
     assert len(spec.points) == 6
     assert spec.points[0] == {"belt.grouser_height_m": 0.010, "soil.k_phi_N_per_m_n2": 1.0e6}
     assert spec.points[1]["soil.k_phi_N_per_m_n2"] == 1.5e6  # the last [[vary]] varies fastest
     assert spec.base == {"study": "straight", "duration_s": 1.0, "elements": 40}
     assert [m.column for m in spec.metrics] == ["steady_yaw_rate_rad_per_s", "slip_left"]
-    assert len(spec.sha256) == 64 and spec.sha256 == sweep.load_spec(_spec_file(tmp_path, VALID + "# comment")).sha256
+    assert len(spec.sha256) == 64 and spec.sha256 == sweep.load_spec(spec_file(tmp_path, VALID + "# comment")).sha256
 
 
 @pytest.mark.parametrize("text, field, needle", [
@@ -123,7 +101,7 @@ def test_valid_spec_generates_the_full_grid(tmp_path):
     (_vary(), "vary", "at least one [[vary]]"),
 ])
 def test_bad_spec_is_one_line_naming_file_and_field(tmp_path, text, field, needle):
-    path = _spec_file(tmp_path, text)
+    path = spec_file(tmp_path, text)
     with pytest.raises(sweep.SweepError) as info:
         sweep.load_spec(path)
     message = str(info.value)
@@ -132,7 +110,7 @@ def test_bad_spec_is_one_line_naming_file_and_field(tmp_path, text, field, needl
     assert needle in message, message
 
 
-def test_missing_spec_file(tmp_path):
+def test_missingspec_file(tmp_path):
     with pytest.raises(sweep.SweepError, match="cannot read"):
         sweep.load_spec(tmp_path / "none.toml")
 
@@ -141,7 +119,7 @@ def test_relative_files_resolve_against_the_spec(tmp_path):
     (tmp_path / "sub").mkdir()
     params = (ROOT / "src" / "bunker_exudyn" / "data" / "vehicles" / "bunker_pro.toml").read_text()
     (tmp_path / "sub" / "vehicle.toml").write_text(params)
-    spec = sweep.load_spec(_spec_file(tmp_path / "sub", _vary('path = "params"\nvalues = ["vehicle.toml"]')))
+    spec = sweep.load_spec(spec_file(tmp_path / "sub", _vary('path = "params"\nvalues = ["vehicle.toml"]')))
     assert spec.points[0]["params"] == str((tmp_path / "sub" / "vehicle.toml").resolve())
 
 
@@ -391,42 +369,17 @@ def test_registry_is_extensible(tmp_path):
     with pytest.raises(ValueError, match="already registered"):
         registry.register(sweep.Metric("drawbar", "N", lambda s, r: 1.0))
     text = _vary('path = "belt.width_m"\nvalues = [0.1]', metrics='["drawbar"]', extra="[metric_options.drawbar]\nslip = 0.2")
-    spec = sweep.load_spec(_spec_file(tmp_path, text), registry)
+    spec = sweep.load_spec(spec_file(tmp_path, text), registry)
     assert spec.metrics[0].column == "drawbar_N" and spec.metric_options == {"drawbar": {"slip": 0.2}}
     with pytest.raises(sweep.SweepError, match="metric_options.drawbar.slp: unknown key"):
-        sweep.load_spec(_spec_file(tmp_path, text.replace("slip =", "slp =")), registry)
+        sweep.load_spec(spec_file(tmp_path, text.replace("slip =", "slp =")), registry)
     with pytest.raises(sweep.SweepError, match="unknown metric 'drawbar'"):
-        sweep.load_spec(_spec_file(tmp_path, text))
+        sweep.load_spec(spec_file(tmp_path, text))
 
 
 # --------------------------------------------------------------------------------------------
 # the sweep loop: resume, crashes, ledger (fake runners, no Exudyn)
 # --------------------------------------------------------------------------------------------
-def _calls(task: sweep.PointTask) -> Path:
-    return Path(task.out_dir).parents[1] / "calls.log"
-
-
-def fake_runner(task: sweep.PointTask) -> dict:
-    """Completes at once; logs each call; metric = grouser height x 1000 + k_phi / 1e6."""
-    with open(_calls(task), "a") as log:
-        log.write(f"{task.index}\n")
-    v = task.values
-    if v.get("belt.grouser_height_m") == 0.015 and v.get("soil.k_phi_N_per_m_n2") == 2.0e6:
-        return {"status": "error: ValueError: synthetic failure", "metrics": {}, "wall_time_s": 0.01}
-    m = 1000 * v["belt.grouser_height_m"] + v["soil.k_phi_N_per_m_n2"] / 1e6
-    return {"status": "completed", "metrics": {"steady_yaw_rate_rad_per_s": m, "slip_left": math.nan},
-            "wall_time_s": 0.01}
-
-
-def killing_runner(task: sweep.PointTask) -> dict:
-    """Kills its own worker process at point 2 the first time (a marker file remembers)."""
-    marker = Path(task.out_dir).parents[1] / "killed.marker"
-    if task.index == 2 and not marker.exists():
-        marker.write_text("x")
-        os.kill(os.getpid(), signal.SIGKILL)
-    return fake_runner(task)
-
-
 class CrashAfter:
     """A runner that raises KeyboardInterrupt (a Ctrl-C) at its ``k``-th call."""
 
@@ -440,16 +393,16 @@ class CrashAfter:
         return fake_runner(task)
 
 
-def _finished_once(out: Path, n: int) -> list[dict]:
-    records = sweep.Ledger(out / sweep.LEDGER_NAME).records()
-    finished = [r for r in records if r["event"] == "finished"]
-    assert sorted(r["point"] for r in finished) == list(range(n))  # every point exactly once
-    return finished
+@pytest.fixture
+def spec(tmp_path):
+    return sweep.load_spec(spec_file(tmp_path, VALID))
 
 
 @pytest.fixture
-def spec(tmp_path):
-    return sweep.load_spec(_spec_file(tmp_path, VALID))
+def two_points(tmp_path):
+    """A sweep of two points (for the tests whose runner takes 0.6 s a point)."""
+    return sweep.load_spec(spec_file(tmp_path, VALID.replace("values = [0.010, 0.015]", "values = [0.010]")
+                                     .replace("count = 3", "count = 2")))
 
 
 def test_sweep_records_every_point_and_writes_tables(spec, tmp_path):
@@ -460,7 +413,7 @@ def test_sweep_records_every_point_and_writes_tables(spec, tmp_path):
     assert not outcome.all_completed
     assert [p.remaining for p in seen] == [5, 4, 3, 2, 1, 0] and seen[-1].failed == 1
     assert "remaining" in sweep.format_progress(seen[0])
-    finished = _finished_once(out, 6)
+    finished = finished_once(out, 6)
     assert finished[0]["parameters"] == spec.points[0] and finished[0]["metrics"]["slip_left"] is None
     table = pd.read_csv(out / "sweep.csv")
     assert list(table.columns[:5]) == ["point", "status", "wall_time_s", "belt.grouser_height_m", "soil.k_phi_N_per_m_n2"]
@@ -489,7 +442,7 @@ def test_ctrl_c_mid_sweep_then_resume_loses_and_duplicates_nothing(spec, tmp_pat
     assert pd.read_csv(out / "sweep.csv")["status"].tolist()[3:] == ["not finished"] * 3
     outcome = sweep.run_sweep(spec, out, sweep.SerialExecutor(), runner=fake_runner)
     assert outcome.reran == 3 and outcome.unfinished == 0
-    _finished_once(out, 6)
+    finished_once(out, 6)
     assert (out / "calls.log").read_text().split() == ["0", "1", "2", "3", "4", "5"]
 
 
@@ -502,19 +455,7 @@ def test_interrupt_with_points_in_flight_reruns_them(spec, tmp_path):
     dispatched = {r["point"] for r in records if r["event"] == "running"}
     assert dispatched - finished  # a point was running when the sweep stopped
     sweep.run_sweep(spec, out, sweep.SerialExecutor(), runner=fake_runner)
-    _finished_once(out, 6)
-
-
-def test_killed_worker_process_then_resume(spec, tmp_path):
-    out = tmp_path / "out"
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(2, mp_context=context) as pool:
-        first = sweep.run_sweep(spec, out, pool, slots=2, runner=killing_runner)
-    assert first.unfinished > 0 and "worker process died" in first.stopped
-    with ProcessPoolExecutor(2, mp_context=context) as pool:
-        second = sweep.run_sweep(spec, out, pool, slots=2, runner=killing_runner)
-    assert second.unfinished == 0 and second.reran == first.unfinished
-    _finished_once(out, 6)
+    finished_once(out, 6)
 
 
 def test_torn_ledger_line_is_dropped(spec, tmp_path):
@@ -524,20 +465,20 @@ def test_torn_ledger_line_is_dropped(spec, tmp_path):
     with open(out / sweep.LEDGER_NAME, "ab") as ledger:
         ledger.write(b'{"event": "finished", "point": 2, "sta')  # power cut in the middle of a write
     sweep.run_sweep(spec, out, sweep.SerialExecutor(), runner=fake_runner)
-    _finished_once(out, 6)
+    finished_once(out, 6)
     assert (out / sweep.LEDGER_NAME).read_bytes().endswith(b"\n")
 
 
 def test_changed_spec_is_refused_unless_restart(spec, tmp_path):
     out = tmp_path / "out"
     sweep.run_sweep(spec, out, sweep.SerialExecutor(), runner=fake_runner)
-    changed = sweep.load_spec(_spec_file(tmp_path, VALID.replace("count = 3", "count = 2"), "changed.toml"))
+    changed = sweep.load_spec(spec_file(tmp_path, VALID.replace("count = 3", "count = 2"), "changed.toml"))
     with pytest.raises(sweep.SweepError, match="different sweep specification.*--restart") as info:
         sweep.run_sweep(changed, out, sweep.SerialExecutor(), runner=fake_runner)
     assert "\n" not in str(info.value)
     outcome = sweep.run_sweep(changed, out, sweep.SerialExecutor(), runner=fake_runner, restart=True)
     assert outcome.total == 4 and outcome.reran == 4
-    _finished_once(out, 4)
+    finished_once(out, 4)
 
 
 def test_ledger_is_strict_json_lines(tmp_path):
@@ -632,7 +573,7 @@ def _slow_runner(task: sweep.PointTask) -> dict:
     return fake_runner(task)
 
 
-def test_points_in_flight_are_reported_while_none_finishes(spec, tmp_path, monkeypatch):
+def test_points_in_flight_are_reported_while_none_finishes(two_points, tmp_path, monkeypatch):
     """Issue 35: a sweep prints where its running points are (their notes: study time of the
     duration) when nothing finishes for RUNNING_REPORT_EVERY_S (here 0.1 s); the notes are gone
     when the points end."""
@@ -641,7 +582,7 @@ def test_points_in_flight_are_reported_while_none_finishes(spec, tmp_path, monke
     out = tmp_path / "out"
     seen = []
     with ThreadPoolExecutor(2) as pool:
-        sweep.run_sweep(spec, out, pool, slots=2, runner=_slow_runner, progress=seen.append)
+        sweep.run_sweep(two_points, out, pool, slots=2, runner=_slow_runner, progress=seen.append)
     running = [p for p in seen if isinstance(p, sweep.PointsRunning)]
     assert running and all(len(p.points) <= 2 for p in running)
     lines = [sweep.format_progress(p) for p in running]
@@ -650,17 +591,17 @@ def test_points_in_flight_are_reported_while_none_finishes(spec, tmp_path, monke
     assert not list((out / sweep.POINTS_DIR).glob(".*.progress"))
 
 
-def test_an_in_process_point_reports_too(spec, tmp_path, monkeypatch):
+def test_an_in_process_point_reports_too(two_points, tmp_path, monkeypatch):
     """Issue 35: with ``--workers 0`` a point runs inside the sweep's process (in submit); a helper
     thread still reports where it is every RUNNING_REPORT_EVERY_S, and stops when it ends."""
     monkeypatch.setattr(runner_module, "RUNNING_REPORT_EVERY_S", 0.1)
     seen = []
-    sweep.run_sweep(spec, tmp_path / "out", sweep.SerialExecutor(), slots=1, runner=_slow_runner, progress=seen.append)
+    sweep.run_sweep(two_points, tmp_path / "out", sweep.SerialExecutor(), slots=1, runner=_slow_runner, progress=seen.append)
     running = [p for p in seen if isinstance(p, sweep.PointsRunning)]
     assert running and all(len(p.points) == 1 for p in running)
     assert any(" at t = " in sweep.format_progress(p) for p in running)
     finished = [p.point for p in seen if isinstance(p, sweep.SweepProgress)]
-    assert finished == list(range(len(spec.points)))
+    assert finished == list(range(len(two_points.points)))
     # each report names the point then running: the points in order, none after it finished
     order = [p.points[0][0] if isinstance(p, sweep.PointsRunning) else -1 - p.point for p in seen]
     for k, value in enumerate(order):
