@@ -9,7 +9,10 @@ Layers (each imports only from the ones before it): ``jit`` and ``params``/``io`
 The face at the root (``import bunker_exudyn as bx``), each name imported when first used so that
 ``import bunker_exudyn`` stays light (:data:`FACE` says where each lives):
 
-* running: ``bx.Simulation`` (the stepping API; ``bx.Simulation.create(terrain=..., ...)``),
+* running: ``bx.Simulation`` (one simulation of an experiment, run to its end or stepped:
+  ``bx.Simulation(bx.StepSteer(v_m_per_s=0.3), parameters, solver=bx.SolverSettings(...),
+  elements_per_track=80, control=bx.RunControl(...)).run()``; the stepping API's
+  ``bx.Simulation.create(terrain=..., ...)``), the module ``bx.experiments``,
   ``bx.ImuNoise``, ``bx.make_study(name, bx.RunOptions(...))`` and ``bx.STUDY_NAMES`` (the
   named studies), the experiments themselves (``bx.EXPERIMENTS`` by name, and
   ``bx.StepSteer(v_m_per_s=0.3).study(bx.RunOptions(duration_s=3.0))``, ``bx.Straight``,
@@ -53,15 +56,19 @@ _FACE_MODULES: dict[str, tuple[str, ...]] = {
 }
 #: The root's names and the modules they live in. [-]
 FACE: dict[str, str] = {name: module for module, names in _FACE_MODULES.items() for name in names}
-__all__ = ["__version__", *FACE]
+#: Modules the root names as a whole: ``bx.experiments.StepSteer``. [-]
+FACE_MODULES: dict[str, str] = {"experiments": "bunker_exudyn.simulation.experiments"}
+__all__ = ["__version__", *FACE, *FACE_MODULES]
 
 
 def __getattr__(name: str):
-    """A name of :data:`FACE`, imported from its module on first use."""
+    """A name of :data:`FACE` (or a module of :data:`FACE_MODULES`), imported on first use."""
+    if name in FACE_MODULES:
+        return importlib.import_module(FACE_MODULES[name])
     if name in FACE:
         return getattr(importlib.import_module(FACE[name]), name)
     raise AttributeError(f"module 'bunker_exudyn' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(FACE))
+    return sorted(set(globals()) | set(FACE) | set(FACE_MODULES))

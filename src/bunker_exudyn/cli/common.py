@@ -20,7 +20,8 @@ from bunker_exudyn.schema import InputError, Range, one_line, short
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.stopping import stop_on_signals
-from bunker_exudyn.simulation.study import Study
+from bunker_exudyn.simulation.stepping import Simulation
+from bunker_exudyn.simulation.study import RunControl, Study
 
 
 EXIT_BAD_INPUT = 2
@@ -284,10 +285,10 @@ def execute(study: Study, args: argparse.Namespace, summarise: Callable[[Study, 
     progress = progress_printer(study.duration_s, args.quiet)
     with stop_on_signals() as stop:
         try:
-            result = study.run(progress=progress, max_wall_s=args.max_wall_s,
-                               checkpoint_path=Path(args.out) / "result.h5",
-                               checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0),
-                               settle_cache=settle_cache(args), stop=stop)
+            result = Simulation(study, control=RunControl(
+                progress=progress, max_wall_s=args.max_wall_s, checkpoint_path=Path(args.out) / "result.h5",
+                checkpoint_every_s=getattr(args, "checkpoint_every_s", 30.0), settle_cache=settle_cache(args),
+                stop=stop)).run()
         finally:
             progress.close()
     summary = summarise(study, result)

@@ -31,12 +31,13 @@ from bunker_exudyn.model.vehicle import VehicleModel, sprocket_state
 from bunker_exudyn.physics.skid_steer import track_slip
 from bunker_exudyn.simulation.commands import ControllerMap, DEFAULT_CONTROLLER_MAP
 from bunker_exudyn.simulation.drive_filter import LiveFilteredSpeeds
+from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.simulation.experiments import Rest
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.recorder import chassis_kinematics
 from bunker_exudyn.simulation.settling import SettleCache
-from bunker_exudyn.simulation.solver import SimulationDiverged
+from bunker_exudyn.simulation.solver import SimulationDiverged, SolverSettings
 from bunker_exudyn.simulation.study import (
     RunControl, Study, VehicleSession, rest_inputs, shift_status)
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
@@ -304,26 +305,47 @@ class SteppingSimulation:
 # full multibody model
 # ------------------------------------------------------------------------------------------
 class Simulation(SteppingSimulation):
-    """The full multibody model with a controller in the loop.
+    """One simulation of an experiment with the full multibody model: run it to its end, or step
+    it with a controller in the loop. Every front door uses it (the CLI, sweeps, the validation
+    report, the stepping API, Gymnasium, the FMU); the build, settling and run are
+    :class:`~bunker_exudyn.simulation.study.VehicleSession`'s, the one orchestration.
 
-    Built from a :class:`Study` (its parameters, terrain, elements, pose, solver and settling;
-    its input and duration are ignored: the controller provides them). The vehicle settles with
-    zero input for ``study.settle_s`` during construction; time 0 is the end of settling.
+    ::
+
+        import bunker_exudyn as bx
+        sim = bx.Simulation(bx.StepSteer(v_m_per_s=0.3), bx.ParameterSet.load(profile="physical"),
+                            solver=bx.SolverSettings(step_s=1e-3), elements_per_track=80,
+                            control=bx.RunControl(max_wall_s=600.0))
+        result = sim.run()                  # the experiment's own inputs, to its end
+
+    or, instead of :meth:`run`, ``sim.step(0.02, v_m_per_s=0.5)`` / ``sim.observe()`` (the
+    controller drives; the experiment's inputs and duration are not used) and :meth:`result`.
+    The vehicle is built and settled when first needed: by :meth:`run`, or by the first
+    :meth:`step`, :meth:`observe` or look at :attr:`model` (then with zero input for
+    ``settle_s``; time 0 is the end of settling). A simulation is run or stepped, not both.
 
     Parameters
     ----------
-    study : Study
-        Any study (for example from :meth:`create` or ``studies.registry.make_study``).
+    experiment : experiment or Study
+        What the vehicle does (:class:`~bunker_exudyn.simulation.experiments.StepSteer`,
+        ``bx.EXPERIMENTS["fig15"]``, ...: anything with ``.study(options, parameters)``), or a
+        :class:`Study` made already (then ``parameters`` and ``options`` are not given).
+    parameters : ParameterSet, optional
+        The vehicle and the terrain with its soil (default: the options' vehicle and terrain,
+        else the built-in vehicle on the experiment's default terrain).
+    options : RunOptions, optional
+        Any run option (pose, settling, solver options, soil memory, ...), as the command line's.
+    solver : SolverSettings, optional
+        Replaces the solver settings the options give (solver choices only).
+    elements_per_track : int, optional
+        The belt's discretisation: rigid elements per track (default 80, the paper's).
+    control : RunControl, optional
+        How the run is watched and kept (progress, wall-time limit, checkpoints, settle cache,
+        stop); ``max_wall_s`` and ``settle_cache`` may also be given as keywords.
     imu_noise : ImuNoise
         IMU error model of :meth:`observe`.
     controller : ControllerMap
         Map of (V, omega) commands to sprocket speeds.
-    max_wall_s : float, optional
-        Stop (diverged) after this much wall time. [s]
-    settle_cache : SettleCache, optional
-        Where the settled state is restored from or kept (as for ``Study.run``; the settling
-        of a controller-in-the-loop run has zero input too, so it shares the state with the
-        studies of the same vehicle, terrain and pose).
     customise : callable, optional
         ``customise(mbs, model)`` adds your own Exudyn items (a payload, a sensor, a load) to the
         assembled vehicle before the solver starts; the system is assembled again after it. The
@@ -331,34 +353,108 @@ class Simulation(SteppingSimulation):
         system settles itself (the settle cache, which cannot know your items, is not used).
     """
 
-    def __init__(self, study: Study, imu_noise: ImuNoise = ImuNoise(),
-                 controller: ControllerMap = DEFAULT_CONTROLLER_MAP, max_wall_s: float | None = None,
-                 settle_cache: SettleCache | None = None,
+    def __init__(self, experiment: Study | Any, parameters: ParameterSet | None = None, *,
+                 options: RunOptions | None = None, solver: SolverSettings | None = None,
+                 elements_per_track: int | None = None, control: RunControl | None = None,
+                 imu_noise: ImuNoise = ImuNoise(), controller: ControllerMap = DEFAULT_CONTROLLER_MAP,
+                 max_wall_s: float | None = None, settle_cache: SettleCache | None = None,
                  customise: Callable[[Any, VehicleModel], None] | None = None) -> None:
         super().__init__(imu_noise, controller)
+        if isinstance(experiment, Study):
+            if parameters is not None or options is not None:
+                raise TypeError("Simulation: a Study has its parameters and options already; give an experiment "
+                                "(e.g. bx.StepSteer()) to set them")
+            study = experiment
+        elif callable(getattr(experiment, "study", None)):
+            study = experiment.study(options or RunOptions(), parameters)
+        else:
+            raise TypeError(f"Simulation: {experiment!r} is neither an experiment (with .study(options, parameters)) "
+                            f"nor a Study")
+        if solver is not None:
+            study = replace(study, solver=solver)
+        if elements_per_track is not None:
+            study = replace(study, elements_per_track=elements_per_track)
+        given = {name: value for name, value in (("max_wall_s", max_wall_s), ("settle_cache", settle_cache))
+                 if value is not None}
         self.study = study
         self.name = study.name
-        p = study.params
-        self.drive = LiveFilteredSpeeds(p.drive.speed_filter_cutoff_Hz, "controller in the loop")
-        # built and settled as Study.run builds and settles (one VehicleSession), so that both
-        # take the same steps
-        self._session = VehicleSession(study, self.drive, control=RunControl(max_wall_s=max_wall_s,
-                                                                             settle_cache=settle_cache),
-                                       customise=customise)
-        self._system = (self._session.container, self._session.mbs)
+        self.control = replace(control or RunControl(), **given)
         self._customise = customise
-        self.model = self._session.model
-        self.rolling_radius_m = effective_rolling_radius(p, self.model.tracks["left"].layout)
-        self.runner = self._session.runner
         self._settle_s = study.settle_s
+        self._session: VehicleSession | None = None
+        self._run_result: Result | None = None
         self._closed = False
-        if not self._session.settle():
-            _, _, status = self.runner.snapshot()
-            self.diverged = shift_status(status, self._settle_s)
-        if study.settle_s > 0.0 and self.diverged is None:
-            self._solve_to(study.settle_s)
-        if self.diverged is not None:
-            raise SimulationDiverged(self.time_s, f"during settling: {self.diverged}")
+
+    # -- run -------------------------------------------------------------------------------
+    def run(self) -> Result:
+        """Build, settle and run the experiment's own inputs to its end, and return the result
+        (never raises on divergence: the result's status says, with everything up to then)."""
+        if self._session is not None or self._run_result is not None:
+            raise RuntimeError("Simulation.run: this simulation was stepped or run already; create another")
+        self._run_result = self.study.run(self.control, customise=self._customise)
+        return self._run_result
+
+    # -- stepping --------------------------------------------------------------------------
+    def _live(self) -> VehicleSession:
+        """The stepped vehicle: built and settled at the first need (controller in the loop)."""
+        if self._session is None:
+            if self._run_result is not None:
+                raise RuntimeError("Simulation: run() has used this simulation; create another to step")
+            self.drive = LiveFilteredSpeeds(self.study.params.drive.speed_filter_cutoff_Hz, "controller in the loop")
+            # built and settled as Study.run builds and settles (one VehicleSession), so that both
+            # take the same steps
+            self._session = session = VehicleSession(self.study, self.drive, control=self.control,
+                                                     customise=self._customise)
+            if not session.settle():
+                _, _, status = session.runner.snapshot()
+                self.diverged = shift_status(status, self._settle_s)
+            if self._settle_s > 0.0 and self.diverged is None:
+                self._solve_to(self._settle_s)
+            if self.diverged is not None:
+                raise SimulationDiverged(self.time_s, f"during settling: {self.diverged}")
+        return self._session
+
+    @property
+    def model(self) -> VehicleModel:
+        """The vehicle's Exudyn items (:class:`VehicleModel`), built and settled at first use."""
+        return self._live().model
+
+    @property
+    def runner(self):
+        """The solver loop of the stepped vehicle (:class:`~bunker_exudyn.simulation.runner.Runner`)."""
+        return self._live().runner
+
+    @property
+    def rolling_radius_m(self) -> float:
+        """The belt's effective rolling radius on the sprocket (the slip's reference). [m]"""
+        return effective_rolling_radius(self.study.params, self.model.tracks["left"].layout)
+
+    @property
+    def settled_state(self) -> str:
+        """How the settled state was reached: ``"computed"``, ``"computed and kept ..."`` or
+        ``"restored from ..."`` (a settle cache; the result attribute ``settled_state``)."""
+        if self._run_result is not None:
+            return self._run_result.attributes["settled_state"]
+        return self._live().plan.description
+
+    @property
+    def exudyn_system(self):
+        """The Exudyn ``MainSystem`` (``mbs``) of the vehicle, for reading any item's output (items
+        are added with ``customise``; adding them later needs a new Simulation)."""
+        return self._live().mbs
+
+    @property
+    def exudyn_container(self):
+        """The Exudyn ``SystemContainer`` holding :attr:`exudyn_system` (e.g. for visualisation)."""
+        return self._live().container
+
+    @property
+    def time_s(self) -> float:
+        if self._session is None:
+            return 0.0
+        # rounded to 1 ps: the solver time minus the settling time carries rounding noise, and a
+        # loop `while sim.time_s < 0.3` must not take one step too many
+        return round(self._session.runner.time_s - self._settle_s, 12)
 
     @classmethod
     def create(cls, terrain: str | None = None, params: str | None = None, elements: int = DEFAULT_ELEMENTS_PER_TRACK,
@@ -392,30 +488,7 @@ class Simulation(SteppingSimulation):
         options = replace(options, inputs=None, duration_s=1.0)
         study = replace(Rest(name="closed-loop", description="controller in the loop").study(options),
                         record_element_fields=record_element_fields)
-        return cls(study, imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)
-
-    @property
-    def settled_state(self) -> str:
-        """How the settled state was reached: ``"computed"``, ``"computed and kept ..."`` or
-        ``"restored from ..."`` (a settle cache; the result attribute ``settled_state``)."""
-        return self._session.plan.description
-
-    @property
-    def exudyn_system(self):
-        """The Exudyn ``MainSystem`` (``mbs``) of the vehicle, for reading any item's output (items
-        are added with ``customise``; adding them later needs a new Simulation)."""
-        return self._system[1]
-
-    @property
-    def exudyn_container(self):
-        """The Exudyn ``SystemContainer`` holding :attr:`exudyn_system` (e.g. for visualisation)."""
-        return self._system[0]
-
-    @property
-    def time_s(self) -> float:
-        # rounded to 1 ps: the solver time minus the settling time carries rounding noise, and a
-        # loop `while sim.time_s < 0.3` must not take one step too many
-        return round(self.runner.time_s - self._settle_s, 12)
+        return cls(study, imu_noise=imu_noise, max_wall_s=max_wall_s, settle_cache=settle_cache, customise=customise)
 
     def _solve_to(self, solver_end_s: float) -> None:
         if self._closed:
@@ -425,13 +498,14 @@ class Simulation(SteppingSimulation):
             self.diverged = shift_status(status, self._settle_s)
 
     def _advance(self, end_s: float, right: float, left: float) -> None:
-        self.drive.set_reference(self.runner.time_s, right, left)
+        runner = self.runner  # builds and settles the vehicle at its first step (which makes the drive)
+        self.drive.set_reference(runner.time_s, right, left)
         self._solve_to(end_s + self._settle_s)
         if self.diverged is not None:
             raise SimulationDiverged(self.time_s, self.diverged)
 
     def _truth(self) -> Observation:
-        mbs = self._system[1]
+        mbs = self.exudyn_system
         kin = chassis_kinematics(mbs, self.model)
         rot, omega = kin["rotation"], kin["chassis/angular_velocity_rad_per_s"]
         speeds, torques = {}, {}
@@ -455,8 +529,11 @@ class Simulation(SteppingSimulation):
         """Everything recorded so far, in the study result format (time 0 = end of settling).
 
         Status ``completed`` unless the model diverged. The held commands are the channels
-        ``inputs/command_*``; the attributes carry the provenance of a study.
+        ``inputs/command_*``; the attributes carry the provenance of a study. After :meth:`run`:
+        that run's result.
         """
+        if self._run_result is not None:
+            return self._run_result
         channels, stats, status = self.runner.snapshot(self.runner.time_s)
         status = self.diverged or shift_status(status, self._settle_s)
         study = replace(self.study, inputs=rest_inputs(max(self.time_s, 0.01)), duration_s=max(self.time_s, 0.0))
@@ -473,5 +550,6 @@ class Simulation(SteppingSimulation):
         """Release the solver (the recorded data stays available)."""
         if not self._closed:
             self._closed = True
-            self.runner.finish(self.runner.time_s)
+            if self._session is not None:
+                self._session.runner.finish(self._session.runner.time_s)
 

@@ -121,17 +121,20 @@ class Study:
             right, left = np.insert(right, 1, 0.0), np.insert(left, 1, 0.0)
         return SprocketSpeedProfile(t, right, left, self.inputs.source)
 
-    def run(self, control: RunControl | None = None, **control_fields) -> Result:
+    def run(self, control: RunControl | None = None, customise: Callable | None = None, **control_fields) -> Result:
         """Build a fresh MainSystem, settle, run and return the result (never raises on divergence).
 
         ``control`` (:class:`RunControl`; its fields may also be given as keywords, which win)
         says how the run is watched and kept: progress, a wall-time limit, checkpoints, the
         settle cache and a stop request. It never changes what the run computes.
+        ``customise(mbs, model)`` adds the caller's Exudyn items (:class:`VehicleSession`).
+        The front doors run a study through
+        :class:`~bunker_exudyn.simulation.stepping.Simulation`, whose :meth:`run` this is.
         """
         control = replace(control or RunControl(), **control_fields)
         drive = self.shifted_inputs().filtered(self.params.drive.speed_filter_cutoff_Hz)
         end_s = self.settle_s + self.duration_s
-        session = VehicleSession(self, drive, horizon_s=end_s, control=control)
+        session = VehicleSession(self, drive, horizon_s=end_s, control=control, customise=customise)
         # the recorded channels are the memory a long run grows by: refused now, not hours in
         samples = (end_s - session.plan.start_s) / self.solver.record_interval_s + 1.0
         fields_ = " with element fields" if self.record_element_fields else ""

@@ -26,6 +26,8 @@ from bunker_exudyn.io.results import Result
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.options import RunOptions
+from bunker_exudyn.simulation.stepping import Simulation
+from bunker_exudyn.simulation.study import RunControl
 from bunker_exudyn.studies import validation
 from bunker_exudyn.studies.registry import figures_from_attributes, make_study, summarise, write_outputs
 from bunker_exudyn.studies.report_page import render_report
@@ -216,9 +218,10 @@ def run_validation(out_dir: str | Path, duration_scale: float = 1.0, duration_s:
         with contextlib.suppress(OSError):  # a folder that cannot be made: the checkpoints say so, the run goes on
             (out / study.name).mkdir(parents=True, exist_ok=True)
         # checkpointed while it runs, so a killed validation keeps each study's data so far
-        result = study.run(progress=progress_factory(study) if progress_factory else None, max_wall_s=max_wall_s,
-                           checkpoint_path=out / study.name / "result.h5", checkpoint_every_s=checkpoint_every_s,
-                           settle_cache=settle_cache, stop=stop)
+        result = Simulation(study, control=RunControl(
+            progress=progress_factory(study) if progress_factory else None, max_wall_s=max_wall_s,
+            checkpoint_path=out / study.name / "result.h5", checkpoint_every_s=checkpoint_every_s,
+            settle_cache=settle_cache, stop=stop)).run()
         summary = summarise(study, result)
         # a study whose folder cannot take its results is written to a rescue folder (io.rescue)
         folder, failure = write_with_rescue(lambda f: write_outputs(study, result, summary, f, reference),

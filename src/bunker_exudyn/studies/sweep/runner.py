@@ -23,6 +23,8 @@ from bunker_exudyn.io.rescue import write_with_rescue
 from bunker_exudyn.schema import one_line
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
+from bunker_exudyn.simulation.stepping import Simulation
+from bunker_exudyn.simulation.study import RunControl
 from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 from bunker_exudyn.studies.sweep.ledger import LEDGER_NAME, Ledger, json_safe, write_atomic
@@ -198,10 +200,10 @@ def run_point(task: PointTask) -> dict[str, Any]:
         partial.mkdir(parents=True)
         # points with the same vehicle, elements, terrain, pose and settling share one settling
         # (DIR/settled, see bunker_exudyn.simulation.settling): a sweep over the manoeuvre settles once
-        result = study.run(progress=point_progress_writer(final, study.duration_s), max_wall_s=task.base.get("max_wall_s"),
-                           checkpoint_path=partial / "result.h5",
-                           checkpoint_every_s=CHECKPOINT_EVERY_S,
-                           settle_cache=SettleCache(final.parent.parent / SETTLED_DIR))
+        result = Simulation(study, control=RunControl(
+            progress=point_progress_writer(final, study.duration_s), max_wall_s=task.base.get("max_wall_s"),
+            checkpoint_path=partial / "result.h5", checkpoint_every_s=CHECKPOINT_EVERY_S,
+            settle_cache=SettleCache(final.parent.parent / SETTLED_DIR))).run()
         result.attributes["sweep_point"] = json.dumps({"point": task.index, "parameters": dict(task.values)})
         summary = summarise(study, result)
         # a point folder that cannot take the results: rescued next to it or in the temporary folder
