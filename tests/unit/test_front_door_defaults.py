@@ -17,6 +17,7 @@ from bunker_exudyn.simulation.runner import build_model
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.stepping import Simulation
 from bunker_exudyn.simulation.study import Study
+from bunker_exudyn.studies.field_scale.footprints import FootprintSpec, OnDemand
 from bunker_exudyn.studies.report import run_validation
 
 
@@ -29,8 +30,12 @@ def _field_default(cls, name):
 
 
 def _cli_action(command: str, flag: str) -> argparse.Action:
-    sub = next(a for a in cli.build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    return next(a for a in sub.choices[command]._actions if flag in a.option_strings)
+    """The action of ``flag`` of ``command`` (``"field library"``: a subcommand's subcommand)."""
+    parser = cli.build_parser()
+    for word in command.split():
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        parser = sub.choices[word]
+    return next(a for a in parser._actions if flag in a.option_strings)
 
 
 def test_every_front_door_takes_the_one_element_count():
@@ -40,7 +45,8 @@ def test_every_front_door_takes_the_one_element_count():
              "RunOptions": _field_default(RunOptions, "elements"),
              "Simulation.create": _default(Simulation.create, "elements"),
              "run_validation": _default(run_validation, "elements"),
-             **{f"cli {c}": _cli_action(c, "--elements").default for c in ("run", "validate", "identify")}}
+             "FootprintSpec": _field_default(FootprintSpec, "elements"), "OnDemand": _field_default(OnDemand, "elements"),
+             **{f"cli {c}": _cli_action(c, "--elements").default for c in ("run", "validate", "identify", "field library")}}
     gym = pytest.importorskip("bunker_exudyn.interfaces.gym_env", reason="gymnasium not installed")
     doors["BunkerEnv"] = _default(gym.BunkerEnv.__init__, "elements")
     wrong = {door: value for door, value in doors.items() if value != DEFAULT_ELEMENTS_PER_TRACK}

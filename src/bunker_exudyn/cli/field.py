@@ -10,7 +10,10 @@ import contextlib
 import json
 import sys
 
-from bunker_exudyn.cli.common import UsageError, number_in_range, output_folder, path_arg
+from bunker_exudyn.cli.common import UsageError, add_run_options, number_in_range, output_folder, path_arg
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE
+from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS
 from bunker_exudyn.studies.compaction.assessment import DEPTH_RANGE
 from bunker_exudyn.studies.field_scale.footprints import DEFAULT_RUN_S, FootprintLibrary, FootprintSpec, OnDemand
 
@@ -41,9 +44,7 @@ def add_parser(sub) -> None:
                      help="commanded yaw rates, -2 to 2 [rad/s] (default 0; a headland turn of radius R at V: V/R)")
     lib.add_argument("--slopes-deg", nargs="+", default=[0.0], type=number_in_range("--slopes-deg", -20.0, 20.0, closed=True),
                      help="ground slopes along the direction of travel, -20 to 20, positive uphill [deg] (default 0)")
-    lib.add_argument("--profile", default="authors", help="model profile (default authors)")
-    lib.add_argument("--elements", type=number_in_range("--elements", 20, 1000, integer=True, closed=True), default=80,
-                     help="belt elements per track, 20 to 1000 (default 80)")
+    add_run_options(lib, ("profile", "elements"))  # declared once (simulation/options.py), as run's
     lib.add_argument("--duration-s", type=number_in_range("--duration-s", 2.0, 60.0, closed=True), default=DEFAULT_RUN_S,
                      help=f"simulated time of each run, 2 to 60 [s] (default {DEFAULT_RUN_S:g})")
     lib.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -81,10 +82,12 @@ def add_parser(sub) -> None:
                         "rates and slopes to 0.25 m/s, 0.25 rad/s and 5 deg; one full-model run each, about 45-100 s)")
     a.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="with --build-missing: compute them on this Dask scheduler's workers")
-    a.add_argument("--profile", default=None, help="with --build-missing: the model profile of the footprints to use "
-                                                   "and build (default authors)")
-    a.add_argument("--elements", type=number_in_range("--elements", 20, 1000, integer=True, closed=True), default=None,
-                   help="with --build-missing: belt elements per track of the footprints, 20 to 1000 (default 80)")
+    add_run_options(a, ("profile", "elements"), help={
+        "profile": f"with --build-missing: the model profile of the footprints to use and build "
+                   f"({', '.join(RUN_OPTION_FIELDS['profile'].choices)}; default {DEFAULT_PROFILE})",
+        "elements": f"with --build-missing: belt elements per track of the footprints, "
+                    f"{RUN_OPTION_FIELDS['elements'].allowed.text()} (default {DEFAULT_ELEMENTS_PER_TRACK})"})
+    a.set_defaults(profile=None, elements=None)  # given only with --build-missing (refused otherwise)
     a.add_argument("--depths-m", nargs="+", default=[0.1, 0.3],
                    type=number_in_range("--depths-m", DEPTH_RANGE.lo, 2.0, closed=True),
                    help="depths of the stress and density layers, 0.01 to 2 [m] (default 0.1 0.3)")
@@ -143,7 +146,8 @@ def _assess(args) -> int:
     with _client(args.scheduler) as client:
         assessment = assess_field(args.dem, soils, traffic, library, soil_raster=args.soil_raster,
                                   precompression_raster=args.precompression_raster, depths_m=tuple(args.depths_m),
-                                  on_demand=OnDemand(args.profile or "authors", args.elements or 80, client=client)
+                                  on_demand=OnDemand(args.profile or DEFAULT_PROFILE,
+                                                     args.elements or DEFAULT_ELEMENTS_PER_TRACK, client=client)
                                   if args.build_missing else None)
     write_field_outputs(assessment, args.out)
     for warning in assessment.summary["warnings"]:

@@ -32,6 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.io.results import Result
+from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
+from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.io.safe_files import atomic_target, write_text_atomic
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.studies.compaction.field import ContactField, Grid, bin_contact, contact_field
@@ -61,8 +63,8 @@ class FootprintSpec:
     soil: str
     v_m_per_s: float
     omega_rad_per_s: float
-    profile: str = "authors"
-    elements: int = 80
+    profile: str = DEFAULT_PROFILE
+    elements: int = DEFAULT_ELEMENTS_PER_TRACK
     slope_deg: float = 0.0
 
     @property
@@ -273,8 +275,8 @@ class OnDemand:
     2 rad/s), each a :func:`build_footprint` run of ``duration_s`` with ``profile`` and
     ``elements``, on the Dask ``client`` when given."""
 
-    profile: str = "authors"
-    elements: int = 80
+    profile: str = DEFAULT_PROFILE
+    elements: int = DEFAULT_ELEMENTS_PER_TRACK
     speed_step_m_per_s: float = 0.25
     turn_step_rad_per_s: float = 0.25
     slope_step_deg: float = 5.0
