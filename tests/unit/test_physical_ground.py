@@ -27,7 +27,8 @@ from bunker_exudyn.physics.belt import grouser_layout
 from bunker_exudyn.physics.contact_points import ContactPoint, PointState
 from bunker_exudyn.params.surface import NO_PLANES
 from bunker_exudyn.physics.element_contact import (
-    TerrainTables, element_contact_points, element_ground_wrench, plastic_shear_return, update_anchors)
+    OUTPUT_COLUMNS, OUT_POWER_NORMAL, OUT_POWER_NORMAL_DAMPING, TerrainTables, element_contact_points,
+    element_ground_wrench, plastic_shear_return, update_anchors)
 from bunker_exudyn.physics.kinematics import xyz_rotation
 from bunker_exudyn.studies.rig import plate_contact_points
 from bunker_exudyn.studies.rig_grouser import grouser_thrust
@@ -53,10 +54,12 @@ def _flat_points() -> list[ContactPoint]:
             for x in (0.05, -0.05) for y in (0.03, -0.03)]
 
 
-def _loop_work(gc, points, terrain, samples: int = 2400) -> tuple[float, float]:
-    """Net and absolute work of the element law's wrench (at rest: no damping, no shear) over a closed
-    path of the element's centre and attitude. [J]"""
-    t = np.linspace(0.0, 2.0 * math.pi, samples, endpoint=False)
+def _loop(gc, points, terrain, samples: int = 2400, moving: bool = False) -> dict[str, np.ndarray]:
+    """The element law along a closed path of the element's centre and attitude (parameter u, one
+    loop in 2 pi s): per sample the power of its wrench, its absolute value, the points' normal
+    power and normal damping power [W]; ``moving``: the element's velocities enter the law
+    (damping, shear), else it is evaluated at rest (no damping, no shear)."""
+    u_samples = np.linspace(0.0, 2.0 * math.pi, samples, endpoint=False)
     h = 1e-6
 
     def pose(u: float) -> tuple[np.ndarray, np.ndarray]:
@@ -65,19 +68,28 @@ def _loop_work(gc, points, terrain, samples: int = 2400) -> tuple[float, float]:
         return c, xyz_rotation(0.03 * math.sin(u), 0.02 * math.cos(u), 0.1 * math.sin(u + 0.3))
 
     state = PointState(np.zeros((len(points), 3)), np.zeros(len(points), dtype=bool))
-    power = np.empty(samples)
-    scale = np.empty(samples)
-    for k, u in enumerate(t):
+    columns = np.zeros((len(points), OUTPUT_COLUMNS))
+    rows = {name: np.empty(samples) for name in ("power", "scale", "normal", "damping")}
+    for k, u in enumerate(u_samples):
         c, r = pose(u)
         (cp, rp), (cm, rm) = pose(u + h), pose(u - h)
         velocity = (cp - cm) / (2.0 * h)
         spin = (rp - rm) / (2.0 * h) @ r.T  # [omega]x, world
         omega = np.array([spin[2, 1], spin[0, 2], spin[1, 0]])
-        w = np.array(element_ground_wrench(c, r, STILL, STILL, points, terrain, gc, state, None, 0.15))
-        power[k] = w[:3] @ velocity + w[3:] @ omega
-        scale[k] = abs(w[:3] @ velocity) + abs(w[3:] @ omega)
-    dt = 2.0 * math.pi / samples
-    return float(power.sum() * dt), float(scale.sum() * dt)
+        w = np.array(element_ground_wrench(c, r, velocity if moving else STILL, omega if moving else STILL, points,
+                                           terrain, gc, state, None, 0.15, columns=columns))
+        rows["power"][k] = w[:3] @ velocity + w[3:] @ omega
+        rows["scale"][k] = abs(w[:3] @ velocity) + abs(w[3:] @ omega)
+        rows["normal"][k] = columns[:, OUT_POWER_NORMAL].sum()
+        rows["damping"][k] = columns[:, OUT_POWER_NORMAL_DAMPING].sum()
+    return rows
+
+
+def _loop_work(gc, points, terrain, samples: int = 2400) -> tuple[float, float]:
+    """Net and absolute work of the element law's wrench (at rest: no damping, no shear) over a closed
+    path of the element's centre and attitude. [J]"""
+    rows, dt = _loop(gc, points, terrain, samples), 2.0 * math.pi / samples
+    return float(rows["power"].sum() * dt), float(rows["scale"].sum() * dt)
 
 
 def test_the_surface_normal_law_is_a_potential_on_a_tilted_plane(authors, physical):
@@ -88,6 +100,27 @@ def test_the_surface_normal_law_is_a_potential_on_a_tilted_plane(authors, physic
     assert abs(net) <= 1e-6 * done
     net_authors, done_authors = _loop_work(authors.ground_contact, _flat_points(), terrain)
     assert abs(net_authors) > 1e-3 * done_authors  # vertical sinkage, force along the element: no potential
+
+
+@pytest.mark.parametrize("soil", ["linoleum", "sandy_loam_paper"])
+def test_the_normal_damping_power_is_what_the_potential_law_loses(physical, authors, soil):
+    """Issue 31: moving around the closed path, the potential law's normal force loses exactly its
+    damping's power, the column the energy account books directly: the loop integral of the
+    normal power plus the damping power vanishes to 1e-3 of the damping's loss (measured: 4e-9 on
+    the sandy loam; 6e-5 on the floor, 1e-11 of the normal work there, unchanged at twice the
+    samples), and the damping power is never negative. For the authors' law (vertical sinkage,
+    force along the element's normal) the same sum is far from zero (43 J on the floor against a
+    loss of 6e-4 J): its elastic part has no potential."""
+    terrain = InclinedPlane(load_soil(soil), longitudinal_slope_deg=12.0, side_slope_deg=-7.0)
+    dt = 2.0 * math.pi / 2400
+    rows = _loop(physical.ground_contact, _flat_points(), terrain, moving=True)
+    done = float(np.abs(rows["normal"]).sum() * dt)
+    lost = float(rows["damping"].sum() * dt)
+    assert done > 1.0 and lost > 1e-8 * done  # the path works the contact, and its damping takes some
+    assert rows["damping"].min() >= 0.0
+    assert abs(float(rows["normal"].sum() * dt) + lost) <= 1e-3 * lost
+    rows = _loop(authors.ground_contact, _flat_points(), terrain, moving=True)
+    assert abs(float((rows["normal"] + rows["damping"]).sum() * dt)) > 0.3 * float(rows["damping"].sum() * dt)
 
 
 @pytest.mark.parametrize("soil", ["sandy_loam_paper", "sandy_loam_michigan"])

@@ -46,8 +46,8 @@ from bunker_exudyn.physics.cylinder_contact import wheel_belt_stored_energy
 from bunker_exudyn.physics.kinematics import xyz_angle_torque
 from bunker_exudyn.physics.roller_contact import LAW_DRIVE_MU, LAW_DRIVE_STICK, stick_friction_force, stick_return
 from bunker_exudyn.physics.element_contact import (
-    OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_SHEAR,
-    OUT_STORED_ENERGY, element_terrain_wrench)
+    OUTPUT_COLUMNS, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_POWER_NORMAL, OUT_POWER_NORMAL_DAMPING,
+    OUT_POWER_SHEAR, OUT_REMEMBERS, OUT_STORED_ENERGY, element_terrain_wrench)
 
 #: Forward-difference steps of the Jacobian for positions [m], Euler parameters [-] and their
 #: rates [m/s, 1/s]: small against the contact laws' length scales (the 1 mm smoothing width,
@@ -137,11 +137,15 @@ def sprocket_stick_update(q, q_t, index, reference, pos, rot, vel, omega, ep, pa
 #: the bushings' hysteresis branches hold (already in EN_BUSHING_STORED; what a re-anchoring
 #: drops of it is the hysteresis loss); then, from EN_BUSHING_VISCOUS on, the power the
 #: bushings' viscous damping D_c u'_c^2 takes in each of the six terms (already counted in
-#: EN_BUSHING_POWER; >= 0).
+#: EN_BUSHING_POWER; >= 0); then the terrain's normal damping power on soils without memory
+#: (>= 0) and the normal power and stored energy of the points on soils with memory (parts of
+#: EN_TERRAIN_NORMAL_POWER and EN_TERRAIN_STORED; physics.element_contact.OUT_POWER_NORMAL_DAMPING).
 (EN_BUSHING_POWER, EN_BUSHING_STORED, EN_PAIR_POWER, EN_PAIR_STORED, EN_TERRAIN_NORMAL_POWER,
  EN_TERRAIN_SHEAR_POWER, EN_BULLDOZING_POWER, EN_GROUSER_POWER, EN_TERRAIN_STORED, EN_SPROCKET_POWER,
  EN_SPROCKET_STORED, EN_HYSTERESIS_STORED, EN_BUSHING_VISCOUS) = range(13)
-ENERGY_ENTRIES = EN_BUSHING_VISCOUS + 6
+EN_TERRAIN_DAMPING_POWER, EN_TERRAIN_MEMORY_POWER, EN_TERRAIN_MEMORY_STORED = range(EN_BUSHING_VISCOUS + 6,
+                                                                               EN_BUSHING_VISCOUS + 9)
+ENERGY_ENTRIES = EN_TERRAIN_MEMORY_STORED + 1
 #: Law row of the sprocket in the pairs' law table (rows in the order of WHEEL_NAMES).
 SPROCKET_LAW_ROW = WHEEL_NAMES.index("sprocket")
 
@@ -225,6 +229,10 @@ def belt_energy(q, q_t, index, reference, pos, rot, vel, omega, ep, bushings, pa
             out[EN_BULLDOZING_POWER] += points[j, OUT_POWER_BULLDOZING]
             out[EN_GROUSER_POWER] += points[j, OUT_POWER_GROUSER]
             out[EN_TERRAIN_STORED] += points[j, OUT_STORED_ENERGY]
+            out[EN_TERRAIN_DAMPING_POWER] += points[j, OUT_POWER_NORMAL_DAMPING]
+            if points[j, OUT_REMEMBERS] == 1.0:
+                out[EN_TERRAIN_MEMORY_POWER] += points[j, OUT_POWER_NORMAL]
+                out[EN_TERRAIN_MEMORY_STORED] += points[j, OUT_STORED_ENERGY]
 
 
 @compiled(inline=True)

@@ -101,10 +101,17 @@ PT_IS_GROUSER, PT_PART, PT_EDGE, PT_FACE_FRONT, PT_FACE_BACK = range(5)
 #: normal force, shear force, bulldozing force and grouser traction on the element (force times
 #: the velocity of its point of application; their sum over the points is the power of the
 #: element's wrench, F . v + M . omega) and the elastic energy stored under the point [J]
-#: (:func:`laws.series_stored_energy_per_area` times the area), for the energy account.
+#: (:func:`laws.series_stored_energy_per_area` times the area), for the energy account; then,
+#: for a point on a soil without memory, the power its normal damping takes [W] (the part of the
+#: pressure beyond the static series law's, p(s, s') - p(s, 0), times the area and the
+#: penetration rate: >= 0, also where the pressure is cut at zero), and 1.0 for a point on a
+#: soil with memory (whose loss is plastic too, only the books' difference tells it). Along the
+#: surface normal (the potential law) the damping power is the dissipation of the normal force
+#: beyond its potential; along the element's normal (the authors' law) it is not the whole loss.
 (OUT_TOTAL_SINKAGE, OUT_SOIL_SINKAGE, OUT_RUBBER_DEFLECTION, OUT_PRESSURE, OUT_SHEAR, OUT_POWER_NORMAL,
- OUT_POWER_SHEAR, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_STORED_ENERGY) = range(10)
-OUTPUT_COLUMNS = 10
+ OUT_POWER_SHEAR, OUT_POWER_BULLDOZING, OUT_POWER_GROUSER, OUT_STORED_ENERGY, OUT_POWER_NORMAL_DAMPING,
+ OUT_REMEMBERS) = range(12)
+OUTPUT_COLUMNS = 12
 #: Entries of the ground-law vector (:func:`ground_law`): the rubber damping k_vr [Pa s/m], the
 #: slip-speed regularisation [m/s], the law's variants as flags (1.0: the physical variant of
 #: ``GroundContact.normal_direction``, ``grouser_traction``, ``shear_direction``), the ramp of the
@@ -372,8 +379,12 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
             if remembers:
                 out[k, OUT_STORED_ENERGY] = area * laws.memory_stored_energy_per_area(
                     dz, dl, soil_row[SOIL_K], soil_row[SOIL_N], z_u, soil_row[SOIL_K0_UNLOADING], soil_row[SOIL_A_U_UNLOADING])
+                out[k, OUT_POWER_NORMAL_DAMPING], out[k, OUT_REMEMBERS] = 0.0, 1.0
             else:
                 out[k, OUT_STORED_ENERGY] = area * laws.series_stored_energy_per_area(dz, dl, soil_row[SOIL_K], soil_row[SOIL_N])
+                p_static = laws.series_pressure(s, 0.0, soil_row[SOIL_K], soil_row[SOIL_N], k_vt, reals[k, PT_K_RUBBER],
+                                                rubber_damping, cos_law)[0]
+                out[k, OUT_POWER_NORMAL_DAMPING], out[k, OUT_REMEMBERS] = (p - p_static) * area * s_rate, 0.0
     return fx, fy, fz, mx, my, mz
 
 
@@ -425,7 +436,7 @@ def _terrain_tables_cached(terrain, bekker_width_m: float) -> TerrainTables:
 def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], terrain,
                           gc: GroundContact, state: PointState, out: PointOutput | None,
                           bekker_width_m: float, memory: "SoilMemory | None" = None,
-                          law: np.ndarray | None = None) -> tuple[float, ...]:
+                          law: np.ndarray | None = None, columns: np.ndarray | None = None) -> tuple[float, ...]:
     """:func:`element_terrain_wrench` for one element given as Python data (rigs, tests).
 
     Parameters
@@ -450,6 +461,9 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
         unloading parameters; None: the soil is elastic.
     law : ndarray or None
         The :func:`ground_law` vector; None: ``ground_law(gc)`` (no grouser side planes).
+    columns : ndarray (len(points), OUTPUT_COLUMNS) or None
+        Filled with every per-point quantity (columns ``OUT_*``: powers, stored energy, ...)
+        when given.
 
     Returns
     -------
@@ -465,7 +479,7 @@ def element_ground_wrench(centre, rot, vel, omega, points: list[ContactPoint], t
     if tables.per_point_planes:
         world = c + reals[:, :3] @ r.T
         planes = plane_rows(terrain, world[:, 0], world[:, 1], tables.soil_row(terrain))
-    table = np.zeros((len(points) if out is not None else 0, OUTPUT_COLUMNS))
+    table = columns if columns is not None else np.zeros((len(points) if out is not None else 0, OUTPUT_COLUMNS))
     point_memory = np.full(len(points), -1.0) if state.max_sinkage_m is None else \
         np.asarray(state.max_sinkage_m, dtype=float)
     plastic = np.zeros(len(points)) if state.plastic_slip_m is None else np.asarray(state.plastic_slip_m, dtype=float)

@@ -20,7 +20,12 @@ term is:
   contacts, the terrain contacts (split into normal: soil and rubber damping; shear and
   friction; bulldozing; grouser traction) and the bogie stops; the wheel bearings' drag torques
   (:class:`~bunker_exudyn.simulation.runner.WheelBearings`) by their power; the suspension spring-dampers
-  by their damping power d L'^2 directly (their law is linear). Energy released when the contact
+  by their damping power d L'^2 directly (their law is linear); with the potential ground law
+  (``ground_contact.normal_direction = "surface"``, the physical profile) the terrain normal's
+  loss on soils without memory by its damping power too, (p(s, s') - p(s, 0)) A s' >= 0 (the
+  books' difference would add the trapezoid's error on the stiff elastic contact, which then
+  shows in the balance residual; on soils with memory the plastic loss keeps the books' form).
+  Energy released when the contact
   manager re-places a contact's anchors between steps is booked to that contact's dissipation.
   Approximations, each booked where it stays: the terrain shear (Janosi-Hanamoto on the shear
   displacement since contact began) has no stored-energy term, so the elastic part of a
@@ -58,8 +63,8 @@ import numpy as np
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.compiled_forces import (
     EN_BULLDOZING_POWER, EN_BUSHING_POWER, EN_BUSHING_STORED, EN_GROUSER_POWER, EN_PAIR_POWER,
-    EN_BUSHING_VISCOUS, EN_HYSTERESIS_STORED, EN_PAIR_STORED, EN_SPROCKET_POWER, EN_SPROCKET_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER,
-    EN_TERRAIN_STORED, NODE_COORDINATES)
+    EN_BUSHING_VISCOUS, EN_HYSTERESIS_STORED, EN_PAIR_STORED, EN_SPROCKET_POWER, EN_SPROCKET_STORED, EN_TERRAIN_DAMPING_POWER, EN_TERRAIN_MEMORY_POWER,
+    EN_TERRAIN_MEMORY_STORED, EN_TERRAIN_NORMAL_POWER, EN_TERRAIN_SHEAR_POWER, EN_TERRAIN_STORED, NODE_COORDINATES)
 from bunker_exudyn.model.vehicle import make_stop_user_function, sprocket_state
 from bunker_exudyn.params.vehicle import DRIVE_SIDES
 from bunker_exudyn.physics.belt import BUSHING_TERMS
@@ -191,6 +196,9 @@ class _Terms:
     bushing_viscous_power: np.ndarray = field(default_factory=lambda: np.zeros(len(BUSHING_TERMS)))
     # the energy the bushings' hysteresis branches hold (a part of stored[belt_bushings]) [J]
     hysteresis_stored: float = 0.0
+    # the terrain's normal contact in parts: the damping power on soils without memory (>= 0)
+    # [W], the power [W] and stored energy [J] of the points on soils with memory
+    terrain_normal_parts: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 class EnergyAccount:
@@ -210,6 +218,12 @@ class EnergyAccount:
         self.forces = model.compiled_forces
         self.bodies = RigidBodies.of(mbs)
         self.gravity = model.params.environment.gravity_m_per_s2
+        # the potential ground law (normal along the surface): its normal force is the gradient
+        # of the stored energy plus the damping, so the damping's power is its loss, booked
+        # directly (>= 0 at every step, as the suspension dampers'); the books' difference would
+        # add the quadrature error of the stiff elastic part (kHz on the floor), which goes to
+        # the balance residual instead. On soils with memory the plastic loss needs the books.
+        self.terrain_direct = model.params.ground_contact.normal_direction == "surface"
         s = model.params.suspension
         self.stop_limit = math.radians(s.bogie_stop_angle_deg)
         self.stop_stiffness = s.bogie_stop_stiffness_N_m_per_rad
@@ -236,10 +250,11 @@ class EnergyAccount:
         self._needs_start = False
 
     # -- evaluation --------------------------------------------------------------------------
-    def _belt_terms(self, power: np.ndarray, stored: np.ndarray,
-                    viscous: np.ndarray) -> tuple[float, float, float]:
+    def _belt_terms(self, power: np.ndarray, stored: np.ndarray, viscous: np.ndarray,
+                    terrain: np.ndarray) -> tuple[float, float, float]:
         """The compiled object's mechanisms into ``power`` and ``stored``, the bushings' viscous
-        power by term into ``viscous`` [W]; returns the sprockets' part of the roller-belt power
+        power by term into ``viscous`` [W], the terrain normal's parts into ``terrain``
+        (:attr:`_Terms.terrain_normal_parts`); returns the sprockets' part of the roller-belt power
         [W] and stored energy [J], and the energy the hysteresis branches hold [J]."""
         sd = self.mbs.systemData
         belt = self.forces.energy(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
@@ -247,6 +262,7 @@ class EnergyAccount:
             power[m] = belt[p_entry]
             stored[m] = belt[e_entry] if e_entry >= 0 else 0.0
         viscous[:] = belt[EN_BUSHING_VISCOUS:EN_BUSHING_VISCOUS + len(BUSHING_TERMS)]
+        terrain[:] = belt[[EN_TERRAIN_DAMPING_POWER, EN_TERRAIN_MEMORY_POWER, EN_TERRAIN_MEMORY_STORED]]
         return float(belt[EN_SPROCKET_POWER]), float(belt[EN_SPROCKET_STORED]), float(belt[EN_HYSTERESIS_STORED])
 
     def _bearing_power(self) -> float:
@@ -262,8 +278,8 @@ class EnergyAccount:
         mbs, sd = self.mbs, self.mbs.systemData
         q, q_t = sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t()
         n = len(MECHANISMS)
-        power, stored, viscous = np.zeros(n), np.zeros(n + 1), np.zeros(len(BUSHING_TERMS))
-        sprocket_power, sprocket_stored, branches = self._belt_terms(power, stored, viscous)
+        power, stored, viscous, terrain = np.zeros(n), np.zeros(n + 1), np.zeros(len(BUSHING_TERMS)), np.zeros(3)
+        sprocket_power, sprocket_stored, branches = self._belt_terms(power, stored, viscous, terrain)
         stops = MECHANISMS.index("bogie_stops")
         for stop, active in zip(self.stops.stops, self.stops.active):
             angle = float(mbs.GetObjectOutput(stop, OVT.Rotation))
@@ -286,7 +302,8 @@ class EnergyAccount:
             speed, torque = sprocket_state(mbs, self.model.tracks[side], rot, omega)
             drive[i] = speed * torque
         kinetic, gravitational = self.bodies.energies(q, q_t, self.gravity)
-        return _Terms(power, stored, drive, kinetic, gravitational, sprocket_power, sprocket_stored, viscous, branches)
+        return _Terms(power, stored, drive, kinetic, gravitational, sprocket_power, sprocket_stored, viscous, branches,
+                      terrain)
 
     # -- the books ---------------------------------------------------------------------------
     def end_of_step(self, t_s: float) -> None:
@@ -304,6 +321,11 @@ class EnergyAccount:
             stored_change = end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
             booked = -work - stored_change
             booked[damper] = work[damper]  # damping power, booked directly
+            if self.terrain_direct:
+                normal = MECHANISMS.index("terrain_normal")
+                parts_work = 0.5 * (start.terrain_normal_parts + end.terrain_normal_parts) * dt
+                booked[normal] = parts_work[0] - parts_work[1] - (end.terrain_normal_parts[2]
+                                                                  - start.terrain_normal_parts[2])
             self.dissipated_J += booked
             self.sprocket_dissipated_J += (-0.5 * (start.sprocket_power + end.sprocket_power) * dt
                                            - (end.sprocket_stored - start.sprocket_stored))
@@ -323,12 +345,16 @@ class EnergyAccount:
         end = self.end
         start = _Terms(end.power.copy(), end.stored.copy(), end.drive_power, end.kinetic, end.gravitational)
         start.sprocket_power, start.sprocket_stored, start.hysteresis_stored = self._belt_terms(
-            start.power, start.stored, start.bushing_viscous_power)
+            start.power, start.stored, start.bushing_viscous_power, start.terrain_normal_parts)
         start.power[MECHANISMS.index("wheel_bearings")] = self._bearing_power()  # the torques set for the step
         if self.initial is self.end:  # the account opens with the contacts as the first step sees them
             self.initial = self.end = start
         else:
-            self.dissipated_J += self.end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
+            released = self.end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
+            if self.terrain_direct:  # only the memory points' release is booked (the rest: the residual)
+                released[MECHANISMS.index("terrain_normal")] = (self.end.terrain_normal_parts[2]
+                                                                - start.terrain_normal_parts[2])
+            self.dissipated_J += released
             self.sprocket_dissipated_J += self.end.sprocket_stored - start.sprocket_stored
             # between steps the state stands still: what the branches hold less is what the
             # re-anchoring at a reversal dropped, the hysteresis loss (no quadrature in it)
