@@ -305,12 +305,14 @@ def _fuzz_toml_file(kind: str, label: str, originals: list[Path], tmp_path: Path
                     error: type[Exception], check: Callable[[Any], None] | None = None) -> None:
     """Structural (60 %) or text mutations of the given valid TOML files, loaded by ``load``."""
     rng, h = _rng(kind), Harness(label)
+    texts = {source: source.read_bytes() for source in originals}
+    parsed = {source: tomllib.loads(text.decode()) for source, text in texts.items()}  # parsed once, copied per case
     for k in range(_n(kind)):
         source = rng.choice(originals)
-        original = source.read_bytes()
+        original = texts[source]
         path = tmp_path / source.name
         if rng.random() < 0.6:
-            mutated, notes = mutate_structure(tomllib.loads(original.decode()), rng)
+            mutated, notes = mutate_structure(copy.deepcopy(parsed[source]), rng)
             path.write_text(dump_toml(mutated), encoding="utf-8")
             note = f"{kind} #{k} {source.name} " + "; ".join(notes)
         else:

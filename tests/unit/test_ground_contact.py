@@ -6,7 +6,8 @@ import pytest
 
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.physics.element_contact import (
-    PointOutput, PointState, TrackPoints, element_contact_points, element_ground_wrench, update_anchors)
+    PointOutput, PointState, TrackPoints, element_contact_points, element_ground_wrench)
+from bunker_exudyn.physics.shear_anchors import update_anchors
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.physics.belt import grouser_layout
@@ -73,7 +74,6 @@ def test_no_shear_without_anchor_and_capped_by_friction(setup):
 
 
 def test_shear_displacement_resets_when_contact_is_lost(setup):
-    from bunker_exudyn.physics.element_contact import update_anchors
     state = PointState(np.zeros((2, 3)), np.zeros(2, dtype=bool))
     p0 = np.array([[0.0, 0.0, -1e-4], [0.1, 0.0, -1e-4]])
     update_anchors(state, p0, np.array([1e-4, 1e-4]))           # touch down: anchored here

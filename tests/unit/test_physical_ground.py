@@ -28,7 +28,8 @@ from bunker_exudyn.physics.contact_points import ContactPoint, PointState
 from bunker_exudyn.params.surface import NO_PLANES
 from bunker_exudyn.physics.element_contact import (
     OUTPUT_COLUMNS, OUT_POWER_NORMAL, OUT_POWER_NORMAL_DAMPING, TerrainTables, element_contact_points,
-    element_ground_wrench, plastic_shear_return, update_anchors)
+    element_ground_wrench)
+from bunker_exudyn.physics.shear_anchors import plastic_shear_return, update_anchors
 from bunker_exudyn.physics.kinematics import xyz_rotation
 from bunker_exudyn.studies.rig import plate_contact_points
 from bunker_exudyn.studies.rig_grouser import grouser_thrust

@@ -43,8 +43,11 @@ def test_no_unsafe_deserialisation_or_code_execution_in_the_package() -> None:
     problems = []
     for path in _python_files():
         tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        relative = path.relative_to(ROOT)
         for node in ast.walk(tree):
-            where = f"{path.relative_to(ROOT)}:{getattr(node, 'lineno', '?')}"
+            if not isinstance(node, (ast.Import, ast.ImportFrom, ast.Call)):
+                continue
+            where = f"{relative}:{node.lineno}"
             if isinstance(node, ast.Import):
                 problems += [f"{where} import {a.name}" for a in node.names if a.name.split(".")[0] in UNSAFE_MODULES]
             elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] in UNSAFE_MODULES:

@@ -36,7 +36,7 @@ import numpy as np
 from bunker_exudyn.jit import compiled
 from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.params.surface import plane_rows, surface_point
-from bunker_exudyn.physics.element_contact import plastic_shear_return, update_anchors
+from bunker_exudyn.physics.shear_anchors import plastic_shear_return, update_anchors
 from bunker_exudyn.physics.kinematics import ep_rotation
 from bunker_exudyn.physics.roller_contact import PAIR_MARKER_ROTATION
 

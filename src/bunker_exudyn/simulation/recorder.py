@@ -179,6 +179,6 @@ class RunStatistics:
     timer_s: dict = field(default_factory=dict)
     bogie_stop_misses: int = 0
     # shear anchors set (belt points touching down) and cleared (points leaving the ground) since
-    # the start of the run, settling included (physics.element_contact.update_anchors)
+    # the start of the run, settling included (physics.shear_anchors.update_anchors)
     shear_touchdowns: int = 0
     shear_resets: int = 0

@@ -23,7 +23,7 @@ speed V_t, so the belt material in contact slides over the ground at -i V_t. A b
 ``points + 1`` material points circulates through the ``points`` slots of the contact run and
 one lifted return slot (enough to clear the anchor of a point that leaves at the rear, as the
 return run of a real track does). It is time-marched with one step = one slot spacing, calling
-:func:`.contact.update_anchors` at every step exactly as the vehicle's contact manager does: a
+:func:`~bunker_exudyn.physics.shear_anchors.update_anchors` at every step exactly as the vehicle's contact manager does: a
 point that touches down at the front edge keeps its world position there as its anchor. After
 one belt revolution every point in contact entered at the front during the march and has the
 shear displacement j = (world position - anchor) = -i x after travelling x back along the plate
@@ -65,7 +65,8 @@ from bunker_exudyn.params.soils import Soil, load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.params.vehicle import GroundContact, load_vehicle
 from bunker_exudyn.physics.element_contact import (
-    ContactPoint, PointOutput, PointState, element_ground_wrench, soil_constants, update_anchors)
+    ContactPoint, PointOutput, PointState, element_ground_wrench, soil_constants)
+from bunker_exudyn.physics.shear_anchors import update_anchors
 from bunker_exudyn.schema import InputError
 
 __all__ = [
@@ -406,7 +407,7 @@ def steady_slip_state(points: list[ContactPoint], terrain: FlatTerrain, depth_m:
     lifted return slot carry ``len(points) + 1`` belt material points. Every step of
     dt = s / V_t moves the plate forward by V dt = (1 - i) s and the belt one slot backwards
     relative to the plate (so the positions do not depend on V_t itself), and calls
-    :func:`.contact.update_anchors` with the points' world positions and sinkages (the vehicle's
+    :func:`~bunker_exudyn.physics.shear_anchors.update_anchors` with the points' world positions and sinkages (the vehicle's
     contact-manager step). After one belt revolution a point in
     slot k has j = -i k s along x (docs/terramechanics.md §3: j = i x).
 
