@@ -22,9 +22,12 @@ def test_the_physical_ground_law_never_generates_energy(params, soil):
     residual). The sandy loam takes a real share of the drive work; the authors' law, measured
     the same way (vertical sinkage, force along the element's normal), generates energy: -1.3 %
     of the drive work in this acceleration on the floor."""
-    duration = 0.25 if soil == "linoleum" else 0.4  # the floor is the slower case (4.6 Newton iterations per step)
+    # short: the monotony is the booking's (a sum of non-negative terms, its law checked in
+    # tests/unit/test_physical_ground.py); the floor is the slower case (the physical profile's
+    # light rubber there takes 0.5 ms steps, about 70 CPU s per simulated s while accelerating)
+    duration = 0.1 if soil == "linoleum" else 0.25
     study = Study("straight", params.with_profile("physical"), FlatTerrain(load_soil(soil)),
-                  straight_inputs(10.0, duration, start_s=0.0), duration_s=duration, settle_s=0.3,
+                  straight_inputs(10.0, duration, start_s=0.0), duration_s=duration, settle_s=0.15,
                   record_element_fields=False)
     r = study.run()
     assert r.completed, r.status
