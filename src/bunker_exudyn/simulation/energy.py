@@ -351,7 +351,11 @@ class EnergyAccount:
             self.initial = self.end = start
         else:
             released = self.end.stored[:len(MECHANISMS)] - start.stored[:len(MECHANISMS)]
-            if self.terrain_direct:  # only the memory points' release is booked (the rest: the residual)
+            # only the memory points' release is booked (the rest: the residual). APPROXIMATION: a
+            # loaded point that crosses the memory grid's edge changes law (elastic outside), and
+            # its stored energy enters or leaves the memory part here whole; the grid covers the
+            # run's path, so this happens only where a run drives off it
+            if self.terrain_direct:
                 released[MECHANISMS.index("terrain_normal")] = (self.end.terrain_normal_parts[2]
                                                                 - start.terrain_normal_parts[2])
             self.dissipated_J += released
