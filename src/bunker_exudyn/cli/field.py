@@ -112,6 +112,11 @@ def _library(args) -> int:
     return 0
 
 
+def _given(**values):
+    """The ``values`` given (not None): the rest keep their declared defaults."""
+    return {name: value for name, value in values.items() if value is not None}
+
+
 def _assess(args) -> int:
     from bunker_exudyn.params.field_soils import SoilClassTable
     from bunker_exudyn.studies.field_scale.assessment import assess_field, dem_frame, field_extent, write_field_outputs
@@ -146,8 +151,8 @@ def _assess(args) -> int:
     with _client(args.scheduler) as client:
         assessment = assess_field(args.dem, soils, traffic, library, soil_raster=args.soil_raster,
                                   precompression_raster=args.precompression_raster, depths_m=tuple(args.depths_m),
-                                  on_demand=OnDemand(args.profile or DEFAULT_PROFILE,
-                                                     args.elements or DEFAULT_ELEMENTS_PER_TRACK, client=client)
+                                  on_demand=OnDemand(**_given(profile=args.profile, elements=args.elements),
+                                                     client=client)
                                   if args.build_missing else None)
     write_field_outputs(assessment, args.out)
     for warning in assessment.summary["warnings"]:

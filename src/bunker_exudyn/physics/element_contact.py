@@ -269,8 +269,8 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
                 s, s_rate, z_u, soil_row[SOIL_K], soil_row[SOIL_N], k_vt, reals[k, PT_K_RUBBER], rubber_damping,
                 cos_law, soil_row[SOIL_K0_UNLOADING], soil_row[SOIL_A_U_UNLOADING])
         else:
-            p, dz, dl = laws.series_pressure(s, s_rate, soil_row[SOIL_K], soil_row[SOIL_N], k_vt, reals[k, PT_K_RUBBER],
-                                             rubber_damping, cos_law)
+            p, dz, dl, p_static = laws.series_pressure_parts(s, s_rate, soil_row[SOIL_K], soil_row[SOIL_N], k_vt,
+                                                             reals[k, PT_K_RUBBER], rubber_damping, cos_law)
         if is_grouser == 0:
             flat_pressure = p
         # slip velocity in the element's x and y (lateral) directions
@@ -382,8 +382,6 @@ def element_terrain_wrench(centre, rot, vel, omega, reals, ints, anchors, in_con
                 out[k, OUT_POWER_NORMAL_DAMPING], out[k, OUT_REMEMBERS] = 0.0, 1.0
             else:
                 out[k, OUT_STORED_ENERGY] = area * laws.series_stored_energy_per_area(dz, dl, soil_row[SOIL_K], soil_row[SOIL_N])
-                p_static = laws.series_pressure(s, 0.0, soil_row[SOIL_K], soil_row[SOIL_N], k_vt, reals[k, PT_K_RUBBER],
-                                                rubber_damping, cos_law)[0]
                 out[k, OUT_POWER_NORMAL_DAMPING], out[k, OUT_REMEMBERS] = (p - p_static) * area * s_rate, 0.0
     return fx, fy, fz, mx, my, mz
 

@@ -37,8 +37,8 @@ from bunker_exudyn.physics.laws.memory import (
     memory_soil_pressure, memory_stored_energy_per_area, permanent_sinkage, series_pressure_with_memory,
     series_split_with_memory, unloading_stiffness)
 from bunker_exudyn.physics.laws.pressure import (
-    COS_THETA_MIN, bekker_modulus, bekker_pressure, series_damping, series_pressure, series_sinkage_split,
-    series_stiffness, series_stored_energy_per_area)
+    COS_THETA_MIN, bekker_modulus, bekker_pressure, series_damping, series_pressure, series_pressure_parts,
+    series_sinkage_split, series_stiffness, series_stored_energy_per_area)
 from bunker_exudyn.physics.laws.shear import (
     SLIP_SPEED_MIN_M_PER_S, displacement_direction, hardening_shear_mobilisation, janosi_shear_stress, plastic_return,
     shear_strength_cap, slip_direction, speed_ramp)
@@ -52,7 +52,7 @@ __all__ = [
     "face_onset_weight", "face_sinkage", "hardening_shear_mobilisation", "plastic_return", "side_shear_force",
     "grouser_traction_force", "is_soil_deformed", "janosi_shear_stress", "memory_soil_pressure",
     "memory_stored_energy_per_area", "passive_earth_factor", "permanent_sinkage", "series_pressure_with_memory",
-    "series_split_with_memory", "unloading_stiffness", "memory_soil_pressure_array", "series_damping", "series_pressure", "series_sinkage_split", "series_stiffness",
+    "series_split_with_memory", "unloading_stiffness", "memory_soil_pressure_array", "series_damping", "series_pressure", "series_pressure_parts", "series_sinkage_split", "series_stiffness",
     "series_stored_energy_per_area", "shear_strength_cap", "slip_direction", "speed_ramp", "tanh_switch",
     "bekker_pressure_array", "bulldozing_force_per_length_array", "grouser_traction_force_array",
     "is_soil_deformed_array", "janosi_shear_stress_array", "passive_earth_factor_array",

@@ -420,16 +420,29 @@ def series_pressure(total_sinkage_m: float, sinkage_rate_m_per_s: float, k_soil:
     -----
     Paper Sec. 2.4, soil and rubber pressure equations; docs/authors_model.md §6.2.
     """
+    p, dz, dl, _ = series_pressure_parts(total_sinkage_m, sinkage_rate_m_per_s, k_soil, n, k_vt_soil,
+                                         k_rubber_Pa_per_m, k_vr_rubber, cos_theta)
+    return p, dz, dl
+
+
+@compiled
+def series_pressure_parts(total_sinkage_m: float, sinkage_rate_m_per_s: float, k_soil: float,
+                          n: float, k_vt_soil: float, k_rubber_Pa_per_m: float,
+                          k_vr_rubber: float, cos_theta: float) -> tuple[float, float, float, float]:
+    """:func:`series_pressure` (p [Pa], dz [m], dl [m]) and its static part p_s [Pa], the
+    pressure at rate 0: ``p - p_s`` is the damping's share (the energy account books its power,
+    physics.element_contact.OUT_POWER_NORMAL_DAMPING). All zero for ``s <= 0``."""
     if total_sinkage_m <= 0.0:
-        return 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0
     cos_t = cos_theta if cos_theta > COS_THETA_MIN else COS_THETA_MIN
-    dz, dl, p = series_sinkage_split(total_sinkage_m, k_soil, n, k_rubber_Pa_per_m, cos_t)
+    dz, dl, p_static = series_sinkage_split(total_sinkage_m, k_soil, n, k_rubber_Pa_per_m, cos_t)
+    p = p_static
     if sinkage_rate_m_per_s != 0.0:
         c_eff = series_damping(k_vt_soil, k_vr_rubber, cos_t, dz, k_soil, n, k_rubber_Pa_per_m)
         p += c_eff * sinkage_rate_m_per_s
         if p < 0.0:
             p = 0.0
-    return p, dz, dl
+    return p, dz, dl, p_static
 
 
 @compiled
