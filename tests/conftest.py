@@ -1,11 +1,13 @@
 """Shared test fixtures: the built-in parameter set and the recorded-input folder; and, on a
-machine whose kernel cache is empty (a fresh CI), the kernels compiled once before the test
-workers start."""
+machine whose kernel cache is empty (a fresh CI), the kernels compiled once while the unit tier
+runs."""
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -14,24 +16,85 @@ import pytest
 from bunker_exudyn.jit import kernels_cached
 from bunker_exudyn.params.vehicle import load_vehicle
 
+#: Environment variable that hands the warm-up's outcome file to the test workers (pytest-xdist
+#: workers inherit the controller's environment).
+WARM_UP_VARIABLE = "BUNKER_EXUDYN_TEST_WARM_UP"
+#: The tiers that run before the others, while the warm-up compiles: the unit tier builds no
+#: vehicle (tests/unit; the few of its tests that call a compiled law compile that law).
+FIRST_TIERS = ("unit",)
+#: How long a test waits for the warm-up before it compiles for itself [s].
+WARM_UP_WAIT_S = 900.0
 
-def pytest_sessionstart(session) -> None:
-    """Compile the kernels once, in the session's main process, before pytest-xdist starts its
-    workers: with an empty cache every worker, and every process a test starts meanwhile (a
-    command, a sweep's or Dask's workers), would compile the same kernels at the same time
-    (about a minute each on 2 cores). One short rest on the plastic soil with its memory compiles
-    the full model's kernels and the memory's, and keeps the 40-element layout that many tests
-    use. A failure here is not the tests' to judge: it is reported in one line and the tests then
-    compile as they go."""
-    if hasattr(session.config, "workerinput") or kernels_cached() is not False:
-        return
+
+def _warm_up(outcome_file: Path) -> None:
+    """One short rest on the plastic soil with its memory: it compiles the full model's kernels
+    and the memory's, and keeps the 40-element layout that many tests use. Its outcome (one line)
+    goes to ``outcome_file``, written last, by rename."""
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as out:
-        done = subprocess.run([sys.executable, "-m", "bunker_exudyn", "run", "rest", "--terrain",
-                               "sandy_loam_paper_plastic", "--duration", "0.02", "--settle-s", "0.02", "--elements",
-                               "40", "--out", out, "--quiet"], capture_output=True, text=True, timeout=900)
-    outcome = "compiled" if done.returncode == 0 else f"failed (exit {done.returncode}): {done.stderr.strip()[-200:]}"
-    print(f"\nkernel cache warm-up {outcome} in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+        try:
+            done = subprocess.run([sys.executable, "-m", "bunker_exudyn", "run", "rest", "--terrain",
+                                   "sandy_loam_paper_plastic", "--duration", "0.02", "--settle-s", "0.02",
+                                   "--elements", "40", "--out", out, "--quiet"],
+                                  capture_output=True, text=True, timeout=WARM_UP_WAIT_S)
+            outcome = ("compiled" if done.returncode == 0
+                       else f"failed (exit {done.returncode}): {done.stderr.strip()[-200:]}")
+        except (OSError, subprocess.SubprocessError) as exc:
+            outcome = f"failed: {exc}"
+    partial = outcome_file.with_suffix(".partial")
+    partial.write_text(f"kernel cache warm-up {outcome} in {time.perf_counter() - t0:.0f} s\n")
+    partial.replace(outcome_file)
+
+
+def pytest_sessionstart(session) -> None:
+    """On an empty kernel cache, compile the kernels once, in the background of the session's
+    main process: with an empty cache every worker, and every process a test starts (a command, a
+    sweep's or Dask's workers), would compile the same kernels at the same time (about a minute
+    each on 2 cores). The unit tier runs meanwhile (:func:`pytest_collection_modifyitems`); the
+    other tiers wait for it (:func:`_kernels_compiled`). A failure here is not the tests' to judge:
+    it is reported in one line and the tests then compile as they go."""
+    if hasattr(session.config, "workerinput") or kernels_cached() is not False:
+        return
+    folder = Path(tempfile.mkdtemp(prefix="bunker-exudyn-warm-up-"))
+    outcome_file = folder / "outcome.txt"
+    os.environ[WARM_UP_VARIABLE] = str(outcome_file)
+    threading.Thread(target=_warm_up, args=(outcome_file,), daemon=True).start()
+
+
+def pytest_collection_modifyitems(session, config, items) -> None:
+    """The unit tier first (a stable sort: within a tier the files keep their order), so that
+    the workers have tests to run while the kernels compile."""
+    def tier(item) -> int:
+        parts = Path(str(item.fspath)).parts
+        return 0 if any(t in parts for t in FIRST_TIERS) else 1
+
+    items.sort(key=tier)
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """Say how the warm-up went (one line), where one ran."""
+    outcome_file = os.environ.get(WARM_UP_VARIABLE)
+    if outcome_file and Path(outcome_file).is_file():
+        terminalreporter.write_line(Path(outcome_file).read_text().strip())
+
+
+@pytest.fixture(scope="session")
+def _kernels_compiled() -> None:
+    """Wait for the warm-up of :func:`pytest_sessionstart`, where one runs."""
+    outcome_file = os.environ.get(WARM_UP_VARIABLE)
+    if not outcome_file:
+        return
+    deadline = time.monotonic() + WARM_UP_WAIT_S
+    while not Path(outcome_file).is_file() and time.monotonic() < deadline:
+        time.sleep(0.2)
+
+
+@pytest.fixture(autouse=True)
+def _after_the_warm_up(request) -> None:
+    """Tests outside the first tiers build vehicles: they start once the kernels are compiled."""
+    if not any(t in Path(str(request.node.fspath)).parts for t in FIRST_TIERS):
+        request.getfixturevalue("_kernels_compiled")
+
 
 #: ../shared/data/recorded_inputs seen from the project root (never copied into the repo)
 RECORDED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "recorded_inputs"

@@ -52,3 +52,17 @@ def test_set_sweeps_and_python_build_the_same_parameters():
     # the list components reach --set too
     study = make_study("rest", RunOptions(overrides=("chassis.centre_of_mass_m[1]=0.3",)))
     assert study.params.chassis.centre_of_mass_m[1] == 0.3
+
+
+def test_a_parameter_sets_profile_brings_its_solver_settings():
+    """The physical profile's laws need its [solver] settings (rho_inf 0.5, Anderson over 3):
+    given as a ParameterSet, the profile is the vehicle's, and the solver follows it, as it does
+    for the same profile given as a run option; a solver option given explicitly still wins."""
+    physical = ParameterSet.load(profile="physical")
+    by_set = bx.StepSteer().study(RunOptions(), physical).solver
+    by_option = bx.StepSteer().study(RunOptions(profile="physical")).solver
+    assert by_set == by_option
+    assert (by_set.spectral_radius, by_set.newton_acceleration_memory) == (0.5, 3)
+    authors = bx.StepSteer().study(RunOptions(), ParameterSet.load()).solver
+    assert (authors.spectral_radius, authors.newton_acceleration_memory) == (0.8, 0)
+    assert bx.StepSteer().study(RunOptions(newton_acceleration=0), physical).solver.newton_acceleration_memory == 0

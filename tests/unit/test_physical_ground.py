@@ -269,3 +269,42 @@ def test_bulldozing_with_cohesion_is_rankine_passive_force(physical):
                                                           math.radians(soil.friction_angle_deg)) * length
     assert rankine > 5.0  # the cohesion's share: ~7 N on this 5 cm edge (c = 0 gives ~0.07 N)
     assert -w[1] == pytest.approx(rankine, rel=1e-3)  # tanh(1000 x 0.5) = 1 to 1e-3
+
+
+def test_the_rubber_under_a_point_compresses_as_a_bonded_block(authors, physical):
+    """Gent and Lindley's bonded block (physics.belt.ground_rubber_stiffness). The authors' profile
+    keeps the free column E / t bit for bit; the physical one stiffens each block by its shape,
+    never below the free column and never above the bulk modulus; the stiffness is the belt's, not
+    the discretisation's (the same at every element count)."""
+    from bunker_exudyn.physics.belt import bonded_block_modulus, ground_rubber_stiffness
+
+    belt = authors.belt
+    h, hg, E = belt.thickness_m, belt.grouser_height_m, belt.youngs_modulus_Pa
+    assert authors.ground_contact.rubber_compression == "unconfined"
+    assert physical.ground_contact.rubber_compression == "bonded_block"
+    assert ground_rubber_stiffness(belt, "unconfined") == (E / (0.5 * h), E / (0.5 * h + hg))
+    # the limits of the law: a thin slab (S -> 0) is the free column (with the bulk compliance in
+    # series), a wide one is the bulk modulus
+    bulk, beta = belt.bulk_modulus_Pa, belt.compression_shape_coefficient
+    assert bonded_block_modulus(E, 0.0, beta, bulk) == pytest.approx(E * bulk / (E + bulk), rel=1e-12)
+    assert bonded_block_modulus(E, 1.0e4, beta, bulk) == pytest.approx(bulk, rel=1e-3)
+    # by hand, the vehicle file's block (14.6 x 150 mm grouser bar, 12.5 mm high, on the 6 mm
+    # half belt; the flat belt 44 mm between two grousers): S = l w / (2 (l + w) t)
+    s_bar = 0.0146 * 0.15 / (2 * (0.0146 + 0.15) * 0.0125)
+    s_under = 0.0146 * 0.15 / (2 * (0.0146 + 0.15) * 0.006)
+    s_flat = 0.044 * 0.15 / (2 * (0.044 + 0.15) * 0.006)
+
+    def e_c(s):
+        return 1.0 / (1.0 / (E * (1.0 + beta * s * s)) + 1.0 / bulk)
+
+    flat, tip = ground_rubber_stiffness(physical.belt, "bonded_block")
+    assert flat == pytest.approx(e_c(s_flat) / 0.006, rel=1e-9)
+    assert tip == pytest.approx(1.0 / (0.0125 / e_c(s_bar) + 0.006 / e_c(s_under)), rel=1e-9)
+    assert 1.4 < tip / (E / (0.5 * h + hg)) < 1.6 and 8.0 < flat / (E / (0.5 * h)) < 10.0
+    gc = physical.ground_contact
+    for n in (40, 80, 114):
+        sections = grouser_layout(physical.belt, n)
+        stiffness = {(pt.is_grouser, pt.rubber_stiffness_Pa_per_m)
+                     for s in sections for pt in element_contact_points(s, physical.belt, physical.belt.length_m / n,
+                                                                        gc.transversal_parts, gc.rubber_compression)}
+        assert stiffness == {(False, flat), (True, tip)}, n

@@ -216,8 +216,9 @@ class VehicleBuilder:
         tables = TerrainTables.of(terrain, p.belt.width_m)
         if soil_memory is not None:
             tables = tables.with_memory(soil_memory)
-        element_points = [element_contact_points(self.sections[i], p.belt, self.le, p.ground_contact.transversal_parts)
-                          for i in range(self.n)]
+        gc = p.ground_contact
+        element_points = [element_contact_points(self.sections[i], p.belt, self.le, gc.transversal_parts,
+                                                 gc.rubber_compression) for i in range(self.n)]
         track_points, all_points = TrackPoints.shared([element_points for _ in TRACK_SIDES])
         tracks = {}
         for t, side in enumerate(TRACK_SIDES):

@@ -52,5 +52,11 @@ SHEAR_DIRECTIONS = ("slip_velocity", "displacement")
 #: How the face forces (bulldozing, grouser) come on with the soil sinkage (GroundContact.face_onset):
 #: a step at the 1 mm rule (the authors' model) or a smooth ramp over the same millimetre.
 FACE_ONSETS = ("step", "ramp")
+#: How the rubber under a belt-ground contact point compresses (GroundContact.rubber_compression):
+#: "unconfined", k_r = E / t (the authors' model: the uniaxial modulus of a free rubber column), or
+#: "bonded_block", the compression modulus of a rubber block held at both loaded faces (Gent and
+#: Lindley 1959: E (1 + beta S^2) with the block's shape factor S, in series with the bulk
+#: modulus; physics.belt.bonded_block_modulus).
+RUBBER_COMPRESSIONS = ("unconfined", "bonded_block")
 #: Drive sources of the sprockets (Drive.source).
 DRIVE_SOURCES = ("speed", "motor")

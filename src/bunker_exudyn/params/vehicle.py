@@ -30,7 +30,7 @@ from bunker_exudyn.params.profiles import DEFAULT_PROFILE, ProfileError, load_pr
 from bunker_exudyn.schema import InputError, Range, is_number, read_input, short
 from bunker_exudyn.params.law_choices import (  # noqa: F401 (the choices are part of this module's face)
     BUSHING_DAMPING_MODELS, BUSHING_KINEMATICS, DRIVE_SOURCES, FACE_ONSETS, GROUSER_TRACTIONS, NORMAL_DIRECTIONS,
-    ROLLER_CONTACT_MODELS, ROLLER_FORCE_POINTS, SHEAR_DIRECTIONS, SPROCKET_DRIVES, WRAP_GEOMETRIES)
+    ROLLER_CONTACT_MODELS, ROLLER_FORCE_POINTS, RUBBER_COMPRESSIONS, SHEAR_DIRECTIONS, SPROCKET_DRIVES, WRAP_GEOMETRIES)
 
 SCHEMA_VERSION = 1
 
@@ -214,6 +214,10 @@ class Belt:
     wrap_geometry: str = field(default="polygon", metadata={"choices": WRAP_GEOMETRIES})
     # how the bushings' elastic law acts on the elements (BUSHING_KINEMATICS)
     bushing_kinematics: str = field(default="connector", metadata={"choices": BUSHING_KINEMATICS})
+    # the rubber's bulk modulus and Gent and Lindley's numerical factor beta of a bonded block's
+    # compression modulus E (1 + beta S^2) (GroundContact.rubber_compression = "bonded_block" only)
+    bulk_modulus_Pa: float = field(default=2.0e9, metadata=_rng(1.0e6, _MAX_MODULUS_PA, unit="Pa"))
+    compression_shape_coefficient: float = field(default=1.04, metadata=_rng(0.0, 4.0, unit="-"))
 
     @property
     def length_m(self) -> float:
@@ -272,6 +276,8 @@ class GroundContact:
     grouser_traction: str = field(default="faces", metadata={"choices": GROUSER_TRACTIONS})
     shear_direction: str = field(default="slip_velocity", metadata={"choices": SHEAR_DIRECTIONS})
     face_onset: str = field(default="step", metadata={"choices": FACE_ONSETS})
+    # how the rubber under a contact point compresses: E / t, or as a bonded block (RUBBER_COMPRESSIONS)
+    rubber_compression: str = field(default="unconfined", metadata={"choices": RUBBER_COMPRESSIONS})
     # tip-plane traction: lateral earth pressure on the side planes over the belt's pressure [-]
     side_earth_pressure_ratio: float = field(default=0.5, metadata=_rng(0.0, 2.0, unit="-"))
     # displacement-directed shear: the soil's unloading shear stiffness over Janosi's initial slope

@@ -294,6 +294,57 @@ def grouser_layout(belt: Belt, n_elements: int) -> list[GrouserSection]:
 
 
 # ----------------------------------------------------------------------------------------------
+# the rubber between the belt's mid-plane and the ground
+# ----------------------------------------------------------------------------------------------
+def block_shape_factor(length_m: float, width_m: float, thickness_m: float) -> float:
+    """Shape factor S of a rectangular rubber block loaded on its l x w faces: one loaded area over
+    the force-free area around it, ``l w / (2 (l + w) t)`` (Gent and Lindley 1959). [-]"""
+    return length_m * width_m / (2.0 * (length_m + width_m) * thickness_m)
+
+
+def bonded_block_modulus(youngs_modulus_Pa: float, shape_factor: float, coefficient: float,
+                         bulk_modulus_Pa: float) -> float:
+    """Apparent compression modulus of a rubber block held at both loaded faces [Pa].
+
+    Gent and Lindley (1959), The compression of bonded rubber blocks, Proc. Inst. Mech. Eng. 173:
+    the faces cannot spread, so the block compresses only by bulging its free sides, and
+    ``E_a = E (1 + beta S^2)``; for a large S the bulk compression adds in series,
+    ``1 / E_c = 1 / E_a + 1 / B``. S -> 0 gives the free column's E (the authors' law).
+    """
+    apparent = youngs_modulus_Pa * (1.0 + coefficient * shape_factor ** 2)
+    return 1.0 / (1.0 / apparent + 1.0 / bulk_modulus_Pa)
+
+
+def ground_rubber_stiffness(belt: Belt, compression: str) -> tuple[float, float]:
+    """Stiffness per area k_r = E_c / t of the rubber between the belt's mid-plane and the ground,
+    under a flat point and under a grouser tip: (flat, tip) [Pa/m] (paper Sec. 2.4, k_r).
+
+    ``compression = "unconfined"`` (the authors' model): ``E / (h/2)`` and ``E / (h/2 + h_g)``.
+    ``"bonded_block"`` (:func:`bonded_block_modulus`): each block compresses with the shape it has.
+    Under a flat point, the belt's half thickness over the free belt between two grousers
+    (``pitch - l_g`` long, the belt's width wide); under a tip, the grouser bar (``l_g`` x width x
+    ``h_g``) in series with the belt's half thickness under it. The bar is moulded with the belt;
+    its tip is taken as held by friction on the ground (no slip at the loaded faces, the formula's
+    premise: an approximation whose other bound is the unconfined column). The element count does
+    not enter: a grouser split between two elements is one bar.
+    """
+    h, hg, E = belt.thickness_m, belt.grouser_height_m, belt.youngs_modulus_Pa
+    if compression == "unconfined":
+        return E / (0.5 * h), E / (0.5 * h + hg)
+    if compression != "bonded_block":
+        raise ValueError(f"rubber_compression {compression!r}: expected 'unconfined' or 'bonded_block'")
+
+    def modulus(length_m: float, thickness_m: float) -> float:
+        s = block_shape_factor(length_m, belt.width_m, thickness_m)
+        return bonded_block_modulus(E, s, belt.compression_shape_coefficient, belt.bulk_modulus_Pa)
+
+    lg = belt.grouser_length_m
+    flat = modulus(belt.grouser_pitch_m - lg, 0.5 * h) / (0.5 * h)
+    tip = 1.0 / (hg / modulus(lg, hg) + 0.5 * h / modulus(lg, 0.5 * h))
+    return flat, tip
+
+
+# ----------------------------------------------------------------------------------------------
 # wrapping: the belt centre line as the convex hull of the wheel circles
 # ----------------------------------------------------------------------------------------------
 @dataclass(frozen=True)

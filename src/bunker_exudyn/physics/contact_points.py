@@ -12,7 +12,7 @@ import numpy as np
 
 from bunker_exudyn.params.surface import PLANE_COLUMNS
 from bunker_exudyn.params.vehicle import Belt
-from bunker_exudyn.physics.belt import GrouserSection
+from bunker_exudyn.physics.belt import GrouserSection, ground_rubber_stiffness
 
 
 @dataclass(frozen=True)
@@ -64,14 +64,17 @@ class ContactPoint:
 
 
 def element_contact_points(section: GrouserSection, belt: Belt, element_length_m: float,
-                           parts: int) -> list[ContactPoint]:
+                           parts: int, rubber_compression: str = "unconfined") -> list[ContactPoint]:
     """Contact points of one element: per part a flat point and, with a grouser, a tip point.
 
     Positions follow the paper's Sec. 2.4 (O_i,1 at cm1, O_i,2 at cm2 and -h_g), expressed from
-    the element centre; rubber stiffness k_r = E/(h/2) for the flat face and E/(h/2 + h_g) at a
-    grouser tip (docs/authors_model.md §6.2).
+    the element centre; rubber stiffness from
+    :func:`~bunker_exudyn.physics.belt.ground_rubber_stiffness` (``GroundContact.rubber_compression``;
+    "unconfined": k_r = E/(h/2) for the flat face and E/(h/2 + h_g) at a grouser tip,
+    docs/authors_model.md §6.2).
     """
     h, b, hg = belt.thickness_m, belt.width_m, belt.grouser_height_m
+    k_flat, k_tip = ground_rubber_stiffness(belt, rubber_compression)
     le = element_length_m
     strip = b / parts
     points = []
@@ -84,11 +87,11 @@ def element_contact_points(section: GrouserSection, belt: Belt, element_length_m
         a_f = le * strip - a_g
         x_f = section.free_centre_m - 0.5 * le
         if a_f > 1e-12:
-            points.append(ContactPoint((x_f, y, -0.5 * h), a_f, belt.youngs_modulus_Pa / (0.5 * h), False,
+            points.append(ContactPoint((x_f, y, -0.5 * h), a_f, k_flat, False,
                                        i, edge, False, False, h, le, strip, 0.0, le))
         if section.has_grouser:
             points.append(ContactPoint((section.centre_m - 0.5 * le, y, -0.5 * h - hg), a_g,
-                                       belt.youngs_modulus_Pa / (0.5 * h + hg), True, i, edge,
+                                       k_tip, True, i, edge,
                                        section.front_face, section.back_face, hg, section.length_m, strip))
     return points
 

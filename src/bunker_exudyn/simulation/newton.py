@@ -179,8 +179,9 @@ class AndersonAcceleration:
     of the Jacobian between J0's state and the solution (docs/performance.md). With the last
     ``memory`` increments the accelerated iterate is s_{k+1} = G(s_k) - dG gamma, gamma the
     least-squares solution of dF gamma = dx_k (dF, dG the differences of the increments and of
-    the G values). The history starts anew with each step, with each restart of Newton and with
-    each new Jacobian (the fixed-point map changes). The converged state is a root of Exudyn's
+    the G values). The history starts anew with each step, with each restart of Newton, with
+    each new Jacobian (the fixed-point map changes) and where an increment is larger than the one
+    before (the mixing does not contract there: the plain update follows). The converged state is a root of Exudyn's
     residual as before; only the path to it changes.
 
     Python cost per iteration: reading the increment and rewriting the state (about 0.1 ms for
@@ -196,6 +197,7 @@ class AndersonAcceleration:
         self._sum: np.ndarray | None = None
         self._jacobians = -1
         self.accelerated_iterations = 0  # iterations whose update was mixed (statistics)
+        self.restarts = 0  # histories dropped because the increment grew (statistics)
         solver.SetUserFunctionComputeNewtonUpdate(mbs, self._hook)
 
     def remove(self) -> None:
@@ -220,6 +222,12 @@ class AndersonAcceleration:
             self._sum = np.zeros_like(increment)
         if jacobians != self._jacobians:  # a new Jacobian: a new fixed-point map
             self._sums, self._increments, self._jacobians = [], [], jacobians
+        elif self._increments and np.linalg.norm(increment) > np.linalg.norm(self._increments[-1]):
+            # the mixing made the increment grow: start the history anew from this iterate, so
+            # that the next update is the plain modified Newton one (a restart safeguard; without
+            # it, fig21's drop in the physical profile failed at every step size down to 1e-8 s)
+            self._sums, self._increments = [], []
+            self.restarts += 1
         self._sums.append(self._sum)
         self._increments.append(increment)
         if len(self._sums) > self.memory + 1:

@@ -245,11 +245,12 @@ class RunOptions:
         overrides applied."""
         return with_soil_values(load_terrain(self.terrain or default or DEFAULT_TERRAIN), self.soil_values())
 
-    def solver(self) -> SolverSettings:
-        """Solver settings: the defaults, with the profile's (``[solver]`` of its file) and the
-        options that name a solver field (``step_s``, ``newton_tolerance``, ...) where given."""
+    def solver(self, profile: str | None = None) -> SolverSettings:
+        """Solver settings: the defaults, with the profile's (``[solver]`` of its file; ``profile``,
+        else the options' own) and the options that name a solver field (``step_s``,
+        ``newton_tolerance``, ...) where given."""
         given = {spec.solver: getattr(self, name) for name, spec in RUN_OPTION_FIELDS.items() if spec.solver}
-        return SolverSettings(**{**load_profile(self.profile).solver,
+        return SolverSettings(**{**load_profile(profile or self.profile).solver,
                                  **{k: v for k, v in given.items() if v is not None}})
 
     def memory(self) -> MemorySettings:
@@ -280,7 +281,8 @@ def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProf
     """A Study of ``inputs`` [rad/s] for ``duration_s`` [s] with the vehicle, terrain, pose, solver
     and settling of ``options``; ``terrain``, ``params`` and ``pose`` are the study's own defaults.
     ``parameters`` (a :class:`~bunker_exudyn.params.parameter_set.ParameterSet`) replaces the
-    options' vehicle and terrain (its own overrides already applied)."""
+    options' vehicle and terrain (its own overrides already applied). The solver takes the
+    ``[solver]`` settings of the vehicle's model profile (a ParameterSet's, where one is given)."""
     if parameters is not None:
         params, world = parameters.vehicle, parameters.terrain
     else:
@@ -289,5 +291,5 @@ def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProf
     pose = options.pose() if pose is None else pose
     settle = default_settle_s(world, pose) if options.settle_s is None else options.settle_s
     return Study(name=name, params=params, terrain=world, inputs=inputs, duration_s=float(duration_s),
-                 elements_per_track=options.elements, solver=options.solver(), settle_s=settle, pose=pose,
+                 elements_per_track=options.elements, solver=options.solver(params.profile), settle_s=settle, pose=pose,
                  description=description, soil_memory=options.memory())

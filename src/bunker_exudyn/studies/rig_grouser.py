@@ -86,7 +86,8 @@ def grouser_thrust(soil: Soil | str, load_N: float = 883.0, contact_length_m: fl
     le = belt.length_m / elements
     sections = grouser_layout(belt, elements)
     count = max(1, int(round(contact_length_m / le)))
-    runs = [element_contact_points(sections[i % elements], belt, le, gc.transversal_parts) for i in range(count)]
+    runs = [element_contact_points(sections[i % elements], belt, le, gc.transversal_parts, gc.rubber_compression)
+            for i in range(count)]
     centres_x = [-(i + 0.5) * le for i in range(count)]  # front edge at x = 0
     terrain = FlatTerrain(soil)
     law = belt_ground_law(gc, belt)
