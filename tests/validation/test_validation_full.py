@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.io.results import Result
+from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.studies import validation
 from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
 
@@ -89,3 +90,17 @@ def test_fig21_climbs_the_step_without_penetration(runs):
     t = result["time_s"]
     pitch = np.degrees(result["chassis/rpy_rad"][:, 1])
     assert np.abs(pitch[t > t[-1] - 1.0]).max() < 1.5
+
+
+def test_fig21_physical_goes_at_most_5_mm_into_the_step(tmp_path):
+    """Issue 31's bound for the physical profile at the paper's N = 80: the deepest contact point
+    at most 5 mm inside the concrete along the nearest-surface distance, anywhere in the run (the
+    face and the landings on the plateau), and the robot still climbs. Measured 2026-12-24: 4.33 mm
+    (the landing at t = 6.53 s; 3.01 mm within 2 cm of the edge); with the free rubber column
+    (``rubber_compression = "unconfined"``) 5.3 mm."""
+    study = make_study("fig21", RunOptions(profile="physical"))
+    result = study.run()
+    s = summarise(study, result)
+    assert s["status"] == "completed"
+    assert s["max_contact_penetration_m"] <= 5e-3
+    assert s["ends_on_top"] is True and s["com_height_gain_m"] == pytest.approx(0.153, abs=0.02)
