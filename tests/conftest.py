@@ -62,13 +62,21 @@ def pytest_sessionstart(session) -> None:
 
 
 def pytest_collection_modifyitems(session, config, items) -> None:
-    """The unit tier first (a stable sort: within a tier the files keep their order), so that
-    the workers have tests to run while the kernels compile."""
-    def tier(item) -> int:
-        parts = Path(str(item.fspath)).parts
-        return 0 if any(t in parts for t in FIRST_TIERS) else 1
+    """The unit tier first, so that the workers have tests to run while the kernels compile;
+    within a tier the files with more tests first (a stable sort: a file's tests keep their
+    order). pytest-xdist hands out the files in this order: setup.cfg turns off its own
+    reordering by test count (``--no-loadscope-reorder``), which put unit files behind the
+    first model and integration files, whose tests then waited for the warm-up with a core idle."""
+    def file_of(item) -> str:
+        return str(item.fspath)
 
-    items.sort(key=tier)
+    def tier(item) -> int:
+        return 0 if any(t in Path(file_of(item)).parts for t in FIRST_TIERS) else 1
+
+    count: dict[str, int] = {}
+    for item in items:
+        count[file_of(item)] = count.get(file_of(item), 0) + 1
+    items.sort(key=lambda item: (tier(item), -count[file_of(item)]))
 
 
 def pytest_terminal_summary(terminalreporter) -> None:

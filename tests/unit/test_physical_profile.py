@@ -407,9 +407,9 @@ def test_run_options_apply_the_profile_and_its_solver_setting():
     from bunker_exudyn.simulation.solver import SolverSettings
     assert RunOptions().solver() == SolverSettings()
     physical = RunOptions(profile="physical", step_s=1e-3)
-    assert physical.vehicle().profile == "physical"
+    assert physical.parameters().vehicle.profile == "physical"
     assert physical.solver().spectral_radius == 0.5 and physical.solver().step_s == 1e-3
-    user = RunOptions(profile="physical", overrides=("belt.bushing_loss_factor=0.2",)).vehicle()
+    user = RunOptions(profile="physical", overrides=("belt.bushing_loss_factor=0.2",)).parameters().vehicle
     assert user.belt.bushing_loss_factor == 0.2 and user.belt.bushing_damping == "hysteretic"
 
 

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.params.soils import soil_overrides, with_soil_values
 from bunker_exudyn.params.terrain_files import load_terrain
-from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle
+from bunker_exudyn.params.vehicle import ParameterError, VehicleParameters, load_vehicle, parse_overrides
 
 #: A path to one component of a list parameter, ``dotted.path[i]``.
 _INDEXED = re.compile(r"^(?P<path>[A-Za-z0-9_.]+)\[(?P<index>\d+)\]$")
@@ -73,11 +73,14 @@ class ParameterSet:
     terrain: Any
 
     @classmethod
-    def load(cls, vehicle: str | None = None, profile: str = DEFAULT_PROFILE, terrain: str | None = None) -> "ParameterSet":
+    def load(cls, vehicle: str | None = None, profile: str = DEFAULT_PROFILE, terrain: str | None = None,
+             overrides: Sequence[str] = ()) -> "ParameterSet":
         """The vehicle file ``vehicle`` (default: the built-in BUNKER PRO) with the model
         ``profile``, on the built-in terrain or soil name or terrain TOML ``terrain`` (default
-        the indoor floor)."""
-        return cls(load_vehicle(vehicle).with_profile(profile), load_terrain(terrain or DEFAULT_TERRAIN))
+        the indoor floor), then the ``--set`` items ``overrides`` (``"dotted.path=value"``,
+        :func:`~bunker_exudyn.params.vehicle.parse_overrides`) applied by :meth:`updated`."""
+        loaded = cls(load_vehicle(vehicle).with_profile(profile), load_terrain(terrain or DEFAULT_TERRAIN))
+        return loaded.updated(parse_overrides(list(overrides)))
 
     def updated(self, values: Mapping[str, Any]) -> "ParameterSet":
         """A copy with the dotted-path ``values``: vehicle paths (:func:`vehicle_with_values`) and

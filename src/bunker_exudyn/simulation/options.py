@@ -19,11 +19,8 @@ from typing import Any, Mapping
 
 from bunker_exudyn.io.recorded_inputs import MAX_ABS_SPROCKET_SPEED_RAD_PER_S
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK, Pose
-from bunker_exudyn.params.parameter_set import DEFAULT_TERRAIN, ParameterSet, split_values, vehicle_with_values
+from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES, load_profile
-from bunker_exudyn.params.soils import with_soil_values
-from bunker_exudyn.params.terrain_files import load_terrain
-from bunker_exudyn.params.vehicle import VehicleParameters, load_vehicle, parse_overrides
 from bunker_exudyn.physics.soil_memory import MemorySettings
 from bunker_exudyn.schema import Range, checked_number
 from bunker_exudyn.simulation.commands import MAX_ABS_OMEGA_RAD_PER_S, MAX_ABS_V_M_PER_S
@@ -228,22 +225,13 @@ class RunOptions:
             chosen["overrides"] = tuple(values["set"])
         return cls(**chosen)
 
-    def vehicle(self) -> VehicleParameters:
-        """The vehicle parameters: the file (or the built-in set) with the profile, then the
-        overrides applied (all but the ``soil.<field>`` ones, :meth:`soil_values`; ``path[i]``
-        one component of a list parameter)."""
-        vehicle, _ = split_values(parse_overrides(list(self.overrides)))
-        return vehicle_with_values(load_vehicle(self.params).with_profile(self.profile), vehicle)
-
-    def soil_values(self) -> dict[str, Any]:
-        """The ``soil.<field>=value`` overrides as field -> value (SoilError for a field the soil
-        does not have): applied to every soil of the terrain (``params.soils.with_soil_values``)."""
-        return split_values(parse_overrides(list(self.overrides)))[1]
-
-    def world(self, default: str | None = None):
-        """The terrain: ``terrain`` (else ``default``, else the indoor floor) with the soil
-        overrides applied."""
-        return with_soil_values(load_terrain(self.terrain or default or DEFAULT_TERRAIN), self.soil_values())
+    def parameters(self, default_terrain: str | None = None) -> ParameterSet:
+        """The vehicle and the terrain of the run: the vehicle file (or the built-in set) with the
+        profile, on ``terrain`` (else ``default_terrain``, else the indoor floor), with the
+        overrides applied (``soil.<field>`` ones to every soil of the terrain, the others to the
+        vehicle; ``path[i]`` one component of a list parameter): :meth:`ParameterSet.load
+        <bunker_exudyn.params.parameter_set.ParameterSet.load>`."""
+        return ParameterSet.load(self.params, self.profile, self.terrain or default_terrain, self.overrides)
 
     def solver(self, profile: str | None = None) -> SolverSettings:
         """Solver settings: the defaults, with the profile's (``[solver]`` of its file; ``profile``,
@@ -276,20 +264,18 @@ RUN_OPTION_FIELDS: Mapping[str, OptionField] = {
 
 
 def study_from_options(name: str, options: RunOptions, inputs: SprocketSpeedProfile, duration_s: float,
-                       description: str, terrain: str | None = None, params: VehicleParameters | None = None,
-                       pose: Pose | None = None, parameters: ParameterSet | None = None) -> Study:
-    """A Study of ``inputs`` [rad/s] for ``duration_s`` [s] with the vehicle, terrain, pose, solver
-    and settling of ``options``; ``terrain``, ``params`` and ``pose`` are the study's own defaults.
-    ``parameters`` (a :class:`~bunker_exudyn.params.parameter_set.ParameterSet`) replaces the
-    options' vehicle and terrain (its own overrides already applied). The solver takes the
-    ``[solver]`` settings of the vehicle's model profile (a ParameterSet's, where one is given)."""
-    if parameters is not None:
-        params, world = parameters.vehicle, parameters.terrain
-    else:
-        params = options.vehicle() if params is None else params
-        world = options.world(terrain)
+                       description: str, terrain: str | None = None, pose: Pose | None = None,
+                       parameters: ParameterSet | None = None) -> Study:
+    """A Study of ``inputs`` [rad/s] for ``duration_s`` [s] with the pose, soil memory, vehicle,
+    terrain, solver and settling of ``options``; ``terrain`` and ``pose`` are the study's own
+    defaults. ``parameters`` (a :class:`~bunker_exudyn.params.parameter_set.ParameterSet`)
+    replaces the options' vehicle and terrain (its own overrides already applied). The solver
+    takes the ``[solver]`` settings of the vehicle's model profile."""
     pose = options.pose() if pose is None else pose
-    settle = default_settle_s(world, pose) if options.settle_s is None else options.settle_s
-    return Study(name=name, params=params, terrain=world, inputs=inputs, duration_s=float(duration_s),
-                 elements_per_track=options.elements, solver=options.solver(params.profile), settle_s=settle, pose=pose,
-                 description=description, soil_memory=options.memory())
+    memory = options.memory()
+    parameters = options.parameters(terrain) if parameters is None else parameters
+    solver = options.solver(parameters.vehicle.profile)
+    settle = default_settle_s(parameters.terrain, pose) if options.settle_s is None else options.settle_s
+    return Study(name=name, params=parameters.vehicle, terrain=parameters.terrain, inputs=inputs,
+                 duration_s=float(duration_s), elements_per_track=options.elements, solver=solver, settle_s=settle,
+                 pose=pose, description=description, soil_memory=memory)

@@ -33,7 +33,7 @@ SOIL_MECHANISMS = ("terrain_normal", "terrain_shear", "bulldozing", "grouser_tra
 def run_case(profile: str, speed_m_per_s: float, soil: str = "sandy_loam_paper", duration_s: float = 2.5) -> dict:
     """One case of the sweep (see the module docstring); a dict of its numbers (SI)."""
     options = replace(RunOptions(), profile=profile, terrain=soil, duration_s=duration_s)
-    params = options.vehicle()
+    params = options.parameters().vehicle
     omega = speed_m_per_s / effective_rolling_radius(params, layout_track(params, options.elements))
     options = replace(options, sprocket_speed_rad_per_s=omega)
     study = make_study("straight", options)

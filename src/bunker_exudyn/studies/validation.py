@@ -116,10 +116,10 @@ class ValidationCase:
         """The study of this experiment: the paper's terrain, pose, input and duration unless an
         option overrides them (:func:`case_inputs`, :func:`case_pose`); ``parameters`` (a
         ParameterSet) replaces the options' vehicle and the paper's terrain."""
-        params = options.vehicle() if parameters is None else parameters.vehicle
+        parameters = options.parameters(self.terrain) if parameters is None else parameters
         inputs, duration, description = case_inputs(self, options)
-        return study_from_options(self.name, options, inputs, duration, description, terrain=self.terrain,
-                                  params=params, pose=case_pose(self, params, options), parameters=parameters)
+        return study_from_options(self.name, options, inputs, duration, description,
+                                  pose=case_pose(self, parameters.vehicle, options), parameters=parameters)
 
 
 #: Fig. 21 sprocket step of the authors' model (docs/authors_model.md §3.6; negated there, positive = forward). [rad/s]
