@@ -63,15 +63,19 @@ def pytest_sessionstart(session) -> None:
 
 def pytest_collection_modifyitems(session, config, items) -> None:
     """The unit tier first, so that the workers have tests to run while the kernels compile;
-    within a tier the files with more tests first (a stable sort: a file's tests keep their
-    order). pytest-xdist hands out the files in this order: setup.cfg turns off its own
-    reordering by test count (``--no-loadscope-reorder``), which put unit files behind the
-    first model and integration files, whose tests then waited for the warm-up with a core idle."""
+    then the files marked ``long`` (few tests of tens of seconds: started last, one of them
+    kept one worker busy alone for a minute); then the files with more tests first (a stable
+    sort: a file's tests keep their order). pytest-xdist hands out the files in this order:
+    setup.cfg turns off its own reordering by test count (``--no-loadscope-reorder``), which put
+    unit files behind the first model and integration files, whose tests then waited for the
+    warm-up with a core idle."""
     def file_of(item) -> str:
         return str(item.fspath)
 
     def tier(item) -> int:
-        return 0 if any(t in Path(file_of(item)).parts for t in FIRST_TIERS) else 1
+        if any(t in Path(file_of(item)).parts for t in FIRST_TIERS):
+            return 0
+        return 1 if item.get_closest_marker("long") is not None else 2
 
     count: dict[str, int] = {}
     for item in items:

@@ -12,6 +12,9 @@ from bunker_exudyn.simulation.energy import energy_summary
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, straight_inputs
 
+#: long: scheduled first among the slower tiers (tests/conftest.py), about 25 s on CI
+pytestmark = pytest.mark.long
+
 
 def _straight(params, step_s: float):
     """0.3 s of settling and 0.6 s of straight driving at 10 rad/s on linoleum at the default

@@ -10,6 +10,9 @@ from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
 from bunker_exudyn.simulation.study import Study, straight_inputs
 
+#: long: scheduled first among the slower tiers (tests/conftest.py), the physical profile on the floor, about 30 s on CI
+pytestmark = pytest.mark.long
+
 
 @pytest.mark.parametrize("soil", ["linoleum", "sandy_loam_paper"])
 def test_the_physical_ground_law_never_generates_energy(params, soil):

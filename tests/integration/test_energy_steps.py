@@ -11,6 +11,9 @@ from bunker_exudyn.simulation.energy import energy_summary
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, straight_inputs
 
+#: long: scheduled first among the slower tiers (tests/conftest.py), two runs of 0.9 s at Newton 1e-6, about 45 s on CI
+pytestmark = pytest.mark.long
+
 
 def test_drive_power_and_torque_do_not_depend_on_the_step(params):
     """Issue 16: with Newton converged (relative tolerance 1e-6), h = 1 and 2 ms give the same

@@ -199,7 +199,7 @@ TIME_SERIES_GROUPS = frozenset({"chassis", "energy", "ground", "imu", "inputs", 
 #: Attributes a reader takes as numbers, and those it parses as JSON.
 NUMBER_ATTRIBUTES = ("total_mass_kg", "duration_s", "settle_s", "elements_per_track", "belt_pretension_N", "steps",
                      "newton_iterations", "jacobian_evaluations", "wall_time_s", "cpu_time_s", "shear_touchdowns",
-                     "shear_resets")
+                     "shear_resets", "newton_acceleration_restarts")
 JSON_ATTRIBUTES = ("summary", "solver_settings", "initial_pose", "settling_effort", "solver_time_split_s",
                    "contact_point_area_m2", "soil_memory")
 

@@ -182,3 +182,6 @@ class RunStatistics:
     # the start of the run, settling included (physics.shear_anchors.update_anchors)
     shear_touchdowns: int = 0
     shear_resets: int = 0
+    # Newton steps whose Anderson history was dropped because the increment grew
+    # (simulation.newton.AndersonAcceleration.restarts; 0 with the acceleration off)
+    newton_acceleration_restarts: int = 0

@@ -184,6 +184,7 @@ class Runner:
         self.ok = True
         self._finished = False
         self.acceleration = None
+        self._earlier_restarts = 0  # of the accelerations installed before the current one
         try:
             self.solver.InitializeSolver(mbs, self.sim)
             self._accelerate()
@@ -191,7 +192,11 @@ class Runner:
             self._fail(exc)
 
     def _accelerate(self) -> None:
-        """Install the Anderson acceleration of the Newton iteration the settings ask for."""
+        """Install the Anderson acceleration of the Newton iteration the settings ask for (a new
+        one at every re-initialisation of the solver; the run's restart count goes on)."""
+        if self.acceleration is not None:
+            self._earlier_restarts += self.acceleration.restarts
+            self.acceleration = None
         if self.settings.newton_acceleration_memory > 0:
             self.acceleration = AndersonAcceleration(self.solver, self.mbs, self.sim,
                                                      self.settings.newton_acceleration_memory)
@@ -311,6 +316,8 @@ class Runner:
         stats.cpu_s = time.process_time() - self._t_cpu0
         stats.bogie_stop_misses = self.stops.missed
         stats.shear_touchdowns, stats.shear_resets = self.manager.shear_touchdowns, self.manager.shear_resets
+        stats.newton_acceleration_restarts = self._earlier_restarts + (
+            0 if self.acceleration is None else self.acceleration.restarts)
         timer = self.solver.timer
         stats.timer_s = {name: float(getattr(timer, attr)) for name, attr in (
             ("jacobian", "totalJacobian"), ("factorization", "factorization"), ("rhs", "ODE2RHS"),

@@ -175,6 +175,9 @@ class Study:
             # between road wheels keeps the anchor
             "shear_touchdowns": stats.shear_touchdowns,
             "shear_resets": stats.shear_resets,
+            # Newton iterations whose Anderson history was dropped, the increment having grown
+            # (docs/performance.md, the restart safeguard); 0 with the acceleration off
+            "newton_acceleration_restarts": stats.newton_acceleration_restarts,
             "settle_s": self.settle_s,
             "duration_s": self.duration_s,
             "elements_per_track": self.elements_per_track,
