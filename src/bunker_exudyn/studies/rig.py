@@ -452,9 +452,9 @@ def steady_slip_state(points: list[ContactPoint], terrain: FlatTerrain, depth_m:
 
 def _shear_cap_branch(soil: Soil, bekker_width_m: float, pressure_Pa: float) -> str:
     """Active branch of tau_max = min(mu_s p, c + p tan phi) at the plate pressure (paper Sec. 2.4)."""
-    sc = soil_constants(soil, bekker_width_m)
-    friction = sc.mu_s * pressure_Pa
-    return "mu_s p" if friction < sc.cohesion_Pa + pressure_Pa * sc.tan_phi else "c + p tan(phi)"
+    constants = soil_constants(soil, bekker_width_m)
+    friction = constants.mu_s * pressure_Pa
+    return "mu_s p" if friction < constants.cohesion_Pa + pressure_Pa * constants.tan_phi else "c + p tan(phi)"
 
 
 def traction_at_slip(soil: Soil | str, load_N: float, width_m: float, length_m: float, slip: float,

@@ -109,14 +109,14 @@ def grouser_thrust(soil: Soil | str, load_N: float = 883.0, contact_length_m: fl
                                 f"a {count}-element belt run into {soil.name}")
     w = wrench(depth)
     length = count * le
-    sc = soil_constants(soil, belt.width_m)
-    f_i = closed_form._janosi_mean_factor(slip, length, sc.K_m)
+    constants = soil_constants(soil, belt.width_m)
+    f_i = closed_form._janosi_mean_factor(slip, length, constants.K_m)
     area = belt.width_m * length
-    capacity = area * sc.cohesion_Pa + w[2] * sc.tan_phi
+    c, tan_phi = constants.cohesion_Pa, constants.tan_phi
+    capacity = area * c + w[2] * tan_phi
     h = belt.grouser_height_m
     if gc.grouser_traction == "tip_plane":  # the side planes under the lateral earth pressure
-        capacity += 2.0 * h * length * (sc.cohesion_Pa + gc.side_earth_pressure_ratio * w[2] / area * sc.tan_phi)
-    closed = closed_form.grouser_track_thrust(w[2], belt.width_m, length, h, slip, sc.cohesion_Pa, sc.tan_phi,
-                                              sc.K_m)
+        capacity += 2.0 * h * length * (c + gc.side_earth_pressure_ratio * w[2] / area * tan_phi)
+    closed = closed_form.grouser_track_thrust(w[2], belt.width_m, length, h, slip, c, tan_phi, constants.K_m)
     return GrouserThrust(soil.name, gc.grouser_traction, elements, count, length, belt.width_m, h, float(slip),
                          float(w[2]), float(depth), float(w[0]), float(capacity), float(f_i), float(closed))

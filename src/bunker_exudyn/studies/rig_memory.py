@@ -282,7 +282,7 @@ def track_passes(soil: Soil | str, load_N: float, width_m: float, flat_length_m:
     memory = SoilMemory.blank(-reach - 2.0 * cell, -0.5 * (ny - 1) * cell, cell, nx, ny,
                               pass_gap_s=0.5)
     ground = _RigGround(soil, gc, width_m, faces, memory)
-    sc = soil_constants(soil, width_m)
+    constants = soil_constants(soil, width_m)
     steps = int(round(travel_m / step_m))
     steady = slice(steps // 4, 3 * steps // 4 + 1)
     sinkage, resistance, closed_form, rut = [], [], [], []
@@ -297,12 +297,12 @@ def track_passes(soil: Soil | str, load_N: float, width_m: float, flat_length_m:
             time_s += 1e-3
         time_s += 10.0  # the next pass comes later than the pass gap
         z0 = float(depth[steady].mean())
-        p0 = sc.k_soil * z0 ** sc.n
-        rebound = 0.5 * p0 * p0 / laws.unloading_stiffness(z0, sc.k0_unloading, sc.a_u_unloading)  # [J/m^2]
+        k, n = constants.k_soil, constants.n
+        p0 = k * z0 ** n
+        rebound = 0.5 * p0 * p0 / laws.unloading_stiffness(z0, constants.k0_unloading, constants.a_u_unloading)  # [J/m^2]
         sinkage.append(z0)
         resistance.append(float(force[steady].mean()))
-        closed_form.append(width_m * (sc.k_soil * (z0 ** (sc.n + 1.0) - z_u ** (sc.n + 1.0)) / (sc.n + 1.0)
-                                      + rebound_u - rebound))
+        closed_form.append(width_m * (k * (z0 ** (n + 1.0) - z_u ** (n + 1.0)) / (n + 1.0) + rebound_u - rebound))
         z_u, rebound_u = max(z0, z_u), rebound
         maps = memory.maps(ground.tables.surface, ground.tables.soils)
         x_axis, y_axis = maps["terrain/x_m"], maps["terrain/y_m"]
