@@ -26,7 +26,6 @@ from typing import Any, Callable
 
 import h5py
 import numpy as np
-import pytest
 import scipy.io
 import scipy.sparse
 

@@ -2,11 +2,7 @@
 closed loop on the reduced model (fast); the CLI run: tests/integration/test_tracking_cli.py."""
 from __future__ import annotations
 
-import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
