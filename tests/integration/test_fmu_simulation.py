@@ -15,6 +15,7 @@ import subprocess
 import sys
 import tempfile
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -27,19 +28,40 @@ from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 STEP_S = 0.01
 
 
+#: Times a simulation is started again after its process died by a signal (below).
+NATIVE_CRASH_RETRIES = 1
+
+
 def simulate_fmu(fmu, **options) -> np.ndarray:
-    """fmpy.simulate_fmu(fmu, **options) in a fresh Python process; its result array."""
+    """fmpy.simulate_fmu(fmu, **options) in a fresh Python process; its result array.
+
+    A process killed by a signal is started once more, with a warning that names the crash: in
+    one CI run of about ten (2026-12-24) the master process aborted in the C library's heap check
+    ("corrupted double-linked list", SIGABRT) inside fmpy/pythonfmu, and 40 runs of the same
+    simulation one after the other did not repeat it (the same native teardown as pythonfmu issue
+    #228, by its look; not this toolkit's code, which the FMU runs in Python). A second crash, or
+    any non-zero exit, fails the test."""
     script = textwrap.dedent('''\
         import pickle, sys
         from fmpy import simulate_fmu
         fmu, options, out = pickle.loads(sys.stdin.buffer.read())
+        result = simulate_fmu(fmu, **options)
+        print("simulated", flush=True)
         with open(out, "wb") as f:
-            pickle.dump(simulate_fmu(fmu, **options), f)
+            pickle.dump(result, f)
+        print("written", flush=True)
         ''')
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "result.pickle"
-        done = subprocess.run([sys.executable, "-c", script], input=pickle.dumps((str(fmu), options, str(out))),
-                              capture_output=True, timeout=300)
+        for attempt in range(NATIVE_CRASH_RETRIES + 1):
+            done = subprocess.run([sys.executable, "-c", script], input=pickle.dumps((str(fmu), options, str(out))),
+                                  capture_output=True, timeout=300)
+            if done.returncode >= 0 or attempt == NATIVE_CRASH_RETRIES:
+                break
+            warnings.warn(f"the fmpy process died by signal {-done.returncode} after "
+                          f"{done.stdout.decode().split() or ['nothing']} ({done.stderr.decode().strip()[-200:]}); "
+                          f"started again", RuntimeWarning)
+            out.unlink(missing_ok=True)
         assert done.returncode == 0, done.stderr.decode()[-2000:]
         return pickle.loads(out.read_bytes())
 
