@@ -9,6 +9,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -24,6 +25,11 @@ WARM_UP_VARIABLE = "BUNKER_EXUDYN_TEST_WARM_UP"
 FIRST_TIERS = ("unit",)
 #: How long a test waits for the warm-up before it compiles for itself [s].
 WARM_UP_WAIT_S = 900.0
+
+
+def _in_first_tiers(node) -> bool:
+    """Whether the test ``node`` (an item, or a request's node) is in one of :data:`FIRST_TIERS`."""
+    return any(t in Path(str(node.fspath)).parts for t in FIRST_TIERS)
 
 
 def _warm_up(outcome_file: Path) -> None:
@@ -69,18 +75,13 @@ def pytest_collection_modifyitems(session, config, items) -> None:
     setup.cfg turns off its own reordering by test count (``--no-loadscope-reorder``), which put
     unit files behind the first model and integration files, whose tests then waited for the
     warm-up with a core idle."""
-    def file_of(item) -> str:
-        return str(item.fspath)
-
     def tier(item) -> int:
-        if any(t in Path(file_of(item)).parts for t in FIRST_TIERS):
+        if _in_first_tiers(item):
             return 0
         return 1 if item.get_closest_marker("long") is not None else 2
 
-    count: dict[str, int] = {}
-    for item in items:
-        count[file_of(item)] = count.get(file_of(item), 0) + 1
-    items.sort(key=lambda item: (tier(item), -count[file_of(item)]))
+    count = Counter(str(item.fspath) for item in items)
+    items.sort(key=lambda item: (tier(item), -count[str(item.fspath)]))
 
 
 def pytest_terminal_summary(terminalreporter) -> None:
@@ -104,7 +105,7 @@ def _kernels_compiled() -> None:
 @pytest.fixture(autouse=True)
 def _after_the_warm_up(request) -> None:
     """Tests outside the first tiers build vehicles: they start once the kernels are compiled."""
-    if not any(t in Path(str(request.node.fspath)).parts for t in FIRST_TIERS):
+    if not _in_first_tiers(request.node):
         request.getfixturevalue("_kernels_compiled")
 
 

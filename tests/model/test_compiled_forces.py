@@ -61,7 +61,7 @@ def test_compiled_terrain_law_equals_its_python_definition(name):
     touching = 0
     for index in range(20):
         reals, ints = point_tables(element_contact_points(sections[index], belt, belt.length_m / 80,
-                                                          gc.transversal_parts))
+                                                          gc.transversal_parts, gc.rubber_compression))
         n = len(reals)
         for _ in range(20):
             anchors = rng.normal(0.0, 0.01, (n, 3))

@@ -24,7 +24,7 @@ def setup():
 def test_points_cover_the_element_face(setup, parts):
     p, le, g = setup
     for i in (0, 5, 12):  # split grouser, no grouser, full grouser
-        pts = element_contact_points(g[i], p.belt, le, parts)
+        pts = element_contact_points(g[i], p.belt, le, parts, p.ground_contact.rubber_compression)
         assert sum(pt.area_m2 for pt in pts) == pytest.approx(le * p.belt.width_m, rel=1e-12)
         assert sum(pt.area_m2 for pt in pts if pt.is_grouser) == pytest.approx(g[i].length_m * p.belt.width_m, rel=1e-12)
         assert len({pt.part for pt in pts}) == parts
@@ -32,7 +32,7 @@ def test_points_cover_the_element_face(setup, parts):
 
 def _element_on_floor(setup, i, sink_m, vel=(0.0, 0.0, 0.0), anchored=False):
     p, le, g = setup
-    pts = element_contact_points(g[i], p.belt, le, 2)
+    pts = element_contact_points(g[i], p.belt, le, 2, p.ground_contact.rubber_compression)
     state = PointState(np.zeros((len(pts), 3)), np.zeros(len(pts), dtype=bool))
     # grouser tips at z = -sink_m below the floor (z = 0): centre at h/2 + h_g - sink
     centre = (0.0, 0.0, 0.5 * p.belt.thickness_m + p.belt.grouser_height_m - sink_m)
@@ -93,7 +93,7 @@ def test_track_points_are_one_array_with_element_views(setup):
     # its terrain user function) must see the update, and world() must place each point with
     # its own element's pose
     p, le, g = setup
-    per_element = [element_contact_points(g[i], p.belt, le, 2) for i in range(12)]
+    per_element = [element_contact_points(g[i], p.belt, le, 2, p.ground_contact.rubber_compression) for i in range(12)]
     tp = TrackPoints(per_element)
     counts = [len(x) for x in per_element]
     assert len(set(counts)) > 1  # grouser and plain elements: different point counts

@@ -237,7 +237,8 @@ def test_face_forces_come_on_smoothly_with_the_ramp(authors, physical):
     belt = physical.belt
     sections = grouser_layout(belt, 114)  # every third element between two grousers
     plain = next(s for s in sections if not s.has_grouser)
-    points = element_contact_points(plain, belt, belt.length_m / 114, physical.ground_contact.transversal_parts)
+    points = element_contact_points(plain, belt, belt.length_m / 114, physical.ground_contact.transversal_parts,
+                                    "unconfined")  # the face forces' onset, on the free rubber column
     face_z = points[0].position_m[2]
 
     def lateral(vehicle, depth):

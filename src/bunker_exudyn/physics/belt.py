@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bunker_exudyn.jit import compiled
+from bunker_exudyn.params.law_choices import RUBBER_COMPRESSIONS
 from bunker_exudyn.params.vehicle import Belt
 
 
@@ -332,7 +333,7 @@ def ground_rubber_stiffness(belt: Belt, compression: str) -> tuple[float, float]
     if compression == "unconfined":
         return E / (0.5 * h), E / (0.5 * h + hg)
     if compression != "bonded_block":
-        raise ValueError(f"rubber_compression {compression!r}: expected 'unconfined' or 'bonded_block'")
+        raise ValueError(f"rubber_compression {compression!r}: expected one of {', '.join(RUBBER_COMPRESSIONS)}")
 
     def modulus(length_m: float, thickness_m: float) -> float:
         s = block_shape_factor(length_m, belt.width_m, thickness_m)

@@ -64,7 +64,7 @@ class ContactPoint:
 
 
 def element_contact_points(section: GrouserSection, belt: Belt, element_length_m: float,
-                           parts: int, rubber_compression: str = "unconfined") -> list[ContactPoint]:
+                           parts: int, rubber_compression: str) -> list[ContactPoint]:
     """Contact points of one element: per part a flat point and, with a grouser, a tip point.
 
     Positions follow the paper's Sec. 2.4 (O_i,1 at cm1, O_i,2 at cm2 and -h_g), expressed from
