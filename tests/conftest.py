@@ -32,6 +32,26 @@ def _in_first_tiers(node) -> bool:
     return any(t in Path(str(node.fspath)).parts for t in FIRST_TIERS)
 
 
+def _workers_beside_the_warm_up() -> int:
+    """How many test workers run the first tiers while the warm-up compiles: one core is left to
+    the warm-up (at least one worker runs). On 2 cores the second worker, also running unit tests,
+    made three processes share two cores: the warm-up took 97 s instead of 56 s, and both workers
+    compiled the laws their unit tests call a second and third time (the unit tier's tests took
+    135 s of worker time against 49 s on a warm cache; CI at e9e1bfe)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, cores - 1)
+
+
+def _runs_beside_the_warm_up(request) -> bool:
+    """Whether the test of ``request`` may run before the warm-up has ended: a first-tier test on
+    one of the first :func:`_workers_beside_the_warm_up` workers (every first-tier test without
+    pytest-xdist)."""
+    if not _in_first_tiers(request.node):
+        return False
+    worker = getattr(request.config, "workerinput", {}).get("workerid", "gw0")
+    return int(worker.removeprefix("gw") or 0) < _workers_beside_the_warm_up()
+
+
 def _warm_up(outcome_file: Path) -> None:
     """One short rest on the plastic soil with its memory: it compiles the full model's kernels
     and the memory's, and keeps the 40-element layout that many tests use. Its outcome (one line)
@@ -104,8 +124,9 @@ def _kernels_compiled() -> None:
 
 @pytest.fixture(autouse=True)
 def _after_the_warm_up(request) -> None:
-    """Tests outside the first tiers build vehicles: they start once the kernels are compiled."""
-    if not _in_first_tiers(request.node):
+    """Tests outside the first tiers build vehicles: they start once the kernels are compiled, and
+    so do the workers that leave their core to the warm-up (:func:`_runs_beside_the_warm_up`)."""
+    if not _runs_beside_the_warm_up(request):
         request.getfixturevalue("_kernels_compiled")
 
 

@@ -272,6 +272,18 @@ def test_grid_arrays_are_read_only_copies(rigid) -> None:
         grid.heights_m[0, 0] = 1.0
 
 
+def test_every_compiled_surface_has_one_numba_type(rigid) -> None:
+    """The contact kernels take the surface tuple: a grid's (read-only axes and soil index on the
+    terrain object) must type like the flat one's, else each kernel compiles a second signature
+    (about 35 s on a first field run)."""
+    numba = pytest.importorskip("numba")
+    grid = GridTerrain(np.arange(3.0), np.arange(2.0), np.zeros((2, 3)), [rigid],
+                       soil_index=np.zeros((1, 2), dtype=int))
+    flat = numba.typeof(FlatTerrain(rigid).surface)
+    for terrain in (grid, StepTerrain(rigid), InclinedPlane(rigid, 1.0, 2.0)):
+        assert numba.typeof(terrain.surface) == flat, terrain
+
+
 @pytest.mark.parametrize("kwargs, key", [
     (dict(x_m=[0.0, 1.0, 1.0]), "x_m"),
     (dict(y_m=[[0.0, 1.0]]), "y_m"),

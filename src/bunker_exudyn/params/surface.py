@@ -68,12 +68,16 @@ def grid_surface(x_m: np.ndarray, y_m: np.ndarray, coefficients: np.ndarray, cel
                  outside_soil: int):
     """The ``Surface`` of a Hermite grid: axes [m], coefficients (ny-1, nx-1, 4, 4) [m],
     soil row per cell (ny-1, nx-1) and outside the grid."""
-    x, y = np.ascontiguousarray(x_m, dtype=float), np.ascontiguousarray(y_m, dtype=float)
+    # writable copies: numba types a read-only array (the terrain's checked axes and soil index)
+    # apart from a writable one, so read-only arrays here would compile every kernel that takes a
+    # surface a second time (about 35 s on a first field run) instead of reusing the flat
+    # terrains' signature
+    x, y = np.array(x_m, dtype=float, order="C"), np.array(y_m, dtype=float, order="C")
     params = np.zeros(8)
     params[0] = outside_soil
     return (GRID, params, x, y, 1.0 / np.diff(x), 1.0 / np.diff(y),
-            np.ascontiguousarray(coefficients, dtype=float).reshape(-1, 16),
-            np.ascontiguousarray(cell_soil, dtype=np.int64).ravel(), _NO_MEMORY, _NO_MEMORY_GRID)
+            np.array(coefficients, dtype=float, order="C").reshape(-1, 16),
+            np.array(cell_soil, dtype=np.int64, order="C").ravel(), _NO_MEMORY, _NO_MEMORY_GRID)
 
 
 def with_memory(surface, memory_row: np.ndarray, max_sinkage_m: np.ndarray):
