@@ -19,7 +19,9 @@ from deadline import outcome_within  # tests/deadline.py
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 from figure_titles import recording_figure_titles, untitled  # tests/figure_titles.py
 
-RUN = ["run", "step-steer", "--model", "reduced", "--duration", "0.4", "--quiet"]
+#: the run the other commands read: short, 40 elements (every command's files and figures are the
+#: test, not the run's physics)
+RUN = ["run", "step-steer", "--elements", "40", "--duration", "0.2", "--settle-s", "0.1", "--quiet"]
 
 
 def _files(folder: Path) -> list[Path]:

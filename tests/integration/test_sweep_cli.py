@@ -10,6 +10,7 @@ import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.studies.sweep import LEDGER_NAME, Ledger
+from bunker_exudyn.studies.sweep import executor
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 METRICS = ("peak_ground_pressure", "max_sinkage", "imu_peak_acceleration", "steady_yaw_rate")
@@ -81,8 +82,11 @@ def test_rerun_resumes_without_running_a_point(tiny_sweep, capsys):
     (["sweep", "SPEC", "--out", "OUT", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler"),
     (["sweep", "CHANGED", "--out", "DONE"], "--restart"),
 ])
-def test_bad_input_exits_2_with_one_line(tiny_sweep, tmp_path, capsys, argv, needle):
+def test_bad_input_exits_2_with_one_line(tiny_sweep, tmp_path, capsys, monkeypatch, argv, needle):
     spec, done, _ = tiny_sweep
+    # nothing listens on port 1: the connection is refused at once, and Dask retries until its
+    # timeout (10 s for a user, who may be waiting for a cluster that is still starting)
+    monkeypatch.setattr(executor, "SCHEDULER_TIMEOUT_S", 1.0)
     (tmp_path / "bad.toml").write_text(TINY.replace("metrics =", "metric ="))
     (tmp_path / "changed.toml").write_text(TINY.replace("0.015]", "0.020]"))
     names = {"SPEC": str(spec), "MISSING": str(tmp_path / "none.toml"), "BAD": str(tmp_path / "bad.toml"),

@@ -27,6 +27,12 @@ from bunker_exudyn.studies.registry import STUDY_NAMES, make_study, summarise, w
 from bunker_exudyn.studies.validation import load_reference
 
 
+#: The options only ``run tracking`` reads, and their defaults (written once: the parser's
+#: defaults, and what another study refuses when it is given anything else).
+TRACKING_ONLY = {"path": "lane-change", "model": "full", "reduced_params": None, "control_period_s": 0.02,
+                 "lookahead_m": 0.6}
+
+
 def add_parser(sub) -> None:
     """``run STUDY --out DIR``: one study (or ``tracking``), DIR/result.h5 and plots."""
     r = sub.add_parser("run", help="run a study and write DIR/result.h5 and plots")
@@ -53,17 +59,18 @@ def add_parser(sub) -> None:
     r.add_argument("--reference", type=path_arg("--reference"), default=None,
                    help="measured signals CSV (time_s,<signal>_<unit>,...): TIC, RMSE, max error, "
                         "correlation -> DIR/metrics.json, metrics.csv")
-    r.add_argument("--path", choices=("lane-change", "figure-eight"), default="lane-change",
-                   help="tracking: the path to follow (default lane-change)")
-    r.add_argument("--model", choices=("full", "reduced"), default="full",
+    r.add_argument("--path", choices=("lane-change", "figure-eight"), default=TRACKING_ONLY["path"],
+                   help=f"tracking: the path to follow (default {TRACKING_ONLY['path']})")
+    r.add_argument("--model", choices=("full", "reduced"), default=TRACKING_ONLY["model"],
                    help="tracking: the full multibody model or the reduced model of --reduced-params")
-    r.add_argument("--reduced-params", default=None,
+    r.add_argument("--reduced-params", default=TRACKING_ONLY["reduced_params"],
                    help="tracking --model reduced: a TOML from `bunker-exudyn identify` or a built-in set "
                         "(data/reduced: linoleum, sandy_loam_paper; default: the one named by --terrain)")
-    r.add_argument("--control-period-s", type=number_in_range("--control-period-s", 0.0, 1.0), default=0.02,
-                   help="tracking: control period [s] (default 0.02)")
-    r.add_argument("--lookahead-m", type=number_in_range("--lookahead-m", 0.0, 10.0), default=0.6,
-                   help="tracking: pure-pursuit look-ahead distance [m] (default 0.6)")
+    r.add_argument("--control-period-s", type=number_in_range("--control-period-s", 0.0, 1.0),
+                   default=TRACKING_ONLY["control_period_s"],
+                   help=f"tracking: control period [s] (default {TRACKING_ONLY['control_period_s']:g})")
+    r.add_argument("--lookahead-m", type=number_in_range("--lookahead-m", 0.0, 10.0), default=TRACKING_ONLY["lookahead_m"],
+                   help=f"tracking: pure-pursuit look-ahead distance [m] (default {TRACKING_ONLY['lookahead_m']:g})")
 
 
 def cmd_tracking(args) -> int:
@@ -122,6 +129,10 @@ def command(args) -> int:
         if args.passes is not None:
             raise UsageError("--passes: not for tracking (drive a study N times; tracking takes --terrain-state)")
         return cmd_tracking(args)
+    given = [f"--{name.replace('_', '-')}" for name, default in TRACKING_ONLY.items() if getattr(args, name) != default]
+    if given:  # never ignored in silence: `run step-steer --model reduced` would run the full model
+        raise UsageError(f"{', '.join(given)}: only for `run tracking` (the {args.study} study runs the full "
+                         "model; the reduced model's other front doors: the stepping API and export-fmu)")
     output_folder("--out", args.out)
     settle_cache(args)
     _check_command(args)

@@ -35,6 +35,9 @@ class SerialExecutor(Executor):
 
 #: prctl option: the signal the kernel sends a process when its parent dies (linux/prctl.h).
 _PR_SET_PDEATHSIG = 1
+#: How long ``--scheduler`` waits for a Dask scheduler to answer before the sweep stops with a
+#: one-line error. [s]
+SCHEDULER_TIMEOUT_S = 10.0
 
 
 def die_with_parent(parent_pid: int) -> None:
@@ -72,7 +75,7 @@ def open_executor(workers: int | None = 1, scheduler: str | None = None) -> Iter
             raise SweepError("--scheduler: dask.distributed is not installed (install it with: "
                              "pip install 'dask[distributed]')") from None
         try:
-            client = Client(scheduler, timeout=10)
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepError(f"--scheduler: cannot connect to {scheduler} ({one_line(exc)})") from None
         try:
