@@ -52,21 +52,29 @@ def _runs_beside_the_warm_up(request) -> bool:
     return int(worker.removeprefix("gw") or 0) < _workers_beside_the_warm_up()
 
 
+#: The warm-up: one short rest on the plastic soil with its memory, through the package's face and
+#: nothing written (the command line's five figures and result file cost 2 s more; the same 85
+#: kernels compile either way).
+WARM_UP_CODE = """
+import bunker_exudyn as bx
+result = bx.Simulation(bx.Rest(), bx.ParameterSet.load(terrain="sandy_loam_paper_plastic"),
+                       options=bx.RunOptions(duration_s=0.02, settle_s=0.02), elements_per_track=40).run()
+raise SystemExit(0 if result.completed else f"warm-up run: {result.status}")
+"""
+
+
 def _warm_up(outcome_file: Path) -> None:
-    """One short rest on the plastic soil with its memory: it compiles the full model's kernels
-    and the memory's, and keeps the 40-element layout that many tests use. Its outcome (one line)
-    goes to ``outcome_file``, written last, by rename."""
+    """:data:`WARM_UP_CODE` in a process of its own: it compiles the full model's kernels and the
+    memory's, and keeps the 40-element layout that many tests use. Its outcome (one line) goes to
+    ``outcome_file``, written last, by rename."""
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory() as out:
-        try:
-            done = subprocess.run([sys.executable, "-m", "bunker_exudyn", "run", "rest", "--terrain",
-                                   "sandy_loam_paper_plastic", "--duration", "0.02", "--settle-s", "0.02",
-                                   "--elements", "40", "--out", out, "--quiet"],
-                                  capture_output=True, text=True, timeout=WARM_UP_WAIT_S)
-            outcome = ("compiled" if done.returncode == 0
-                       else f"failed (exit {done.returncode}): {done.stderr.strip()[-200:]}")
-        except (OSError, subprocess.SubprocessError) as exc:
-            outcome = f"failed: {exc}"
+    try:
+        done = subprocess.run([sys.executable, "-c", WARM_UP_CODE], capture_output=True, text=True,
+                              timeout=WARM_UP_WAIT_S)
+        outcome = ("compiled" if done.returncode == 0
+                   else f"failed (exit {done.returncode}): {done.stderr.strip()[-200:]}")
+    except (OSError, subprocess.SubprocessError) as exc:
+        outcome = f"failed: {exc}"
     partial = outcome_file.with_suffix(".partial")
     partial.write_text(f"kernel cache warm-up {outcome} in {time.perf_counter() - t0:.0f} s\n")
     partial.replace(outcome_file)

@@ -27,10 +27,12 @@ def test_the_physical_ground_law_never_generates_energy(params, soil):
     of the drive work in this acceleration on the floor."""
     # short: the monotony is the booking's (a sum of non-negative terms, its law checked in
     # tests/unit/test_physical_ground.py); the floor is the slower case (the physical profile's
-    # light rubber there takes 0.5 ms steps, about 70 CPU s per simulated s while accelerating)
-    duration = 0.1 if soil == "linoleum" else 0.25
+    # light rubber there takes 0.5 ms steps, about 70 CPU s per simulated s while accelerating);
+    # on the floor the drive starts 0.05 s after the drop, the rubber still ringing (the books
+    # must stay monotone through that too; 16.6 s against 25.6 s with 0.15 s of settling)
+    duration, settle = (0.1, 0.05) if soil == "linoleum" else (0.25, 0.15)
     study = Study("straight", params.with_profile("physical"), FlatTerrain(load_soil(soil)),
-                  straight_inputs(10.0, duration, start_s=0.0), duration_s=duration, settle_s=0.15,
+                  straight_inputs(10.0, duration, start_s=0.0), duration_s=duration, settle_s=settle,
                   record_element_fields=False)
     r = study.run()
     assert r.completed, r.status

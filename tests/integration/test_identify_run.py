@@ -34,7 +34,11 @@ def _cli() -> list[str]:
     return [str(Path(sys.executable).with_name("bunker-exudyn"))]
 
 
-def test_identify_cli_on_given_runs_and_its_bad_inputs(tmp_path):
+def test_identify_cli_on_given_runs_and_its_bad_inputs(tmp_path, capsys):
+    """The installed command on a given run (a process of its own: the console script and its
+    exit code), then its bad inputs through the command line's ``main`` in this process (exit 2,
+    one line on stderr; the same code path as the console script's, which would cost an
+    interpreter's start, 2-3 s, per case)."""
     run = _synthetic_run(identification.identification_profile(), identification.IDENTIFICATION_DURATION_S, "identification")
     run.to_hdf5(tmp_path / "ident.h5")
     out = tmp_path / "reduced.toml"
@@ -52,6 +56,7 @@ def test_identify_cli_on_given_runs_and_its_bad_inputs(tmp_path):
                         (["--runs", str(tmp_path / "junk.h5")], "not a readable result file"),
                         (["--runs", str(tmp_path / "ident.h5"), "--terrain", "nosuchsoil"], "--terrain")):
         args = ["identify", "--terrain", "linoleum", "--out", str(tmp_path / "x.toml")] + argv
-        bad = subprocess.run(_cli() + args, capture_output=True, text=True, cwd=tmp_path, timeout=120)
-        assert bad.returncode == 2, (argv, bad.stderr)
-        assert match in bad.stderr and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+        code = cli.main(args)
+        err = capsys.readouterr().err
+        assert code == 2, (argv, err)
+        assert match in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
