@@ -1,11 +1,11 @@
 """Convergence in time step and element count: ``python bench/convergence.py --out DIR`` (about
-10 min). The cases and what they report: :mod:`bunker_exudyn.studies.convergence`."""
+10 min). The cases and what they report: :mod:`bunker_exudyn.studies.runs.convergence`."""
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from bunker_exudyn.studies.convergence import CASE_SETS, format_table, run_convergence
+from bunker_exudyn.studies.runs.convergence import CASE_SETS, format_table, run_convergence
 
 
 def main(argv: list[str] | None = None) -> int:

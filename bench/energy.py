@@ -22,7 +22,7 @@ from bunker_exudyn.simulation.energy import MECHANISMS, energy_summary
 from bunker_exudyn.params.vehicle import load_vehicle, parse_overrides
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.study import Study, step_steer_inputs, straight_inputs
-from bunker_exudyn.studies.registry import steady_window
+from bunker_exudyn.studies.runs.registry import steady_window
 from bunker_exudyn.params.soils import list_soils, load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
 

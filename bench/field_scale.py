@@ -34,13 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
-from bunker_exudyn.studies.field_scale.check import CHECK_ORIGIN_EN, CHECK_SOIL as SOIL
+from bunker_exudyn.studies.analysis.field_scale.check import CHECK_ORIGIN_EN, CHECK_SOIL as SOIL
 
 E0, N0 = CHECK_ORIGIN_EN
 
 
 def check(runs: Path, cell_m: float) -> None:
-    from bunker_exudyn.studies.field_scale.check import CHECK_RUNS, check_library, check_run
+    from bunker_exudyn.studies.analysis.field_scale.check import CHECK_RUNS, check_library, check_run
     runs.mkdir(parents=True, exist_ok=True)
     library = check_library(runs)
     print(f"{'run':12s} {'quantity':32s} {'engine':>10s} {'full model':>10s} {'diff':>8s}")
@@ -59,10 +59,10 @@ def check(runs: Path, cell_m: float) -> None:
 
 def hectare(library: Path, out: Path, drive: str) -> None:
     from bunker_exudyn.params.field_soils import SoilClassTable
-    from bunker_exudyn.studies.field_scale.assessment import assess_field, field_extent, write_field_outputs
-    from bunker_exudyn.studies.field_scale.footprints import FootprintLibrary
-    from bunker_exudyn.studies.field_scale.check import flat_dem
-    from bunker_exudyn.studies.field_scale.traffic import coverage_plan, drive_with_reduced_model
+    from bunker_exudyn.studies.analysis.field_scale.assessment import assess_field, field_extent, write_field_outputs
+    from bunker_exudyn.studies.analysis.field_scale.footprints import FootprintLibrary
+    from bunker_exudyn.studies.analysis.field_scale.check import flat_dem
+    from bunker_exudyn.studies.analysis.field_scale.traffic import coverage_plan, drive_with_reduced_model
     out.mkdir(parents=True, exist_ok=True)
     dem = flat_dem(out / "dem_1ha.tif", -50.0, 50.0, -50.0, 50.0, 0.1)
     lib = FootprintLibrary.load(library)
@@ -92,7 +92,7 @@ def example(library: Path, out: Path) -> None:
     import rasterio.warp
     from affine import Affine
     from bunker_exudyn.cli import main as cli
-    from bunker_exudyn.studies.field_scale.traffic import coverage_plan
+    from bunker_exudyn.studies.analysis.field_scale.traffic import coverage_plan
     out.mkdir(parents=True, exist_ok=True)
     nx, ny, cell = 400, 300, 0.1
     profile = {"driver": "GTiff", "width": nx, "height": ny, "count": 1, "crs": "EPSG:32632",

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker_exudyn.simulation.options import RunOptions
-from bunker_exudyn.studies.registry import make_study
+from bunker_exudyn.studies.runs.registry import make_study
 
 #: The linoleum slope (no built-in terrain file has it): a plane rising 10 deg along +x.
 LINOLEUM_SLOPE = """schema_version = 1

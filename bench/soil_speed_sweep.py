@@ -1,12 +1,12 @@
 """Motion resistance and rut against speed on the sandy loam, both profiles:
 ``python bench/soil_speed_sweep.py --out DIR [--profile physical]`` (about 12 min per profile on
-2 cores). The cases and what they report: :mod:`bunker_exudyn.studies.speed_sweep`."""
+2 cores). The cases and what they report: :mod:`bunker_exudyn.studies.runs.speed_sweep`."""
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from bunker_exudyn.studies.speed_sweep import format_table, run_speed_sweep
+from bunker_exudyn.studies.runs.speed_sweep import format_table, run_speed_sweep
 
 
 def main(argv: list[str] | None = None) -> int:

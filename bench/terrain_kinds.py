@@ -19,7 +19,7 @@ import time
 
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.settling import SettleCache
-from bunker_exudyn.studies.registry import make_study
+from bunker_exudyn.studies.runs.registry import make_study
 
 #: name -> (terrain, Newton relative tolerance or None for the default). [-]
 CASES = {

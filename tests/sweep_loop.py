@@ -8,7 +8,7 @@ import os
 import signal
 from pathlib import Path
 
-from bunker_exudyn.studies import sweep
+from bunker_exudyn.studies.runs import sweep
 
 VALID = """
 schema_version = 1

@@ -9,7 +9,7 @@ from PIL import Image
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.simulation.study import Study, straight_inputs
-from bunker_exudyn.studies.registry import summarise, write_outputs
+from bunker_exudyn.studies.runs.registry import summarise, write_outputs
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.studies import sweep
+from bunker_exudyn.studies.runs import sweep
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 TINY = tiny_rest_sweep("belt.grouser_height_m", [0.012])
@@ -47,7 +47,8 @@ def test_sweep_point_checkpoints_into_its_partial_folder(tmp_path, monkeypatch, 
 
 
 def test_validate_checkpoints_each_study(tmp_path, monkeypatch, writes):
-    from bunker_exudyn.studies import report, validation
+    from bunker_exudyn.studies.views import report
+    from bunker_exudyn.studies.runs import validation
     first = next(iter(validation.VALIDATION_CASES))
     monkeypatch.setattr(validation, "VALIDATION_CASES", {first: validation.VALIDATION_CASES[first]})
     out = tmp_path / "val"

@@ -16,7 +16,7 @@ import pytest
 
 from bunker_exudyn.cli import main
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.studies.compaction import result_from_patches
+from bunker_exudyn.studies.analysis.compaction import result_from_patches
 
 PRESSURE_PA = 30e3
 

@@ -19,7 +19,7 @@ from bunker_exudyn.simulation.energy import MECHANISMS
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.simulation.runner import Runner, build_model
 from bunker_exudyn.simulation.study import rest_inputs
-from bunker_exudyn.studies.registry import summarise
+from bunker_exudyn.studies.runs.registry import summarise
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.model.vehicle import Pose
 

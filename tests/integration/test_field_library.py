@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies.field_scale.footprints import Footprint, FootprintSpec
+from bunker_exudyn.studies.analysis.field_scale.footprints import Footprint, FootprintSpec
 
 distributed = pytest.importorskip("dask.distributed")
 rasterio = pytest.importorskip("rasterio")

@@ -142,7 +142,7 @@ def test_fuzz_every_option_of_every_command(tmp_path, hostile, capsys, monkeypat
     from bunker_exudyn.cli import results, validation
     from bunker_exudyn.simulation.stepping import Simulation
     from bunker_exudyn.simulation.study import Study
-    from bunker_exudyn.studies import sweep
+    from bunker_exudyn.studies.runs import sweep
     for target, name in ((Study, "run"), (Simulation, "__init__"), (sweep, "run_sweep"), (results, "animate"),
                          (validation, "run_validation")):
         monkeypatch.setattr(target, name, _stub)

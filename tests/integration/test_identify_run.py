@@ -12,7 +12,7 @@ from reduced_truth import synthetic_run as _synthetic_run  # tests/reduced_truth
 
 from bunker_exudyn import cli
 from bunker_exudyn.model.reduced import ReducedParameters
-from bunker_exudyn.studies import identification
+from bunker_exudyn.studies.runs import identification
 
 
 def test_identify_runs_the_full_model_then_fits(tmp_path, monkeypatch, capsys):

@@ -11,7 +11,7 @@ import shutil
 
 import pytest
 
-from bunker_exudyn.studies.report import write_report
+from bunker_exudyn.studies.views.report import write_report
 from report_runs import SUMMARIES, write_runs  # tests/report_runs.py
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed (pip install '.[test]')")

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies import rig, rig_memory
+from bunker_exudyn.studies.runs import rig, rig_memory
 
 PLATE = ["rig", "plate-sinkage", "--soil", "sandy_loam_paper", "--load-N", "900", "--width-m", "0.15",
          "--length-m", "0.6"]

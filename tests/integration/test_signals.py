@@ -13,6 +13,11 @@ import pytest
 from bunker_exudyn.io.results import Result
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
+#: How long a test lets a run go on after its first progress line (printed at the run's t = 0)
+#: before the signal: samples after t = 0 must be there to keep (a step of these runs takes
+#: milliseconds). [s]
+SAMPLES_AFTER_S = 1.0
+
 
 @pytest.mark.parametrize("signum, word, code", [(signal.SIGINT, "interrupted", 130), (signal.SIGTERM, "terminated", 143)])
 def test_a_signal_stops_the_run_and_keeps_its_result(tmp_path, signum, word, code):
@@ -28,6 +33,7 @@ def test_a_signal_stops_the_run_and_keeps_its_result(tmp_path, signum, word, cod
             if line.strip().startswith("t =") or process.poll() is not None:
                 break
         assert line.strip().startswith("t ="), line
+        time.sleep(SAMPLES_AFTER_S)
         process.send_signal(signum)
         stdout, stderr = process.communicate(timeout=120)
     finally:
@@ -56,10 +62,13 @@ def _signal_when(argv, cwd, ready, signum=signal.SIGTERM) -> tuple[int, str]:
 
 
 def _first_progress_line(process) -> None:
+    """Wait for the first progress line of the run (printed at its t = 0, settling over), then
+    :data:`SAMPLES_AFTER_S` more, so that samples after t = 0 are there to keep."""
     line = process.stderr.readline()
     while line and not line.strip().startswith("t ="):
         line = process.stderr.readline()
     assert line.strip().startswith("t ="), line
+    time.sleep(SAMPLES_AFTER_S)
 
 
 def test_sigterm_stops_tracking_and_keeps_its_result(tmp_path):

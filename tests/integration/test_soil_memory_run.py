@@ -110,7 +110,7 @@ def test_compaction_of_the_second_pass_reports_passes_ruts_and_the_accumulated_s
     """Per node: passes and the permanent rut (the result's maps); the risk of the second pass is
     judged against the precompression stress raised by the first pass's stress, so it cannot
     cover more ground than against the soil's own precompression stress."""
-    from bunker_exudyn.studies.compaction import assess_compaction
+    from bunker_exudyn.studies.analysis.compaction import assess_compaction
     first, second = runs[0], runs[1]
     fresh = assess_compaction(second, depths_m=(0.1,), precompression_Pa=10e3)
     accumulated = assess_compaction(second, depths_m=(0.1,), precompression_Pa=10e3, previous=first)

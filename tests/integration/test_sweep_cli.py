@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies.sweep import LEDGER_NAME, Ledger
-from bunker_exudyn.studies.sweep import executor
+from bunker_exudyn.studies.runs.sweep import LEDGER_NAME, Ledger
+from bunker_exudyn.studies.runs.sweep import executor
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 METRICS = ("peak_ground_pressure", "max_sinkage", "imu_peak_acceleration", "steady_yaw_rate")

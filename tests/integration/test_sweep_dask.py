@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies.sweep import LEDGER_NAME, Ledger
+from bunker_exudyn.studies.runs.sweep import LEDGER_NAME, Ledger
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
 distributed = pytest.importorskip("dask.distributed")

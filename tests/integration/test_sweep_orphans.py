@@ -15,7 +15,7 @@ from pathlib import Path
 
 PARENT = textwrap.dedent("""\
     import os, time
-    from bunker_exudyn.studies.sweep.executor import open_executor
+    from bunker_exudyn.studies.runs.sweep.executor import open_executor
     with open_executor(1) as (executor, _):
         print(executor.submit(os.getpid).result(), flush=True)   # the worker's pid
         executor.submit(time.sleep, 60)                          # keep it busy

@@ -6,7 +6,7 @@ from __future__ import annotations
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
-from bunker_exudyn.studies import sweep
+from bunker_exudyn.studies.runs import sweep
 from sweep_loop import VALID, finished_once, killing_runner, spec_file  # tests/sweep_loop.py
 
 

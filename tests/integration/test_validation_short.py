@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies import validation
+from bunker_exudyn.studies.runs import validation
 from figure_titles import recording_figure_titles, untitled  # tests/figure_titles.py
 
 SHORT = ["--duration", "0.05", "--settle-s", "0.05", "--elements", "40", "--lead-in-s", "0.01", "--quiet"]

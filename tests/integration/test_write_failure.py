@@ -124,7 +124,7 @@ def test_a_sweep_rescues_points_whose_folder_fails(tmp_path, monkeypatch, capsys
     assert code == EXIT_WRITE_FAILED, err
     lines = [line for line in err.splitlines() if line.startswith("error: a point folder")]
     assert len(lines) == 2, err
-    from bunker_exudyn.studies.sweep import LEDGER_NAME, Ledger
+    from bunker_exudyn.studies.runs.sweep import LEDGER_NAME, Ledger
     finished = [r for r in Ledger(out / LEDGER_NAME).records() if r["event"] == "finished"]
     try:
         for record in finished:  # computed, kept and recorded: status, metrics and where the run is

@@ -14,7 +14,7 @@ import pytest
 
 from bunker_exudyn import cli
 from bunker_exudyn.params.vehicle import default_vehicle_path
-from bunker_exudyn.studies import identification, sweep
+from bunker_exudyn.studies.runs import identification, sweep
 from bunker_exudyn.simulation import study as manoeuvres, stepping
 
 DATA = default_vehicle_path().parents[1]
@@ -378,7 +378,7 @@ def test_numbers_in_files_are_numbers(tmp_path) -> None:
 
     from bunker_exudyn.schema import InputError
     from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-    from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
+    from bunker_exudyn.studies.analysis.agreement import ReferenceFileError, load_reference_csv
     from bunker_exudyn.params.terrain import TerrainError
     from bunker_exudyn.params.terrain_files import load_terrain
     inputs = tmp_path / "speeds.csv"

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
-from bunker_exudyn.studies.validation import load_reference
+from bunker_exudyn.studies.analysis.agreement import ReferenceFileError, load_reference_csv
+from bunker_exudyn.studies.runs.validation import load_reference
 
 # (id, file content, column / what is named, what is allowed / what is wrong)
 FILE_CASES = [

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from bunker_exudyn.studies import sweep
+from bunker_exudyn.studies.runs import sweep
 
 HEAD = 'schema_version = 1\nmetrics = ["steady_yaw_rate"]\n'
 VARY = 'path = "belt.width_m"\nvalues = [0.1]'

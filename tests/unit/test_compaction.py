@@ -1,9 +1,9 @@
-"""Soil compaction assessment (src/bunker_exudyn/studies/compaction/) against closed forms and conservation laws.
+"""Soil compaction assessment (src/bunker_exudyn/studies/analysis/compaction/) against closed forms and conservation laws.
 
 Oracles implemented here, independently of the module: Boussinesq's point-load solution and the
 Newmark (1935) / Steinbrenner corner formula for a uniformly loaded rectangle (xi = 3), itself
 checked against a direct double integral. The contact fields are synthetic
-(:func:`~bunker_exudyn.studies.compaction.field.result_from_patches`), no Exudyn run.
+(:func:`~bunker_exudyn.studies.analysis.compaction.field.result_from_patches`), no Exudyn run.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 from scipy import integrate
 
 from bunker_exudyn.io.results import Result
-from bunker_exudyn.studies import compaction as cp
+from bunker_exudyn.studies.analysis import compaction as cp
 
 Q_PA = 20e3  # uniform track pressure [Pa]
 L_M, B_M = 0.6, 0.15  # one BUNKER PRO track: contact length and width [m]
@@ -289,7 +289,7 @@ def test_bad_settings_name_the_argument(kw, needle):
 def test_verdict_lines_by_depth_and_a_rigid_floor_named():
     """One line per depth with the risk class of the ratio (low < 0.5 <= moderate < 1 <= high), the
     rigid floor named first (issue 35)."""
-    from bunker_exudyn.studies.compaction.assessment import verdict_lines
+    from bunker_exudyn.studies.analysis.compaction.assessment import verdict_lines
     rows = [{"depth_m": d, "max_vertical_stress_Pa": s, "precompression_Pa": 60e3, "max_stress_ratio": s / 60e3,
              "area_moderate_risk_m2": a, "area_above_precompression_m2": b}
             for d, s, a, b in ((0.1, 66e3, 0.3, 0.1), (0.2, 36e3, 0.2, 0.0), (0.3, 12e3, 0.0, 0.0))]

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies import compaction as cp
-from bunker_exudyn.studies.compaction.geotiff import NODATA, GeoError, Placement, write_layers
+from bunker_exudyn.studies.analysis import compaction as cp
+from bunker_exudyn.studies.analysis.compaction.geotiff import NODATA, GeoError, Placement, write_layers
 
 rasterio = pytest.importorskip("rasterio", reason="rasterio is not installed (pip install '.[test]' or '.[gis]')")
 

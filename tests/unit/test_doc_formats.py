@@ -11,8 +11,8 @@ import pytest
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import GridTerrain, StepTerrain
 from bunker_exudyn.params.terrain_files import list_terrains, load_terrain
-from bunker_exudyn.studies.sweep import load_spec
-from bunker_exudyn.studies.sweep.spec import builtin_sweeps
+from bunker_exudyn.studies.runs.sweep import load_spec
+from bunker_exudyn.studies.runs.sweep.spec import builtin_sweeps
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 DATA = Path(__file__).resolve().parents[2] / "src" / "bunker_exudyn" / "data"

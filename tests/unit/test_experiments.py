@@ -1,4 +1,4 @@
-"""Experiments as objects (simulation/experiments.py, studies/registry.EXPERIMENTS): one table of
+"""Experiments as objects (simulation/experiments.py, studies/runs/registry.EXPERIMENTS): one table of
 names, each experiment building its study from the run options as the if/elif chains did."""
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import bunker_exudyn as bx
 from bunker_exudyn.simulation.experiments import MANOEUVRES, Rest, StepSteer, Straight
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.study import StudyError, rest_inputs, step_steer_inputs, straight_inputs
-from bunker_exudyn.studies import identification, validation
-from bunker_exudyn.studies.registry import EXPERIMENTS, STUDY_NAMES, make_study
+from bunker_exudyn.studies.runs import identification, validation
+from bunker_exudyn.studies.runs.registry import EXPERIMENTS, STUDY_NAMES, make_study
 
 
 def _same_inputs(a, b) -> None:

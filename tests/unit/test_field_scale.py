@@ -15,12 +15,12 @@ from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.params.field_soils import CompressionParameters, FieldSoilError, SoilClassTable
 from bunker_exudyn.physics.soil_stress import vertical_stress_Pa
-from bunker_exudyn.studies.compaction.field import contact_field, result_from_patches
-from bunker_exudyn.studies.field_scale.assessment import assess_field
-from bunker_exudyn.studies.field_scale.engine import stamp_fields
-from bunker_exudyn.studies.field_scale.footprints import (
+from bunker_exudyn.studies.analysis.compaction.field import contact_field, result_from_patches
+from bunker_exudyn.studies.analysis.field_scale.assessment import assess_field
+from bunker_exudyn.studies.analysis.field_scale.engine import stamp_fields
+from bunker_exudyn.studies.analysis.field_scale.footprints import (
     Footprint, FootprintError, FootprintLibrary, FootprintSpec, footprint_from_field)
-from bunker_exudyn.studies.field_scale.traffic import (
+from bunker_exudyn.studies.analysis.field_scale.traffic import (
     Path2, TrafficError, coverage_plan, drive_with_reduced_model, motion_samples, read_traffic)
 
 rasterio = pytest.importorskip("rasterio", reason="rasterio is not installed (pip install '.[test]' or '.[gis]')")
@@ -226,7 +226,7 @@ def test_second_pass_at_the_same_load_adds_no_risk_nor_rut(tmp_path):
 
 
 def test_on_demand_asks_for_the_traffic_s_rounded_motions():
-    from bunker_exudyn.studies.field_scale.footprints import OnDemand
+    from bunker_exudyn.studies.analysis.field_scale.footprints import OnDemand
     specs = OnDemand().specs(SOIL, np.array([0.98, 1.04, 0.52, 3.0, 0.0]), np.array([0.02, -0.1, 0.6, 0.0, -5.0]))
     assert [(s.v_m_per_s, s.omega_rad_per_s) for s in specs] == [(0.0, -2.0), (0.5, 0.5), (1.0, 0.0), (1.5, 0.0)]
     assert FootprintSpec(SOIL, 1.0, -0.0).file_name == FootprintSpec(SOIL, 1.0, 0.0).file_name

@@ -17,8 +17,8 @@ from bunker_exudyn.simulation.runner import build_model
 from bunker_exudyn.simulation.solver import SolverSettings
 from bunker_exudyn.simulation.stepping import Simulation
 from bunker_exudyn.simulation.study import Study
-from bunker_exudyn.studies.field_scale.footprints import FootprintSpec, OnDemand
-from bunker_exudyn.studies.report import run_validation
+from bunker_exudyn.studies.analysis.field_scale.footprints import FootprintSpec, OnDemand
+from bunker_exudyn.studies.views.report import run_validation
 
 
 def _default(function, name):

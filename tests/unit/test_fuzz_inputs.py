@@ -33,8 +33,8 @@ from bunker_exudyn.physics import laws
 from bunker_exudyn.schema import InputError
 from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
 from bunker_exudyn.params.vehicle import ParameterError, default_vehicle_path, load_vehicle, parse_overrides
-from bunker_exudyn.studies.agreement import ReferenceFileError, load_reference_csv
-from bunker_exudyn.studies.validation import load_reference
+from bunker_exudyn.studies.analysis.agreement import ReferenceFileError, load_reference_csv
+from bunker_exudyn.studies.runs.validation import load_reference
 from bunker_exudyn.params.soils import Soil, SoilError, load_soil
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
@@ -332,7 +332,7 @@ def test_fuzz_vehicle_parameter_files(tmp_path: Path) -> None:
 
 def test_fuzz_parameter_overrides(params) -> None:
     rng, h = _rng("overrides"), Harness("--set overrides")
-    from bunker_exudyn.studies.sweep import vehicle_parameter_paths
+    from bunker_exudyn.studies.runs.sweep import vehicle_parameter_paths
     paths = sorted(p.split("[")[0] for p in vehicle_parameter_paths(params))
     extra = ["name", "sha256", "source_file", "belt", "", ".", "belt.", "belt..thickness_m", "belt.thickness_m.value",
              "wheels.sprocket.mass_kg", "chassis.centre_of_mass_m.x", "nosuch.key", "belt.thickness_m[0]"]
@@ -356,7 +356,7 @@ def test_fuzz_reduced_model_parameter_files(tmp_path: Path) -> None:
 
 
 def test_fuzz_sweep_specs(tmp_path: Path) -> None:
-    from bunker_exudyn.studies.sweep import SweepError, load_spec
+    from bunker_exudyn.studies.runs.sweep import SweepError, load_spec
 
     def check(spec: Any) -> None:
         assert spec.points and all(isinstance(point, dict) for point in spec.points)

@@ -17,7 +17,7 @@ from bunker_exudyn.interfaces.gym_env import FULL_ID, REDUCED_ID, BunkerEnv, Tra
 from bunker_exudyn.model.reduced import load_reduced_parameters
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.stepping import ImuNoise
-from bunker_exudyn.studies.tracking import PurePursuit, builtin_path, track_path
+from bunker_exudyn.studies.runs.tracking import PurePursuit, builtin_path, track_path
 
 
 def _check(env) -> None:

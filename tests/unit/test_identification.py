@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.model.reduced import ReducedParameters
-from bunker_exudyn.studies import identification as ident
+from bunker_exudyn.studies.runs import identification as ident
 
 from reduced_truth import TRUTH, synthetic_run as _synthetic_run  # noqa: E402  (tests/reduced_truth.py)
 

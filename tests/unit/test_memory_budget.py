@@ -11,7 +11,7 @@ import pytest
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import GridTerrain, TerrainError
 from bunker_exudyn.schema import MEMORY_BUDGET_VARIABLE, InputError, memory_budget_bytes
-from bunker_exudyn.studies import compaction as cp
+from bunker_exudyn.studies.analysis import compaction as cp
 
 
 def _grid(n: int) -> GridTerrain:

@@ -1,4 +1,4 @@
-"""Unit tests of bunker_exudyn.studies.agreement against hand-computed values."""
+"""Unit tests of bunker_exudyn.studies.analysis.agreement against hand-computed values."""
 from __future__ import annotations
 
 import math
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bunker_exudyn.studies.agreement import (
+from bunker_exudyn.studies.analysis.agreement import (
     ALLOWED_UNIT_SUFFIXES, ReferenceFileError, SignalComparison, compare_signals, load_reference_csv,
     pearson_correlation, split_unit, theil_inequality_coefficient)
 
@@ -181,7 +181,7 @@ def test_lowpass_gain_is_the_squared_butterworth_magnitude() -> None:
     """Forward-backward 2nd-order Butterworth: gain 1 / (1 + (f / f_c)^4) (the squared
     magnitude), zero phase. 0.2 Hz through a 2 Hz cutoff passes (gain 0.9999), 10 Hz is cut to
     1/626; checked on the middle of a 20 s record (the ends carry the filter's start-up)."""
-    from bunker_exudyn.studies.agreement import lowpass
+    from bunker_exudyn.studies.analysis.agreement import lowpass
     t = np.arange(0.0, 20.0, 0.01)
     for f_Hz in (0.2, 10.0):
         grid, y = lowpass(t, np.sin(2 * np.pi * f_Hz * t), 2.0)

@@ -9,8 +9,8 @@ from bunker_exudyn.params.parameter_set import ParameterSet
 from bunker_exudyn.params.soils import SoilError
 from bunker_exudyn.params.vehicle import ParameterError
 from bunker_exudyn.simulation.options import RunOptions
-from bunker_exudyn.studies.registry import make_study
-from bunker_exudyn.studies.sweep.runner import build_point_study
+from bunker_exudyn.studies.runs.registry import make_study
+from bunker_exudyn.studies.runs.sweep.runner import build_point_study
 
 
 def test_updated_changes_vehicle_list_components_and_soil_and_leaves_the_original():

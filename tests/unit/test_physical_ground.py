@@ -31,8 +31,8 @@ from bunker_exudyn.physics.element_contact import (
     element_ground_wrench)
 from bunker_exudyn.physics.shear_anchors import plastic_shear_return, update_anchors
 from bunker_exudyn.physics.kinematics import xyz_rotation
-from bunker_exudyn.studies.rig import plate_contact_points
-from bunker_exudyn.studies.rig_grouser import grouser_thrust
+from bunker_exudyn.studies.runs.rig import plate_contact_points
+from bunker_exudyn.studies.runs.rig_grouser import grouser_thrust
 
 STILL = (0.0, 0.0, 0.0)
 

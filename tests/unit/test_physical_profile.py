@@ -418,7 +418,7 @@ def test_a_result_gives_back_the_parameters_of_its_profile():
     a result written before the profiles (no model_profile) is the authors'. Every value
     equal; the parameter hash chains the calls that made the set, so it may differ."""
     from bunker_exudyn.io.results import Result
-    from bunker_exudyn.studies.registry import params_of
+    from bunker_exudyn.studies.runs.registry import params_of
     run = load_vehicle().with_profile("physical").replace_values({"belt.grouser_height_m": 0.01})
     attrs = {"model_profile": "physical", "vehicle_parameter_overrides": run.overrides_json}
     again = params_of(Result({"time_s": np.zeros(1)}, attrs))
@@ -428,8 +428,8 @@ def test_a_result_gives_back_the_parameters_of_its_profile():
 
 
 def test_sweeps_take_the_profile_in_base_and_as_a_variable(tmp_path):
-    from bunker_exudyn.studies import sweep
-    from bunker_exudyn.studies.sweep.runner import build_point_study
+    from bunker_exudyn.studies.runs import sweep
+    from bunker_exudyn.studies.runs.sweep.runner import build_point_study
     text = ('schema_version = 1\nmetrics = ["steady_yaw_rate"]\n[base]\nstudy = "straight"\nduration_s = 0.5\n'
             'profile = "physical"\n[sampling]\nmethod = "grid"\n[[vary]]\npath = "belt.bushing_loss_factor"\n'
             'values = [0.05, 0.2]\n')

@@ -43,6 +43,7 @@ def test_no_stretch_goes_silent_for_longer_than_the_heartbeat():
     assert any(line.startswith("  ... still building the vehicle (") for line in text)
     assert any(line.startswith("  ... still settling, 0.50 s to go (") for line in text)
     assert text[-1].startswith("  t =    1.00 / 1.00 s")
+    assert any(line.startswith("  t =    0.00 / 1.00 s") for line in text)  # settled: said at once
     count = len(stream.lines)
     time.sleep(0.4)
     assert len(stream.lines) == count  # closed: no more heartbeats

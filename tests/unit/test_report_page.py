@@ -8,8 +8,8 @@ import re
 import pytest
 
 from bunker_exudyn.cli import main
-from bunker_exudyn.studies.report import read_study_dir, write_report
-from bunker_exudyn.studies.report_page import KEY_NUMBERS, quantity, report_title, significant
+from bunker_exudyn.studies.views.report import read_study_dir, write_report
+from bunker_exudyn.studies.views.report_page import KEY_NUMBERS, quantity, report_title, significant
 from report_runs import write_runs  # tests/report_runs.py
 
 

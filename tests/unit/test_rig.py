@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from bunker_exudyn.physics import closed_form as cf
-from bunker_exudyn.studies import rig
+from bunker_exudyn.studies.runs import rig
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.params.terrain import FlatTerrain
 

@@ -9,7 +9,7 @@ import pytest
 import bunker_exudyn as bx
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.study import RunControl
-from bunker_exudyn.studies.registry import make_study
+from bunker_exudyn.studies.runs.registry import make_study
 
 
 def test_run_control_is_one_declaration_on_the_face():
@@ -31,7 +31,7 @@ def test_any_run_option_reaches_the_stepping_api_and_sweeps(monkeypatch):
     by a stub here, the stepping API's runs are tested in tests/integration/test_stepping.py)."""
     from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS
     from bunker_exudyn.simulation.stepping import Simulation
-    from bunker_exudyn.studies.sweep.spec import STUDY_OPTIONS
+    from bunker_exudyn.studies.runs.sweep.spec import STUDY_OPTIONS
     assert set(RUN_OPTION_FIELDS) <= set(STUDY_OPTIONS)
     built = {}
     monkeypatch.setattr(Simulation, "__init__", lambda self, study, *args, **kwargs: built.update(study=study))

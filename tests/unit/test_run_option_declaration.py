@@ -11,7 +11,7 @@ from bunker_exudyn.cli import build_parser
 from bunker_exudyn.cli.common import UsageError
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS, RunOptions
 from bunker_exudyn.simulation.solver import SolverSettings
-from bunker_exudyn.studies.sweep.spec import STUDY_OPTIONS
+from bunker_exudyn.studies.runs.sweep.spec import STUDY_OPTIONS
 
 
 def _run_action(flag: str):

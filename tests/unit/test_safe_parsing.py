@@ -20,7 +20,7 @@ import pytest
 
 import bunker_exudyn
 from bunker_exudyn.params.vehicle import ParameterError, parse_overrides
-from bunker_exudyn.studies.report import write_report
+from bunker_exudyn.studies.views.report import write_report
 from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 

@@ -15,7 +15,7 @@ from bunker_exudyn.model.track_geometry import WHEEL_NAMES
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.physics.belt import grouser_layout
-from bunker_exudyn.studies import scene
+from bunker_exudyn.studies.views import scene
 
 vtk_xml = pytest.importorskip("vtkmodules.vtkIOXML", reason="VTK is not installed (pip install '.[test]')")
 numpy_support = pytest.importorskip("vtkmodules.util.numpy_support")
@@ -168,8 +168,8 @@ def test_rendered_3d_animation(tmp_path):
     """Where VTK renders off screen (EGL or OSMesa; the vtk wheels carry both), a GIF of the
     scene; frames differ as the vehicle turns."""
     from PIL import Image, ImageChops
-    from bunker_exudyn.studies.animation import AnimationError
-    from bunker_exudyn.studies.scene_render import render_scene_animation
+    from bunker_exudyn.studies.views.animation import AnimationError
+    from bunker_exudyn.studies.views.scene_render import render_scene_animation
     out = tmp_path / "scene.gif"
     try:
         render_scene_animation(_result(memory=True), out, PARAMS, None, fps=10.0, speed=0.2, max_frames=3,

@@ -181,7 +181,7 @@ def test_soil_files_take_the_unloading_parameters_with_units() -> None:
 def test_permanent_rut_sweep_metric() -> None:
     """The sweep metric reads the result's maps; an elastic run gives NaN and says why."""
     from bunker_exudyn.io.results import Result
-    from bunker_exudyn.studies import sweep
+    from bunker_exudyn.studies.runs import sweep
     x, y = np.arange(4) * 0.02, np.arange(3) * 0.02
     z_u = np.array([[0.0, 0.01, 0.012, 0.0], [0.0, 0.01, 0.012, 0.0], [0.0, 0.0, 0.0, 0.0]])
     z_p = np.where(z_u > 0, z_u - 1e-4, 0.0)

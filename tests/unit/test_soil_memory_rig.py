@@ -9,8 +9,8 @@ from scipy.optimize import brentq
 
 from bunker_exudyn.params.soils import load_soil
 from bunker_exudyn.physics.element_contact import soil_constants
-from bunker_exudyn.studies.rig import RigError
-from bunker_exudyn.studies.rig_memory import plate_cycle, track_passes
+from bunker_exudyn.studies.runs.rig import RigError
+from bunker_exudyn.studies.runs.rig_memory import plate_cycle, track_passes
 
 SOIL = load_soil("sandy_loam_paper_plastic")
 

@@ -9,8 +9,8 @@ from bunker_exudyn.params.soils import SoilError, soil_value_fields
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.simulation.options import RunOptions
 from bunker_exudyn.simulation.settling import terrain_fingerprint
-from bunker_exudyn.studies.registry import make_study
-from bunker_exudyn.studies.sweep import apply_soil_overrides
+from bunker_exudyn.studies.runs.registry import make_study
+from bunker_exudyn.studies.runs.sweep import apply_soil_overrides
 
 
 def test_soil_values_reach_the_terrain_and_not_the_vehicle():

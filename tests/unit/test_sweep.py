@@ -18,8 +18,8 @@ import pytest
 from bunker_exudyn.cli import UsageError, build_parser
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.params.vehicle import load_vehicle
-from bunker_exudyn.studies import sweep
-from bunker_exudyn.studies.sweep import runner as runner_module
+from bunker_exudyn.studies.runs import sweep
+from bunker_exudyn.studies.runs.sweep import runner as runner_module
 from bunker_exudyn.params.terrain_files import load_terrain
 from sweep_loop import VALID, fake_runner, finished_once, spec_file  # tests/sweep_loop.py
 
@@ -504,7 +504,7 @@ def test_energy_metrics_at_a_loose_newton_tolerance_are_flagged():
     """Energy metrics at the default tolerance (1e-4) carry Newton's error (docs/energy.md): the
     sweep says so in one line, counting the points; at 1e-6 (base or point) or without energy
     metrics it says nothing."""
-    from bunker_exudyn.studies.sweep import energy_accuracy_warning
+    from bunker_exudyn.studies.runs.sweep import energy_accuracy_warning
     points = [{"belt.grouser_height_m": 0.01}, {"belt.grouser_height_m": 0.02, "newton_tolerance": 1e-6}]
     line = energy_accuracy_warning(["steady_yaw_rate", "cost_of_transport"], {"study": "straight"}, points)
     assert line.startswith("warning: 1 of 2 points compute cost_of_transport") and "newton_tolerance = 1e-06" in line
@@ -536,7 +536,7 @@ def test_locomotion_numbers_by_hand(straight_study):
     """The summary's locomotion block and the sweep metrics from the same channels: a chassis
     heading 30 deg that moves 1 m along it and 0.2 m to its right (a downhill drift) while turning
     10 deg and sinking 4 mm; slip 0.1 on both tracks (the synthetic run's)."""
-    from bunker_exudyn.studies.locomotion import locomotion_summary
+    from bunker_exudyn.studies.analysis.locomotion import locomotion_summary
     result = _synthetic(straight_study)
     t = result["time_s"]
     h = math.radians(30.0)

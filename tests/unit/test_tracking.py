@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import quad
 
 from bunker_exudyn.model.reduced import load_reduced_parameters
-from bunker_exudyn.studies import tracking
+from bunker_exudyn.studies.runs import tracking
 from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 
 

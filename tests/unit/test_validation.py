@@ -20,11 +20,11 @@ from bunker_exudyn.cli import main  # noqa: E402
 from bunker_exudyn.simulation.commands import DEFAULT_CONTROLLER_MAP  # noqa: E402
 from bunker_exudyn.params.vehicle import authors_to_vehicle  # noqa: E402
 from bunker_exudyn.io.results import Result  # noqa: E402
-from bunker_exudyn.studies import validation  # noqa: E402
-from bunker_exudyn.studies.agreement import ReferenceFileError, theil_inequality_coefficient  # noqa: E402
+from bunker_exudyn.studies.runs import validation  # noqa: E402
+from bunker_exudyn.studies.analysis.agreement import ReferenceFileError, theil_inequality_coefficient  # noqa: E402
 from bunker_exudyn.simulation.options import RunOptions  # noqa: E402
-from bunker_exudyn.studies.registry import STUDY_NAMES, make_study  # noqa: E402
-from bunker_exudyn.studies.report import ReportError, read_study_dir, write_report  # noqa: E402
+from bunker_exudyn.studies.runs.registry import STUDY_NAMES, make_study  # noqa: E402
+from bunker_exudyn.studies.views.report import ReportError, read_study_dir, write_report  # noqa: E402
 
 CASES = ("fig15", "fig16", "fig18", "fig20", "fig21")
 
@@ -340,7 +340,7 @@ def test_steadiness_warnings_name_runs_that_are_not_steady():
     16.2 s makes a window from 10 s transient. Recorded-like noise (0.1 % of the command) is no
     change."""
     from bunker_exudyn.simulation.inputs import SprocketSpeedProfile
-    from bunker_exudyn.studies.registry import steadiness_warnings
+    from bunker_exudyn.studies.runs.registry import steadiness_warnings
     step = SprocketSpeedProfile(np.array([0.0, 1.0, 1.001, 5.0]), np.array([0.0, 0.0, 9.8, 9.8]),
                                 np.array([0.0, 0.0, 1.7, 1.7]))
     (parked,) = steadiness_warnings(step, 0.2, 0.14)
@@ -361,7 +361,7 @@ def test_steadiness_warnings_name_runs_that_are_not_steady():
 def test_figure_format_and_near_constant_limits(tmp_path):
     """FigureFormat refuses unknown formats and dpi outside [10, 1200]; a near-constant panel
     gets limits of at least +-1e-3 instead of its 1e-12 noise."""
-    from bunker_exudyn.studies import plots
+    from bunker_exudyn.studies.views import plots
     with pytest.raises(ValueError, match="png, pdf, svg"):
         plots.FigureFormat("jpg")
     with pytest.raises(ValueError, match="dpi"):
@@ -381,7 +381,7 @@ def test_timeline_options_of_the_paper_are_refused_for_other_studies():
     were silently ignored (issue 18: a value that cannot work is refused)."""
     from bunker_exudyn.simulation.options import RunOptions
     from bunker_exudyn.simulation.study import StudyError
-    from bunker_exudyn.studies.registry import make_study
+    from bunker_exudyn.studies.runs.registry import make_study
     for options in (RunOptions(lead_in_s=3600.0), RunOptions(duration_scale=0.5)):
         with pytest.raises(StudyError, match="applies to the paper's studies"):
             make_study("step-steer", options)
@@ -406,7 +406,7 @@ def test_penetration_depth_is_the_distance_to_the_nearest_surface_point():
     1e-9 m); a point just past the edge and 5 mm below the plateau is the distance to the face,
     not the 5 mm down (within 0.2 mm: the face's own width); points above the surface are 0."""
     from bunker_exudyn.params.terrain_files import load_terrain
-    from bunker_exudyn.studies.validation import penetration_depth
+    from bunker_exudyn.studies.runs.validation import penetration_depth
     step = load_terrain("step_0153_concrete")
     xe, h = step.edge_x_m, step.height_m
     x = np.array([xe + 0.05, xe - 0.05, xe + 1e-3, xe + 3e-3, xe + 0.05, xe - 0.05])

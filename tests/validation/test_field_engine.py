@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from bunker_exudyn.studies.field_scale.check import CHECK_RUNS, check_library, check_run
+from bunker_exudyn.studies.analysis.field_scale.check import CHECK_RUNS, check_library, check_run
 
 pytestmark = pytest.mark.slow
 pytest.importorskip("rasterio")

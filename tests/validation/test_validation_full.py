@@ -17,8 +17,8 @@ import pytest
 
 from bunker_exudyn.io.results import Result
 from bunker_exudyn.simulation.options import RunOptions
-from bunker_exudyn.studies import validation
-from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
+from bunker_exudyn.studies.runs import validation
+from bunker_exudyn.studies.runs.registry import make_study, summarise, write_outputs
 
 pytestmark = pytest.mark.full
 

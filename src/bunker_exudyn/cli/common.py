@@ -176,7 +176,8 @@ def code_of(result) -> str:
 class ProgressPrinter:
     """Progress lines on stderr (:func:`progress_printer`): called with (study time [s], wall
     time [s]) by the run at its samples, and told its phases by :meth:`phase` (building the
-    vehicle, settling). Whenever ``heartbeat_s`` of wall time pass without a line (a first run
+    vehicle, settling); a line about every 5 s of wall time, and at once for the first sample
+    after settling (the study's t = 0) and for the last. Whenever ``heartbeat_s`` of wall time pass without a line (a first run
     compiles its kernels for about a minute; a hard step can take long), a heartbeat line says
     what the run is doing and for how long, so no stretch goes silent."""
 
@@ -227,9 +228,10 @@ class ProgressPrinter:
                 self._print(f"  settling: {-t:5.2f} s to go   wall {wall:7.1f} s")
             return
         self._activity, self._since = f"running, at t = {t:.2f} s", time.monotonic()
-        if self._start is None:
+        first = self._start is None  # the run's first sample (settling over): said at once
+        if first:
             self._start = wall
-        if wall - self._last < 5.0 and t < self.total_s - 1e-9:
+        if not first and wall - self._last < 5.0 and t < self.total_s - 1e-9:
             return
         self._last = wall
         rate = (wall - self._start) / t if t > 0.05 else float("nan")

@@ -5,9 +5,9 @@ import json
 import sys
 
 from bunker_exudyn.cli.common import UsageError, path_arg, number_in_range
-from bunker_exudyn.studies.compaction import DEFAULT_CELL_M, DEFAULT_DEPTHS_M, DEFAULT_XI, run_assessment
-from bunker_exudyn.studies.compaction.assessment import DEPTH_RANGE
-from bunker_exudyn.studies.compaction.geotiff import Placement
+from bunker_exudyn.studies.analysis.compaction import DEFAULT_CELL_M, DEFAULT_DEPTHS_M, DEFAULT_XI, run_assessment
+from bunker_exudyn.studies.analysis.compaction.assessment import DEPTH_RANGE
+from bunker_exudyn.studies.analysis.compaction.geotiff import Placement
 
 
 def add_parser(sub) -> None:

@@ -14,8 +14,8 @@ from bunker_exudyn.cli.common import UsageError, add_run_options, number_in_rang
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE
 from bunker_exudyn.simulation.options import RUN_OPTION_FIELDS
-from bunker_exudyn.studies.compaction.assessment import DEPTH_RANGE
-from bunker_exudyn.studies.field_scale.footprints import DEFAULT_RUN_S, FootprintLibrary, FootprintSpec, OnDemand
+from bunker_exudyn.studies.analysis.compaction.assessment import DEPTH_RANGE
+from bunker_exudyn.studies.analysis.field_scale.footprints import DEFAULT_RUN_S, FootprintLibrary, FootprintSpec, OnDemand
 
 
 @contextlib.contextmanager
@@ -103,7 +103,7 @@ def command(args) -> int:
 
 
 def _library(args) -> int:
-    from bunker_exudyn.studies.field_scale.footprints import build_library
+    from bunker_exudyn.studies.analysis.field_scale.footprints import build_library
     specs = [FootprintSpec(soil, v, w, args.profile, args.elements, slope) for soil in args.soil
              for v in args.speeds_m_per_s for w in args.turn_rates_rad_per_s for slope in args.slopes_deg]
     with _client(args.scheduler) as client:
@@ -119,8 +119,8 @@ def _given(**values):
 
 def _assess(args) -> int:
     from bunker_exudyn.params.field_soils import SoilClassTable
-    from bunker_exudyn.studies.field_scale.assessment import assess_field, dem_frame, field_extent, write_field_outputs
-    from bunker_exudyn.studies.field_scale.traffic import coverage_plan, drive_with_reduced_model, read_traffic
+    from bunker_exudyn.studies.analysis.field_scale.assessment import assess_field, dem_frame, field_extent, write_field_outputs
+    from bunker_exudyn.studies.analysis.field_scale.traffic import coverage_plan, drive_with_reduced_model, read_traffic
     if (args.soil is None) == (args.soil_classes is None):
         raise UsageError("give the field's soil: --soil NAME --precompression-kPa P, or --soil-classes TABLE.toml")
     if args.soil is not None and args.precompression_kPa is None:

@@ -13,9 +13,9 @@ from bunker_exudyn.params.terrain import TerrainError
 from bunker_exudyn.params.terrain_files import load_terrain
 from bunker_exudyn.params.vehicle import load_vehicle
 from bunker_exudyn.simulation.options import RunOptions
-from bunker_exudyn.studies import identification as ident
-from bunker_exudyn.studies.agreement import lowpass_min_samples
-from bunker_exudyn.studies.registry import make_study, summarise, write_outputs
+from bunker_exudyn.studies.runs import identification as ident
+from bunker_exudyn.studies.analysis.agreement import lowpass_min_samples
+from bunker_exudyn.studies.runs.registry import make_study, summarise, write_outputs
 from bunker_exudyn.io.safe_files import write_text_atomic
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
@@ -38,7 +38,7 @@ def add_parser(sub) -> None:
 
 def _fit_run(option: str, path: Path):
     """A full-model result to fit or validate on (:func:`load_result`), long enough for the
-    low-passed comparison of :func:`~bunker_exudyn.studies.identification.compare`."""
+    low-passed comparison of :func:`~bunker_exudyn.studies.runs.identification.compare`."""
     result = load_result(option, path)
     samples = int(np.count_nonzero(np.asarray(result["time_s"]) >= 0.0))
     if samples < lowpass_min_samples():

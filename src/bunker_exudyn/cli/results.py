@@ -5,11 +5,11 @@ import json
 
 from bunker_exudyn.cli.common import UsageError, load_result, output_folder, path_arg, number_in_range
 from bunker_exudyn.io.results import export_csv, export_mat
-from bunker_exudyn.studies.animation import AnimationError, animate
-from bunker_exudyn.studies.scene import SceneError, export_vtk_scene
-from bunker_exudyn.studies.scene_render import render_scene_animation
-from bunker_exudyn.studies.plots import FIGURE_FORMATS, FigureFormat
-from bunker_exudyn.studies.registry import figures_from_attributes, params_of, terrain_of
+from bunker_exudyn.studies.views.animation import AnimationError, animate
+from bunker_exudyn.studies.views.scene import SceneError, export_vtk_scene
+from bunker_exudyn.studies.views.scene_render import render_scene_animation
+from bunker_exudyn.studies.views.plots import FIGURE_FORMATS, FigureFormat
+from bunker_exudyn.studies.runs.registry import figures_from_attributes, params_of, terrain_of
 
 
 def _add_plot_parser(sub) -> None:

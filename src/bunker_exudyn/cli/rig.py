@@ -6,11 +6,11 @@ import json
 
 from bunker_exudyn.cli.common import Parser, UsageError, number_in_range
 from bunker_exudyn.params.soils import SoilError, load_soil
-from bunker_exudyn.studies import rig as soil_rig
+from bunker_exudyn.studies.runs import rig as soil_rig
 from bunker_exudyn.params.profiles import MODEL_PROFILES
 from bunker_exudyn.params.vehicle import load_vehicle
-from bunker_exudyn.studies import rig_grouser, rig_memory
-from bunker_exudyn.studies.rig import DEFAULT_POINTS, MAX_PLATE_SIZE_M, MAX_POINTS, MIN_PLATE_SIZE_M
+from bunker_exudyn.studies.runs import rig_grouser, rig_memory
+from bunker_exudyn.studies.runs.rig import DEFAULT_POINTS, MAX_PLATE_SIZE_M, MAX_POINTS, MIN_PLATE_SIZE_M
 
 
 def add_parser(sub) -> None:

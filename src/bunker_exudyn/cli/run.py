@@ -22,9 +22,9 @@ from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 from bunker_exudyn.simulation.stepping import Simulation
 from bunker_exudyn.simulation.stopping import stop_on_signals
 from bunker_exudyn.simulation.study import ground_remembers
-from bunker_exudyn.studies import tracking
-from bunker_exudyn.studies.registry import STUDY_NAMES, make_study, summarise, write_outputs
-from bunker_exudyn.studies.validation import load_reference
+from bunker_exudyn.studies.runs import tracking
+from bunker_exudyn.studies.runs.registry import STUDY_NAMES, make_study, summarise, write_outputs
+from bunker_exudyn.studies.runs.validation import load_reference
 
 
 #: The options only ``run tracking`` reads, and their defaults (written once: the parser's

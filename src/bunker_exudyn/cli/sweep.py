@@ -6,7 +6,7 @@ import sys
 
 from bunker_exudyn.cli.common import EXIT_DIVERGED, EXIT_WRITE_FAILED, output_folder, path_arg, number_in_range
 from bunker_exudyn.simulation.stopping import raise_on_sigterm
-from bunker_exudyn.studies import sweep
+from bunker_exudyn.studies.runs import sweep
 
 
 def add_parser(sub) -> None:

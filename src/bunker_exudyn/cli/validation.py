@@ -9,7 +9,7 @@ from bunker_exudyn.cli.common import (
     number_in_range, progress_printer, settle_cache)
 from bunker_exudyn.params.profiles import DEFAULT_PROFILE, MODEL_PROFILES
 from bunker_exudyn.simulation.stopping import stop_on_signals
-from bunker_exudyn.studies.report import run_validation, write_report
+from bunker_exudyn.studies.views.report import run_validation, write_report
 
 
 def add_parser(sub) -> None:

@@ -9,7 +9,7 @@ Needs ``gymnasium`` (``pip install 'bunker-exudyn[gym]'``). Importing this modul
   of a terrain and start pose settles; docs/controllers.md gives the measured costs).
 
 ``gymnasium.make("bunker_exudyn.interfaces.gym_env:BunkerExudyn/Reduced-v0")`` imports and makes
-in one call. The task is path tracking (:class:`~bunker_exudyn.studies.tracking.Path2D`, a
+in one call. The task is path tracking (:class:`~bunker_exudyn.studies.runs.tracking.Path2D`, a
 built-in path by name or your own): the episode starts at the path's start pose, ends
 (``terminated``) when the path's end is reached, the cross-track error exceeds
 ``max_cross_track_error_m`` or the model diverges, and is ``truncated`` at ``max_episode_s``.
@@ -57,7 +57,7 @@ from bunker_exudyn.simulation.settling import SettleCache
 from bunker_exudyn.simulation.solver import SimulationDiverged
 from bunker_exudyn.simulation.stepping import ImuNoise, Observation, Simulation
 from bunker_exudyn.simulation.controllers import Path2D, PurePursuit
-from bunker_exudyn.studies.tracking import builtin_path, default_time_limit_s, draw_path_view
+from bunker_exudyn.studies.runs.tracking import builtin_path, default_time_limit_s, draw_path_view
 from bunker_exudyn.model.vehicle import DEFAULT_ELEMENTS_PER_TRACK
 
 #: Registered environment ids.
@@ -124,7 +124,7 @@ class BunkerEnv(gymnasium.Env):
         IMU error model; its seed is replaced by one drawn from the reset seed.
     max_episode_s : float, optional
         Truncation time. [s] Default: the tracking study's limit at the pure pursuit's speed
-        (:func:`~bunker_exudyn.studies.tracking.default_time_limit_s`, 0.5 m/s).
+        (:func:`~bunker_exudyn.studies.runs.tracking.default_time_limit_s`, 0.5 m/s).
     max_cross_track_error_m : float
         Termination when the vehicle is this far from the path. [m]
     render_mode : "rgb_array" or None

@@ -31,7 +31,7 @@ control-size steps (10 ms) and keeps every equilibrium exact.
 Approximations (stated, measured in the identification report): no load transfer (pitch, roll,
 lateral), uniform pressure along the track, no soil memory or sinkage, no suspension; the
 coefficients are identified per terrain from runs of the full model
-(:mod:`bunker_exudyn.studies.identification`).
+(:mod:`bunker_exudyn.studies.runs.identification`).
 """
 from __future__ import annotations
 

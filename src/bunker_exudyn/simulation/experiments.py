@@ -5,8 +5,8 @@ terrain (a manoeuvre starts from the options' pose, a paper case from the paper'
 :class:`~bunker_exudyn.simulation.options.RunOptions` into a
 :class:`~bunker_exudyn.simulation.study.Study`. The built-in manoeuvres are here
 (:data:`MANOEUVRES`, by name); the paper's five cases
-(:class:`~bunker_exudyn.studies.validation.ValidationCase`) and the identification manoeuvre
-(:data:`~bunker_exudyn.studies.identification.IDENTIFICATION`) are experiments of the same kind,
+(:class:`~bunker_exudyn.studies.runs.validation.ValidationCase`) and the identification manoeuvre
+(:data:`~bunker_exudyn.studies.runs.identification.IDENTIFICATION`) are experiments of the same kind,
 and ``studies.registry.EXPERIMENTS`` is the one name -> experiment table the command line,
 sweeps, reports and the Python face read.
 

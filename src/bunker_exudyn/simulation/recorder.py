@@ -96,7 +96,7 @@ class Recorder:
                       np.array([mbs.GetNodeOutput(tm.wheel_nodes[w], OVT.Position) for w in WHEEL_NAMES]))
             if self.record_element_fields:
                 self._add(f"track_{side}/element_ground_force_N", forces)
-                # the elements' poses (the 3-D scene, studies/scene.py)
+                # the elements' poses (the 3-D scene, studies/views/scene.py)
                 self._add(f"track_{side}/element_position_m", element_pos)
                 self._add(f"track_{side}/element_quaternion_1", self.readers[side].euler_parameters(mbs))
                 for name, values in fields_.items():
