@@ -12,11 +12,12 @@ parser.
 Substitutions, so that the tier costs about a minute instead of hours:
 
 * ``run`` and ``validate``: ``--duration 0.1`` (or the printed duration if shorter),
-  ``--settle-s 0.05`` and ``--quiet``; a full-model ``run tracking`` so cut ends before the path's
+  ``--settle-s 0.05``, ``--elements 40`` where the command names no element count (the command
+  line's path is the test, not the belt: the build, settling and run cost half) and ``--quiet``; a full-model ``run tracking`` so cut ends before the path's
   end, which it reports with exit code 1 ("path end not reached"): that is its success here; the
   reduced model's tracking run drives its whole path (about a second);
-* ``sweep SPEC``: a copy of the specification with ``duration_s = 0.1`` and ``settle_s = 0.05`` in
-  its ``[base]``, each ``values`` list cut to its first value (one point, the same machinery:
+* ``sweep SPEC``: a copy of the specification with ``duration_s = 0.1``, ``settle_s = 0.05`` and
+  ``elements = 40`` (where it names none) in its ``[base]``, each ``values`` list cut to its first value (one point, the same machinery:
   ledger, tables, metrics), and ``--workers 0`` (in process);
 * the worked-example files of docs/formats.md (``my_field.toml``, ``my_clay.toml``, ...) are
   written into the workspace, as the page tells the reader to; ``my_imu.csv`` (the reference a
@@ -46,7 +47,7 @@ from bunker_exudyn import cli
 from bunker_exudyn.cli.common import UsageError
 from doc_blocks import ROOT, arguments, documented_commands, is_synopsis, python_blocks  # tests/doc_blocks.py
 
-SHORT_S, SETTLE_S = 0.1, 0.05
+SHORT_S, SETTLE_S, ELEMENTS = 0.1, 0.05, 40
 #: Python blocks run by tests/integration/test_readme_example.py as printed (a line of each). [-]
 RUN_ELSEWHERE = ("imu_noise=bx.ImuNoise(gyro_white_rad_per_s=0.002, seed=1)", "import gymnasium")
 #: Commands not run here, and why. [-]
@@ -92,6 +93,7 @@ def substituted(argv: list[str], workspace: Path) -> list[str]:
         printed = float(argv[argv.index("--duration") + 1]) if "--duration" in argv else SHORT_S
         argv = _option(argv, "--duration", f"{min(printed, SHORT_S):g}")
         argv = _option(argv, "--settle-s", f"{SETTLE_S:g}")
+        argv = argv if "--elements" in argv else argv + ["--elements", str(ELEMENTS)]
         argv = argv + ["--quiet"] if "--quiet" not in argv else argv
     if "--inputs" in argv:
         given = argv[argv.index("--inputs") + 1]
@@ -109,6 +111,8 @@ def substituted(argv: list[str], workspace: Path) -> list[str]:
         short = re.sub(r"(?m)^values = \[([^,\]]+)(,[^\]]*)?\]", r"values = [\1]", short)
         if "settle_s" not in base:
             short = short.replace("[base]\n", f"[base]\nsettle_s = {SETTLE_S:g}\n", 1)
+        if "elements" not in base:
+            short = short.replace("[base]\n", f"[base]\nelements = {ELEMENTS}\n", 1)
         copy = spec.with_name(f"short_{spec.name}")
         copy.write_text(short, encoding="utf-8")
         argv = _option([argv[0], str(copy)] + argv[2:], "--workers", "0")
