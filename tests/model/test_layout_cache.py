@@ -1,5 +1,6 @@
 """Belt layouts kept on disk (io/disk_cache.py): bit-identical to the computed ones, and a
-changed parameter set is a new key (a layout is never reused for another belt)."""
+change of what the wrapping reads is a new key (a layout is never reused for another belt), a
+change of anything else is not."""
 from __future__ import annotations
 
 import dataclasses
@@ -30,8 +31,8 @@ def test_a_kept_layout_is_the_computed_one(params, tmp_path, monkeypatch):
 
 
 def test_another_belt_is_another_key(params, monkeypatch):
-    """The key holds every parameter value: a belt changed in Python (which keeps the file hash)
-    gets its own entry (checked on the keys, without computing the two layouts)."""
+    """The key holds every value the wrapping reads: a belt changed in Python (which keeps the file
+    hash) gets its own entry (checked on the keys, without computing the two layouts)."""
     keys = []
     monkeypatch.setattr(tg, "cached", lambda kind, key, *rest: keys.append(key))
     thicker = dataclasses.replace(params, belt=dataclasses.replace(params.belt, thickness_m=params.belt.thickness_m * 1.1))
@@ -43,6 +44,42 @@ def test_another_belt_is_another_key(params, monkeypatch):
     finally:
         tg.layout_track.cache_clear()
     assert len(set(keys)) == 4
+
+
+class _Recording:
+    """Vehicle parameters that note which of their parts are read."""
+
+    def __init__(self, params, read: set[str]) -> None:
+        object.__setattr__(self, "_params", params)
+        object.__setattr__(self, "_read", read)
+
+    def __getattr__(self, name):
+        object.__getattribute__(self, "_read").add(name)
+        return getattr(object.__getattribute__(self, "_params"), name)
+
+
+def test_the_layout_is_keyed_by_everything_the_wrapping_reads(params):
+    """The key holds only :data:`LAYOUT_PARAMETERS` (a heavier chassis or another drive reuses the
+    layout): the wrapping, traced on both profiles with and without a chosen pretension, reads
+    nothing else."""
+    for p in (params, params.with_profile("physical")):
+        for pretension in (None, 900.0):
+            read: set[str] = set()
+            tg.wrap_track(_Recording(p, read), 20, pretension)
+            assert read <= set(tg.LAYOUT_PARAMETERS), read - set(tg.LAYOUT_PARAMETERS)
+
+
+def test_a_change_the_wrapping_does_not_read_keeps_the_key(params, monkeypatch):
+    keys = []
+    monkeypatch.setattr(tg, "cached", lambda kind, key, *rest: keys.append(key))
+    heavier = params.replace_values({"chassis.mass_kg": 170.0, "drive.source": "motor"})
+    tg.layout_track.cache_clear()
+    try:
+        for p in (params, heavier):
+            tg.layout_track(p, 20)
+    finally:
+        tg.layout_track.cache_clear()
+    assert len(keys) == 2 and keys[0] == keys[1]
 
 
 def test_a_kept_layout_that_cannot_be_this_belt_is_computed_and_replaced(params, tmp_path, monkeypatch):

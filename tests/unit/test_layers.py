@@ -70,3 +70,13 @@ def test_only_the_cli_uses_argparse():
             continue
         text = path.read_text()
         assert "getattr(args" not in text and "argparse" not in text, rel
+
+
+#: Longest module of the package (issue 32: a module a newcomer can read whole). [lines]
+MAX_MODULE_LINES = 600
+
+
+def test_no_module_is_longer_than_a_newcomer_reads_whole():
+    long = {str(p.relative_to(PACKAGE)): n for p in SOURCES
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES}
+    assert not long, f"over {MAX_MODULE_LINES} lines (split by job): {long}"

@@ -226,14 +226,23 @@ def _layout_from_json(entry: dict, n_elements: int) -> TrackLayout:
     return TrackLayout(arm, centres, vertices, chord, tension, path, rocker, deflection)
 
 
+#: The parts of the vehicle parameters :func:`wrap_track` reads (the belt, the wheels, the springs
+#: of the arm and the rocker, the roller-belt contact's stiffness): a layout is keyed by them
+#: alone, so a change of mass, drive or ground contact reuses it
+#: (tests/model/test_layout_cache.py records what the wrapping reads and holds this list).
+LAYOUT_PARAMETERS: tuple[str, ...] = ("belt", "roller_contact", "suspension", "wheels")
+
+
 @functools.lru_cache(maxsize=32)
 def layout_track(p: VehicleParameters, n_elements: int, pretension_N: float | None = None) -> TrackLayout:
     """:func:`wrap_track`, kept per process and on disk (:mod:`bunker_exudyn.io.disk_cache`: the
     wrapping takes about 5 s and every new process would repeat it; a kept layout is
-    bit-identical to a computed one, and a change of parameters or code computes it anew)."""
-    # keyed by every parameter value (repr: floats exactly), not the file hash, which a
-    # parameter set changed in Python (dataclasses.replace) keeps
-    key = f"{p!r}|{n_elements}|{pretension_N!r}|{source_sha256()}"
+    bit-identical to a computed one, and a change of the parameters it reads
+    (:data:`LAYOUT_PARAMETERS`) or of the code computes it anew)."""
+    # keyed by every value of the parameters the wrapping reads (repr: floats exactly), not the
+    # file hash, which a parameter set changed in Python (dataclasses.replace) keeps
+    read = "|".join(repr(getattr(p, name)) for name in LAYOUT_PARAMETERS)
+    key = f"{read}|{n_elements}|{pretension_N!r}|{source_sha256()}"
     return cached("layouts", key, lambda: wrap_track(p, n_elements, pretension_N), _layout_to_json,
                   lambda entry: _layout_from_json(entry, n_elements))
 
