@@ -93,6 +93,27 @@ def pytest_sessionstart(session) -> None:
     outcome_file = folder / "outcome.txt"
     os.environ[WARM_UP_VARIABLE] = str(outcome_file)
     threading.Thread(target=_warm_up, args=(outcome_file,), daemon=True).start()
+    _compile_the_imports()
+
+
+def _compile_the_imports() -> None:
+    """Import every module of the package here, before pytest-xdist starts the workers (its
+    session start runs after this one): after an install without bytecode (``.ci/run``: pip's
+    ``--no-compile``) Python compiles each module the first time it is imported and keeps the
+    bytecode, so the two workers, which would each compile numpy, scipy, matplotlib, numba and the
+    package at the same moment (a cold collection took 19 s against 5 s warm), start from kept
+    bytecode. The warm-up compiles its own imports meanwhile, on the other core. An import that
+    fails is left to the tests to report."""
+    import importlib
+    import pkgutil
+
+    import bunker_exudyn
+    for module in pkgutil.walk_packages(bunker_exudyn.__path__, "bunker_exudyn."):
+        if not module.name.endswith("__main__"):
+            try:
+                importlib.import_module(module.name)
+            except Exception:  # noqa: BLE001 - reported by the tests that import it
+                pass
 
 
 def pytest_collection_modifyitems(session, config, items) -> None:
