@@ -13,9 +13,9 @@ import pytest
 from bunker_exudyn.io.results import Result
 from tiny_sweep import tiny_rest_sweep  # tests/tiny_sweep.py
 
-#: How long a test lets a run go on after its first progress line (printed at the run's t = 0)
-#: before the signal: samples after t = 0 must be there to keep (a step of these runs takes
-#: milliseconds). [s]
+#: How long the full-model test lets a run go on after its first progress line (printed at the
+#: run's t = 0, settling over) before the signal: samples after t = 0 must be there to keep (a
+#: step of its 40-element run takes milliseconds). [s]
 SAMPLES_AFTER_S = 1.0
 
 
@@ -62,13 +62,13 @@ def _signal_when(argv, cwd, ready, signum=signal.SIGTERM) -> tuple[int, str]:
 
 
 def _first_progress_line(process) -> None:
-    """Wait for the first progress line of the run (printed at its t = 0, settling over), then
-    :data:`SAMPLES_AFTER_S` more, so that samples after t = 0 are there to keep."""
+    """Wait for the first progress line of the run (tracking has no settling: it prints at the
+    first sample; the reduced model drives the whole figure-eight in about a second, so the
+    signal goes at once)."""
     line = process.stderr.readline()
     while line and not line.strip().startswith("t ="):
         line = process.stderr.readline()
     assert line.strip().startswith("t ="), line
-    time.sleep(SAMPLES_AFTER_S)
 
 
 def test_sigterm_stops_tracking_and_keeps_its_result(tmp_path):
