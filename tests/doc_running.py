@@ -46,6 +46,7 @@ import pytest
 from bunker_exudyn import cli
 from bunker_exudyn.cli.common import UsageError
 from doc_blocks import ROOT, arguments, documented_commands, is_synopsis, python_blocks  # tests/doc_blocks.py
+from native_crash import run_once_more_after_a_signal  # tests/native_crash.py
 
 SHORT_S, SETTLE_S, ELEMENTS = 0.1, 0.05, 40
 #: Python blocks run by tests/integration/test_readme_example.py as printed (a line of each). [-]
@@ -160,6 +161,9 @@ def run_block(where: str, code: str, workspace: Path, commands: list[tuple[str, 
         first = next(arguments(line) for _, line in commands if arguments(line)[0] == "run")
         shutil.copytree(workspace / first[first.index("--out") + 1], workspace / "out")
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    done = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], cwd=workspace, env=env,
-                          capture_output=True, text=True, timeout=300)
+    argv, options = [sys.executable, "-c", textwrap.dedent(code)], dict(cwd=workspace, env=env, capture_output=True,
+                                                                       text=True, timeout=300)
+    # fmpy's process can die in a native heap abort (tests/native_crash.py): once more, with a warning
+    done = (run_once_more_after_a_signal(argv, f"the python block of {where} (fmpy)", **options) if "fmpy" in code
+            else subprocess.run(argv, **options))
     assert done.returncode == 0, f"{where}:\n{code}\n{done.stderr[-1500:]}"

@@ -11,15 +11,14 @@ at the end of ``simulate_fmu``.
 from __future__ import annotations
 
 import pickle
-import subprocess
 import sys
 import tempfile
 import textwrap
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from native_crash import run_once_more_after_a_signal  # tests/native_crash.py
 
 from bunker_exudyn.interfaces.fmu import export_fmu
 from bunker_exudyn.model.reduced import load_reduced_parameters
@@ -28,19 +27,9 @@ from bunker_exudyn.simulation.reduced_stepping import ReducedSimulation
 STEP_S = 0.01
 
 
-#: Times a simulation is started again after its process died by a signal (below).
-NATIVE_CRASH_RETRIES = 1
-
-
 def simulate_fmu(fmu, **options) -> np.ndarray:
-    """fmpy.simulate_fmu(fmu, **options) in a fresh Python process; its result array.
-
-    A process killed by a signal is started once more, with a warning that names the crash: in
-    one CI run of about ten (2026-12-24) the master process aborted in the C library's heap check
-    ("corrupted double-linked list", SIGABRT) inside fmpy/pythonfmu, and 40 runs of the same
-    simulation one after the other did not repeat it (the same native teardown as pythonfmu issue
-    #228, by its look; not this toolkit's code, which the FMU runs in Python). A second crash, or
-    any non-zero exit, fails the test."""
+    """fmpy.simulate_fmu(fmu, **options) in a fresh Python process; its result array (a process
+    killed by a signal is started once more, with a warning: tests/native_crash.py)."""
     script = textwrap.dedent('''\
         import pickle, sys
         from fmpy import simulate_fmu
@@ -53,15 +42,9 @@ def simulate_fmu(fmu, **options) -> np.ndarray:
         ''')
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "result.pickle"
-        for attempt in range(NATIVE_CRASH_RETRIES + 1):
-            done = subprocess.run([sys.executable, "-c", script], input=pickle.dumps((str(fmu), options, str(out))),
-                                  capture_output=True, timeout=300)
-            if done.returncode >= 0 or attempt == NATIVE_CRASH_RETRIES:
-                break
-            warnings.warn(f"the fmpy process died by signal {-done.returncode} after "
-                          f"{done.stdout.decode().split() or ['nothing']} ({done.stderr.decode().strip()[-200:]}); "
-                          f"started again", RuntimeWarning)
-            out.unlink(missing_ok=True)
+        done = run_once_more_after_a_signal([sys.executable, "-c", script], "the fmpy process",
+                                            input=pickle.dumps((str(fmu), options, str(out))), capture_output=True,
+                                            timeout=300)
         assert done.returncode == 0, done.stderr.decode()[-2000:]
         return pickle.loads(out.read_bytes())
 
