@@ -8,7 +8,7 @@ import pytest
 from doc_blocks import arguments  # tests/doc_blocks.py
 from doc_running import make_workspace, run_command, runnable  # tests/doc_running.py
 
-#: long: scheduled first among the slower tiers (tests/conftest.py), the documented studies, the first grid terrain's compile: about 70 s on CI
+#: long: scheduled first among the slower tiers (tests/conftest.py), the documented studies: about 30-40 s on CI
 pytestmark = pytest.mark.long
 
 COMMANDS = runnable(documents=("docs/formats.md", "docs/validation.md"))

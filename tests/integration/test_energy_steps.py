@@ -3,8 +3,6 @@
 than the energy account's)."""
 from __future__ import annotations
 
-import shutil
-
 import pytest
 
 from bunker_exudyn.io.results import source_sha256
@@ -35,11 +33,11 @@ def test_drive_power_and_torque_do_not_depend_on_the_step(params, tmp_path):
         key = settle_key(study, source_sha256())
         if kept is not None:  # both drives start from the state settled at 1 ms: the step's
             # effect on the drive alone, and one settling less (the key holds the solver)
-            shutil.copyfile(kept, cache.path(key))
+            assert cache.put(key, cache.get(kept)) is None
         r = study.run(settle_cache=cache)
         assert r.completed, r.status
         assert r.attributes["settled_state"].startswith("computed" if kept is None else "restored")
-        kept = cache.path(key)
+        kept = key
         summaries.append(energy_summary(r.channels, r["time_s"] >= 0.35, r.attributes["total_mass_kg"]
                                         * params.environment.gravity_m_per_s2))
     one, two = summaries
